@@ -1,0 +1,109 @@
+"""Result types shared by every engine: point labels, special points, equilibrium and periodic branches."""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+
+class PointType(str, enum.Enum):
+    """Labels of special points, spelled as AUTO-07p and MatCont spell them."""
+
+    EP = "EP"    # end point of a branch
+    LP = "LP"    # fold (limit point) of equilibria
+    HB = "HB"    # Hopf bifurcation
+    BP = "BP"    # branch point (e.g. symmetry-breaking pitchfork)
+    LPC = "LPC"  # fold of cycles
+    PD = "PD"    # period doubling (flip)
+    NS = "NS"    # Neimark-Sacker / torus
+    CP = "CP"    # cusp (codim 2)
+    BT = "BT"    # Bogdanov-Takens (codim 2)
+    ZH = "ZH"    # zero-Hopf / fold-Hopf (codim 2)
+    GH = "GH"    # generalised Hopf / Bautin (codim 2)
+    HH = "HH"    # double Hopf (codim 2)
+
+
+class PointStatus(str, enum.Enum):
+    LOCATED = "located"        # solved to tolerance
+    BRACKETED = "bracketed"    # test function changed sign; location failed
+
+
+@dataclass
+class SpecialPoint:
+    """One special point on a branch.
+
+    `parameter` and `state` are in internal units (radians, rad/s, SI).
+    `data` holds type-specific values: frequency (rad/s), lyapunov, period (s),
+    multipliers, eigenvalues, ... (internal units).
+    """
+
+    type: PointType
+    index: int                       # index of the branch point just before (or at) the special point
+    parameter: dict[str, float]      # free parameter(s): name -> value
+    state: np.ndarray                # located state
+    status: PointStatus = PointStatus.LOCATED
+    bracket: tuple[float, float] | None = None   # arclength interval that bracketed it
+    tolerance: float | None = None               # residual / test-function tolerance reached
+    data: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class Branch:
+    """A one-parameter branch of equilibria (or a curve of an augmented system).
+
+    Per-point arrays have the number of points N as first dimension.
+    """
+
+    id: str
+    parameter_name: str
+    state_names: tuple[str, ...]
+    parameter: np.ndarray            # (N,) free parameter, internal units
+    states: np.ndarray               # (N, n)
+    arclength: np.ndarray            # (N,)
+    eigenvalues: np.ndarray | None = None     # (N, n) complex, ordered consistently along the branch
+    stable: np.ndarray | None = None          # (N,) bool
+    n_unstable: np.ndarray | None = None      # (N,) int: eigenvalues with Re > 0
+    eigenvectors: np.ndarray | None = None    # (N, n, n) complex, column j belongs to eigenvalue j
+    sensitivities: np.ndarray | None = None   # (N, n, m) complex d lambda_i / d p_j
+    sensitivity_names: tuple[str, ...] = ()   # names of the m parameters of `sensitivities`
+    extra: dict[str, np.ndarray] = field(default_factory=dict)  # other per-point arrays (e.g. 2nd parameter)
+    special_points: list[SpecialPoint] = field(default_factory=list)
+    kind: str = "equilibrium"        # equilibrium | LP curve | HB curve | placement | schedule ...
+    label: str | None = None         # e.g. 'A'..'E' as in the paper
+    stop_reason: str = ""
+    options: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def n_points(self) -> int:
+        return int(self.parameter.shape[0])
+
+
+@dataclass
+class PeriodicBranch:
+    """A family of periodic orbits continued in one parameter."""
+
+    id: str
+    parameter_name: str
+    state_names: tuple[str, ...]
+    parameter: np.ndarray            # (N,)
+    period: np.ndarray               # (N,) s
+    arclength: np.ndarray            # (N,)
+    mesh: np.ndarray                 # (N, M) normalised time in [0, 1] of the profile points
+    profiles: np.ndarray             # (N, M, n) states along each orbit
+    state_max: np.ndarray            # (N, n)
+    state_min: np.ndarray            # (N, n)
+    multipliers: np.ndarray          # (N, n) complex Floquet multipliers
+    stable: np.ndarray               # (N,) bool
+    trivial_multiplier_error: np.ndarray   # (N,) |mu_trivial - 1|
+    special_points: list[SpecialPoint] = field(default_factory=list)
+    source: str = ""                 # e.g. 'A:HB0' -- where the family started
+    label: str | None = None
+    stop_reason: str = ""
+    options: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def n_points(self) -> int:
+        return int(self.parameter.shape[0])
