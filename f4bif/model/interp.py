@@ -1,0 +1,177 @@
+"""Complex-step-safe piecewise-polynomial interpolants (natural cubic, linear, PCHIP, Akima) in one and two variables."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.interpolate import Akima1DInterpolator, CubicSpline, PchipInterpolator
+
+from f4bif.units import display_unit, to_display
+
+KINDS = ("cubic", "linear", "pchip", "akima")
+
+
+class OutOfTableRange(ValueError):
+    """A table was asked for a value outside its breakpoints (internal units in the attributes)."""
+
+    def __init__(self, variable: str, value: float, lo: float, hi: float):
+        self.variable = variable
+        self.value = float(np.real(value))
+        self.lo = float(lo)
+        self.hi = float(hi)
+        unit = display_unit(variable)
+        v, a, b = (to_display(variable, z) for z in (self.value, self.lo, self.hi))
+        sp = f" {unit}" if unit else ""
+        super().__init__(f"{variable} = {v:.6g}{sp} is outside the table range [{a:.6g}, {b:.6g}]{sp}")
+
+
+def _check_breakpoints(x: np.ndarray, name: str) -> None:
+    if x.ndim != 1 or x.size < 2:
+        raise ValueError(f"{name}: breakpoints must be a 1-D array of at least 2 values")
+    if not np.all(np.isfinite(x)):
+        raise ValueError(f"{name}: breakpoints must be finite")
+    bad = np.nonzero(np.diff(x) <= 0)[0]
+    if bad.size:
+        i = bad[0]
+        raise ValueError(f"{name}: breakpoints must increase strictly ({x[i]!r} is followed by {x[i + 1]!r})")
+
+
+def pp_coefficients(x: np.ndarray, y: np.ndarray, kind: str) -> np.ndarray:
+    """Piecewise-polynomial coefficients c[k, i, ...] (highest power first) on [x_i, x_{i+1}].
+
+    On interval i the value is sum_k c[k, i] (t - x_i)^(K-1-k), as scipy's `PPoly`. `y` may carry
+    trailing dimensions (several tables on one grid).
+    """
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if kind == "cubic":
+        if x.size < 3:  # a natural spline through two points is the straight line
+            kind = "linear"
+        else:
+            return np.asarray(CubicSpline(x, y, axis=0, bc_type="natural").c)
+    if kind == "linear":
+        slope = np.diff(y, axis=0) / np.diff(x).reshape((-1,) + (1,) * (y.ndim - 1))
+        return np.stack([slope, y[:-1]])
+    if kind == "pchip":
+        return np.asarray(PchipInterpolator(x, y, axis=0).c)
+    if kind == "akima":
+        return np.asarray(Akima1DInterpolator(x, y, axis=0).c)
+    raise ValueError(f"interpolation kind {kind!r} is not one of {list(KINDS)}")
+
+
+def locate(x: np.ndarray, t, name: str):
+    """Interval index (from the real part) and offset t - x_i (complex kept); raises outside [x_0, x_m]."""
+    t = np.asarray(t)
+    tr = np.real(t)
+    lo, hi = x[0], x[-1]
+    inside = (tr >= lo) & (tr <= hi)
+    if not np.all(inside):
+        bad = np.asarray(tr)[~inside] if np.ndim(tr) else tr
+        raise OutOfTableRange(name, np.ravel(bad)[0], lo, hi)
+    idx = np.clip(np.searchsorted(x, tr, side="right") - 1, 0, x.size - 2)
+    return idx, t - x[idx]
+
+
+def horner(c: np.ndarray, idx, dt):
+    """Evaluate coefficients c[k, i, ...] at intervals idx with offsets dt (complex-safe)."""
+    blk = c[:, idx]                      # (K, *shape(idx), ...)
+    extra = blk.ndim - 1 - np.ndim(idx)
+    d = dt.reshape(np.shape(dt) + (1,) * extra) if extra else dt
+    out = blk[0] * np.ones_like(d)
+    for k in range(1, blk.shape[0]):
+        out = out * d + blk[k]
+    return out
+
+
+class Interpolant1D:
+    """y(t) on breakpoints x, evaluated by Horner in complex arithmetic: exact complex-step derivatives."""
+
+    def __init__(self, x, c, kind: str, name: str = "x"):
+        self.x = np.asarray(x, dtype=float)
+        self.c = np.asarray(c, dtype=float)
+        self.kind = kind
+        self.name = name
+
+    @property
+    def domain(self) -> tuple[float, float]:
+        return float(self.x[0]), float(self.x[-1])
+
+    def __call__(self, t):
+        idx, dt = locate(self.x, t, self.name)
+        return horner(self.c, idx, dt)
+
+    def derivative(self, nu: int = 1) -> "Interpolant1D":
+        c = self.c
+        for _ in range(nu):
+            k = c.shape[0]
+            if k == 1:
+                c = np.zeros_like(c)
+                break
+            powers = np.arange(k - 1, 0, -1).reshape((-1,) + (1,) * (c.ndim - 1))
+            c = c[:-1] * powers
+        return Interpolant1D(self.x, c, self.kind, self.name)
+
+
+def make_interpolant(x, y, kind: str = "cubic", name: str = "x") -> Interpolant1D:
+    """Interpolant of kind 'cubic' (natural spline, default) | 'linear' | 'pchip' | 'akima'.
+
+    The piecewise polynomial is built once here; calls locate the interval from the real part of the
+    argument and evaluate in complex arithmetic, so f(t + ih) gives f'(t) h exactly. Outside
+    [x[0], x[-1]] a call raises `OutOfTableRange(name, value, lo, hi)`.
+    """
+    if kind not in KINDS:
+        raise ValueError(f"interpolation kind {kind!r} is not one of {list(KINDS)}")
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    _check_breakpoints(x, name)
+    if y.shape[0] != x.size:
+        raise ValueError(f"{name}: {x.size} breakpoints but {y.shape[0]} values")
+    if not np.all(np.isfinite(y)):
+        raise ValueError(f"{name}: table values must be finite")
+    return Interpolant1D(x, pp_coefficients(x, y, kind), kind, name)
+
+
+class Interpolant2D:
+    """z(s, t) as a piecewise polynomial in both variables, complex-safe in both arguments.
+
+    Built as: in t, one spline of the chosen kind per s-row; then, in s, a spline of the same kind of
+    every t-coefficient. For the linear kinds ('cubic', 'linear') this is exactly the tensor-product
+    spline: the spline in t through the values of the per-t-column splines in s.
+    """
+
+    def __init__(self, xs, xt, z, kind: str = "cubic", names: tuple[str, str] = ("x", "y")):
+        if kind not in KINDS:
+            raise ValueError(f"interpolation kind {kind!r} is not one of {list(KINDS)}")
+        self.xs = np.asarray(xs, dtype=float)
+        self.xt = np.asarray(xt, dtype=float)
+        z = np.asarray(z, dtype=float)
+        _check_breakpoints(self.xs, names[0])
+        _check_breakpoints(self.xt, names[1])
+        if z.shape != (self.xs.size, self.xt.size):
+            raise ValueError(f"table shape {z.shape} does not match grid ({self.xs.size}, {self.xt.size})")
+        if not np.all(np.isfinite(z)):
+            raise ValueError("table values must be finite")
+        self.kind = kind
+        self.names = names
+        ct = pp_coefficients(self.xt, z.T, kind)            # (Kt, mt, ns)
+        kt, mt = ct.shape[:2]
+        flat = np.moveaxis(ct, -1, 0).reshape(self.xs.size, kt * mt)
+        cs = pp_coefficients(self.xs, flat, kind)            # (Ks, ms, Kt*mt)
+        self.c = cs.reshape(cs.shape[0], cs.shape[1], kt, mt)  # (Ks, ms, Kt, mt)
+
+    def __call__(self, s, t):
+        s, t = np.broadcast_arrays(np.asarray(s), np.asarray(t))
+        i, ds = locate(self.xs, s, self.names[0])
+        j, dt = locate(self.xt, t, self.names[1])
+        blk = self.c[:, i, :, j]                           # (*shape, Ks, Kt)
+        acc = blk[..., 0, :] * np.ones_like(ds)[..., None]
+        for k in range(1, blk.shape[-2]):
+            acc = acc * ds[..., None] + blk[..., k, :]
+        out = acc[..., 0] * np.ones_like(dt)
+        for k in range(1, acc.shape[-1]):
+            out = out * dt + acc[..., k]
+        return out
+
+
+def make_interpolant_2d(xs, xt, z, kind: str = "cubic", names: tuple[str, str] = ("x", "y")) -> Interpolant2D:
+    """Two-variable interpolant (see `Interpolant2D`); raises `OutOfTableRange` outside either grid."""
+    return Interpolant2D(xs, xt, z, kind, names)
