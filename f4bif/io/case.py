@@ -1,0 +1,372 @@
+"""Load a YAML case file, validate all of it before any numerics, and convert it to internal units (`Case`)."""
+
+from __future__ import annotations
+
+import csv
+import importlib
+import os
+import re
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping
+
+import numpy as np
+import yaml
+
+from f4bif import units
+from f4bif.io.errors import CaseError
+from f4bif.io.schema import Context, Mapping as MappingSpec, Spec
+from f4bif.io.sections import (CONTROL_DEFAULTS, CONTROL_NAMES, CONTROL_RANGES, CORE_SECTIONS, DROPPED,
+                               STATES_8)
+
+# Sections other packages add (periodic, tailor, simulate): name -> (spec, convert or None).
+_EXTRA_SECTIONS: dict[str, tuple[Spec, Callable | None]] = {}
+
+
+def register_section(name: str, spec: Spec, convert: Callable | None = None) -> None:
+    """Add a top-level case-file section.
+
+    `spec` validates it (see `f4bif.io.schema`); `convert(value, settings, ctx)`, if given, turns the
+    validated value into whatever its engine wants (raise `ctx.error(key, message, value)` for bad
+    combinations); the result lands in `Case.sections[name]`.
+    """
+    if name in CORE_SECTIONS:
+        raise ValueError(f"section {name!r} is a core section")
+    _EXTRA_SECTIONS[name] = (spec, convert)
+
+
+for _mod in ("schema_periodic", "schema_tailor", "schema_simulate"):
+    try:
+        importlib.import_module(f"f4bif.io.{_mod}")
+    except ModuleNotFoundError as _err:  # that section's owner has not landed yet
+        if _err.name != f"f4bif.io.{_mod}":
+            raise
+
+
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that also reads 1e-6 (no dot) as a float, as YAML 1.2 does."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+                  |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+                  |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+                  |[-+]?\.(?:inf|Inf|INF)
+                  |\.(?:nan|NaN|NAN))$""", re.X),
+    list("-+0123456789."))
+
+
+@dataclass(frozen=True)
+class FreeParameter:
+    name: str
+    min: float       # internal units (parameter p; the control applied is scale * p)
+    max: float
+    start: float
+    scale: float = 1.0
+
+
+@dataclass(frozen=True)
+class Start:
+    kind: str                                  # trim | state | from_result
+    state: dict[str, float] = field(default_factory=dict)   # internal units (explicit state or trim guess)
+    file: str | None = None
+    branch: str | None = None
+    index: int = 0
+
+
+@dataclass(frozen=True)
+class Schedule:
+    control: str
+    state: str
+    x: np.ndarray        # state grid, internal units, strictly increasing
+    y: np.ndarray        # control values, internal units
+    interpolation: str
+    source: str
+
+
+@dataclass(frozen=True)
+class Case:
+    """A validated case. Controls, states and ranges are in internal units (rad, rad/s, SI);
+    `settings` keeps the validated values as written (display units), with defaults filled in."""
+
+    path: str | None
+    text: str
+    settings: dict[str, Any]
+    model: dict[str, Any]                 # kwargs for Aircraft.from_config (internal units)
+    controls: dict[str, float]            # all five controls
+    free: FreeParameter | None
+    start: Start | None
+    schedules: tuple[Schedule, ...]
+    continuation: dict[str, Any]
+    output_h5: str
+    plots: tuple[dict[str, str], ...]
+    sections: dict[str, Any]
+
+    @property
+    def name(self) -> str:
+        return self.settings.get("name") or (os.path.splitext(os.path.basename(self.path))[0]
+                                              if self.path else "case")
+
+    def require(self, section: str, command: str) -> None:
+        """Raise a CaseError when `command` needs a section the case lacks."""
+        if section not in self.settings:
+            raise CaseError(f"is required by `f4bif {command}`", file=self.path, key=section)
+
+    def continuation_options(self):
+        """`ContinuationOptions` for this case (p_min/p_max from the free-parameter range)."""
+        from f4bif.continuation.options import ContinuationOptions
+        from f4bif.continuation.types import PointType
+        c = self.continuation
+        kw = dict(ds=c["ds"], ds_min=c["ds_min"], ds_max=c["ds_max"], max_steps=c["max_steps"],
+                  newton_tol=c["newton_tol"], newton_max_iter=c["newton_max_iter"],
+                  locate_tol=c["locate_tol"], detect=frozenset(PointType(d) for d in c["detect"]),
+                  eigenvectors=c["eigenvectors"], sensitivities=c["sensitivities"])
+        if self.free is not None:
+            kw.update(p_min=self.free.min, p_max=self.free.max)
+        return ContinuationOptions(**kw)
+
+
+def _marks(node, path: str, out: dict, ctx_file: str | None) -> None:
+    """Line/column of every key path, and a check for duplicate keys."""
+    if isinstance(node, yaml.MappingNode):
+        seen = set()
+        for knode, vnode in node.value:
+            key = knode.value
+            sub = f"{path}.{key}" if path else str(key)
+            if key in seen:
+                line = knode.start_mark.line + 1
+                raise CaseError("duplicate key", file=f"{ctx_file}:{line}" if ctx_file else f"line {line}",
+                                key=sub)
+            seen.add(key)
+            out[sub] = (knode.start_mark.line + 1, knode.start_mark.column + 1)
+            _marks(vnode, sub, out, ctx_file)
+    elif isinstance(node, yaml.SequenceNode):
+        for i, item in enumerate(node.value):
+            sub = f"{path}[{i}]"
+            out[sub] = (item.start_mark.line + 1, item.start_mark.column + 1)
+            _marks(item, sub, out, ctx_file)
+
+
+def parse_yaml(text: str, file: str | None = None) -> tuple[Any, dict]:
+    """YAML text -> (data, key-path marks); syntax errors become a CaseError with line and column."""
+    try:
+        node = yaml.compose(text, Loader=_Loader)
+        data = yaml.load(text, Loader=_Loader)
+    except yaml.MarkedYAMLError as err:
+        mark = err.problem_mark or err.context_mark
+        where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "unknown position"
+        what = err.problem or err.context or "syntax error"
+        raise CaseError(f"YAML syntax error at {where}: {what}", file=file) from None
+    except yaml.YAMLError as err:
+        raise CaseError(f"YAML error: {err}", file=file) from None
+    marks: dict = {}
+    if node is not None:
+        _marks(node, "", marks, file)
+    return data, marks
+
+
+def load_case(path: str | os.PathLike) -> Case:
+    """Read and validate a case file; every problem raises `CaseError` naming file, key and value."""
+    path = os.fspath(path)
+    try:
+        with open(path, encoding="utf-8") as fh:
+            text = fh.read()
+    except FileNotFoundError:
+        raise CaseError("case file not found", file=path) from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise CaseError(f"cannot read case file: {err}", file=path) from None
+    return load_case_text(text, file=path, base_dir=os.path.dirname(os.path.abspath(path)))
+
+
+def load_case_text(text: str, file: str | None = None, base_dir: str = ".") -> Case:
+    """Validate case-file text; relative input paths are taken from `base_dir`."""
+    data, marks = parse_yaml(text, file)
+    ctx = Context(file=file, base_dir=base_dir, marks=marks)
+    specs = dict(CORE_SECTIONS)
+    specs.update({k: v[0] for k, v in _EXTRA_SECTIONS.items()})
+    if data is None:
+        raise CaseError("case file is empty", file=file)
+    settings = MappingSpec(specs).validate(data, "", ctx)
+    return _build(settings, text, file, ctx)
+
+
+def _to_internal_states(d: Mapping[str, float]) -> dict[str, float]:
+    return {k: float(units.from_display(k, v)) for k, v in d.items()}
+
+
+def _build(s: dict, text: str, file: str | None, ctx: Context) -> Case:
+    m = s["model"]
+    order = m["order"]
+    fixed = m.get("fixed_states")
+    if fixed is not None:
+        for k in fixed:
+            if k not in DROPPED[order]:
+                allowed = ", ".join(DROPPED[order]) or "none"
+                raise ctx.error(f"model.fixed_states.{k}", f"is not held fixed at order {order} "
+                                f"(fixed states at this order: {allowed})")
+    if "sas" in m and order != 10:
+        raise ctx.error("model.sas", f"SAS gains need model.order 10, not {order}")
+    model = dict(order=order, interpolation=m["interpolation"], aero_tables=m.get("aero_tables"),
+                 sas=dict(m["sas"]) if "sas" in m else None,
+                 fixed_states=_to_internal_states(fixed) if fixed is not None else None)
+
+    free_s = s.get("free_parameter")
+    controls_disp = dict(CONTROL_DEFAULTS)
+    controls_disp.update(s["controls"])
+    for name, v in s["controls"].items():
+        lo, hi = CONTROL_RANGES[name]
+        if free_s is not None and free_s["name"] == name and (free_s["scale"] != 1.0 or free_s["beyond_travel"]):
+            continue
+        if not lo <= v <= hi:
+            raise ctx.error(f"controls.{name}", f"is outside its travel {lo:g} ... {hi:g}", v)
+
+    free = None
+    if free_s is not None:
+        name, k = free_s["name"], free_s["scale"]
+        lo, hi = free_s["min"], free_s["max"]
+        if lo >= hi:
+            raise ctx.error("free_parameter.max", f"must be > `free_parameter.min` ({lo:g})", hi)
+        if k == 1.0 and not free_s["beyond_travel"]:
+            tlo, thi = CONTROL_RANGES[name]
+            for key, v in (("min", lo), ("max", hi)):
+                if not tlo <= v <= thi:
+                    raise ctx.error(f"free_parameter.{key}", f"is outside the travel of {name} "
+                                    f"({tlo:g} ... {thi:g}; set beyond_travel: true or a scale to go past it)", v)
+        start = free_s.get("start", controls_disp[name] / k)
+        if not lo <= start <= hi:
+            raise ctx.error("free_parameter.start", f"must lie in [min, max] = [{lo:g}, {hi:g}]", start)
+        conv = lambda v: float(units.from_display(name, v))  # noqa: E731
+        free = FreeParameter(name, conv(lo), conv(hi), conv(start), k)
+        controls_disp[name] = start * k
+    controls = {c: float(units.from_display(c, controls_disp[c])) for c in CONTROL_NAMES}
+
+    start = None
+    st = s.get("start")
+    if st is not None:
+        if "trim" in st:
+            guess = dict(st["trim"].get("guess", {}))
+            if "alpha_guess_deg" in st["trim"]:
+                if "alpha" in guess:
+                    raise ctx.error("start.trim.guess.alpha", "alpha is given twice (also alpha_guess_deg)")
+                guess["alpha"] = st["trim"]["alpha_guess_deg"]
+            start = Start("trim", _to_internal_states(guess))
+        elif "state" in st:
+            names = [n for n in STATES_8 if n not in DROPPED[order]]
+            missing = [n for n in names if n not in st["state"]]
+            if missing:
+                raise ctx.error("start.state", f"order {order} needs every state; missing {', '.join(missing)}")
+            extra = [n for n in st["state"] if n in DROPPED[order]]
+            if extra:
+                raise ctx.error(f"start.state.{extra[0]}", f"is held fixed at order {order}; "
+                                "set it in model.fixed_states")
+            start = Start("state", _to_internal_states(st["state"]))
+        else:
+            fr = st["from_result"]
+            start = Start("from_result", file=fr["file"], branch=fr.get("branch"), index=fr["index"])
+
+    schedules = tuple(_load_schedule(sc, f"schedules[{i}]", ctx) for i, sc in enumerate(s["schedules"]))
+    seen = {}
+    for i, sc in enumerate(schedules):
+        if sc.control in seen:
+            raise ctx.error(f"schedules[{i}].control", f"is already scheduled by schedules[{seen[sc.control]}]",
+                            sc.control)
+        if free is not None and sc.control == free.name:
+            raise ctx.error(f"schedules[{i}].control", "is the free parameter; it cannot also be scheduled",
+                            sc.control)
+        seen[sc.control] = i
+
+    c = s["continuation"]
+    ads = abs(c["ds"])
+    if c["ds_min"] > ads:
+        raise ctx.error("continuation.ds_min", f"must be <= |`continuation.ds`| ({ads:g})", c["ds_min"])
+    if c["ds_max"] < ads:
+        raise ctx.error("continuation.ds_max", f"must be >= |`continuation.ds`| ({ads:g})", c["ds_max"])
+    cont = dict(c)
+    cont["detect"] = sorted(set(c["detect"]))
+    cont["labels"] = dict(c.get("labels", {}))
+
+    out = s["output"]
+    stem = s.get("name") or (os.path.splitext(os.path.basename(file))[0] if file else "case")
+    h5 = out.get("h5") or os.path.join(out["dir"], f"{stem}.h5")
+    if "plots" in out:
+        plots = tuple(dict(p) for p in out["plots"])
+    elif free is not None:
+        plots = ({"x": free.name, "y": "alpha"},)
+    else:
+        plots = ()
+    known = set(STATES_8) | set(CONTROL_NAMES)
+    for i, p in enumerate(plots):
+        for axis in ("x", "y"):
+            if p[axis] not in known and not p[axis].startswith("x"):
+                from f4bif.io.schema import suggest
+                raise ctx.error(f"output.plots[{i}].{axis}",
+                                f"unknown variable{suggest(p[axis], sorted(known))}", p[axis])
+
+    sections = {}
+    for name, (spec, convert) in _EXTRA_SECTIONS.items():
+        if name in s:
+            sections[name] = convert(s[name], s, ctx) if convert is not None else s[name]
+    return Case(path=file, text=text, settings=s, model=model, controls=controls, free=free, start=start,
+                schedules=schedules, continuation=cont, output_h5=h5, plots=plots, sections=sections)
+
+
+def _load_schedule(sc: dict, key: str, ctx: Context) -> Schedule:
+    src_key = "table" if "table" in sc else "from_result"
+    src = sc[src_key]
+    state, control = sc["state"], sc["control"]
+    if src.lower().endswith((".h5", ".hdf5")):
+        x, y = _schedule_from_h5(src, state, control, f"{key}.{src_key}", ctx)
+    else:
+        x, y = _schedule_from_csv(src, state, control, f"{key}.{src_key}", ctx)
+    if x.size < 2:
+        raise ctx.error(f"{key}.{src_key}", f"a schedule needs at least 2 points, {src} has {x.size}")
+    d = np.diff(x)
+    if not (np.all(d > 0) or np.all(d < 0)):
+        i = int(np.argmax(~((d > 0) if d[0] > 0 else (d < 0))))
+        raise ctx.error(f"{key}.{src_key}", f"the {state} column must be strictly monotonic "
+                        f"({x[i]:g} is followed by {x[i + 1]:g})", src)
+    order = np.argsort(x)
+    x, y = x[order], y[order]
+    return Schedule(control, state, np.asarray(units.from_display(state, x), float),
+                    np.asarray(units.from_display(control, y), float), sc["interpolation"], src)
+
+
+def _schedule_from_csv(path: str, state: str, control: str, key: str, ctx: Context):
+    try:
+        with open(path, encoding="utf-8", newline="") as fh:
+            rows = [r for r in csv.reader(line for line in fh if not line.lstrip().startswith("#")) if r]
+    except OSError as err:
+        raise ctx.error(key, f"cannot read {path}: {err}") from None
+    if not rows:
+        raise ctx.error(key, f"{path} is empty")
+    header = [h.strip() for h in rows[0]]
+    cols = {}
+    for want in (state, control):
+        for cand in (want, f"{want}_deg"):
+            if cand in header:
+                cols[want] = header.index(cand)
+                break
+        else:
+            raise ctx.error(key, f"{path} has no column {want!r} (columns: {', '.join(header)})")
+    try:
+        arr = np.array([[float(r[cols[state]]), float(r[cols[control]])] for r in rows[1:]], float)
+    except (ValueError, IndexError) as err:
+        raise ctx.error(key, f"{path}: not a numeric table ({err})") from None
+    if arr.size == 0:
+        return np.empty(0), np.empty(0)
+    return arr[:, 0], arr[:, 1]
+
+
+def _schedule_from_h5(path: str, state: str, control: str, key: str, ctx: Context):
+    import h5py
+    try:
+        with h5py.File(path, "r") as f:
+            if "schedule" not in f:
+                raise ctx.error(key, f"{path} has no `schedule` group")
+            g = f["schedule"]
+            for want in (state, control):
+                if want not in g:
+                    raise ctx.error(key, f"{path}: `schedule` has no dataset {want!r}")
+            return np.asarray(g[state][()], float), np.asarray(g[control][()], float)
+    except OSError as err:
+        raise ctx.error(key, f"cannot read {path}: {err}") from None

@@ -1,0 +1,147 @@
+"""Schemas of the core case-file sections (model, controls, free_parameter, start, schedules, continuation, output)."""
+
+from __future__ import annotations
+
+from f4bif.io.schema import Context, List, Mapping, Path, Scalar, Spec
+
+CONTROL_NAMES = ("delta_stab", "delta_a", "delta_r", "thrust", "delta_tv")
+STATES_8 = ("p", "q", "r", "alpha", "beta", "V", "phi", "theta")
+DROPPED = {5: ("V", "phi", "theta"), 7: ("V",), 8: (), 10: ()}
+INTERPOLATION = ("cubic", "linear", "pchip", "akima")
+DETECTABLE = ("LP", "HB", "BP")
+
+# Physical travel of each control, display units (deg, N). design.md: stabilator -21 ... 9 deg
+# (negative = nose up), thrust-vector nozzle +-22 deg; aileron and rudder +-30 deg; thrust up to the
+# two J79s' afterburning thrust (about 2 x 80 kN).
+CONTROL_RANGES: dict[str, tuple[float, float]] = {
+    "delta_stab": (-21.0, 9.0),
+    "delta_a": (-30.0, 30.0),
+    "delta_r": (-30.0, 30.0),
+    "thrust": (0.0, 160_000.0),
+    "delta_tv": (-22.0, 22.0),
+}
+CONTROL_DEFAULTS: dict[str, float] = {"delta_stab": 0.0, "delta_a": 0.0, "delta_r": 0.0,
+                                      "thrust": 60_000.0, "delta_tv": 0.0}
+CONTROL_UNITS = {"delta_stab": "deg", "delta_a": "deg", "delta_r": "deg", "thrust": "N", "delta_tv": "deg"}
+
+# Ranges a state may take in a case file (display units): alpha and beta within the table grids.
+STATE_RANGES: dict[str, tuple[float | None, float | None]] = {
+    "alpha": (-90.0, 110.0), "beta": (-30.0, 30.0), "V": (1.0, 1000.0),
+    "phi": (-360.0, 360.0), "theta": (-360.0, 360.0),
+    "p": (None, None), "q": (None, None), "r": (None, None),
+}
+STATE_UNITS = {"p": "deg/s", "q": "deg/s", "r": "deg/s", "alpha": "deg", "beta": "deg", "V": "m/s",
+               "phi": "deg", "theta": "deg"}
+
+
+def _state_value(name: str) -> Scalar:
+    lo, hi = STATE_RANGES.get(name, (None, None))
+    return Scalar(float, min=lo, max=hi, unit=STATE_UNITS.get(name, ""))
+
+
+class StateMapping(Spec):
+    """A mapping state name -> value (display units); names outside the 8 rigid-body states pass through
+    (10th-order SAS states are checked against the aircraft later)."""
+
+    def __init__(self, *, allow_extra: bool = True, **kw):
+        super().__init__(**kw)
+        self.allow_extra = allow_extra
+
+    def validate(self, value, path, ctx: Context):
+        if not isinstance(value, dict):
+            raise ctx.error(path, f"must be a mapping state name -> value, not {type(value).__name__}", value)
+        out = {}
+        from f4bif.io.schema import suggest
+        for k, v in value.items():
+            sub = f"{path}.{k}"
+            if k in STATE_RANGES:
+                out[k] = _state_value(k).validate(v, sub, ctx)
+            elif self.allow_extra and isinstance(k, str) and not suggest(k, STATES_8):
+                out[k] = Scalar(float).validate(v, sub, ctx)
+            else:
+                raise ctx.error(sub, f"unknown state{suggest(str(k), STATES_8)}; states: {', '.join(STATES_8)}")
+        return self._post(out, path, ctx)
+
+
+MODEL = Mapping({
+    "aircraft": Scalar(str, choices=("f4j",), default="f4j"),
+    "order": Scalar(int, choices=(5, 7, 8, 10), default=8),
+    "interpolation": Scalar(str, choices=INTERPOLATION, default="cubic"),
+    "aero_tables": Path(kind="dir", doc="directory of <NAME>.csv tables in the f4bif table format"),
+    "fixed_states": StateMapping(allow_extra=False),
+    "sas": Mapping(values=Scalar(float)),
+}, default={})
+
+CONTROLS = Mapping({name: Scalar(float, unit=CONTROL_UNITS[name]) for name in CONTROL_NAMES}, default={})
+
+FREE_PARAMETER = Mapping({
+    "name": Scalar(str, choices=CONTROL_NAMES, required=True, doc="the control to continue in"),
+    "min": Scalar(float, required=True),
+    "max": Scalar(float, required=True),
+    "start": Scalar(float),
+    "scale": Scalar(float, nonzero=True, default=1.0, min=-100.0, max=100.0),
+    "beyond_travel": Scalar(bool, default=False),
+})
+
+START = Mapping({
+    "trim": Mapping({
+        "alpha_guess_deg": Scalar(float, min=-90.0, max=110.0, unit="deg"),
+        "guess": StateMapping(),
+    }),
+    "state": StateMapping(),
+    "from_result": Mapping({
+        "file": Path(suffixes=(".h5", ".hdf5"), required=True),
+        "branch": Scalar(str),
+        "index": Scalar(int, default=0),
+    }),
+}, one_of=[("trim", "state", "from_result")])
+
+SCHEDULE = Mapping({
+    "control": Scalar(str, choices=CONTROL_NAMES, required=True),
+    "state": Scalar(str, choices=STATES_8, required=True),
+    "table": Path(suffixes=(".csv",)),
+    "from_result": Path(suffixes=(".csv", ".h5", ".hdf5")),
+    "interpolation": Scalar(str, choices=INTERPOLATION, default="pchip"),
+}, one_of=[("table", "from_result")])
+SCHEDULES = List(SCHEDULE, default=list)
+
+CONTINUATION = Mapping({
+    "ds": Scalar(float, nonzero=True, default=0.01),
+    "ds_min": Scalar(float, min=1e-300, default=1e-6),
+    "ds_max": Scalar(float, min=1e-300, default=0.1),
+    "max_steps": Scalar(int, min=1, max=10_000_000, default=500),
+    "newton_tol": Scalar(float, min=1e-300, max=1.0, default=1e-10),
+    "newton_max_iter": Scalar(int, min=1, max=1000, default=8),
+    "locate_tol": Scalar(float, min=1e-300, max=1.0, default=1e-9),
+    "detect": List(Scalar(str, choices=DETECTABLE), default=lambda: list(DETECTABLE)),
+    "direction": Scalar(str, choices=("both", "forward", "backward"), default="both"),
+    "discover": Scalar(bool, default=False),
+    "labels": Mapping(values=Scalar(str)),
+    "eigenvectors": Scalar(bool, default=False),
+    "sensitivities": Scalar(bool, default=False),
+}, default={})
+
+PLOT = Mapping({
+    "x": Scalar(str, required=True),
+    "y": Scalar(str, required=True),
+    "file": Scalar(str),
+    "title": Scalar(str),
+})
+
+OUTPUT = Mapping({
+    "h5": Scalar(str, doc="HDF5 result path, relative to the working directory"),
+    "plots": List(PLOT),
+    "dir": Scalar(str, default="results"),
+}, default={})
+
+CORE_SECTIONS: dict[str, Spec] = {
+    "name": Scalar(str),
+    "description": Scalar(str),
+    "model": MODEL,
+    "controls": CONTROLS,
+    "free_parameter": FREE_PARAMETER,
+    "start": START,
+    "schedules": SCHEDULES,
+    "continuation": CONTINUATION,
+    "output": OUTPUT,
+}
