@@ -85,6 +85,7 @@ def test_wrong_type(write_case, snippet, key, value):
     ("free_parameter: {name: delta_stab, min: 0, max: -5}", "free_parameter.max"),
     ("continuation: {ds: 0.5}", "continuation.ds_max"),
     ("continuation: {ds: 0}", "continuation.ds"),
+    ("continuation: {ds: -0.01}", "continuation.ds"),
     ("start: {state: {p: 0, q: 0, r: 0, alpha: 200, beta: 0, V: 150, phi: 0, theta: 0}}", "start.state.alpha"),
 ])
 def test_out_of_range(write_case, snippet, key):

@@ -68,7 +68,8 @@ class Scalar(Spec):
     _NAMES = {float: "a number", int: "an integer", bool: "true or false", str: "a string"}
 
     def __init__(self, type_: type, *, min: float | None = None, max: float | None = None,
-                 choices: Sequence[Any] | None = None, nonzero: bool = False, unit: str = "", **kw):
+                 choices: Sequence[Any] | None = None, nonzero: bool = False, positive: bool = False,
+                 unit: str = "", **kw):
         super().__init__(**kw)
         if type_ not in self._NAMES:
             raise TypeError(f"unsupported scalar type {type_!r}")
@@ -77,6 +78,7 @@ class Scalar(Spec):
         self.max = max
         self.choices = tuple(choices) if choices is not None else None
         self.nonzero = nonzero
+        self.positive = positive
         self.unit = unit
 
     def validate(self, value: Any, path: str, ctx: Context) -> Any:
@@ -100,6 +102,8 @@ class Scalar(Spec):
             raise ctx.error(path, f"must be >= {self.min:g}{u}", value)
         if self.max is not None and value > self.max:
             raise ctx.error(path, f"must be <= {self.max:g}{u}", value)
+        if self.positive and not value > 0:
+            raise ctx.error(path, "must be > 0", value)
         if self.nonzero and value == 0:
             raise ctx.error(path, "must not be zero", value)
         if self.choices is not None and value not in self.choices:

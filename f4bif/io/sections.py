@@ -106,13 +106,13 @@ SCHEDULE = Mapping({
 SCHEDULES = List(SCHEDULE, default=list)
 
 CONTINUATION = Mapping({
-    "ds": Scalar(float, nonzero=True, default=0.01),
-    "ds_min": Scalar(float, min=1e-300, default=1e-6),
-    "ds_max": Scalar(float, min=1e-300, default=0.1),
+    "ds": Scalar(float, positive=True, default=0.01),
+    "ds_min": Scalar(float, positive=True, default=1e-6),
+    "ds_max": Scalar(float, positive=True, default=0.1),
     "max_steps": Scalar(int, min=1, max=10_000_000, default=500),
-    "newton_tol": Scalar(float, min=1e-300, max=1.0, default=1e-10),
+    "newton_tol": Scalar(float, positive=True, max=1.0, default=1e-10),
     "newton_max_iter": Scalar(int, min=1, max=1000, default=8),
-    "locate_tol": Scalar(float, min=1e-300, max=1.0, default=1e-9),
+    "locate_tol": Scalar(float, positive=True, max=1.0, default=1e-9),
     "detect": List(Scalar(str, choices=DETECTABLE), default=lambda: list(DETECTABLE)),
     "direction": Scalar(str, choices=("both", "forward", "backward"), default="both"),
     "discover": Scalar(bool, default=False),
