@@ -1,0 +1,7 @@
+"""AUTO-07p as the reference: compile and run models, parse its output, standard problems and `export-auto`."""
+
+from f4bif.auto07p.parser import AutoBranch, AutoOutput, AutoSolution, read_b, read_d, read_output, read_s
+from f4bif.auto07p.runner import AutoNotFound, AutoRun, AutoRunError, AutoSession, auto_available
+
+__all__ = ["AutoBranch", "AutoOutput", "AutoSolution", "read_b", "read_d", "read_output", "read_s",
+           "AutoNotFound", "AutoRun", "AutoRunError", "AutoSession", "auto_available"]
