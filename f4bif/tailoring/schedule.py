@@ -1,0 +1,215 @@
+"""`Schedule`: a control as a function of one state (δk = S(xi)), with file I/O, a travel check and `apply(x, u)`."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import warnings
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from f4bif import units
+
+# Default layouts: the aircraft's state names (8th order; lower orders keep alpha, beta, p, q, r at the
+# same positions) and control names. `bind` re-targets a schedule at another layout.
+STATE_NAMES_8 = ("p", "q", "r", "alpha", "beta", "V", "phi", "theta")
+CONTROL_NAMES = ("delta_stab", "delta_a", "delta_r", "thrust", "delta_tv")
+KINDS = ("cubic", "linear", "pchip", "akima")
+BEYOND = ("hold", "error")
+
+
+class ScheduleTravelError(ValueError):
+    """A schedule asks for more control travel than the actuator has."""
+
+
+def _smoothstep(t):
+    return t * t * (3.0 - 2.0 * t)
+
+
+@dataclass
+class Schedule:
+    """δk = S(xi) for xi ≥ `start`; below `start` the original control value is kept (original system).
+
+    `breakpoints` (values of the state) and `values` (of the control) are in internal units. Between
+    breakpoints the interpolant of `kind` is used (`f4bif.model.interp.make_interpolant`, complex-step
+    safe, so the scheduled system's Jacobian contains dS/dxi exactly). Above the last breakpoint the last
+    value is held (`beyond='hold'`) or an error is raised (`beyond='error'`). `blend` > 0 (internal units
+    of the state) replaces the corner at `start` by a C1 blend over [start, start + blend].
+    """
+
+    control: str
+    state: str
+    breakpoints: np.ndarray
+    values: np.ndarray
+    kind: str = "cubic"
+    start: float | None = None
+    beyond: str = "hold"
+    blend: float = 0.0
+    state_names: tuple[str, ...] = STATE_NAMES_8
+    control_names: tuple[str, ...] = CONTROL_NAMES
+    meta: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.breakpoints = np.asarray(self.breakpoints, dtype=float).ravel()
+        self.values = np.asarray(self.values, dtype=float).ravel()
+        if self.breakpoints.size != self.values.size:
+            raise ValueError(f"schedule {self.control}({self.state}): {self.breakpoints.size} breakpoints "
+                             f"but {self.values.size} values")
+        if self.breakpoints.size < 2:
+            raise ValueError(f"schedule {self.control}({self.state}): needs at least 2 breakpoints")
+        d = np.diff(self.breakpoints)
+        if np.any(d <= 0):
+            j = int(np.argmax(d <= 0))
+            raise ValueError(
+                f"schedule {self.control}({self.state}): breakpoints must increase "
+                f"({units.to_display(self.state, self.breakpoints[j]):.6g} is followed by "
+                f"{units.to_display(self.state, self.breakpoints[j + 1]):.6g} "
+                f"{units.display_unit(self.state)})")
+        if not np.all(np.isfinite(self.values)):
+            raise ValueError(f"schedule {self.control}({self.state}): values must be finite")
+        if self.kind not in KINDS:
+            raise ValueError(f"schedule kind {self.kind!r} unknown; use one of {KINDS}")
+        if self.beyond not in BEYOND:
+            raise ValueError(f"schedule beyond {self.beyond!r} unknown; use one of {BEYOND}")
+        if self.start is None:
+            self.start = float(self.breakpoints[0])
+        self.start = float(self.start)
+        if not self.breakpoints[0] <= self.start < self.breakpoints[-1]:
+            raise ValueError(f"schedule start {units.to_display(self.state, self.start):.6g} lies outside "
+                             f"the breakpoints [{units.to_display(self.state, self.breakpoints[0]):.6g}, "
+                             f"{units.to_display(self.state, self.breakpoints[-1]):.6g}]")
+        if self.blend < 0 or self.start + self.blend > self.breakpoints[-1]:
+            raise ValueError(f"schedule blend {self.blend!r} must be >= 0 and end inside the breakpoints")
+        self.state_names = tuple(self.state_names)
+        self.control_names = tuple(self.control_names)
+        if self.state not in self.state_names:
+            raise ValueError(f"schedule state {self.state!r} is not in the state layout {self.state_names}")
+        if self.control not in self.control_names:
+            raise ValueError(f"schedule control {self.control!r} is not in the control layout "
+                             f"{self.control_names}")
+        self._i = self.state_names.index(self.state)
+        self._k = self.control_names.index(self.control)
+        from f4bif.model.interp import make_interpolant
+        self._interp = make_interpolant(self.breakpoints, self.values, self.kind, name=self.state)
+
+    # ------------------------------------------------------------------ evaluation
+    @property
+    def end(self) -> float:
+        return float(self.breakpoints[-1])
+
+    def bind(self, state_names: Sequence[str], control_names: Sequence[str]) -> "Schedule":
+        """The same schedule addressed to another state/control layout (e.g. an `ODESystem`'s names)."""
+        return replace(self, state_names=tuple(state_names), control_names=tuple(control_names),
+                       breakpoints=self.breakpoints.copy(), values=self.values.copy(), meta=dict(self.meta))
+
+    def value(self, xi):
+        """S(xi) on [start, end] (held beyond the end); complex-safe for scalar xi."""
+        xr = float(np.real(xi))
+        if xr > self.end:
+            if self.beyond == "error":
+                raise ValueError(f"{self.state} = {units.to_display(self.state, xr):.6g} "
+                                 f"{units.display_unit(self.state)} is beyond the end of the "
+                                 f"{self.control} schedule ({units.to_display(self.state, self.end):.6g})")
+            return self.values[-1] + 0.0 * xi
+        if xr < self.breakpoints[0]:
+            raise ValueError(f"{self.state} = {units.to_display(self.state, xr):.6g} is below the first "
+                             f"breakpoint of the {self.control} schedule")
+        return self._interp(xi)
+
+    def control_value(self, xi, u_k):
+        """The control the scheduled system uses at state value xi when the unscheduled one is u_k."""
+        xr = float(np.real(xi))
+        if xr < self.start:
+            return u_k
+        s = self.value(xi)
+        if self.blend > 0 and xr < self.start + self.blend:
+            w = _smoothstep((xi - self.start) / self.blend)
+            return u_k + w * (s - u_k)
+        return s
+
+    def apply(self, x, u):
+        """u with the scheduled control replaced by S(x_i) where x_i ≥ start (a new array; complex-safe).
+
+        `x` (n,) or (N, n) and `u` (m,) or (N, m) in internal units, laid out as `state_names` and
+        `control_names`.
+        """
+        x = np.asarray(x)
+        u = np.asarray(u)
+        out = np.array(u, dtype=np.result_type(x, u, float), copy=True)
+        if x.ndim == 1:
+            out[self._k] = self.control_value(x[self._i], u[self._k])
+            return out
+        xs = x.reshape(-1, x.shape[-1])
+        us = np.broadcast_to(out, xs.shape[:-1] + (out.shape[-1],)).copy()
+        for j in range(xs.shape[0]):
+            us[j, self._k] = self.control_value(xs[j, self._i], us[j, self._k])
+        return us.reshape(x.shape[:-1] + (out.shape[-1],))
+
+    def derivative(self, xi, u_k=0.0) -> float:
+        """d(control)/d(xi) of `control_value` (exact, complex step)."""
+        h = 1e-30
+        return float(np.imag(self.control_value(complex(float(xi), h), u_k)) / h)
+
+    # ------------------------------------------------------------------ checks
+    def check_travel(self, limit: float, action: str = "error", n_check: int = 2001) -> list[float]:
+        """Check |S| ≤ limit (internal units) on a fine grid over [start, end].
+
+        Returns the state values (internal units) where the limit is exceeded; `action='error'` raises
+        `ScheduleTravelError` and `'warn'` emits a warning naming the first and last such state value.
+        """
+        if action not in ("error", "warn"):
+            raise ValueError(f"check_travel action {action!r}: use 'error' or 'warn'")
+        grid = np.union1d(np.linspace(self.start, self.end, n_check),
+                          self.breakpoints[self.breakpoints >= self.start])
+        vals = np.array([float(np.real(self.value(g))) for g in grid])
+        bad = grid[np.abs(vals) > limit]
+        if bad.size:
+            j = int(np.argmax(np.abs(vals)))
+            su, cu = units.display_unit(self.state), units.display_unit(self.control)
+            msg = (f"schedule {self.control}({self.state}) exceeds its travel ±"
+                   f"{units.to_display(self.control, limit):.4g} {cu} for {self.state} from "
+                   f"{units.to_display(self.state, bad[0]):.4g} to {units.to_display(self.state, bad[-1]):.4g} "
+                   f"{su} (largest |{self.control}| = {units.to_display(self.control, abs(vals[j])):.4g} {cu} "
+                   f"at {self.state} = {units.to_display(self.state, grid[j]):.4g} {su})")
+            if action == "error":
+                raise ScheduleTravelError(msg)
+            warnings.warn(msg, stacklevel=2)
+        return [float(b) for b in bad]
+
+    # ------------------------------------------------------------------ files
+    def save(self, path, group: str = "schedule") -> Path:
+        """Write the schedule (atomically) as CSV (`.csv`, display units) or HDF5 (`.h5`/`.hdf5`)."""
+        path = Path(path)
+        suffix = path.suffix.lower()
+        if suffix == ".csv":
+            from .schedule_io import write_csv
+            write_csv(self, path)
+        elif suffix in (".h5", ".hdf5"):
+            from .schedule_io import write_hdf5
+            write_hdf5(self, path, group)
+        else:
+            raise ValueError(f"schedule file {str(path)!r}: use a .csv, .h5 or .hdf5 name")
+        return path
+
+    @classmethod
+    def load(cls, path, group: str = "schedule", kind: str | None = None) -> "Schedule":
+        """Read a schedule written by `save` (or any CSV with two columns `<state>,<control>` in display units)."""
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(f"schedule file {str(path)!r} does not exist")
+        from .schedule_io import read_csv, read_hdf5
+        fields = read_csv(path) if path.suffix.lower() == ".csv" else read_hdf5(path, group)
+        if kind is not None:
+            fields["kind"] = kind
+        return cls(**fields)
+
+
+def _atomic_target(path: Path):
+    """A temporary file beside `path` (same file system) for an atomic replace."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    os.close(fd)
+    return Path(tmp)
