@@ -20,15 +20,15 @@ def write_csv(schedule, path: Path) -> None:
     buf.write(f"# schedule: {c} as a function of {s}\n")
     buf.write(f"# units: {s} {units.display_unit(s) or '-'}, {c} {units.display_unit(c) or '-'}\n")
     buf.write(f"# kind: {schedule.kind}\n")
-    buf.write(f"# start: {units.to_display(s, schedule.start)!r}\n")
+    buf.write(f"# start: {float(units.to_display(s, schedule.start))!r}\n")
     buf.write(f"# beyond: {schedule.beyond}\n")
-    buf.write(f"# blend: {units.to_display(s, schedule.blend)!r}\n")
+    buf.write(f"# blend: {float(units.to_display(s, schedule.blend))!r}\n")
     for key, val in schedule.meta.items():
         if isinstance(val, (str, int, float)):
             buf.write(f"# {key}: {val}\n")
     buf.write(f"{s},{c}\n")
     for xv, uv in zip(units.to_display(s, schedule.breakpoints), units.to_display(c, schedule.values)):
-        buf.write(f"{xv!r},{uv!r}\n")
+        buf.write(f"{float(xv)!r},{float(uv)!r}\n")
     tmp = _atomic_target(path)
     tmp.write_text(buf.getvalue())
     os.replace(tmp, path)
