@@ -1,0 +1,75 @@
+"""Stability-coefficient build-up: the 24 tables as interpolants, combined into CL, CD, CY, Cl, Cm, Cn."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .interp import Interpolant1D, horner, locate, make_interpolant, make_interpolant_2d, pp_coefficients
+from .tables import COEFFICIENTS, TABLE_2D, AeroTables
+
+ONE_D = tuple(n for n in COEFFICIENTS if n != TABLE_2D)
+
+
+class _Group:
+    """Several 1-D tables on one alpha grid, evaluated with one interval search and one Horner pass."""
+
+    def __init__(self, alpha: np.ndarray, names: list[str], values: np.ndarray, kind: str):
+        self.alpha = alpha
+        self.names = names
+        self.c = pp_coefficients(alpha, values, kind)       # (K, m, len(names))
+
+    def __call__(self, a):
+        idx, da = locate(self.alpha, a, "alpha")
+        return horner(self.c, idx, da)                     # (*shape(a), len(names))
+
+
+class AeroModel:
+    """The 24 coefficient tables of one data set made into interpolants of one kind, once."""
+
+    def __init__(self, tables: AeroTables, kind: str = "cubic"):
+        self.tables = tables
+        self.kind = kind
+        grids: dict[bytes, list[str]] = {}
+        for n in ONE_D:
+            grids.setdefault(tables[n].alpha.tobytes(), []).append(n)
+        self.groups = []
+        for names in grids.values():
+            a = tables[names[0]].alpha
+            vals = np.stack([tables[n].values for n in names], axis=-1)
+            self.groups.append(_Group(a, names, vals, kind))
+        t2 = tables[TABLE_2D]
+        self.cl_beta = make_interpolant_2d(t2.alpha, t2.beta, t2.values, kind, ("alpha", "beta"))
+        self.alpha_range = tables.alpha_range
+        self.beta_range = tables.beta_range
+
+    def interpolant(self, name: str) -> Interpolant1D:
+        """A stand-alone interpolant of one 1-D table (plots, checks)."""
+        t = self.tables[name]
+        return make_interpolant(t.alpha, t.values, self.kind, name="alpha")
+
+    def coefficients(self, alpha) -> dict:
+        """Every 1-D table at alpha (rad, complex allowed): name -> array shaped like alpha."""
+        out = {}
+        for g in self.groups:
+            v = g(alpha)
+            for k, n in enumerate(g.names):
+                out[n] = v[..., k]
+        return out
+
+
+def build_up(aero: AeroModel, alpha, beta, phat, qhat, rhat, ds, da, dr) -> dict:
+    """CL, CD, CY, Cl, Cn and Cm without its alpha-dot term, plus the Cm_adot table value.
+
+    Rates are non-dimensional (p b/2V, q c/2V, r b/2V); angles and deflections in radians.
+    """
+    c = aero.coefficients(alpha)
+    return {
+        "CL": c["CL_0"] + c["CL_de"] * ds + c["CL_q"] * qhat,
+        "CD": c["CD_0"] + c["CD_de"] * ds,
+        "CY": c["CY_beta"] * beta + c["CY_da"] * da + c["CY_dr"] * dr + c["CY_p"] * phat + c["CY_r"] * rhat,
+        "Cl": (aero.cl_beta(alpha, beta) * beta + c["Cl_da"] * da + c["Cl_dr"] * dr + c["Cl_p"] * phat
+               + c["Cl_r"] * rhat),
+        "Cm_static": c["Cm_0"] + c["Cm_de"] * ds + c["Cm_q"] * qhat,
+        "Cm_adot": c["Cm_adot"],
+        "Cn": c["Cn_beta"] * beta + c["Cn_da"] * da + c["Cn_dr"] * dr + c["Cn_p"] * phat + c["Cn_r"] * rhat,
+    }

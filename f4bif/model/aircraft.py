@@ -1,0 +1,300 @@
+"""`Aircraft`: the F-4J-class model at order 5, 7, 8 or 10, with exact Jacobians, trim, symmetry and `as_system`."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from f4bif.io.errors import CaseError
+from f4bif.units import DEG
+
+from . import trim as _trim
+from .aero import AeroModel
+from .atmosphere import FT, G0, density
+from .equations import CONTROL_NAMES, STATE_NAMES, ModelParams, f as f8
+from .interp import KINDS, OutOfTableRange
+from .sas import SAS_STATE_NAMES, SASParams, sas_rhs
+from .tables import load_tables
+
+DATA_DIR = Path(__file__).resolve().parent.parent / "data" / "f4j"
+H = 1e-30
+HELD = {8: (), 7: ("V",), 5: ("V", "phi", "theta"), 10: ()}
+MIRROR_STATES = frozenset({"p", "r", "beta", "phi", "r_washout", "delta_r_act"})
+MIRROR_CONTROLS = frozenset({"delta_a", "delta_r"})
+
+
+def _num(d: dict, key: str, file: str, path: str) -> float:
+    if key not in d:
+        raise CaseError("missing value", file=file, key=f"{path}{key}")
+    try:
+        return float(d[key])
+    except (TypeError, ValueError):
+        raise CaseError("must be a number", file=file, key=f"{path}{key}", value=d[key]) from None
+
+
+def read_aircraft_yaml(path: Path) -> dict:
+    """Mass, inertia, geometry, nozzle, condition and defaults from an aircraft.yaml (SI, display angles)."""
+    file = str(path)
+    try:
+        d = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise CaseError("aircraft data file not found", file=file) from None
+    if not isinstance(d, dict):
+        raise CaseError("must hold a mapping", file=file)
+    out = {"name": str(d.get("name", "aircraft")), "mass": _num(d, "mass", file, "")}
+    for sect, keys in (("inertia", ("Ixx", "Iyy", "Izz", "Ixz")), ("geometry", ("S", "b", "c")),
+                       ("nozzle", ("x", "z")), ("condition", ("altitude_ft", "thrust"))):
+        sub = d.get(sect)
+        if not isinstance(sub, dict):
+            raise CaseError("missing section", file=file, key=sect)
+        for k in keys:
+            out[f"{sect}.{k}"] = _num(sub, k, file, f"{sect}.")
+    out["fixed_states"] = dict(d.get("fixed_states") or {})
+    out["sas"] = dict(d.get("sas") or {})
+    out["nozzle.travel_deg"] = float(d.get("nozzle", {}).get("travel_deg", 22.0))
+    for k in ("mass", "inertia.Ixx", "inertia.Iyy", "inertia.Izz", "geometry.S", "geometry.b", "geometry.c"):
+        if not out[k] > 0:
+            raise CaseError("must be positive", file=file, key=k, value=out[k])
+    return out
+
+
+@lru_cache(maxsize=16)
+def _aero_model(path: str, kind: str) -> AeroModel:
+    return AeroModel(load_tables(path), kind)
+
+
+class Aircraft:
+    """The aircraft model: f(x, u) at one order, x (..., n), u (..., 5), internal units (rad, rad/s, SI)."""
+
+    def __init__(self, params: ModelParams, order: int = 8, *, sas: SASParams | None = None,
+                 fixed_states: dict | None = None, default_thrust: float = 60000.0, name: str = "aircraft",
+                 tables_source: str = "", altitude: float = 0.0, nozzle_travel: float = 22.0 * DEG):
+        if order not in HELD:
+            raise CaseError("must be 5, 7, 8 or 10", key="model.order", value=order)
+        self.params = params
+        self.order = order
+        self.sas = sas if order == 10 else None
+        if order == 10 and self.sas is None:
+            self.sas = SASParams()
+        fixed = {"V": 150.0, "phi": 0.0, "theta": 0.0}
+        for k, v in (fixed_states or {}).items():
+            if k not in fixed:
+                raise CaseError("unknown fixed state (known: V, phi, theta)", key=f"model.fixed_states.{k}")
+            fixed[k] = float(v)
+        if not fixed["V"] > 0:
+            raise CaseError("must be positive", key="model.fixed_states.V", value=fixed["V"])
+        self.fixed_states = {k: fixed[k] for k in HELD[order]}
+        self._fixed_all = fixed
+        names = tuple(s for s in STATE_NAMES if s not in HELD[order])
+        self.state_names = names + (SAS_STATE_NAMES if order == 10 else ())
+        self.n = len(self.state_names)
+        self.control_names = CONTROL_NAMES
+        self._idx8 = [STATE_NAMES.index(s) for s in names]
+        self.default_thrust = float(default_thrust)
+        self.name = name
+        self.tables_source = tables_source
+        self.altitude = altitude
+        self.nozzle_travel = nozzle_travel
+        self.g = params.g
+        self.aero = params.aero
+
+    # ----------------------------------------------------------------- construction
+    @classmethod
+    def from_config(cls, order: int = 8, interpolation: str = "cubic", aero_tables=None, sas=None,
+                    fixed_states=None, aircraft_data=None) -> "Aircraft":
+        """Build from a case's `model` section (internal units); tables default to the packaged set."""
+        if interpolation not in KINDS:
+            raise CaseError(f"must be one of {', '.join(KINDS)}", key="model.interpolation", value=interpolation)
+        if sas is not None and order != 10:
+            raise CaseError(f"SAS gains need model.order 10, not {order}", key="model.sas")
+        tables = Path(aero_tables) if aero_tables is not None else DATA_DIR
+        if aircraft_data is None:
+            aircraft_data = tables / "aircraft.yaml" if (tables / "aircraft.yaml").is_file() \
+                else DATA_DIR / "aircraft.yaml"
+        d = read_aircraft_yaml(Path(aircraft_data))
+        aero = _aero_model(str(tables.resolve()), interpolation)
+        altitude = d["condition.altitude_ft"] * FT
+        params = ModelParams(
+            mass=d["mass"], Ixx=d["inertia.Ixx"], Iyy=d["inertia.Iyy"], Izz=d["inertia.Izz"],
+            Ixz=d["inertia.Ixz"], S=d["geometry.S"], b=d["geometry.b"], c=d["geometry.c"],
+            rho=density(altitude), g=G0, nozzle_x=d["nozzle.x"], nozzle_z=d["nozzle.z"], aero=aero)
+        fx = d["fixed_states"]
+        defaults = {"V": float(fx.get("V", 150.0)), "phi": float(fx.get("phi_deg", 0.0)) * DEG,
+                    "theta": float(fx.get("theta_deg", 0.0)) * DEG}
+        defaults.update(fixed_states or {})
+        sas_p = SASParams.from_config(sas, d["sas"]) if order == 10 else None
+        return cls(params, order, sas=sas_p, fixed_states=defaults, default_thrust=d["condition.thrust"],
+                   name=d["name"], tables_source=str(tables), altitude=altitude,
+                   nozzle_travel=d["nozzle.travel_deg"] * DEG)
+
+    # ----------------------------------------------------------------- right-hand side
+    def expand(self, x) -> np.ndarray:
+        """The 8 states [p, q, r, alpha, beta, V, phi, theta] of x (..., n), held states filled in."""
+        x = np.asarray(x)
+        if x.shape[-1] != self.n:
+            raise ValueError(f"state has {x.shape[-1]} components; order {self.order} needs {self.n} "
+                             f"({', '.join(self.state_names)})")
+        if self.order in (8, 10):
+            return x[..., :8]
+        x8 = np.empty(x.shape[:-1] + (8,), dtype=np.result_type(x, float))
+        for k, s in enumerate(STATE_NAMES):
+            x8[..., k] = self._fixed_all[s] if s in HELD[self.order] else x[..., self._idx8.index(k)]
+        return x8
+
+    def _f8(self, x8, u):
+        return f8(x8, u, self.params)
+
+    def f(self, x, u) -> np.ndarray:
+        """x-dot (..., n) at x (..., n), u (..., 5); broadcasts; complex-safe."""
+        x = np.asarray(x)
+        u = np.asarray(u)
+        if u.shape[-1] != 5:
+            raise ValueError(f"controls have {u.shape[-1]} components; need 5 ({', '.join(CONTROL_NAMES)})")
+        if self.order == 10:
+            return sas_rhs(self._f8, x, u, self.sas)
+        xd = self._f8(self.expand(x), u)
+        return xd if self.order == 8 else xd[..., self._idx8]
+
+    def jac_x(self, x, u) -> np.ndarray:
+        """Exact d f/d x (..., n, n) by the complex step: one batched call with all n perturbations."""
+        x = np.asarray(x, dtype=float)
+        u = np.asarray(u, dtype=float)
+        xx = x[..., None, :] + 1j * H * np.eye(self.n)
+        return np.swapaxes(np.imag(self.f(xx, u[..., None, :])) / H, -1, -2)
+
+    def jac_u(self, x, u) -> np.ndarray:
+        """Exact d f/d u (..., n, 5) by the complex step, one batched call."""
+        x = np.asarray(x, dtype=float)
+        u = np.asarray(u, dtype=float)
+        uu = u[..., None, :] + 1j * H * np.eye(5)
+        return np.swapaxes(np.imag(self.f(x[..., None, :], uu)) / H, -1, -2)
+
+    # ----------------------------------------------------------------- states and controls
+    def controls(self, values: dict | None = None) -> np.ndarray:
+        """Control vector (internal units) from a name -> value mapping; missing ones take defaults."""
+        u = np.array([0.0, 0.0, 0.0, self.default_thrust, 0.0])
+        for k, v in (values or {}).items():
+            if k not in CONTROL_NAMES:
+                raise CaseError(f"unknown control (known: {', '.join(CONTROL_NAMES)})", key=f"controls.{k}")
+            u[CONTROL_NAMES.index(k)] = float(v)
+        return u
+
+    def default_state(self, alpha: float = 5.0 * DEG, u=None) -> np.ndarray:
+        """A wings-level state at alpha: rates 0, beta 0, V and theta from the fixed values (theta = alpha if free)."""
+        vals = {"p": 0.0, "q": 0.0, "r": 0.0, "alpha": alpha, "beta": 0.0, "V": self._fixed_all["V"],
+                "phi": 0.0, "theta": alpha, "r_washout": 0.0,
+                "delta_r_act": 0.0 if u is None else float(np.asarray(u)[2])}
+        return np.array([vals[s] for s in self.state_names])
+
+    def mirror_state(self, x) -> np.ndarray:
+        x = np.array(x, copy=True)
+        for k, s in enumerate(self.state_names):
+            if s in MIRROR_STATES:
+                x[..., k] = -x[..., k]
+        return x
+
+    def mirror_controls(self, u) -> np.ndarray:
+        u = np.array(u, copy=True)
+        for k, s in enumerate(CONTROL_NAMES):
+            if s in MIRROR_CONTROLS:
+                u[..., k] = -u[..., k]
+        return u
+
+    @property
+    def state_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lower, upper) of the valid region: alpha and beta within the tables, V > 0; inf elsewhere."""
+        lo = np.full(self.n, -np.inf)
+        hi = np.full(self.n, np.inf)
+        names = self.state_names
+        lo[names.index("alpha")], hi[names.index("alpha")] = self.aero.alpha_range
+        lo[names.index("beta")], hi[names.index("beta")] = self.aero.beta_range
+        if "V" in names:
+            lo[names.index("V")] = 0.0
+        return lo, hi
+
+    def check_range(self, x) -> None:
+        """Raise `OutOfTableRange(variable, value, lo, hi)` if any alpha or beta in x leaves the tables."""
+        x = np.real(np.asarray(x))
+        for name, (lo, hi) in (("alpha", self.aero.alpha_range), ("beta", self.aero.beta_range)):
+            v = x[..., self.state_names.index(name)]
+            bad = ~((v >= lo) & (v <= hi))
+            if np.any(bad):
+                raise OutOfTableRange(name, np.ravel(v[bad])[0], lo, hi)
+
+    # ----------------------------------------------------------------- trim
+    def trim(self, u, x_guess=None, tol: float = 1e-10, max_iter: int = 50) -> np.ndarray:
+        """Equilibrium f(x, u) = 0 near x_guess by damped Newton on the exact Jacobian; raises `TrimError`."""
+        u = np.asarray(u, dtype=float)
+        x0 = self.default_state(u=u) if x_guess is None else np.asarray(x_guess, dtype=float)
+        if x0.shape != (self.n,):
+            raise ValueError(f"x_guess has shape {x0.shape}; order {self.order} needs ({self.n},)")
+        return _trim.newton(lambda z: self.f(z, u), x0, names=self.state_names, tol=tol,
+                            max_iter=max_iter, what=f"trim (order {self.order})")
+
+    def trim_symmetric(self, alpha: float, u=None, unknown: str = "delta_stab", guess: dict | None = None):
+        """Symmetric equilibrium at alpha (rad), solving for q, V, theta (as present) and `unknown`; -> (x, u)."""
+        return _trim.trim_symmetric(self, alpha, self.controls() if u is None else u, unknown=unknown,
+                                    guess=guess)
+
+    def trim_level(self, V: float, u=None, alpha_guess: float = 5.0 * DEG):
+        """Level wings-level flight at V (theta = alpha), solving alpha, delta_stab, thrust; -> (x, u)."""
+        return _trim.trim_level(self, V, self.controls() if u is None else u, alpha_guess=alpha_guess)
+
+    # ----------------------------------------------------------------- continuation interface
+    def as_system(self, free: str = "delta_stab", controls: dict | None = None, scale: float = 1.0):
+        """`ODESystem` with par = the 5 controls (internal units); par[free] is multiplied by `scale` in f.
+
+        meta: 'par0' (the control vector from `controls`, with the free entry divided by `scale`, so that
+        scale * par0[free] is the given control value), 'free', 'free_index', 'scale', 'aircraft'.
+        """
+        from f4bif.continuation.system import ODESystem
+        if free not in CONTROL_NAMES:
+            raise CaseError(f"unknown control (known: {', '.join(CONTROL_NAMES)})", key="free_parameter.name",
+                            value=free)
+        scale = float(scale)
+        if not (np.isfinite(scale) and scale != 0.0):
+            raise CaseError("must be a finite non-zero number", key="free_parameter.scale", value=scale)
+        jf = CONTROL_NAMES.index(free)
+        mult = np.ones(5)
+        mult[jf] = scale
+        par0 = self.controls(controls)
+        par0[jf] /= scale
+
+        def fs(x, par):
+            return self.f(x, np.asarray(par) * mult)
+
+        def jx(x, par):
+            return self.jac_x(x, np.asarray(par, dtype=float) * mult)
+
+        def jp(x, par):
+            return self.jac_u(x, np.asarray(par, dtype=float) * mult) * mult
+
+        return ODESystem(fs, self.n, 5, jac_x=jx, jac_p=jp, state_names=self.state_names,
+                         par_names=CONTROL_NAMES, symmetry=(self.mirror_state, self.mirror_controls),
+                         state_bounds=self.state_bounds,
+                         meta={"par0": par0, "free": free, "free_index": jf, "scale": scale, "aircraft": self})
+
+    def summary(self) -> str:
+        P = self.params
+        held = ", ".join(f"{k} = {v:.6g}" for k, v in self.fixed_states.items()) or "none"
+        lines = [
+            f"{self.name}: order {self.order}, states {', '.join(self.state_names)} (held: {held})",
+            f"aerodynamic tables: {self.tables_source} ({self.aero.kind} interpolation)",
+            "The F-4J data are a reconstruction of an F-4J-class data set, calibrated to Lowenberg (1998); "
+            "they are not the Mitchell, Johnston & Myers (1980) tables.",
+            f"mass {P.mass:g} kg; Ixx {P.Ixx:g}, Iyy {P.Iyy:g}, Izz {P.Izz:g}, Ixz {P.Ixz:g} kg m^2; "
+            f"S {P.S:g} m^2, b {P.b:g} m, c {P.c:g} m",
+            f"altitude {self.altitude:.1f} m, ISA density {P.rho:.5f} kg/m^3; default thrust {self.default_thrust:g} N; "
+            f"nozzle at x = {P.nozzle_x:g} m, z = {P.nozzle_z:g} m",
+        ]
+        if self.sas is not None:
+            s = self.sas
+            lines.append(f"SAS: yaw-rate washout to rudder, gain {s.yaw_rate_gain:g} s, washout {s.washout_tau:g} s, "
+                         f"actuator {s.actuator_tau:g} s")
+        return "\n".join(lines)
+
+
+TrimError = _trim.TrimError
