@@ -1,0 +1,417 @@
+"""Write and read f4bif results in HDF5 (display units, a `units` attribute on every dataset, atomic writes)."""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import os
+import subprocess
+import tempfile
+from dataclasses import dataclass, field
+from typing import Any, Iterable, Mapping
+
+import h5py
+import numpy as np
+
+from f4bif import __version__, units
+from f4bif.continuation.types import Branch, PeriodicBranch, PointStatus, PointType, SpecialPoint
+from f4bif.io.errors import CaseError
+
+FORMAT = "f4bif-results"
+FORMAT_VERSION = 1
+_STR = h5py.string_dtype("utf-8")
+
+
+@dataclass
+class Results:
+    """Everything a result file holds, with branches converted back to internal units."""
+
+    branches: list[Branch] = field(default_factory=list)
+    periodic: list[PeriodicBranch] = field(default_factory=list)
+    case_text: str = ""
+    settings: dict[str, Any] = field(default_factory=dict)
+    meta: dict[str, Any] = field(default_factory=dict)
+    extra: dict[str, Any] = field(default_factory=dict)
+    path: str = ""
+
+    def branch(self, key: str) -> Branch:
+        for b in self.branches:
+            if b.id == key or b.label == key:
+                return b
+        raise CaseError(f"no branch {key!r}; branches: {', '.join(b.id for b in self.branches)}",
+                        file=self.path)
+
+
+# ---------------------------------------------------------------- JSON for non-array values
+def _to_jsonable(v: Any) -> Any:
+    if isinstance(v, np.ndarray) or isinstance(v, (list, tuple)) and v and isinstance(v[0], complex):
+        a = np.asarray(v)
+        if np.iscomplexobj(a):
+            return {"__complex__": [a.real.tolist(), a.imag.tolist()]}
+        return {"__array__": a.tolist()}
+    if isinstance(v, (complex, np.complexfloating)):
+        return {"__complex__": [float(v.real), float(v.imag)]}
+    if isinstance(v, (np.integer,)):
+        return int(v)
+    if isinstance(v, (np.floating,)):
+        return float(v)
+    if isinstance(v, (np.bool_,)):
+        return bool(v)
+    if isinstance(v, Mapping):
+        return {str(k): _to_jsonable(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_to_jsonable(x) for x in v]
+    if isinstance(v, (frozenset, set)):
+        return sorted(_to_jsonable(x) for x in v)
+    if hasattr(v, "value") and isinstance(getattr(v, "value"), (str, int)):   # enums
+        return v.value
+    return v
+
+
+def _from_jsonable(v: Any) -> Any:
+    if isinstance(v, dict):
+        if set(v) == {"__complex__"}:
+            re_, im = v["__complex__"]
+            a = np.asarray(re_, float) + 1j * np.asarray(im, float)
+            return complex(a) if a.ndim == 0 else a
+        if set(v) == {"__array__"}:
+            return np.asarray(v["__array__"])
+        return {k: _from_jsonable(x) for k, x in v.items()}
+    if isinstance(v, list):
+        return [_from_jsonable(x) for x in v]
+    return v
+
+
+def dumps(v: Any) -> str:
+    """JSON text of settings/options/point data (complex and array values tagged)."""
+    return json.dumps(_to_jsonable(v), allow_nan=True)
+
+
+# ---------------------------------------------------------------- provenance
+def git_commit() -> str | None:
+    """The commit of the f4bif source tree ('+dirty' when modified), or None outside a git checkout."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    try:
+        sha = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True,
+                             timeout=5).stdout.strip()
+        if not sha:
+            return None
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=here,
+                               capture_output=True, text=True, timeout=5).stdout.strip()
+        return sha + ("+dirty" if dirty else "")
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+# ---------------------------------------------------------------- low-level writers
+def _dset(g: h5py.Group, name: str, data: Any, unit: str | Iterable[str], **attrs) -> h5py.Dataset:
+    if isinstance(data, str):
+        d = g.create_dataset(name, data=data, dtype=_STR)
+    else:
+        arr = np.asarray(data)
+        if arr.dtype.kind in "US" or arr.dtype == object:
+            d = g.create_dataset(name, data=np.asarray(arr, dtype=object).astype(str).tolist(), dtype=_STR)
+        else:
+            d = g.create_dataset(name, data=arr)
+    d.attrs["units"] = unit if isinstance(unit, str) else np.array(list(unit), dtype=_STR)
+    for k, v in attrs.items():
+        d.attrs[k] = v
+    return d
+
+
+def _disp_cols(names: Iterable[str], a: np.ndarray) -> np.ndarray:
+    """Columns of `a` (last axis) converted name by name to display units."""
+    a = np.array(a, dtype=float, copy=True)
+    for j, n in enumerate(names):
+        a[..., j] = units.to_display(n, a[..., j])
+    return a
+
+
+def _int_cols(names: Iterable[str], a: np.ndarray) -> np.ndarray:
+    a = np.array(a, dtype=float, copy=True)
+    for j, n in enumerate(names):
+        a[..., j] = units.from_display(n, a[..., j])
+    return a
+
+
+def _names_attr(names: Iterable[str]) -> np.ndarray:
+    return np.array(list(names), dtype=_STR)
+
+
+def _write_points(g: h5py.Group, pts: list[SpecialPoint], state_names: tuple[str, ...]) -> None:
+    sp = g.create_group("special_points")
+    sp.attrs["count"] = len(pts)
+    pnames: list[str] = []
+    for p in pts:
+        for k in p.parameter:
+            if k not in pnames:
+                pnames.append(k)
+    n = len(state_names)
+    par = np.full((len(pts), len(pnames)), np.nan)
+    st = np.full((len(pts), n), np.nan)
+    for i, p in enumerate(pts):
+        for j, k in enumerate(pnames):
+            if k in p.parameter:
+                par[i, j] = units.to_display(k, float(p.parameter[k]))
+        s = np.asarray(p.state, float).ravel()
+        st[i, :min(n, s.size)] = _disp_cols(state_names[:s.size], s[None, :n])[0]
+    _dset(sp, "type", [p.type.value if isinstance(p.type, PointType) else str(p.type) for p in pts], "")
+    _dset(sp, "index", np.array([p.index for p in pts], dtype=np.int64), "")
+    _dset(sp, "status", [getattr(p.status, "value", str(p.status)) for p in pts], "")
+    _dset(sp, "parameter", par, [units.display_unit(k) for k in pnames], columns=_names_attr(pnames))
+    _dset(sp, "state", st, [units.display_unit(k) for k in state_names], columns=_names_attr(state_names))
+    br = np.array([p.bracket if p.bracket is not None else (np.nan, np.nan) for p in pts], float).reshape(-1, 2)
+    _dset(sp, "bracket", br, "arclength (internal units)")
+    _dset(sp, "tolerance", np.array([np.nan if p.tolerance is None else p.tolerance for p in pts], float), "")
+    _dset(sp, "data", [dumps(p.data) for p in pts], "internal (JSON: frequency rad/s, period s, ...)")
+
+
+def _read_points(g: h5py.Group, state_names: tuple[str, ...]) -> list[SpecialPoint]:
+    if "special_points" not in g:
+        return []
+    sp = g["special_points"]
+    k = int(sp.attrs["count"])
+    if k == 0:
+        return []
+    pnames = [str(x) for x in sp["parameter"].attrs["columns"]]
+    par = sp["parameter"][()]
+    st = _int_cols(state_names, sp["state"][()])
+    out = []
+    for i in range(k):
+        br = sp["bracket"][i]
+        tol = float(sp["tolerance"][i])
+        out.append(SpecialPoint(
+            type=PointType(_s(sp["type"][i])), index=int(sp["index"][i]),
+            parameter={n: float(units.from_display(n, par[i, j])) for j, n in enumerate(pnames)
+                       if not np.isnan(par[i, j])},
+            state=st[i], status=PointStatus(_s(sp["status"][i])),
+            bracket=None if np.isnan(br).all() else (float(br[0]), float(br[1])),
+            tolerance=None if np.isnan(tol) else tol,
+            data=_from_jsonable(json.loads(_s(sp["data"][i])))))
+    return out
+
+
+def _s(x: Any) -> str:
+    return x.decode() if isinstance(x, bytes) else str(x)
+
+
+# ---------------------------------------------------------------- branches
+def _write_branch(root: h5py.Group, b: Branch) -> None:
+    g = root.create_group(b.id)
+    names = tuple(b.state_names)
+    g.attrs.update({"id": b.id, "label": b.label or "", "kind": b.kind, "parameter_name": b.parameter_name,
+                    "state_names": _names_attr(names), "stop_reason": b.stop_reason,
+                    "options": dumps(b.options), "n_points": b.n_points})
+    _dset(g, "parameter", units.to_display(b.parameter_name, np.asarray(b.parameter, float)),
+          units.display_unit(b.parameter_name), parameter_name=b.parameter_name)
+    _dset(g, "states", _disp_cols(names, b.states), [units.display_unit(n) for n in names],
+          columns=_names_attr(names))
+    _dset(g, "arclength", np.asarray(b.arclength, float), "arclength (internal units)")
+    if b.eigenvalues is not None:
+        _dset(g, "eigenvalues", np.asarray(b.eigenvalues, complex), "1/s")
+    if b.stable is not None:
+        _dset(g, "stable", np.asarray(b.stable, bool), "")
+    if b.n_unstable is not None:
+        _dset(g, "n_unstable", np.asarray(b.n_unstable, np.int64), "")
+    if b.eigenvectors is not None:
+        _dset(g, "eigenvectors", np.asarray(b.eigenvectors, complex), "internal (rad, rad/s, m/s)",
+              rows=_names_attr(names))
+    if b.sensitivities is not None:
+        _dset(g, "sensitivities", np.asarray(b.sensitivities, complex), "1/s per internal parameter unit",
+              parameters=_names_attr(b.sensitivity_names))
+    if b.extra:
+        eg = g.create_group("extra")
+        for k, v in b.extra.items():
+            _dset(eg, k, units.to_display(k, np.asarray(v)), units.display_unit(k))
+    _write_points(g, b.special_points, names)
+
+
+def _read_branch(g: h5py.Group) -> Branch:
+    names = tuple(str(x) for x in g.attrs["state_names"])
+    pname = str(g.attrs["parameter_name"])
+    opt = lambda k: g[k][()] if k in g else None  # noqa: E731
+    extra = {k: units.from_display(k, g["extra"][k][()]) for k in g["extra"]} if "extra" in g else {}
+    sens = g["sensitivities"] if "sensitivities" in g else None
+    return Branch(
+        id=str(g.attrs["id"]), parameter_name=pname, state_names=names,
+        parameter=np.asarray(units.from_display(pname, g["parameter"][()]), float),
+        states=_int_cols(names, g["states"][()]), arclength=g["arclength"][()],
+        eigenvalues=opt("eigenvalues"), stable=opt("stable"), n_unstable=opt("n_unstable"),
+        eigenvectors=opt("eigenvectors"), sensitivities=None if sens is None else sens[()],
+        sensitivity_names=() if sens is None else tuple(str(x) for x in sens.attrs["parameters"]),
+        extra=extra, special_points=_read_points(g, names), kind=str(g.attrs["kind"]),
+        label=str(g.attrs["label"]) or None, stop_reason=str(g.attrs["stop_reason"]),
+        options=_from_jsonable(json.loads(str(g.attrs["options"]))))
+
+
+def _write_periodic(root: h5py.Group, b: PeriodicBranch) -> None:
+    g = root.create_group(b.id)
+    names = tuple(b.state_names)
+    g.attrs.update({"id": b.id, "label": b.label or "", "parameter_name": b.parameter_name,
+                    "state_names": _names_attr(names), "stop_reason": b.stop_reason, "source": b.source,
+                    "options": dumps(b.options), "n_points": b.n_points})
+    su = [units.display_unit(n) for n in names]
+    cols = _names_attr(names)
+    _dset(g, "parameter", units.to_display(b.parameter_name, np.asarray(b.parameter, float)),
+          units.display_unit(b.parameter_name), parameter_name=b.parameter_name)
+    _dset(g, "period", np.asarray(b.period, float), "s")
+    _dset(g, "arclength", np.asarray(b.arclength, float), "arclength (internal units)")
+    _dset(g, "mesh", np.asarray(b.mesh, float), "1 (time / period)")
+    _dset(g, "profiles", _disp_cols(names, b.profiles), su, columns=cols)
+    _dset(g, "state_max", _disp_cols(names, b.state_max), su, columns=cols)
+    _dset(g, "state_min", _disp_cols(names, b.state_min), su, columns=cols)
+    _dset(g, "multipliers", np.asarray(b.multipliers, complex), "")
+    _dset(g, "stable", np.asarray(b.stable, bool), "")
+    _dset(g, "trivial_multiplier_error", np.asarray(b.trivial_multiplier_error, float), "")
+    _write_points(g, b.special_points, names)
+
+
+def _read_periodic(g: h5py.Group) -> PeriodicBranch:
+    names = tuple(str(x) for x in g.attrs["state_names"])
+    pname = str(g.attrs["parameter_name"])
+    return PeriodicBranch(
+        id=str(g.attrs["id"]), parameter_name=pname, state_names=names,
+        parameter=np.asarray(units.from_display(pname, g["parameter"][()]), float),
+        period=g["period"][()], arclength=g["arclength"][()], mesh=g["mesh"][()],
+        profiles=_int_cols(names, g["profiles"][()]), state_max=_int_cols(names, g["state_max"][()]),
+        state_min=_int_cols(names, g["state_min"][()]), multipliers=g["multipliers"][()],
+        stable=g["stable"][()], trivial_multiplier_error=g["trivial_multiplier_error"][()],
+        special_points=_read_points(g, names), source=str(g.attrs["source"]),
+        label=str(g.attrs["label"]) or None, stop_reason=str(g.attrs["stop_reason"]),
+        options=_from_jsonable(json.loads(str(g.attrs["options"]))))
+
+
+# ---------------------------------------------------------------- extra groups
+def _write_extra(g: h5py.Group, content: Mapping[str, Any]) -> None:
+    """Nested dict -> groups. Values: arrays/scalars/strings (units ''), (value, units) pairs, dicts
+    (subgroups); the key '@attrs' holds a dict of group attributes."""
+    for k, v in content.items():
+        if k == "@attrs":
+            for ak, av in v.items():
+                g.attrs[ak] = av if not isinstance(av, (dict, list)) else json.dumps(_to_jsonable(av))
+        elif isinstance(v, Mapping):
+            _write_extra(g.create_group(k), v)
+        elif isinstance(v, tuple) and len(v) == 2 and isinstance(v[1], str):
+            _dset(g, k, v[0], v[1])
+        else:
+            _dset(g, k, v, "")
+
+
+def _read_extra(g: h5py.Group) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    if g.attrs:
+        out["@attrs"] = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in g.attrs.items()}
+    for k, v in g.items():
+        if isinstance(v, h5py.Group):
+            out[k] = _read_extra(v)
+        else:
+            val = v[()]
+            if isinstance(val, bytes):
+                val = val.decode()
+            elif isinstance(val, np.ndarray) and val.dtype == object:
+                val = np.array([_s(x) for x in val.ravel()], dtype=object).reshape(val.shape)
+            out[k] = val
+    return out
+
+
+# ---------------------------------------------------------------- public API
+def atomic_write(path: str | os.PathLike, write: Any) -> None:
+    """Call `write(h5py.File)` on a temporary file beside `path`, fsync it, then rename it over `path`.
+
+    If `write` raises (or the process dies), `path` keeps its old content and no temporary file remains
+    (a hard kill can leave a hidden `.<name>.*.h5.tmp`, never a truncated `path`).
+    """
+    path = os.fspath(path)
+    d = os.path.dirname(os.path.abspath(path))
+    os.makedirs(d, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=d, prefix=f".{os.path.basename(path)}.", suffix=".h5.tmp")
+    os.close(fd)
+    try:
+        with h5py.File(tmp, "w") as f:
+            write(f)
+        with open(tmp, "rb+") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+    try:
+        dfd = os.open(d, os.O_RDONLY)
+        try:
+            os.fsync(dfd)
+        finally:
+            os.close(dfd)
+    except OSError:
+        pass
+
+
+def write_results(path: str | os.PathLike, branches: Iterable[Branch] = (),
+                  periodic: Iterable[PeriodicBranch] = (), extra_groups: Mapping[str, Mapping] | None = None,
+                  case_text: str = "", settings: Mapping[str, Any] | None = None,
+                  meta: Mapping[str, Any] | None = None) -> str:
+    """Write one result file atomically; returns its path. See docs/results-format.md for the layout."""
+    branches, periodic = list(branches), list(periodic)
+    for kind, items in (("branch", branches), ("periodic branch", periodic)):
+        ids = [b.id for b in items]
+        bad = [i for i in ids if not i or "/" in i or i.startswith(".")]
+        if bad:
+            raise ValueError(f"{kind} id {bad[0]!r} cannot name an HDF5 group (no '/', not empty)")
+        dup = {i for i in ids if ids.count(i) > 1}
+        if dup:
+            raise ValueError(f"duplicate {kind} id(s) {sorted(dup)}")
+    extra_groups = dict(extra_groups or {})
+    clash = set(extra_groups) & {"branches", "periodic", "case", "meta"}
+    if clash:
+        raise ValueError(f"extra group name(s) {sorted(clash)} are reserved")
+
+    def write(f: h5py.File) -> None:
+        f.attrs["format"] = FORMAT
+        f.attrs["format_version"] = FORMAT_VERSION
+        f.attrs["f4bif_version"] = __version__
+        f.attrs["git_commit"] = git_commit() or ""
+        f.attrs["created"] = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+        f.attrs["units"] = "display: deg, deg/s, m/s, N, s (see the units attribute of each dataset)"
+        for k, v in (meta or {}).items():
+            f.attrs[k] = v if isinstance(v, (str, int, float, bool, np.number)) else json.dumps(_to_jsonable(v))
+        c = f.create_group("case")
+        _dset(c, "text", case_text, "")
+        _dset(c, "settings", dumps(dict(settings or {})), "display (JSON)")
+        bg = f.create_group("branches")
+        bg.attrs["order"] = _names_attr([b.id for b in branches])
+        for b in branches:
+            _write_branch(bg, b)
+        pg = f.create_group("periodic")
+        pg.attrs["order"] = _names_attr([b.id for b in periodic])
+        for b in periodic:
+            _write_periodic(pg, b)
+        for name, content in extra_groups.items():
+            _write_extra(f.create_group(name), content)
+
+    atomic_write(path, write)
+    return os.fspath(path)
+
+
+def read_results(path: str | os.PathLike) -> Results:
+    """Read a file written by `write_results`; a missing or foreign file raises CaseError."""
+    path = os.fspath(path)
+    if not os.path.isfile(path):
+        raise CaseError("result file not found", file=path)
+    try:
+        f = h5py.File(path, "r")
+    except OSError as err:
+        raise CaseError(f"not an HDF5 file ({err})", file=path) from None
+    with f:
+        if _s(f.attrs.get("format", "")) != FORMAT:
+            raise CaseError("not an f4bif result file (no format attribute 'f4bif-results')", file=path)
+        meta = {k: (_s(v) if isinstance(v, (bytes, str)) else v) for k, v in f.attrs.items()}
+        order = [str(x) for x in f["branches"].attrs["order"]]
+        branches = [_read_branch(f["branches"][k]) for k in order]
+        porder = [str(x) for x in f["periodic"].attrs["order"]]
+        periodic = [_read_periodic(f["periodic"][k]) for k in porder]
+        extra = {k: _read_extra(f[k]) for k in f if k not in ("branches", "periodic", "case")}
+        text = _s(f["case"]["text"][()])
+        settings = _from_jsonable(json.loads(_s(f["case"]["settings"][()])))
+    return Results(branches, periodic, text, settings, meta, extra, path)
