@@ -68,6 +68,8 @@ class StandardProblem:
     window: tuple[float, float] = (-np.inf, np.inf)   # free-parameter range of both codes' runs
     runs: tuple[dict, ...] = ({},)                    # AUTO runs from STPNT (overrides, e.g. DS < 0)
     seeds: tuple[tuple, ...] = ()                     # extra (x0, par0) start points for f4bif
+    periodic: dict = field(default_factory=dict)      # AUTO constants of the cycle run from the first HB
+    compare_at: tuple[float, ...] = ()                # parameter values where cycles are compared
 
     def start_points(self) -> list[tuple[np.ndarray, np.ndarray]]:
         """f4bif's start points: the AUTO start point, then `seeds` (points on AUTO's switched branches)."""
@@ -152,4 +154,29 @@ PP2 = StandardProblem(
             np.array([0.5, 3.0, 5.0, 3.0])),))
 
 
+def _rossler(x, p):
+    a, b, c = p
+    return np.array([-x[1] - x[2], x[0] + a * x[1], b + x[2] * (x[0] - c)])
+
+
+_ROS_A, _ROS_B, _ROS_C = 0.05, 2.0, 4.0
+_ROS_Z = (_ROS_C - np.sqrt(_ROS_C ** 2 - 4 * _ROS_A * _ROS_B)) / (2 * _ROS_A)
+ROSSLER = StandardProblem(
+    # Roessler's system with b = 2, c = 4, free a: the inner equilibrium loses stability in a Hopf
+    # (a ~ 0.125); its cycle family period-doubles further on (a ~ 0.335).
+    name="rossler", f=_rossler, n=3, x0=np.array([_ROS_A * _ROS_Z, -_ROS_Z, _ROS_Z]),
+    par0=np.array([_ROS_A, _ROS_B, _ROS_C]), free=0,
+    body="""  F(1)=-U(2)-U(3)
+  F(2)=U(1)+PAR(1)*U(2)
+  F(3)=PAR(2)+U(3)*(U(1)-PAR(3))
+""",
+    constants={"ILP": 1, "ISP": 1, "ISW": 1, "NMX": 300, "NPR": 1000, "DS": 0.01, "DSMIN": 1e-5,
+               "DSMAX": 0.05},
+    expected=("HB",), state_names=("x", "y", "z"), par_names=("a", "b", "c"), window=(0.0, 0.4),
+    periodic={"IPS": 2, "ICP": [1, 11], "NTST": 60, "NCOL": 4, "ISP": 2, "NMX": 400, "NPR": 1000,
+              "DS": 0.01, "DSMIN": 1e-6, "DSMAX": 0.05},
+    compare_at=(0.15, 0.2, 0.25, 0.3))
+
+
 PROBLEMS = {p.name: p for p in (AB, LORENZ, PP2)}
+CYCLE_PROBLEMS = {p.name: p for p in (ROSSLER,)}

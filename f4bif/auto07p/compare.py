@@ -1,0 +1,55 @@
+"""Helpers to compare f4bif results with AUTO-07p's: orbit extrema from stored profiles, multiplier matching, relative gaps."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from f4bif.auto07p.parser import AutoSolution
+
+
+def profile_extrema(t: np.ndarray, u: np.ndarray, ncol: int, per_interval: int = 32):
+    """Max and min of each state over a collocation profile stored as AUTO-07p stores it.
+
+    `t` (NTST*NCOL+1,) and `u` (same, n) hold, per mesh interval, NCOL+1 equally spaced points of the
+    interval's polynomial; the polynomial is evaluated at `per_interval` points of every interval."""
+    t = np.asarray(t, float)
+    u = np.asarray(u, float)
+    if (t.size - 1) % ncol:
+        raise ValueError(f"profile of {t.size} points is not NTST*{ncol}+1")
+    ntst = (t.size - 1) // ncol
+    s = np.linspace(0.0, 1.0, per_interval + 1)
+    nodes = np.linspace(0.0, 1.0, ncol + 1)
+    # Lagrange basis of the NCOL+1 equally spaced nodes at the sample points s
+    L = np.ones((s.size, ncol + 1))
+    for j in range(ncol + 1):
+        for m in range(ncol + 1):
+            if m != j:
+                L[:, j] *= (s - nodes[m]) / (nodes[j] - nodes[m])
+    vals = np.concatenate([L @ u[i * ncol:(i + 1) * ncol + 1] for i in range(ntst)], axis=0)
+    return vals.max(axis=0), vals.min(axis=0)
+
+
+def solution_extrema(sol: AutoSolution, per_interval: int = 32):
+    """`profile_extrema` of a periodic AUTO-07p solution."""
+    return profile_extrema(sol.t, sol.u, sol.ncol, per_interval)
+
+
+def match_multipliers(reference: np.ndarray, other: np.ndarray) -> np.ndarray:
+    """`other` reordered so that entry i is the multiplier nearest `reference[i]` (optimal assignment)."""
+    reference = np.asarray(reference, complex)
+    other = np.asarray(other, complex)
+    if reference.shape != other.shape:
+        raise ValueError(f"multiplier sets differ in size: {reference.shape} vs {other.shape}")
+    cost = np.abs(reference[:, None] - other[None, :])
+    rows, cols = linear_sum_assignment(cost)
+    out = np.empty_like(other)
+    out[rows] = other[cols]
+    return out
+
+
+def relative_gap(a, b, floor: float = 0.0) -> float:
+    """max |a - b| / max(|b|, floor), elementwise over arrays (b is the reference)."""
+    a = np.asarray(a)
+    b = np.asarray(b)
+    return float(np.max(np.abs(a - b) / np.maximum(np.abs(b), floor)))
