@@ -85,15 +85,17 @@ BETA_REF_DEG = 10.0
 CL_BETA_GROWTH: list[tuple[float, float]] = [(-90, 0.0), (-20, 0.0), (0, 0.0), (10, 0.3), (20, 0.8),
                                              (30, 0.8), (40, 0.4), (60, 0.0), (110, 0.0)]
 
-UNITS: dict[str, str] = {
-    "CL_0": "1", "CD_0": "1", "Cm_0": "1",
-    "CL_de": "1/rad", "CD_de": "1/rad", "Cm_de": "1/rad",
-    "CL_q": "1/rad (per q c/2V)", "Cm_q": "1/rad (per q c/2V)", "Cm_adot": "1/rad (per alpha_dot c/2V)",
-    "CY_beta": "1/rad", "Cl_beta": "1/rad", "Cn_beta": "1/rad",
-    "CY_da": "1/rad", "Cl_da": "1/rad", "Cn_da": "1/rad",
-    "CY_dr": "1/rad", "Cl_dr": "1/rad", "Cn_dr": "1/rad",
-    "CY_p": "1/rad (per p b/2V)", "Cl_p": "1/rad (per p b/2V)", "Cn_p": "1/rad (per p b/2V)",
-    "CY_r": "1/rad (per r b/2V)", "Cl_r": "1/rad (per r b/2V)", "Cn_r": "1/rad (per r b/2V)",
+# What each coefficient multiplies (the CSV `multiplies` header); units are "1" (static) or "1/rad".
+MULTIPLIES: dict[str, str] = {
+    "CL_0": "-", "CD_0": "-", "Cm_0": "-",
+    "CL_de": "delta_stab", "CD_de": "delta_stab", "Cm_de": "delta_stab",
+    "CL_q": "q c/2V", "Cm_q": "q c/2V", "Cm_adot": "alpha_dot c/2V",
+    "CY_beta": "beta", "Cl_beta": "beta", "Cn_beta": "beta",
+    "CY_da": "delta_a", "Cl_da": "delta_a", "Cn_da": "delta_a",
+    "CY_dr": "delta_r", "Cl_dr": "delta_r", "Cn_dr": "delta_r",
+    "CY_p": "p b/2V", "Cl_p": "p b/2V", "Cn_p": "p b/2V",
+    "CY_r": "r b/2V", "Cl_r": "r b/2V", "Cn_r": "r b/2V",
 }
+UNITS: dict[str, str] = {n: ("1" if m == "-" else "1/rad") for n, m in MULTIPLIES.items()}
 
 NAMES: tuple[str, ...] = tuple(KNOTS)

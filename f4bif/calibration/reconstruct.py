@@ -78,7 +78,8 @@ def csv_text(name: str, values: np.ndarray, ks: dict, version: str) -> str:
     """One table in the pinned CSV format (comment header, header row, rows)."""
     buf = io.StringIO()
     knots_txt = " ".join(f"{a:g}:{v:.6g}" for a, v in ks[name])
-    buf.write(f"# coefficient: {name}\n# units: {K.UNITS[name]}\n# provenance: {PROVENANCE}\n")
+    buf.write(f"# coefficient: {name}\n# units: {K.UNITS[name]}\n# multiplies: {K.MULTIPLIES[name]}\n"
+              f"# provenance: {PROVENANCE}\n")
     buf.write(f"# version: {version}\n# generator: f4bif/calibration/reconstruct.py (PCHIP through knots, "
               f"sampled every 2 deg)\n# knots (alpha_deg:value): {knots_txt}\n")
     if name == "Cl_beta":
