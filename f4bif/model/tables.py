@@ -96,7 +96,7 @@ def _covers(values: list[float], cover: tuple[float, float], path: Path, what: s
 
 
 def _unit_factor(units: str, name: str, path: Path) -> float:
-    u = units.strip().lower()
+    u = units.split("(", 1)[0].strip().lower()   # a parenthesised note may follow the unit
     if u in _DIMENSIONLESS or u in _PER_RAD:
         return 1.0
     if u in _PER_DEG and name not in STATIC:

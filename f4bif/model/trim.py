@@ -89,6 +89,14 @@ def trim_symmetric(ac, alpha: float, u, *, unknown: str = "delta_stab", guess: d
     lon = [s for s in LONGITUDINAL if s in names and s != "alpha"]
     rows = [names.index(s) for s in LONGITUDINAL if s in names]
     x0 = ac.default_state(alpha=alpha, u=u)
+    if "V" in names:  # lift = weight and thrust - drag = W sin(gamma) give the starting V and theta
+        P = ac.params
+        c = P.aero.coefficients(np.asarray(alpha, dtype=float))
+        w = P.mass * P.g
+        V0 = float(np.clip(np.sqrt(2.0 * w / (P.rho * P.S * max(float(c["CL_0"]), 0.1))), 30.0, 400.0))
+        drag = 0.5 * P.rho * V0 ** 2 * P.S * float(c["CD_0"])
+        x0[names.index("V")] = V0
+        x0[names.index("theta")] = alpha + float(np.arcsin(np.clip((u[3] - drag) / w, -0.9, 0.9)))
     g = dict(guess or {})
     z0 = np.array([g.get(s, x0[names.index(s)]) for s in lon] + [g.get(unknown, u[j])], dtype=float)
     cols = [names.index(s) for s in lon]
@@ -108,6 +116,12 @@ def trim_symmetric(ac, alpha: float, u, *, unknown: str = "delta_stab", guess: d
     x = x0.copy()
     x[cols] = z[:-1]
     u[j] = z[-1]
+    if "theta" in names:  # theta enters through sin, cos, tan only: report it in (-180, 180] deg
+        k = names.index("theta")
+        x[k] = -((-x[k] + np.pi) % (2.0 * np.pi) - np.pi)
+    if "V" in names and not x[names.index("V")] > 0:
+        raise TrimError(f"symmetric trim at alpha = {np.degrees(alpha):.4g} deg converged to V = "
+                        f"{x[names.index('V')]:.4g} m/s (not positive); give a guess for V")
     if "delta_r_act" in names:
         x[names.index("delta_r_act")] = u[2]
     return x, u
