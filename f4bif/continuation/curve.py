@@ -1,0 +1,287 @@
+"""Pseudo-arclength tracing of any curve G(y) = 0, G: R^(m+1) -> R^m, with an exact Jacobian G_y."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+from .options import ContinuationOptions
+
+Fun = Callable[[np.ndarray], np.ndarray]
+
+
+@dataclass
+class CurveEvent:
+    """A sign change of an event function between accepted points `index` and `index + 1`."""
+
+    name: str
+    index: int
+    values: tuple[float, float]
+
+
+@dataclass
+class CurveResult:
+    """Points of one traced direction, in the order they were computed (arclength increasing from 0)."""
+
+    y: np.ndarray                 # (N, m+1)
+    tangent: np.ndarray           # (N, m+1) unit tangents, oriented along the direction of travel
+    arclength: np.ndarray         # (N,)
+    jac: np.ndarray               # (N, m, m+1) G_y at each accepted point
+    newton_iter: np.ndarray       # (N,) corrector iterations (0 for the start point)
+    monitor: list = field(default_factory=list)           # per-point outputs of `monitor`
+    event_values: dict[str, np.ndarray] = field(default_factory=dict)
+    events: list[CurveEvent] = field(default_factory=list)
+    stop_reason: str = ""
+
+    @property
+    def n_points(self) -> int:
+        return int(self.y.shape[0])
+
+
+def null_tangent(J: np.ndarray, ref: np.ndarray | None = None) -> np.ndarray:
+    """Unit null vector of the m x (m+1) matrix J; oriented so that ref . t > 0 (if ref is given).
+
+    With `ref`, solves the bordered system [J; ref^T] t = [0; 1]; without, takes the last right singular
+    vector (raises np.linalg.LinAlgError on a rank-deficient bordered matrix).
+    """
+    if ref is None:
+        _, _, vt = np.linalg.svd(J)
+        return vt[-1] / np.linalg.norm(vt[-1])
+    m = J.shape[0]
+    A = np.vstack([J, ref[None, :]])
+    rhs = np.zeros(m + 1)
+    rhs[-1] = 1.0
+    t = np.linalg.solve(A, rhs)
+    if not np.all(np.isfinite(t)):
+        raise np.linalg.LinAlgError("non-finite tangent")
+    return t / np.linalg.norm(t)
+
+
+def correct(G: Fun, jac: Fun, y_pred: np.ndarray, normal: np.ndarray, tol: float, max_iter: int,
+            ) -> tuple[bool, np.ndarray, int, float]:
+    """Newton on [G(y); normal . (y - y_pred)] = 0 (Keller's pseudo-arclength corrector).
+
+    Converged when the residual max-norm and the last Newton step max-norm are both <= tol (the step
+    relative to 1 + max|y|). Returns (converged, y, iterations, residual).
+    """
+    y = np.array(y_pred, dtype=float)
+    step = math.inf
+    res = math.inf
+    for it in range(max_iter + 1):
+        r = np.asarray(G(y), dtype=float)
+        res = float(np.max(np.abs(r))) if r.size else 0.0
+        if not math.isfinite(res):
+            return False, y, it, res
+        if res <= tol and step <= tol * (1.0 + float(np.max(np.abs(y)))):
+            return True, y, it, res
+        if it == max_iter:
+            break
+        A = np.vstack([np.asarray(jac(y), dtype=float), normal[None, :]])
+        rhs = np.append(r, normal @ (y - y_pred))
+        try:
+            dy = np.linalg.solve(A, rhs)
+        except np.linalg.LinAlgError:
+            return False, y, it, res
+        if not np.all(np.isfinite(dy)):
+            return False, y, it, res
+        y = y - dy
+        step = float(np.max(np.abs(dy)))
+    return False, y, max_iter, res
+
+
+def point_at(G: Fun, jac: Fun, y_a: np.ndarray, t_a: np.ndarray, s: float, tol: float, max_iter: int):
+    """The curve point on the hyperplane t_a . (y - y_a) = s; returns (ok, y, t, J)."""
+    ok, y, _, _ = correct(G, jac, y_a + s * t_a, t_a, tol, max_iter)
+    if not ok:
+        return False, y, None, None
+    J = np.asarray(jac(y), dtype=float)
+    try:
+        t = null_tangent(J, t_a)
+    except np.linalg.LinAlgError:
+        return False, y, None, J
+    return True, y, t, J
+
+
+def locate_on_curve(G: Fun, jac: Fun, y_a: np.ndarray, t_a: np.ndarray, y_b: np.ndarray,
+                    fun: Callable[[np.ndarray, np.ndarray, np.ndarray], float], f_a: float, f_b: float,
+                    tol: float, newton_tol: float, newton_max_iter: int, max_iter: int = 60) -> dict:
+    """Zero of `fun(y, t, J)` on the curve between accepted points a and b (where it changes sign).
+
+    The curve is parametrised by s = t_a . (y - y_a); the zero is found by the Illinois variant of
+    regula falsi, safeguarded by bisection, until the bracket or the last secant step is below `tol`.
+    Returns dict(located, y, t, J, s, bracket=(s_lo, s_hi), tolerance, value).
+    """
+    s_lo, s_hi = 0.0, float(t_a @ (y_b - y_a))
+    f_lo, f_hi = float(f_a), float(f_b)
+    best = dict(located=False, y=None, t=None, J=None, s=None, bracket=(s_lo, s_hi),
+                tolerance=abs(s_hi - s_lo), value=None)
+    if not (s_hi > 0 and f_lo * f_hi < 0):
+        return best
+    side = 0
+    s_prev = None
+    for _ in range(max_iter):
+        s = s_hi - f_hi * (s_hi - s_lo) / (f_hi - f_lo)
+        width = s_hi - s_lo
+        if not (s_lo < s < s_hi) or min(s - s_lo, s_hi - s) < 1e-3 * width and width > 8 * tol:
+            s = 0.5 * (s_lo + s_hi)
+        ok, y, t, J = point_at(G, jac, y_a, t_a, s, newton_tol, newton_max_iter)
+        if not ok:
+            return best
+        f = float(fun(y, t, J))
+        dstep = abs(s - s_prev) if s_prev is not None else math.inf
+        s_prev = s
+        best.update(y=y, t=t, J=J, s=s, value=f)
+        if f == 0.0:
+            best.update(located=True, bracket=(s, s), tolerance=0.0)
+            return best
+        if f * f_lo < 0:
+            s_hi, f_hi = s, f
+            if side == -1:
+                f_lo *= 0.5
+            side = -1
+        else:
+            s_lo, f_lo = s, f
+            if side == 1:
+                f_hi *= 0.5
+            side = 1
+        tol_reached = min(s_hi - s_lo, dstep)
+        best.update(bracket=(s_lo, s_hi), tolerance=tol_reached)
+        if tol_reached <= tol:
+            best["located"] = True
+            return best
+    return best
+
+
+def _orient(t: np.ndarray, direction: int, par_index: int) -> np.ndarray:
+    k = par_index if abs(t[par_index]) > 1e-12 else int(np.argmax(np.abs(t)))
+    return t if direction * t[k] > 0 else -t
+
+
+def trace_curve(G: Fun, jac: Fun, y0, options: ContinuationOptions, *, direction: int = +1,
+                tangent=None, par_index: int = -1, stop: Callable[[np.ndarray], str | None] | None = None,
+                monitor: Callable[[np.ndarray, np.ndarray, np.ndarray], Any] | None = None,
+                events: Mapping[str, Callable[[np.ndarray, np.ndarray, np.ndarray], float]] | None = None,
+                correct_start: bool = True) -> CurveResult:
+    """Trace G(y) = 0 from y0 in one direction by pseudo-arclength continuation.
+
+    G(y) -> (m,), jac(y) -> (m, m+1) exact. `direction` (+1/-1) orients the first tangent so that
+    component `par_index` (the bounded parameter, checked against options.p_min/p_max) increases/decreases;
+    a given `tangent` is used instead (times `direction`). Steps adapt between ds_min and ds_max: grown by
+    options.grow after <= easy_iter Newton iterations, shrunk by options.shrink when the corrector fails,
+    the tangent turns more than max_turn_deg, or the correction exceeds the step. The run
+    stops at the parameter bounds (the end point placed on the bound), when `stop(y)` returns a reason,
+    after max_steps, when the curve closes on itself, or when the step falls below ds_min. `monitor` is
+    called at each accepted point; each `events[name](y, t, J)` is evaluated there too and its sign
+    changes are listed in `events` of the result.
+    """
+    if direction not in (1, -1):
+        raise ValueError(f"`direction` ({direction!r}) must be +1 or -1")
+    o = options
+    y = np.array(y0, dtype=float)
+    if y.ndim != 1:
+        raise ValueError(f"`y0` must be a vector, got shape {y.shape}")
+    pi = par_index % y.size
+    events = dict(events or {})
+    if correct_start:
+        J0 = np.asarray(jac(y), dtype=float)
+        guess = null_tangent(J0) if tangent is None else np.asarray(tangent, float)
+        ok, yc, _, res = correct(G, jac, y, guess / np.linalg.norm(guess), o.newton_tol, 4 * o.newton_max_iter)
+        if not ok:
+            return _empty(y, f"start point did not converge (residual {res:.3g})")
+        y = yc
+    J = np.asarray(jac(y), dtype=float)
+    if J.shape != (y.size - 1, y.size):
+        raise ValueError(f"jac(y) has shape {J.shape}, expected {(y.size - 1, y.size)}")
+    if tangent is None:
+        t = _orient(null_tangent(J), direction, pi)
+    else:
+        t = np.asarray(tangent, dtype=float) * direction
+        t = null_tangent(J, t / np.linalg.norm(t))
+    ys, ts, Js, its, ss = [y], [t], [J], [0], [0.0]
+    mons = [monitor(y, t, J)] if monitor else []
+    ev_vals = {k: [float(f(y, t, J))] for k, f in events.items()}
+    ev_list: list[CurveEvent] = []
+    cos_max = math.cos(math.radians(o.max_turn_deg))
+    ds = o.ds
+    reason = f"max_steps ({o.max_steps}) reached"
+    y_start, t_start = y.copy(), t.copy()
+
+    steps = 0
+    while steps < o.max_steps:
+        y_old, t_old = ys[-1], ts[-1]
+        ok, y_new, it, res = correct(G, jac, y_old + ds * t_old, t_old, o.newton_tol, o.newton_max_iter)
+        why = f"Newton did not converge (residual {res:.3g})"
+        if ok:
+            J_new = np.asarray(jac(y_new), dtype=float)
+            try:
+                t_new = null_tangent(J_new, t_old)
+            except np.linalg.LinAlgError:
+                ok, why = False, "singular bordered Jacobian"
+            else:
+                if t_new @ t_old < cos_max:
+                    ok, why = False, f"tangent turned more than {o.max_turn_deg} deg"
+                elif np.linalg.norm(y_new - y_old - ds * t_old) > ds:
+                    ok, why = False, "corrector moved farther than the step (jump to another curve)"
+        if not ok:
+            ds *= o.shrink
+            if ds < o.ds_min:
+                reason = f"step below ds_min ({o.ds_min:g}): {why}"
+                break
+            continue
+        steps += 1
+        # parameter bounds: put the end point on the bound
+        p_new = y_new[pi]
+        bound = o.p_max if p_new > o.p_max else (o.p_min if p_new < o.p_min else None)
+        if bound is not None:
+            f_a, f_b = y_old[pi] - bound, p_new - bound
+            loc = locate_on_curve(G, jac, y_old, t_old, y_new, lambda yy, tt, JJ: yy[pi] - bound, f_a, f_b,
+                                  o.locate_tol, o.newton_tol, o.newton_max_iter)
+            reason = f"{'p_max' if bound == o.p_max else 'p_min'} ({bound:g}) reached"
+            if loc["located"] and (stop is None or stop(loc["y"]) is None):
+                y_new, t_new, J_new = loc["y"], loc["t"], loc["J"]
+            else:
+                break
+        elif stop is not None:
+            why_stop = stop(y_new)
+            if why_stop:
+                reason = why_stop
+                break
+        ys.append(y_new); ts.append(t_new); Js.append(J_new); its.append(it)
+        ss.append(ss[-1] + float(np.linalg.norm(y_new - y_old)))
+        if monitor:
+            mons.append(monitor(y_new, t_new, J_new))
+        for k, f in events.items():
+            v = float(f(y_new, t_new, J_new))
+            v_old = ev_vals[k][-1]
+            ev_vals[k].append(v)
+            if v * v_old < 0:
+                ev_list.append(CurveEvent(k, len(ys) - 2, (v_old, v)))
+        if bound is not None:
+            break
+        if len(ys) > 3 and _closes(y_start, t_start, y_old, y_new, ds):
+            reason = "closed loop"
+            break
+        if it <= o.easy_iter:
+            ds = min(ds * o.grow, o.ds_max)
+    return CurveResult(y=np.array(ys), tangent=np.array(ts), arclength=np.array(ss), jac=np.array(Js),
+                       newton_iter=np.array(its), monitor=mons,
+                       event_values={k: np.array(v) for k, v in ev_vals.items()}, events=ev_list,
+                       stop_reason=reason)
+
+
+def _closes(y0, t0, y_a, y_b, ds) -> bool:
+    """True when the chord a -> b crosses the start hyperplane close to the start point."""
+    if not ((y_a - y0) @ t0 < 0 <= (y_b - y0) @ t0):
+        return False
+    d = y_b - y_a
+    lam = np.clip(((y0 - y_a) @ d) / max(d @ d, 1e-300), 0.0, 1.0)
+    return float(np.linalg.norm(y_a + lam * d - y0)) < 0.1 * abs(ds) + 1e-9
+
+
+def _empty(y, reason: str) -> CurveResult:
+    m1 = y.size
+    return CurveResult(y=np.empty((0, m1)), tangent=np.empty((0, m1)), arclength=np.empty(0),
+                       jac=np.empty((0, m1 - 1, m1)), newton_iter=np.empty(0, int), stop_reason=reason)

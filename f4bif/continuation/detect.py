@@ -1,0 +1,135 @@
+"""Test functions and location of folds (LP), Hopf points (HB) and branch points (BP) on equilibrium branches."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .curve import locate_on_curve
+from .lyapunov import first_lyapunov
+from .options import ContinuationOptions, Detection
+from .system import ODESystem
+from .types import PointStatus, PointType, SpecialPoint
+
+# a complex eigenvalue needs Im > OMEGA_MIN * (1 + |lambda|) to count as one of a Hopf pair
+OMEGA_MIN = 1e-8
+
+
+def lp_test(y, t, J) -> float:
+    """Fold test function: the free-parameter component of the unit tangent."""
+    return float(t[-1])
+
+
+def bp_test(y, t, J) -> float:
+    """Branch-point test function: det [f_x f_p; t^T] (changes sign at a simple BP, not at a fold)."""
+    return float(np.linalg.det(np.vstack([J, t[None, :]])))
+
+
+def _tracked_re(n: int, lam_ref: list):
+    """Re of the eigenvalue (Im > 0) of f_x nearest to the last one seen: the HB test function."""
+    def fun(y, t, J):
+        w = np.linalg.eigvals(J[:, :n])
+        up = w[w.imag > 0]
+        if up.size == 0:
+            return np.nan
+        lam = up[np.argmin(np.abs(up - lam_ref[0]))]
+        lam_ref[0] = lam
+        return float(lam.real)
+    return fun
+
+
+def hopf_candidates(eigvals: np.ndarray) -> list[tuple[int, int]]:
+    """(k, j): eigenvalue column j (Im > 0 at k and k+1) has a real part that changes sign between k and k+1.
+
+    Real pairs +-mu (neutral saddles) never count: only complex eigenvalues are followed.
+    """
+    out = []
+    for k in range(eigvals.shape[0] - 1):
+        a, b = eigvals[k], eigvals[k + 1]
+        ok = (a.imag > OMEGA_MIN * (1 + np.abs(a))) & (b.imag > OMEGA_MIN * (1 + np.abs(b)))
+        for j in np.nonzero(ok & (np.sign(a.real) * np.sign(b.real) < 0))[0]:
+            out.append((k, int(j)))
+    return out
+
+
+def _sign_changes(v: np.ndarray, floor: float) -> list[int]:
+    """k where v changes sign between k and k+1 (both values above `floor` in magnitude)."""
+    s = np.sign(v)
+    big = np.abs(v) > floor
+    return [k for k in range(v.size - 1) if s[k] * s[k + 1] < 0 and big[k] and big[k + 1]]
+
+
+def find_special_points(system: ODESystem, G, jac, ys, ts, Js, arclength, eigvals, par, ifree: int,
+                        options: ContinuationOptions) -> list[SpecialPoint]:
+    """Detect (sign changes) and locate LP, HB and BP between consecutive points of a merged branch.
+
+    `ys` (N, n+1) are (x, p_free) points, `ts` their unit tangents along increasing arclength,
+    `Js` the (n, n+1) Jacobians [f_x f_p]; `par` is the full parameter vector (free entry overwritten).
+    """
+    o = options
+    if o.detection == Detection.OFF or not o.detect or ys.shape[0] < 2:
+        return []
+    n = ys.shape[1] - 1
+    name = system.par_names[ifree]
+    cands: list[tuple[PointType, int, object, float, float]] = []
+    if PointType.LP in o.detect:
+        v = np.array([lp_test(y, t, J) for y, t, J in zip(ys, ts, Js)])
+        cands += [(PointType.LP, k, lp_test, v[k], v[k + 1]) for k in _sign_changes(v, 1e-12)]
+    if PointType.BP in o.detect:
+        v = np.array([bp_test(y, t, J) for y, t, J in zip(ys, ts, Js)])
+        scale = np.max(np.abs(v)) if v.size else 1.0
+        cands += [(PointType.BP, k, bp_test, v[k], v[k + 1]) for k in _sign_changes(v, 1e-14 * scale)]
+    if PointType.HB in o.detect:
+        for k, j in hopf_candidates(eigvals):
+            ref = [eigvals[k, j]]
+            cands.append((PointType.HB, k, _tracked_re(n, ref), eigvals[k, j].real, eigvals[k + 1, j].real))
+    out = []
+    for typ, k, fun, fa, fb in sorted(cands, key=lambda c: (c[1], c[0].value)):
+        sp = _locate(system, G, jac, ys, ts, arclength, k, typ, fun, fa, fb, par, ifree, name, o)
+        if sp is not None:
+            out.append(sp)
+    return out
+
+
+def _locate(system, G, jac, ys, ts, arclength, k, typ, fun, fa, fb, par, ifree, name, o):
+    s0 = float(arclength[k])
+    if o.detection == Detection.LOCATE:
+        loc = locate_on_curve(G, jac, ys[k], ts[k], ys[k + 1], fun, fa, fb, o.locate_tol, o.newton_tol,
+                              o.newton_max_iter)
+    else:
+        loc = dict(located=False, y=None)
+    if loc["located"]:
+        y, J, status = loc["y"], loc["J"], PointStatus.LOCATED
+        bracket = (s0 + loc["bracket"][0], s0 + loc["bracket"][1])
+        tol = float(loc["tolerance"])
+    else:
+        # bracketed only: report the end of the interval with the smaller test value
+        i = k if abs(fa) <= abs(fb) else k + 1
+        y, J, status = ys[i], jac(ys[i]), PointStatus.BRACKETED
+        bracket = (s0, float(arclength[k + 1]))
+        tol = None
+    x, p = y[:-1].copy(), float(y[-1])
+    full = np.array(par, dtype=float)
+    full[ifree] = p
+    A = J[:, :-1]
+    w = np.linalg.eigvals(A)
+    data: dict = {"eigenvalues": w}
+    if typ == PointType.HB:
+        up = w[w.imag > OMEGA_MIN * (1 + np.abs(w))]
+        if up.size == 0:
+            return None                       # the pair became real: a neutral saddle, not a Hopf point
+        lam = up[np.argmin(np.abs(up.real))]
+        omega = float(lam.imag)
+        ww, V = np.linalg.eig(A)
+        q = V[:, int(np.argmin(np.abs(ww - lam)))]
+        q = q / np.linalg.norm(q)
+        q = q * (np.abs(q[np.argmax(np.abs(q))]) / q[np.argmax(np.abs(q))])
+        data.update(frequency=omega, eigenvector=q, critical_eigenvalue=complex(lam))
+        try:
+            data["lyapunov"] = first_lyapunov(system, x, full, omega, A)
+        except np.linalg.LinAlgError:
+            data["lyapunov"] = float("nan")
+    elif typ == PointType.BP:
+        t = loc.get("t") if loc["located"] else ts[k]
+        data["tangent"] = np.asarray(t, float)
+    return SpecialPoint(type=typ, index=int(k), parameter={name: p}, state=x, status=status,
+                        bracket=bracket, tolerance=tol, data=data)

@@ -1,0 +1,123 @@
+"""Eigen data along a branch: eigenvalues and eigenvectors ordered by continuity, figure-4 indicators, exact sensitivities."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from .system import ODESystem
+
+# step of the central differences of the exact Jacobian used for the second derivatives in the
+# sensitivities (relative to 1 + |value|): truncation ~ h^2 |J'''| ~ 1e-12, rounding ~ eps |J| / h ~ 1e-10
+SENS_STEP = 1e-6
+
+
+def eig_normalised(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues and unit-2-norm right eigenvectors (columns), each scaled so its largest entry is real > 0."""
+    w, V = np.linalg.eig(A)
+    V = V / np.linalg.norm(V, axis=0)
+    k = np.argmax(np.abs(V), axis=0)
+    ph = V[k, np.arange(V.shape[1])]
+    V = V * (np.abs(ph) / ph)
+    return w, V
+
+
+def match_order(w_prev: np.ndarray, V_prev: np.ndarray, w: np.ndarray, V: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """Reorder (w, V) so that column j continues column j of the previous point.
+
+    The assignment minimises |lambda_i - lambda_j| / (1 + |lambda_i|) + (1 - |v_i^H v_j|) (Hungarian
+    algorithm); each eigenvector's phase is then turned so that v_prev^H v is real and positive.
+    """
+    ov = np.abs(V_prev.conj().T @ V)
+    dl = np.abs(w_prev[:, None] - w[None, :]) / (1.0 + np.abs(w_prev[:, None]))
+    _, col = linear_sum_assignment(dl + (1.0 - ov))
+    w, V = w[col], V[:, col]
+    d = np.sum(V_prev.conj() * V, axis=0)
+    ph = np.where(np.abs(d) > 1e-14, np.abs(d) / np.where(d == 0, 1, d), 1.0)
+    return w, V * ph
+
+
+def track_eigen(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues (N, n) and eigenvectors (N, n, n) of the matrices A (N, n, n), ordered along the branch."""
+    N, n = A.shape[0], A.shape[1]
+    W = np.empty((N, n), complex)
+    VV = np.empty((N, n, n), complex)
+    for k in range(N):
+        w, V = eig_normalised(A[k])
+        if k == 0:
+            order = np.lexsort((-w.imag, -w.real))   # first point: by real part, descending
+            w, V = w[order], V[:, order]
+        else:
+            w, V = match_order(W[k - 1], VV[k - 1], w, V)
+        W[k], VV[k] = w, V
+    return W, VV
+
+
+def figure4_indicators(eigvals: np.ndarray) -> dict[str, np.ndarray]:
+    """Per point: the real eigenvalue of smallest magnitude and the complex eigenvalue with Im > 0 whose
+    real part is nearest zero (NaN where there is none), as plotted in the paper's figure 4."""
+    N = eigvals.shape[0]
+    lam_r = np.full(N, np.nan)
+    c_re = np.full(N, np.nan)
+    c_im = np.full(N, np.nan)
+    for k in range(N):
+        w = eigvals[k]
+        real = w[np.abs(w.imag) <= 1e-12 * (1 + np.abs(w))].real
+        if real.size:
+            lam_r[k] = real[np.argmin(np.abs(real))]
+        cplx = w[w.imag > 1e-12 * (1 + np.abs(w))]
+        if cplx.size:
+            j = np.argmin(np.abs(cplx.real))
+            c_re[k], c_im[k] = cplx[j].real, cplx[j].imag
+    return {"lambda_real_min": lam_r, "lambda_complex_re": c_re, "lambda_complex_im": c_im}
+
+
+def left_eigenvectors(V: np.ndarray) -> np.ndarray:
+    """Left eigenvectors W (columns) with W^H V = I, i.e. w_i^H A = lambda_i w_i^H and w_i^H v_i = 1."""
+    return np.linalg.inv(V).conj().T
+
+
+def _djac(system: ODESystem, x, par, dx, dpar) -> np.ndarray:
+    """Directional derivative of the exact Jacobian f_x along (dx, dpar), by a central difference."""
+    scale = max(np.linalg.norm(dx), np.linalg.norm(dpar), 1e-300)
+    h = SENS_STEP * (1.0 + max(np.linalg.norm(x), np.linalg.norm(par))) / scale
+    Jp = system.dfdx(x + h * dx, par + h * dpar)
+    Jm = system.dfdx(x - h * dx, par - h * dpar)
+    return (Jp - Jm) / (2 * h)
+
+
+def eigen_sensitivities(system: ODESystem, x, par, V: np.ndarray, A: np.ndarray | None = None,
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """d lambda_i / d par_j at the equilibrium (x, par) for eigenvectors V (columns) of f_x.
+
+    Returns (total, partial), both (n, npar) complex:
+      partial = w_i^H (d f_x / d par_j) v_i / (w_i^H v_i)                     (state held fixed)
+      total   = w_i^H (d f_x / d par_j + f_xx[., dx/dpar_j]) v_i / (w_i^H v_i), dx/dpar_j = -f_x^{-1} f_par_j
+    (the equilibrium moves with par_j, all other parameters fixed). The second derivatives are central
+    differences of the exact Jacobian (step SENS_STEP relative; error ~1e-9 relative).
+    """
+    x = np.asarray(x, float)
+    par = np.asarray(par, float)
+    A = system.dfdx(x, par) if A is None else A
+    W = left_eigenvectors(V)
+    fp = system.dfdp(x, par)
+    try:
+        dxdp = -np.linalg.solve(A, fp)
+    except np.linalg.LinAlgError:
+        dxdp = np.full_like(fp, np.nan)
+    n, npar = A.shape[0], par.size
+    total = np.empty((n, npar), complex)
+    partial = np.empty((n, npar), complex)
+    zero_x = np.zeros_like(x)
+    for j in range(npar):
+        e = np.zeros_like(par)
+        e[j] = 1.0
+        Dp = _djac(system, x, par, zero_x, e)
+        partial[:, j] = np.sum(W.conj() * (Dp @ V), axis=0)
+        if np.all(np.isfinite(dxdp[:, j])):
+            Dt = _djac(system, x, par, dxdp[:, j], e)
+            total[:, j] = np.sum(W.conj() * (Dt @ V), axis=0)
+        else:
+            total[:, j] = np.nan
+    return total, partial

@@ -1,0 +1,192 @@
+"""Branches of equilibria f(x, p) = 0 in one free parameter: both directions, stability, eigen data, LP/HB/BP."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .curve import CurveResult, correct, null_tangent, trace_curve
+from .detect import find_special_points
+from .eigen import eigen_sensitivities, figure4_indicators, track_eigen
+from .options import ContinuationOptions
+from .system import ODESystem
+from .types import Branch, PointType
+
+
+class StartPointError(ValueError):
+    """The start guess of a branch could not be corrected onto an equilibrium."""
+
+
+def equilibrium_functions(system: ODESystem, par0, ifree: int):
+    """G(y) = f(x, par) and its exact Jacobian [f_x f_p_free], with y = (x, par[ifree])."""
+    base = np.array(par0, dtype=float)
+    n = system.n
+
+    def par_of(y):
+        p = base.copy()
+        p[ifree] = y[n]
+        return p
+
+    def G(y):
+        return np.asarray(system.rhs(y[:n], par_of(y)), dtype=float)
+
+    def jac(y):
+        p = par_of(y)
+        return np.hstack([system.dfdx(y[:n], p), system.dfdp(y[:n], p)[:, ifree:ifree + 1]])
+
+    return G, jac, par_of
+
+
+def state_bounds_stop(system: ODESystem):
+    """A `stop` callable for trace_curve naming the state that left `system.state_bounds` (None if unset)."""
+    if system.state_bounds is None:
+        return None
+    lo, hi = (np.asarray(b, dtype=float) for b in system.state_bounds)
+    n = system.n
+
+    def stop(y):
+        x = y[:n]
+        bad = np.nonzero((x < lo) | (x > hi))[0]
+        if bad.size:
+            i = int(bad[0])
+            return f"state bound: {system.state_names[i]} = {x[i]:.6g} outside [{lo[i]:.6g}, {hi[i]:.6g}]"
+        return None
+
+    return stop
+
+
+def newton_fixed_par(system: ODESystem, x0, par, tol: float, max_iter: int) -> tuple[bool, np.ndarray]:
+    """Newton on f(x, par) = 0 at fixed par; converged when residual and step max-norms are <= tol."""
+    x = np.array(x0, dtype=float)
+    for _ in range(max_iter):
+        r = np.asarray(system.rhs(x, par), dtype=float)
+        try:
+            dx = np.linalg.solve(system.dfdx(x, par), r)
+        except np.linalg.LinAlgError:
+            return False, x
+        if not np.all(np.isfinite(dx)):
+            return False, x
+        x = x - dx
+        if np.max(np.abs(dx)) <= tol * (1 + np.max(np.abs(x))) and np.max(np.abs(system.rhs(x, par))) <= tol:
+            return True, x
+    return False, x
+
+
+def _check_inputs(system, x0, par0, free, directions):
+    x0 = np.asarray(x0, dtype=float)
+    par0 = np.asarray(par0, dtype=float)
+    if x0.shape != (system.n,):
+        raise ValueError(f"`x0` has shape {x0.shape}; the system has n = {system.n} states")
+    if par0.shape != (system.npar,):
+        raise ValueError(f"`par0` has shape {par0.shape}; the system has npar = {system.npar} parameters")
+    try:
+        ifree = system.par_index(free)
+    except KeyError as exc:
+        raise ValueError(f"`free`: {exc.args[0]}") from None
+    if not 0 <= ifree < system.npar:
+        raise ValueError(f"`free` ({free!r}) is out of range for npar = {system.npar}")
+    dirs = tuple(directions)
+    if not dirs or any(d not in (1, -1) for d in dirs) or len(set(dirs)) != len(dirs):
+        raise ValueError(f"`directions` ({directions!r}) must be (+1,), (-1,) or (+1, -1)")
+    return x0, par0, ifree, dirs
+
+
+def continue_equilibrium(system: ODESystem, x0, par0, free, options: ContinuationOptions | None = None,
+                         directions=(+1, -1), branch_id: str = "0", tangent=None) -> Branch:
+    """Continue the equilibrium branch through (x0, par0) in parameter `free` (name or index).
+
+    The start point is corrected first (Newton at fixed parameter, else on the bordered system), each
+    direction (+1: free parameter increasing at the start) is traced with `trace_curve`, and the pieces
+    are merged into one Branch ordered by arclength. Eigenvalues of f_x at every point (ordered by
+    continuity), stability, LP/HB/BP (located to options.locate_tol) and, if asked, eigenvectors and
+    sensitivities are filled in. `tangent` (n+1,) optionally fixes the first direction (branch switching).
+    Raises StartPointError when no equilibrium is found near the start guess.
+    """
+    o = options or ContinuationOptions()
+    x0, par0, ifree, dirs = _check_inputs(system, x0, par0, free, directions)
+    t_start = time.perf_counter()
+    n = system.n
+    G, jac, par_of = equilibrium_functions(system, par0, ifree)
+    ok, xs = newton_fixed_par(system, x0, par0, o.newton_tol, 4 * o.newton_max_iter)
+    y0 = np.append(xs if ok else x0, par0[ifree])
+    if not ok:
+        J0 = jac(y0)
+        guess = null_tangent(J0) if tangent is None else np.asarray(tangent, float)
+        ok, yc, _, res = correct(G, jac, y0, guess / np.linalg.norm(guess), o.newton_tol, 4 * o.newton_max_iter)
+        if not ok:
+            raise StartPointError(f"no equilibrium near the start guess x0 = {np.asarray(x0).tolist()}, "
+                                  f"{system.par_names[ifree]} = {par0[ifree]:g} (residual {res:.3g})")
+        y0 = yc
+    stop = state_bounds_stop(system) if o.check_state_bounds else None
+    runs: dict[int, CurveResult] = {}
+    for d in dirs:
+        if runs and any(r.stop_reason == "closed loop" for r in runs.values()):
+            break
+        runs[d] = trace_curve(G, jac, y0, o, direction=d, tangent=tangent, par_index=n, stop=stop,
+                              correct_start=False)
+    br = assemble_branch(system, G, jac, runs, par0, ifree, o, branch_id)
+    br.options["time_s"] = time.perf_counter() - t_start
+    return br
+
+
+def assemble_branch(system: ODESystem, G, jac, runs: dict[int, CurveResult], par0, ifree: int,
+                    o: ContinuationOptions, branch_id: str) -> Branch:
+    """Merge traced directions (the -1 run reversed, tangents flipped) and fill in eigen data and points."""
+    n = system.n
+    pieces_y, pieces_t, pieces_J = [], [], []
+    if -1 in runs and runs[-1].n_points:
+        r = runs[-1]
+        pieces_y.append(r.y[::-1]); pieces_t.append(-r.tangent[::-1]); pieces_J.append(r.jac[::-1])
+    if 1 in runs and runs[1].n_points:
+        r = runs[1]
+        cut = 1 if pieces_y else 0
+        pieces_y.append(r.y[cut:]); pieces_t.append(r.tangent[cut:]); pieces_J.append(r.jac[cut:])
+    ys = np.concatenate(pieces_y)
+    ts = np.concatenate(pieces_t)
+    Js = np.concatenate(pieces_J)
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(ys, axis=0), axis=1))])
+    eigvals, eigvecs = track_eigen(Js[:, :, :n])
+    n_unst = np.sum(eigvals.real > 0, axis=1).astype(int)
+    sps = find_special_points(system, G, jac, ys, ts, Js, s, eigvals, par0, ifree, o)
+    sps = _drop_lp_at_bp(sps)
+    reasons = []
+    if -1 in runs:
+        reasons.append(f"-1: {runs[-1].stop_reason}")
+    if 1 in runs:
+        reasons.append(f"+1: {runs[1].stop_reason}")
+    br = Branch(id=str(branch_id), parameter_name=system.par_names[ifree], state_names=tuple(system.state_names),
+                parameter=ys[:, n].copy(), states=ys[:, :n].copy(), arclength=s, eigenvalues=eigvals,
+                stable=n_unst == 0, n_unstable=n_unst, special_points=sps, stop_reason="; ".join(reasons),
+                options=o.to_dict())
+    br.options["parameters"] = np.asarray(par0, float).tolist()
+    br.options["par_names"] = list(system.par_names)
+    br.options["free_index"] = int(ifree)
+    br.extra.update(figure4_indicators(eigvals))
+    br.extra["tangent"] = ts
+    if o.eigenvectors:
+        br.eigenvectors = eigvecs
+    if o.sensitivities:
+        tot = np.empty((ys.shape[0], n, system.npar), complex)
+        part = np.empty_like(tot)
+        for k in range(ys.shape[0]):
+            p = np.array(par0, float)
+            p[ifree] = ys[k, n]
+            tot[k], part[k] = eigen_sensitivities(system, ys[k, :n], p, eigvecs[k], Js[k, :, :n])
+        br.sensitivities = tot
+        br.sensitivity_names = tuple(system.par_names)
+        br.extra["sensitivities_partial"] = part
+    return br
+
+
+def _drop_lp_at_bp(sps):
+    """On a bifurcating branch the parameter also turns at the BP; report it as BP only."""
+    bps = [sp for sp in sps if sp.type == PointType.BP]
+    keep = []
+    for sp in sps:
+        if sp.type == PointType.LP and any(
+                np.linalg.norm(np.append(sp.state - b.state, list(sp.parameter.values())[0]
+                                         - list(b.parameter.values())[0])) < 1e-6 for b in bps):
+            continue
+        keep.append(sp)
+    return keep
