@@ -1,0 +1,98 @@
+"""Fold (LP) curves in two parameters: the minimally augmented system f = 0, g = 0 (g = 0 iff det f_x = 0).
+
+g comes from the bordered system [[A, b], [c^T, 0]] [v; g] = [0; 1] with A = f_x (MatCont's choice):
+g vanishes exactly where A is singular, v is then its null vector, and g_z = -w^T (A_z v) with w from
+the transposed bordered system. The borders b, c are refreshed at each accepted point.
+Codim-2 test functions along the curve: cusp (CP, w^T f_xx[v, v] = 0), Bogdanov-Takens
+(BT, w^T v = 0: the zero eigenvalue becomes double) and zero-Hopf (ZH, a pair +-i omega appears).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..system import ODESystem
+from .common import TwoPar, dir_jacobians, sum_pairs_product
+
+
+class FoldProblem(TwoPar):
+    """Unknowns y = (x, p_a, p_b) in R^(n+2); G(y) = (f, g) in R^(n+1)."""
+
+    kind = "LP curve"
+
+    def __init__(self, system: ODESystem, x0, par0, free: tuple):
+        super().__init__(system, par0, free, n_extra=0)
+        x0 = np.asarray(x0, dtype=float)
+        A = system.dfdx(x0, self.par0)
+        U, _, Vt = np.linalg.svd(A)
+        self.b = U[:, -1].copy()      # left singular vector of the smallest singular value
+        self.c = Vt[-1].copy()        # right singular vector
+        self.y0 = self.pack(x0, [], self.par0[self.ia], self.par0[self.ib])
+
+    # ------------------------------------------------------------------ bordered solves
+    def _bordered(self, A: np.ndarray):
+        n = self.n
+        M = np.zeros((n + 1, n + 1))
+        M[:n, :n] = A
+        M[:n, n] = self.b
+        M[n, :n] = self.c
+        rhs = np.zeros(n + 1)
+        rhs[n] = 1.0
+        vg = np.linalg.solve(M, rhs)
+        wg = np.linalg.solve(M.T, rhs)
+        return vg[:n], wg[:n], float(vg[n])
+
+    def G(self, y) -> np.ndarray:
+        x, par = self.x(y), self.par(y)
+        f = np.asarray(self.system.f(x, par), dtype=float)
+        _, _, g = self._bordered(self.system.dfdx(x, par))
+        return np.append(f, g)
+
+    def jac(self, y) -> np.ndarray:
+        x, par = self.x(y), self.par(y)
+        A = self.system.dfdx(x, par)
+        fp = self.fp2(self.system.dfdp(x, par))
+        v, w, _ = self._bordered(A)
+        Dx, Dp = dir_jacobians(self.system, x, par, v)
+        grow = -np.concatenate([w @ Dx, w @ self.fp2(Dp)])
+        return np.vstack([np.hstack([A, fp]), grow[None, :]])
+
+    def refresh(self, y) -> None:
+        """New borders at an accepted point: b, c along the current left and right null vectors."""
+        v, w, _ = self._bordered(self.system.dfdx(self.x(y), self.par(y)))
+        if np.all(np.isfinite(v)) and np.all(np.isfinite(w)):
+            self.c = v / np.linalg.norm(v)
+            self.b = w / np.linalg.norm(w)
+
+    # ------------------------------------------------------------------ codim-2 tests
+    def null_vectors(self, y):
+        """Unit right and left null vectors v, w of f_x at a fold point (signs continuous along the curve)."""
+        v, w, _ = self._bordered(self.system.dfdx(self.x(y), self.par(y)))
+        return v / np.linalg.norm(v), w / np.linalg.norm(w)
+
+    def cusp_test(self, y) -> float:
+        """Quadratic normal-form coefficient w^T f_xx[v, v] (zero at a cusp)."""
+        x, par = self.x(y), self.par(y)
+        v, w = self.null_vectors(y)
+        Dx, _ = dir_jacobians(self.system, x, par, v)
+        return float(w @ (Dx @ v))
+
+    def bt_test(self, y) -> float:
+        """w^T v (zero when the zero eigenvalue is double, a Bogdanov-Takens point)."""
+        v, w = self.null_vectors(y)
+        return float(w @ v)
+
+    def zh_test(self, y) -> float:
+        """Product of sums of pairs of the eigenvalues other than the zero one (zero at zero-Hopf)."""
+        ev = np.linalg.eigvals(self.system.dfdx(self.x(y), self.par(y)))
+        if ev.size < 3:
+            return 1.0
+        k = int(np.argmin(np.abs(ev)))
+        return sum_pairs_product(np.delete(ev, k))
+
+    def tests(self) -> dict:
+        return {"CP": self.cusp_test, "BT": self.bt_test, "ZH": self.zh_test}
+
+    def point_data(self, y) -> dict:
+        v, w = self.null_vectors(y)
+        return {"null_vector": v, "left_null_vector": w}
