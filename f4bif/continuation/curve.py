@@ -65,7 +65,7 @@ def correct(G: Fun, jac: Fun, y_pred: np.ndarray, normal: np.ndarray, tol: float
     """Newton on [G(y); normal . (y - y_pred)] = 0 (Keller's pseudo-arclength corrector).
 
     Converged when the residual max-norm and the last Newton step max-norm are both <= tol (the step
-    relative to 1 + max|y|). Returns (converged, y, iterations, residual).
+    relative to 1 + max|y|), or when the predicted point itself has residual <= tol. Returns (converged, y, iterations, residual).
     """
     y = np.array(y_pred, dtype=float)
     step = math.inf
@@ -75,7 +75,7 @@ def correct(G: Fun, jac: Fun, y_pred: np.ndarray, normal: np.ndarray, tol: float
         res = float(np.max(np.abs(r))) if r.size else 0.0
         if not math.isfinite(res):
             return False, y, it, res
-        if res <= tol and step <= tol * (1.0 + float(np.max(np.abs(y)))):
+        if res <= tol and (it == 0 or step <= tol * (1.0 + float(np.max(np.abs(y))))):
             return True, y, it, res
         if it == max_iter:
             break
@@ -100,8 +100,9 @@ def point_at(G: Fun, jac: Fun, y_a: np.ndarray, t_a: np.ndarray, s: float, tol: 
     J = np.asarray(jac(y), dtype=float)
     try:
         t = null_tangent(J, t_a)
-    except np.linalg.LinAlgError:
-        return False, y, None, J
+    except np.linalg.LinAlgError:      # exactly at a branch point: any null vector, oriented like t_a
+        t = null_tangent(J)
+        t = t if t @ t_a >= 0 else -t
     return True, y, t, J
 
 
@@ -128,8 +129,11 @@ def locate_on_curve(G: Fun, jac: Fun, y_a: np.ndarray, t_a: np.ndarray, y_b: np.
         if not (s_lo < s < s_hi) or min(s - s_lo, s_hi - s) < 1e-3 * width and width > 8 * tol:
             s = 0.5 * (s_lo + s_hi)
         ok, y, t, J = point_at(G, jac, y_a, t_a, s, newton_tol, newton_max_iter)
-        if not ok:
-            return best
+        if not ok:                     # singular corrector at this s: try a nearby one once
+            s = s + 1e-3 * width if s + 1e-3 * width < s_hi else s - 1e-3 * width
+            ok, y, t, J = point_at(G, jac, y_a, t_a, s, newton_tol, newton_max_iter)
+            if not ok:
+                return best
         f = float(fun(y, t, J))
         dstep = abs(s - s_prev) if s_prev is not None else math.inf
         s_prev = s
