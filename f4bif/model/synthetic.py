@@ -15,7 +15,7 @@ def _curves(a: np.ndarray, b: np.ndarray) -> dict:
         "CL_0": 0.1 * c + 1.5 * np.sin(2 * a), "CL_de": 0.4 * c, "CL_q": 3.0 * c,
         "CD_0": 0.03 + 1.6 * s ** 2, "CD_de": 0.05 * s,
         "CY_beta": -0.6 * c - 0.1, "CY_da": 0.01 + 0 * a, "CY_dr": 0.1 * c, "CY_p": 0.1 * s, "CY_r": 0.5 * c,
-        "Cl_beta": (-0.08 - 0.05 * s)[:, None] * (1.0 - 0.5 * b[None, :] ** 2) + 0.02 * s[:, None] * b[None, :],
+        "Cl_beta": (-0.08 - 0.05 * s)[:, None] * (1.0 - 0.5 * b[None, :] ** 2) + 0.2 * s[:, None] * b[None, :] ** 2,
         "Cl_da": 0.04 * c ** 2, "Cl_dr": 0.01 * c, "Cl_p": -0.3 + 0.1 * s, "Cl_r": 0.05 + 0.2 * s,
         "Cm_0": -0.02 - 0.3 * s, "Cm_de": -0.5 * c - 0.1, "Cm_q": -4.0 - 2.0 * s ** 2, "Cm_adot": -1.0 * c,
         "Cn_beta": 0.12 * c - 0.02 * s, "Cn_da": -0.01 * s, "Cn_dr": -0.07 * c, "Cn_p": -0.03 - 0.05 * s,
