@@ -1,0 +1,7 @@
+"""Periodic orbits: orthogonal collocation, continuation from Hopf points, Floquet multipliers, LPC/PD/NS."""
+
+from f4bif.periodic.continue_ import continue_periodic
+from f4bif.periodic.hopf_start import HopfStart, OrbitStart
+from f4bif.periodic.options import PeriodicOptions
+
+__all__ = ["continue_periodic", "HopfStart", "OrbitStart", "PeriodicOptions"]

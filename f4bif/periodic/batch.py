@@ -1,0 +1,103 @@
+"""Batched evaluation of f, df/dx and df/dp over many states at once, with a per-point fallback loop."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from f4bif.continuation.system import ODESystem
+
+_H = 1e-30   # complex step
+
+
+class BatchedRHS:
+    """Evaluates an `ODESystem` at M states (M, n) in one call where the model accepts batches.
+
+    Whether `f`, `jac_x` and `jac_p` accept (M, n) batches is probed once, on two states, against the
+    per-point call; a model that fails the probe is evaluated point by point. Jacobians are the exact ones
+    of the system: user-supplied, or the complex step on `f` (batched over all points).
+    """
+
+    def __init__(self, system: ODESystem):
+        self.system = system
+        self.n = system.n
+        self._batch_f: bool | None = None
+        self._batch_fc: bool | None = None
+        self._batch_jx: bool | None = None
+        self._batch_jp: bool | None = None
+        self.n_calls = 0
+
+    # ---- probes -----------------------------------------------------------------------------------
+    def _probe(self, fun, X, par, loop_fun, shape) -> bool:
+        try:
+            out = np.asarray(fun(X[:2], par))
+        except Exception:
+            return False
+        if out.shape != shape:
+            return False
+        ref = np.stack([np.asarray(loop_fun(x, par)) for x in X[:2]])
+        return bool(np.allclose(out, ref, rtol=1e-12, atol=1e-14))
+
+    def _ensure(self, X: np.ndarray, par: np.ndarray) -> None:
+        if self._batch_f is not None:
+            return
+        s, n = self.system, self.n
+        if X.shape[0] < 2:
+            X = np.vstack([X, X + 1e-3])
+        self._batch_f = self._probe(s.f, X, par, s.f, (2, n))
+        Xc = X.astype(complex)
+        Xc[:, 0] += 1e-3j
+        self._batch_fc = self._batch_f and self._probe(s.f, Xc, par.astype(complex), s.f, (2, n))
+        if s.jac_x is not None:
+            self._batch_jx = self._probe(s.jac_x, X, par, s.jac_x, (2, n, n))
+        if s.jac_p is not None:
+            self._batch_jp = self._probe(s.jac_p, X, par, s.jac_p, (2, n, s.npar))
+
+    # ---- evaluations ------------------------------------------------------------------------------
+    def f(self, X: np.ndarray, par: np.ndarray) -> np.ndarray:
+        X = np.asarray(X, dtype=float)
+        par = np.asarray(par, dtype=float)
+        self._ensure(X, par)
+        self.n_calls += 1
+        if self._batch_f:
+            return np.asarray(self.system.f(X, par), dtype=float)
+        return np.stack([np.asarray(self.system.f(x, par), dtype=float) for x in X])
+
+    def f_jac(self, X: np.ndarray, par: np.ndarray, free: int):
+        """f (M, n), df/dx (M, n, n) and df/dp_free (M, n) at the states X (M, n)."""
+        X = np.asarray(X, dtype=float)
+        par = np.asarray(par, dtype=float)
+        self._ensure(X, par)
+        s, n, M = self.system, self.n, X.shape[0]
+        fx = self.f(X, par)
+        # df/dx
+        if s.jac_x is not None:
+            A = np.asarray(s.jac_x(X, par)) if self._batch_jx else np.stack([s.dfdx(x, par) for x in X])
+        elif self._batch_fc:
+            A = np.empty((M, n, n))
+            parc = par.astype(complex)
+            for d in range(n):
+                Xc = X.astype(complex)
+                Xc[:, d] += 1j * _H
+                A[:, :, d] = np.imag(s.f(Xc, parc)) / _H
+        else:
+            A = np.stack([s.dfdx(x, par) for x in X])
+        # df/dp_free
+        if s.jac_p is not None:
+            Bf = np.asarray(s.jac_p(X, par)) if self._batch_jp else np.stack([s.dfdp(x, par) for x in X])
+            B = Bf[:, :, free]
+        elif self._batch_fc:
+            parc = par.astype(complex)
+            parc[free] += 1j * _H
+            B = np.imag(s.f(X.astype(complex), parc)) / _H
+        else:
+            B = np.empty((M, n))
+            for m, x in enumerate(X):
+                xc = x.astype(complex)
+                parc = par.astype(complex)
+                parc[free] += 1j * _H
+                B[m] = np.imag(s.f(xc, parc)) / _H
+        return fx, np.asarray(A, dtype=float), np.asarray(B, dtype=float)
+
+    def jac_x(self, X: np.ndarray, par: np.ndarray) -> np.ndarray:
+        """df/dx only (M, n, n)."""
+        return self.f_jac(X, par, 0)[1]

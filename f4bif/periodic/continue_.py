@@ -1,0 +1,284 @@
+"""`continue_periodic`: pseudo-arclength continuation of a family of periodic orbits by collocation."""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import splu
+
+from f4bif.continuation.system import ODESystem
+from f4bif.continuation.types import PeriodicBranch, PointStatus, PointType, SpecialPoint
+from f4bif.periodic.batch import BatchedRHS
+from f4bif.periodic.collocation import Collocation, Mesh
+from f4bif.periodic.detect import is_ns, is_pd, locate_root, ns_angle, test_functions
+from f4bif.periodic.floquet import floquet_multipliers, is_stable
+from f4bif.periodic.hopf_start import HopfStart, OrbitStart, hopf_from_special_point, hopf_profile
+from f4bif.periodic.mesh import adapted_mesh, remesh
+from f4bif.periodic.options import PeriodicOptions
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class _Point:
+    """One converged orbit with everything the next step and the output need."""
+
+    y: np.ndarray
+    t: np.ndarray                     # unit tangent (weighted norm)
+    mesh: Mesh
+    mu: np.ndarray
+    mu_err: float
+    psi: dict = field(default_factory=dict)
+    s: float = 0.0
+    niter: int = 0
+    zero_amplitude: bool = False
+
+
+class _Engine:
+    """Corrector, tangent and Floquet computations on one mesh (rebuilt when the mesh changes)."""
+
+    def __init__(self, rhs: BatchedRHS, mesh: Mesh, free: int, par0: np.ndarray, opts: PeriodicOptions):
+        self.rhs, self.free, self.par0, self.opts = rhs, free, par0, opts
+        self.set_mesh(mesh)
+
+    def set_mesh(self, mesh: Mesh) -> None:
+        self.mesh = mesh
+        self.col = Collocation(self.rhs, mesh, self.free)
+        n = self.rhs.n
+        self.W = np.concatenate([np.repeat(mesh.node_weights(), n), [1.0, 1.0]])
+
+    def norm(self, v: np.ndarray) -> float:
+        return float(np.sqrt(np.sum(self.W * v * v)))
+
+    def correct(self, y_pred, y_prev, t_prev, ds, Uref):
+        """Newton on (collocation, periodicity, phase, arclength) -> (y, lu, blk, niter) or raises."""
+        col, opts = self.col, self.opts
+        g = col.phase_gradient(Uref)
+        wt = self.W * t_prev
+        y = y_pred.copy()
+        for it in range(1, opts.newton_max_iter + 1):
+            r, J, blk = col.jacobian(y, self.par0, Uref, g)
+            r_arc = np.dot(wt, y - y_prev) - ds
+            full = sp.vstack([J, sp.csr_matrix(wt[None, :])], format="csc")
+            lu = splu(full)
+            dy = lu.solve(np.append(r, r_arc))
+            if not np.all(np.isfinite(dy)):
+                raise FloatingPointError("Newton step is not finite")
+            y = y - dy
+            step = float(np.max(np.abs(dy)))
+            if step <= opts.newton_tol and float(np.max(np.abs(r))) <= max(opts.residual_tol, 1e3 * step):
+                return y, lu, blk, it
+            if step > 1e6 * (1.0 + float(np.max(np.abs(y)))):
+                raise FloatingPointError("Newton iteration diverged")
+        raise RuntimeError(f"Newton did not converge in {opts.newton_max_iter} iterations "
+                           f"(last step {step:.2e})")
+
+    def point(self, y, lu, blk, s, niter, zero=False) -> _Point:
+        t = lu.solve(np.append(np.zeros(self.col.size - 1), 1.0))
+        t = t / self.norm(t)
+        mu, err = floquet_multipliers(blk)
+        return _Point(y, t, self.mesh, mu, err, {}, s, niter, zero)
+
+
+def _orbit_start(eng: _Engine, start: OrbitStart, direction: int):
+    """Correct an explicit orbit at fixed parameter and take the tangent with the parameter increasing."""
+    col, n = eng.col, eng.rhs.n
+    times = np.mod(np.asarray(start.times, dtype=float), 1.0)
+    states = np.asarray(start.states, dtype=float)
+    if states.ndim != 2 or states.shape[1] != n or states.shape[0] != times.size:
+        raise ValueError(f"orbit start: states must be (len(times), {n}), got {states.shape}")
+    order = np.argsort(times)
+    tn = eng.mesh.node_times()
+    U = np.stack([np.interp(tn, times[order], states[order, c], period=1.0) for c in range(n)], axis=1)
+    y0 = col.join(U, float(start.period), float(start.par[eng.free]))
+    ep = np.zeros(col.size)
+    ep[-1] = 1.0
+    y, lu, blk, it = eng.correct(y0, y0, ep, 0.0, U)
+    pt = eng.point(y, lu, blk, 0.0, it)
+    if pt.t[-1] * direction < 0:
+        pt.t = -pt.t
+    return pt
+
+
+def _start_point(eng: _Engine, system, start: HopfStart, direction: int):
+    col = eng.col
+    x0, T0, phi = hopf_profile(system, start, eng.mesh.node_times())
+    U0 = np.repeat(x0[None, :], eng.mesh.n_nodes, axis=0)
+    y0 = col.join(U0, T0, float(start.par[eng.free]))
+    t0 = np.concatenate([direction * phi.ravel(), [0.0, 0.0]])
+    t0 = t0 / eng.norm(t0)
+    _, _, blk = col.jacobian(y0, eng.par0, U0)
+    mu, err = floquet_multipliers(blk)
+    return _Point(y0, t0, eng.mesh, mu, err, {}, 0.0, 0, True)
+
+
+def continue_periodic(system: ODESystem, start, free, options: PeriodicOptions | None = None,
+                      par: np.ndarray | None = None, branch_id: str = "P0", source: str = "",
+                      label: str | None = None) -> PeriodicBranch:
+    """Continue the periodic orbits of `system` in the parameter `free` (name or index).
+
+    `start` is a `HopfStart`, an HB `SpecialPoint` (then `par`, the full parameter vector, is needed
+    unless `sp.data['par']` holds it) or an `OrbitStart`. Returns a `PeriodicBranch` (internal units);
+    a numerical failure ends the branch with `stop_reason`, bad input raises ValueError.
+    """
+    opts = PeriodicOptions() if options is None else options
+    ifree = system.par_index(free)
+    if not 0 <= ifree < system.npar:
+        raise ValueError(f"free parameter index {ifree} out of range 0..{system.npar - 1}")
+    if isinstance(start, SpecialPoint):
+        if start.type != PointType.HB:
+            raise ValueError(f"periodic orbits start at an HB point, not {start.type.value}")
+        start = hopf_from_special_point(start, system, par)
+    if not isinstance(start, (HopfStart, OrbitStart)):
+        raise TypeError(f"start must be HopfStart, OrbitStart or an HB SpecialPoint, not {type(start).__name__}")
+    par0 = np.array(start.par, dtype=float, copy=True)
+    if par0.shape != (system.npar,):
+        raise ValueError(f"parameter vector has shape {par0.shape}, system has npar = {system.npar}")
+    t_start = time.perf_counter()
+    rhs = BatchedRHS(system)
+    eng = _Engine(rhs, Mesh(np.linspace(0.0, 1.0, opts.ntst + 1), opts.ncol), ifree, par0, opts)
+    if isinstance(start, HopfStart):
+        first = _start_point(eng, system, start, opts.direction)
+    else:
+        first = _orbit_start(eng, start, opts.direction)
+    first.psi = test_functions(first.mu, first.t[-1], opts.detect)
+    points = [first]
+    specials: list[SpecialPoint] = []
+    ds = opts.ds
+    stop = f"max_steps ({opts.max_steps}) reached"
+    since_mesh = 0
+    last_err = ""
+    while len(points) - 1 < opts.max_steps:
+        prev = points[-1]
+        y_pred = prev.y + ds * prev.t
+        Uref = eng.col.split(y_pred if prev.zero_amplitude else prev.y)[0]
+        try:
+            y, lu, blk, it = eng.correct(y_pred, prev.y, prev.t, ds, Uref)
+            new = eng.point(y, lu, blk, prev.s + ds, it)
+        except Exception as exc:   # model out of range, singular matrix, no convergence
+            last_err = f"{type(exc).__name__}: {exc}"
+            ds *= opts.shrink
+            if ds < opts.ds_min:
+                stop = f"step size below ds_min ({opts.ds_min:g}) after: {last_err}"
+                break
+            continue
+        new.psi = test_functions(new.mu, new.t[-1], opts.detect)
+        if not prev.zero_amplitude:
+            specials += _detect(eng, prev, new, ds, Uref, len(points) - 1, system, opts)
+        points.append(new)
+        p_new, T_new = new.y[-1], new.y[-2]
+        if not opts.p_min <= p_new <= opts.p_max:
+            stop = f"parameter left [{opts.p_min:g}, {opts.p_max:g}] (reached {p_new:.6g})"
+            break
+        if T_new > opts.period_max:
+            stop = f"period {T_new:.6g} exceeds period_max ({opts.period_max:g})"
+            break
+        if T_new <= 0:
+            stop = f"period became non-positive ({T_new:.3g})"
+            break
+        since_mesh += 1
+        if opts.adapt_mesh and since_mesh >= opts.adapt_mesh:
+            since_mesh = 0
+            _adapt(eng, new)
+        if it <= opts.easy_iter:
+            ds = min(ds * opts.grow, opts.ds_max)
+    return _assemble(points, specials, system, ifree, opts, branch_id, source, label, stop,
+                     time.perf_counter() - t_start, rhs)
+
+
+def _adapt(eng: _Engine, pt: _Point) -> None:
+    """Re-distribute the mesh on the orbit `pt` and carry it (and its tangent) onto the new mesh."""
+    col = eng.col
+    U, T, p = col.split(pt.y)
+    new_mesh = adapted_mesh(eng.mesh, U)
+    tU, tT, tp = col.split(pt.t)
+    U2 = remesh(eng.mesh, U, new_mesh)
+    tU2 = remesh(eng.mesh, tU, new_mesh)
+    eng.set_mesh(new_mesh)
+    pt.y = eng.col.join(U2, T, p)
+    t = eng.col.join(tU2, tT, tp)
+    pt.t = t / eng.norm(t)
+    pt.mesh = new_mesh
+
+
+def _detect(eng, prev: _Point, new: _Point, ds, Uref, index, system, opts) -> list[SpecialPoint]:
+    """Locate every test function that changed sign between prev and new."""
+    out = []
+    for typ, f1 in new.psi.items():
+        f0 = prev.psi.get(typ)
+        if f0 is None or not (np.isfinite(f0) and np.isfinite(f1)) or f0 * f1 >= 0:
+            continue
+
+        def fun(s, typ=typ):
+            try:
+                y, lu, blk, it = eng.correct(prev.y + s * prev.t, prev.y, prev.t, s, Uref)
+                pt = eng.point(y, lu, blk, prev.s + s, it)
+            except Exception:
+                return np.nan, None
+            return test_functions(pt.mu, pt.t[-1], {typ})[typ], pt
+
+        s, pt, ok, width = locate_root(fun, 0.0, ds, f0, f1, lambda q: q.y[-1], opts.locate_tol,
+                                       opts.locate_max_iter, pa=prev, pb=new)
+        if pt is None:
+            pt, ok = new, False
+        if typ == PointType.PD and not is_pd(pt.mu, 1e-2):
+            continue
+        if typ == PointType.NS and not is_ns(pt.mu, 1e-2):
+            log.info("sign change of the NS test function at a neutral saddle: not a torus point")
+            continue
+        out.append(_special(eng, typ, pt, index, system, ok, width, s, prev.s))
+    return out
+
+
+def _orbit_summary(eng_or_mesh, y, n):
+    mesh = eng_or_mesh
+    U = y[: mesh.n_nodes * n].reshape(mesh.n_nodes, n)
+    fine = mesh.evaluate(U, np.linspace(0.0, 1.0, 4 * mesh.n_nodes, endpoint=False))
+    return U, fine.max(axis=0), fine.min(axis=0)
+
+
+def _special(eng, typ, pt: _Point, index, system, ok, width, s, s_prev) -> SpecialPoint:
+    n = system.n
+    U, smax, smin = _orbit_summary(pt.mesh, pt.y, n)
+    data = {"period": float(pt.y[-2]), "multipliers": pt.mu.copy(), "state_max": smax, "state_min": smin,
+            "profile": U.copy(), "mesh": pt.mesh.node_times(), "trivial_multiplier_error": pt.mu_err,
+            "test_function": float(test_functions(pt.mu, pt.t[-1], {typ})[typ]),
+            "par": eng.par0.copy()}
+    data["par"][eng.free] = pt.y[-1]
+    if typ == PointType.NS:
+        data["ns_angle"] = ns_angle(pt.mu)
+    return SpecialPoint(typ, index, {system.par_names[eng.free]: float(pt.y[-1])}, U[0].copy(),
+                        PointStatus.LOCATED if ok else PointStatus.BRACKETED,
+                        (s_prev, s_prev + s) if not ok else None, float(width), data)
+
+
+def _assemble(points, specials, system, ifree, opts, branch_id, source, label, stop, elapsed, rhs):
+    n = system.n
+    N = len(points)
+    M = points[0].mesh.n_nodes
+    par = np.empty(N)
+    per = np.empty(N)
+    arc = np.empty(N)
+    mesh = np.empty((N, M))
+    prof = np.empty((N, M, n))
+    smax = np.empty((N, n))
+    smin = np.empty((N, n))
+    mu = np.empty((N, n), dtype=complex)
+    stab = np.empty(N, dtype=bool)
+    err = np.empty(N)
+    for k, pt in enumerate(points):
+        U, mx, mn = _orbit_summary(pt.mesh, pt.y, n)
+        par[k], per[k], arc[k] = pt.y[-1], pt.y[-2], pt.s
+        mesh[k] = pt.mesh.node_times()
+        prof[k], smax[k], smin[k] = U, mx, mn
+        mu[k] = pt.mu
+        stab[k] = is_stable(pt.mu, 0.0) and not pt.zero_amplitude
+        err[k] = pt.mu_err
+    o = opts.to_dict()
+    o.update(elapsed_s=elapsed, rhs_calls=rhs.n_calls, newton_iterations=[p.niter for p in points])
+    return PeriodicBranch(branch_id, system.par_names[ifree], tuple(system.state_names), par, per, arc,
+                          mesh, prof, smax, smin, mu, stab, err, specials, source, label, stop, o)

@@ -1,0 +1,122 @@
+"""`PeriodicOptions`: the validated, frozen settings of a periodic-orbit continuation run."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, fields
+
+from f4bif.continuation.types import PointType
+
+_DETECTABLE = frozenset({PointType.LPC, PointType.PD, PointType.NS})
+
+
+def _as_point_types(values) -> frozenset:
+    out = set()
+    for v in values:
+        try:
+            out.add(PointType(v.value if isinstance(v, PointType) else str(v).upper()))
+        except ValueError:
+            raise ValueError(f"`detect`: unknown point type {v!r}; use any of "
+                             f"{sorted(t.value for t in _DETECTABLE)}") from None
+    bad = out - _DETECTABLE
+    if bad:
+        raise ValueError(f"`detect`: {sorted(t.value for t in bad)} cannot be detected on periodic "
+                         f"branches; use any of {sorted(t.value for t in _DETECTABLE)}")
+    return frozenset(out)
+
+
+@dataclass(frozen=True)
+class PeriodicOptions:
+    """Settings of a periodic-orbit continuation (internal units: radians, SI, seconds).
+
+    ntst, ncol: mesh intervals and Gauss collocation points per interval (AUTO-07p's NTST, NCOL).
+    ds, ds_min, ds_max: initial, smallest and largest pseudo-arclength step (in the norm
+    sqrt(int_0^1 |u|^2 dt + T^2 + p^2)). max_steps: accepted steps. direction: +1 or -1 (sign of the
+    first step in the free parameter for an explicit orbit; sign of the amplitude from a Hopf point).
+    p_min, p_max: range of the free parameter; period_max: stop when the period exceeds it.
+    newton_tol: corrector tolerance on the max-norm of the Newton step; residual_tol: on the residual.
+    newton_max_iter: corrector iterations before a step is rejected and shrunk.
+    adapt_mesh: re-distribute the mesh every k accepted steps (0: never).
+    detect: special points to look for (LPC, PD, NS); locate_tol: arclength width to which they are
+    located; locate_max_iter: secant/bisection iterations.
+    grow, shrink, easy_iter: step factors after an easy step (<= easy_iter iterations) and a failure.
+    """
+
+    ntst: int = 50
+    ncol: int = 4
+    ds: float = 0.01
+    ds_min: float = 1e-7
+    ds_max: float = 0.5
+    max_steps: int = 200
+    direction: int = 1
+    p_min: float = -math.inf
+    p_max: float = math.inf
+    period_max: float = math.inf
+    newton_tol: float = 1e-9
+    residual_tol: float = 1e-8
+    newton_max_iter: int = 10
+    adapt_mesh: int = 3
+    detect: frozenset = field(default_factory=lambda: frozenset(_DETECTABLE))
+    locate_tol: float = 1e-7
+    locate_max_iter: int = 40
+    grow: float = 1.5
+    shrink: float = 0.5
+    easy_iter: int = 3
+
+    def __post_init__(self) -> None:
+        s = object.__setattr__
+        s(self, "detect", _as_point_types(self.detect))
+        for name in ("ds", "ds_min", "ds_max", "newton_tol", "residual_tol", "locate_tol", "grow", "shrink"):
+            v = getattr(self, name)
+            if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v) or v <= 0:
+                raise ValueError(f"`{name}` ({v!r}) must be a finite number > 0")
+            s(self, name, float(v))
+        for name, lo in (("ntst", 2), ("ncol", 2), ("max_steps", 1), ("newton_max_iter", 1),
+                         ("adapt_mesh", 0), ("locate_max_iter", 1), ("easy_iter", 1)):
+            v = getattr(self, name)
+            if not isinstance(v, int) or isinstance(v, bool) or v < lo:
+                raise ValueError(f"`{name}` ({v!r}) must be an integer >= {lo}")
+        if self.ncol > 7:
+            raise ValueError(f"`ncol` ({self.ncol}) must be <= 7 (as in AUTO-07p)")
+        if self.direction not in (1, -1):
+            raise ValueError(f"`direction` ({self.direction!r}) must be +1 or -1")
+        for name in ("p_min", "p_max", "period_max"):
+            v = getattr(self, name)
+            if not isinstance(v, (int, float)) or isinstance(v, bool) or math.isnan(v):
+                raise ValueError(f"`{name}` ({v!r}) must be a number (may be infinite)")
+            s(self, name, float(v))
+        if self.period_max <= 0:
+            raise ValueError(f"`period_max` ({self.period_max}) must be > 0")
+        if self.ds_min > self.ds:
+            raise ValueError(f"`ds_min` ({self.ds_min}) must be <= `ds` ({self.ds})")
+        if self.ds > self.ds_max:
+            raise ValueError(f"`ds_max` ({self.ds_max}) must be >= `ds` ({self.ds})")
+        if self.p_min >= self.p_max:
+            raise ValueError(f"`p_min` ({self.p_min}) must be < `p_max` ({self.p_max})")
+        if self.grow < 1.0:
+            raise ValueError(f"`grow` ({self.grow}) must be >= 1")
+        if self.shrink >= 1.0:
+            raise ValueError(f"`shrink` ({self.shrink}) must be < 1")
+
+    @classmethod
+    def from_dict(cls, d: dict, where: str = "periodic") -> "PeriodicOptions":
+        """Build from a plain mapping, rejecting unknown keys by name (`where` prefixes messages)."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(d) - known)
+        if unknown:
+            raise ValueError(f"`{where}`: unknown key(s) {unknown}; known keys are {sorted(known)}")
+        try:
+            return cls(**d)
+        except ValueError as exc:
+            raise ValueError(f"`{where}`: {exc}") from None
+
+    def to_dict(self) -> dict:
+        """Plain, serialisable mapping (detect as a sorted list of labels)."""
+        d = asdict(self)
+        d["detect"] = sorted(t.value for t in self.detect)
+        return d
+
+    def replace(self, **changes) -> "PeriodicOptions":
+        d = asdict(self)
+        d.update(changes)
+        return PeriodicOptions(**d)

@@ -1,0 +1,100 @@
+"""Periodic-orbit continuation on problems with analytic answers: amplitude, period, multipliers, LPC, NS."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from f4bif.continuation.types import PointStatus, PointType
+from f4bif.periodic import HopfStart, PeriodicOptions, continue_periodic
+from f4bif.periodic.collocation import Mesh, reference_basis
+from f4bif.periodic.mesh import adapted_mesh, remesh
+from f4bif.periodic.problems import OMEGA, SQ2, hopf_normal_form, quintic_hopf, torus_problem
+
+
+def test_reference_basis_is_exact_for_polynomials():
+    z, w, L, D, node_w, dn = reference_basis(4)
+    tau = np.arange(5) / 4
+    g = tau ** 4 - 2 * tau ** 3 + tau
+    np.testing.assert_allclose(L @ g, z ** 4 - 2 * z ** 3 + z, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(D @ g, 4 * z ** 3 - 6 * z ** 2 + 1, rtol=0, atol=1e-12)
+    assert node_w.sum() == pytest.approx(1.0, abs=1e-14)
+    assert np.dot(dn, g) == pytest.approx(24.0, rel=1e-12)      # 4th derivative of tau^4
+
+
+@pytest.fixture(scope="module")
+def hopf_branch():
+    opts = PeriodicOptions(ntst=20, ncol=4, ds=0.05, ds_max=0.2, max_steps=40, p_max=1.0)
+    return continue_periodic(hopf_normal_form(), HopfStart(np.zeros(2), np.array([0.0])), "mu", opts)
+
+
+def test_hopf_normal_form_amplitude_period_multipliers(hopf_branch):
+    b = hopf_branch
+    assert b.n_points > 8 and "parameter left" in b.stop_reason
+    mu = b.parameter
+    assert mu.max() > 0.9
+    r = 0.5 * (b.state_max[:, 0] - b.state_min[:, 0])
+    np.testing.assert_allclose(r, np.sqrt(np.maximum(mu, 0)), rtol=0, atol=1e-6)
+    np.testing.assert_allclose(b.period, 2 * np.pi / OMEGA, rtol=1e-9)
+    assert np.max(b.trivial_multiplier_error) < 1e-6
+    # non-trivial multiplier exp(-2 mu T)
+    np.testing.assert_allclose(np.abs(b.multipliers[1:, 1]), np.exp(-2 * mu[1:] * 2 * np.pi / OMEGA),
+                               rtol=1e-6, atol=1e-9)
+    assert b.stable[1:].all()
+    assert b.special_points == []
+    # profiles lie on the circle
+    rad = np.hypot(b.profiles[-1, :, 0], b.profiles[-1, :, 1])
+    np.testing.assert_allclose(rad, np.sqrt(mu[-1]), rtol=1e-6)
+
+
+def test_fold_of_cycles_located_at_quarter():
+    opts = PeriodicOptions(ntst=20, ds=0.05, ds_max=0.2, max_steps=40, p_max=0.5)
+    b = continue_periodic(quintic_hopf(), HopfStart(np.zeros(2), np.array([0.0])), "mu", opts)
+    lpc = [s for s in b.special_points if s.type == PointType.LPC]
+    assert len(lpc) == 1 and len(b.special_points) == 1
+    s = lpc[0]
+    assert s.status == PointStatus.LOCATED
+    assert s.parameter["mu"] == pytest.approx(-0.25, abs=1e-6)
+    assert 0.5 * (s.data["state_max"][0] - s.data["state_min"][0]) == pytest.approx(np.sqrt(0.5), abs=1e-4)
+    # at a fold of cycles a second multiplier reaches +1
+    assert abs(s.data["multipliers"][1] - 1.0) < 1e-3
+    # unstable small cycles (subcritical), stable large ones beyond the fold
+    assert not b.stable[1:s.index + 1].any() and b.stable[s.index + 2:].all()
+
+
+def test_torus_bifurcation_located_with_angle():
+    opts = PeriodicOptions(ntst=20, ds=0.05, ds_max=0.2, max_steps=40, p_max=1.5)
+    b = continue_periodic(torus_problem(), HopfStart(np.zeros(4), np.array([0.0])), "mu", opts)
+    ns = [s for s in b.special_points if s.type == PointType.NS]
+    assert len(ns) == 1
+    s = ns[0]
+    assert s.status == PointStatus.LOCATED
+    assert s.parameter["mu"] == pytest.approx(1.0, abs=1e-6)
+    assert s.data["ns_angle"] == pytest.approx(2 * np.pi * (SQ2 - 1), abs=1e-6)
+    assert b.stable[b.parameter < 0.99].sum() >= 3
+    assert not b.stable[b.parameter > 1.01].any()
+
+
+def test_adapted_mesh_concentrates_where_derivatives_are_large():
+    mesh = Mesh(np.linspace(0, 1, 41), 4)
+    t = mesh.node_times()
+    U = np.stack([np.exp(np.cos(2 * np.pi * t) * 3), np.sin(2 * np.pi * t)], axis=1)
+    new = adapted_mesh(mesh, U)
+    h = new.h
+    assert h.min() < 0.7 / 40 and h.max() > 1.3 / 40     # non-uniform
+    U2 = remesh(mesh, U, new)
+    tt = new.node_times()
+    np.testing.assert_allclose(U2[:, 1], np.sin(2 * np.pi * tt), atol=1e-6)
+
+
+def test_bad_input_raises():
+    with pytest.raises(ValueError, match="ntst"):
+        PeriodicOptions(ntst=1)
+    with pytest.raises(ValueError, match="ds_max"):
+        PeriodicOptions(ds=1.0, ds_max=0.5)
+    with pytest.raises(ValueError, match="detect"):
+        PeriodicOptions(detect={"HB"})
+    with pytest.raises(ValueError, match="unknown key"):
+        PeriodicOptions.from_dict({"nstt": 3})
+    with pytest.raises(KeyError, match="nu"):
+        continue_periodic(hopf_normal_form(), HopfStart(np.zeros(2), np.array([0.0])), "nu")
