@@ -1,0 +1,164 @@
+"""Least-squares fit of a few reconstruction knots to measured dynamics (T1, T1b, T4), with f4bif's own trim/eigen tools."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import brentq, least_squares
+
+from f4bif.calibration import reconstruct as R
+from f4bif.calibration import trimline as TL
+from f4bif.calibration.model import aircraft
+from f4bif.units import DEG
+
+THRUST = 60000.0
+
+
+@dataclass
+class Goal:
+    """A measured quantity pulled toward `value` with weight 1/scale (display units)."""
+    name: str
+    value: float
+    scale: float
+
+
+@dataclass
+class Knob:
+    """One knot value the fit may move, within [lo, hi] (bounds keep the curve physically reasoned)."""
+    curve: str
+    alpha_deg: float
+    lo: float
+    hi: float
+
+
+@dataclass
+class FitSpec:
+    knobs: list[Knob]
+    goals: list[Goal]
+    regularisation: float = 0.05       # weight of (move / knot span) in the residual
+    extra: dict = field(default_factory=dict)
+
+
+def measure(ac) -> dict[str, float]:
+    """Quantities of the symmetric branch, display units: Hopf (alpha, delta_stab, frequency), alpha at
+    delta_stab = -8 deg, and the ends of the stable high-alpha segment of the trim line."""
+    u0 = np.array([0.0, 0.0, 0.0, THRUST, 0.0])
+    out: dict[str, float] = {}
+    h = TL.hopf_on_line(ac, 10 * DEG, 28 * DEG, u0)
+    out["hopf_alpha"] = h.alpha / DEG
+    out["hopf_delta_stab"] = h.control / DEG
+    out["hopf_frequency"] = h.frequency
+    out["hopf_lateral_share"] = h.lateral_share
+
+    def ds_minus(a, target):
+        return TL.symmetric_trim(ac, a, u0, guess=(100.0, 0.2, -0.1)).u[0] - target
+
+    out["alpha_at_m8"] = brentq(ds_minus, 10 * DEG, 28 * DEG, args=(-8 * DEG,), xtol=1e-12) / DEG
+
+    cache = {"g": (80.0, 0.1, -0.7)}
+
+    def growth(a):
+        tp = TL.symmetric_trim(ac, a, u0, guess=cache["g"])
+        cache["g"] = (tp.x[TL.V], tp.x[TL.THETA], tp.u[0])
+        return float(np.max(tp.eig.real))
+
+    grid = np.arange(30.0, 70.01, 1.0) * DEG
+    g = np.array([growth(a) for a in grid])
+    st = g < 0
+    # the stable segment containing (or nearest to) 45 deg
+    idx = np.nonzero(st)[0]
+    if idx.size == 0:
+        out["t4_lo"], out["t4_hi"] = np.nan, np.nan
+        return out
+    k0 = idx[np.argmin(np.abs(grid[idx] - 45 * DEG))]
+    lo = k0
+    while lo > 0 and st[lo - 1]:
+        lo -= 1
+    hi = k0
+    while hi < grid.size - 1 and st[hi + 1]:
+        hi += 1
+    out["t4_lo"] = brentq(growth, grid[lo - 1], grid[lo], xtol=1e-10) / DEG if lo > 0 else grid[0] / DEG
+    out["t4_hi"] = brentq(growth, grid[hi], grid[hi + 1], xtol=1e-10) / DEG if hi < grid.size - 1 else grid[-1] / DEG
+    return out
+
+
+def _overrides(spec: FitSpec, z) -> dict:
+    ov: dict = {}
+    for k, v in zip(spec.knobs, z):
+        ov.setdefault(k.curve, {})[k.alpha_deg] = float(v)
+    return ov
+
+
+def run_fit(spec: FitSpec, verbose: bool = True):
+    """Fit the knobs; returns (overrides, measured quantities, scipy result)."""
+    base = R.knot_set()
+    z0 = np.array([dict(base[k.curve])[float(k.alpha_deg)] for k in spec.knobs])
+    span = np.array([k.hi - k.lo for k in spec.knobs])
+    lo = np.array([k.lo for k in spec.knobs])
+    hi = np.array([k.hi for k in spec.knobs])
+    z0 = np.clip(z0, lo + 1e-9, hi - 1e-9)
+
+    def resid(z):
+        try:
+            m = measure(aircraft(R.knot_set(_overrides(spec, z))))
+            r = [(m[g.name] - g.value) / g.scale for g in spec.goals]
+            r = [x if np.isfinite(x) else 100.0 for x in r]
+        except Exception as exc:   # a knot set with no Hopf or no trim: push back hard
+            if verbose:
+                print("  measure failed:", exc)
+            r = [100.0] * len(spec.goals)
+        if verbose:
+            print("  ", np.round(z, 4), np.round(r, 3))
+        return np.concatenate([r, spec.regularisation * (z - z0) / span])
+
+    res = least_squares(resid, z0, bounds=(lo, hi), diff_step=1e-3, xtol=1e-6, ftol=1e-6, max_nfev=60)
+    ov = _overrides(spec, res.x)
+    return ov, measure(aircraft(R.knot_set(ov))), res
+
+
+def store(ov: dict, note: str, version: str) -> None:
+    """Merge fitted knots into fitted_knots.json (with the draft value each knot moved from)."""
+    fit = R.load_fit()
+    fit.setdefault("knots", {})
+    fit.setdefault("moved_from", {})
+    for curve, pts in ov.items():
+        draft = dict(R.knot_set(use_fit=False)[curve])
+        for a, v in pts.items():
+            fit["knots"].setdefault(curve, {})[f"{float(a):g}"] = round(float(v), 6)
+            fit["moved_from"].setdefault(curve, {})[f"{float(a):g}"] = draft[float(a)]
+    fit["version"] = version
+    fit.setdefault("notes", []).append(note)
+    R.FIT_FILE.write_text(json.dumps(fit, indent=1, sort_keys=True) + "\n")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--measure", action="store_true", help="print the measured quantities of the shipped knots")
+    args = ap.parse_args(argv)
+    if args.measure:
+        for k, v in measure(aircraft()).items():
+            print(f"{k:20s} {v:10.4f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
+
+
+# The fit of record (docs/reconstruction.md, "Calibration"): the knots that govern each measured quantity.
+SPEC_T1_T4 = FitSpec(
+    knobs=[
+        Knob("Cm_0", 15, -0.10, -0.02), Knob("Cm_0", 20, -0.14, -0.05),      # trim line near 19 deg
+        Knob("Cl_p", 15, -0.35, 0.0), Knob("Cl_p", 20, -0.30, 0.10),         # roll damping loss: Hopf alpha
+        Knob("Cl_beta", 15, -1.25, -0.30), Knob("Cl_beta", 20, -1.25, -0.30),  # dihedral: Hopf frequency
+        Knob("Cl_p", 40, -0.25, 0.10),                                       # roll damping regained: T4 low end
+        Knob("Cn_r", 55, -0.25, 0.05),                                       # yaw damping lost: T4 high end
+    ],
+    goals=[
+        Goal("hopf_alpha", 19.4, 0.1), Goal("hopf_delta_stab", -8.5, 0.06), Goal("hopf_frequency", 5.5, 0.3),
+        Goal("alpha_at_m8", 18.6, 0.1), Goal("t4_lo", 40.0, 0.4), Goal("t4_hi", 53.0, 0.4),
+    ],
+)
