@@ -47,6 +47,20 @@ class AeroModel:
         t = self.tables[name]
         return make_interpolant(t.alpha, t.values, self.kind, name="alpha")
 
+    def piecewise(self, name: str):
+        """The exact polynomial pieces used for one table (for exporters to other codes).
+
+        1-D: (breakpoints (m+1,), c (K, m)) with value sum_k c[k, i] (alpha - a_i)^(K-1-k) on interval i.
+        Cl_beta: (alpha breakpoints, beta breakpoints, c (Ka, ma, Kb, mb)) with value
+        sum_k sum_l c[k, i, l, j] (alpha - a_i)^(Ka-1-k) (beta - b_j)^(Kb-1-l).
+        """
+        if name == TABLE_2D:
+            return self.cl_beta.xs, self.cl_beta.xt, self.cl_beta.c
+        for g in self.groups:
+            if name in g.names:
+                return g.alpha, g.c[..., g.names.index(name)]
+        raise KeyError(f"unknown coefficient {name!r}")
+
     def coefficients(self, alpha) -> dict:
         """Every 1-D table at alpha (rad, complex allowed): name -> array shaped like alpha."""
         out = {}
