@@ -80,7 +80,7 @@ class Schedule:
     state: str
     x: np.ndarray        # state grid, internal units, strictly increasing
     y: np.ndarray        # control values, internal units
-    interpolation: str
+    interpolation: str | None   # None: the kind written in the schedule file (else cubic)
     source: str
 
 
@@ -328,7 +328,7 @@ def _load_schedule(sc: dict, key: str, ctx: Context) -> Schedule:
     order = np.argsort(x)
     x, y = x[order], y[order]
     return Schedule(control, state, np.asarray(units.from_display(state, x), float),
-                    np.asarray(units.from_display(control, y), float), sc["interpolation"], src)
+                    np.asarray(units.from_display(control, y), float), sc.get("interpolation"), src)
 
 
 def _schedule_from_csv(path: str, state: str, control: str, key: str, ctx: Context):

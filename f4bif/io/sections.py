@@ -101,7 +101,7 @@ SCHEDULE = Mapping({
     "state": Scalar(str, choices=STATES_8, required=True),
     "table": Path(suffixes=(".csv",)),
     "from_result": Path(suffixes=(".csv", ".h5", ".hdf5")),
-    "interpolation": Scalar(str, choices=INTERPOLATION, default="pchip"),
+    "interpolation": Scalar(str, choices=INTERPOLATION),
 }, one_of=[("table", "from_result")])
 SCHEDULES = List(SCHEDULE, default=list)
 

@@ -1,0 +1,37 @@
+"""`f4bif continue CASE`: continue equilibria (and discover branches) and write HDF5 and plots."""
+
+from __future__ import annotations
+
+import click
+
+from f4bif.cli import main
+from f4bif.cli._common import Progress, handle_errors
+from f4bif.io.case import load_case
+
+
+@main.command("continue")
+@click.argument("case_file", metavar="CASE", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None,
+              help="Result file (default: output.h5 of the case, else results/<name>.h5).")
+@click.option("--no-plots", is_flag=True, help="Write the HDF5 result only.")
+@handle_errors
+def continue_cmd(case_file: str, output: str | None, no_plots: bool) -> None:
+    """Continue the equilibrium branch of CASE in its free parameter; with `discover: true` also find
+    the other branches. Writes the HDF5 result and the case's plots, then lists the special points.
+
+    Example: f4bif continue cases/fig1_baseline.yaml
+    """
+    from f4bif.io.points import points_table
+    from f4bif.pipeline import run_continue
+    case = load_case(case_file)
+    with Progress(7 if case.continuation["discover"] else 6, desc="continue") as bar:
+        res = run_continue(case, output=output, plots=not no_plots, progress=bar)
+    n = sum(b.n_points for b in res.branches)
+    click.echo(f"{len(res.branches)} branch(es), {n} points in {res.runtime_s:.2f} s -> {res.h5_path}")
+    for b in res.branches:
+        if b.stop_reason:
+            click.echo(f"  branch {b.label or b.id}: {b.n_points} points, stopped: {b.stop_reason}")
+    for p in res.plot_paths:
+        click.echo(f"  plot {p}")
+    click.echo(points_table(res.branches, states=("alpha", "beta", "p")
+                            if {"alpha", "beta", "p"} <= set(res.branches[0].state_names) else None))

@@ -1,0 +1,47 @@
+"""`f4bif points RESULT.h5 [--json]`: the special points of a result, as a table or as JSON."""
+
+from __future__ import annotations
+
+import click
+
+from f4bif.cli import main
+from f4bif.cli._common import handle_errors
+
+
+@main.command("points")
+@click.argument("result", type=click.Path(dir_okay=False))
+@click.option("--json", "as_json", is_flag=True, help="One JSON array (contract in docs/results-format.md).")
+@click.option("--branch", "branch_ids", multiple=True, help="Only this branch (id or label); repeatable.")
+@click.option("--states", default=None, help="Comma-separated states for the table columns (default: all).")
+@handle_errors
+def points(result: str, as_json: bool, branch_ids: tuple[str, ...], states: str | None) -> None:
+    """List the special points (LP, HB, BP, LPC, PD, NS, ...) of RESULT, in display units.
+
+    Example: f4bif points results/fig1_baseline.h5 --json
+    """
+    from f4bif.io.errors import CaseError
+    from f4bif.io.hdf5 import read_results
+    from f4bif.io.points import points_json, points_table
+    res = read_results(result)
+    br, pr = res.branches, res.periodic
+    if branch_ids:
+        keep = set(branch_ids)
+        known = {b.id for b in br + pr} | {b.label for b in br + pr if b.label}
+        missing = keep - known
+        if missing:
+            raise CaseError(f"no branch {sorted(missing)[0]!r}; branches: {', '.join(b.id for b in br + pr)}",
+                            key="--branch", file=result)
+        br = [b for b in br if b.id in keep or b.label in keep]
+        pr = [b for b in pr if b.id in keep or b.label in keep]
+    if as_json:
+        click.echo(points_json(br, pr))
+        return
+    cols = None
+    if states:
+        cols = [s.strip() for s in states.split(",") if s.strip()]
+        names = {n for b in br + pr for n in b.state_names}
+        for c in cols:
+            if c not in names:
+                raise CaseError(f"unknown state; the result has {', '.join(sorted(names))}", key="--states",
+                                value=c)
+    click.echo(points_table(br, pr, states=cols))

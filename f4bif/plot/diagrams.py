@@ -1,0 +1,156 @@
+"""One-parameter bifurcation diagrams in the paper's conventions, drawn only from result objects."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from typing import Iterable, Sequence
+
+import numpy as np
+
+from f4bif import units
+from f4bif.continuation.types import Branch, PeriodicBranch
+from f4bif.io.errors import CaseError
+from f4bif.plot import style
+
+
+def _values(b: Branch, name: str) -> np.ndarray | None:
+    """Display-unit values of `name` along branch b, or None when the branch does not carry it."""
+    if name == b.parameter_name:
+        v = b.parameter
+    elif name in b.state_names:
+        v = b.states[:, list(b.state_names).index(name)]
+    elif name in b.extra:
+        v = b.extra[name]
+    else:
+        return None
+    return np.asarray(units.to_display(name, np.asarray(v, float)), float)
+
+
+def _point_value(b: Branch | PeriodicBranch, sp, name: str) -> float | None:
+    if name in sp.parameter:
+        return float(units.to_display(name, sp.parameter[name]))
+    if name in b.state_names:
+        s = np.asarray(sp.state, float).ravel()
+        i = list(b.state_names).index(name)
+        return float(units.to_display(name, s[i])) if i < s.size else None
+    return None
+
+
+def _stability_runs(stable: np.ndarray) -> list[tuple[int, int, bool]]:
+    """Maximal runs [i0, i1] (inclusive, overlapping by one point so lines join) of equal stability."""
+    runs = []
+    i0 = 0
+    for i in range(1, stable.size + 1):
+        if i == stable.size or stable[i] != stable[i0]:
+            runs.append((i0, min(i, stable.size - 1), bool(stable[i0])))
+            i0 = i
+    return runs
+
+
+def known_names(branches: Iterable[Branch], periodic: Iterable[PeriodicBranch] = ()) -> list[str]:
+    names: list[str] = []
+    for b in list(branches) + list(periodic):
+        for n in (b.parameter_name, *b.state_names, *getattr(b, "extra", {}).keys()):
+            if n not in names:
+                names.append(n)
+    return names
+
+
+def draw(ax, branches: Sequence[Branch], x: str, y: str, periodic: Sequence[PeriodicBranch] = (),
+         legend: bool = True) -> int:
+    """Draw branches (solid stable, dashed unstable), special points (HB open circle, LP square,
+    BP triangle) and cycle maxima (filled stable, open unstable) of y against x. Returns lines drawn."""
+    drawn = 0
+    scale = 1.0
+    for i, b in enumerate(branches):
+        xs, ys = _values(b, x), _values(b, y)
+        if xs is None or ys is None or b.n_points == 0:
+            continue
+        scale = float(b.options.get("scale", 1.0)) if x == b.parameter_name else scale
+        c = style.color(i)
+        stable = np.asarray(b.stable, bool) if b.stable is not None else np.zeros(b.n_points, bool)
+        name = b.label or b.id
+        first = True
+        for i0, i1, st in _stability_runs(stable):
+            kw = style.STABLE if st else style.UNSTABLE
+            ax.plot(xs[i0:i1 + 1], ys[i0:i1 + 1], color=c, label=name if first else None, **kw)
+            first = False
+        drawn += 1
+        for sp in b.special_points:
+            px, py = _point_value(b, sp, x), _point_value(b, sp, y)
+            t = getattr(sp.type, "value", str(sp.type))
+            if px is None or py is None or t not in style.MARKERS:
+                continue
+            ax.plot([px], [py], color=c, linestyle="none", **style.MARKERS[t])
+    for j, pb in enumerate(periodic):
+        if x != pb.parameter_name or y not in pb.state_names:
+            continue
+        k = list(pb.state_names).index(y)
+        xs = units.to_display(x, np.asarray(pb.parameter, float))
+        ymax = units.to_display(y, np.asarray(pb.state_max, float)[:, k])
+        st = np.asarray(pb.stable, bool)
+        c = style.color(len(branches) + j)
+        lab = pb.label or pb.id
+        ax.plot(xs[st], ymax[st], color=c, label=f"{lab} (cycle max)", **style.CYCLE_STABLE)
+        ax.plot(xs[~st], ymax[~st], color=c, label=None if st.any() else f"{lab} (cycle max)",
+                **style.CYCLE_UNSTABLE)
+        for sp in pb.special_points:
+            t = getattr(sp.type, "value", str(sp.type))
+            if t in style.MARKERS and x in sp.parameter:
+                s = np.asarray(sp.state, float).ravel()
+                ax.plot([units.to_display(x, sp.parameter[x])], [units.to_display(y, s[k])], color=c,
+                        linestyle="none", **style.MARKERS[t])
+        drawn += 1
+    ax.set_xlabel(style.axis_label(x, scale))
+    ax.set_ylabel(style.axis_label(y))
+    ax.grid(True, alpha=0.3)
+    if legend and drawn:
+        ax.legend(fontsize=8, loc="best")
+    return drawn
+
+
+def figure(branches: Sequence[Branch], x: str, y: Sequence[str], periodic: Sequence[PeriodicBranch] = (),
+           title: str | None = None):
+    """A matplotlib Figure with one panel per name in y (shared x). Unknown names raise CaseError."""
+    import matplotlib
+    matplotlib.use(os.environ.get("MPLBACKEND", "Agg"), force=False)
+    import matplotlib.pyplot as plt
+    names = known_names(branches, periodic)
+    for key, n in [("--x", x)] + [("--y", v) for v in y]:
+        if n not in names:
+            from f4bif.io.schema import suggest
+            raise CaseError(f"unknown variable{suggest(n, names)}; the result has {', '.join(names)}",
+                            key=key, value=n)
+    fig, axes = plt.subplots(len(y), 1, figsize=(style.FIGSIZE[0], style.FIGSIZE[1] * (0.6 + 0.4 * len(y))),
+                             sharex=True, squeeze=False)
+    for k, (ax, yn) in enumerate(zip(axes[:, 0], y)):
+        draw(ax, branches, x, yn, periodic, legend=(k == 0))
+        if k < len(y) - 1:
+            ax.set_xlabel("")
+    if title:
+        axes[0, 0].set_title(title)
+    fig.tight_layout()
+    return fig
+
+
+def save_diagram(path: str, branches: Sequence[Branch], x: str, y: Sequence[str],
+                 periodic: Sequence[PeriodicBranch] = (), title: str | None = None) -> str:
+    """Draw and write a PNG (or any format matplotlib knows from the suffix) atomically; returns path."""
+    import matplotlib.pyplot as plt
+    fig = figure(branches, x, y, periodic, title)
+    d = os.path.dirname(os.path.abspath(path))
+    os.makedirs(d, exist_ok=True)
+    suffix = os.path.splitext(path)[1] or ".png"
+    fd, tmp = tempfile.mkstemp(dir=d, prefix=f".{os.path.basename(path)}.", suffix=suffix)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=style.DPI)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    finally:
+        plt.close(fig)
+    return path

@@ -1,0 +1,42 @@
+"""Plot style of the paper's bifurcation diagrams: axis labels, line styles, markers and colours."""
+
+from __future__ import annotations
+
+from f4bif import units
+
+# Axis labels (mathtext) for the names of design.md.
+SYMBOLS = {
+    "p": r"$p$", "q": r"$q$", "r": r"$r$", "alpha": r"$\alpha$", "beta": r"$\beta$", "V": r"$V$",
+    "phi": r"$\phi$", "theta": r"$\theta$", "delta_stab": r"$\delta_{stab}$", "delta_a": r"$\delta_a$",
+    "delta_r": r"$\delta_r$", "thrust": r"$T$", "delta_tv": r"$\delta_\zeta$",
+}
+
+STABLE = dict(linestyle="-", linewidth=1.6)
+UNSTABLE = dict(linestyle="--", linewidth=1.0)
+# Special points: open circles at Hopf points, filled squares at folds, triangles at branch points.
+MARKERS = {
+    "HB": dict(marker="o", markersize=7, markerfacecolor="none", markeredgewidth=1.3),
+    "LP": dict(marker="s", markersize=5),
+    "BP": dict(marker="^", markersize=6),
+    "LPC": dict(marker="D", markersize=5, markerfacecolor="none"),
+    "PD": dict(marker="v", markersize=6, markerfacecolor="none"),
+    "NS": dict(marker="*", markersize=9),
+}
+CYCLE_STABLE = dict(marker="o", markersize=3.5, linestyle="none")
+CYCLE_UNSTABLE = dict(marker="o", markersize=3.5, linestyle="none", markerfacecolor="none")
+COLORS = ("#1f3b73", "#b03a2e", "#1e8449", "#7d3c98", "#b9770e", "#117a65", "#5d6d7e", "#922b21")
+FIGSIZE = (6.4, 4.4)
+DPI = 150
+
+
+def axis_label(name: str, scale: float = 1.0) -> str:
+    """'$\\alpha$ [deg]'; a scaled free parameter reads '4·$\\delta_{stab}$'-free, shown as the parameter."""
+    sym = SYMBOLS.get(name, name)
+    if scale != 1.0:
+        sym = f"{sym} (control applied: {scale:g}·{sym})"
+    u = units.display_unit(name)
+    return f"{sym} [{u}]" if u else sym
+
+
+def color(i: int) -> str:
+    return COLORS[i % len(COLORS)]
