@@ -58,6 +58,53 @@ def _sign_changes(v: np.ndarray, floor: float) -> list[int]:
     return [k for k in range(v.size - 1) if s[k] * s[k + 1] < 0 and big[k] and big[k + 1]]
 
 
+def refine_bp(jac, y0: np.ndarray, tol: float, max_iter: int = 12, h_rel: float = 1e-6):
+    """Newton on the branch-point system  G(y) + beta psi = 0, G_y^T psi = 0, psi.psi = 1  (2n+2 unknowns).
+
+    Regular at a simple BP (where beta = 0); G is not needed beyond G_y because the first block is solved
+    through jac's consistency: the residual uses G itself, passed as jac.G. The y-derivative of G_y^T psi
+    is a central difference of the exact Jacobian (step h_rel relative). Returns (ok, y, step_norm).
+    """
+    G = jac.G
+    y = np.array(y0, dtype=float)
+    m1 = y.size
+    n = m1 - 1
+    J = jac(y)
+    u, _, _ = np.linalg.svd(J)
+    psi = u[:, -1]
+    beta = 0.0
+    step = np.inf
+    for _ in range(max_iter):
+        J = jac(y)
+        F = np.concatenate([G(y) + beta * psi, J.T @ psi, [psi @ psi - 1.0]])
+        h = h_rel * (1.0 + np.linalg.norm(y))
+        D = np.empty((m1, m1))
+        for j in range(m1):
+            e = np.zeros(m1)
+            e[j] = h
+            D[:, j] = ((jac(y + e) - jac(y - e)).T @ psi) / (2 * h)
+        A = np.zeros((2 * m1, 2 * m1))
+        A[:n, :m1] = J
+        A[:n, m1] = psi
+        A[:n, m1 + 1:] = beta * np.eye(n)
+        A[n:n + m1, :m1] = D
+        A[n:n + m1, m1 + 1:] = J.T
+        A[-1, m1 + 1:] = 2 * psi
+        try:
+            dz = np.linalg.solve(A, F)
+        except np.linalg.LinAlgError:
+            return False, y, step
+        if not np.all(np.isfinite(dz)):
+            return False, y, step
+        y = y - dz[:m1]
+        beta -= dz[m1]
+        psi = psi - dz[m1 + 1:]
+        step = float(np.max(np.abs(dz)))
+        if step <= tol:
+            return True, y, step
+    return False, y, step
+
+
 def find_special_points(system: ODESystem, G, jac, ys, ts, Js, arclength, eigvals, par, ifree: int,
                         options: ContinuationOptions) -> list[SpecialPoint]:
     """Detect (sign changes) and locate LP, HB and BP between consecutive points of a merged branch.
@@ -97,6 +144,17 @@ def _locate(system, G, jac, ys, ts, arclength, k, typ, fun, fa, fb, par, ifree, 
                               o.newton_max_iter)
     else:
         loc = dict(located=False, y=None)
+    if typ == PointType.BP and o.detection == Detection.LOCATE:
+        # near a BP the corrector may land on the crossing branch: finish on the BP system itself
+        guess = loc["y"] if loc.get("y") is not None else 0.5 * (ys[k] + ys[k + 1])
+        jac_g = _with_G(jac, G)
+        ok, yb, step = refine_bp(jac_g, guess, max(o.newton_tol, 1e-3 * o.locate_tol))
+        span = np.linalg.norm(ys[k + 1] - ys[k])
+        if ok and np.linalg.norm(yb - guess) <= span:
+            sb = float(ts[k] @ (yb - ys[k]))
+            loc = dict(located=True, y=yb, J=jac(yb), t=ts[k], bracket=(sb, sb), tolerance=step)
+        else:
+            loc = dict(located=False, y=None)
     if loc["located"]:
         y, J, status = loc["y"], loc["J"], PointStatus.LOCATED
         bracket = (s0 + loc["bracket"][0], s0 + loc["bracket"][1])
@@ -133,3 +191,11 @@ def _locate(system, G, jac, ys, ts, arclength, k, typ, fun, fa, fb, par, ifree, 
         data["tangent"] = np.asarray(t, float)
     return SpecialPoint(type=typ, index=int(k), parameter={name: p}, state=x, status=status,
                         bracket=bracket, tolerance=tol, data=data)
+
+
+def _with_G(jac, G):
+    """jac with the residual function attached (refine_bp needs both)."""
+    def j(y):
+        return jac(y)
+    j.G = G
+    return j

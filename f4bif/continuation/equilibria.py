@@ -118,6 +118,16 @@ def continue_equilibrium(system: ODESystem, x0, par0, free, options: Continuatio
             raise StartPointError(f"no equilibrium near the start guess x0 = {np.asarray(x0).tolist()}, "
                                   f"{system.par_names[ifree]} = {par0[ifree]:g} (residual {res:.3g})")
         y0 = yc
+    br = continue_from_point(system, y0, par0, ifree, o, dirs, branch_id, tangent)
+    br.options["time_s"] = time.perf_counter() - t_start
+    return br
+
+
+def continue_from_point(system: ODESystem, y0, par0, ifree: int, o: ContinuationOptions, dirs=(1, -1),
+                        branch_id: str = "0", tangent=None) -> Branch:
+    """Trace and assemble the branch through the already corrected point y0 = (x, p_free)."""
+    G, jac, _ = equilibrium_functions(system, par0, ifree)
+    n = system.n
     stop = state_bounds_stop(system) if o.check_state_bounds else None
     runs: dict[int, CurveResult] = {}
     for d in dirs:
@@ -125,9 +135,7 @@ def continue_equilibrium(system: ODESystem, x0, par0, free, options: Continuatio
             break
         runs[d] = trace_curve(G, jac, y0, o, direction=d, tangent=tangent, par_index=n, stop=stop,
                               correct_start=False)
-    br = assemble_branch(system, G, jac, runs, par0, ifree, o, branch_id)
-    br.options["time_s"] = time.perf_counter() - t_start
-    return br
+    return assemble_branch(system, G, jac, runs, par0, ifree, o, branch_id)
 
 
 def assemble_branch(system: ODESystem, G, jac, runs: dict[int, CurveResult], par0, ifree: int,
@@ -180,13 +188,13 @@ def assemble_branch(system: ODESystem, G, jac, runs: dict[int, CurveResult], par
 
 
 def _drop_lp_at_bp(sps):
-    """On a bifurcating branch the parameter also turns at the BP; report it as BP only."""
+    """On a bifurcating branch the parameter also turns at the BP (same step): report it as BP only."""
     bps = [sp for sp in sps if sp.type == PointType.BP]
     keep = []
     for sp in sps:
-        if sp.type == PointType.LP and any(
-                np.linalg.norm(np.append(sp.state - b.state, list(sp.parameter.values())[0]
-                                         - list(b.parameter.values())[0])) < 1e-6 for b in bps):
+        if sp.type == PointType.LP and any(b.index == sp.index or np.linalg.norm(np.append(
+                sp.state - b.state, list(sp.parameter.values())[0] - list(b.parameter.values())[0])) < 1e-6
+                for b in bps):
             continue
         keep.append(sp)
     return keep
