@@ -1,0 +1,163 @@
+"""The CLI through click's test runner, on a toy system with a known Hopf point and fold."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from f4bif import pipeline
+from f4bif.cli import main
+from f4bif.continuation.system import ODESystem
+from f4bif.units import DEG
+
+C = 0.1      # fold of p' = mu + C - p^2 at mu = -C (rad)
+OMEGA = 2.0  # Hopf of the (alpha, beta) normal form at mu = 0 with frequency OMEGA
+
+
+class ToyAircraft:
+    """Stand-in for Aircraft: p' = mu + C - p^2, Hopf normal form in (alpha, beta); mu = delta_stab."""
+
+    state_names = ("p", "alpha", "beta")
+    n = 3
+
+    def as_system(self, free, controls, scale=1.0):
+        names = ("delta_stab", "delta_a", "delta_r", "thrust", "delta_tv")
+        jf = names.index(free)
+
+        def f(x, par):
+            mu = par[jf] * scale
+            p, a, b = x[0], x[1], x[2]
+            r2 = a * a + b * b
+            return np.array([mu + C - p * p, mu * a - OMEGA * b - a * r2, OMEGA * a + mu * b - b * r2])
+
+        par0 = np.array([controls[n] for n in names], float)
+        par0[jf] /= scale
+        return ODESystem(f, 3, 5, state_names=self.state_names, par_names=names,
+                         meta={"par0": par0, "free": free, "scale": scale})
+
+
+CASE = """\
+name: toy
+controls: {delta_stab: 3}
+free_parameter: {name: delta_stab, min: -21, max: 9}
+start: {trim: {guess: {p: 18}}}
+continuation: {ds: 0.01, ds_max: 0.02, max_steps: 200, labels: {"0": A}}
+output:
+  plots: [{x: delta_stab, y: p}, {x: delta_stab, y: alpha}]
+"""
+
+
+@pytest.fixture
+def toy(monkeypatch):
+    monkeypatch.setattr(pipeline, "build_aircraft", lambda case: ToyAircraft())
+
+
+def _run(args, cwd):
+    runner = CliRunner()
+    old = os.getcwd()
+    os.chdir(cwd)
+    try:
+        return runner.invoke(main, args, catch_exceptions=False)
+    finally:
+        os.chdir(old)
+
+
+def test_continue_points_plot(toy, write_case, tmp_path):
+    case = write_case(CASE)
+    r = _run(["--quiet", "continue", str(case)], tmp_path)
+    assert r.exit_code == 0, r.output
+    h5 = tmp_path / "results" / "toy.h5"
+    assert h5.is_file()
+    assert (tmp_path / "results" / "toy_p_vs_delta_stab.png").stat().st_size > 1000
+    assert (tmp_path / "results" / "toy_alpha_vs_delta_stab.png").is_file()
+
+    r = _run(["points", str(h5), "--json"], tmp_path)
+    assert r.exit_code == 0
+    pts = json.loads(r.stdout)
+    types = sorted(p["type"] for p in pts)
+    assert "HB" in types and "LP" in types
+    for p in pts:
+        assert set(p) >= {"type", "branch", "index", "parameter", "state"}
+        assert p["branch"] == "0" and p["label"] == "A"
+        assert set(p["state"]) == {"p", "alpha", "beta"}
+    # the branch passes the fold and crosses mu = 0 on both halves p = +-sqrt(C): two Hopf points
+    hbs = [p for p in pts if p["type"] == "HB"]
+    assert len(hbs) == 2 and len([p for p in pts if p["type"] == "LP"]) == 1
+    assert sorted(np.sign(h["state"]["p"]) for h in hbs) == [-1, 1]
+    for hb in hbs:
+        assert hb["parameter"]["delta_stab"] == pytest.approx(0.0, abs=1e-6)          # degrees
+        assert hb["frequency"] == pytest.approx(OMEGA, rel=1e-6)                       # rad/s
+        assert abs(hb["state"]["p"]) == pytest.approx(math.sqrt(C) / DEG, rel=1e-6)    # deg/s
+        assert hb["status"] == "located"
+    lp = next(p for p in pts if p["type"] == "LP")
+    assert lp["parameter"]["delta_stab"] == pytest.approx(-C / DEG, rel=1e-6)
+    assert lp["state"]["p"] == pytest.approx(0.0, abs=1e-3)
+
+    r = _run(["points", str(h5)], tmp_path)
+    assert r.exit_code == 0
+    lines = r.stdout.splitlines()
+    assert lines[0].split()[:4] == ["BR", "PT", "TY", "LAB"]
+    assert any(" HB " in ln and "omega=2" in ln for ln in lines)
+
+    out = tmp_path / "d.png"
+    r = _run(["plot", str(h5), "--x", "delta_stab", "--y", "p", "--y", "beta", "-o", str(out)], tmp_path)
+    assert r.exit_code == 0 and out.stat().st_size > 1000
+
+
+def _snapshot(d):
+    return sorted(str(p.relative_to(d)) for p in d.rglob("*"))
+
+
+@pytest.mark.parametrize("snippet,expect", [
+    ("continuation: {ds: 0.01, ds_mx: 0.02}", "did you mean 'ds_max'"),
+    ("continuation: {ds: 0.01, max_steps: many}", "must be an integer"),
+    ("controls: {delta_stab: 30}", "outside its travel"),
+    ("model: {aero_tables: missing_tables}", "not found"),
+    ("continuation: {ds: [0.01", "YAML syntax error at line"),
+])
+def test_bad_case_exit_2_nothing_written(toy, write_case, tmp_path, snippet, expect):
+    base = CASE.replace('continuation: {ds: 0.01, ds_max: 0.02, max_steps: 200, labels: {"0": A}}\n', "")
+    base = base.replace("controls: {delta_stab: 3}\n", "")
+    case = write_case(base + snippet + "\n")
+    before = _snapshot(tmp_path)
+    for cmd in (["continue", str(case)], ["check", str(case)]):
+        r = _run(cmd, tmp_path)
+        assert r.exit_code == 2, r.output
+        assert expect in r.stderr and str(case) in r.stderr
+        assert "Traceback" not in r.output
+        assert len(r.stderr.strip().splitlines()) == 1
+        assert r.stdout == ""
+    assert _snapshot(tmp_path) == before
+
+
+def test_continue_needs_sections(toy, write_case, tmp_path):
+    case = write_case("model: {order: 8}\n")
+    r = _run(["continue", str(case)], tmp_path)
+    assert r.exit_code == 2 and "`free_parameter`: is required by `f4bif continue`" in r.stderr
+
+
+def test_points_bad_file(tmp_path):
+    r = _run(["points", str(tmp_path / "none.h5")], tmp_path)
+    assert r.exit_code == 2 and "result file not found" in r.stderr
+
+
+def test_check_ok_and_help(write_case, tmp_path):
+    case = write_case(CASE)
+    r = _run(["check", "--no-model", str(case)], tmp_path)
+    assert r.exit_code == 0 and "ok (order 8" in r.stdout and "free delta_stab -21 ... 9 deg" in r.stdout
+    for cmd in ("check", "continue", "points", "plot", "info"):
+        r = _run([cmd, "--help"], tmp_path)
+        assert r.exit_code == 0 and "Example: f4bif" in r.stdout
+
+
+def test_info_states_reconstruction(tmp_path):
+    r = _run(["info", "--order", "7"], tmp_path)
+    assert r.exit_code == 0, r.output
+    assert "reconstruction" in r.stdout and "Mitchell" in r.stdout
+    r = _run(["info", "--tables", str(tmp_path / "nope")], tmp_path)
+    assert r.exit_code == 2 and "--tables" in r.stderr
