@@ -284,3 +284,20 @@ def test_config_errors(tables):
 def test_summary_says_reconstruction(ac8):
     s = ac8.summary()
     assert "reconstruction" in s and "not the Mitchell" in s
+
+
+@pytest.mark.parametrize("order", [5, 7, 8, 10])
+def test_symmetric_trim_every_order(tables, order):
+    ac = Aircraft.from_config(order=order, aero_tables=tables)
+    x, u = ac.trim_symmetric(4 * DEG, ac.controls())    # at 150 m/s lift < weight: a steady climb at 7th
+    assert np.max(np.abs(ac.f(x, u))) < 1e-9
+    assert x[ac.state_names.index("alpha")] == 4 * DEG
+    assert np.all(x[[ac.state_names.index(s) for s in ("p", "r", "beta")]] == 0)
+
+
+def test_units_and_names(ac8, tables):
+    assert ac8.state_units == ("rad/s",) * 3 + ("rad", "rad", "m/s", "rad", "rad")
+    assert ac8.state_display_units[3] == "deg" and ac8.control_units[3] == "N"
+    ac10 = Aircraft.from_config(order=10, aero_tables=tables)
+    assert ac10.state_names[-2:] == ("r_washout", "delta_r_act")
+    assert ac10.state_display_units[-2:] == ("deg/s", "deg")

@@ -9,7 +9,7 @@ import numpy as np
 import yaml
 
 from f4bif.io.errors import CaseError
-from f4bif.units import DEG
+from f4bif.units import DEG, INTERNAL_UNITS, display_unit
 
 from . import trim as _trim
 from .aero import AeroModel
@@ -62,8 +62,15 @@ def read_aircraft_yaml(path: Path) -> dict:
 
 
 @lru_cache(maxsize=16)
-def _aero_model(path: str, kind: str) -> AeroModel:
+def _cached_aero_model(path: str, kind: str, stamp: tuple) -> AeroModel:
     return AeroModel(load_tables(path), kind)
+
+
+def _aero_model(path: str, kind: str) -> AeroModel:
+    """Tables made into interpolants once per (directory, kind, file modification times)."""
+    root = Path(path)
+    stamp = tuple(sorted((q.name, q.stat().st_mtime_ns) for q in root.glob("*.csv"))) if root.is_dir() else ()
+    return _cached_aero_model(path, kind, stamp)
 
 
 class Aircraft:
@@ -173,6 +180,22 @@ class Aircraft:
         return np.swapaxes(np.imag(self.f(x[..., None, :], uu)) / H, -1, -2)
 
     # ----------------------------------------------------------------- states and controls
+    @property
+    def state_units(self) -> tuple[str, ...]:
+        """Internal units of the states (rad, rad/s, m/s)."""
+        extra = {"r_washout": "rad/s", "delta_r_act": "rad"}
+        return tuple(INTERNAL_UNITS.get(s, extra.get(s, "")) for s in self.state_names)
+
+    @property
+    def state_display_units(self) -> tuple[str, ...]:
+        """Units people see for the states (deg, deg/s, m/s)."""
+        extra = {"r_washout": "deg/s", "delta_r_act": "deg"}
+        return tuple(display_unit(s) or extra.get(s, "") for s in self.state_names)
+
+    @property
+    def control_units(self) -> tuple[str, ...]:
+        return tuple(INTERNAL_UNITS[c] for c in CONTROL_NAMES)
+
     def controls(self, values: dict | None = None) -> np.ndarray:
         """Control vector (internal units) from a name -> value mapping; missing ones take defaults."""
         u = np.array([0.0, 0.0, 0.0, self.default_thrust, 0.0])

@@ -97,6 +97,14 @@ def trim_symmetric(ac, alpha: float, u, *, unknown: str = "delta_stab", guess: d
         drag = 0.5 * P.rho * V0 ** 2 * P.S * float(c["CD_0"])
         x0[names.index("V")] = V0
         x0[names.index("theta")] = alpha + float(np.arcsin(np.clip((u[3] - drag) / w, -0.9, 0.9)))
+    elif "theta" in names:  # V held: the flight-path angle from the normal-force balance at that V
+        P = ac.params
+        c = P.aero.coefficients(np.asarray(alpha, dtype=float))
+        w = P.mass * P.g
+        qs = 0.5 * P.rho * ac.fixed_states["V"] ** 2 * P.S
+        cos_g = (qs * float(c["CL_0"]) + u[3] * np.sin(alpha - u[4])) / w
+        sign = 1.0 if u[3] >= qs * float(c["CD_0"]) else -1.0
+        x0[names.index("theta")] = alpha + sign * float(np.arccos(np.clip(cos_g, -0.999, 0.999)))
     g = dict(guess or {})
     z0 = np.array([g.get(s, x0[names.index(s)]) for s in lon] + [g.get(unknown, u[j])], dtype=float)
     cols = [names.index(s) for s in lon]
