@@ -47,7 +47,8 @@ def loads(x, u, params: ModelParams) -> dict:
 
     sa, ca = np.sin(alpha), np.cos(alpha)
     sb, cb = np.sin(beta), np.cos(beta)
-    # gravity and thrust in body axes (thrust along body x turned nose-down-jet by delta_tv in x-z)
+    # gravity and thrust in body axes; the thrust line is body x turned by delta_tv in the x-z plane
+    # (positive delta_tv: a +z component at the tail nozzle, i.e. a nose-up moment)
     m = P.mass
     fx = -m * P.g * np.sin(theta) + thrust * np.cos(dtv)
     fy = m * P.g * np.sin(phi) * np.cos(theta)
