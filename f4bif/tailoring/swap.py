@@ -128,3 +128,61 @@ def swap(system: ODESystem, state, control,
     s = Swap(system, i, k, pres, new)
     holder["s"] = s
     return s
+
+
+def compute_schedule(system: ODESystem, x0, par0, state, control, lo: float, hi: float, options, *,
+                     prescribed=None, kind: str = "cubic", blend: float = 0.0, branch_id: str = "schedule"):
+    """Continue the swapped system in `state` over [lo, hi] from the equilibrium (x0, par0) of `system`.
+
+    Returns (Schedule, Branch). The Branch (kind 'schedule') has `parameter` = the state, `states` = the
+    swapped unknowns (the control in place of the state) and, as `eigenvalues`/`stable`, those of the
+    *original* system with the control frozen at its scheduled value (the physically meaningful ones);
+    `extra['swap_max_re']` keeps the largest real part of the swapped system's eigenvalues. The schedule
+    starts at x0[state] (the original system applies below it). Raises ValueError when the curve turns
+    back in the state (the control is then not a function of the state) and RuntimeError when the
+    continuation does not reach `hi` (its stop reason is quoted).
+    """
+    from f4bif.continuation.equilibria import continue_equilibrium
+
+    from .schedule import Schedule
+    s = swap(system, state, control, prescribed)
+    x0 = np.asarray(x0, dtype=float)
+    par0 = np.asarray(par0, dtype=float)
+    y0, q0 = s.from_original(x0, par0)
+    xi0 = float(x0[s.state_index])
+    if not lo <= xi0 < hi:
+        raise ValueError(f"the start value {state} = {xi0:g} must lie in [lo, hi) = [{lo:g}, {hi:g})")
+    dirs = (+1,) if xi0 - lo <= 1e-9 * (1 + abs(lo)) else (+1, -1)
+    opts = options.replace(p_min=lo - 1e-12 * (1 + abs(lo)), p_max=hi)
+    br = continue_equilibrium(s.system, y0, q0, s.system.par_names[0], opts, directions=dirs,
+                              branch_id=branch_id)
+    xi = br.parameter
+    if xi.size < 2 or xi.max() < hi - 1e-9 * (1 + abs(hi)):
+        raise RuntimeError(f"the swapped continuation in {state} stopped at {xi.max():g} before {hi:g}: "
+                           f"{br.stop_reason}")
+    d = np.diff(xi)
+    keep = np.concatenate([[True], np.abs(d) > 1e-12 * (1 + np.abs(xi[1:]))])
+    xi, Y = xi[keep], br.states[keep]
+    d = np.diff(xi)
+    if not (np.all(d > 0) or np.all(d < 0)):
+        j = int(np.argmax(np.sign(d) != np.sign(d[0])))
+        raise ValueError(f"the swapped curve turns back in {state} at {xi[j + 1]:g} (internal units): "
+                         f"{control} is not a single-valued function of {state} there")
+    order = np.argsort(xi)
+    uk = Y[order, s.state_index]
+    sched = Schedule(s.control_name, s.state_name, xi[order], uk, kind=kind, start=xi0, blend=blend,
+                     state_names=tuple(system.state_names), control_names=tuple(system.par_names))
+    # eigenvalues of the original system along the schedule (control frozen), and of the swapped one
+    W, swap_re = [], []
+    for y, p in zip(br.states, br.parameter):
+        x, par = s.to_original(y, np.concatenate([[p], q0[1:]]))
+        W.append(system.dfdx(x, par))
+        swap_re.append(np.linalg.eigvals(s.system.dfdx(y, np.concatenate([[p], q0[1:]]))).real.max())
+    from f4bif.continuation.eigen import track_eigen
+    W, _ = track_eigen(np.array(W))
+    br.eigenvalues = W
+    br.n_unstable = np.sum(W.real > 0, axis=1)
+    br.stable = br.n_unstable == 0
+    br.extra["swap_max_re"] = np.array(swap_re)
+    br.kind = "schedule"
+    return sched, br

@@ -1,0 +1,45 @@
+"""The `tailor:` case-file section: which state becomes the free parameter, which control the unknown, range and checks."""
+
+from __future__ import annotations
+
+from f4bif import units
+from f4bif.io.case import register_section
+from f4bif.io.schema import Mapping, Scalar
+from f4bif.io.sections import CONTROL_NAMES, CONTROL_RANGES, INTERPOLATION, STATES_8
+
+TAILOR = Mapping({
+    "state": Scalar(str, choices=STATES_8, required=True, doc="state made the free parameter, e.g. alpha"),
+    "control": Scalar(str, choices=CONTROL_NAMES, required=True, doc="control made an unknown, e.g. delta_tv"),
+    "min": Scalar(float, required=True, doc="lower end of the state range (display units)"),
+    "max": Scalar(float, required=True, doc="upper end of the state range (display units)"),
+    "start_guess": Scalar(float, doc="state value of the start trim guess (display units; default min)"),
+    "travel": Scalar(float, positive=True, doc="allowed |control| (display units; default its range)"),
+    "on_travel": Scalar(str, choices=("error", "warn"), default="warn"),
+    "interpolation": Scalar(str, choices=INTERPOLATION, default="cubic"),
+    "blend": Scalar(float, min=0.0, default=0.0, doc="C1 blend width at the schedule start (display units)"),
+    "schedule_csv": Scalar(str, doc="CSV path of the schedule (default <output.dir>/<name>_schedule.csv)"),
+    "eigenvectors": Scalar(bool, default=False),
+}, default=None)
+
+
+def _convert(value: dict, settings: dict, ctx) -> dict:
+    """Internal units; check the range and that the control is not also the free parameter."""
+    st, ctl = value["state"], value["control"]
+    if not value["min"] < value["max"]:
+        raise ctx.error("tailor.max", f"must be > tailor.min ({value['min']:g})", value["max"])
+    fp = settings.get("free_parameter")
+    if fp and fp.get("name") == ctl:
+        raise ctx.error("tailor.control", "is also the free parameter; the tailoring run keeps the "
+                        "original free parameter fixed at its `controls` value", ctl)
+    lo_c, hi_c = CONTROL_RANGES[ctl]
+    travel = value.get("travel", max(abs(lo_c), abs(hi_c)))
+    out = dict(value)
+    out["min"] = float(units.from_display(st, value["min"]))
+    out["max"] = float(units.from_display(st, value["max"]))
+    out["start_guess"] = float(units.from_display(st, value.get("start_guess", value["min"])))
+    out["travel"] = float(units.from_display(ctl, travel))
+    out["blend"] = float(units.from_display(st, value["blend"]))
+    return out
+
+
+register_section("tailor", TAILOR, _convert)
