@@ -98,3 +98,26 @@ def test_bad_input_raises():
         PeriodicOptions.from_dict({"nstt": 3})
     with pytest.raises(KeyError, match="nu"):
         continue_periodic(hopf_normal_form(), HopfStart(np.zeros(2), np.array([0.0])), "nu")
+
+
+def test_condensed_solve_matches_sparse_lu():
+    import scipy.sparse as sp
+    from scipy.sparse.linalg import splu
+
+    from f4bif.periodic.batch import BatchedRHS
+    from f4bif.periodic.collocation import Collocation
+    from f4bif.periodic.condensed import CondensedLU
+    from f4bif.periodic.problems import hopf_with_stable_modes
+
+    rng = np.random.default_rng(1)
+    t = np.sort(np.concatenate([[0.0, 1.0], rng.random(29)]))
+    col = Collocation(BatchedRHS(hopf_with_stable_modes()), Mesh(t, 4), 0)
+    U = rng.random((col.mesh.n_nodes, 8))
+    y = col.join(U, 1.3, 0.5)
+    r, blk, cT, cp, g = col.linearise(y, np.array([0.5]), 0.7 * U)
+    arc = rng.random(col.size)
+    full = sp.vstack([col.sparse_jacobian(blk, cT, cp, g), sp.csr_matrix(arc[None, :])], format="csc")
+    rhs = rng.random(col.size)
+    x_ref = splu(full).solve(rhs)
+    x = CondensedLU(blk, cT, cp, g, arc).solve(rhs)
+    np.testing.assert_allclose(x, x_ref, rtol=0, atol=1e-11 * np.abs(x_ref).max())

@@ -181,8 +181,9 @@ class Collocation:
         r_ph = np.sum(self.phase_gradient(Uref) * (U - Uref))
         return np.concatenate([r_col, r_per, [r_ph]])
 
-    def jacobian(self, y: np.ndarray, par0: np.ndarray, Uref: np.ndarray, gphase: np.ndarray | None = None):
-        """Residual (nU + 1,) and its sparse Jacobian ((nU + 1) x (nU + 2), CSR), plus the point Jacobians."""
+    def linearise(self, y: np.ndarray, par0: np.ndarray, Uref: np.ndarray, gphase: np.ndarray | None = None):
+        """Residual (nU + 1,) and the pieces of its Jacobian: blocks (NTST, NCOL, NCOL+1, n, n) of
+        d r_ik / d u_ij, the T and p columns (NTST, NCOL, n) and the phase gradient (n_nodes, n)."""
         U, T, p = self.split(y)
         par = self.par_vector(par0, p)
         m, n = self.mesh, self.n
@@ -193,26 +194,25 @@ class Collocation:
         # block (i, k, j): D[k, j]/h_i I - T L[k, j] A_ik
         blk = (self.D[None, :, :, None, None] / m.h[:, None, None, None, None]) * self._eye_n \
             - T * self.L[None, :, :, None, None] * A[:, :, None, :, :]
-        rows = [self._blk_rows]
-        cols = [self._blk_cols]
-        vals = [blk.ravel()]
+        fc = fc.reshape(dcol.shape)
+        g = self.phase_gradient(Uref) if gphase is None else gphase
+        r = np.concatenate([(dcol - T * fc).ravel(), U[0] - U[-1], [np.sum(g * (U - Uref))]])
+        return r, blk, -fc, -T * B.reshape(dcol.shape), g
+
+    def sparse_jacobian(self, blk, col_T, col_p, g):
+        """The (nU + 1) x (nU + 2) Jacobian as a CSR matrix (used as an oracle and for small systems)."""
+        n = self.n
         nc = self.n_colloc
         rr = np.arange(nc)
-        rows += [rr, rr]
-        cols += [np.full(nc, self.nU), np.full(nc, self.nU + 1)]
-        vals += [-fc.ravel(), -T * B.ravel()]
-        # periodicity
         ci = np.arange(n)
-        rows += [nc + ci, nc + ci]
-        cols += [ci, self.nU - n + ci]
-        vals += [np.ones(n), -np.ones(n)]
-        # phase
-        g = self.phase_gradient(Uref) if gphase is None else gphase
-        rows.append(np.full(self.nU, nc + n))
-        cols.append(np.arange(self.nU))
-        vals.append(g.ravel())
-        J = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                          shape=(self.nU + 1, self.size))
-        r_col = (dcol - T * fc.reshape(dcol.shape)).ravel()
-        r = np.concatenate([r_col, U[0] - U[-1], [np.sum(g * (U - Uref))]])
-        return r, J, blk
+        rows = [self._blk_rows, rr, rr, nc + ci, nc + ci, np.full(self.nU, nc + n)]
+        cols = [self._blk_cols, np.full(nc, self.nU), np.full(nc, self.nU + 1), ci, self.nU - n + ci,
+                np.arange(self.nU)]
+        vals = [blk.ravel(), col_T.ravel(), col_p.ravel(), np.ones(n), -np.ones(n), g.ravel()]
+        return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                             shape=(self.nU + 1, self.size))
+
+    def jacobian(self, y: np.ndarray, par0: np.ndarray, Uref: np.ndarray, gphase: np.ndarray | None = None):
+        """Residual (nU + 1,), its sparse Jacobian ((nU + 1) x (nU + 2), CSR) and the collocation blocks."""
+        r, blk, cT, cp, g = self.linearise(y, par0, Uref, gphase)
+        return r, self.sparse_jacobian(blk, cT, cp, g), blk

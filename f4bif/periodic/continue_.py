@@ -7,13 +7,12 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse as sp
-from scipy.sparse.linalg import splu
 
 from f4bif.continuation.system import ODESystem
 from f4bif.continuation.types import PeriodicBranch, PointStatus, PointType, SpecialPoint
 from f4bif.periodic.batch import BatchedRHS
 from f4bif.periodic.collocation import Collocation, Mesh
+from f4bif.periodic.condensed import CondensedLU
 from f4bif.periodic.detect import is_ns, is_pd, locate_root, ns_angle, test_functions
 from f4bif.periodic.floquet import floquet_multipliers, is_stable
 from f4bif.periodic.hopf_start import HopfStart, OrbitStart, hopf_from_special_point, hopf_profile
@@ -55,32 +54,31 @@ class _Engine:
         return float(np.sqrt(np.sum(self.W * v * v)))
 
     def correct(self, y_pred, y_prev, t_prev, ds, Uref):
-        """Newton on (collocation, periodicity, phase, arclength) -> (y, lu, blk, niter) or raises."""
+        """Newton on (collocation, periodicity, phase, arclength) -> (y, lu, niter) or raises."""
         col, opts = self.col, self.opts
         g = col.phase_gradient(Uref)
         wt = self.W * t_prev
         y = y_pred.copy()
         for it in range(1, opts.newton_max_iter + 1):
-            r, J, blk = col.jacobian(y, self.par0, Uref, g)
+            r, blk, cT, cp, _ = col.linearise(y, self.par0, Uref, g)
             r_arc = np.dot(wt, y - y_prev) - ds
-            full = sp.vstack([J, sp.csr_matrix(wt[None, :])], format="csc")
-            lu = splu(full)
+            lu = CondensedLU(blk, cT, cp, g, wt)
             dy = lu.solve(np.append(r, r_arc))
             if not np.all(np.isfinite(dy)):
                 raise FloatingPointError("Newton step is not finite")
             y = y - dy
             step = float(np.max(np.abs(dy)))
             if step <= opts.newton_tol and float(np.max(np.abs(r))) <= max(opts.residual_tol, 1e3 * step):
-                return y, lu, blk, it
+                return y, lu, it
             if step > 1e6 * (1.0 + float(np.max(np.abs(y)))):
                 raise FloatingPointError("Newton iteration diverged")
         raise RuntimeError(f"Newton did not converge in {opts.newton_max_iter} iterations "
                            f"(last step {step:.2e})")
 
-    def point(self, y, lu, blk, s, niter, zero=False) -> _Point:
+    def point(self, y, lu, s, niter, zero=False) -> _Point:
         t = lu.solve(np.append(np.zeros(self.col.size - 1), 1.0))
         t = t / self.norm(t)
-        mu, err = floquet_multipliers(blk)
+        mu, err = floquet_multipliers(phis=lu.transfer)
         return _Point(y, t, self.mesh, mu, err, {}, s, niter, zero)
 
 
@@ -97,8 +95,8 @@ def _orbit_start(eng: _Engine, start: OrbitStart, direction: int):
     y0 = col.join(U, float(start.period), float(start.par[eng.free]))
     ep = np.zeros(col.size)
     ep[-1] = 1.0
-    y, lu, blk, it = eng.correct(y0, y0, ep, 0.0, U)
-    pt = eng.point(y, lu, blk, 0.0, it)
+    y, lu, it = eng.correct(y0, y0, ep, 0.0, U)
+    pt = eng.point(y, lu, 0.0, it)
     if pt.t[-1] * direction < 0:
         pt.t = -pt.t
     return pt
@@ -157,8 +155,8 @@ def continue_periodic(system: ODESystem, start, free, options: PeriodicOptions |
         y_pred = prev.y + ds * prev.t
         Uref = eng.col.split(y_pred if prev.zero_amplitude else prev.y)[0]
         try:
-            y, lu, blk, it = eng.correct(y_pred, prev.y, prev.t, ds, Uref)
-            new = eng.point(y, lu, blk, prev.s + ds, it)
+            y, lu, it = eng.correct(y_pred, prev.y, prev.t, ds, Uref)
+            new = eng.point(y, lu, prev.s + ds, it)
         except Exception as exc:   # model out of range, singular matrix, no convergence
             last_err = f"{type(exc).__name__}: {exc}"
             ds *= opts.shrink
@@ -215,8 +213,8 @@ def _detect(eng, prev: _Point, new: _Point, ds, Uref, index, system, opts) -> li
 
         def fun(s, typ=typ):
             try:
-                y, lu, blk, it = eng.correct(prev.y + s * prev.t, prev.y, prev.t, s, Uref)
-                pt = eng.point(y, lu, blk, prev.s + s, it)
+                y, lu, it = eng.correct(prev.y + s * prev.t, prev.y, prev.t, s, Uref)
+                pt = eng.point(y, lu, prev.s + s, it)
             except Exception:
                 return np.nan, None
             return test_functions(pt.mu, pt.t[-1], {typ})[typ], pt

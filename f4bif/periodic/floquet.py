@@ -19,18 +19,20 @@ def transfer_matrices(blk: np.ndarray) -> np.ndarray:
     return X[:, -n:, :]
 
 
-def monodromy(blk: np.ndarray) -> np.ndarray:
-    """The monodromy matrix Phi_{N-1} ... Phi_0 of the discretised variational equation."""
-    phis = transfer_matrices(blk)
+def monodromy(blk: np.ndarray | None = None, phis: np.ndarray | None = None) -> np.ndarray:
+    """The monodromy matrix Phi_{N-1} ... Phi_0 of the discretised variational equation, from the
+    collocation blocks or from already condensed transfer matrices `phis` (NTST, n, n)."""
+    phis = transfer_matrices(blk) if phis is None else phis
     M = np.eye(phis.shape[1])
     for P in phis:
         M = P @ M
     return M
 
 
-def floquet_multipliers(blk: np.ndarray) -> tuple[np.ndarray, float]:
+def floquet_multipliers(blk: np.ndarray | None = None, phis: np.ndarray | None = None
+                        ) -> tuple[np.ndarray, float]:
     """Multipliers ordered trivial first (the one nearest 1), then by decreasing modulus; and |mu_0 - 1|."""
-    mu = np.linalg.eigvals(monodromy(blk))
+    mu = np.linalg.eigvals(monodromy(blk, phis))
     i0 = int(np.argmin(np.abs(mu - 1.0)))
     rest = np.delete(mu, i0)
     rest = rest[np.argsort(-np.abs(rest), kind="stable")]

@@ -1,0 +1,97 @@
+"""Condensation of parameters: solve the bordered collocation system by eliminating interior nodes per interval.
+
+For each interval the NCOL*n collocation equations, solved for the interior and end nodes, express them
+through the interval's first mesh point, T and p (the transfer matrices that also give the monodromy
+matrix). What is left couples only the NTST+1 mesh points (block bidiagonal, plus periodicity and the
+two border rows: phase and pseudo-arclength) and is solved by a sparse LU of size (NTST+1)*n + 2, as
+AUTO-07p condenses its collocation system.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.linalg import splu
+
+
+class CondensedLU:
+    """Factorisation of the square system [collocation; periodicity; phase; arclength] with a `solve`.
+
+    blk: (NTST, NCOL, NCOL+1, n, n) blocks; col_T, col_p: (NTST, NCOL, n) columns of T and p;
+    g: (n_nodes, n) phase gradient; arc: (nU + 2,) arclength row. Right-hand sides and solutions use the
+    layout of `Collocation`: rows (collocation, periodicity, phase, arclength), unknowns (U, T, p).
+    `transfer` (NTST, n, n) are the per-interval transfer matrices of the variational equation.
+    """
+
+    def __init__(self, blk: np.ndarray, col_T: np.ndarray, col_p: np.ndarray, g: np.ndarray,
+                 arc: np.ndarray):
+        E, K, K1, n, _ = blk.shape
+        self.E, self.K, self.n = E, K, n
+        m1 = (K - 1) * n
+        Kn = K * n
+        self.nU = (E * K + 1) * n
+        Bi = np.transpose(blk, (0, 1, 3, 2, 4)).reshape(E, Kn, K1 * n)
+        C0 = Bi[:, :, :n]
+        S = np.linalg.inv(Bi[:, :, n:])                              # (E, Kn, Kn): interior + end nodes
+        self.S = S
+        self.cT, self.cp = col_T.reshape(E, Kn, 1), col_p.reshape(E, Kn, 1)
+        self.C0 = C0
+        rhs3 = np.concatenate([C0, self.cT, self.cp], axis=2)        # (E, Kn, n + 2)
+        SX = S @ rhs3
+        G = SX[:, m1:, :n]                                           # u_end = s - G u0 - gT dT - gp dp
+        self.transfer = -G
+        gT, gp = SX[:, m1:, n], SX[:, m1:, n + 1]
+        # border rows Z (2, nU + 2): phase (no T, p entries) and arclength
+        Z = np.zeros((2, self.nU + 2))
+        Z[0, : self.nU] = g.ravel()
+        Z[1] = arc
+        ZU = Z[:, : self.nU].reshape(2, E * K + 1, n)
+        idx_int = np.arange(E)[:, None] * K + np.arange(1, K)[None, :]          # (E, K-1)
+        Zint = np.transpose(ZU[:, idx_int, :], (1, 0, 2, 3)).reshape(E, 2, m1)
+        H = Zint @ S[:, :m1, :]                                                 # (E, 2, Kn)
+        self.H = H
+        HX = H @ rhs3                                                           # (E, 2, n + 2)
+        Zmesh = ZU[:, ::K, :].copy()                                            # (2, E+1, n)
+        Zmesh[:, :-1, :] -= np.transpose(HX[:, :, :n], (1, 0, 2))
+        ZT = Z[:, self.nU] - HX[:, :, n].sum(axis=0)
+        Zp = Z[:, self.nU + 1] - HX[:, :, n + 1].sum(axis=0)
+        nm = (E + 1) * n
+        size = nm + 2
+        e = np.arange(E)[:, None, None]
+        r = np.arange(n)[None, :, None]
+        c = np.arange(n)[None, None, :]
+        rows_blk = np.broadcast_to(e * n + r, (E, n, n)).ravel()
+        cols_A = np.broadcast_to(e * n + c, (E, n, n)).ravel()
+        rr = np.arange(E * n)
+        ci = np.arange(n)
+        # periodicity first, so that the identity blocks of u_{i+1} sit on the diagonal (pivots)
+        rows = [rows_blk + n, rr + n, rr + n, rr + n, ci, ci,
+                np.full(size, nm), np.full(size, nm + 1)]
+        cols = [cols_A, rr + n, np.full(E * n, nm), np.full(E * n, nm + 1), ci, E * n + ci,
+                np.arange(size), np.arange(size)]
+        vals = [G.ravel(), np.ones(E * n), gT.ravel(), gp.ravel(), np.ones(n), -np.ones(n),
+                np.concatenate([Zmesh[0].ravel(), [ZT[0], Zp[0]]]),
+                np.concatenate([Zmesh[1].ravel(), [ZT[1], Zp[1]]])]
+        M = sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                          shape=(size, size))
+        self.lu = splu(M, permc_spec="NATURAL", diag_pivot_thresh=0.1)
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        """Solution (nU + 2,) of the full system for a right-hand side (nU + 2,)."""
+        E, K, n = self.E, self.K, self.n
+        m1 = (K - 1) * n
+        nc = E * K * n
+        rc = rhs[:nc].reshape(E, K * n, 1)
+        rper = rhs[nc:nc + n]
+        rz = rhs[nc + n:nc + n + 2]
+        Src = (self.S @ rc)[:, :, 0]                                  # (E, Kn)
+        red = np.concatenate([rper, Src[:, m1:].ravel(), rz - (self.H @ rc)[:, :, 0].sum(axis=0)])
+        v = self.lu.solve(red)
+        um = v[: (E + 1) * n].reshape(E + 1, n)
+        dT, dp = v[-2], v[-1]
+        w = rc[:, :, 0] - (self.C0 @ um[:-1, :, None])[:, :, 0] - self.cT[:, :, 0] * dT - self.cp[:, :, 0] * dp
+        uint = (self.S[:, :m1, :] @ w[:, :, None])[:, :, 0].reshape(E, K - 1, n)
+        U = np.empty((E * K + 1, n))
+        U[::K] = um
+        U[(np.arange(E)[:, None] * K + np.arange(1, K)[None, :])] = uint
+        return np.concatenate([U.ravel(), [dT, dp]])
