@@ -4,8 +4,10 @@ VENV    := .venv
 VPY     := $(VENV)/bin/python
 STAMP   := $(VENV)/.installed
 SYSSTAMP := $(VENV)/.system-packages
+FIGS    := fig1 fig2 fig3 fig4 fig5 fig6 fig7 fig8 fig9 fig10
+PYTEST_ARGS ?=
 
-.PHONY: all venv system-packages test figures bench clean
+.PHONY: all venv system-packages test figures bench clean $(FIGS)
 
 all: test
 
@@ -29,14 +31,25 @@ $(SYSSTAMP):
 
 system-packages: $(SYSSTAMP)
 
+# pytest exit status 5 means no test was collected: a failure here, said plainly.
 test: $(STAMP) $(SYSSTAMP)
-	OMP_NUM_THREADS=1 MPLBACKEND=Agg $(VPY) -m pytest -q
+	@OMP_NUM_THREADS=1 MPLBACKEND=Agg $(VPY) -m pytest -q $(PYTEST_ARGS); rc=$$?; \
+	  if [ $$rc -eq 5 ]; then echo "make test: pytest collected no tests" >&2; exit 1; fi; exit $$rc
 
 bench: $(STAMP) $(SYSSTAMP)
-	OMP_NUM_THREADS=1 MPLBACKEND=Agg $(VPY) benchmarks/run_all.py
+	@if [ -f benchmarks/run_all.py ]; then \
+	  OMP_NUM_THREADS=1 MPLBACKEND=Agg $(VPY) benchmarks/run_all.py; \
+	else \
+	  for f in benchmarks/bench_*.py; do [ -f "$$f" ] || continue; echo "== $$f"; \
+	    OMP_NUM_THREADS=1 MPLBACKEND=Agg $(VPY) "$$f" || exit 1; done; \
+	fi
 
 figures: $(STAMP)
-	MPLBACKEND=Agg $(VPY) -m f4bif.figures
+	OMP_NUM_THREADS=1 MPLBACKEND=Agg $(VPY) -m f4bif.figures
+
+# One figure: `make fig3` runs f4bif/figures/fig3_*.py and updates results/REPORT.md.
+$(FIGS): $(STAMP)
+	OMP_NUM_THREADS=1 MPLBACKEND=Agg $(VPY) -m f4bif.figures $@
 
 clean:
-	rm -rf $(VENV) results/*.h5 results/*.png results/*.csv results/REPORT.md
+	rm -rf $(VENV) results/*.h5 results/*.png results/*.csv results/REPORT.md results/.report
