@@ -61,12 +61,23 @@ def null_tangent(J: np.ndarray, ref: np.ndarray | None = None) -> np.ndarray:
 
 
 def correct(G: Fun, jac: Fun, y_pred: np.ndarray, normal: np.ndarray, tol: float, max_iter: int,
-            ) -> tuple[bool, np.ndarray, int, float]:
+            errors: list | None = None) -> tuple[bool, np.ndarray, int, float]:
     """Newton on [G(y); normal . (y - y_pred)] = 0 (Keller's pseudo-arclength corrector).
 
     Converged when the residual max-norm and the last Newton step max-norm are both <= tol (the step
-    relative to 1 + max|y|), or when the predicted point itself has residual <= tol. Returns (converged, y, iterations, residual).
+    relative to 1 + max|y|), or when the predicted point itself has residual <= tol. A ValueError or
+    ArithmeticError raised by G or jac (e.g. a table asked outside its range) counts as non-convergence;
+    its message is appended to `errors` if given. Returns (converged, y, iterations, residual).
     """
+    try:
+        return _correct(G, jac, y_pred, normal, tol, max_iter)
+    except (ValueError, ArithmeticError) as exc:
+        if errors is not None:
+            errors.append(str(exc))
+        return False, np.array(y_pred, dtype=float), 0, math.nan
+
+
+def _correct(G, jac, y_pred, normal, tol, max_iter):
     y = np.array(y_pred, dtype=float)
     step = math.inf
     res = math.inf
@@ -216,14 +227,15 @@ def trace_curve(G: Fun, jac: Fun, y0, options: ContinuationOptions, *, direction
     steps = 0
     while steps < o.max_steps:
         y_old, t_old = ys[-1], ts[-1]
-        ok, y_new, it, res = correct(G, jac, y_old + ds * t_old, t_old, o.newton_tol, o.newton_max_iter)
-        why = f"Newton did not converge (residual {res:.3g})"
+        errs: list = []
+        ok, y_new, it, res = correct(G, jac, y_old + ds * t_old, t_old, o.newton_tol, o.newton_max_iter, errs)
+        why = errs[-1] if errs else f"Newton did not converge (residual {res:.3g})"
         if ok:
-            J_new = np.asarray(jac(y_new), dtype=float)
             try:
+                J_new = np.asarray(jac(y_new), dtype=float)
                 t_new = null_tangent(J_new, t_old)
-            except np.linalg.LinAlgError:
-                ok, why = False, "singular bordered Jacobian"
+            except (ValueError, ArithmeticError) as exc:
+                ok, why = False, f"singular bordered Jacobian ({exc})"
             else:
                 if t_new @ t_old < cos_max:
                     ok, why = False, f"tangent turned more than {o.max_turn_deg} deg"
