@@ -63,11 +63,17 @@ def locate(x: np.ndarray, t, name: str):
     t = np.asarray(t)
     tr = np.real(t)
     lo, hi = x[0], x[-1]
+    last = x.size - 2
+    if tr.ndim == 0:                                   # one point: skip the array machinery
+        v = float(tr)
+        if not (lo <= v <= hi):
+            raise OutOfTableRange(name, v, lo, hi)
+        i = min(int(np.searchsorted(x, v, side="right")) - 1, last)
+        return i, t - x[i]
     inside = (tr >= lo) & (tr <= hi)
-    if not np.all(inside):
-        bad = np.asarray(tr)[~inside] if np.ndim(tr) else tr
-        raise OutOfTableRange(name, np.ravel(bad)[0], lo, hi)
-    idx = np.clip(np.searchsorted(x, tr, side="right") - 1, 0, x.size - 2)
+    if not inside.all():
+        raise OutOfTableRange(name, tr[~inside].ravel()[0], lo, hi)
+    idx = np.minimum(np.searchsorted(x, tr, side="right") - 1, last)
     return idx, t - x[idx]
 
 
