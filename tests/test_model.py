@@ -298,6 +298,8 @@ def test_symmetric_trim_every_order(tables, order):
 def test_units_and_names(ac8, tables):
     assert ac8.state_units == ("rad/s",) * 3 + ("rad", "rad", "m/s", "rad", "rad")
     assert ac8.state_display_units[3] == "deg" and ac8.control_units[3] == "N"
+    lim = ac8.control_limits
+    assert lim["delta_stab"] == pytest.approx((-21 * DEG, 9 * DEG)) and lim["delta_tv"][1] == pytest.approx(22 * DEG)
     ac10 = Aircraft.from_config(order=10, aero_tables=tables)
     assert ac10.state_names[-2:] == ("r_washout", "delta_r_act")
     assert ac10.state_display_units[-2:] == ("deg/s", "deg")

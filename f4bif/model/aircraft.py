@@ -55,6 +55,11 @@ def read_aircraft_yaml(path: Path) -> dict:
     out["fixed_states"] = dict(d.get("fixed_states") or {})
     out["sas"] = dict(d.get("sas") or {})
     out["nozzle.travel_deg"] = float(d.get("nozzle", {}).get("travel_deg", 22.0))
+    st = d.get("stabilator_travel_deg", [-21.0, 9.0])
+    if not (isinstance(st, (list, tuple)) and len(st) == 2 and float(st[0]) < float(st[1])):
+        raise CaseError("must be [min, max] in degrees with min < max", file=file, key="stabilator_travel_deg",
+                        value=st)
+    out["stabilator_travel_deg"] = (float(st[0]), float(st[1]))
     for k in ("mass", "inertia.Ixx", "inertia.Iyy", "inertia.Izz", "geometry.S", "geometry.b", "geometry.c"):
         if not out[k] > 0:
             raise CaseError("must be positive", file=file, key=k, value=out[k])
@@ -78,7 +83,8 @@ class Aircraft:
 
     def __init__(self, params: ModelParams, order: int = 8, *, sas: SASParams | None = None,
                  fixed_states: dict | None = None, default_thrust: float = 60000.0, name: str = "aircraft",
-                 tables_source: str = "", altitude: float = 0.0, nozzle_travel: float = 22.0 * DEG):
+                 tables_source: str = "", altitude: float = 0.0, nozzle_travel: float = 22.0 * DEG,
+                 stabilator_travel: tuple[float, float] = (-21.0 * DEG, 9.0 * DEG)):
         if order not in HELD:
             raise CaseError("must be 5, 7, 8 or 10", key="model.order", value=order)
         self.params = params
@@ -105,6 +111,7 @@ class Aircraft:
         self.tables_source = tables_source
         self.altitude = altitude
         self.nozzle_travel = nozzle_travel
+        self.stabilator_travel = tuple(stabilator_travel)
         self.g = params.g
         self.aero = params.aero
 
@@ -135,7 +142,8 @@ class Aircraft:
         sas_p = SASParams.from_config(sas, d["sas"]) if order == 10 else None
         return cls(params, order, sas=sas_p, fixed_states=defaults, default_thrust=d["condition.thrust"],
                    name=d["name"], tables_source=str(tables), altitude=altitude,
-                   nozzle_travel=d["nozzle.travel_deg"] * DEG)
+                   nozzle_travel=d["nozzle.travel_deg"] * DEG,
+                   stabilator_travel=tuple(v * DEG for v in d["stabilator_travel_deg"]))
 
     # ----------------------------------------------------------------- right-hand side
     def expand(self, x) -> np.ndarray:
@@ -195,6 +203,11 @@ class Aircraft:
     @property
     def control_units(self) -> tuple[str, ...]:
         return tuple(INTERNAL_UNITS[c] for c in CONTROL_NAMES)
+
+    @property
+    def control_limits(self) -> dict:
+        """Travel of the deflections (rad), for reporting and case checks; f itself never clamps."""
+        return {"delta_stab": self.stabilator_travel, "delta_tv": (-self.nozzle_travel, self.nozzle_travel)}
 
     def controls(self, values: dict | None = None) -> np.ndarray:
         """Control vector (internal units) from a name -> value mapping; missing ones take defaults."""
