@@ -183,3 +183,18 @@ def test_text_without_file():
     assert case.model["order"] == 7 and case.path is None
     with pytest.raises(CaseError, match=r"line 1"):
         load_case_text("model: {ordr: 7}\n")
+
+
+def test_registered_section_default_none_is_absent():
+    from f4bif.io import case as case_mod
+    from f4bif.io.schema import Mapping, Scalar
+    spec = Mapping({"k": Scalar(float, required=True)}, default=None)
+    case_mod.register_section("zz_test", spec, lambda v, s, ctx: {"k2": v["k"] * 2})
+    try:
+        assert "zz_test" not in load_case_text("model: {order: 8}\n").sections
+        c = load_case_text("zz_test: {k: 1.5}\n")
+        assert c.sections["zz_test"] == {"k2": 3.0}
+        with pytest.raises(CaseError, match="zz_test.k"):
+            load_case_text("zz_test: {}\n")
+    finally:
+        case_mod._EXTRA_SECTIONS.pop("zz_test")

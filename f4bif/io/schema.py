@@ -51,7 +51,8 @@ class Spec:
         self.check = check
 
     def has_default(self) -> bool:
-        return self.default is not _MISSING
+        """A default of None means: optional, and left out when absent."""
+        return self.default is not _MISSING and self.default is not None
 
     def validate(self, value: Any, path: str, ctx: Context) -> Any:  # pragma: no cover - abstract
         raise NotImplementedError
