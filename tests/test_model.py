@@ -303,3 +303,20 @@ def test_units_and_names(ac8, tables):
     ac10 = Aircraft.from_config(order=10, aero_tables=tables)
     assert ac10.state_names[-2:] == ("r_washout", "delta_r_act")
     assert ac10.state_display_units[-2:] == ("deg/s", "deg")
+
+
+def test_aircraft_yaml_errors(tables, tmp_path):
+    from f4bif.io.errors import CaseError
+    from f4bif.model.aircraft import DATA_DIR
+    good = (DATA_DIR / "aircraft.yaml").read_text()
+    f = tmp_path / "aircraft.yaml"
+    for old, new, match in (("mass: 17642.0", "mass: heavy", "`mass`: must be a number"),
+                            ("mass: 17642.0", "mass: -1.0", "`mass`: must be positive"),
+                            ("  Iyy: 165669.0\n", "", "`inertia.Iyy`: missing value"),
+                            ("geometry:", "geom:", "`geometry`: missing section"),
+                            ("[-21.0, 9.0]", "[9.0, -21.0]", "stabilator_travel_deg")):
+        assert old in good
+        f.write_text(good.replace(old, new))
+        with pytest.raises(CaseError, match=match) as e:
+            Aircraft.from_config(aero_tables=tables, aircraft_data=f)
+        assert str(f) in str(e.value)
