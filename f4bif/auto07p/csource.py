@@ -1,0 +1,242 @@
+"""C source of the aircraft for AUTO-07p: the tables' piecewise-polynomial coefficients written out, and f(x, u) as in `f4bif.model`."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from f4bif import units
+from f4bif.model.aero import ONE_D
+from f4bif.model.equations import STATE_NAMES
+
+# AUTO parameters besides the five controls (PAR(1..5)): values f4bif writes in PVLS for output.
+PAR_ALPHA_DEG = 6        # alpha (deg) of the solution (of its first mesh point for cycles)
+PAR_CONTROL_DEG = 7      # the free control as applied (scale * PAR(free)), display units
+
+
+def _num(v: float) -> str:
+    r = repr(float(v))
+    return r if ("e" in r or "." in r or "inf" in r or "nan" in r) else r + ".0"
+
+
+def _array(name: str, a: np.ndarray) -> str:
+    """A C `static const double` array with every value exact to the last bit."""
+    a = np.asarray(a, dtype=float)
+    dims = "".join(f"[{d}]" for d in a.shape)
+    flat = [_num(v) for v in a.ravel()]
+    rows = [", ".join(flat[i:i + 4]) for i in range(0, len(flat), 4)]
+    return f"static const double {name}{dims} = {{\n  " + ",\n  ".join(rows) + "\n};\n"
+
+
+_HELPERS = r"""
+static int f4_locate(const double *x, int m, double t)
+{
+  /* interval i with x[i] <= t < x[i+1], clamped to 0 .. m-2 (outside the table: end polynomial) */
+  int lo = 0, hi = m - 1;
+  if (!(t > x[0])) return 0;
+  if (t >= x[m - 1]) return m - 2;
+  while (hi - lo > 1) {
+    int mid = (lo + hi) / 2;
+    if (x[mid] <= t) lo = mid; else hi = mid;
+  }
+  return lo;
+}
+"""
+
+
+def _group_code(k: int, alpha: np.ndarray, c: np.ndarray, names: list[str]) -> tuple[str, str]:
+    """Arrays and evaluation code of one group of 1-D tables sharing an alpha grid."""
+    K, m1, nt = c.shape
+    data = _array(f"G{k}_X", alpha) + _array(f"G{k}_C", np.transpose(c, (1, 0, 2)))   # [interval][power][table]
+    idx = [ONE_D.index(n) for n in names]
+    lines = [f"  {{ /* {', '.join(names)} */",
+             f"    int i = f4_locate(G{k}_X, {alpha.size}, alpha);",
+             f"    double d = alpha - G{k}_X[i];",
+             f"    int j;",
+             f"    for (j = 0; j < {nt}; j++) {{",
+             f"      double v = G{k}_C[i][0][j];",
+             f"      int kk;",
+             f"      for (kk = 1; kk < {K}; kk++) v = v * d + G{k}_C[i][kk][j];",
+             f"      tab[G{k}_IDX[j]] = v;",
+             "    }",
+             "  }"]
+    data += f"static const int G{k}_IDX[{nt}] = {{{', '.join(map(str, idx))}}};\n"
+    return data, "\n".join(lines) + "\n"
+
+
+def _cl_beta_code(interp) -> tuple[str, str]:
+    c = np.asarray(interp.c)                      # (Ks, ms, Kt, mt)
+    Ks, ms, Kt, mt = c.shape
+    data = (_array("CLB_XA", interp.xs) + _array("CLB_XB", interp.xt)
+            + _array("CLB_C", np.transpose(c, (1, 3, 0, 2))))                    # [ia][ib][ks][kt]
+    code = f"""  {{ /* Cl_beta(alpha, beta): piecewise polynomial in both variables */
+    int i = f4_locate(CLB_XA, {interp.xs.size}, alpha), j = f4_locate(CLB_XB, {interp.xt.size}, beta);
+    double da = alpha - CLB_XA[i], db = beta - CLB_XB[j], acc[{Kt}], v;
+    int ks, kt;
+    for (kt = 0; kt < {Kt}; kt++) {{
+      acc[kt] = CLB_C[i][j][0][kt];
+      for (ks = 1; ks < {Ks}; ks++) acc[kt] = acc[kt] * da + CLB_C[i][j][ks][kt];
+    }}
+    v = acc[0];
+    for (kt = 1; kt < {Kt}; kt++) v = v * db + acc[kt];
+    cl_beta = v;
+  }}
+"""
+    return data, code
+
+
+def rhs_source(aircraft, free_index: int, scale: float) -> str:
+    """C functions `f4_tables` and `f4_rhs(x, par, f)`: the model's f with u = par * (scale at free_index)."""
+    ac = aircraft
+    P = ac.params
+    aero = ac.aero
+    data, evals = [], []
+    for k, g in enumerate(aero.groups):
+        d, e = _group_code(k, np.asarray(g.alpha), np.asarray(g.c), list(g.names))
+        data.append(d)
+        evals.append(e)
+    d2, e2 = _cl_beta_code(aero.cl_beta)
+    T = {n: f"tab[{ONE_D.index(n)}]" for n in ONE_D}
+    names = ac.state_names
+    held = ac.fixed_states
+    get = []
+    for s in STATE_NAMES:
+        if s in held:
+            get.append(f"  const double {s} = {_num(held[s])};   /* held at order {ac.order} */")
+        else:
+            get.append(f"  const double {s} = x[{names.index(s)}];")
+    sas = ac.sas if ac.order == 10 else None
+    rudder = "x[9]" if sas is not None else "u[2]"
+    outs = {"p": "p_dot", "q": "q_dot", "r": "r_dot", "alpha": "alpha_dot", "beta": "beta_dot",
+            "V": "v_dot", "phi": "phi_dot", "theta": "theta_dot"}
+    store = [f"  f[{i}] = {outs[s]};" for i, s in enumerate(names) if s in outs]
+    if sas is not None:
+        store += [f"  f[8] = (r - x[8]) / {_num(sas.washout_tau)};",
+                  f"  f[9] = (u[2] + {_num(sas.yaw_rate_gain)} * (r - x[8]) - x[9]) / {_num(sas.actuator_tau)};"]
+    mult = [1.0] * 5
+    mult[free_index] = float(scale)
+    src = f"""
+/* ---- aerodynamic tables: {aero.kind} interpolation, coefficients of f4bif.model.interp written out ---- */
+{''.join(data)}{d2}{_HELPERS}
+static const double F4_MULT[5] = {{{', '.join(_num(v) for v in mult)}}};
+
+void f4_rhs(const double *x, const double *par, double *f)
+{{
+  double u[5], tab[{len(ONE_D)}], cl_beta = 0.0;
+  int k;
+{chr(10).join(get)}
+  for (k = 0; k < 5; k++) u[k] = par[k] * F4_MULT[k];
+  {{
+  const double ds = u[0], da = u[1], dr = {rudder}, thrust = u[3], dtv = u[4];
+  const double mass = {_num(P.mass)}, Ixx = {_num(P.Ixx)}, Iyy = {_num(P.Iyy)}, Izz = {_num(P.Izz)};
+  const double Ixz = {_num(P.Ixz)}, S = {_num(P.S)}, b = {_num(P.b)}, c = {_num(P.c)};
+  const double rho = {_num(P.rho)}, g = {_num(P.g)}, nx = {_num(P.nozzle_x)}, nz = {_num(P.nozzle_z)};
+  double qbar_s, two_v, phat, qhat, rhat, CL, CD, CY, Cl, Cm_static, Cn, sa, ca, sb, cb, fx, fy, fz;
+  double xw, yw, zw, alpha_dot, cm, thrust_moment, L, M, N, a_rhs, n_rhs, det;
+  double p_dot, q_dot, r_dot, beta_dot, v_dot, phi_dot, theta_dot;
+{''.join(evals)}{e2}
+  qbar_s = 0.5 * rho * V * V * S;
+  two_v = 2.0 * V;
+  phat = p * b / two_v; qhat = q * c / two_v; rhat = r * b / two_v;
+  CL = {T['CL_0']} + {T['CL_de']} * ds + {T['CL_q']} * qhat;
+  CD = {T['CD_0']} + {T['CD_de']} * ds;
+  CY = {T['CY_beta']} * beta + {T['CY_da']} * da + {T['CY_dr']} * dr + {T['CY_p']} * phat + {T['CY_r']} * rhat;
+  Cl = cl_beta * beta + {T['Cl_da']} * da + {T['Cl_dr']} * dr + {T['Cl_p']} * phat + {T['Cl_r']} * rhat;
+  Cm_static = {T['Cm_0']} + {T['Cm_de']} * ds + {T['Cm_q']} * qhat;
+  Cn = {T['Cn_beta']} * beta + {T['Cn_da']} * da + {T['Cn_dr']} * dr + {T['Cn_p']} * phat + {T['Cn_r']} * rhat;
+  sa = sin(alpha); ca = cos(alpha); sb = sin(beta); cb = cos(beta);
+  fx = -mass * g * sin(theta) + thrust * cos(dtv);
+  fy = mass * g * sin(phi) * cos(theta);
+  fz = mass * g * cos(phi) * cos(theta) + thrust * sin(dtv);
+  xw = qbar_s * (-CD + CY * sb) + fx * ca * cb + fy * sb + fz * sa * cb;
+  yw = qbar_s * CY * cb - fx * ca * sb + fy * cb - fz * sa * sb;
+  zw = -qbar_s * CL - fx * sa + fz * ca;
+  alpha_dot = q - tan(beta) * (p * ca + r * sa) + zw / (mass * V * cb);
+  cm = Cm_static + {T['Cm_adot']} * alpha_dot * c / two_v;
+  thrust_moment = nz * thrust * cos(dtv) - nx * thrust * sin(dtv);
+  L = qbar_s * b * Cl; M = qbar_s * c * cm + thrust_moment; N = qbar_s * b * Cn;
+  a_rhs = q * r * (Iyy - Izz) + Ixz * p * q + L;
+  n_rhs = p * q * (Ixx - Iyy) - Ixz * q * r + N;
+  det = Ixx * Izz - Ixz * Ixz;
+  p_dot = (Izz * a_rhs + Ixz * n_rhs) / det;
+  r_dot = (Ixz * a_rhs + Ixx * n_rhs) / det;
+  q_dot = (r * p * (Izz - Ixx) + Ixz * (r * r - p * p) + M) / Iyy;
+  beta_dot = p * sin(alpha) - r * cos(alpha) + yw / (mass * V);
+  v_dot = xw / mass;
+  phi_dot = p + tan(theta) * (q * sin(phi) + r * cos(phi));
+  theta_dot = q * cos(phi) - r * sin(phi);
+  (void)v_dot; (void)phi_dot; (void)theta_dot;
+{chr(10).join(store)}
+  }}
+}}
+"""
+    return src
+
+
+def auto_source(aircraft, free_index: int, scale: float, x0: np.ndarray, par0: np.ndarray,
+                header: str = "", free_name: str = "delta_stab") -> str:
+    """A complete AUTO-07p C model file (func/stpnt/bcnd/icnd/fopt/pvls) of the aircraft.
+
+    Compiled with -DF4BIF_HARNESS instead, it is a stand-alone program that reads lines
+    `x_1 .. x_n par_1 .. par_5` on stdin and prints f(x, par) to 17 digits (used by the tests)."""
+    n = aircraft.n
+    ia = aircraft.state_names.index("alpha")
+    deg = float(units.to_display("alpha", 1.0))
+    cfac = float(units.to_display(free_name, 1.0))
+    x0 = np.asarray(x0, float)
+    par0 = np.asarray(par0, float)
+    comment = "\n".join(" * " + ln for ln in header.splitlines())
+    start = "\n".join(f"  u[{i}] = {_num(v)};" for i, v in enumerate(x0))
+    start += "\n" + "\n".join(f"  par[{i}] = {_num(v)};" for i, v in enumerate(par0))
+    return f"""/*
+{comment}
+ */
+#include <math.h>
+#include <stdio.h>
+{rhs_source(aircraft, free_index, scale)}
+#ifdef F4BIF_HARNESS
+int main(void)
+{{
+  double x[{n}], par[5], f[{n}];
+  int i;
+  for (;;) {{
+    for (i = 0; i < {n}; i++) if (scanf("%lf", &x[i]) != 1) return 0;
+    for (i = 0; i < 5; i++) if (scanf("%lf", &par[i]) != 1) return 1;
+    f4_rhs(x, par, f);
+    for (i = 0; i < {n}; i++) printf("%.17e%c", f[i], i + 1 < {n} ? ' ' : '\\n');
+  }}
+}}
+#else
+#include "auto_f2c.h"
+
+int func(integer ndim, const doublereal *u, const integer *icp, const doublereal *par, integer ijac,
+         doublereal *f, doublereal *dfdu, doublereal *dfdp)
+{{
+  f4_rhs(u, par, f);
+  return 0;
+}}
+
+int stpnt(integer ndim, doublereal t, doublereal *u, doublereal *par)
+{{
+{start}
+  par[{PAR_ALPHA_DEG - 1}] = u[{ia}] * {_num(deg)};
+  par[{PAR_CONTROL_DEG - 1}] = par[{free_index}] * F4_MULT[{free_index}] * {_num(cfac)};
+  return 0;
+}}
+
+int bcnd(integer ndim, const doublereal *par, const integer *icp, integer nbc, const doublereal *u0,
+         const doublereal *u1, integer ijac, doublereal *fb, doublereal *dbc) {{ return 0; }}
+int icnd(integer ndim, const doublereal *par, const integer *icp, integer nint, const doublereal *u,
+         const doublereal *uold, const doublereal *udot, const doublereal *upold, integer ijac,
+         doublereal *fi, doublereal *dint) {{ return 0; }}
+int fopt(integer ndim, const doublereal *u, const integer *icp, const doublereal *par, integer ijac,
+         doublereal *fs, doublereal *dfdu, doublereal *dfdp) {{ return 0; }}
+
+int pvls(integer ndim, const doublereal *u, doublereal *par)
+{{
+  /* output-only parameters: PAR({PAR_ALPHA_DEG}) alpha (deg), PAR({PAR_CONTROL_DEG}) the free control as applied ({units.display_unit(free_name) or "SI"}) */
+  par[{PAR_ALPHA_DEG - 1}] = u[{ia}] * {_num(deg)};
+  par[{PAR_CONTROL_DEG - 1}] = par[{free_index}] * F4_MULT[{free_index}] * {_num(cfac)};
+  return 0;
+}}
+#endif
+"""

@@ -1,0 +1,106 @@
+"""`export-auto`: the exported C right-hand side equals f4bif's f, and AUTO-07p on it finds f4bif's special points."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+from f4bif.auto07p.csource import auto_source
+from f4bif.auto07p.export import export_model, write_export
+from f4bif.auto07p.runner import AutoSession, auto_available
+from f4bif.continuation.options import ContinuationOptions
+from f4bif.model import Aircraft
+from f4bif.units import DEG
+
+pytestmark = pytest.mark.auto07p
+needs_auto = pytest.mark.skipif(not auto_available(),
+                                reason="AUTO-07p not installed (auto-07p, gfortran; `make test` installs them)")
+needs_gcc = pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc not installed (installed with gfortran)")
+
+
+def _random_states(ac, rng, n):
+    lo_a, hi_a = ac.aero.alpha_range
+    lo_b, hi_b = ac.aero.beta_range
+    pick = {"p": (-1.5, 1.5), "q": (-0.8, 0.8), "r": (-1.5, 1.5), "alpha": (lo_a + 1e-3, hi_a - 1e-3),
+            "beta": (lo_b + 1e-3, hi_b - 1e-3), "V": (50.0, 260.0), "phi": (-1.5, 1.5), "theta": (-1.4, 1.4),
+            "r_washout": (-1.0, 1.0), "delta_r_act": (-0.5, 0.5)}
+    X = np.stack([rng.uniform(*pick[s], size=n) for s in ac.state_names], axis=1)
+    P = np.stack([rng.uniform(-21 * DEG, 9 * DEG, n), rng.uniform(-0.5, 0.5, n), rng.uniform(-0.5, 0.5, n),
+                  rng.uniform(2e4, 1.2e5, n), rng.uniform(-22 * DEG, 22 * DEG, n)], axis=1)
+    return X, P
+
+
+@needs_gcc
+@pytest.mark.parametrize("order,kind,scale", [(8, "cubic", 1.0), (7, "cubic", 4.0), (5, "pchip", 1.0),
+                                              (10, "linear", 1.0)])
+def test_c_rhs_equals_f4bif(tmp_path, order, kind, scale):
+    ac = Aircraft.from_config(order=order, interpolation=kind)
+    sysm = ac.as_system(free="delta_stab", scale=scale)
+    src = auto_source(ac, 0, scale, np.zeros(ac.n), sysm.meta["par0"], header="harness")
+    (tmp_path / "m.c").write_text(src)
+    subprocess.run(["gcc", "-O2", "-DF4BIF_HARNESS", "m.c", "-o", "m", "-lm"], cwd=tmp_path, check=True)
+    X, P = _random_states(ac, np.random.default_rng(order), 300)
+    text = "\n".join(" ".join(repr(float(v)) for v in np.concatenate([x, p])) for x, p in zip(X, P)) + "\n"
+    out = subprocess.run([str(tmp_path / "m")], input=text, capture_output=True, text=True, check=True).stdout
+    Fc = np.array([[float(v) for v in ln.split()] for ln in out.strip().splitlines()])
+    Fp = np.array([sysm.rhs(x, p) for x, p in zip(X, P)])
+    assert Fc.shape == Fp.shape
+    # relative to each component's size over the sample (a component may cross zero at a sample)
+    err = np.abs(Fc - Fp) / np.maximum(np.abs(Fp), 1e-6 * np.abs(Fp).max(axis=0))
+    assert err.max() < 1e-9, f"largest relative difference {err.max():.2e}"
+
+
+def _verified(pt_type, x, par, sysm) -> bool:
+    """AUTO-07p's label checked against its defining condition with f4bif's exact Jacobian."""
+    lam = np.linalg.eigvals(sysm.dfdx(x, par))
+    scale = np.max(np.abs(lam))
+    if pt_type in ("LP", "BP"):
+        return np.min(np.abs(lam)) < 1e-5 * scale
+    if pt_type == "HB":
+        return np.min(np.abs(lam.real[np.abs(lam.imag) > 1e-8])) < 1e-5 * scale
+    return False
+
+
+@needs_auto
+def test_symmetric_branch_special_points_match(tmp_path):
+    ac = Aircraft.from_config(order=8)
+    p_range = (-21 * DEG, 9 * DEG)
+    exp = export_model(ac, free="delta_stab", controls={"delta_stab": -2 * DEG}, p_range=p_range, ds=0.01,
+                       ds_max=1.0, max_steps=3000, name="f4sym")
+    files = write_export(exp, tmp_path)
+    assert {p.name for p in files} == {"f4sym.c", "c.f4sym", "c.f4sym.m", "README.txt"}
+    sysm = exp.system()
+    ref, spurious = [], []
+    with AutoSession("f4sym", exp.source, language="c") as s:
+        for suffix in ("", "m"):
+            r = s.run(exp.constants[suffix])
+            for p in r.special_points:
+                if p["type"] not in ("LP", "HB", "BP"):
+                    continue
+                sol = p["solution"]
+                x, par = sol.u[0], sol.par[:5]
+                assert np.max(np.abs(sysm.rhs(x, par))) < 1e-6
+                (ref if _verified(p["type"], x, par, sysm) else spurious).append((p["type"], p["parameter"], x))
+    assert any(t == "HB" for t, *_ in ref), f"AUTO-07p found no Hopf point on the symmetric branch: {ref}"
+    from f4bif.continuation.equilibria import continue_equilibrium
+    br = continue_equilibrium(sysm, exp.x0, exp.par0, "delta_stab",
+                              ContinuationOptions(ds=0.01, ds_max=1.0, max_steps=3000, p_min=p_range[0],
+                                                  p_max=p_range[1]))
+    ours = [(sp.type.value, sp.parameter["delta_stab"], sp) for sp in br.special_points
+            if sp.type.value in ("LP", "HB", "BP")]
+    for typ, pa, xa in ref:
+        cands = [o for o in ours if o[0] == typ and abs(o[1] - pa) <= 1e-4 * abs(pa)]
+        assert cands, f"f4bif has no {typ} at delta_stab = {pa / DEG:.6f} deg (AUTO-07p); f4bif: " \
+                      f"{[(t, p / DEG) for t, p, _ in ours]}"
+        sp = cands[0][2]
+        assert sp.status.value == "located"
+        assert np.allclose(sp.state, xa, rtol=1e-4, atol=1e-6)
+    for typ, p, _ in ours:
+        assert any(abs(p - q) <= 1e-4 * abs(q) for _, q, _ in ref + spurious), \
+            f"f4bif {typ} at delta_stab = {p / DEG:.6f} deg is not among AUTO-07p's points"
+    # an AUTO-07p label failing its own condition must not be one f4bif reports
+    for typ, pa, _ in spurious:
+        assert not any(t == typ and abs(p - pa) <= 1e-4 * abs(pa) for t, p, _ in ours)
