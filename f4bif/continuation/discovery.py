@@ -1,0 +1,226 @@
+"""Discovery of every equilibrium branch: Newton from space-filling seeds, deduplication (mirror images too), continuation."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from scipy.stats import qmc
+
+from .equilibria import StartPointError, continue_equilibrium
+from .options import ContinuationOptions
+from .switching import SwitchError, switch_branch
+from .system import ODESystem
+from .types import Branch, PointType, SpecialPoint
+
+
+def damped_newton(system: ODESystem, x0, par, tol: float, max_iter: int, lo=None, hi=None):
+    """Newton with step halving on |f|; None if it fails, leaves [lo, hi] or the model raises."""
+    x = np.array(x0, dtype=float)
+    try:
+        r = np.asarray(system.rhs(x, par), float)
+        nr = np.max(np.abs(r))
+        for _ in range(max_iter):
+            dx = np.linalg.solve(system.dfdx(x, par), r)
+            lam = 1.0
+            for _ in range(12):
+                xn = x - lam * dx
+                if lo is not None and (np.any(xn < lo) or np.any(xn > hi)):
+                    lam *= 0.5
+                    continue
+                rn = np.asarray(system.rhs(xn, par), float)
+                if np.all(np.isfinite(rn)) and np.max(np.abs(rn)) < nr * (1 - 1e-4 * lam) + tol:
+                    break
+                lam *= 0.5
+            else:
+                return None
+            x, r = xn, rn
+            nr = np.max(np.abs(r))
+            if nr <= tol:
+                return x
+    except (ValueError, ArithmeticError):
+        return None
+    return x if np.max(np.abs(r)) <= tol else None
+
+
+def _scaled(branch: Branch, scale: np.ndarray) -> np.ndarray:
+    return np.column_stack([branch.states, branch.parameter]) / scale
+
+
+def distance_to_branch(points_scaled: np.ndarray, y_scaled: np.ndarray) -> float:
+    """Distance of a point to the polyline through the branch points (same scaling)."""
+    if points_scaled.shape[0] == 1:
+        return float(np.linalg.norm(points_scaled[0] - y_scaled))
+    a, b = points_scaled[:-1], points_scaled[1:]
+    d = b - a
+    lam = np.clip(np.sum((y_scaled - a) * d, axis=1) / np.maximum(np.sum(d * d, axis=1), 1e-300), 0, 1)
+    return float(np.min(np.linalg.norm(a + lam[:, None] * d - y_scaled, axis=1)))
+
+
+def mirror_branch(system: ODESystem, branch: Branch, ifree: int, branch_id: str) -> Branch:
+    """The mirror image of `branch` under `system.symmetry` (assumed linear, e.g. sign flips)."""
+    Sx, Sp = system.symmetry
+    par = np.asarray(branch.options["parameters"], float)
+    pm = np.array([Sp(np.where(np.arange(par.size) == ifree, v, par))[ifree] for v in branch.parameter])
+    states = np.array([Sx(x) for x in branch.states])
+    mb = Branch(id=branch_id, parameter_name=branch.parameter_name, state_names=branch.state_names,
+                parameter=pm, states=states, arclength=branch.arclength.copy(),
+                eigenvalues=None if branch.eigenvalues is None else branch.eigenvalues.copy(),
+                stable=None if branch.stable is None else branch.stable.copy(),
+                n_unstable=None if branch.n_unstable is None else branch.n_unstable.copy(),
+                kind=branch.kind, stop_reason=branch.stop_reason, options=dict(branch.options))
+    mb.options["mirror_of"] = branch.id
+    if branch.eigenvectors is not None:
+        mb.eigenvectors = np.stack([np.column_stack([Sx(v) for v in E.T]) for E in branch.eigenvectors])
+    if branch.sensitivities is not None:
+        signs = Sp(np.ones(par.size))               # d lambda / d p_j flips with p_j
+        mb.sensitivities = branch.sensitivities * signs
+        mb.sensitivity_names = branch.sensitivity_names
+    for k, v in branch.extra.items():
+        if k == "tangent":
+            mb.extra[k] = np.column_stack([np.array([Sx(t[:-1]) for t in v]), v[:, -1]])
+        elif k == "sensitivities_partial":
+            mb.extra[k] = v * Sp(np.ones(par.size))
+        else:
+            mb.extra[k] = v.copy()
+    for sp in branch.special_points:
+        data = dict(sp.data)
+        if "eigenvector" in data:
+            data["eigenvector"] = Sx(data["eigenvector"])
+        if "tangent" in data:
+            data["tangent"] = np.append(Sx(data["tangent"][:-1]), data["tangent"][-1])
+        p = Sp(np.where(np.arange(par.size) == ifree, list(sp.parameter.values())[0], par))[ifree]
+        mb.special_points.append(SpecialPoint(type=sp.type, index=sp.index, parameter={branch.parameter_name: float(p)},
+                                              state=Sx(sp.state), status=sp.status, bracket=sp.bracket,
+                                              tolerance=sp.tolerance, data=data))
+    return mb
+
+
+def discover_branches(system: ODESystem, free, par_range, options: ContinuationOptions | None = None,
+                      n_seeds: int = 64, n_par: int = 5, par0=None, bounds=None, known=(), seed: int = 0,
+                      mirrors: bool = True, switch: bool = True, max_branches: int = 40,
+                      newton_max_iter: int = 30, dedup_tol: float = 1e-3, id_prefix: str = "",
+                      stats: dict | None = None) -> list[Branch]:
+    """Find the equilibrium branches in `par_range` = (lo, hi) of parameter `free`.
+
+    Seeds: `n_seeds` states from a scrambled Halton sequence in `bounds` (default system.state_bounds;
+    infinite entries are not allowed) at each of `n_par` evenly spaced parameter values; each is solved by
+    damped Newton at fixed parameter. A solution already on a known branch (`known` plus those found so
+    far), or whose mirror image is (via system.symmetry), is dropped; otherwise it is continued both ways
+    within par_range (options.p_min/p_max are narrowed to it). With `switch`, branches leaving the found
+    ones at BPs are added; with `mirrors`, the mirror image of each branch that is not its own mirror.
+    "On a branch" means within `dedup_tol` of its polyline, states and parameter scaled by the widths of
+    bounds and par_range. Ids: id_prefix + '0', '1', ... in order of discovery (deterministic for a given
+    `seed`); mirror images get the id of their original plus 'm'. At most `max_branches` are returned.
+    `stats`, if a dict, receives counts and timings (s).
+    """
+    t0 = time.perf_counter()
+    o = options or ContinuationOptions()
+    ifree = system.par_index(free)
+    lo_p, hi_p = (float(v) for v in par_range)
+    if not lo_p < hi_p:
+        raise ValueError(f"`par_range` ({lo_p}, {hi_p}) must have lo < hi")
+    if not (isinstance(n_seeds, int) and n_seeds >= 1 and isinstance(n_par, int) and n_par >= 1):
+        raise ValueError(f"`n_seeds` ({n_seeds!r}) and `n_par` ({n_par!r}) must be integers >= 1")
+    if par0 is None:
+        par0 = system.meta.get("par0", np.zeros(system.npar) if system.npar == 1 else None)
+        if par0 is None:
+            raise ValueError("`par0`: the full parameter vector is needed (system.meta has no 'par0')")
+    par0 = np.asarray(par0, float)
+    if bounds is None:
+        bounds = system.state_bounds
+    if bounds is None:
+        raise ValueError("`bounds`: give a state box (lo, hi) or set ODESystem.state_bounds")
+    blo, bhi = (np.asarray(b, float) for b in bounds)
+    if not (np.all(np.isfinite(blo)) and np.all(np.isfinite(bhi)) and np.all(blo < bhi)):
+        raise ValueError(f"`bounds` must be finite with lo < hi in every state; got lo = {blo.tolist()}, "
+                         f"hi = {bhi.tolist()}")
+    oc = o.replace(p_min=max(o.p_min, lo_p), p_max=min(o.p_max, hi_p))
+    scale = np.append(bhi - blo, hi_p - lo_p)
+    sym_ok = system.symmetry is not None and _symmetry_keeps_slice(system, par0, ifree)
+
+    branches: list[Branch] = []
+    scaled = [_scaled(b, scale) for b in known]
+    found_scaled: list[np.ndarray] = []
+
+    def on_known(x, p) -> bool:
+        ys = [np.append(x, p) / scale]
+        if sym_ok:
+            Sx, Sp = system.symmetry
+            pm = Sp(np.where(np.arange(par0.size) == ifree, p, par0))[ifree]
+            ys.append(np.append(Sx(x), pm) / scale)
+        return any(distance_to_branch(P, y) < dedup_tol for P in scaled for y in ys)
+
+    def add(br: Branch) -> None:
+        branches.append(br)
+        scaled.append(_scaled(br, scale))
+
+    seeds = qmc.Halton(d=system.n, scramble=True, seed=seed).random(n_seeds)
+    seeds = blo + seeds * (bhi - blo)
+    n_conv = n_new = 0
+    t_newton = t_cont = 0.0
+    for p in np.linspace(lo_p, hi_p, n_par):
+        par = par0.copy()
+        par[ifree] = p
+        for xs in seeds:
+            if len(branches) >= max_branches:
+                break
+            t1 = time.perf_counter()
+            x = damped_newton(system, xs, par, o.newton_tol, newton_max_iter, blo, bhi)
+            t_newton += time.perf_counter() - t1
+            if x is None:
+                continue
+            n_conv += 1
+            if any(np.linalg.norm((np.append(x, p) - f) / scale) < 1e-8 for f in found_scaled):
+                continue
+            found_scaled.append(np.append(x, p))
+            if on_known(x, p):
+                continue
+            t1 = time.perf_counter()
+            try:
+                br = continue_equilibrium(system, x, par, ifree, oc, branch_id=f"{id_prefix}{len(branches)}")
+            except StartPointError:
+                continue
+            finally:
+                t_cont += time.perf_counter() - t1
+            br.options["discovered_from"] = {"state": x.tolist(), "parameter": float(p)}
+            add(br)
+            n_new += 1
+    if switch:
+        t1 = time.perf_counter()
+        for br in list(branches):
+            for sp in br.special_points:
+                if sp.type != PointType.BP or len(branches) >= max_branches:
+                    continue
+                try:
+                    nb = switch_branch(system, br, sp, oc, branch_id=f"{id_prefix}{len(branches)}")
+                except SwitchError:
+                    continue
+                mid = nb.n_points // 2
+                if on_known(nb.states[mid], nb.parameter[mid]):
+                    continue
+                add(nb)
+        t_cont += time.perf_counter() - t1
+    out = list(branches)
+    if mirrors and sym_ok:
+        for br in branches:
+            if len(out) >= max_branches:
+                break
+            mb = mirror_branch(system, br, ifree, br.id + "m")
+            mid = mb.n_points // 2
+            if distance_to_branch(_scaled(br, scale), np.append(mb.states[mid], mb.parameter[mid]) / scale) \
+                    >= dedup_tol:
+                out.append(mb)
+    if stats is not None:
+        stats.update(n_seeds=int(n_seeds), n_par=int(n_par), newton_converged=n_conv, continued=n_new,
+                     branches=len(out), time_newton_s=t_newton, time_continuation_s=t_cont,
+                     time_total_s=time.perf_counter() - t0)
+    return out
+
+
+def _symmetry_keeps_slice(system: ODESystem, par0: np.ndarray, ifree: int) -> bool:
+    """The mirror map keeps every fixed parameter (so mirror images lie in the same diagram)."""
+    Sp = system.symmetry[1]
+    m = np.asarray(Sp(par0.copy()), float)
+    keep = np.arange(par0.size) != ifree
+    return bool(np.allclose(m[keep], par0[keep], rtol=0, atol=1e-14))
