@@ -166,34 +166,67 @@ def run_continue(case: Case, *, output: str | None = None, plots: bool = True,
     return RunResult(branches, h5, plot_paths, time.perf_counter() - t0, timings)
 
 
-def discover(system: Any, main: Branch, options: Any, case: Case) -> list[Branch]:
-    """All branches found by `discover_branches`, the main branch first (ids kept unique)."""
-    from f4bif.continuation.discovery import discover_branches
-    found = discover_branches(system, main, options) if _takes_branch(discover_branches) else \
-        discover_branches(system, options)
-    out = [main]
-    ids = {main.id}
-    for b in found:
-        if b is main or _same(b, main):
+# Seed box of branch discovery where the model leaves a state unbounded (display units: deg/s, deg, m/s).
+DEFAULT_BOUNDS_DISPLAY = {"p": (-200.0, 200.0), "q": (-100.0, 100.0), "r": (-200.0, 200.0),
+                          "alpha": (-90.0, 110.0), "beta": (-30.0, 30.0), "V": (20.0, 300.0),
+                          "phi": (-180.0, 180.0), "theta": (-90.0, 90.0)}
+
+
+def discovery_bounds(system: Any, given: dict[str, tuple[float, float]]) -> tuple[np.ndarray, np.ndarray]:
+    """Finite seed box: the case's bounds, else the model's, else DEFAULT_BOUNDS_DISPLAY; SAS states +-1."""
+    from f4bif import units
+    n = system.n
+    lo, hi = np.full(n, -np.inf), np.full(n, np.inf)
+    if system.state_bounds is not None:
+        lo, hi = (np.array(b, float) for b in system.state_bounds)
+    for i, name in enumerate(system.state_names):
+        if name in given:
+            lo[i], hi[i] = given[name]
             continue
-        bid = b.id
-        while bid in ids:
-            bid = f"{bid}'"
-        b.id = bid
-        ids.add(bid)
+        d = DEFAULT_BOUNDS_DISPLAY.get(name, (-1.0, 1.0))
+        dlo, dhi = (float(units.from_display(name, v)) for v in d)
+        lo[i] = max(lo[i], dlo) if np.isfinite(lo[i]) else dlo
+        hi[i] = min(hi[i], dhi) if np.isfinite(hi[i]) else dhi
+    return lo, hi
+
+
+def discover(system: Any, main: Branch, options: Any, case: Case) -> list[Branch]:
+    """The main branch, the branches switched to at its BPs, then all that `discover_branches` finds.
+
+    Ids: '0' for the main branch, then '1', '2', ... in order of discovery (a mirror image keeps its
+    original's number plus 'm').
+    """
+    from f4bif.continuation.discovery import discover_branches
+    from f4bif.continuation.switching import SwitchError, switch_branch
+    from f4bif.continuation.types import PointType
+    d = case.continuation["discovery"]
+    known = [main]
+    if d["switch"]:
+        for sp in main.special_points:
+            if sp.type == PointType.BP:
+                try:
+                    known.append(switch_branch(system, main, sp, options, branch_id=f"s{len(known)}"))
+                except SwitchError as err:
+                    log.info("no branch switched to at %s (index %d): %s", sp.type.value, sp.index, err)
+    par0 = np.array(system.meta["par0"], float)
+    stats: dict = {}
+    found = discover_branches(system, case.free.name, (case.free.min, case.free.max), options,
+                              n_seeds=d["n_seeds"], n_par=d["n_par"], par0=par0,
+                              bounds=discovery_bounds(system, d["bounds"]), known=known, seed=d["seed"],
+                              mirrors=d["mirrors"], switch=d["switch"], max_branches=d["max_branches"],
+                              dedup_tol=d["dedup_tol"], id_prefix="d", stats=stats)
+    log.info("discovery: %s", stats)
+    out = [main]
+    new_id: dict[str, str] = {}
+    for b in known[1:] + list(found):
+        old = b.id
+        if old.endswith("m") and old[:-1] in new_id:
+            b.id = new_id[old[:-1]] + "m"
+        else:
+            b.id = str(len(new_id) + 1)
+            new_id[old] = b.id
+        b.options["discovery_id"] = old
         out.append(b)
+    if out:
+        main.options["discovery_stats"] = stats
     return out
-
-
-def _takes_branch(fn) -> bool:
-    import inspect
-    try:
-        params = list(inspect.signature(fn).parameters)
-    except (TypeError, ValueError):
-        return True
-    return len(params) > 1 and params[1] not in ("options", "o")
-
-
-def _same(a: Branch, b: Branch) -> bool:
-    return a.n_points == b.n_points and np.array_equal(a.parameter, b.parameter) and \
-        np.array_equal(a.states, b.states)

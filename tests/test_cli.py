@@ -161,3 +161,34 @@ def test_info_states_reconstruction(tmp_path):
     assert "reconstruction" in r.stdout and "Mitchell" in r.stdout
     r = _run(["info", "--tables", str(tmp_path / "nope")], tmp_path)
     assert r.exit_code == 2 and "--tables" in r.stderr
+
+
+class ToyTwoBranches(ToyAircraft):
+    """p' = (mu + C - p^2)(p - P2): besides the fold branch, an isolated branch p = P2 for every mu."""
+
+    P2 = 2.0
+
+    def as_system(self, free, controls, scale=1.0):
+        sys_ = super().as_system(free, controls, scale)
+        f0 = sys_.f
+
+        def f(x, par):
+            out = f0(x, par)
+            return np.array([out[0] * (x[0] - self.P2), out[1], out[2]])
+
+        return ODESystem(f, 3, 5, state_names=sys_.state_names, par_names=sys_.par_names, meta=sys_.meta)
+
+
+def test_continue_discover_finds_isolated_branch(monkeypatch, write_case, tmp_path):
+    monkeypatch.setattr(pipeline, "build_aircraft", lambda case: ToyTwoBranches())
+    case = write_case(CASE.replace("labels: {\"0\": A}}", "labels: {\"0\": A, \"1\": B}, discover: true, "
+                                   "discovery: {n_seeds: 12, n_par: 2, bounds: {p: [-60, 180]}}}"))
+    r = _run(["--quiet", "continue", str(case), "--no-plots"], tmp_path)
+    assert r.exit_code == 0, r.output
+    from f4bif.io.hdf5 import read_results
+    res = read_results(tmp_path / "results" / "toy.h5")
+    assert [b.id for b in res.branches] == ["0", "1"]
+    b = res.branch("B")
+    np.testing.assert_allclose(b.states[:, 0], ToyTwoBranches.P2, rtol=1e-9)
+    assert b.parameter.min() == pytest.approx(-21 * DEG) and b.parameter.max() == pytest.approx(9 * DEG)
+    assert [sp.type.value for sp in b.special_points if sp.type.value == "HB"] == ["HB"]

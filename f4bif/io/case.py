@@ -281,7 +281,13 @@ def _build(s: dict, text: str, file: str | None, ctx: Context) -> Case:
         raise ctx.error("continuation.ds_min", f"must be <= |`continuation.ds`| ({ads:g})", c["ds_min"])
     if c["ds_max"] < ads:
         raise ctx.error("continuation.ds_max", f"must be >= |`continuation.ds`| ({ads:g})", c["ds_max"])
+    for k, (lo, hi) in c["discovery"].get("bounds", {}).items():
+        if not lo < hi:
+            raise ctx.error(f"continuation.discovery.bounds.{k}", "needs [lo, hi] with lo < hi", [lo, hi])
     cont = dict(c)
+    cont["discovery"] = dict(c["discovery"])
+    cont["discovery"]["bounds"] = {k: (float(units.from_display(k, lo)), float(units.from_display(k, hi)))
+                                   for k, (lo, hi) in c["discovery"].get("bounds", {}).items()}
     cont["detect"] = sorted(set(c["detect"]))
     cont["labels"] = dict(c.get("labels", {}))
 
