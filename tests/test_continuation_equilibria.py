@@ -122,3 +122,17 @@ def test_state_bounds_stop_names_the_state():
     b = continue_equilibrium(s, [0.0], [0.0], 0, OPT)
     assert "alpha" in b.stop_reason and b.stop_reason.count("state bound") == 2
     assert b.states.min() >= -0.3 and b.states.max() <= 0.4
+
+
+@pytest.mark.parametrize("c", [0.5, -0.5])
+def test_lyapunov_through_a_slaved_stable_mode(c):
+    # z is slaved to z = c r^2 on the centre manifold, so the reduced cubic coefficient is c: l1 = 2 c / omega
+    om = 1.3
+
+    def rhs(x, p):
+        X, Y, Z = x
+        return np.array([p[0] * X - om * Y + X * Z, om * X + p[0] * Y + Y * Z, -Z + c * (X * X + Y * Y)])
+    b = continue_equilibrium(ODESystem(rhs, 3, 1), np.zeros(3), [-0.4], 0, OPT)
+    hb = [sp for sp in b.special_points if sp.type == PointType.HB]
+    assert len(hb) == 1
+    assert hb[0].data["lyapunov"] == pytest.approx(2 * c / om, rel=1e-6)

@@ -8,7 +8,7 @@ from scipy.optimize import linear_sum_assignment
 from .system import ODESystem
 
 # step of the central differences of the exact Jacobian used for the second derivatives in the
-# sensitivities (relative to 1 + |value|): truncation ~ h^2 |J'''| ~ 1e-12, rounding ~ eps |J| / h ~ 1e-10
+# sensitivities (parameter step SENS_STEP (1 + |par_j|)): truncation ~ h^2 |J'''| ~ 1e-12, rounding ~ eps |J| / h ~ 1e-10
 SENS_STEP = 1e-6
 
 
@@ -78,12 +78,13 @@ def left_eigenvectors(V: np.ndarray) -> np.ndarray:
     return np.linalg.inv(V).conj().T
 
 
-def _djac(system: ODESystem, x, par, dx, dpar) -> np.ndarray:
-    """Directional derivative of the exact Jacobian f_x along (dx, dpar), by a central difference."""
-    scale = max(np.linalg.norm(dx), np.linalg.norm(dpar), 1e-300)
-    h = SENS_STEP * (1.0 + max(np.linalg.norm(x), np.linalg.norm(par))) / scale
-    Jp = system.dfdx(x + h * dx, par + h * dpar)
-    Jm = system.dfdx(x - h * dx, par - h * dpar)
+def _djac(system: ODESystem, x, par, dx, j: int) -> np.ndarray:
+    """d f_x / d par_j along (dx, e_j): central difference with parameter step SENS_STEP (1 + |par_j|)."""
+    h = SENS_STEP * (1.0 + abs(par[j]))
+    e = np.zeros_like(par)
+    e[j] = h
+    Jp = system.dfdx(x + h * dx, par + e)
+    Jm = system.dfdx(x - h * dx, par - e)
     return (Jp - Jm) / (2 * h)
 
 
@@ -95,7 +96,8 @@ def eigen_sensitivities(system: ODESystem, x, par, V: np.ndarray, A: np.ndarray 
       partial = w_i^H (d f_x / d par_j) v_i / (w_i^H v_i)                     (state held fixed)
       total   = w_i^H (d f_x / d par_j + f_xx[., dx/dpar_j]) v_i / (w_i^H v_i), dx/dpar_j = -f_x^{-1} f_par_j
     (the equilibrium moves with par_j, all other parameters fixed). The second derivatives are central
-    differences of the exact Jacobian (step SENS_STEP relative; error ~1e-9 relative).
+    differences of the exact Jacobian (parameter step SENS_STEP (1 + |par_j|), the state moving with it;
+    error ~1e-9 relative).
     """
     x = np.asarray(x, float)
     par = np.asarray(par, float)
@@ -111,12 +113,10 @@ def eigen_sensitivities(system: ODESystem, x, par, V: np.ndarray, A: np.ndarray 
     partial = np.empty((n, npar), complex)
     zero_x = np.zeros_like(x)
     for j in range(npar):
-        e = np.zeros_like(par)
-        e[j] = 1.0
-        Dp = _djac(system, x, par, zero_x, e)
+        Dp = _djac(system, x, par, zero_x, j)
         partial[:, j] = np.sum(W.conj() * (Dp @ V), axis=0)
         if np.all(np.isfinite(dxdp[:, j])):
-            Dt = _djac(system, x, par, dxdp[:, j], e)
+            Dt = _djac(system, x, par, dxdp[:, j], j)
             total[:, j] = np.sum(W.conj() * (Dt @ V), axis=0)
         else:
             total[:, j] = np.nan

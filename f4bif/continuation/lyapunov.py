@@ -6,7 +6,8 @@ import numpy as np
 
 from .system import ODESystem
 
-# Central-difference steps on the exact Jacobian, relative to 1 + |x| (directions have unit norm):
+# Central-difference steps on the exact Jacobian along unit directions (absolute: relative steps would be
+# too coarse when |x| is dominated by a large state such as V in m/s):
 # B (one difference): truncation ~h^2, rounding ~eps/h  -> ~1e-10 relative with h = 1e-5;
 # C (two differences): truncation ~h^2, rounding ~eps/h^2 -> ~1e-8 relative with h = 1e-4.
 H_B = 1e-5
@@ -27,13 +28,13 @@ class Derivatives:
     """Multilinear forms B(u, v) = f_xx[u, v] and C(u, v, w) = f_xxx[u, v, w] at (x, par).
 
     Both are built from the system's exact Jacobian: B(u, v) = d/de J(x + e v) u and
-    C(u, v, w) = d^2/(de1 de2) J(x + e1 v + e2 w) u, by central differences (steps H_B, H_C relative to
-    1 + |x|); complex arguments are handled by multilinearity over their real and imaginary parts.
+    C(u, v, w) = d^2/(de1 de2) J(x + e1 v + e2 w) u, by central differences (steps H_B, H_C along unit
+    directions); complex arguments are handled by multilinearity over their real and imaginary parts.
     """
 
     def __init__(self, system: ODESystem, x: np.ndarray, par: np.ndarray):
         self.s, self.x, self.par = system, np.asarray(x, float), np.asarray(par, float)
-        self.scale = 1.0 + float(np.linalg.norm(self.x))
+        self.scale = 1.0
 
     def _dj(self, v: np.ndarray) -> np.ndarray:
         nv = np.linalg.norm(v)
