@@ -192,3 +192,67 @@ def test_continue_discover_finds_isolated_branch(monkeypatch, write_case, tmp_pa
     np.testing.assert_allclose(b.states[:, 0], ToyTwoBranches.P2, rtol=1e-9)
     assert b.parameter.min() == pytest.approx(-21 * DEG) and b.parameter.max() == pytest.approx(9 * DEG)
     assert [sp.type.value for sp in b.special_points if sp.type.value == "HB"] == ["HB"]
+
+
+class ToyTrimFails(ToyAircraft):
+    def trim(self, u, x_guess=None):
+        from f4bif.model import TrimError
+        raise TrimError("trim (order 3): Newton stalled at residual 0.3")
+
+
+def test_trim_error_exit_2_nothing_written(monkeypatch, write_case, tmp_path):
+    monkeypatch.setattr(pipeline, "build_aircraft", lambda case: ToyTrimFails())
+    case = write_case(CASE)
+    before = _snapshot(tmp_path)
+    r = _run(["continue", str(case)], tmp_path)
+    assert r.exit_code == 2 and r.stderr.startswith("error: trim (order 3): Newton stalled")
+    assert _snapshot(tmp_path) == before
+
+
+def test_start_from_result(toy, write_case, tmp_path):
+    case = write_case(CASE)
+    assert _run(["--quiet", "continue", str(case), "--no-plots"], tmp_path).exit_code == 0
+    h5 = tmp_path / "results" / "toy.h5"
+    from f4bif.io.hdf5 import read_results
+    first = read_results(h5).branches[0]
+    text = CASE.replace("start: {trim: {guess: {p: 18}}}",
+                        f"start: {{from_result: {{file: {h5}, branch: A, index: 7}}}}").replace("name: toy",
+                                                                                          "name: toy2")
+    case2 = write_case(text, "case2.yaml")
+    r = _run(["--quiet", "continue", str(case2), "--no-plots"], tmp_path)
+    assert r.exit_code == 0, r.output
+    second = read_results(tmp_path / "results" / "toy2.h5").branches[0]
+    assert second.options.get("scale") == 1.0
+    # the second run starts at point 7 of the first: it is on the branch
+    d = np.min(np.abs(second.parameter - first.parameter[7]) + np.abs(second.states[:, 0] - first.states[7, 0]))
+    assert d < 1e-9
+    bad = write_case(text.replace("index: 7", "index: 100000"), "case3.yaml")
+    r = _run(["continue", str(bad)], tmp_path)
+    assert r.exit_code == 2 and "start.from_result.index" in r.stderr
+
+
+def test_plot_with_cycles_and_progress_off(tmp_path):
+    from test_hdf5 import make_branch, make_periodic
+    from f4bif.cli._common import Progress
+    from f4bif.io import hdf5
+    from f4bif.plot import diagrams
+    h5 = tmp_path / "r.h5"
+    b = make_branch("0")
+    b.stable = np.arange(b.n_points) < 3
+    hdf5.write_results(h5, branches=[b], periodic=[make_periodic()])
+    r = _run(["plot", str(h5), "--x", "delta_stab", "--y", "phi"], tmp_path)
+    assert r.exit_code == 0, r.output
+    assert (tmp_path / "r_phi_vs_delta_stab.png").stat().st_size > 1000
+    r = _run(["plot", str(h5), "--x", "delta_stab", "--y", "alpah"], tmp_path)
+    assert r.exit_code == 2 and "did you mean 'alpha'" in r.stderr
+    res = hdf5.read_results(h5)
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots()
+    assert diagrams.draw(ax, res.branches, "delta_stab", "phi", res.periodic) == 2
+    styles = {ln.get_linestyle() for ln in ax.lines}
+    assert "-" in styles and "--" in styles          # stable solid, unstable dashed
+    faces = [ln.get_markerfacecolor() for ln in ax.lines if ln.get_marker() == "o"]
+    assert "none" in faces                           # open circles (HB, unstable cycles)
+    plt.close(fig)
+    assert Progress(3)._bar is None                  # stderr is not a terminal under pytest
+    assert Progress(3, enabled=False)._bar is None
