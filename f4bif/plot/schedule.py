@@ -68,3 +68,47 @@ def save_schedule_plot(path: str, schedule, branch=None, travel: float | None = 
         if os.path.exists(tmp):
             os.unlink(tmp)
     return path
+
+
+def save_transition_eigenvalues(path: str, branch, schedule, original, par0, summary) -> str:
+    """Real parts of the eigenvalues along the transition against the scheduled state: the scheduled
+    system's (from the branch) and the original system's with the control frozen at S(state)."""
+    import matplotlib
+    matplotlib.use(os.environ.get("MPLBACKEND", "Agg"), force=False)
+    import matplotlib.pyplot as plt
+    idx = summary.indices
+    i = list(branch.state_names).index(schedule.state)
+    s = units.to_display(schedule.state, branch.states[idx, i])
+    order = np.argsort(s)
+    ifree = original.par_index(branch.parameter_name)
+    bound = schedule.bind(original.state_names, original.par_names)
+    ev_o = []
+    for k in idx:
+        par = np.array(par0, dtype=float)
+        par[ifree] = branch.parameter[k]
+        ev_o.append(np.sort_complex(np.linalg.eigvals(original.dfdx(branch.states[k],
+                                                                    bound.apply(branch.states[k], par)))))
+    ev_o = np.array(ev_o)
+    ev_s = np.array([np.sort_complex(w) for w in branch.eigenvalues[idx]])
+    fig, axes = plt.subplots(2, 1, figsize=(style.FIGSIZE[0], style.FIGSIZE[1] * 1.4), sharex=True)
+    for ax, ev, title in ((axes[0], ev_s, "scheduled system"), (axes[1], ev_o, "original system, control frozen")):
+        for j in range(ev.shape[1]):
+            ax.plot(s[order], ev[order, j].real, ".", markersize=2.5, color=style.color(j))
+        ax.axhline(0.0, color="0.3", linewidth=0.8)
+        ax.set_ylabel(r"Re $\lambda$ [1/s]")
+        ax.set_title(title, fontsize=9)
+        ax.grid(True, alpha=0.3)
+    axes[1].set_xlabel(style.axis_label(schedule.state))
+    fig.tight_layout()
+    d = os.path.dirname(os.path.abspath(path))
+    os.makedirs(d, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=d, prefix=".plot.", suffix=os.path.splitext(path)[1] or ".png")
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=style.DPI)
+        os.replace(tmp, path)
+    finally:
+        plt.close(fig)
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return path

@@ -48,7 +48,8 @@ def _options(case):
                                eigenvectors=False, sensitivities=False)
 
 
-def run_tailor(case, *, output: str | None = None, plots: bool = True, progress=None) -> TailorResult:
+def run_tailor(case, *, output: str | None = None, schedule_csv: str | None = None, plots: bool = True,
+               progress=None) -> TailorResult:
     """Schedule case.tailor.control as a function of case.tailor.state with the other controls fixed."""
     from f4bif.model import Aircraft
     say = progress or (lambda msg: None)
@@ -103,7 +104,7 @@ def run_tailor(case, *, output: str | None = None, plots: bool = True, progress=
     say("writing results")
     from f4bif.io.hdf5 import write_results
     h5 = output or case.output_h5
-    csv = tl.get("schedule_csv") or os.path.join(os.path.dirname(h5) or ".",
+    csv = schedule_csv or tl.get("schedule_csv") or os.path.join(os.path.dirname(h5) or ".",
                                                  f"{os.path.splitext(os.path.basename(h5))[0]}_schedule.csv")
     br.label = "schedule"
     write_results(h5, branches=[br], case_text=case.text, settings=case.settings,

@@ -1,0 +1,88 @@
+"""Figure 8: the scheduled system's symmetric branch with δstab free — the transition at δstab = −8° (target T6)."""
+
+from __future__ import annotations
+
+import pathlib
+import time
+
+import numpy as np
+
+from f4bif import units
+from f4bif.figures import case_path
+from f4bif.report import ReportRow
+
+P_FIXED_DEG = -8.0
+PAPER_TOP = 50.0        # deg, "stable up to almost alpha = 50 deg"
+TOL_TOP = 3.0           # deg (issue 7)
+TOL_VERTICAL = 0.01     # deg: the transition must sit at delta_stab = -8 deg to this
+
+
+def scheduled_case(name: str, results_dir: pathlib.Path):
+    """cases/<name>.yaml with its schedule table read from `results_dir` (written there by fig7)."""
+    from f4bif.io.case import load_case_text
+    p = case_path(name)
+    table = pathlib.Path(results_dir).resolve() / "fig7_tailor_schedule.csv"
+    if not table.is_file():
+        from f4bif.figures.fig7_tailor import run_tailor_case
+        run_tailor_case(results_dir, plots=False)
+    text = p.read_text().replace("../results/fig7_tailor_schedule.csv", str(table))
+    return load_case_text(text, file=str(p), base_dir=str(p.parent))
+
+
+def run_scheduled(name: str, results_dir: pathlib.Path, plots: bool = True):
+    """Run `f4bif continue` on a scheduled case; returns (RunResult, Schedule, original system, par0)."""
+    from f4bif.pipeline import build_aircraft, build_schedules, run_continue
+    results_dir = pathlib.Path(results_dir)
+    case = scheduled_case(name, results_dir)
+    res = run_continue(case, output=str(results_dir / f"{name}.h5"), plots=plots)
+    ac = build_aircraft(case)
+    original = ac.as_system(free=case.free.name, controls=case.controls, scale=case.free.scale)
+    return res, build_schedules(case)[0], original, np.array(original.meta["par0"], dtype=float)
+
+
+def run(results_dir: pathlib.Path) -> list[ReportRow]:
+    from f4bif.tailoring.analysis import transition_summary
+    t0 = time.perf_counter()
+    res, sched, original, par0 = run_scheduled("fig8_scheduled", results_dir)
+    main = res.branches[0]
+    p_fixed = units.from_display("delta_stab", P_FIXED_DEG)
+    t = transition_summary(main, sched, original, p_fixed, par0)
+    from f4bif.plot.schedule import save_transition_eigenvalues
+    save_transition_eigenvalues(str(pathlib.Path(results_dir) / "fig8_scheduled_eigenvalues.png"), main, sched,
+                                original, par0, t)
+    dt = time.perf_counter() - t0
+    deg = lambda v: float(units.to_display("alpha", v))
+    lo, hi = deg(t.state_range[0]), deg(t.state_range[1])
+    spread = deg(t.p_spread)
+    rows = [ReportRow("T6", "scheduled system: near-vertical transition at delta_stab = -8 deg",
+                      "alpha 18.6 -> 40 deg at delta_stab = -8 deg",
+                      f"alpha {lo:.1f} -> {hi:.1f} deg within {spread:.1e} deg of -8 deg",
+                      f"|delta_stab + 8| <= {TOL_VERTICAL} deg, alpha to >= 40 deg",
+                      spread <= TOL_VERTICAL and hi >= 40.0 and lo <= 19.0, dt,
+                      f"{t.n_lp_on_transition} LPs located on it are interpolation-scale wiggles of the "
+                      f"schedule (not folds of a generic branch)")]
+    if t.high_stable is None:
+        rows.append(ReportRow("T6b", "scheduled system: stable range of the new high-alpha branch",
+                              "up to almost 50 deg", "no stable high-alpha run found", f"±{TOL_TOP:g} deg", False))
+    else:
+        a_lo, a_hi = map(deg, t.high_alpha_range)
+        p_lo, p_hi = (float(units.to_display("delta_stab", v)) for v in t.high_p_range)
+        rows.append(ReportRow("T6b", "scheduled system: upper end of the stable high-alpha branch",
+                              f"almost {PAPER_TOP:g} deg", f"{a_hi:.1f} deg", f"±{TOL_TOP:g} deg",
+                              abs(a_hi - PAPER_TOP) <= TOL_TOP, None,
+                              f"stable for alpha {a_lo:.1f}-{a_hi:.1f} deg, delta_stab {p_hi:.2f} to {p_lo:.2f} deg"))
+        gap = float(units.to_display("delta_stab", t.gap))
+        rows.append(ReportRow("T6c", "scheduled system: no hysteresis (high-alpha branch stable only for "
+                              "delta_stab <= -8 deg)", "stable from exactly -8 deg, no hysteresis",
+                              f"stable from {p_hi:.2f} deg (gap {gap:.2f} deg)", "no overlap with the low-alpha "
+                              "stable branch", p_hi <= P_FIXED_DEG + TOL_VERTICAL, None,
+                              "between -8 deg and the start of the stable run no stable symmetric equilibrium exists"
+                              if gap > TOL_VERTICAL else ""))
+    rows.append(ReportRow("T6d", "eigenvalues along the transition (paper: 'no real eigenvalues are zero')",
+                          "no zero real eigenvalue", f"scheduled Jacobian min|lambda| = {t.min_abs_eig_scheduled:.1e}; "
+                          f"original (delta_tv frozen) min|lambda| = {t.min_abs_eig_original:.3f}", "", None, None,
+                          "the scheduled system has a line of equilibria at delta_stab = -8 deg, so its Jacobian is "
+                          "singular there (zero up to the schedule's interpolation error); the original system's "
+                          f"is not (det f_x = -S' det h_y, S' > 0); original max Re = {t.max_re_original:.3f} 1/s, "
+                          f"up to {t.max_unstable_scheduled} unstable eigenvalues of the scheduled Jacobian"))
+    return rows

@@ -1,0 +1,105 @@
+"""Reading a scheduled-system branch: the transition segment, its eigenvalues (scheduled and original), the new stable range."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from f4bif.continuation.system import ODESystem
+from f4bif.continuation.types import Branch, PointType
+
+from .schedule import Schedule
+
+
+@dataclass
+class TransitionSummary:
+    """Internal units throughout. The transition is the part of the branch with the state inside the
+    schedule's [start, end] and the free parameter within `width` of `p_fixed`."""
+
+    p_fixed: float
+    indices: np.ndarray                 # branch points on the transition
+    state_range: tuple[float, float]    # lowest, highest scheduled state on it
+    p_spread: float                     # max |p - p_fixed| on it
+    min_abs_eig_scheduled: float        # smallest |lambda| of the scheduled system's Jacobian on it
+    min_abs_eig_original: float         # smallest |lambda| of the original Jacobian (control frozen)
+    max_re_original: float              # largest Re lambda of the original Jacobian on it
+    n_lp_on_transition: int             # LPs located on it (interpolation-scale wiggles)
+    max_unstable_scheduled: int
+    stable_runs: list[tuple[int, int]] = field(default_factory=list)   # stable runs of the branch
+    high_stable: tuple[int, int] | None = None   # the stable run just above the transition
+    high_alpha_range: tuple[float, float] | None = None   # state range of that run
+    high_p_range: tuple[float, float] | None = None       # free parameter over that run
+    gap: float | None = None             # |p at the start of the high stable run - p_fixed|
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    out, i0 = [], None
+    for i, m in enumerate(mask):
+        if m and i0 is None:
+            i0 = i
+        if not m and i0 is not None:
+            out.append((i0, i - 1))
+            i0 = None
+    if i0 is not None:
+        out.append((i0, mask.size - 1))
+    return out
+
+
+def transition_summary(branch: Branch, schedule: Schedule, original: ODESystem, p_fixed: float,
+                       par0, width: float = 1e-2 * np.pi / 180) -> TransitionSummary:
+    """Analyse a scheduled-system branch around its transition at p = p_fixed.
+
+    `original` is the unscheduled system (same parameter layout), `par0` the parameter vector of the
+    run (the free entry is taken from the branch).
+    """
+    i = list(branch.state_names).index(schedule.state)
+    s = branch.states[:, i]
+    p = branch.parameter
+    on = (s >= schedule.start) & (s <= schedule.end) & (np.abs(p - p_fixed) <= width)
+    idx = np.nonzero(on)[0]
+    if idx.size == 0:
+        raise ValueError("the branch has no point on the transition (state inside the schedule at the "
+                         "fixed parameter)")
+    ifree = original.par_index(branch.parameter_name)
+    bound = schedule.bind(original.state_names, original.par_names)
+    ev_o = []
+    for k in idx:
+        par = np.array(par0, dtype=float)
+        par[ifree] = p[k]
+        u = bound.apply(branch.states[k], par)
+        ev_o.append(np.linalg.eigvals(original.dfdx(branch.states[k], u)))
+    ev_o = np.array(ev_o)
+    ev_s = branch.eigenvalues[idx] if branch.eigenvalues is not None else ev_o * np.nan
+    lo_s, hi_s = float(s[idx].min()), float(s[idx].max())
+    n_lp = sum(1 for sp in branch.special_points if sp.type == PointType.LP
+               and abs(sp.parameter[branch.parameter_name] - p_fixed) <= width
+               and lo_s <= sp.state[i] <= hi_s)
+    stable = np.asarray(branch.stable, bool)
+    runs = _runs(stable)
+    high = None
+    for r in runs:
+        if s[r[0]: r[1] + 1].min() >= lo_s - 1e-9 and s[r[0]: r[1] + 1].max() > hi_s - 1e-9 and \
+                not np.any(np.isin(np.arange(r[0], r[1] + 1), idx[s[idx] < hi_s - 1e-6])):
+            high = r
+            break
+    out = TransitionSummary(p_fixed=p_fixed, indices=idx, state_range=(lo_s, hi_s),
+                            p_spread=float(np.max(np.abs(p[idx] - p_fixed))),
+                            min_abs_eig_scheduled=float(np.min(np.abs(ev_s))),
+                            min_abs_eig_original=float(np.min(np.abs(ev_o))),
+                            max_re_original=float(np.max(ev_o.real)), n_lp_on_transition=n_lp,
+                            max_unstable_scheduled=int(np.max(branch.n_unstable[idx])),
+                            stable_runs=runs, high_stable=high)
+    if high is not None:
+        seg = slice(high[0], high[1] + 1)
+        out.high_alpha_range = (float(s[seg].min()), float(s[seg].max()))
+        out.high_p_range = (float(p[seg].min()), float(p[seg].max()))
+        # ends of the run at the located special points that bound it, where there are any
+        for sp in branch.special_points:
+            if sp.index in (high[0] - 1, high[1]) and branch.parameter_name in sp.parameter:
+                a_sp, p_sp = float(sp.state[i]), float(sp.parameter[branch.parameter_name])
+                out.high_alpha_range = (min(out.high_alpha_range[0], a_sp), max(out.high_alpha_range[1], a_sp))
+                out.high_p_range = (min(out.high_p_range[0], p_sp), max(out.high_p_range[1], p_sp))
+        j = high[0] if abs(s[high[0]] - hi_s) < abs(s[high[1]] - hi_s) else high[1]
+        out.gap = float(abs(p[j] - p_fixed))
+    return out
