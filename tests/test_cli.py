@@ -256,3 +256,28 @@ def test_plot_with_cycles_and_progress_off(tmp_path):
     plt.close(fig)
     assert Progress(3)._bar is None                  # stderr is not a terminal under pytest
     assert Progress(3, enabled=False)._bar is None
+
+
+def test_continue_real_aircraft_short(write_case, tmp_path):
+    """The real path: Aircraft.from_config -> as_system -> trim -> continue_equilibrium -> HDF5."""
+    case = write_case("""\
+        name: short
+        controls: {delta_stab: -2}
+        free_parameter: {name: delta_stab, min: -21, max: 9}
+        start: {trim: {alpha_guess_deg: 6, guess: {V: 150}}}
+        continuation: {ds: 0.02, ds_max: 0.05, max_steps: 15}
+        """)
+    assert _run(["check", str(case)], tmp_path).exit_code == 0
+    r = _run(["--quiet", "continue", str(case), "--no-plots"], tmp_path)
+    assert r.exit_code == 0, r.output
+    from f4bif.io.hdf5 import read_results
+    from f4bif.model import Aircraft
+    res = read_results(tmp_path / "results" / "short.h5")
+    b = res.branches[0]
+    assert b.n_points == 31 and b.state_names[3] == "alpha"
+    # every point is an equilibrium of the aircraft at its control setting
+    ac = Aircraft.from_config()
+    for k in (0, 15, 30):
+        u = ac.controls({"delta_stab": b.parameter[k]})
+        assert np.max(np.abs(ac.f(b.states[k], u))) < 1e-8
+    assert res.settings["controls"]["delta_stab"] == -2.0 and "name: short" in res.case_text

@@ -84,7 +84,7 @@ def _from_jsonable(v: Any) -> Any:
 
 def dumps(v: Any) -> str:
     """JSON text of settings/options/point data (complex and array values tagged)."""
-    return json.dumps(_to_jsonable(v), allow_nan=True)
+    return json.dumps(_to_jsonable(v), allow_nan=True, default=repr)
 
 
 # ---------------------------------------------------------------- provenance
