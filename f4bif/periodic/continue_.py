@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from f4bif import units
 from f4bif.continuation.system import ODESystem
 from f4bif.continuation.types import PeriodicBranch, PointStatus, PointType, SpecialPoint
 from f4bif.periodic.batch import BatchedRHS
@@ -165,12 +166,20 @@ def continue_periodic(system: ODESystem, start, free, options: PeriodicOptions |
                 break
             continue
         new.psi = test_functions(new.mu, new.t[-1], opts.detect)
-        if not prev.zero_amplitude:
-            specials += _detect(eng, prev, new, ds, Uref, len(points) - 1, system, opts)
+        found = [] if prev.zero_amplitude else _detect(eng, prev, new, ds, Uref, len(points) - 1, system, opts)
+        specials += found
         points.append(new)
+        hit = [sp for sp in found if sp.type in opts.stop_on]
+        if hit:
+            pname = system.par_names[ifree]
+            pv = units.to_display(pname, hit[0].parameter[pname])
+            stop = f"stopped at {hit[0].type.value} ({pname} = {pv:.6g} {units.display_unit(pname)})".replace(" )", ")")
+            break
         p_new, T_new = new.y[-1], new.y[-2]
         if not opts.p_min <= p_new <= opts.p_max:
-            stop = f"parameter left [{opts.p_min:g}, {opts.p_max:g}] (reached {p_new:.6g})"
+            pname = system.par_names[ifree]
+            lo, hi, pv = (units.to_display(pname, v) for v in (opts.p_min, opts.p_max, p_new))
+            stop = f"parameter left [{lo:g}, {hi:g}] {units.display_unit(pname)} (reached {pv:.6g})"
             break
         if T_new > opts.period_max:
             stop = f"period {T_new:.6g} exceeds period_max ({opts.period_max:g})"

@@ -39,6 +39,7 @@ class PeriodicOptions:
     adapt_mesh: re-distribute the mesh every k accepted steps (0: never).
     detect: special points to look for (LPC, PD, NS); locate_tol: arclength width to which they are
     located; locate_max_iter: secant/bisection iterations.
+    stop_on: special-point types after whose first location the branch ends (e.g. {NS}: Hopf to torus).
     grow, shrink, easy_iter: step factors after an easy step (<= easy_iter iterations) and a failure.
     """
 
@@ -59,6 +60,7 @@ class PeriodicOptions:
     detect: frozenset = field(default_factory=lambda: frozenset(_DETECTABLE))
     locate_tol: float = 1e-7
     locate_max_iter: int = 40
+    stop_on: frozenset = frozenset()
     grow: float = 1.5
     shrink: float = 0.5
     easy_iter: int = 3
@@ -66,6 +68,10 @@ class PeriodicOptions:
     def __post_init__(self) -> None:
         s = object.__setattr__
         s(self, "detect", _as_point_types(self.detect))
+        s(self, "stop_on", _as_point_types(self.stop_on))
+        if not self.stop_on <= self.detect:
+            raise ValueError(f"`stop_on` ({sorted(t.value for t in self.stop_on)}) must be among `detect` "
+                             f"({sorted(t.value for t in self.detect)})")
         for name in ("ds", "ds_min", "ds_max", "newton_tol", "residual_tol", "locate_tol", "grow", "shrink"):
             v = getattr(self, name)
             if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v) or v <= 0:
@@ -114,6 +120,7 @@ class PeriodicOptions:
         """Plain, serialisable mapping (detect as a sorted list of labels)."""
         d = asdict(self)
         d["detect"] = sorted(t.value for t in self.detect)
+        d["stop_on"] = sorted(t.value for t in self.stop_on)
         return d
 
     def replace(self, **changes) -> "PeriodicOptions":

@@ -1,0 +1,43 @@
+"""`f4bif periodic CASE`: continue the limit cycles born at a Hopf point of the case's equilibrium branch."""
+
+from __future__ import annotations
+
+import click
+
+from f4bif.cli import main
+from f4bif.cli._common import Progress, handle_errors
+from f4bif.io.case import load_case
+
+
+@main.command("periodic")
+@click.argument("case_file", metavar="CASE", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None,
+              help="Result file (default: output.h5 of the case, else results/<name>.h5).")
+@click.option("--no-plots", is_flag=True, help="Write the HDF5 result only.")
+@handle_errors
+def periodic_cmd(case_file: str, output: str | None, no_plots: bool) -> None:
+    """Continue the periodic orbits of CASE from the Hopf point chosen in its `periodic:` section
+    (orthogonal collocation, Floquet multipliers, LPC/PD/NS located). Writes the equilibrium branch and
+    the cycle family to HDF5, the amplitude diagram and phase portraits, then lists the special points.
+
+    Example: f4bif periodic cases/fig2_wing_rock.yaml
+    """
+    from f4bif import units
+    from f4bif.io.points import points_table
+    from f4bif.periodic.run import run_periodic
+    case = load_case(case_file)
+    case.require("periodic", "periodic")
+    with Progress(6, desc="periodic") as bar:
+        res = run_periodic(case, output=output, plots=not no_plots, progress=bar)
+    pb = res.periodic[0]
+    name = pb.parameter_name
+    lo, hi = units.to_display(name, pb.parameter.min()), units.to_display(name, pb.parameter.max())
+    click.echo(f"{pb.n_points} orbits, {name} {lo:.4g} ... {hi:.4g} {units.display_unit(name)}, "
+               f"period {pb.period.min():.4g} ... {pb.period.max():.4g} s, "
+               f"max |mu_trivial - 1| = {pb.trivial_multiplier_error.max():.2e}, "
+               f"in {res.timings.get('periodic_s', 0.0):.2f} s -> {res.h5_path}")
+    click.echo(f"  stopped: {pb.stop_reason}")
+    for p in res.plot_paths:
+        click.echo(f"  plot {p}")
+    states = ("alpha", "beta", "p") if {"alpha", "beta", "p"} <= set(pb.state_names) else None
+    click.echo(points_table(res.branches, res.periodic, states=states))

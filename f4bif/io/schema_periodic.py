@@ -1,0 +1,79 @@
+"""The `periodic:` case-file section: which Hopf point starts the cycle family, collocation and step settings."""
+
+from __future__ import annotations
+
+from f4bif import units
+from f4bif.io.case import register_section
+from f4bif.io.schema import List, Mapping, Path, Scalar
+from f4bif.io.sections import STATES_8
+
+PERIODIC_TYPES = ("LPC", "PD", "NS")
+
+PERIODIC = Mapping({
+    "hopf": Scalar(int, min=0, default=0, doc="which HB point of the equilibrium branch (0: the first "
+                                               "along the branch) starts the family"),
+    "equilibria": Path(suffixes=(".h5", ".hdf5"), doc="result of `f4bif continue` holding the equilibrium "
+                                                       "branch (default: continue it now)"),
+    "branch": Scalar(str, doc="branch id in `equilibria` (default: the first)"),
+    "ntst": Scalar(int, min=2, max=2000, default=50),
+    "ncol": Scalar(int, min=2, max=7, default=4),
+    "ds": Scalar(float, positive=True, default=0.01, doc="pseudo-arclength step (internal units)"),
+    "ds_min": Scalar(float, positive=True, default=1e-7),
+    "ds_max": Scalar(float, positive=True, default=0.2),
+    "max_steps": Scalar(int, min=1, max=1_000_000, default=200),
+    "direction": Scalar(int, choices=(1, -1), default=1),
+    "min": Scalar(float, doc="free-parameter lower bound (display units; default free_parameter.min)"),
+    "max": Scalar(float, doc="free-parameter upper bound (display units; default free_parameter.max)"),
+    "period_max": Scalar(float, positive=True, doc="stop when the period exceeds this (s)"),
+    "newton_tol": Scalar(float, positive=True, max=1.0, default=1e-9),
+    "residual_tol": Scalar(float, positive=True, max=1.0, default=1e-8),
+    "newton_max_iter": Scalar(int, min=1, max=100, default=10),
+    "adapt_mesh": Scalar(int, min=0, default=3, doc="re-distribute the mesh every k steps (0: never)"),
+    "detect": List(Scalar(str, choices=PERIODIC_TYPES), default=lambda: list(PERIODIC_TYPES)),
+    "stop_on": List(Scalar(str, choices=PERIODIC_TYPES), default=list),
+    "locate_tol": Scalar(float, positive=True, max=1.0, default=1e-7),
+    "amplitude_plots": List(Scalar(str, choices=STATES_8), default=lambda: ["alpha", "beta", "p"]),
+    "portraits": List(Mapping({
+        "x": Scalar(str, choices=STATES_8, required=True),
+        "y": Scalar(str, choices=STATES_8, required=True),
+        "orbits": List(Scalar(int), doc="indices of the orbits drawn (default: up to 6 spread over the branch)"),
+        "file": Scalar(str),
+    })),
+}, default=None)
+
+_OPTION_KEYS = ("ntst", "ncol", "ds", "ds_min", "ds_max", "max_steps", "direction", "newton_tol",
+                "residual_tol", "newton_max_iter", "adapt_mesh", "detect", "stop_on", "locate_tol")
+
+
+def _convert(value: dict, settings: dict, ctx) -> dict:
+    """Keyword arguments of `PeriodicOptions` (internal units) plus the start and plot settings."""
+    fp = settings.get("free_parameter")
+    if not fp:
+        raise ctx.error("periodic", "needs a `free_parameter` section (the parameter the cycles are continued in)")
+    name = fp["name"]
+    lo = value.get("min", fp["min"])
+    hi = value.get("max", fp["max"])
+    if not lo < hi:
+        raise ctx.error("periodic.max", f"must be > periodic.min ({lo:g})", hi)
+    if value["ds_min"] > value["ds"]:
+        raise ctx.error("periodic.ds_min", f"must be <= periodic.ds ({value['ds']:g})", value["ds_min"])
+    if value["ds_max"] < value["ds"]:
+        raise ctx.error("periodic.ds_max", f"must be >= periodic.ds ({value['ds']:g})", value["ds_max"])
+    missing = sorted(set(value["stop_on"]) - set(value["detect"]))
+    if missing:
+        raise ctx.error("periodic.stop_on", f"{missing} must also be in periodic.detect", value["stop_on"])
+    if "branch" in value and "equilibria" not in value:
+        raise ctx.error("periodic.branch", "needs periodic.equilibria (the result file it names a branch of)")
+    opts = {k: value[k] for k in _OPTION_KEYS}
+    opts["detect"] = frozenset(opts["detect"])
+    opts["stop_on"] = frozenset(opts["stop_on"])
+    opts["p_min"] = float(units.from_display(name, lo))
+    opts["p_max"] = float(units.from_display(name, hi))
+    if "period_max" in value:
+        opts["period_max"] = value["period_max"]
+    return {"options": opts, "hopf": value["hopf"], "equilibria": value.get("equilibria"),
+            "branch": value.get("branch"), "amplitude_plots": list(value["amplitude_plots"]),
+            "portraits": [dict(p) for p in value.get("portraits", [])]}
+
+
+register_section("periodic", PERIODIC, _convert)

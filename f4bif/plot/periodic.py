@@ -1,0 +1,138 @@
+"""Periodic-orbit figures: cycle amplitude over the equilibrium diagram (figure 2 of the paper) and phase portraits."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from typing import Sequence
+
+import numpy as np
+
+from f4bif import units
+from f4bif.continuation.types import Branch, PeriodicBranch
+from f4bif.io.errors import CaseError
+from f4bif.plot import style
+from f4bif.plot.diagrams import draw
+
+
+def _pyplot():
+    import matplotlib
+    matplotlib.use(os.environ.get("MPLBACKEND", "Agg"), force=False)
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def _check_state(pb: PeriodicBranch, name: str, key: str) -> int:
+    if name not in pb.state_names:
+        raise CaseError(f"unknown state; the periodic branch has {', '.join(pb.state_names)}", key=key, value=name)
+    return list(pb.state_names).index(name)
+
+
+def draw_cycles(ax, pb: PeriodicBranch, y: str, color_index: int = 0, minima: bool = False) -> None:
+    """Cycle maxima of y against the free parameter: filled circles stable, open circles unstable
+    (the paper's AUTO convention); LPC/PD/NS marked at the maximum of the located orbit."""
+    k = _check_state(pb, y, "y")
+    x = pb.parameter_name
+    xs = units.to_display(x, np.asarray(pb.parameter, float))
+    st = np.asarray(pb.stable, bool)
+    c = style.color(color_index)
+    lab = pb.label or pb.id
+    series = [np.asarray(pb.state_max, float)[:, k]] + ([np.asarray(pb.state_min, float)[:, k]] if minima else [])
+    for j, v in enumerate(series):
+        yv = units.to_display(y, v)
+        ax.plot(xs[st], yv[st], color=c, label=f"cycles {lab}, stable" if j == 0 and st.any() else None,
+                **style.CYCLE_STABLE)
+        ax.plot(xs[~st], yv[~st], color=c, label=f"cycles {lab}, unstable" if j == 0 and (~st).any() else None,
+                **style.CYCLE_UNSTABLE)
+    for sp in pb.special_points:
+        t = getattr(sp.type, "value", str(sp.type))
+        smax = sp.data.get("state_max")
+        if t in style.MARKERS and x in sp.parameter and smax is not None:
+            ax.plot([units.to_display(x, sp.parameter[x])], [units.to_display(y, np.asarray(smax)[k])],
+                    color="k", linestyle="none", label=t, **style.MARKERS[t])
+
+
+def amplitude_figure(branches: Sequence[Branch], periodic: Sequence[PeriodicBranch], y: Sequence[str],
+                     title: str | None = None, minima: bool = False):
+    """One panel per state in y: equilibrium branches (solid stable, dashed unstable, Hopf circles) with
+    the cycle maxima of every periodic branch over them."""
+    if not periodic:
+        raise ValueError("amplitude_figure needs at least one periodic branch")
+    plt = _pyplot()
+    x = periodic[0].parameter_name
+    fig, axes = plt.subplots(len(y), 1, figsize=(style.FIGSIZE[0], style.FIGSIZE[1] * (0.6 + 0.4 * len(y))),
+                             sharex=True, squeeze=False)
+    for r, (ax, yn) in enumerate(zip(axes[:, 0], y)):
+        eq = [b for b in branches if b.parameter_name == x]
+        draw(ax, eq, x, yn, legend=False)
+        for j, pb in enumerate(periodic):
+            draw_cycles(ax, pb, yn, len(eq) + j, minima=minima)
+        ax.set_ylabel(style.axis_label(yn))
+        if r == 0:
+            ax.legend(fontsize=7, loc="best")
+        if r < len(y) - 1:
+            ax.set_xlabel("")
+        else:
+            ax.set_xlabel(style.axis_label(x))
+    if title:
+        axes[0, 0].set_title(title)
+    fig.tight_layout()
+    return fig
+
+
+def default_orbits(pb: PeriodicBranch, count: int = 6) -> list[int]:
+    """Up to `count` orbit indices spread over the branch (skipping the zero-amplitude start)."""
+    if pb.n_points <= 1:
+        return [0]
+    return sorted(set(np.linspace(1, pb.n_points - 1, min(count, pb.n_points - 1)).round().astype(int).tolist()))
+
+
+def portrait_figure(pb: PeriodicBranch, x: str, y: str, orbits: Sequence[int] | None = None,
+                    title: str | None = None):
+    """Phase portrait y against x of chosen orbits (solid stable, dashed unstable), labelled by the
+    free parameter."""
+    ix, iy = _check_state(pb, x, "x"), _check_state(pb, y, "y")
+    idx = list(default_orbits(pb) if orbits is None else orbits)
+    for i in idx:
+        if not -pb.n_points <= i < pb.n_points:
+            raise CaseError(f"orbit index out of range (the branch has {pb.n_points} orbits)", key="orbits", value=i)
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=style.FIGSIZE)
+    pn = pb.parameter_name
+    for j, i in enumerate(idx):
+        prof = np.asarray(pb.profiles[i], float)
+        xv = units.to_display(x, np.append(prof[:, ix], prof[0, ix]))
+        yv = units.to_display(y, np.append(prof[:, iy], prof[0, iy]))
+        kw = style.STABLE if pb.stable[i] else style.UNSTABLE
+        pv = units.to_display(pn, float(pb.parameter[i]))
+        u = units.display_unit(pn)
+        ax.plot(xv, yv, color=style.color(j), label=f"#{i % pb.n_points}: {style.SYMBOLS.get(pn, pn)} = {pv:.2f} {u}",
+                **kw)
+    ax.set_xlabel(style.axis_label(x))
+    ax.set_ylabel(style.axis_label(y))
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
+    if title:
+        ax.set_title(title)
+    fig.tight_layout()
+    return fig
+
+
+def save(fig, path: str) -> str:
+    """Write a figure atomically (temporary file, then rename) and close it; returns path."""
+    plt = _pyplot()
+    d = os.path.dirname(os.path.abspath(path))
+    os.makedirs(d, exist_ok=True)
+    suffix = os.path.splitext(path)[1] or ".png"
+    fd, tmp = tempfile.mkstemp(dir=d, prefix=f".{os.path.basename(path)}.", suffix=suffix)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=style.DPI)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    finally:
+        plt.close(fig)
+    return path
