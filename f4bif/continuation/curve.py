@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping
 
 import numpy as np
+from scipy.linalg import lu_factor, lu_solve
 
 from .options import ContinuationOptions
 
@@ -61,46 +62,64 @@ def null_tangent(J: np.ndarray, ref: np.ndarray | None = None) -> np.ndarray:
 
 
 def correct(G: Fun, jac: Fun, y_pred: np.ndarray, normal: np.ndarray, tol: float, max_iter: int,
-            errors: list | None = None) -> tuple[bool, np.ndarray, int, float]:
+            errors: list | None = None, chord: np.ndarray | None = None) -> tuple[bool, np.ndarray, int, float]:
     """Newton on [G(y); normal . (y - y_pred)] = 0 (Keller's pseudo-arclength corrector).
 
     Converged when the residual max-norm and the last Newton step max-norm are both <= tol (the step
-    relative to 1 + max|y|), or when the predicted point itself has residual <= tol. A ValueError or
-    ArithmeticError raised by G or jac (e.g. a table asked outside its range) counts as non-convergence;
-    its message is appended to `errors` if given. Returns (converged, y, iterations, residual).
+    relative to 1 + max|y|), or when the predicted point itself has residual <= tol. With `chord` (a
+    Jacobian G_y from a nearby point, e.g. the previous accepted one) the first iterations reuse its
+    factorisation; as soon as a chord step contracts by less than CHORD_RATE the iteration continues with
+    full Newton (at most max_iter Newton iterations in all). A ValueError or ArithmeticError raised by G
+    or jac (e.g. a table asked outside its range) counts as non-convergence; its message is appended to
+    `errors` if given. Returns (converged, y, iterations, residual).
     """
     try:
-        return _correct(G, jac, y_pred, normal, tol, max_iter)
+        return _correct(G, jac, y_pred, normal, tol, max_iter, chord)
     except (ValueError, ArithmeticError) as exc:
         if errors is not None:
             errors.append(str(exc))
         return False, np.array(y_pred, dtype=float), 0, math.nan
 
 
-def _correct(G, jac, y_pred, normal, tol, max_iter):
+CHORD_RATE = 0.25   # a chord step must be at most this fraction of the previous one
+
+
+def _correct(G, jac, y_pred, normal, tol, max_iter, chord=None):
     y = np.array(y_pred, dtype=float)
     step = math.inf
     res = math.inf
-    for it in range(max_iter + 1):
+    lu = lu_factor(np.vstack([chord, normal[None, :]])) if chord is not None else None
+    n_newton = 0
+    it = 0
+    while True:
         r = np.asarray(G(y), dtype=float)
         res = float(np.max(np.abs(r))) if r.size else 0.0
         if not math.isfinite(res):
             return False, y, it, res
         if res <= tol and (it == 0 or step <= tol * (1.0 + float(np.max(np.abs(y))))):
             return True, y, it, res
-        if it == max_iter:
+        if n_newton >= max_iter or it >= 3 * max_iter:
             break
-        A = np.vstack([np.asarray(jac(y), dtype=float), normal[None, :]])
         rhs = np.append(r, normal @ (y - y_pred))
-        try:
-            dy = np.linalg.solve(A, rhs)
-        except np.linalg.LinAlgError:
-            return False, y, it, res
+        dy = None
+        if lu is not None:
+            dy = lu_solve(lu, rhs)
+            size = float(np.max(np.abs(dy)))
+            if not np.all(np.isfinite(dy)) or (step < math.inf and size > CHORD_RATE * step):
+                lu, dy = None, (None if not np.all(np.isfinite(dy)) or size > step else dy)
+        if dy is None:
+            A = np.vstack([np.asarray(jac(y), dtype=float), normal[None, :]])
+            try:
+                dy = np.linalg.solve(A, rhs)
+            except np.linalg.LinAlgError:
+                return False, y, it, res
+            n_newton += 1
         if not np.all(np.isfinite(dy)):
             return False, y, it, res
         y = y - dy
         step = float(np.max(np.abs(dy)))
-    return False, y, max_iter, res
+        it += 1
+    return False, y, it, res
 
 
 def point_at(G: Fun, jac: Fun, y_a: np.ndarray, t_a: np.ndarray, s: float, tol: float, max_iter: int):
@@ -228,7 +247,8 @@ def trace_curve(G: Fun, jac: Fun, y0, options: ContinuationOptions, *, direction
     while steps < o.max_steps:
         y_old, t_old = ys[-1], ts[-1]
         errs: list = []
-        ok, y_new, it, res = correct(G, jac, y_old + ds * t_old, t_old, o.newton_tol, o.newton_max_iter, errs)
+        ok, y_new, it, res = correct(G, jac, y_old + ds * t_old, t_old, o.newton_tol, o.newton_max_iter, errs,
+                                     chord=Js[-1] if o.chord else None)
         why = errs[-1] if errs else f"Newton did not converge (residual {res:.3g})"
         if ok:
             try:
@@ -280,7 +300,7 @@ def trace_curve(G: Fun, jac: Fun, y0, options: ContinuationOptions, *, direction
         if len(ys) > 3 and _closes(y_start, t_start, y_old, y_new, ds):
             reason = "closed loop"
             break
-        if it <= o.easy_iter:
+        if it <= (2 * o.easy_iter if o.chord else o.easy_iter):
             ds = min(ds * o.grow, o.ds_max)
     return CurveResult(y=np.array(ys), tangent=np.array(ts), arclength=np.array(ss), jac=np.array(Js),
                        newton_iter=np.array(its), monitor=mons,

@@ -49,6 +49,8 @@ class ContinuationOptions:
     check_state_bounds: stop a branch when it leaves `ODESystem.state_bounds`.
     grow, shrink: step factors after an easy step (<= `easy_iter` Newton iterations) and after a failure.
     max_turn_deg: a step whose tangent turns more than this is rejected and halved (guards branch jumping).
+    chord: the corrector starts with the previous point's Jacobian (chord iterations), switching to full
+        Newton when they contract slowly; an easy step is then <= 2 * easy_iter iterations.
     """
 
     ds: float = 0.01
@@ -69,6 +71,7 @@ class ContinuationOptions:
     shrink: float = 0.5
     easy_iter: int = 3
     max_turn_deg: float = 45.0
+    chord: bool = True
 
     def __post_init__(self) -> None:
         s = object.__setattr__
@@ -93,7 +96,7 @@ class ContinuationOptions:
             if not isinstance(v, (int, float)) or isinstance(v, bool) or math.isnan(v):
                 raise ValueError(f"`{name}` ({v!r}) must be a number (may be infinite)")
             s(self, name, float(v))
-        for name in ("eigenvectors", "sensitivities", "check_state_bounds"):
+        for name in ("eigenvectors", "sensitivities", "check_state_bounds", "chord"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"`{name}` ({getattr(self, name)!r}) must be true or false")
         if self.ds_min > self.ds:
