@@ -1,0 +1,136 @@
+"""Modal report at a bifurcation (eigenvector table, dominant states, plane of symmetry) and ranking of controls by eigenvalue sensitivity."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from dataclasses import dataclass
+
+import numpy as np
+
+from f4bif import units
+from f4bif.continuation.eigen import eig_normalised, eigen_sensitivities
+from f4bif.continuation.system import ODESystem
+
+
+@dataclass
+class ModalReport:
+    """The mode of one eigenvalue of f_x at (x, par). `vector` is scaled so that its largest component
+    is 1 (real); magnitudes are in internal units (rad, rad/s, m/s), as the paper's figure 5 shows them."""
+
+    eigenvalue: complex
+    vector: np.ndarray
+    state_names: tuple[str, ...]
+    magnitudes: np.ndarray
+    phases_deg: np.ndarray
+    dominant: tuple[str, ...]
+    symmetric_fraction: float | None      # share of |v|^2 in the plane of symmetry (None: no symmetry)
+    plane: str                            # 'symmetric', 'antisymmetric' or 'mixed' (or 'unknown')
+
+    @property
+    def in_symmetry_plane(self) -> bool:
+        return self.plane == "symmetric"
+
+    def table(self) -> str:
+        lam = self.eigenvalue
+        head = (f"mode lambda = {lam.real:.6g} {'+' if lam.imag >= 0 else '-'} {abs(lam.imag):.6g}i 1/s"
+                + (f" (frequency {abs(lam.imag):.4g} rad/s)" if lam.imag != 0 else ""))
+        lines = [head, f"{'state':>8} {'|v|':>10} {'phase [deg]':>12}"]
+        for n, m, ph in zip(self.state_names, self.magnitudes, self.phases_deg):
+            lines.append(f"{n:>8} {m:10.4f} {ph:12.1f}" + ("  *" if n in self.dominant else ""))
+        sym = "" if self.symmetric_fraction is None else f" (share in the plane of symmetry {self.symmetric_fraction:.3g})"
+        lines.append(f"dominant: {', '.join(self.dominant)}; mode is {self.plane}{sym}")
+        return "\n".join(lines)
+
+
+def _pick(w: np.ndarray, eigenvalue) -> int:
+    if eigenvalue is not None:
+        return int(np.argmin(np.abs(w - complex(eigenvalue))))
+    # default: the eigenvalue nearest the imaginary axis (Im >= 0 of a pair)
+    cand = np.nonzero(w.imag >= 0)[0]
+    return int(cand[np.argmin(np.abs(w[cand].real))])
+
+
+def modal_report(system: ODESystem, x, par, eigenvalue=None, dominant: float = 0.1,
+                 sym_tol: float = 1e-6) -> ModalReport:
+    """Eigenvector of the eigenvalue nearest `eigenvalue` (default: nearest the imaginary axis).
+
+    `dominant`: components with |v_i| >= dominant (of the largest, 1) are listed as dominant. With
+    `system.symmetry` (Sx, Spar) the mode is 'symmetric' when Sx v = v (lies in the plane of symmetry),
+    'antisymmetric' when Sx v = -v, to `sym_tol` in the share of |v|^2, else 'mixed'.
+    """
+    x = np.asarray(x, dtype=float)
+    par = np.asarray(par, dtype=float)
+    w, V = eig_normalised(system.dfdx(x, par))
+    j = _pick(w, eigenvalue)
+    v = V[:, j] / np.max(np.abs(V[:, j]))
+    k = int(np.argmax(np.abs(v)))
+    v = v * (abs(v[k]) / v[k])
+    mags = np.abs(v)
+    phases = np.degrees(np.angle(v))
+    dom = tuple(n for n, m in sorted(zip(system.state_names, mags), key=lambda t: -t[1]) if m >= dominant)
+    frac, plane = None, "unknown"
+    if system.symmetry is not None:
+        Sv = np.asarray(system.symmetry[0](v))
+        sym = 0.5 * (v + Sv)
+        frac = float(np.vdot(sym, sym).real / np.vdot(v, v).real)
+        plane = "symmetric" if frac >= 1 - sym_tol else ("antisymmetric" if frac <= sym_tol else "mixed")
+    return ModalReport(complex(w[j]), v, tuple(system.state_names), mags, phases, dom, frac, plane)
+
+
+@dataclass
+class ControlSensitivity:
+    name: str
+    dlambda: complex          # d lambda / d control (internal units: per rad or per N), equilibrium moving
+    dlambda_partial: complex  # the same with the state held
+    per_display: float        # d Re lambda per display unit (per deg, per N)
+
+
+def rank_controls(system: ODESystem, x, par, eigenvalue, controls=None) -> list[ControlSensitivity]:
+    """Controls ordered by |d Re lambda / d control| per display unit (largest first), for the eigenvalue
+    nearest `eigenvalue`; `controls` restricts the list (default: every parameter)."""
+    x = np.asarray(x, dtype=float)
+    par = np.asarray(par, dtype=float)
+    A = system.dfdx(x, par)
+    w, V = eig_normalised(A)
+    j = int(np.argmin(np.abs(w - complex(eigenvalue))))
+    total, partial = eigen_sensitivities(system, x, par, V, A)
+    names = list(system.par_names) if controls is None else list(controls)
+    out = []
+    for n in names:
+        k = system.par_index(n)
+        fac = float(units.from_display(n, 1.0))           # internal units per display unit
+        out.append(ControlSensitivity(n, complex(total[j, k]), complex(partial[j, k]),
+                                      float(total[j, k].real * fac)))
+    out.sort(key=lambda c: -abs(c.per_display) if np.isfinite(c.per_display) else 0.0)
+    return out
+
+
+def save_modal_plot(path: str, report: ModalReport, title: str | None = None) -> str:
+    """Bar plot of the eigenvector magnitudes (paper fig. 5), written atomically; returns the path."""
+    import matplotlib
+    matplotlib.use(os.environ.get("MPLBACKEND", "Agg"), force=False)
+    import matplotlib.pyplot as plt
+    from f4bif.plot import style
+    fig, ax = plt.subplots(figsize=style.FIGSIZE)
+    labels = [style.SYMBOLS.get(n, n) for n in report.state_names]
+    colors = [style.color(1) if n in report.dominant else style.color(6) for n in report.state_names]
+    ax.bar(range(len(labels)), report.magnitudes, color=colors)
+    ax.set_xticks(range(len(labels)), labels)
+    ax.set_ylabel("|eigenvector component| (internal units)")
+    lam = report.eigenvalue
+    ax.set_title(title or f"mode {lam.real:.4g} {'+' if lam.imag >= 0 else '-'} {abs(lam.imag):.4g}i ({report.plane})")
+    ax.grid(True, axis="y", alpha=0.3)
+    fig.tight_layout()
+    d = os.path.dirname(os.path.abspath(path))
+    os.makedirs(d, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=d, prefix=".plot.", suffix=os.path.splitext(path)[1] or ".png")
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=style.DPI)
+        os.replace(tmp, path)
+    finally:
+        plt.close(fig)
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return path
