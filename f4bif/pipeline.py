@@ -33,7 +33,13 @@ class RunResult:
 def build_aircraft(case: Case):
     """`Aircraft.from_config` from the case's `model` section."""
     from f4bif.model import Aircraft
-    return Aircraft.from_config(**case.model)
+    try:
+        return Aircraft.from_config(**case.model)
+    except CaseError as err:
+        if err.file:
+            raise
+        raise CaseError(err.message, file=case.path, key=err.key, value=err.value,
+                        has_value=err.has_value) from None
 
 
 def build_schedules(case: Case) -> list:

@@ -198,3 +198,16 @@ def test_registered_section_default_none_is_absent():
             load_case_text("zz_test: {}\n")
     finally:
         case_mod._EXTRA_SECTIONS.pop("zz_test")
+
+
+def test_sas_keys_checked(write_case):
+    _, e, msg = _err(write_case, "model: {order: 10, sas: {yaw_rate_gian: 1.0}}\n")
+    assert e.key == "model.sas.yaw_rate_gian" and "did you mean 'yaw_rate_gain'" in msg
+    _, e, msg = _err(write_case, "model: {order: 8, sas: {yaw_rate_gain: 1.0}}\n")
+    assert e.key == "model.sas" and "order 10" in msg
+
+
+def test_sas_keys_match_model():
+    from f4bif.io.sections import SAS_KEYS
+    from f4bif.model.sas import SAS_KEYS as MODEL_KEYS
+    assert SAS_KEYS == tuple(MODEL_KEYS)

@@ -8,6 +8,7 @@ CONTROL_NAMES = ("delta_stab", "delta_a", "delta_r", "thrust", "delta_tv")
 STATES_8 = ("p", "q", "r", "alpha", "beta", "V", "phi", "theta")
 DROPPED = {5: ("V", "phi", "theta"), 7: ("V",), 8: (), 10: ()}
 INTERPOLATION = ("cubic", "linear", "pchip", "akima")
+SAS_KEYS = ("yaw_rate_gain", "washout_tau", "actuator_tau")   # = f4bif.model.sas.SAS_KEYS (tested)
 DETECTABLE = ("LP", "HB", "BP")
 
 # Physical travel of each control, display units (deg, N). design.md: stabilator -21 ... 9 deg
@@ -69,7 +70,7 @@ MODEL = Mapping({
     "interpolation": Scalar(str, choices=INTERPOLATION, default="cubic"),
     "aero_tables": Path(kind="dir", doc="directory of <NAME>.csv tables in the f4bif table format"),
     "fixed_states": StateMapping(allow_extra=False),
-    "sas": Mapping(values=Scalar(float)),
+    "sas": Mapping(values=Scalar(float), keys=SAS_KEYS),
 }, default={})
 
 CONTROLS = Mapping({name: Scalar(float, unit=CONTROL_UNITS[name]) for name in CONTROL_NAMES}, default={})
