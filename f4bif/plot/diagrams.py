@@ -71,11 +71,10 @@ def draw(ax, branches: Sequence[Branch], x: str, y: str, periodic: Sequence[Peri
         c = style.color(i)
         stable = np.asarray(b.stable, bool) if b.stable is not None else np.zeros(b.n_points, bool)
         name = b.label or b.id
-        first = True
+        ax.plot([], [], color=c, label=name, **style.STABLE)      # legend entry: solid, in the branch colour
         for i0, i1, st in _stability_runs(stable):
             kw = style.STABLE if st else style.UNSTABLE
-            ax.plot(xs[i0:i1 + 1], ys[i0:i1 + 1], color=c, label=name if first else None, **kw)
-            first = False
+            ax.plot(xs[i0:i1 + 1], ys[i0:i1 + 1], color=c, **kw)
         drawn += 1
         for sp in b.special_points:
             px, py = _point_value(b, sp, x), _point_value(b, sp, y)
