@@ -8,9 +8,9 @@ free_parameter: {name: delta_stab, min: -21, max: 0}
 start:
   trim: {alpha_guess_deg: 15}
 continuation:
-  ds: 0.005
-  ds_max: 0.05
-  max_steps: 300
+  ds: 0.05
+  ds_max: 1.0
+  max_steps: 400
   direction: backward
   detect: [LP, HB, BP]
   labels: {"0": A}
