@@ -249,7 +249,7 @@ def test_plot_with_cycles_and_progress_off(tmp_path):
     import matplotlib.pyplot as plt
     fig, ax = plt.subplots()
     assert diagrams.draw(ax, res.branches, "delta_stab", "phi", res.periodic) == 2
-    styles = {ln.get_linestyle() for ln in ax.lines}
+    styles = {ln.get_linestyle() for ln in ax.lines if len(ln.get_xdata()) > 1}
     assert "-" in styles and "--" in styles          # stable solid, unstable dashed
     faces = [ln.get_markerfacecolor() for ln in ax.lines if ln.get_marker() == "o"]
     assert "none" in faces                           # open circles (HB, unstable cycles)
