@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from f4bif.auto07p.compare import match_multipliers, relative_gap, solution_extrema
+from f4bif.auto07p.compare import f4bif_orbit_at, match_multipliers, relative_gap, solution_extrema
 from f4bif.auto07p.constants import TIGHT
 from f4bif.auto07p.problems import ROSSLER
 from f4bif.auto07p.runner import AutoSession, auto_available
@@ -55,19 +55,6 @@ def f4bif_family(pb):
     return sysm, hb[0], fam, opts
 
 
-def corrected_orbit(sysm, fam, opts, pb, p_target):
-    """f4bif's own orbit nearest `p_target`, corrected by f4bif at exactly p_target."""
-    from f4bif.periodic.continue_ import continue_periodic
-    from f4bif.periodic.hopf_start import OrbitStart
-    k = int(np.argmin(np.abs(fam.parameter - p_target)))
-    par = np.array(pb.par0, float)
-    par[pb.free] = p_target
-    start = OrbitStart(fam.mesh[k][:-1], fam.profiles[k][:-1], float(fam.period[k]), par)
-    one = continue_periodic(sysm, start, pb.free, opts.replace(max_steps=1, adapt_mesh=0))
-    assert one.parameter[0] == pytest.approx(p_target, abs=1e-12)
-    return one, 0
-
-
 @needs_auto
 def test_rossler_cycles_match_auto():
     pb = ROSSLER
@@ -84,7 +71,7 @@ def test_rossler_cycles_match_auto():
     assert abs(p_pd - pd_auto[0]) <= RTOL_PD * abs(pd_auto[0]), (p_pd, pd_auto[0])
 
     for p_target, (sol, mu_auto) in sorted(orbits.items()):
-        one, k = corrected_orbit(sysm, fam, opts, pb, p_target)
+        one, k = f4bif_orbit_at(sysm, fam, opts, pb.par0, pb.free, p_target), 0
         assert relative_gap(one.period[k], sol.period) <= RTOL_ORBIT, (p_target, one.period[k], sol.period)
         amax, amin = solution_extrema(sol)
         amp_auto = amax - amin

@@ -53,3 +53,20 @@ def relative_gap(a, b, floor: float = 0.0) -> float:
     a = np.asarray(a)
     b = np.asarray(b)
     return float(np.max(np.abs(a - b) / np.maximum(np.abs(b), floor)))
+
+
+def f4bif_orbit_at(system, family, options, par0, free: int, p_target: float):
+    """f4bif's orbit at exactly `p_target`: the family's nearest orbit corrected by f4bif at that value.
+
+    Returns a one-orbit-and-one-step `PeriodicBranch` whose point 0 is the corrected orbit (uniform mesh
+    of `options.ntst` intervals)."""
+    from f4bif.periodic.continue_ import continue_periodic
+    from f4bif.periodic.hopf_start import OrbitStart
+    k = int(np.argmin(np.abs(family.parameter - p_target)))
+    par = np.array(par0, float)
+    par[free] = p_target
+    start = OrbitStart(family.mesh[k][:-1], family.profiles[k][:-1], float(family.period[k]), par)
+    one = continue_periodic(system, start, free, options.replace(max_steps=1, adapt_mesh=0))
+    if abs(one.parameter[0] - p_target) > 1e-12 * max(1.0, abs(p_target)):
+        raise RuntimeError(f"orbit correction moved the parameter from {p_target!r} to {one.parameter[0]!r}")
+    return one
