@@ -111,3 +111,19 @@ def test_bad_arguments():
         continue_fold(sys, [0.3, 0.0], [0.09, -0.6], ("b1", "b1"), OPT)
     with pytest.raises(ValueError, match="GH"):
         continue_fold(sys, [0.3, 0.0], [0.09, -0.6], ("b1", "b2"), OPT, tests=("GH",))
+
+
+def test_two_parameter_plot_and_result_file(tmp_path):
+    from f4bif.io.hdf5 import read_results, write_results
+    from f4bif.plot.two_parameter import save_two_parameter
+    sys = _bt_system()
+    fold = continue_fold(sys, [0.3, 0.0], [0.09, -0.6], ("b1", "b2"), OPT, p2_range=(-1, 1))
+    hopf = continue_hopf(sys, [0.0, 0.0], [0.0, -0.5], ("b1", "b2"), OPT, p2_range=(-1, 1), branch_id="HB0")
+    p = save_two_parameter(str(tmp_path / "bt.png"), [fold, hopf])
+    assert (tmp_path / "bt.png").stat().st_size > 1000 and p.endswith("bt.png")
+    h5 = write_results(str(tmp_path / "bt.h5"), branches=[fold, hopf])
+    back = read_results(h5)
+    assert [b.kind for b in back.branches] == ["LP curve", "HB curve"]
+    bt = [sp for sp in back.branches[0].special_points if sp.type == PointType.BT]
+    assert len(bt) == 1 and set(bt[0].parameter) == {"b1", "b2"}
+    np.testing.assert_allclose(back.branches[0].extra["b2"], fold.extra["b2"], rtol=1e-14)
