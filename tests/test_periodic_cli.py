@@ -1,0 +1,111 @@
+"""`f4bif periodic` end to end on a toy model with a subcritical Hopf point and a known fold of cycles."""
+
+from __future__ import annotations
+
+import json
+import os
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from f4bif import pipeline
+from f4bif.cli import main
+from f4bif.continuation.system import ODESystem
+from f4bif.io.hdf5 import read_results
+from f4bif.units import DEG
+
+OMEGA = 2.0   # (alpha, beta): r' = r (mu + r^2 - r^4), theta' = OMEGA; LPC at mu = -1/4 rad, r^2 = 1/2
+
+
+class ToyAircraft:
+    """p' = -p and the quintic Hopf normal form in (alpha, beta) with mu = delta_stab (rad)."""
+
+    state_names = ("p", "alpha", "beta")
+    n = 3
+
+    def as_system(self, free, controls, scale=1.0):
+        names = ("delta_stab", "delta_a", "delta_r", "thrust", "delta_tv")
+        jf = names.index(free)
+
+        def f(x, par):
+            x = np.asarray(x)
+            mu = par[jf] * scale
+            a, b = x[..., 1], x[..., 2]
+            r2 = a * a + b * b
+            g = mu + r2 - r2 * r2
+            return np.stack([-x[..., 0], g * a - OMEGA * b, OMEGA * a + g * b], axis=-1)
+
+        par0 = np.array([controls[n] for n in names], float)
+        par0[jf] /= scale
+        return ODESystem(f, 3, 5, state_names=self.state_names, par_names=names,
+                         meta={"par0": par0, "free": free, "scale": scale})
+
+
+CASE = """\
+name: toy
+controls: {delta_stab: 3}
+free_parameter: {name: delta_stab, min: -21, max: 9}
+start: {trim: {guess: {p: 0}}}
+continuation: {ds: 0.01, ds_max: 0.05, max_steps: 100, labels: {"0": A}}
+periodic:
+  ntst: 20
+  ds: 0.05
+  ds_max: 0.2
+  max_steps: 60
+  portraits: [{x: beta, y: alpha}]
+"""
+
+
+@pytest.fixture
+def toy(monkeypatch):
+    monkeypatch.setattr(pipeline, "build_aircraft", lambda case: ToyAircraft())
+
+
+def _run(args, cwd):
+    old = os.getcwd()
+    os.chdir(cwd)
+    try:
+        return CliRunner().invoke(main, args, catch_exceptions=False)
+    finally:
+        os.chdir(old)
+
+
+def test_periodic_command_writes_branch_points_and_plots(toy, write_case, tmp_path):
+    case = write_case(CASE)
+    r = _run(["--quiet", "periodic", str(case)], tmp_path)
+    assert r.exit_code == 0, r.output
+    assert "LPC" in r.output and "parameter left" in r.output
+    h5 = tmp_path / "results" / "toy.h5"
+    res = read_results(h5)
+    assert len(res.branches) == 1 and len(res.periodic) == 1
+    pb = res.periodic[0]
+    assert pb.parameter_name == "delta_stab" and pb.source.endswith("HB0")
+    np.testing.assert_allclose(pb.period, 2 * np.pi / OMEGA, rtol=1e-8)
+    assert np.max(pb.trivial_multiplier_error) < 1e-6
+    for k in (tmp_path / "results" / "toy_amplitude.png", tmp_path / "results" / "toy_alpha_vs_beta.png"):
+        assert k.stat().st_size > 1000
+    r = _run(["points", str(h5), "--json"], tmp_path)
+    pts = json.loads(r.stdout)
+    lpc = [p for p in pts if p["type"] == "LPC"]
+    assert len(lpc) == 1 and lpc[0]["status"] == "located" and lpc[0]["branch"] == "P0"
+    assert lpc[0]["parameter"]["delta_stab"] == pytest.approx(-0.25 / DEG, abs=1e-4)      # degrees
+    assert lpc[0]["period"] == pytest.approx(np.pi, rel=1e-8)
+    mu = [complex(*m) if isinstance(m, list) else complex(m) for m in lpc[0]["multipliers"]]
+    assert abs(mu[0] - 1) < 1e-6 and abs(mu[1] - 1) < 1e-3       # trivial, and the fold's second +1
+
+
+@pytest.mark.parametrize("snippet,expect", [
+    ("  ntst: 1\n", "periodic.ntst"),
+    ("  stop_on: [PD]\n  detect: [NS]\n", "periodic.stop_on"),
+    ("  hopf: 3\n", "1 Hopf point"),
+    ("  nstt: 3\n", "did you mean 'ntst'"),
+    ("  min: 5\n  max: 2\n", "periodic.max"),
+])
+def test_bad_periodic_section_exits_2_and_writes_nothing(toy, write_case, tmp_path, snippet, expect):
+    text = CASE.replace("  ntst: 20\n", "") + snippet
+    case = write_case(text)
+    r = _run(["--quiet", "periodic", str(case)], tmp_path)
+    assert r.exit_code == 2
+    assert expect in r.output
+    assert not (tmp_path / "results" / "toy.h5").exists()
