@@ -281,3 +281,14 @@ def test_continue_real_aircraft_short(write_case, tmp_path):
         u = ac.controls({"delta_stab": b.parameter[k]})
         assert np.max(np.abs(ac.f(b.states[k], u))) < 1e-8
     assert res.settings["controls"]["delta_stab"] == -2.0 and "name: short" in res.case_text
+
+
+def test_check_schedule_file(write_case, tmp_path):
+    (tmp_path / "s.csv").write_text("# kind: cubic\n# start: 18.6\nalpha,delta_tv\n18.6,0\n30,9\n40,17.84\n")
+    case = write_case(CASE + "schedules: [{control: delta_tv, state: alpha, table: s.csv}]\n")
+    r = _run(["check", str(case)], tmp_path)
+    assert r.exit_code == 0, r.output
+    assert "1 schedule(s)" in r.stdout
+    (tmp_path / "s.csv").write_text("# start: 50\nalpha,delta_tv\n18.6,0\n30,9\n40,17.84\n")
+    r = _run(["check", str(case)], tmp_path)
+    assert r.exit_code == 2 and "schedules[0]" in r.stderr and "start" in r.stderr

@@ -42,6 +42,8 @@ def check(cases: tuple[str, ...], no_model: bool) -> None:
     for path in cases:
         case = load_case(path)
         if not no_model:
-            from f4bif.pipeline import build_aircraft
+            from f4bif.pipeline import build_aircraft, build_schedules
             build_aircraft(case)
+            if case.schedules:
+                build_schedules(case)
         click.echo(f"{path}: ok ({describe(case)})")
