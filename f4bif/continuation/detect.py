@@ -45,9 +45,14 @@ def hopf_candidates(eigvals: np.ndarray) -> list[tuple[int, int]]:
     out = []
     for k in range(eigvals.shape[0] - 1):
         a, b = eigvals[k], eigvals[k + 1]
-        ok = (a.imag > OMEGA_MIN * (1 + np.abs(a))) & (b.imag > OMEGA_MIN * (1 + np.abs(b)))
-        for j in np.nonzero(ok & (np.sign(a.real) * np.sign(b.real) < 0))[0]:
-            out.append((k, int(j)))
+        ca, cb = a.imag > OMEGA_MIN * (1 + np.abs(a)), b.imag > OMEGA_MIN * (1 + np.abs(b))
+        hits = np.nonzero(ca & cb & (np.sign(a.real) * np.sign(b.real) < 0))[0]
+        out += [(k, int(j)) for j in hits]
+        if hits.size == 0 and np.sum(ca & (a.real > 0)) != np.sum(cb & (b.real > 0)) \
+                and np.sum(ca) == np.sum(cb) and np.any(ca):
+            # the ordering lost the crossing pair: take the complex one nearest the imaginary axis
+            j = int(np.argmin(np.where(ca, np.abs(a.real), np.inf)))
+            out.append((k, j))
     return out
 
 
@@ -128,7 +133,11 @@ def find_special_points(system: ODESystem, G, jac, ys, ts, Js, arclength, eigval
     if PointType.HB in o.detect:
         for k, j in hopf_candidates(eigvals):
             ref = [eigvals[k, j]]
-            cands.append((PointType.HB, k, _tracked_re(n, ref), eigvals[k, j].real, eigvals[k + 1, j].real))
+            fun = _tracked_re(n, ref)
+            fb = fun(ys[k + 1], ts[k + 1], Js[k + 1])      # the same eigenvalue followed to point k+1
+            ref[0] = eigvals[k, j]
+            if eigvals[k, j].real * fb < 0:
+                cands.append((PointType.HB, k, fun, eigvals[k, j].real, fb))
     out = []
     for typ, k, fun, fa, fb in sorted(cands, key=lambda c: (c[1], c[0].value)):
         sp = _locate(system, G, jac, ys, ts, arclength, k, typ, fun, fa, fb, par, ifree, name, o)
