@@ -89,3 +89,28 @@ def test_stop_callable_and_ds_min_failure():
     assert r2.stop_reason.startswith("step below ds_min (1e-05)")
     assert 1.0 - 1e-4 < r2.y[-1, 0] < 1.0
     assert np.all(np.abs(r2.y[:, 1] - r2.y[:, 0]) < 1e-12)
+
+
+def test_monitor_hook_and_max_steps():
+    G, J = circle()
+    seen = []
+    r = trace_curve(G, J, [1.0, 0.0], ContinuationOptions(ds=0.01, ds_max=0.01, max_steps=7),
+                    monitor=lambda y, t, Jy: (seen.append(1), float(y[0]))[1])
+    assert r.stop_reason == "max_steps (7) reached"
+    assert r.n_points == 8 and len(seen) == 8
+    assert r.monitor == pytest.approx(list(r.y[:, 0]))
+    assert r.jac.shape == (8, 1, 2) and np.allclose(r.jac[3], J(r.y[3]))
+    # equal steps of 0.01 along the circle (ds_max = ds), start direction: parameter (y[1]) increasing
+    assert np.allclose(np.diff(r.arclength), 0.01, rtol=1e-4)
+    assert r.y[1, 1] > 0
+
+
+def test_closed_loop_equilibrium_branch_traced_once():
+    from f4bif.continuation.equilibria import continue_equilibrium
+    from f4bif.continuation.system import ODESystem
+    # isola x^2 + p^2 = 1 (with a stable extra state)
+    s = ODESystem(lambda x, p: np.array([x[0] ** 2 + p[0] ** 2 - 1.0, -x[1]]), 2, 1)
+    b = continue_equilibrium(s, [0.0, 0.0], [1.0], 0, ContinuationOptions(ds=0.05, ds_max=0.1))
+    assert b.stop_reason == "+1: closed loop"
+    lps = sorted(sp.parameter["p0"] for sp in b.special_points if sp.type == PointType.LP)
+    assert lps == pytest.approx([-1.0, 1.0], abs=1e-9)
