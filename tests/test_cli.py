@@ -292,3 +292,12 @@ def test_check_schedule_file(write_case, tmp_path):
     (tmp_path / "s.csv").write_text("# start: 50\nalpha,delta_tv\n18.6,0\n30,9\n40,17.84\n")
     r = _run(["check", str(case)], tmp_path)
     assert r.exit_code == 2 and "schedules[0]" in r.stderr and "start" in r.stderr
+
+
+def test_check_reports_every_case(write_case, tmp_path):
+    good = write_case(CASE, "good.yaml")
+    bad = write_case("model: {order: 9}\n", "bad.yaml")
+    r = _run(["check", "--no-model", str(bad), str(good)], tmp_path)
+    assert r.exit_code == 2
+    assert "good.yaml: ok" in r.stdout
+    assert "bad.yaml:1: `model.order`" in r.stderr and "(got 9)" in r.stderr

@@ -15,7 +15,7 @@ log = logging.getLogger("f4bif")
 EXIT_BAD_INPUT = 2
 
 
-def _input_errors() -> tuple[type[BaseException], ...]:
+def input_errors() -> tuple[type[BaseException], ...]:
     errs: list[type[BaseException]] = [CaseError]
     try:
         from f4bif.model import OutOfTableRange, TrimError
@@ -38,7 +38,7 @@ def handle_errors(fn: Callable) -> Callable:
     def wrapper(*args, **kwargs):
         try:
             return fn(*args, **kwargs)
-        except _input_errors() as err:
+        except input_errors() as err:
             log.debug("input error", exc_info=True)
             msg = " ".join(str(err).split("\n"))
             click.echo(f"error: {msg}", err=True)

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import sys
+
 import click
 
-from f4bif.cli import main
-from f4bif.cli._common import handle_errors
-from f4bif.io.case import load_case
 from f4bif import units
+from f4bif.cli import main
+from f4bif.cli._common import EXIT_BAD_INPUT, handle_errors, input_errors
+from f4bif.io.case import load_case
 
 
 def describe(case) -> str:
@@ -33,17 +35,26 @@ def describe(case) -> str:
 @click.option("--no-model", is_flag=True, help="Skip loading the aircraft tables (schema check only).")
 @handle_errors
 def check(cases: tuple[str, ...], no_model: bool) -> None:
-    """Validate CASE files: schema, units, ranges, referenced files, and the aircraft tables.
+    """Validate CASE files: schema, units, ranges, referenced files, the aircraft tables and schedules.
 
-    Prints one line per valid case; the first bad one ends the run with exit status 2.
+    Prints one line per case ('ok (...)' on stdout, 'error: ...' on stderr); exit status 2 if any case
+    is bad. Nothing is computed or written.
 
-    Example: f4bif check cases/fig1_baseline.yaml
+    Example: f4bif check cases/*.yaml
     """
+    bad = 0
     for path in cases:
-        case = load_case(path)
-        if not no_model:
-            from f4bif.pipeline import build_aircraft, build_schedules
-            build_aircraft(case)
-            if case.schedules:
-                build_schedules(case)
+        try:
+            case = load_case(path)
+            if not no_model:
+                from f4bif.pipeline import build_aircraft, build_schedules
+                build_aircraft(case)
+                if case.schedules:
+                    build_schedules(case)
+        except input_errors() as err:
+            click.echo(f"error: {' '.join(str(err).splitlines())}", err=True)
+            bad += 1
+            continue
         click.echo(f"{path}: ok ({describe(case)})")
+    if bad:
+        sys.exit(EXIT_BAD_INPUT)
