@@ -94,6 +94,7 @@ def test_continue_points_plot(toy, write_case, tmp_path):
         assert hb["frequency"] == pytest.approx(OMEGA, rel=1e-6)                       # rad/s
         assert abs(hb["state"]["p"]) == pytest.approx(math.sqrt(C) / DEG, rel=1e-6)    # deg/s
         assert hb["status"] == "located"
+        assert hb["lyapunov"] < 0                                                      # supercritical
     lp = next(p for p in pts if p["type"] == "LP")
     assert lp["parameter"]["delta_stab"] == pytest.approx(-C / DEG, rel=1e-6)
     assert lp["state"]["p"] == pytest.approx(0.0, abs=1e-3)
