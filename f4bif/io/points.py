@@ -63,12 +63,15 @@ def points_json(branches: Iterable[Branch], periodic: Iterable[PeriodicBranch] =
     return json.dumps(point_records(branches, periodic), indent=1)
 
 
+_TINY = 1e-14   # display values below this (rounding noise of a zero) print as 0 in the table
+
+
 def _fmt(x: Any) -> str:
     if x is None:
         return "nan"
     if isinstance(x, list):
         return f"{x[0]:.4g}{x[1]:+.4g}i"
-    return f"{x:.6g}"
+    return "0" if abs(x) < _TINY else f"{x:.6g}"
 
 
 def points_table(branches: Iterable[Branch], periodic: Iterable[PeriodicBranch] = (),
@@ -86,19 +89,22 @@ def points_table(branches: Iterable[Branch], periodic: Iterable[PeriodicBranch] 
             if k not in pnames:
                 pnames.append(k)
     snames = list(states) if states is not None else list(recs[0]["state"])
-    head = [f"{'BR':>6}", f"{'PT':>5}", f"{'TY':>4}", f"{'LAB':>4}", f"{'STATUS':>9}"]
+    head = [f"{'BR':>6}", f"{'PT':>5}", f"{'TY':>4}", f"{'LAB':>4}", f"{'STATUS':>10}"]
+    widths = {}
     for n in pnames + snames:
         u = units.display_unit(n)
-        head.append(f"{(n + (f' [{u}]' if u else '')):>14}")
+        title = n + (f" [{u}]" if u else "")
+        widths[n] = max(14, len(title) + 2)
+        head.append(f"{title:>{widths[n]}}")
     head.append("  notes")
     lines = ["".join(head)]
     for lab, r in enumerate(recs, start=1):
         br = r["label"] or r["branch"]
-        row = [f"{br:>6}", f"{r['index']:>5}", f"{r['type']:>4}", f"{lab:>4}", f"{r['status']:>9}"]
+        row = [f"{br:>6}", f"{r['index']:>5}", f"{r['type']:>4}", f"{lab:>4}", f"{r['status']:>10}"]
         for n in pnames:
-            row.append(f"{_fmt(r['parameter'].get(n)):>14}")
+            row.append(f"{_fmt(r['parameter'].get(n)):>{widths[n]}}")
         for n in snames:
-            row.append(f"{_fmt(r['state'].get(n)):>14}")
+            row.append(f"{_fmt(r['state'].get(n)):>{widths[n]}}")
         notes = []
         if "frequency" in r:
             notes.append(f"omega={_fmt(r['frequency'])} rad/s")
