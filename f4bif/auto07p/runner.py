@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import resource
 import shutil
 import subprocess
 import tempfile
@@ -55,6 +56,7 @@ class AutoRun:
     wall_time: float
     stdout: str
     files: dict[str, Path] = field(default_factory=dict)
+    cpu_time: float = 0.0          # user + system CPU seconds of the AUTO-07p process
 
     @property
     def special_points(self):
@@ -133,6 +135,7 @@ class AutoSession:
         for f in ("fort.7", "fort.8", "fort.9"):
             (self.dir / f).unlink(missing_ok=True)
         env = dict(os.environ, OMP_NUM_THREADS="1")
+        ru0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         t0 = time.perf_counter()
         try:
             proc = subprocess.run([str(self.exe)], input=text, cwd=self.dir, capture_output=True, text=True,
@@ -140,6 +143,8 @@ class AutoSession:
         except subprocess.TimeoutExpired as err:
             raise AutoRunError(f"AUTO-07p run {run_name!r} of {self.name!r} exceeded {timeout} s") from err
         wall = time.perf_counter() - t0
+        ru1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = (ru1.ru_utime - ru0.ru_utime) + (ru1.ru_stime - ru0.ru_stime)
         if proc.returncode != 0 or not (self.dir / "fort.7").exists():
             raise AutoRunError(f"AUTO-07p run {run_name!r} of {self.name!r} failed (status {proc.returncode}):\n"
                                f"{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}")
@@ -150,7 +155,7 @@ class AutoSession:
                 shutil.move(self.dir / src, dst)
                 files[pre] = dst
         out = read_output(files["b"], files.get("s"), files.get("d"))
-        result = AutoRun(run_name, const, out, wall, proc.stdout, files)
+        result = AutoRun(run_name, const, out, wall, proc.stdout, files, cpu)
         self.runs[run_name] = result
         return result
 

@@ -1,0 +1,162 @@
+"""f4bif against AUTO-07p side by side on the exported F-4 model: the symmetric branch and the wing-rock family.
+
+Run: OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_vs_auto.py [--ntst 60] [--repeat 3]
+AUTO-07p's model compile is timed apart and excluded from its figures. Prints a Markdown section.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+import numpy as np
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+from f4bif.auto07p.export import export_model  # noqa: E402
+from f4bif.auto07p.runner import AutoSession, auto_available  # noqa: E402
+from f4bif.continuation.options import ContinuationOptions  # noqa: E402
+from f4bif.model import Aircraft  # noqa: E402
+from f4bif.units import DEG, to_display  # noqa: E402
+
+P_RANGE = (-21.0 * DEG, 9.0 * DEG)
+EQ = dict(ds=0.01, ds_max=1.0, max_steps=3000)
+P_TORUS_STOP = -11.0 * DEG      # the wing-rock family is followed from the Hopf point to just past the torus
+
+
+def _best_f4bif(fn, repeat: int):
+    """(best wall s, best CPU s, result) of `repeat` calls in this process."""
+    walls, cpus, out = [], [], None
+    for _ in range(repeat):
+        t0, c0 = time.perf_counter(), time.process_time()
+        out = fn()
+        walls.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
+    return min(walls), min(cpus), out
+
+
+def _best_auto(fn, repeat: int):
+    """(best wall s, best CPU s, runs) of `repeat` calls returning AUTO runs; times of the executable only."""
+    walls, cpus, out = [], [], None
+    for _ in range(repeat):
+        out = fn()
+        walls.append(sum(r.wall_time for r in out))
+        cpus.append(sum(r.cpu_time for r in out))
+    return min(walls), min(cpus), out
+
+
+def equilibria(exp, session, repeat: int) -> dict:
+    """Both directions of the symmetric branch (free delta_stab, delta_a = delta_r = 0) in both codes."""
+    from f4bif.continuation.equilibria import continue_equilibrium
+
+    def run_auto():
+        return [session.run(exp.constants[s], run_name=f"eq{s}") for s in ("", "m")]
+
+    t_auto, c_auto, runs = _best_auto(run_auto, repeat)
+    n_auto = sum(len(r.output.branches[0].pt) for r in runs)
+    sysm = exp.system()
+    opts = ContinuationOptions(ds=EQ["ds"], ds_max=EQ["ds_max"], max_steps=EQ["max_steps"], p_min=P_RANGE[0],
+                               p_max=P_RANGE[1])
+    t_f4, c_f4, br = _best_f4bif(lambda: continue_equilibrium(sysm, exp.x0, exp.par0, "delta_stab", opts),
+                                 max(1, repeat // 2))
+    sp_auto = sorted((p["type"], round(float(to_display("delta_stab", p["parameter"])), 6))
+                     for r in runs for p in r.special_points if p["type"] in ("LP", "HB", "BP"))
+    sp_f4 = sorted((sp.type.value, round(float(to_display("delta_stab", sp.parameter["delta_stab"])), 6))
+                   for sp in br.special_points)
+    return {"auto_s": t_auto, "auto_cpu_s": c_auto, "auto_points": n_auto,
+            "f4bif_s": t_f4, "f4bif_cpu_s": c_f4, "f4bif_points": br.n_points,
+            "auto_special": sp_auto, "f4bif_special": sp_f4}
+
+
+def wing_rock(exp, session, ntst: int, ncol: int, repeat: int) -> dict:
+    """Cycles from the Hopf point of the symmetric branch to just past the torus point, same NTST/NCOL."""
+    from f4bif.continuation.equilibria import continue_equilibrium
+    from f4bif.periodic.continue_ import continue_periodic
+    from f4bif.periodic.options import PeriodicOptions
+    session.run(exp.constants["m"], run_name="eqhb")
+    c = dict(exp.constants["m"])
+    c.update(IPS=2, ICP=[1, 11, 6, 7], NTST=ntst, NCOL=ncol, ISP=2, ILP=1, NMX=1000, DS=0.002, DSMIN=1e-6,
+             DSMAX=0.05, EPSS=1e-6, UZSTOP={1: [P_TORUS_STOP, P_RANGE[1]]})
+    t_auto, c_auto, runs = _best_auto(lambda: [session.run(c, run_name="po", restart=("eqhb", "HB"))], repeat)
+    r = runs[0]
+    sysm = exp.system()
+    eq = continue_equilibrium(sysm, exp.x0, exp.par0, "delta_stab",
+                              ContinuationOptions(ds=EQ["ds"], ds_max=EQ["ds_max"], max_steps=EQ["max_steps"],
+                                                  p_min=P_RANGE[0], p_max=P_RANGE[1]), directions=(-1,))
+    hb = [sp for sp in eq.special_points if sp.type.value == "HB"][0]
+    opts = PeriodicOptions(ntst=ntst, ncol=ncol, ds=0.002, ds_max=0.05, max_steps=1000, p_min=P_TORUS_STOP,
+                           p_max=P_RANGE[1])
+    t_f4, c_f4, fam = _best_f4bif(lambda: continue_periodic(sysm, hb, "delta_stab", opts, par=exp.par0),
+                                  max(1, repeat // 2))
+    ns_auto = [float(to_display("delta_stab", p["parameter"])) for p in r.output.of_type("NS")]
+    ns_f4 = [float(to_display("delta_stab", sp.parameter["delta_stab"])) for sp in fam.special_points
+             if sp.type.value == "NS"]
+    return {"auto_s": t_auto, "auto_cpu_s": c_auto, "auto_points": len(r.output.branches[0].pt),
+            "f4bif_s": t_f4, "f4bif_cpu_s": c_f4, "f4bif_points": fam.n_points, "ns_auto_deg": ns_auto,
+            "ns_f4bif_deg": ns_f4, "ntst": ntst, "ncol": ncol}
+
+
+def ratios(d: dict) -> dict:
+    """f4bif / AUTO-07p: time per point and total time, by CPU time and by wall clock."""
+    pa, pf = d["auto_points"], d["f4bif_points"]
+    return {"cpu_per_point": (d["f4bif_cpu_s"] / pf) / (d["auto_cpu_s"] / pa),
+            "cpu_total": d["f4bif_cpu_s"] / d["auto_cpu_s"],
+            "wall_per_point": (d["f4bif_s"] / pf) / (d["auto_s"] / pa),
+            "wall_total": d["f4bif_s"] / d["auto_s"]}
+
+
+def report(eq: dict, wr: dict, compile_s: float) -> str:
+    def row(name, d):
+        pa, pf = d["auto_points"], d["f4bif_points"]
+        q = ratios(d)
+        return (f"| {name} | {pa} | {d['auto_cpu_s']:.3f} ({d['auto_s']:.3f}) | "
+                f"{1e3 * d['auto_cpu_s'] / pa:.3f} | {pf} | {d['f4bif_cpu_s']:.3f} ({d['f4bif_s']:.3f}) | "
+                f"{1e3 * d['f4bif_cpu_s'] / pf:.3f} | {q['cpu_per_point']:.1f} ({q['wall_per_point']:.1f}) | "
+                f"{q['cpu_total']:.1f} ({q['wall_total']:.1f}) |")
+    qe, qw = ratios(eq), ratios(wr)
+    lines = [
+        "## f4bif vs AUTO-07p (exported F-4 model, same machine, one run)",
+        "",
+        f"AUTO-07p model compile (gcc + link, excluded below): {compile_s:.2f} s. Times: CPU seconds "
+        "(wall clock in brackets), best of the repeats, OMP_NUM_THREADS=1; AUTO-07p's are its executable's "
+        "(start-up and writing fort.7/8/9 included, f4bif's parsing of them excluded).",
+        "",
+        "| problem | AUTO points | AUTO s | AUTO ms/point | f4bif points | f4bif s | f4bif ms/point | "
+        "ratio per point | ratio total |",
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+        row("symmetric branch, free delta_stab (-21 ... 9 deg, both directions)", eq),
+        row(f"wing rock, Hopf -> past torus (NTST={wr['ntst']}, NCOL={wr['ncol']})", wr),
+        "",
+        f"Targets (issues 4 and 5), f4bif / AUTO-07p <= 3: equilibria, time per point "
+        f"{qe['cpu_per_point']:.1f}: {'met' if qe['cpu_per_point'] <= 3 else 'MISSED'}; wing rock, total time "
+        f"to the torus {qw['cpu_total']:.1f}: {'met' if qw['cpu_total'] <= 3 else 'MISSED'}.",
+        "",
+        f"Special points, equilibria (deg): AUTO-07p {eq['auto_special']}; f4bif {eq['f4bif_special']}.",
+        f"Torus (NS) delta_stab (deg): AUTO-07p {wr['ns_auto_deg']}; f4bif {wr['ns_f4bif_deg']}.",
+    ]
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--ntst", type=int, default=60)
+    ap.add_argument("--ncol", type=int, default=4)
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args(argv)
+    if not auto_available():
+        print("## f4bif vs AUTO-07p\n\nskipped: AUTO-07p is not installed (`make bench` installs it).")
+        return 0
+    ac = Aircraft.from_config(order=8)
+    exp = export_model(ac, free="delta_stab", controls={"delta_stab": -2.0 * DEG}, p_range=P_RANGE,
+                       ds=EQ["ds"], ds_max=EQ["ds_max"], max_steps=EQ["max_steps"], name="f4bench")
+    with AutoSession("f4bench", exp.source, language="c") as session:
+        eq = equilibria(exp, session, args.repeat)
+        wr = wing_rock(exp, session, args.ntst, args.ncol, args.repeat)
+        print(report(eq, wr, session.compile_time))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
