@@ -1,0 +1,66 @@
+"""Figure 10: every equilibrium branch of the scheduled system — does part of the steep-spin branch become stable (target T7)?"""
+
+from __future__ import annotations
+
+import pathlib
+import time
+
+import numpy as np
+
+from f4bif import units
+from f4bif.report import ReportRow
+
+SPIN_RATE = 5.0 * np.pi / 180      # |p| or |r| above this (rad/s) on a branch at alpha > 0: a spin branch
+
+
+def spin_branches(branches, min_rate: float = SPIN_RATE):
+    """Branches at positive alpha with a sustained rotation (median |p| + |r| > min_rate)."""
+    out = []
+    for b in branches:
+        names = list(b.state_names)
+        a = b.states[:, names.index("alpha")]
+        rate = np.abs(b.states[:, names.index("p")]) + np.abs(b.states[:, names.index("r")])
+        if b.n_points and np.median(a) > 0 and np.median(rate) > min_rate:
+            out.append(b)
+    return out
+
+
+def describe(b) -> dict:
+    names = list(b.state_names)
+    deg = lambda n, v: np.asarray(units.to_display(n, v), float)
+    a = deg("alpha", b.states[:, names.index("alpha")])
+    p = deg("p", b.states[:, names.index("p")])
+    d = deg(b.parameter_name, b.parameter)
+    st = np.asarray(b.stable, bool)
+    max_re = np.max(b.eigenvalues.real, axis=1) if b.eigenvalues is not None else np.full(b.n_points, np.nan)
+    out = {"id": b.id, "alpha": (a.min(), a.max()), "p": (p.min(), p.max()), "n_stable": int(st.sum()),
+           "min_max_re": float(np.min(max_re))}
+    if st.any():
+        out.update(stable_alpha=(a[st].min(), a[st].max()), stable_par=(d[st].min(), d[st].max()))
+    return out
+
+
+def run(results_dir: pathlib.Path) -> list[ReportRow]:
+    from f4bif.figures.fig8_scheduled import run_scheduled
+    t0 = time.perf_counter()
+    res, sched, original, par0 = run_scheduled("fig10_scheduled_all", results_dir)
+    spins = [describe(b) for b in spin_branches(res.branches)]
+    dt = time.perf_counter() - t0
+    nb = len(res.branches)
+    if not spins:
+        return [ReportRow("T7", "scheduled system, all branches: part of the steep-spin branch becomes stable",
+                          "part of the steep spin stable, near the new high-alpha region",
+                          f"no spin branch found among {nb} branches", "a stable spin segment", False, dt)]
+    stable = [s for s in spins if s["n_stable"]]
+    desc = "; ".join(f"branch {s['id']}: alpha {s['alpha'][0]:.1f}-{s['alpha'][1]:.1f} deg, p {s['p'][0]:.0f} to "
+                     f"{s['p'][1]:.0f} deg/s, min over the branch of max Re lambda {s['min_max_re']:.3f} 1/s"
+                     for s in spins)
+    if stable:
+        s = stable[0]
+        ours = (f"stable on branch {s['id']} for alpha {s['stable_alpha'][0]:.1f}-{s['stable_alpha'][1]:.1f} deg, "
+                f"delta_stab {s['stable_par'][0]:.1f} to {s['stable_par'][1]:.1f} deg")
+    else:
+        ours = f"no stable spin segment ({len(spins)} spin branch(es), all unstable)"
+    return [ReportRow("T7", "scheduled system, all branches: part of the steep-spin branch becomes stable",
+                      "part of the steep spin stable, near the new high-alpha region", ours,
+                      "a stable spin segment", bool(stable), dt, f"{nb} branches; {desc}")]

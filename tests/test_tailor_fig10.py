@@ -1,0 +1,42 @@
+"""Figure 10 pipeline: all branches of the scheduled system and the spin-branch stability row (T7)."""
+
+import numpy as np
+import pytest
+
+from f4bif.figures import fig10_scheduled_all
+from f4bif.figures.fig8_scheduled import run_scheduled
+
+DEG = np.pi / 180
+
+
+@pytest.fixture(scope="module")
+def run10(tmp_path_factory):
+    d = tmp_path_factory.mktemp("results10")
+    res, sched, original, par0 = run_scheduled("fig10_scheduled_all", d)
+    return d, res, sched
+
+
+def test_branches_are_equilibria_of_the_scheduled_system(run10):
+    from f4bif.model import Aircraft
+    _, res, sched = run10
+    assert len(res.branches) >= 3
+    ac = Aircraft.from_config(order=8)
+    u0 = ac.controls({"delta_stab": -2 * DEG})
+    for b in res.branches:
+        for k in range(0, b.n_points, max(1, b.n_points // 5)):
+            u = u0.copy()
+            u[0] = b.parameter[k]
+            f = ac.f(b.states[k], sched.apply(b.states[k], u))
+            assert np.max(np.abs(f)) < 1e-7, (b.id, k)
+
+
+def test_spin_branches_and_row(run10):
+    d, res, _ = run10
+    spins = fig10_scheduled_all.spin_branches(res.branches)
+    assert spins, "discovery found no spin branch"
+    info = [fig10_scheduled_all.describe(b) for b in spins]
+    for b, s in zip(spins, info):
+        assert s["n_stable"] == int(np.sum(b.stable))
+        assert np.all(np.abs(b.states[:, 0]) + np.abs(b.states[:, 2]) > 0)
+    rows = fig10_scheduled_all.run(d)
+    assert rows[0].id == "T7" and rows[0].passed == any(s["n_stable"] for s in info)

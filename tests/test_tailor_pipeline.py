@@ -1,0 +1,109 @@
+"""The whole tailoring pipeline on the aircraft: `f4bif tailor` (fig. 7), the scheduled branch (fig. 8), targets T5, T6."""
+
+import pathlib
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from f4bif import units
+from f4bif.cli import main
+from f4bif.figures import fig7_tailor, fig8_scheduled
+from f4bif.tailoring.schedule import Schedule
+
+DEG = np.pi / 180
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory):
+    d = tmp_path_factory.mktemp("results")
+    rows7 = fig7_tailor.run(d)
+    rows8 = fig8_scheduled.run(d)
+    return d, {r.id: r for r in rows7 + rows8}
+
+
+def test_tailor_writes_schedule_files_that_agree(results):
+    d, rows = results
+    csv, h5 = d / "fig7_tailor_schedule.csv", d / "fig7_tailor.h5"
+    assert csv.is_file() and h5.is_file()
+    a, b = Schedule.load(csv), Schedule.load(h5)
+    assert (a.state, a.control) == ("alpha", "delta_tv")
+    np.testing.assert_allclose(a.values, b.values, rtol=1e-14)
+    header = [line for line in csv.read_text().splitlines() if not line.startswith("#")][0]
+    assert header == "alpha,delta_tv"
+    # the schedule starts at the trim at delta_stab = -8 deg with delta_tv = 0 there
+    assert abs(a.values[0]) < 1e-9
+    assert a.start == pytest.approx(18.6 * DEG, abs=0.3 * DEG)
+    assert a.end == pytest.approx(42 * DEG, abs=1e-9)
+    # monotonic schedule: the original system has no zero eigenvalue along it (det f_x = -S' det h_y)
+    assert np.all(np.diff(a.values) > 0)
+
+
+def test_swap_points_are_equilibria_of_the_original_system(results):
+    from f4bif.model import Aircraft
+    d, _ = results
+    ac = Aircraft.from_config(order=8)
+    s = Schedule.load(d / "fig7_tailor_schedule.csv")
+    u = ac.controls({"delta_stab": -8 * DEG})
+    for alpha in (25 * DEG, 33 * DEG, 40 * DEG):
+        u2 = u.copy()
+        u2[4] = float(np.real(s.value(alpha)))
+        x0 = ac.default_state(alpha=alpha, u=u2)
+        x = ac.trim(u2, x_guess=x0)
+        assert x[3] == pytest.approx(alpha, abs=2e-4 * DEG)   # spline error of the schedule only
+
+
+def test_rows_are_computed_and_judged_consistently(results):
+    _, rows = results
+    tv = float(rows["T5"].ours.split()[0])
+    assert rows["T5"].passed == (abs(tv - 17.84) <= 1.5)
+    assert rows["T6"].passed, rows["T6"]              # vertical transition at -8 deg, alpha 18.6 -> >= 40
+    assert rows["T6c"].passed, rows["T6c"]            # no overlap of stable branches (no hysteresis)
+    top = float(rows["T6b"].ours.split()[0])
+    assert 45.0 < top < 60.0 and rows["T6b"].passed == (abs(top - 50.0) <= 3.0)
+    assert rows["T6d"].passed is None and "min|lambda|" in rows["T6d"].ours
+
+
+def test_scheduled_branch_transition_numbers(results):
+    from f4bif.io.hdf5 import read_results
+    d, _ = results
+    b = read_results(d / "fig8_scheduled.h5").branches[0]
+    a = b.states[:, 3]
+    p = b.parameter
+    on = (a > 19.5 * DEG) & (a < 39.0 * DEG)
+    assert on.sum() > 10
+    assert np.max(np.abs(p[on] + 8 * DEG)) < 0.01 * DEG
+    # the scheduled Jacobian is singular on the line of equilibria
+    assert np.min(np.abs(b.eigenvalues[on]), axis=1).max() < 5e-3     # original: min|lambda| > 0.1
+    # low-alpha part stable below the Hopf, new high-alpha branch stable beyond the schedule's end
+    hi = (a > 44 * DEG) & (a < 50 * DEG)
+    assert hi.sum() > 5 and np.all(b.stable[hi])
+    lo = (a > 5 * DEG) & (a < 18 * DEG)
+    assert np.all(b.stable[lo])
+
+
+@pytest.mark.xfail(strict=True, reason="reconstruction 0.3: delta_tv(40 deg) = 23.4 deg, not 17.84 +- 1.5")
+def test_target_T5(results):
+    assert results[1]["T5"].passed
+
+
+@pytest.mark.xfail(strict=True, reason="reconstruction 0.3: the stable high-alpha run ends at 53.2 deg (BP)")
+def test_target_T6_stable_range(results):
+    assert results[1]["T6b"].passed
+
+
+def test_cli_tailor_and_bad_input(tmp_path):
+    runner = CliRunner()
+    case = pathlib.Path(fig7_tailor.__file__).resolve().parents[2] / "cases" / "fig7_tailor.yaml"
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(case.read_text().replace("control: delta_tv", "control: delta_zz"))
+    r = runner.invoke(main, ["tailor", str(bad)])
+    assert r.exit_code == 2 and "tailor.control" in r.output
+    bad.write_text(case.read_text().replace("max: 42", "max: 10"))
+    r = runner.invoke(main, ["tailor", str(bad)])
+    assert r.exit_code == 2 and "tailor.max" in r.output
+    strict = tmp_path / "strict.yaml"
+    strict.write_text(case.read_text().replace("on_travel: warn", "on_travel: error")
+                      .replace("results/fig7_tailor_schedule.csv", str(tmp_path / "s.csv")))
+    r = runner.invoke(main, ["tailor", str(strict), "-o", str(tmp_path / "t.h5"), "--no-plots"])
+    assert r.exit_code == 2 and "exceeds its travel" in r.output and "alpha from" in r.output
