@@ -32,8 +32,7 @@ def equilibrium_functions(system: ODESystem, par0, ifree: int):
         return np.asarray(system.rhs(y[:n], par_of(y)), dtype=float)
 
     def jac(y):
-        p = par_of(y)
-        return np.hstack([system.dfdx(y[:n], p), system.dfdp(y[:n], p)[:, ifree:ifree + 1]])
+        return system.dfdxp(y[:n], par_of(y), [ifree])
 
     return G, jac, par_of
 

@@ -40,6 +40,7 @@ class ODESystem:
     symmetry: tuple[Callable, Callable] | None = None
     state_bounds: tuple[np.ndarray, np.ndarray] | None = None   # valid region (e.g. table range)
     meta: dict = field(default_factory=dict)
+    batched: bool = False   # f accepts complex batches x (k, n), par (k, npar) -> (k, n): fused Jacobians
 
     def __post_init__(self) -> None:
         if not self.state_names:
@@ -65,6 +66,20 @@ class ODESystem:
             return np.asarray(self.jac_p(x, par), dtype=float)
         x = np.asarray(x, dtype=float)
         return complex_step_jacobian(lambda z: self.f(x.astype(complex), z), par)
+
+    def dfdxp(self, x: np.ndarray, par: np.ndarray, cols) -> np.ndarray:
+        """[f_x  f_par[:, cols]] (n, n + len(cols)); one batched complex-step call when `batched`."""
+        cols = list(cols)
+        if not self.batched:
+            return np.hstack([self.dfdx(x, par), self.dfdp(x, par)[:, cols]])
+        x = np.asarray(x, dtype=float)
+        par = np.asarray(par, dtype=float)
+        m = self.n + len(cols)
+        X = np.tile(x.astype(complex), (m, 1))
+        P = np.tile(par.astype(complex), (m, 1))
+        X[np.arange(self.n), np.arange(self.n)] += 1j * _H
+        P[self.n + np.arange(len(cols)), cols] += 1j * _H
+        return (np.imag(np.asarray(self.f(X, P))) / _H).T
 
     def par_index(self, name_or_index) -> int:
         if isinstance(name_or_index, (int, np.integer)):

@@ -310,7 +310,7 @@ class Aircraft:
 
         return ODESystem(fs, self.n, 5, jac_x=jx, jac_p=jp, state_names=self.state_names,
                          par_names=CONTROL_NAMES, symmetry=(self.mirror_state, self.mirror_controls),
-                         state_bounds=self.state_bounds,
+                         state_bounds=self.state_bounds, batched=True,
                          meta={"par0": par0, "free": free, "free_index": jf, "scale": scale, "aircraft": self})
 
     def summary(self) -> str:
