@@ -208,6 +208,10 @@ def test_sas_keys_checked(write_case):
 
 
 def test_sas_keys_match_model():
-    from f4bif.io.sections import SAS_KEYS
-    from f4bif.model.sas import SAS_KEYS as MODEL_KEYS
-    assert SAS_KEYS == tuple(MODEL_KEYS)
+    from f4bif.io.sections import SAS_KEYS, SAS_STATES
+    from f4bif.model.sas import SAS_KEYS as MODEL_KEYS, SAS_STATE_NAMES
+    assert SAS_KEYS == tuple(MODEL_KEYS) and SAS_STATES == tuple(SAS_STATE_NAMES)
+    case = load_case_text("model: {order: 10}\noutput: {plots: [{x: delta_stab, y: r_washout}]}\n")
+    assert case.plots[0]["y"] == "r_washout"
+    with pytest.raises(CaseError, match="output.plots"):
+        load_case_text("model: {order: 8}\noutput: {plots: [{x: delta_stab, y: r_washout}]}\n")

@@ -16,7 +16,7 @@ from f4bif import units
 from f4bif.io.errors import CaseError
 from f4bif.io.schema import Context, Mapping as MappingSpec, Spec
 from f4bif.io.sections import (CONTROL_DEFAULTS, CONTROL_NAMES, CONTROL_RANGES, CORE_SECTIONS, DROPPED,
-                               STATES_8)
+                               SAS_STATES, STATES_8)
 
 # Sections other packages add (periodic, tailor, simulate): name -> (spec, convert or None).
 _EXTRA_SECTIONS: dict[str, tuple[Spec, Callable | None]] = {}
@@ -300,10 +300,10 @@ def _build(s: dict, text: str, file: str | None, ctx: Context) -> Case:
         plots = ({"x": free.name, "y": "alpha"},)
     else:
         plots = ()
-    known = set(STATES_8) | set(CONTROL_NAMES)
+    known = set(STATES_8) | set(CONTROL_NAMES) | (set(SAS_STATES) if order == 10 else set())
     for i, p in enumerate(plots):
         for axis in ("x", "y"):
-            if p[axis] not in known and not p[axis].startswith("x"):
+            if p[axis] not in known:
                 from f4bif.io.schema import suggest
                 raise ctx.error(f"output.plots[{i}].{axis}",
                                 f"unknown variable{suggest(p[axis], sorted(known))}", p[axis])

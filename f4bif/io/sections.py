@@ -9,6 +9,7 @@ STATES_8 = ("p", "q", "r", "alpha", "beta", "V", "phi", "theta")
 DROPPED = {5: ("V", "phi", "theta"), 7: ("V",), 8: (), 10: ()}
 INTERPOLATION = ("cubic", "linear", "pchip", "akima")
 SAS_KEYS = ("yaw_rate_gain", "washout_tau", "actuator_tau")   # = f4bif.model.sas.SAS_KEYS (tested)
+SAS_STATES = ("r_washout", "delta_r_act")                     # = f4bif.model.sas.SAS_STATE_NAMES (tested)
 DETECTABLE = ("LP", "HB", "BP")
 
 # Physical travel of each control, display units (deg, N). design.md: stabilator -21 ... 9 deg
