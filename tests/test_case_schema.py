@@ -215,3 +215,12 @@ def test_sas_keys_match_model():
     assert case.plots[0]["y"] == "r_washout"
     with pytest.raises(CaseError, match="output.plots"):
         load_case_text("model: {order: 8}\noutput: {plots: [{x: delta_stab, y: r_washout}]}\n")
+
+
+def test_unknown_state_name(write_case):
+    _, e, msg = _err(write_case, "start: {trim: {guess: {alpah: 5}}}\n")
+    assert e.key == "start.trim.guess.alpah" and "did you mean 'alpha'" in msg
+    _, e, msg = _err(write_case, "start: {trim: {guess: {zzz: 5}}}\n")
+    assert e.key == "start.trim.guess.zzz" and "unknown state" in msg
+    case = load_case(write_case("model: {order: 10}\nstart: {trim: {guess: {r_washout: 0.5}}}\n"))
+    assert case.start.state["r_washout"] == 0.5

@@ -42,8 +42,8 @@ def _state_value(name: str) -> Scalar:
 
 
 class StateMapping(Spec):
-    """A mapping state name -> value (display units); names outside the 8 rigid-body states pass through
-    (10th-order SAS states are checked against the aircraft later)."""
+    """A mapping state name -> value (display units): the 8 rigid-body states and, with `allow_extra`,
+    the two SAS states of order 10 (checked against the model order when the start point is built)."""
 
     def __init__(self, *, allow_extra: bool = True, **kw):
         super().__init__(**kw)
@@ -58,10 +58,11 @@ class StateMapping(Spec):
             sub = f"{path}.{k}"
             if k in STATE_RANGES:
                 out[k] = _state_value(k).validate(v, sub, ctx)
-            elif self.allow_extra and isinstance(k, str) and not suggest(k, STATES_8):
+            elif self.allow_extra and k in SAS_STATES:
                 out[k] = Scalar(float).validate(v, sub, ctx)
             else:
-                raise ctx.error(sub, f"unknown state{suggest(str(k), STATES_8)}; states: {', '.join(STATES_8)}")
+                names = STATES_8 + (SAS_STATES if self.allow_extra else ())
+                raise ctx.error(sub, f"unknown state{suggest(str(k), names)}; states: {', '.join(names)}")
         return self._post(out, path, ctx)
 
 
