@@ -121,3 +121,10 @@ def test_condensed_solve_matches_sparse_lu():
     x_ref = splu(full).solve(rhs)
     x = CondensedLU(blk, cT, cp, g, arc).solve(rhs)
     np.testing.assert_allclose(x, x_ref, rtol=0, atol=1e-11 * np.abs(x_ref).max())
+    nc = col.n_colloc
+    lu = CondensedLU(blk, cT, cp, g, arc, rc=rhs[:nc])          # right-hand side solved with the factors
+    np.testing.assert_allclose(lu.solve(rhs), x_ref, rtol=0, atol=1e-11 * np.abs(x_ref).max())
+    e = np.zeros(col.size)
+    e[-1] = 1.0                                                 # the tangent's right-hand side
+    t_ref = splu(full).solve(e)
+    np.testing.assert_allclose(lu.solve(e), t_ref, rtol=0, atol=1e-11 * np.abs(t_ref).max())

@@ -63,11 +63,28 @@ class BatchedRHS:
         return np.stack([np.asarray(self.system.f(x, par), dtype=float) for x in X])
 
     def f_jac(self, X: np.ndarray, par: np.ndarray, free: int):
-        """f (M, n), df/dx (M, n, n) and df/dp_free (M, n) at the states X (M, n)."""
+        """f (M, n), df/dx (M, n, n) and df/dp_free (M, n) at the states X (M, n).
+
+        Where f takes complex batches, two batched calls give everything by the complex step (exact to
+        rounding): one over the M states and their n perturbations, one with the free parameter
+        perturbed. Supplied Jacobians are used instead when `system.meta['analytic_jacobian']` is true
+        or f cannot take complex batches.
+        """
         X = np.asarray(X, dtype=float)
         par = np.asarray(par, dtype=float)
         self._ensure(X, par)
         s, n, M = self.system, self.n, X.shape[0]
+        if self._batch_fc and not s.meta.get("analytic_jacobian", False):
+            Xc = np.repeat(X[None, :, :], n + 1, axis=0).astype(complex)       # (n+1, M, n)
+            Xc[1:, :, :] += 1j * _H * np.eye(n)[:, None, :]
+            out = np.asarray(s.f(Xc.reshape(-1, n), par.astype(complex))).reshape(n + 1, M, n)
+            self.n_calls += 2
+            fx = out[0].real.copy()
+            A = np.transpose(out[1:].imag / _H, (1, 2, 0))                      # (M, n_out, n_in)
+            parc = par.astype(complex)
+            parc[free] += 1j * _H
+            B = np.imag(s.f(X.astype(complex), parc)) / _H
+            return fx, np.ascontiguousarray(A), np.asarray(B, dtype=float)
         fx = self.f(X, par)
         # df/dx
         if s.jac_x is not None:

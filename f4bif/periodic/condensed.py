@@ -18,13 +18,15 @@ class CondensedLU:
     """Factorisation of the square system [collocation; periodicity; phase; arclength] with a `solve`.
 
     blk: (NTST, NCOL, NCOL+1, n, n) blocks; col_T, col_p: (NTST, NCOL, n) columns of T and p;
-    g: (n_nodes, n) phase gradient; arc: (nU + 2,) arclength row. Right-hand sides and solutions use the
-    layout of `Collocation`: rows (collocation, periodicity, phase, arclength), unknowns (U, T, p).
-    `transfer` (NTST, n, n) are the per-interval transfer matrices of the variational equation.
+    g: (n_nodes, n) phase gradient; arc: (nU + 2,) arclength row; rc: optionally the collocation part of
+    the right-hand side to come (the Newton residual), solved in the same batched call as the factors.
+    Right-hand sides and solutions use the layout of `Collocation`: rows (collocation, periodicity,
+    phase, arclength), unknowns (U, T, p). `transfer` (NTST, n, n) are the per-interval transfer
+    matrices of the variational equation.
     """
 
     def __init__(self, blk: np.ndarray, col_T: np.ndarray, col_p: np.ndarray, g: np.ndarray,
-                 arc: np.ndarray):
+                 arc: np.ndarray, rc: np.ndarray | None = None):
         E, K, K1, n, _ = blk.shape
         self.E, self.K, self.n = E, K, n
         m1 = (K - 1) * n
@@ -32,25 +34,26 @@ class CondensedLU:
         self.nU = (E * K + 1) * n
         Bi = np.transpose(blk, (0, 1, 3, 2, 4)).reshape(E, Kn, K1 * n)
         C0 = Bi[:, :, :n]
-        S = np.linalg.inv(Bi[:, :, n:])                              # (E, Kn, Kn): interior + end nodes
-        self.S = S
+        self.A = Bi[:, :, n:]                                        # (E, Kn, Kn): interior + end nodes
         self.cT, self.cp = col_T.reshape(E, Kn, 1), col_p.reshape(E, Kn, 1)
-        self.C0 = C0
-        rhs3 = np.concatenate([C0, self.cT, self.cp], axis=2)        # (E, Kn, n + 2)
-        SX = S @ rhs3
-        G = SX[:, m1:, :n]                                           # u_end = s - G u0 - gT dT - gp dp
+        cols = [C0, self.cT, self.cp]
+        if rc is not None:
+            cols.append(np.asarray(rc, dtype=float).reshape(E, Kn, 1))
+        X = np.linalg.solve(self.A, np.concatenate(cols, axis=2))   # one batched solve, all columns
+        self.X = X[:, :, : n + 2]                                    # A^-1 [C0, c_T, c_p]
+        self._rc = None if rc is None else np.array(rc, dtype=float).ravel()
+        self._Src = None if rc is None else X[:, :, n + 2]
+        G = self.X[:, m1:, :n]                                       # u_end = s - G u0 - gT dT - gp dp
         self.transfer = -G
-        gT, gp = SX[:, m1:, n], SX[:, m1:, n + 1]
+        gT, gp = self.X[:, m1:, n], self.X[:, m1:, n + 1]
         # border rows Z (2, nU + 2): phase (no T, p entries) and arclength
         Z = np.zeros((2, self.nU + 2))
         Z[0, : self.nU] = g.ravel()
         Z[1] = arc
         ZU = Z[:, : self.nU].reshape(2, E * K + 1, n)
         idx_int = np.arange(E)[:, None] * K + np.arange(1, K)[None, :]          # (E, K-1)
-        Zint = np.transpose(ZU[:, idx_int, :], (1, 0, 2, 3)).reshape(E, 2, m1)
-        H = Zint @ S[:, :m1, :]                                                 # (E, 2, Kn)
-        self.H = H
-        HX = H @ rhs3                                                           # (E, 2, n + 2)
+        self.Zint = np.transpose(ZU[:, idx_int, :], (1, 0, 2, 3)).reshape(E, 2, m1)
+        HX = self.Zint @ self.X[:, :m1, :]                                      # (E, 2, n + 2)
         Zmesh = ZU[:, ::K, :].copy()                                            # (2, E+1, n)
         Zmesh[:, :-1, :] -= np.transpose(HX[:, :, :n], (1, 0, 2))
         ZT = Z[:, self.nU] - HX[:, :, n].sum(axis=0)
@@ -76,22 +79,30 @@ class CondensedLU:
                           shape=(size, size))
         self.lu = splu(M, permc_spec="NATURAL", diag_pivot_thresh=0.1)
 
+    def _block_solve(self, rc: np.ndarray) -> np.ndarray:
+        """A_i^-1 rc_i for every interval (E, Kn): cached for the rc given at construction, zero for 0."""
+        if not np.any(rc):
+            return np.zeros((self.E, self.K * self.n))
+        if self._rc is not None and np.array_equal(rc.ravel(), self._rc):
+            return self._Src
+        return np.linalg.solve(self.A, rc.reshape(self.E, -1, 1))[:, :, 0]
+
     def solve(self, rhs: np.ndarray) -> np.ndarray:
         """Solution (nU + 2,) of the full system for a right-hand side (nU + 2,)."""
         E, K, n = self.E, self.K, self.n
         m1 = (K - 1) * n
         nc = E * K * n
-        rc = rhs[:nc].reshape(E, K * n, 1)
+        rc = rhs[:nc]
         rper = rhs[nc:nc + n]
         rz = rhs[nc + n:nc + n + 2]
-        Src = (self.S @ rc)[:, :, 0]                                  # (E, Kn)
-        red = np.concatenate([rper, Src[:, m1:].ravel(), rz - (self.H @ rc)[:, :, 0].sum(axis=0)])
+        Src = self._block_solve(rc)                                   # (E, Kn)
+        red = np.concatenate([rper, Src[:, m1:].ravel(),
+                              rz - (self.Zint @ Src[:, :m1, None])[:, :, 0].sum(axis=0)])
         v = self.lu.solve(red)
         um = v[: (E + 1) * n].reshape(E + 1, n)
-        dT, dp = v[-2], v[-1]
-        w = rc[:, :, 0] - (self.C0 @ um[:-1, :, None])[:, :, 0] - self.cT[:, :, 0] * dT - self.cp[:, :, 0] * dp
-        uint = (self.S[:, :m1, :] @ w[:, :, None])[:, :, 0].reshape(E, K - 1, n)
+        w = np.concatenate([um[:-1], np.broadcast_to(v[-2:], (E, 2))], axis=1)   # (E, n + 2)
+        uint = (Src[:, :m1] - (self.X[:, :m1, :] @ w[:, :, None])[:, :, 0]).reshape(E, K - 1, n)
         U = np.empty((E * K + 1, n))
         U[::K] = um
         U[(np.arange(E)[:, None] * K + np.arange(1, K)[None, :])] = uint
-        return np.concatenate([U.ravel(), [dT, dp]])
+        return np.concatenate([U.ravel(), v[-2:]])

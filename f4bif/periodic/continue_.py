@@ -63,7 +63,7 @@ class _Engine:
         for it in range(1, opts.newton_max_iter + 1):
             r, blk, cT, cp, _ = col.linearise(y, self.par0, Uref, g)
             r_arc = np.dot(wt, y - y_prev) - ds
-            lu = CondensedLU(blk, cT, cp, g, wt)
+            lu = CondensedLU(blk, cT, cp, g, wt, rc=r[: col.n_colloc])
             dy = lu.solve(np.append(r, r_arc))
             if not np.all(np.isfinite(dy)):
                 raise FloatingPointError("Newton step is not finite")
