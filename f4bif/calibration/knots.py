@@ -79,10 +79,10 @@ KNOTS: dict[str, list[tuple[float, float]]] = {
 }
 
 # Growth of the dihedral effect with sideslip: Cl_beta(alpha, beta) = Cl_beta(alpha) * (1 + K(alpha) s(beta)),
-# s(beta) = (beta/BETA_REF)^2 / (1 + (beta/BETA_REF)^2), even in beta. K > 0 stiffens roll at large |beta|.
+# s(beta) = (beta/BETA_REF)^2 / (1 + (beta/BETA_REF)^2), even in beta. K < 0: the dihedral effect saturates at large |beta|.
 BETA_REF_DEG = 10.0
-CL_BETA_GROWTH: list[tuple[float, float]] = [(-90, 0.0), (-20, 0.0), (0, 0.0), (10, 0.3), (20, 0.8),
-                                             (30, 0.8), (40, 0.4), (60, 0.0), (110, 0.0)]
+CL_BETA_GROWTH: list[tuple[float, float]] = [(-90, 0.0), (-20, 0.0), (0, 0.0), (10, -0.2), (20, -0.5),
+                                             (30, -0.5), (40, -0.3), (60, 0.0), (110, 0.0)]
 
 # What each coefficient multiplies (the CSV `multiplies` header); units are "1" (static) or "1/rad".
 MULTIPLIES: dict[str, str] = {
