@@ -58,3 +58,15 @@ def test_control_ranking_matches_finite_differences_of_eigenvalues():
     got = {c.name: c for c in ranking}
     assert got["u"].dlambda == pytest.approx(fd, abs=1e-6)
     assert abs(got["v"].dlambda) < 1e-8          # a symmetric equilibrium: v enters at second order
+
+
+def test_modal_at_a_fold_falls_back_to_partial_sensitivities():
+    from f4bif.continuation.types import PointType, SpecialPoint
+    from f4bif.tailoring.modal import modal_at_point
+    # x' = u - x^2, y' = -y + v x: fold at u = 0, x = 0 (f_x singular: the total sensitivity is undefined)
+    sys = ODESystem(lambda x, p: np.array([p[0] - x[0] ** 2, -x[1] + p[1] * x[0]]), 2, 2, par_names=("u", "v"))
+    sp = SpecialPoint(PointType.LP, 0, {"u": 0.0}, np.zeros(2))
+    rep, ranking = modal_at_point(sys, np.array([0.0, 0.5]), None, sp)
+    assert abs(rep.eigenvalue) < 1e-12 and rep.dominant[0] == "x0"
+    assert all(not np.isfinite(c.dlambda) for c in ranking)
+    assert {c.name: c.dlambda_partial for c in ranking}["u"] == pytest.approx(0.0, abs=1e-9)

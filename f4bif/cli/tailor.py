@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import click
+import numpy as np
 
 from f4bif import units
 from f4bif.cli import main
@@ -15,17 +16,28 @@ from f4bif.io.case import load_case
 @click.option("-o", "--output", type=click.Path(dir_okay=False), default=None,
               help="Result file (default: output.h5 of the case, else results/<name>.h5).")
 @click.option("--no-plots", is_flag=True, help="Write the HDF5 result and the CSV schedule only.")
+@click.option("--modal", "modal_file", type=click.Path(dir_okay=False), default=None,
+              help="Instead: modal report and control ranking at a special point of this result file.")
+@click.option("--label", "label", type=int, default=1, show_default=True,
+              help="With --modal: the LAB of the special point (as `f4bif points` numbers them).")
 @handle_errors
-def tailor_cmd(case_file: str, output: str | None, no_plots: bool) -> None:
+def tailor_cmd(case_file: str, output: str | None, no_plots: bool, modal_file: str | None, label: int) -> None:
     """Fix the original free parameter at its `controls` value, make `tailor.state` the free parameter
     and `tailor.control` an unknown, continue over [tailor.min, tailor.max] and write the schedule
     control(state) as HDF5 (group `schedule` of the result) and CSV (display units), checking the
     control's travel.
 
+    With --modal RESULT.h5 --label N (paper §5 step 3): the eigenvector of the critical eigenvalue at
+    special point N of RESULT (table, dominant states, plane of symmetry, bar plot beside RESULT) and
+    the controls ranked by the exact sensitivity of that eigenvalue; the case supplies the model.
+
     Example: f4bif tailor cases/fig7_tailor.yaml
     """
     from f4bif.tailoring.run import run_tailor
     case = load_case(case_file)
+    if modal_file is not None:
+        _modal(case, modal_file, label, plots=not no_plots)
+        return
     with Progress(5, desc="tailor") as bar:
         res = run_tailor(case, output=output, plots=not no_plots, progress=bar)
     s = res.schedule
@@ -42,3 +54,45 @@ def tailor_cmd(case_file: str, output: str | None, no_plots: bool) -> None:
     click.echo(f"  -> {res.h5_path} (group schedule), {res.csv_path}")
     for p in res.plot_paths:
         click.echo(f"  plot {p}")
+
+
+def _modal(case, path: str, label: int, plots: bool) -> None:
+    import os
+
+    from f4bif.io.errors import CaseError
+    from f4bif.io.hdf5 import read_results
+    from f4bif.model import Aircraft
+    from f4bif.tailoring.modal import modal_at_point, save_modal_plot
+    res = read_results(path)
+    pts = [(b, sp) for b in res.branches for sp in b.special_points]
+    if not 1 <= label <= len(pts):
+        raise CaseError(f"the result has special points 1..{len(pts)}", key="--label", value=label)
+    b, sp = pts[label - 1]
+    ac = Aircraft.from_config(**case.model)
+    free = b.parameter_name if b.parameter_name in ("delta_stab", "delta_a", "delta_r", "thrust", "delta_tv") \
+        else "delta_stab"
+    scale = float(b.options.get("scale", 1.0))
+    system = ac.as_system(free=free, controls=case.controls, scale=scale)
+    if case.schedules:
+        from f4bif.pipeline import build_schedules
+        from f4bif.tailoring.scheduled import scheduled_system
+        meta = dict(system.meta)
+        system = scheduled_system(system, build_schedules(case))
+        system.meta = {**meta, **system.meta}
+    rep, ranking = modal_at_point(system, system.meta["par0"], b, sp)
+    t = getattr(sp.type, "value", str(sp.type))
+    click.echo(f"special point {label}: {t} on branch {b.label or b.id}, "
+               + ", ".join(f"{k} = {units.to_display(k, v):.5g} {units.display_unit(k)}"
+                           for k, v in sp.parameter.items()))
+    click.echo(rep.table())
+    click.echo("controls ranked by |d Re lambda / d control| per display unit (total: equilibrium moving; "
+               "partial: state held):")
+    for c in ranking:
+        u = units.display_unit(c.name) or "unit"
+        f = units.from_display(c.name, 1.0)
+        tot = "undefined (f_x singular)" if not np.isfinite(c.dlambda) else f"{c.dlambda.real * f:+.4g}{c.dlambda.imag * f:+.4g}i"
+        click.echo(f"  {c.name:>10}: total {tot}, partial {c.dlambda_partial.real * f:+.4g}"
+                   f"{c.dlambda_partial.imag * f:+.4g}i per {u}")
+    if plots:
+        out = os.path.splitext(path)[0] + f"_mode{label}.png"
+        click.echo(f"  plot {save_modal_plot(out, rep)}")

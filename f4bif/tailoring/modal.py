@@ -94,7 +94,12 @@ def rank_controls(system: ODESystem, x, par, eigenvalue, controls=None) -> list[
     A = system.dfdx(x, par)
     w, V = eig_normalised(A)
     j = int(np.argmin(np.abs(w - complex(eigenvalue))))
-    total, partial = eigen_sensitivities(system, x, par, V, A)
+    try:
+        total, partial = eigen_sensitivities(system, x, par, V, A)
+    except (ValueError, ArithmeticError, np.linalg.LinAlgError):
+        # the equilibrium's own sensitivity blows up (f_x near singular, e.g. at a fold): keep the
+        # partial sensitivities (state held) and mark the total ones undefined
+        total, partial = _partial_only(system, x, par, V)
     names = list(system.par_names) if controls is None else list(controls)
     out = []
     for n in names:
@@ -102,8 +107,24 @@ def rank_controls(system: ODESystem, x, par, eigenvalue, controls=None) -> list[
         fac = float(units.from_display(n, 1.0))           # internal units per display unit
         out.append(ControlSensitivity(n, complex(total[j, k]), complex(partial[j, k]),
                                       float(total[j, k].real * fac)))
+    if not any(np.isfinite(c.per_display) for c in out):      # totals undefined: rank by the partial ones
+        for c in out:
+            c.per_display = float(c.dlambda_partial.real * units.from_display(c.name, 1.0))
     out.sort(key=lambda c: -abs(c.per_display) if np.isfinite(c.per_display) else 0.0)
     return out
+
+
+def _partial_only(system: ODESystem, x, par, V):
+    W = np.linalg.inv(V).conj().T
+    n, m = V.shape[0], par.size
+    partial = np.empty((n, m), complex)
+    h = 1e-6 * (1.0 + float(np.linalg.norm(par)))
+    for j in range(m):
+        e = np.zeros(m)
+        e[j] = h
+        D = (system.dfdx(x, par + e) - system.dfdx(x, par - e)) / (2 * h)
+        partial[:, j] = np.sum(W.conj() * (D @ V), axis=0)
+    return np.full((n, m), np.nan + 0j), partial
 
 
 def save_modal_plot(path: str, report: ModalReport, title: str | None = None) -> str:
@@ -134,3 +155,26 @@ def save_modal_plot(path: str, report: ModalReport, title: str | None = None) ->
         if os.path.exists(tmp):
             os.unlink(tmp)
     return path
+
+
+def modal_at_point(system: ODESystem, par0, branch, sp, controls=None) -> tuple[ModalReport, list[ControlSensitivity]]:
+    """Modal report and control ranking at a special point `sp` of `branch` (parameter values from sp).
+
+    The eigenvalue is the critical one: for HB the pair +i omega, for LP/BP the real one nearest zero,
+    otherwise the one nearest the imaginary axis.
+    """
+    par = np.array(par0, dtype=float)
+    for name, v in sp.parameter.items():
+        if name in system.par_names:
+            par[system.par_index(name)] = v
+    x = np.asarray(sp.state, dtype=float)
+    w = np.linalg.eigvals(system.dfdx(x, par))
+    t = getattr(sp.type, "value", str(sp.type))
+    if t == "HB" and "frequency" in sp.data:
+        lam = w[np.argmin(np.abs(w - 1j * float(sp.data["frequency"])))]
+    elif t in ("LP", "BP"):
+        lam = w[np.argmin(np.abs(w))]
+    else:
+        lam = None
+    rep = modal_report(system, x, par, eigenvalue=lam)
+    return rep, rank_controls(system, x, par, rep.eigenvalue, controls)
