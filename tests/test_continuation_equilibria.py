@@ -117,11 +117,15 @@ def test_bad_input_and_failed_start():
 
 
 def test_state_bounds_stop_names_the_state():
-    s = ODESystem(lambda x, p: np.array([p[0] - x[0]]), 1, 1, state_names=("alpha",),
-                  state_bounds=(np.array([-0.3]), np.array([0.4])))
+    def f(x, p):
+        if not -0.3 <= np.real(x[0]) <= 0.4:          # like a table: refuses to extrapolate
+            raise ValueError(f"alpha = {np.real(x[0])} outside the table")
+        return np.array([p[0] - x[0] - 0.1 * x[0] ** 3])
+    s = ODESystem(f, 1, 1, state_names=("alpha",), state_bounds=(np.array([-0.3]), np.array([0.4])))
     b = continue_equilibrium(s, [0.0], [0.0], 0, OPT)
-    assert "alpha" in b.stop_reason and b.stop_reason.count("state bound") == 2
-    assert b.states.min() >= -0.3 and b.states.max() <= 0.4
+    assert b.stop_reason == "-1: state bound: alpha = -0.3 reached; +1: state bound: alpha = 0.4 reached"
+    assert b.states[0, 0] == pytest.approx(-0.3, abs=1e-14) and b.states[-1, 0] == pytest.approx(0.4, abs=1e-14)
+    assert abs(f(b.states[-1], [b.parameter[-1]])[0]) < 1e-12
 
 
 @pytest.mark.parametrize("c", [0.5, -0.5])

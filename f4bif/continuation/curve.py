@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 from scipy.linalg import lu_factor, lu_solve
@@ -198,7 +198,8 @@ def trace_curve(G: Fun, jac: Fun, y0, options: ContinuationOptions, *, direction
                 tangent=None, par_index: int = -1, stop: Callable[[np.ndarray], str | None] | None = None,
                 monitor: Callable[[np.ndarray, np.ndarray, np.ndarray], Any] | None = None,
                 events: Mapping[str, Callable[[np.ndarray, np.ndarray, np.ndarray], float]] | None = None,
-                correct_start: bool = True) -> CurveResult:
+                correct_start: bool = True, box: tuple | None = None,
+                box_names: Sequence[str] | None = None) -> CurveResult:
     """Trace G(y) = 0 from y0 in one direction by pseudo-arclength continuation.
 
     G(y) -> (m,), jac(y) -> (m, m+1) exact. `direction` (+1/-1) orients the first tangent so that
@@ -209,7 +210,10 @@ def trace_curve(G: Fun, jac: Fun, y0, options: ContinuationOptions, *, direction
     stops at the parameter bounds (the end point placed on the bound), when `stop(y)` returns a reason,
     after max_steps, when the curve closes on itself, or when the step falls below ds_min. `monitor` is
     called at each accepted point; each `events[name](y, t, J)` is evaluated there too and its sign
-    changes are listed in `events` of the result.
+    changes are listed in `events` of the result. `box` = (lo, hi), arrays of size m+1 (inf allowed), is
+    a region the curve must stay in (e.g. the range of the tables): when a step would leave it, the end
+    point is solved for on the face crossed (Newton on [G(y); y_i - bound] = 0, so G is never evaluated
+    outside) and the run stops with reason "state bound: <box_names[i]> = <bound> reached".
     """
     if direction not in (1, -1):
         raise ValueError(f"`direction` ({direction!r}) must be +1 or -1")
@@ -243,9 +247,27 @@ def trace_curve(G: Fun, jac: Fun, y0, options: ContinuationOptions, *, direction
     reason = f"max_steps ({o.max_steps}) reached"
     y_start, t_start = y.copy(), t.copy()
 
+    if box is not None:
+        blo, bhi = (np.broadcast_to(np.asarray(b, dtype=float), y.shape) for b in box)
+        bnames = list(box_names) if box_names is not None else [f"y[{i}]" for i in range(y.size)]
     steps = 0
     while steps < o.max_steps:
         y_old, t_old = ys[-1], ts[-1]
+        if box is not None:
+            hit = _box_crossing(blo, bhi, y_old, t_old, ds)
+            if hit is not None:
+                end = _solve_on_face(G, jac, y_old, t_old, hit, blo, bhi, ds, o)
+                if end is not None:
+                    y_new, t_new, J_new, it = end
+                    i, b, _ = hit
+                    reason = f"state bound: {bnames[i]} = {b:.6g} reached"
+                    _append(ys, ts, Js, its, ss, mons, ev_vals, ev_list, events, monitor, y_new, t_new, J_new, it)
+                    break
+                ds = max(0.5 * hit[2], o.shrink * ds) if hit[2] > 0 else o.shrink * ds
+                if ds < o.ds_min:
+                    reason = f"step below ds_min ({o.ds_min:g}) at the bound of {bnames[hit[0]]}"
+                    break
+                continue
         errs: list = []
         ok, y_new, it, res = correct(G, jac, y_old + ds * t_old, t_old, o.newton_tol, o.newton_max_iter, errs,
                                      chord=Js[-1] if o.chord else None)
@@ -285,16 +307,7 @@ def trace_curve(G: Fun, jac: Fun, y0, options: ContinuationOptions, *, direction
             if why_stop:
                 reason = why_stop
                 break
-        ys.append(y_new); ts.append(t_new); Js.append(J_new); its.append(it)
-        ss.append(ss[-1] + float(np.linalg.norm(y_new - y_old)))
-        if monitor:
-            mons.append(monitor(y_new, t_new, J_new))
-        for k, f in events.items():
-            v = float(f(y_new, t_new, J_new))
-            v_old = ev_vals[k][-1]
-            ev_vals[k].append(v)
-            if v * v_old < 0:
-                ev_list.append(CurveEvent(k, len(ys) - 2, (v_old, v)))
+        _append(ys, ts, Js, its, ss, mons, ev_vals, ev_list, events, monitor, y_new, t_new, J_new, it)
         if bound is not None:
             break
         if len(ys) > 3 and _closes(y_start, t_start, y_old, y_new, ds):
@@ -306,6 +319,57 @@ def trace_curve(G: Fun, jac: Fun, y0, options: ContinuationOptions, *, direction
                        newton_iter=np.array(its), monitor=mons,
                        event_values={k: np.array(v) for k, v in ev_vals.items()}, events=ev_list,
                        stop_reason=reason)
+
+
+def _append(ys, ts, Js, its, ss, mons, ev_vals, ev_list, events, monitor, y_new, t_new, J_new, it) -> None:
+    """Accept a point: store it, call the monitor, evaluate the events."""
+    y_old = ys[-1]
+    ys.append(y_new); ts.append(t_new); Js.append(J_new); its.append(it)
+    ss.append(ss[-1] + float(np.linalg.norm(y_new - y_old)))
+    if monitor:
+        mons.append(monitor(y_new, t_new, J_new))
+    for k, f in events.items():
+        v = float(f(y_new, t_new, J_new))
+        v_old = ev_vals[k][-1]
+        ev_vals[k].append(v)
+        if v * v_old < 0:
+            ev_list.append(CurveEvent(k, len(ys) - 2, (v_old, v)))
+
+
+def _box_crossing(lo, hi, y, t, ds):
+    """(i, bound, s): the first face of the box that y + s t crosses for s in [0, ds], else None."""
+    yp = y + ds * t
+    out = (yp < lo) | (yp > hi)
+    if not np.any(out):
+        return None
+    best = None
+    for i in np.nonzero(out)[0]:
+        b = lo[i] if yp[i] < lo[i] else hi[i]
+        s = (b - y[i]) / t[i] if t[i] != 0 else 0.0
+        if best is None or s < best[2]:
+            best = (int(i), float(b), float(max(s, 0.0)))
+    return best
+
+
+def _solve_on_face(G, jac, y_old, t_old, hit, lo, hi, ds, o):
+    """The curve point on the face y_i = bound reached from y_old; None if Newton fails or it is not near."""
+    i, b, s = hit
+    yp = y_old + s * t_old
+    yp[i] = b
+    e = np.zeros_like(y_old)
+    e[i] = 1.0
+    ok, y, it, _ = correct(G, jac, yp, e, o.newton_tol, o.newton_max_iter)
+    if not ok or np.linalg.norm(y - y_old) > 2 * ds:
+        return None
+    others = np.arange(y.size) != i
+    if np.any((y[others] < lo[others]) | (y[others] > hi[others])):
+        return None
+    try:
+        J = np.asarray(jac(y), dtype=float)
+        t = null_tangent(J, t_old)
+    except (ValueError, ArithmeticError):
+        return None
+    return y, t, J, it
 
 
 def _closes(y0, t0, y_a, y_b, ds) -> bool:

@@ -127,13 +127,17 @@ def continue_from_point(system: ODESystem, y0, par0, ifree: int, o: Continuation
     """Trace and assemble the branch through the already corrected point y0 = (x, p_free)."""
     G, jac, _ = equilibrium_functions(system, par0, ifree)
     n = system.n
-    stop = state_bounds_stop(system) if o.check_state_bounds else None
+    box = names = None
+    if o.check_state_bounds and system.state_bounds is not None:
+        lo, hi = (np.asarray(b, dtype=float) for b in system.state_bounds)
+        box = (np.append(lo, -np.inf), np.append(hi, np.inf))
+        names = list(system.state_names) + [system.par_names[ifree]]
     runs: dict[int, CurveResult] = {}
     for d in dirs:
         if runs and any(r.stop_reason == "closed loop" for r in runs.values()):
             break
-        runs[d] = trace_curve(G, jac, y0, o, direction=d, tangent=tangent, par_index=n, stop=stop,
-                              correct_start=False)
+        runs[d] = trace_curve(G, jac, y0, o, direction=d, tangent=tangent, par_index=n, correct_start=False,
+                              box=box, box_names=names)
     return assemble_branch(system, G, jac, runs, par0, ifree, o, branch_id)
 
 
