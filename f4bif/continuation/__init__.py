@@ -1,7 +1,8 @@
 """Generic numerical continuation: equilibria, special points, branch switching, discovery, codim-2."""
 
+from .options import ContinuationOptions, Detection
 from .system import ODESystem, complex_step_jacobian
 from .types import Branch, PeriodicBranch, PointStatus, PointType, SpecialPoint
 
-__all__ = ["ODESystem", "complex_step_jacobian", "Branch", "PeriodicBranch", "PointStatus", "PointType",
+__all__ = ["ContinuationOptions", "Detection", "ODESystem", "complex_step_jacobian", "Branch", "PeriodicBranch", "PointStatus", "PointType",
            "SpecialPoint"]
