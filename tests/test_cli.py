@@ -302,3 +302,12 @@ def test_check_reports_every_case(write_case, tmp_path):
     assert r.exit_code == 2
     assert "good.yaml: ok" in r.stdout
     assert "bad.yaml:1: `model.order`" in r.stderr and "(got 9)" in r.stderr
+
+
+def test_mirror_branches_share_colour():
+    from test_hdf5 import make_branch
+    from f4bif.plot.diagrams import _mirror_groups
+    bs = [make_branch("0"), make_branch("1", label=None), make_branch("2", label=None)]
+    bs[2].id = "1m"
+    g = _mirror_groups(bs)
+    assert g["0"] == (0, "A") and g["1"] == (1, "1 (and mirror)") and g["1m"] == g["1"]

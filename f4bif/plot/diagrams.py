@@ -48,6 +48,26 @@ def _stability_runs(stable: np.ndarray) -> list[tuple[int, int, bool]]:
     return runs
 
 
+def _mirror_groups(branches: Sequence[Branch]) -> dict[str, tuple[int, str]]:
+    """branch id -> (colour index, legend name); a mirror image ('<id>m') shares its original's."""
+    ids = [b.id for b in branches]
+    out: dict[str, tuple[int, str]] = {}
+    k = 0
+    for b in branches:
+        base = b.id[:-1] if b.id.endswith("m") and b.id[:-1] in ids else None
+        if base is not None:
+            continue
+        name = b.label or b.id
+        if f"{b.id}m" in ids:
+            name = f"{name} (and mirror)"
+        out[b.id] = (k, name)
+        k += 1
+    for b in branches:
+        if b.id not in out:
+            out[b.id] = out[b.id[:-1]]
+    return out
+
+
 def known_names(branches: Iterable[Branch], periodic: Iterable[PeriodicBranch] = ()) -> list[str]:
     names: list[str] = []
     for b in list(branches) + list(periodic):
@@ -63,15 +83,19 @@ def draw(ax, branches: Sequence[Branch], x: str, y: str, periodic: Sequence[Peri
     BP triangle) and cycle maxima (filled stable, open unstable) of y against x. Returns lines drawn."""
     drawn = 0
     scale = 1.0
-    for i, b in enumerate(branches):
+    groups = _mirror_groups(branches)
+    legend_done: set[int] = set()
+    for b in branches:
         xs, ys = _values(b, x), _values(b, y)
         if xs is None or ys is None or b.n_points == 0:
             continue
         scale = float(b.options.get("scale", 1.0)) if x == b.parameter_name else scale
-        c = style.color(i)
+        gi, gname = groups[b.id]
+        c = style.color(gi)
         stable = np.asarray(b.stable, bool) if b.stable is not None else np.zeros(b.n_points, bool)
-        name = b.label or b.id
-        ax.plot([], [], color=c, label=name, **style.STABLE)      # legend entry: solid, in the branch colour
+        if gi not in legend_done:                                  # one solid legend entry per group
+            ax.plot([], [], color=c, label=gname, **style.STABLE)
+            legend_done.add(gi)
         for i0, i1, st in _stability_runs(stable):
             kw = style.STABLE if st else style.UNSTABLE
             ax.plot(xs[i0:i1 + 1], ys[i0:i1 + 1], color=c, **kw)
@@ -89,7 +113,7 @@ def draw(ax, branches: Sequence[Branch], x: str, y: str, periodic: Sequence[Peri
         xs = units.to_display(x, np.asarray(pb.parameter, float))
         ymax = units.to_display(y, np.asarray(pb.state_max, float)[:, k])
         st = np.asarray(pb.stable, bool)
-        c = style.color(len(branches) + j)
+        c = style.color(len({v[0] for v in groups.values()}) + j)
         lab = pb.label or pb.id
         ax.plot(xs[st], ymax[st], color=c, label=f"{lab} (cycle max)", **style.CYCLE_STABLE)
         ax.plot(xs[~st], ymax[~st], color=c, label=None if st.any() else f"{lab} (cycle max)",
