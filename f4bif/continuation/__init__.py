@@ -4,5 +4,5 @@ from .options import ContinuationOptions, Detection
 from .system import ODESystem, complex_step_jacobian
 from .types import Branch, PeriodicBranch, PointStatus, PointType, SpecialPoint
 
-__all__ = ["ContinuationOptions", "Detection", "ODESystem", "complex_step_jacobian", "Branch", "PeriodicBranch", "PointStatus", "PointType",
-           "SpecialPoint"]
+__all__ = ["ContinuationOptions", "Detection", "ODESystem", "complex_step_jacobian", "Branch", "PeriodicBranch",
+           "PointStatus", "PointType", "SpecialPoint"]
