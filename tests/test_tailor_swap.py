@@ -190,3 +190,31 @@ def test_schedule_file_round_trip(tmp_path, suffix):
     if suffix == ".csv":
         head = [l for l in path.read_text().splitlines() if not l.startswith("#")][:2]
         assert head[0] == "alpha,delta_tv" and float(head[1].split(",")[0]) == pytest.approx(18.6)
+
+
+def test_tailor_with_prescribed_stabilator_blend(tmp_path):
+    """delta_stab prescribed as a function of alpha: the swap reproduces it in the resulting equilibria."""
+    from f4bif.io.case import load_case_text
+    from f4bif.model import Aircraft
+    from f4bif.tailoring.run import run_tailor
+    deg = np.pi / 180
+    blend = Schedule("delta_stab", "alpha", np.array([10, 25, 40]) * deg, np.array([-8, -8.5, -9]) * deg,
+                     kind="linear")
+    blend.save(tmp_path / "stab.csv")
+    text = f"""
+name: t
+model: {{order: 8}}
+controls: {{delta_stab: -8, thrust: 60000}}
+start: {{trim: {{alpha_guess_deg: 18}}}}
+tailor: {{state: alpha, control: delta_tv, min: 18, max: 24,
+         prescribed: [{{control: delta_stab, table: {tmp_path / 'stab.csv'}}}]}}
+continuation: {{ds: 0.1, ds_max: 0.5, max_steps: 200, detect: []}}
+"""
+    case = load_case_text(text, file="t.yaml", base_dir=str(tmp_path))
+    res = run_tailor(case, output=str(tmp_path / "t.h5"), plots=False)
+    ac = Aircraft.from_config(order=8)
+    for y, a in zip(res.branch.states[::4], res.branch.parameter[::4]):
+        x = y.copy()
+        x[3] = a
+        u = ac.controls({"delta_stab": float(np.real(blend.value(a))), "delta_tv": y[3]})
+        assert np.max(np.abs(ac.f(x, u))) < 1e-8

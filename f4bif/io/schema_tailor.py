@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from f4bif import units
 from f4bif.io.case import register_section
-from f4bif.io.schema import Mapping, Scalar
+from f4bif.io.schema import List, Mapping, Path, Scalar
 from f4bif.io.sections import CONTROL_NAMES, CONTROL_RANGES, INTERPOLATION, STATES_8
 
 TAILOR = Mapping({
@@ -19,6 +19,12 @@ TAILOR = Mapping({
     "blend": Scalar(float, min=0.0, default=0.0, doc="C1 blend width at the schedule start (display units)"),
     "schedule_csv": Scalar(str, doc="CSV path of the schedule (default <output.dir>/<name>_schedule.csv)"),
     "eigenvectors": Scalar(bool, default=False),
+    "prescribed": List(Mapping({
+        "control": Scalar(str, choices=CONTROL_NAMES, required=True),
+        "table": Path(suffixes=(".csv", ".h5", ".hdf5"), required=True,
+                      doc="schedule file (as written by `f4bif tailor`) giving the control as a function of a state"),
+        "interpolation": Scalar(str, choices=INTERPOLATION),
+    }), default=list, doc="controls given as functions of the states instead of held fixed"),
 }, default=None)
 
 
@@ -39,6 +45,9 @@ def _convert(value: dict, settings: dict, ctx) -> dict:
     out["start_guess"] = float(units.from_display(st, value.get("start_guess", value["min"])))
     out["travel"] = float(units.from_display(ctl, travel))
     out["blend"] = float(units.from_display(st, value["blend"]))
+    for j, pr in enumerate(value.get("prescribed", [])):
+        if pr["control"] == ctl:
+            raise ctx.error(f"tailor.prescribed[{j}].control", "is the control being solved for", ctl)
     return out
 
 

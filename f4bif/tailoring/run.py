@@ -48,6 +48,24 @@ def _options(case):
                                eigenvectors=False, sensitivities=False)
 
 
+def _prescribed(case, tl, system) -> dict:
+    """{control: fun(x)} from `tailor.prescribed`: each control follows its schedule file (the original
+    value below the schedule's start)."""
+    out = {}
+    for j, pr in enumerate(tl.get("prescribed", [])):
+        try:
+            s = Schedule.load(pr["table"], kind=pr.get("interpolation")).bind(system.state_names, system.par_names)
+        except (ValueError, OSError) as err:
+            raise CaseError(str(err), file=case.path, key=f"tailor.prescribed[{j}].table") from None
+        if s.control != pr["control"]:
+            raise CaseError(f"the file schedules {s.control}, not {pr['control']}", file=case.path,
+                            key=f"tailor.prescribed[{j}].table")
+        k = system.par_index(s.control)
+        base = float(np.asarray(system.meta["par0"])[k])
+        out[s.control] = (lambda sch, b: (lambda x: sch.control_value(x[sch._i], b)))(s, base)
+    return out
+
+
 def run_tailor(case, *, output: str | None = None, schedule_csv: str | None = None, plots: bool = True,
                progress=None) -> TailorResult:
     """Schedule case.tailor.control as a function of case.tailor.state with the other controls fixed."""
@@ -80,10 +98,12 @@ def run_tailor(case, *, output: str | None = None, schedule_csv: str | None = No
                         f"{units.display_unit(st)}, outside the tailoring range", file=case.path, key="tailor.min",
                         value=units.to_display(st, tl["min"]))
     lo = min(tl["min"], xi0)
+    prescribed = _prescribed(case, tl, system)
     say("swap continuation")
     try:
         sched, br = compute_schedule(system, x0, u0, st, ctl, lo, tl["max"], _options(case),
-                                     kind=tl["interpolation"], blend=tl["blend"], branch_id="schedule")
+                                     prescribed=prescribed, kind=tl["interpolation"], blend=tl["blend"],
+                                     branch_id="schedule")
     except ValueError as err:
         raise CaseError(str(err), file=case.path, key="tailor") from None
     sched.meta.update({f"{k}_{units.display_unit(k) or 'si'}".replace("/", "_per_"): float(units.to_display(k, u0[j]))
