@@ -60,7 +60,11 @@ def point_records(branches: Iterable[Branch], periodic: Iterable[PeriodicBranch]
 
 
 def points_json(branches: Iterable[Branch], periodic: Iterable[PeriodicBranch] = ()) -> str:
-    return json.dumps(point_records(branches, periodic), indent=1)
+    """One JSON array, one special point per line."""
+    recs = point_records(branches, periodic)
+    if not recs:
+        return "[]"
+    return "[\n" + ",\n".join(" " + json.dumps(r, allow_nan=False) for r in recs) + "\n]"
 
 
 _TINY = 1e-14   # display values below this (rounding noise of a zero) print as 0 in the table
