@@ -165,12 +165,16 @@ class ControlSystem:
         return out
 
     def command(self, t, x, engaged) -> np.ndarray:
-        """Commanded controls (before limits): programs, schedules, feedback."""
+        """Commanded controls (before limits): programs, schedules, feedback; `t` scalar or one per row."""
         x = np.asarray(x)
         dt = np.result_type(x.dtype, float)
-        u = self.programs(t).astype(dt)
-        if x.ndim == 2:
-            u = np.tile(u, (x.shape[0], 1))
+        tt = np.asarray(t, dtype=float)
+        if tt.ndim == 0:
+            u = self.programs(float(tt)).astype(dt)
+            if x.ndim == 2:
+                u = np.tile(u, (x.shape[0], 1))
+        else:                      # one time per row (batch runs with their own steps)
+            u = self.programs.sample(tt).astype(dt)
         for s in self.schedules:
             u = np.asarray(s.apply(x, u))
         if self.feedback:

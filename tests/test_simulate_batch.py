@@ -1,0 +1,98 @@
+"""Batch simulation: RK4 and per-trajectory Dormand-Prince against closed forms, range stops, schedules."""
+
+import numpy as np
+import pytest
+
+from f4bif.simulate.batch import BatchOptions, VectorSchedule, simulate_batch
+from f4bif.simulate.feedback import Condition, FeedbackLaw
+from f4bif.simulate.programs import ControlPrograms, Pulse, Step
+from f4bif.simulate.run import SimulationOptions, simulate
+from test_simulate_models import Integrator, Oscillator
+
+
+def _ics(N, seed=0):
+    rng = np.random.default_rng(seed)
+    return np.column_stack([rng.uniform(-1, 1, N), rng.uniform(-2, 2, N)])
+
+
+def test_rk4_batch_matches_closed_form():
+    m = Oscillator(w=2.0, zeta=0.1)
+    X0 = _ics(200)
+    res = simulate_batch(m, X0, [0.3], (0.0, 5.0), options=BatchOptions(method="rk4", dt=0.01, sample_rate=2.0))
+    xe, ve = m.exact(5.0, X0[:, 0], X0[:, 1], 0.3)
+    # RK4 global error ~ C (w dt)^4 w T: about 1e-8 here
+    assert np.max(np.abs(res.x_final[:, 0] - xe)) < 1e-7
+    assert np.max(np.abs(res.x_final[:, 1] - ve)) < 1e-7
+    assert np.all(res.status == 0) and np.allclose(res.t_final, 5.0)
+    assert res.n_steps == 500 and res.n_rhs == 2000
+    assert res.x.shape == (11, 200, 2) and np.allclose(res.t, np.arange(11) * 0.5)
+    xs, _ = m.exact(res.t[:, None], X0[None, :, 0], X0[None, :, 1], 0.3)
+    # samples interpolate linearly inside one 0.01 s step: error <= max|x''| dt^2 / 8
+    assert np.max(np.abs(res.x[:, :, 0] - xs)) < 4 * 2.5 * 0.01 ** 2 / 8 + 1e-7
+
+
+def test_dopri5_batch_per_trajectory_steps():
+    m = Oscillator(w=2.0, zeta=0.1)
+    X0 = _ics(50, seed=1) * np.linspace(0.01, 10, 50)[:, None]   # amplitudes over three decades
+    rtol, atol = 1e-8, 1e-10
+    res = simulate_batch(m, X0, [0.0], (0.0, 5.0), options=BatchOptions(method="dopri5", rtol=rtol, atol=atol))
+    xe, ve = m.exact(5.0, X0[:, 0], X0[:, 1], 0.0)
+    err = np.abs(res.x_final[:, 0] - xe) / (atol + rtol * np.max(np.abs(X0), axis=1))
+    assert np.max(err) < 100
+    assert np.allclose(res.t_final, 5.0, atol=1e-12)
+
+
+def test_batch_agrees_with_single_run_through_programs_and_feedback():
+    m = Integrator()
+    prog = ControlPrograms(("u",), (0.0,), {"u": Step(0.2, 0.0, 1.0)})
+    law = FeedbackLaw("u", "x", gain=-3.0, when=Condition("x", ">=", 0.5))
+    X0 = np.array([[0.0], [0.1], [0.3]])
+    b = simulate_batch(m, X0, prog, (0.0, 2.0), feedback=[law], options=BatchOptions(dt=1e-3))
+    for i in range(3):
+        s = simulate(m, X0[i], prog, (0.0, 2.0), feedback=[law],
+                     options=SimulationOptions(rtol=1e-10, atol=1e-12))
+        # the batch decides engagement after each step: error of order gain * dt * x
+        assert b.x_final[i, 0] == pytest.approx(s.x[-1, 0], abs=5e-3)
+    assert b.engaged_final.all()
+
+
+def test_pulse_in_batch_is_exact_at_its_edges():
+    prog = ControlPrograms(("u",), (0.0,), {"u": Pulse(0.333, 0.5, 2.0)})
+    b = simulate_batch(Integrator(), np.zeros((4, 1)), prog, (0.0, 2.0), options=BatchOptions(dt=0.1))
+    assert np.allclose(b.x_final[:, 0], 1.0, atol=1e-12)
+
+
+def test_range_stop_freezes_trajectory_and_names_state():
+    m = Integrator(bounds={"x": (-1.0, 1.0)})
+    X0 = np.array([[0.0], [0.5], [-0.5]])
+    res = simulate_batch(m, X0, [1.0], (0.0, 2.0),
+                         options=BatchOptions(dt=0.01, range_margin=0.1, sample_rate=10.0))
+    assert res.status.tolist() == [1, 1, 1] and list(res.stop_variable) == ["x", "x", "x"]
+    # each stops at its last state inside [-0.9, 0.9], within one step of where it crosses 0.9
+    assert np.all(res.x_final[:, 0] <= 0.9) and np.allclose(res.x_final[:, 0], 0.9, atol=0.011)
+    assert np.allclose(res.t_final, [0.9, 0.4, 1.4], atol=0.011)
+    # frozen on the sample grid after the stop
+    assert np.all(res.x[-5:, 0, 0] == res.x_final[0, 0])
+
+
+def test_vector_schedule_equals_schedule_apply():
+    from f4bif.tailoring.schedule import Schedule
+    bp = np.radians(np.linspace(18.6, 42.0, 12))
+    vals = np.radians(np.linspace(0.0, 20.0, 12) ** 1.2 / 20 ** 0.2)
+    names = ("p", "q", "r", "alpha", "beta", "V", "phi", "theta")
+    for blend in (0.0, np.radians(2.0)):
+        s = Schedule("delta_tv", "alpha", bp, vals, kind="cubic", blend=blend)
+        vs = VectorSchedule(s)
+        rng = np.random.default_rng(3)
+        X = np.zeros((400, 8))
+        X[:, names.index("alpha")] = np.radians(rng.uniform(0.0, 60.0, 400))
+        U = np.tile([0.1, 0.0, 0.0, 6e4, 0.05], (400, 1))
+        ref = np.stack([s.apply(X[i], U[i]) for i in range(400)])
+        assert np.allclose(vs.apply(X, U), ref, rtol=0, atol=1e-14)
+
+
+def test_batch_bad_input():
+    with pytest.raises(ValueError, match="batch method"):
+        BatchOptions(method="euler")
+    with pytest.raises(ValueError, match="X0 has shape"):
+        simulate_batch(Oscillator(), np.zeros((3, 3)), [0.0], (0, 1))
