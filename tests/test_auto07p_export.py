@@ -53,6 +53,34 @@ def test_c_rhs_equals_f4bif(tmp_path, order, kind, scale):
     assert err.max() < 1e-9, f"largest relative difference {err.max():.2e}"
 
 
+@needs_gcc
+def test_c_rhs_with_schedule_equals_scheduled_system(tmp_path):
+    from f4bif.auto07p.export import _system
+    from f4bif.tailoring.schedule import Schedule
+    ac = Aircraft.from_config(order=8)
+    a = np.linspace(18.6, 40.0, 12) * DEG
+    sch = Schedule("delta_tv", "alpha", a, 0.3 * np.sin((a - a[0]) / (a[-1] - a[0]) * 2.0), kind="cubic",
+                   start=20.0 * DEG, blend=2.0 * DEG)
+    sysm = _system(ac, "delta_stab", {"delta_tv": 0.05}, 1.0, [sch])
+    src = auto_source(ac, 0, 1.0, np.zeros(ac.n), sysm.meta["par0"], header="harness", schedules=[sch])
+    (tmp_path / "m.c").write_text(src)
+    subprocess.run(["gcc", "-O2", "-DF4BIF_HARNESS", "m.c", "-o", "m", "-lm"], cwd=tmp_path, check=True)
+    rng = np.random.default_rng(7)
+    X, P = _random_states(ac, rng, 400)
+    X[:, 3] = rng.uniform(15 * DEG, 45 * DEG, X.shape[0])     # below, in the blend, on and beyond the schedule
+    text = "\n".join(" ".join(repr(float(v)) for v in np.concatenate([x, p])) for x, p in zip(X, P)) + "\n"
+    out = subprocess.run([str(tmp_path / "m")], input=text, capture_output=True, text=True, check=True).stdout
+    Fc = np.array([[float(v) for v in ln.split()] for ln in out.strip().splitlines()])
+    Fp = np.array([sysm.rhs(x, p) for x, p in zip(X, P)])
+    err = np.abs(Fc - Fp) / np.maximum(np.abs(Fp), 1e-6 * np.abs(Fp).max(axis=0))
+    assert err.max() < 1e-9, f"largest relative difference {err.max():.2e}"
+    # the schedule really acts: switching it off changes f where alpha is past its start
+    plain = ac.as_system(free="delta_stab", controls={"delta_tv": 0.05})
+    on = X[:, 3] > 21 * DEG
+    Fo = np.array([plain.rhs(x, p) for x, p in zip(X[on], P[on])])
+    assert np.max(np.abs(Fo - Fp[on])) > 1e-3
+
+
 def _verified(pt_type, x, par, sysm) -> bool:
     """AUTO-07p's label checked against its defining condition with f4bif's exact Jacobian."""
     lam = np.linalg.eigvals(sysm.dfdx(x, par))

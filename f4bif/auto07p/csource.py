@@ -6,7 +6,7 @@ import numpy as np
 
 from f4bif import units
 from f4bif.model.aero import ONE_D
-from f4bif.model.equations import STATE_NAMES
+from f4bif.model.equations import CONTROL_NAMES, STATE_NAMES
 
 # AUTO parameters besides the five controls (PAR(1..5)): values f4bif writes in PVLS for output.
 PAR_ALPHA_DEG = 6        # alpha (deg) of the solution (of its first mesh point for cycles)
@@ -84,8 +84,44 @@ def _cl_beta_code(interp) -> tuple[str, str]:
     return data, code
 
 
-def rhs_source(aircraft, free_index: int, scale: float) -> str:
-    """C functions `f4_tables` and `f4_rhs(x, par, f)`: the model's f with u = par * (scale at free_index)."""
+def _schedule_code(j: int, sch, state_names) -> tuple[str, str]:
+    """Arrays and code applying one control schedule to the parameter copy `pp` (as `Schedule.apply`)."""
+    if sch.state not in state_names:
+        raise ValueError(f"schedule {sch.control}({sch.state}): {sch.state} is not a state of this model order "
+                         f"({', '.join(state_names)})")
+    if sch.control not in CONTROL_NAMES:
+        raise ValueError(f"schedule control {sch.control!r} is not one of {CONTROL_NAMES}")
+    ip = sch._interp
+    c = np.asarray(ip.c)                                       # (K, m-1)
+    K = c.shape[0]
+    i = list(state_names).index(sch.state)
+    k = CONTROL_NAMES.index(sch.control)
+    data = _array(f"S{j}_X", ip.x) + _array(f"S{j}_C", c.T)    # [interval][power]
+    blend = float(sch.blend)
+    code = f"""  {{ /* schedule {sch.control}({sch.state}), {sch.kind}: from {_num(sch.start)} (rad), held beyond {_num(sch.end)} */
+    const double xi = x[{i}];
+    if (xi >= {_num(sch.start)}) {{
+      double sv;
+      if (xi > {_num(sch.end)}) sv = {_num(sch.values[-1])};
+      else {{
+        int ii = f4_locate(S{j}_X, {ip.x.size}, xi), kk;
+        double d = xi - S{j}_X[ii];
+        sv = S{j}_C[ii][0];
+        for (kk = 1; kk < {K}; kk++) sv = sv * d + S{j}_C[ii][kk];
+      }}
+      if ({_num(blend)} > 0.0 && xi < {_num(sch.start + blend)}) {{
+        double t = (xi - {_num(sch.start)}) / {_num(blend if blend > 0 else 1.0)}, w = t * t * (3.0 - 2.0 * t);
+        pp[{k}] = pp[{k}] + w * (sv - pp[{k}]);
+      }} else pp[{k}] = sv;
+    }}
+  }}
+"""
+    return data, code
+
+
+def rhs_source(aircraft, free_index: int, scale: float, schedules=()) -> str:
+    """C function `f4_rhs(x, par, f)`: the model's f with u = par * (scale at free_index), the controls
+    of `schedules` (`f4bif.tailoring.Schedule`, applied in order as `scheduled_system` does) replaced."""
     ac = aircraft
     P = ac.params
     aero = ac.aero
@@ -95,6 +131,9 @@ def rhs_source(aircraft, free_index: int, scale: float) -> str:
         data.append(d)
         evals.append(e)
     d2, e2 = _cl_beta_code(aero.cl_beta)
+    sched = [_schedule_code(j, sc, ac.state_names) for j, sc in enumerate(schedules)]
+    d2 += "".join(d for d, _ in sched)
+    sched_code = "".join(c for _, c in sched)
     T = {n: f"tab[{ONE_D.index(n)}]" for n in ONE_D}
     names = ac.state_names
     held = ac.fixed_states
@@ -121,10 +160,11 @@ static const double F4_MULT[5] = {{{', '.join(_num(v) for v in mult)}}};
 
 void f4_rhs(const double *x, const double *par, double *f)
 {{
-  double u[5], tab[{len(ONE_D)}], cl_beta = 0.0;
+  double u[5], pp[5], tab[{len(ONE_D)}], cl_beta = 0.0;
   int k;
 {chr(10).join(get)}
-  for (k = 0; k < 5; k++) u[k] = par[k] * F4_MULT[k];
+  for (k = 0; k < 5; k++) pp[k] = par[k];
+{sched_code}  for (k = 0; k < 5; k++) u[k] = pp[k] * F4_MULT[k];
   {{
   const double ds = u[0], da = u[1], dr = {rudder}, thrust = u[3], dtv = u[4];
   const double mass = {_num(P.mass)}, Ixx = {_num(P.Ixx)}, Iyy = {_num(P.Iyy)}, Izz = {_num(P.Izz)};
@@ -173,7 +213,7 @@ void f4_rhs(const double *x, const double *par, double *f)
 
 
 def auto_source(aircraft, free_index: int, scale: float, x0: np.ndarray, par0: np.ndarray,
-                header: str = "", free_name: str = "delta_stab") -> str:
+                header: str = "", free_name: str = "delta_stab", schedules=()) -> str:
     """A complete AUTO-07p C model file (func/stpnt/bcnd/icnd/fopt/pvls) of the aircraft.
 
     Compiled with -DF4BIF_HARNESS instead, it is a stand-alone program that reads lines
@@ -192,7 +232,7 @@ def auto_source(aircraft, free_index: int, scale: float, x0: np.ndarray, par0: n
  */
 #include <math.h>
 #include <stdio.h>
-{rhs_source(aircraft, free_index, scale)}
+{rhs_source(aircraft, free_index, scale, schedules)}
 #ifdef F4BIF_HARNESS
 int main(void)
 {{

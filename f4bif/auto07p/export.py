@@ -32,11 +32,22 @@ class AutoExport:
     scale: float
     aircraft: Aircraft
     files: list[Path] = field(default_factory=list)
+    schedules: tuple = ()
 
     def system(self):
-        """The f4bif `ODESystem` of exactly this model (same free parameter and scale)."""
-        return self.aircraft.as_system(free=self.free, controls=_controls_dict(self.par0, self.free_index,
-                                                                                self.scale), scale=self.scale)
+        """The f4bif `ODESystem` of exactly this model (same free parameter, scale and schedules)."""
+        return _system(self.aircraft, self.free, _controls_dict(self.par0, self.free_index, self.scale),
+                       self.scale, self.schedules)
+
+
+def _system(aircraft, free, controls, scale, schedules):
+    system = aircraft.as_system(free=free, controls=controls, scale=scale)
+    if schedules:
+        from f4bif.tailoring.scheduled import scheduled_system
+        meta = dict(system.meta)
+        system = scheduled_system(system, list(schedules))
+        system.meta = {**meta, **system.meta}
+    return system
 
 
 def _controls_dict(par0, jf, scale) -> dict:
@@ -61,14 +72,18 @@ def base_constants(aircraft: Aircraft, free_index: int, p_range=(-np.inf, np.inf
 
 def export_model(aircraft: Aircraft, free: str = "delta_stab", controls: dict | None = None, scale: float = 1.0,
                  x0=None, p_range=(-np.inf, np.inf), name: str = "f4", ds: float = 0.01, ds_min: float = 1e-6,
-                 ds_max: float = 0.05, max_steps: int = 500, note: str = "") -> AutoExport:
+                 ds_max: float = 0.05, max_steps: int = 500, note: str = "", schedules=()) -> AutoExport:
     """Build the AUTO-07p model of `aircraft` continued in `free` (internal units throughout).
 
-    x0: the start state; by default the trim at `controls`. Raises ValueError on a bad name and
-    `TrimError` when no trim is found."""
+    x0: the start state; by default the trim at `controls` (without schedules). `schedules`
+    (`f4bif.tailoring.Schedule`) replace their controls as in `scheduled_system`. Raises ValueError on a
+    bad name and `TrimError` when no trim is found."""
     if not name.isidentifier():
         raise ValueError(f"model name {name!r} must be a plain identifier (AUTO file names)")
-    system = aircraft.as_system(free=free, controls=controls, scale=scale)
+    schedules = tuple(schedules)
+    if any(sc.control == free for sc in schedules):
+        raise ValueError(f"{free} is both the free parameter and scheduled")
+    system = _system(aircraft, free, controls, scale, schedules)
     jf = system.meta["free_index"]
     par0 = np.array(system.meta["par0"], float)
     u = par0.copy()
@@ -90,10 +105,16 @@ def export_model(aircraft: Aircraft, free: str = "delta_stab", controls: dict | 
         f"constants stop a run at the alpha range through PAR({PAR_ALPHA_DEG}).",
         "Run: see README.txt beside this file." + (f"\n{note}" if note else ""),
     ])
-    src = auto_source(aircraft, jf, scale, x0, par0, header=header, free_name=free)
+    if schedules:
+        header += "\nSchedules: " + "; ".join(
+            f"{sc.control}({sc.state}) {sc.kind} from {units.to_display(sc.state, sc.start):.6g} "
+            f"{units.display_unit(sc.state)}, held beyond {units.to_display(sc.state, sc.end):.6g}"
+            for sc in schedules)
+    src = auto_source(aircraft, jf, scale, x0, par0, header=header, free_name=free, schedules=schedules)
     c = base_constants(aircraft, jf, p_range, ds, ds_min, ds_max, max_steps)
     cm = dict(c, DS=-float(ds))
-    return AutoExport(name, src, {"": c, "m": cm}, x0, par0, free, jf, float(scale), aircraft)
+    return AutoExport(name, src, {"": c, "m": cm}, x0, par0, free, jf, float(scale), aircraft,
+                      schedules=schedules)
 
 
 _README = """AUTO-07p model {name}, written by f4bif export-auto.
@@ -134,25 +155,33 @@ def write_export(exp: AutoExport, out_dir: str | Path) -> list[Path]:
     return files
 
 
+def _newton(system, x0, par0, case):
+    """The equilibrium of `system` near x0 at par0 (the scheduled system too), or a TrimError."""
+    from f4bif.model import TrimError
+    from f4bif.model.trim import newton
+    try:
+        return newton(lambda z: np.stack([system.rhs(zz, par0) for zz in np.atleast_2d(z)]), x0,
+                      names=system.state_names, what="export-auto start point")
+    except TrimError as err:
+        raise TrimError(f"{case.path}: {err}") from None
+
+
 def export_case(case_path: str | Path, out_dir: str | Path, name: str | None = None) -> AutoExport:
     """Export the model, free parameter, controls and start of a case file (as `f4bif continue` sees it)."""
     from f4bif.io.case import load_case
-    from f4bif.io.errors import CaseError
-    from f4bif.pipeline import build_aircraft, start_point
+    from f4bif.pipeline import build_aircraft, build_schedules, start_point
     case = load_case(case_path)
     case.require("free_parameter", "export-auto")
     case.require("start", "export-auto")
-    if case.schedules:
-        raise CaseError("export-auto writes the unscheduled aircraft; remove `schedules` or continue the "
-                        "scheduled system in f4bif", file=case.path, key="schedules")
     ac = build_aircraft(case)
+    schedules = build_schedules(case)
     fp = case.free
-    system = ac.as_system(free=fp.name, controls=case.controls, scale=fp.scale)
+    system = _system(ac, fp.name, case.controls, fp.scale, schedules)
     x0, par0 = start_point(case, ac, system)
     u = par0.copy()
     u[system.par_index(fp.name)] *= fp.scale
-    if float(np.max(np.abs(system.rhs(x0, par0)))) > 1e-8:     # an explicit guess: AUTO needs a trim
-        x0 = ac.trim(u, x_guess=x0)
+    if float(np.max(np.abs(system.rhs(x0, par0)))) > 1e-8:     # a guess: AUTO needs an equilibrium
+        x0 = _newton(system, x0, par0, case)
     c = case.continuation
     nm = name or "".join(ch if ch.isalnum() else "_" for ch in case.name)
     if not nm or not nm[0].isalpha():
@@ -160,6 +189,6 @@ def export_case(case_path: str | Path, out_dir: str | Path, name: str | None = N
     controls = {n: float(u[k]) for k, n in enumerate(CONTROL_NAMES)}
     exp = export_model(ac, free=fp.name, controls=controls, scale=fp.scale, x0=x0, p_range=(fp.min, fp.max),
                        name=nm, ds=abs(c["ds"]), ds_min=c["ds_min"], ds_max=c["ds_max"],
-                       max_steps=c["max_steps"], note=f"Case: {case.path}")
+                       max_steps=c["max_steps"], note=f"Case: {case.path}", schedules=schedules)
     write_export(exp, out_dir)
     return exp
