@@ -165,3 +165,13 @@ def test_bad_inputs(tmp_path):
     with pytest.raises(ValueError, match="reserved"):
         hdf5.write_results(tmp_path / "d.h5", extra_groups={"case": {}})
     assert not (tmp_path / "d.h5").exists()
+
+
+def test_large_arrays_compressed_lossless(tmp_path):
+    b = make_branch("0", n=700)                 # states (700, 8) = 5600 values
+    path = tmp_path / "big.h5"
+    hdf5.write_results(path, branches=[b])
+    with h5py.File(path, "r") as f:
+        assert f["branches/0/states"].compression == "gzip"
+        assert f["branches/0/parameter"].compression is None
+    np.testing.assert_allclose(hdf5.read_results(path).branches[0].states, b.states, rtol=1e-14, atol=1e-16)

@@ -21,6 +21,7 @@ from f4bif.io.jsonable import _from_jsonable, _to_jsonable, dumps
 FORMAT = "f4bif-results"
 FORMAT_VERSION = 1
 _STR = h5py.string_dtype("utf-8")
+_COMPRESS_FROM = 4096          # arrays with at least this many values are stored gzip-compressed (lossless)
 
 
 @dataclass
@@ -67,6 +68,8 @@ def _dset(g: h5py.Group, name: str, data: Any, unit: str | Iterable[str], **attr
         arr = np.asarray(data)
         if arr.dtype.kind in "US" or arr.dtype == object:
             d = g.create_dataset(name, data=np.asarray(arr, dtype=object).astype(str).tolist(), dtype=_STR)
+        elif arr.size >= _COMPRESS_FROM:
+            d = g.create_dataset(name, data=arr, compression="gzip", compression_opts=4, shuffle=True)
         else:
             d = g.create_dataset(name, data=arr)
     d.attrs["units"] = unit if isinstance(unit, str) else np.array(list(unit), dtype=_STR)
