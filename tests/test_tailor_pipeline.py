@@ -107,3 +107,18 @@ def test_cli_tailor_and_bad_input(tmp_path):
                       .replace("results/fig7_tailor_schedule.csv", str(tmp_path / "s.csv")))
     r = runner.invoke(main, ["tailor", str(strict), "-o", str(tmp_path / "t.h5"), "--no-plots"])
     assert r.exit_code == 2 and "exceeds its travel" in r.output and "alpha from" in r.output
+
+
+def test_two_parameter_hopf_curve_of_the_aircraft(results):
+    from f4bif.io.hdf5 import read_results
+    d, rows = results
+    curve = read_results(d / "fig7_tailor_hopf_curve.h5").branches[0]
+    assert curve.kind == "HB curve" and curve.n_points > 10
+    for k in range(0, curve.n_points, 7):
+        w = curve.eigenvalues[k]
+        j = np.argmin(np.abs(w - 1j * curve.extra["omega"][k]))
+        assert abs(w[j].real) < 1e-8 and w[j].imag == pytest.approx(curve.extra["omega"][k], rel=1e-8)
+    # the lateral Hopf is governed by alpha: delta_tv moves it in delta_stab, hardly in alpha
+    a = curve.states[:, 3]
+    assert np.ptp(curve.extra["delta_tv"]) > 20 * DEG and np.ptp(a) < 0.5 * DEG
+    assert rows["C2"].passed is None and "crosses delta_stab = -8 deg" in rows["C2"].note
