@@ -311,3 +311,20 @@ def test_mirror_branches_share_colour():
     bs[2].id = "1m"
     g = _mirror_groups(bs)
     assert g["0"] == (0, "A") and g["1"] == (1, "1 (and mirror)") and g["1m"] == g["1"]
+
+
+def test_interrupt_leaves_old_result(monkeypatch, toy, write_case, tmp_path):
+    case = write_case(CASE)
+    assert _run(["--quiet", "continue", str(case), "--no-plots"], tmp_path).exit_code == 0
+    h5 = tmp_path / "results" / "toy.h5"
+    before = h5.read_bytes()
+    from f4bif.io import hdf5
+
+    def interrupted(root, b):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(hdf5, "_write_branch", interrupted)
+    r = _run(["continue", str(case), "--no-plots"], tmp_path)
+    assert r.exit_code == 130 and "interrupted" in r.stderr
+    assert h5.read_bytes() == before
+    assert sorted(p.name for p in (tmp_path / "results").iterdir()) == ["toy.h5"]

@@ -13,6 +13,7 @@ from f4bif.io.errors import CaseError
 
 log = logging.getLogger("f4bif")
 EXIT_BAD_INPUT = 2
+EXIT_INTERRUPTED = 130
 
 
 def input_errors() -> tuple[type[BaseException], ...]:
@@ -43,6 +44,9 @@ def handle_errors(fn: Callable) -> Callable:
             msg = " ".join(str(err).split("\n"))
             click.echo(f"error: {msg}", err=True)
             sys.exit(EXIT_BAD_INPUT)
+        except KeyboardInterrupt:
+            click.echo("interrupted: no result file was changed", err=True)
+            sys.exit(EXIT_INTERRUPTED)
 
     return wrapper
 
