@@ -232,9 +232,10 @@ def _detect(eng, prev: _Point, new: _Point, ds, Uref, index, system, opts) -> li
                                        opts.locate_max_iter, pa=prev, pb=new)
         if pt is None:
             pt, ok = new, False
-        if typ == PointType.PD and not is_pd(pt.mu, 1e-2):
+        # a located zero must show the critical multiplier(s); one only bracketed is kept as such
+        if ok and typ == PointType.PD and not is_pd(pt.mu, 1e-2):
             continue
-        if typ == PointType.NS and not is_ns(pt.mu, 1e-2):
+        if ok and typ == PointType.NS and not is_ns(pt.mu, 1e-2):
             log.info("sign change of the NS test function at a neutral saddle: not a torus point")
             continue
         out.append(_special(eng, typ, pt, index, system, ok, width, s, prev.s))
