@@ -66,3 +66,12 @@ def test_table_and_nan():
     assert row1.split()[:5] == ["A", "3", "HB", "1", "located"]
     assert "omega=5.51 rad/s" in row1 and "l1=-0.25" in row1
     assert points_table([]) == "no special points"
+
+
+def test_filter_by_type(tmp_path):
+    path = tmp_path / "r.h5"
+    hdf5.write_results(path, branches=[make_branch("0")], periodic=[make_periodic()])
+    r = CliRunner().invoke(main, ["points", str(path), "--json", "--type", "hb", "--type", "NS"])
+    assert r.exit_code == 0 and [p["type"] for p in json.loads(r.stdout)] == ["HB", "NS"]
+    r = CliRunner().invoke(main, ["points", str(path), "--type", "XX"])
+    assert r.exit_code == 2 and "--type" in r.stderr

@@ -12,9 +12,11 @@ from f4bif.cli._common import handle_errors
 @click.argument("result", type=click.Path(dir_okay=False))
 @click.option("--json", "as_json", is_flag=True, help="One JSON array (contract in docs/results-format.md).")
 @click.option("--branch", "branch_ids", multiple=True, help="Only this branch (id or label); repeatable.")
+@click.option("--type", "types", multiple=True, help="Only points of this type (LP, HB, ...); repeatable.")
 @click.option("--states", default=None, help="Comma-separated states for the table columns (default: all).")
 @handle_errors
-def points(result: str, as_json: bool, branch_ids: tuple[str, ...], states: str | None) -> None:
+def points(result: str, as_json: bool, branch_ids: tuple[str, ...], types: tuple[str, ...],
+           states: str | None) -> None:
     """List the special points (LP, HB, BP, LPC, PD, NS, ...) of RESULT, in display units.
 
     Example: f4bif points results/fig1_baseline.h5 --json
@@ -33,6 +35,18 @@ def points(result: str, as_json: bool, branch_ids: tuple[str, ...], states: str 
                             key="--branch", file=result)
         br = [b for b in br if b.id in keep or b.label in keep]
         pr = [b for b in pr if b.id in keep or b.label in keep]
+    if types:
+        import dataclasses
+        from f4bif.continuation.types import PointType
+        want = set()
+        for t in types:
+            try:
+                want.add(PointType(t.upper()))
+            except ValueError:
+                raise CaseError(f"unknown point type; use one of {', '.join(p.value for p in PointType)}",
+                                key="--type", value=t) from None
+        br = [dataclasses.replace(b, special_points=[p for p in b.special_points if p.type in want]) for b in br]
+        pr = [dataclasses.replace(b, special_points=[p for p in b.special_points if p.type in want]) for b in pr]
     if as_json:
         click.echo(points_json(br, pr))
         return
