@@ -86,38 +86,47 @@ CHORD_RATE = 0.25   # a chord step must be at most this fraction of the previous
 
 def _correct(G, jac, y_pred, normal, tol, max_iter, chord=None):
     y = np.array(y_pred, dtype=float)
+    m = y.size - 1
     step = math.inf
     res = math.inf
-    lu = lu_factor(np.vstack([chord, normal[None, :]])) if chord is not None else None
+    A = np.empty((m + 1, m + 1))
+    A[m] = normal
+    lu = None
+    if chord is not None:
+        A[:m] = chord
+        lu = lu_factor(A, check_finite=False)
+    rhs = np.empty(m + 1)
     n_newton = 0
     it = 0
     while True:
         r = np.asarray(G(y), dtype=float)
-        res = float(np.max(np.abs(r))) if r.size else 0.0
+        res = float(np.abs(r).max()) if m else 0.0
         if not math.isfinite(res):
             return False, y, it, res
-        if res <= tol and (it == 0 or step <= tol * (1.0 + float(np.max(np.abs(y))))):
+        if res <= tol and (it == 0 or step <= tol * (1.0 + float(np.abs(y).max()))):
             return True, y, it, res
         if n_newton >= max_iter or it >= 3 * max_iter:
             break
-        rhs = np.append(r, normal @ (y - y_pred))
+        rhs[:m] = r
+        rhs[m] = normal @ (y - y_pred)
         dy = None
         if lu is not None:
-            dy = lu_solve(lu, rhs)
-            size = float(np.max(np.abs(dy)))
-            if not np.all(np.isfinite(dy)) or (step < math.inf and size > CHORD_RATE * step):
-                lu, dy = None, (None if not np.all(np.isfinite(dy)) or size > step else dy)
+            dy = lu_solve(lu, rhs, check_finite=False)
+            size = float(np.abs(dy).max())
+            if not math.isfinite(size) or (step < math.inf and size > CHORD_RATE * step):
+                lu, dy = None, (None if not math.isfinite(size) or size > step else dy)
         if dy is None:
-            A = np.vstack([np.asarray(jac(y), dtype=float), normal[None, :]])
+            A[:m] = jac(y)
             try:
                 dy = np.linalg.solve(A, rhs)
             except np.linalg.LinAlgError:
                 return False, y, it, res
             n_newton += 1
-        if not np.all(np.isfinite(dy)):
+        size = float(np.abs(dy).max())
+        if not math.isfinite(size):
             return False, y, it, res
         y = y - dy
-        step = float(np.max(np.abs(dy)))
+        step = size
         it += 1
     return False, y, it, res
 

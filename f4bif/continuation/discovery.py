@@ -21,7 +21,7 @@ def damped_newton(system: ODESystem, x0, par, tol: float, max_iter: int, lo=None
         r = np.asarray(system.rhs(x, par), float)
         nr = np.max(np.abs(r))
         for _ in range(max_iter):
-            dx = np.linalg.solve(system.dfdx(x, par), r)
+            dx = np.linalg.solve(system.dfdxp(x, par, ()), r)
             lam = 1.0
             for _ in range(12):
                 xn = x - lam * dx

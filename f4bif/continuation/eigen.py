@@ -83,8 +83,8 @@ def _djac(system: ODESystem, x, par, dx, j: int) -> np.ndarray:
     h = SENS_STEP * (1.0 + abs(par[j]))
     e = np.zeros_like(par)
     e[j] = h
-    Jp = system.dfdx(x + h * dx, par + e)
-    Jm = system.dfdx(x - h * dx, par - e)
+    Jp = system.dfdxp(x + h * dx, par + e, ())
+    Jm = system.dfdxp(x - h * dx, par - e, ())
     return (Jp - Jm) / (2 * h)
 
 
@@ -101,7 +101,7 @@ def eigen_sensitivities(system: ODESystem, x, par, V: np.ndarray, A: np.ndarray 
     """
     x = np.asarray(x, float)
     par = np.asarray(par, float)
-    A = system.dfdx(x, par) if A is None else A
+    A = system.dfdxp(x, par, ()) if A is None else A
     W = left_eigenvectors(V)
     fp = system.dfdp(x, par)
     try:

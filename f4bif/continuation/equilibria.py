@@ -61,7 +61,7 @@ def newton_fixed_par(system: ODESystem, x0, par, tol: float, max_iter: int) -> t
     for _ in range(max_iter):
         r = np.asarray(system.rhs(x, par), dtype=float)
         try:
-            dx = np.linalg.solve(system.dfdx(x, par), r)
+            dx = np.linalg.solve(system.dfdxp(x, par, ()), r)
         except np.linalg.LinAlgError:
             return False, x
         if not np.all(np.isfinite(dx)):

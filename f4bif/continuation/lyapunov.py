@@ -39,12 +39,13 @@ class Derivatives:
     def _dj(self, v: np.ndarray) -> np.ndarray:
         nv = np.linalg.norm(v)
         h = H_B * self.scale / nv
-        return (self.s.dfdx(self.x + h * v, self.par) - self.s.dfdx(self.x - h * v, self.par)) / (2 * h)
+        J = self.s.dfdxp
+        return (J(self.x + h * v, self.par, ()) - J(self.x - h * v, self.par, ())) / (2 * h)
 
     def _d2j(self, v: np.ndarray, w: np.ndarray) -> np.ndarray:
         hv = H_C * self.scale / np.linalg.norm(v)
         hw = H_C * self.scale / np.linalg.norm(w)
-        J = lambda a, b: self.s.dfdx(self.x + a * hv * v + b * hw * w, self.par)
+        J = lambda a, b: self.s.dfdxp(self.x + a * hv * v + b * hw * w, self.par, ())
         return (J(1, 1) - J(1, -1) - J(-1, 1) + J(-1, -1)) / (4 * hv * hw)
 
     def B(self, u: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -85,7 +86,7 @@ def first_lyapunov(system: ODESystem, x, par, omega: float, A: np.ndarray | None
     """
     x = np.asarray(x, float)
     par = np.asarray(par, float)
-    A = system.dfdx(x, par) if A is None else A
+    A = system.dfdxp(x, par, ()) if A is None else A
     q, p = hopf_vectors(A, omega)
     d = Derivatives(system, x, par)
     qb = q.conj()

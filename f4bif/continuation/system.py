@@ -71,6 +71,8 @@ class ODESystem:
         """[f_x  f_par[:, cols]] (n, n + len(cols)); one batched complex-step call when `batched`."""
         cols = list(cols)
         if not self.batched:
+            if not cols:
+                return self.dfdx(x, par)
             return np.hstack([self.dfdx(x, par), self.dfdp(x, par)[:, cols]])
         x = np.asarray(x, dtype=float)
         par = np.asarray(par, dtype=float)
