@@ -122,3 +122,15 @@ def test_two_parameter_hopf_curve_of_the_aircraft(results):
     a = curve.states[:, 3]
     assert np.ptp(curve.extra["delta_tv"]) > 20 * DEG and np.ptp(a) < 0.5 * DEG
     assert rows["C2"].passed is None and "crosses delta_stab = -8 deg" in rows["C2"].note
+
+
+def test_eigenvalue_placement_on_the_aircraft(results):
+    from f4bif.io.hdf5 import read_results
+    d, rows = results
+    b = read_results(d / "fig7_tailor_placement.h5").branches[0]
+    assert b.kind == "placement" and b.n_points > 20
+    # along the drag the selected eigenvalue's real part equals the continuation parameter
+    for k in range(0, b.n_points, 20):
+        w = b.eigenvalues[k]
+        assert np.min(np.abs(w.real - b.parameter[k])) < 1e-9
+    assert rows["P1"].passed is None and "Re lambda" in rows["P1"].ours

@@ -83,7 +83,39 @@ def run(results_dir: pathlib.Path) -> list[ReportRow]:
                   abs(tv40 - PAPER_TV_40) <= TOL_TV_40, dt, note),
         ReportRow("T5a", "tailoring: start of the schedule (trim alpha at delta_stab = -8 deg)", "18.6 deg",
                   f"{a0:.2f} deg", "±0.3 deg", abs(a0 - 18.6) <= 0.3, None),
-    ] + _hopf_rows(results_dir)
+    ] + _hopf_rows(results_dir) + _placement_rows(results_dir)
+
+
+def _placement_rows(results_dir, max_steps: int = 200) -> list[ReportRow]:
+    """Paper §5 step 4, first approach: drag the smallest real eigenvalue at the delta_stab = -8 deg trim
+    to zero with delta_tv as the extra unknown."""
+    from f4bif.continuation.options import ContinuationOptions
+    from f4bif.io.hdf5 import write_results
+    from f4bif.model import Aircraft
+    from f4bif.tailoring.placement import drag_eigenvalue
+    t0 = time.perf_counter()
+    deg = units.from_display("delta_stab", 1.0)
+    ac = Aircraft.from_config(order=8)
+    system = ac.as_system(free="delta_stab", controls={"delta_stab": -8 * deg})
+    u = np.array(system.meta["par0"], dtype=float)
+    x0 = ac.trim(u, ac.default_state(alpha=18 * deg, u=u))
+    w = np.linalg.eigvals(system.dfdx(x0, u))
+    real = w[np.abs(w.imag) <= 1e-12 * (1 + np.abs(w))].real
+    lam = float(real[np.argmin(np.abs(real))])
+    o = ContinuationOptions(ds=0.005, ds_max=0.2, max_steps=max_steps)
+    d = drag_eigenvalue(system, x0, u, "delta_tv", 0.0, o, select=lam, branch_id="placement")
+    write_results(str(pathlib.Path(results_dir) / "fig7_tailor_placement.h5"), branches=[d],
+                  meta={"case_name": "fig7_tailor_placement", "command": "placement"})
+    tv = np.asarray(units.to_display("delta_tv", d.extra["delta_tv"]), float)
+    a = np.asarray(units.to_display("alpha", d.states[:, 3]), float)
+    reached = abs(d.parameter[-1]) <= 1e-9
+    return [ReportRow("P1", "eigenvalue placement: smallest real eigenvalue dragged to 0 by delta_tv "
+                      "(delta_stab = -8 deg)", "no nearby fold; the solution runs off to a distant region",
+                      f"Re lambda {lam:.4f} -> {d.parameter[-1]:.4f} 1/s in {d.n_points} points; delta_tv "
+                      f"{tv.min():.1f} to {tv.max():.1f} deg, alpha {a.min():.1f}-{a.max():.1f} deg",
+                      "", None, time.perf_counter() - t0,
+                      ("target reached" if reached else f"target not reached ({d.stop_reason})")
+                      + "; |delta_tv| > 22 deg on the way" * bool(np.abs(tv).max() > 22))]
 
 
 def _hopf_rows(results_dir) -> list[ReportRow]:
