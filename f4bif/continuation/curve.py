@@ -270,7 +270,9 @@ def trace_curve(G: Fun, jac: Fun, y0, options: ContinuationOptions, *, direction
                     y_new, t_new, J_new, it = end
                     i, b, _ = hit
                     reason = f"state bound: {bnames[i]} = {b:.6g} reached"
-                    _append(ys, ts, Js, its, ss, mons, ev_vals, ev_list, events, monitor, y_new, t_new, J_new, it)
+                    if np.linalg.norm(y_new - y_old) > 1e-14 * (1.0 + np.linalg.norm(y_old)):
+                        _append(ys, ts, Js, its, ss, mons, ev_vals, ev_list, events, monitor, y_new, t_new,
+                                J_new, it)
                     break
                 ds = max(0.5 * hit[2], o.shrink * ds) if hit[2] > 0 else o.shrink * ds
                 if ds < o.ds_min:
