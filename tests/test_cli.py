@@ -328,3 +328,13 @@ def test_interrupt_leaves_old_result(monkeypatch, toy, write_case, tmp_path):
     assert r.exit_code == 130 and "interrupted" in r.stderr
     assert h5.read_bytes() == before
     assert sorted(p.name for p in (tmp_path / "results").iterdir()) == ["toy.h5"]
+
+
+def test_progress_bar_enabled(capsys):
+    from f4bif.cli._common import Progress
+    with Progress(3, desc="run", enabled=True) as bar:
+        for stage in ("model", "continuation", "writing"):
+            bar(stage)
+        bar.close()
+    err = capsys.readouterr().err
+    assert "run" in err and "writing" in err
