@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from .curve import correct
@@ -63,6 +65,7 @@ def switch_branch(system: ODESystem, branch: Branch, bp: SpecialPoint | int,
     if t_known is None:
         t_known = branch.extra["tangent"][bp.index]
     _, t2 = bifurcation_directions(jac(y_bp), np.asarray(t_known, float))
+    t_start = time.perf_counter()
     h0 = o.ds if h is None else float(h)
     tried = []
     for hh in (h0, -h0, 0.3 * h0, -0.3 * h0, 0.1 * h0, -0.1 * h0):
@@ -76,6 +79,7 @@ def switch_branch(system: ODESystem, branch: Branch, bp: SpecialPoint | int,
                                      tangent=np.sign(hh) * t2)
             nb.options["switched_from"] = {"branch": branch.id, "index": int(bp.index),
                                            "parameter": float(y_bp[-1])}
+            nb.options["time_s"] = time.perf_counter() - t_start
             return nb
     raise SwitchError(f"no bifurcating branch found at the BP of branch {branch.id!r} "
                       f"({branch.parameter_name} = {y_bp[-1]:.6g}); tried (h, converged, distance) {tried}")
