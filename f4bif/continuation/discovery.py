@@ -1,4 +1,4 @@
-"""Discovery of every equilibrium branch: Newton from space-filling seeds, deduplication (mirror images too), continuation."""
+"""Discovery of every equilibrium branch: Newton from space-filling seeds, deduplication, continuation."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Eigen data along a branch: eigenvalues and eigenvectors ordered by continuity, figure-4 indicators, exact sensitivities."""
+"""Eigen data along a branch: eigenpairs ordered by continuity, figure-4 indicators, exact sensitivities."""
 
 from __future__ import annotations
 
@@ -8,7 +8,8 @@ from scipy.optimize import linear_sum_assignment
 from .system import ODESystem
 
 # step of the central differences of the exact Jacobian used for the second derivatives in the
-# sensitivities (parameter step SENS_STEP (1 + |par_j|)): truncation ~ h^2 |J'''| ~ 1e-12, rounding ~ eps |J| / h ~ 1e-10
+# sensitivities (parameter step SENS_STEP (1 + |par_j|)):
+# truncation ~ h^2 |J'''| ~ 1e-12, rounding ~ eps |J| / h ~ 1e-10
 SENS_STEP = 1e-6
 
 
