@@ -134,3 +134,29 @@ def test_eigenvalue_placement_on_the_aircraft(results):
         w = b.eigenvalues[k]
         assert np.min(np.abs(w.real - b.parameter[k])) < 1e-9
     assert rows["P1"].passed is None and "Re lambda" in rows["P1"].ours
+
+
+def test_cli_curve_and_modal_from_a_continue_result(tmp_path):
+    case = tmp_path / "orig.yaml"
+    case.write_text(f"""
+name: orig
+model: {{order: 8}}
+controls: {{delta_stab: -7, thrust: 60000}}
+free_parameter: {{name: delta_stab, min: -10, max: 0}}
+start: {{trim: {{alpha_guess_deg: 17}}}}
+continuation: {{ds: 0.02, ds_max: 0.3, max_steps: 120, direction: backward, detect: [HB]}}
+output: {{h5: {tmp_path / 'orig.h5'}}}
+""")
+    runner = CliRunner()
+    r = runner.invoke(main, ["continue", str(case), "--no-plots"])
+    assert r.exit_code == 0, r.output
+    r = runner.invoke(main, ["tailor", str(case), "--curve", str(tmp_path / "orig.h5"), "--label", "1",
+                             "--second", "delta_tv", "--second-range", "-5", "5", "--no-plots"])
+    assert r.exit_code == 0, r.output
+    assert "HB curve" in r.output and (tmp_path / "orig_curve1.h5").is_file()
+    r = runner.invoke(main, ["tailor", str(case), "--modal", str(tmp_path / "orig.h5"), "--label", "1",
+                             "--no-plots"])
+    assert r.exit_code == 0, r.output
+    assert "antisymmetric" in r.output and "delta_r" in r.output
+    r = runner.invoke(main, ["tailor", str(case), "--modal", str(tmp_path / "orig.h5"), "--label", "9"])
+    assert r.exit_code == 2 and "--label" in r.output

@@ -152,3 +152,25 @@ def _locate(prob, res, ev, funs, o, index) -> list[SpecialPoint]:
     return [SpecialPoint(type=PointType(ev.name), index=int(index),
                          parameter={prob.names[0]: float(y[-2]), prob.names[1]: float(y[-1])},
                          state=prob.x(y).copy(), status=status, bracket=bracket, tolerance=tol, data=data)]
+
+
+def curve_from_point(system: ODESystem, par0, branch: Branch, sp: SpecialPoint, second,
+                     options: ContinuationOptions, *, p2_range=(-math.inf, math.inf),
+                     directions=(+1, -1), branch_id: str | None = None) -> Branch:
+    """Fold curve from an LP, Hopf curve from an HB of a one-parameter `branch`, in (its parameter, second).
+
+    `par0` is the full parameter vector of the run; the special point's parameter values overwrite it.
+    """
+    t = getattr(sp.type, "value", str(sp.type))
+    if t not in ("LP", "HB"):
+        raise ValueError(f"a two-parameter curve starts at an LP or HB point, not at a {t} point")
+    par = np.array(par0, dtype=float)
+    for name, v in sp.parameter.items():
+        par[system.par_index(name)] = v
+    free = (branch.parameter_name, second)
+    bid = branch_id or f"{t}_{branch.id}_{sp.index}"
+    if t == "LP":
+        return continue_fold(system, sp.state, par, free, options, directions=directions, p2_range=p2_range,
+                             branch_id=bid)
+    return continue_hopf(system, sp.state, par, free, options, omega0=sp.data.get("frequency"),
+                         directions=directions, p2_range=p2_range, branch_id=bid)
