@@ -95,6 +95,10 @@ def test_branch_eigen_data_and_figure4_indicators():
     ind = figure4_indicators(b.eigenvalues)
     for key in ("lambda_real_min", "lambda_complex_re", "lambda_complex_im"):
         assert np.array_equal(b.extra[key], ind[key], equal_nan=True)
+    ir, ic = b.extra["lambda_real_min_index"], b.extra["lambda_complex_index"]
+    rows = np.arange(N)
+    assert np.array_equal(b.eigenvalues[rows[ir >= 0], ir[ir >= 0]].real, b.extra["lambda_real_min"][ir >= 0])
+    assert np.array_equal(b.eigenvalues[rows[ic >= 0], ic[ic >= 0]].imag, b.extra["lambda_complex_im"][ic >= 0])
     real = np.abs(b.eigenvalues.imag) < 1e-12
     for k in range(N):
         r = b.eigenvalues[k, real[k]].real

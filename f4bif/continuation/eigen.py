@@ -57,21 +57,26 @@ def track_eigen(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def figure4_indicators(eigvals: np.ndarray) -> dict[str, np.ndarray]:
     """Per point: the real eigenvalue of smallest magnitude and the complex eigenvalue with Im > 0 whose
-    real part is nearest zero (NaN where there is none), as plotted in the paper's figure 4."""
+    real part is nearest zero (NaN where there is none), as plotted in the paper's figure 4, and their
+    column indices in `eigvals` (-1 where there is none; e.g. to pick their sensitivities)."""
     N = eigvals.shape[0]
     lam_r = np.full(N, np.nan)
     c_re = np.full(N, np.nan)
     c_im = np.full(N, np.nan)
+    i_r = np.full(N, -1)
+    i_c = np.full(N, -1)
     for k in range(N):
         w = eigvals[k]
-        real = w[np.abs(w.imag) <= 1e-12 * (1 + np.abs(w))].real
+        real = np.nonzero(np.abs(w.imag) <= 1e-12 * (1 + np.abs(w)))[0]
         if real.size:
-            lam_r[k] = real[np.argmin(np.abs(real))]
-        cplx = w[w.imag > 1e-12 * (1 + np.abs(w))]
+            i_r[k] = real[np.argmin(np.abs(w[real].real))]
+            lam_r[k] = w[i_r[k]].real
+        cplx = np.nonzero(w.imag > 1e-12 * (1 + np.abs(w)))[0]
         if cplx.size:
-            j = np.argmin(np.abs(cplx.real))
-            c_re[k], c_im[k] = cplx[j].real, cplx[j].imag
-    return {"lambda_real_min": lam_r, "lambda_complex_re": c_re, "lambda_complex_im": c_im}
+            i_c[k] = cplx[np.argmin(np.abs(w[cplx].real))]
+            c_re[k], c_im[k] = w[i_c[k]].real, w[i_c[k]].imag
+    return {"lambda_real_min": lam_r, "lambda_complex_re": c_re, "lambda_complex_im": c_im,
+            "lambda_real_min_index": i_r, "lambda_complex_index": i_c}
 
 
 def left_eigenvectors(V: np.ndarray) -> np.ndarray:
