@@ -165,7 +165,7 @@ def locate_on_curve(G: Fun, jac: Fun, y_a: np.ndarray, t_a: np.ndarray, y_b: np.
     for _ in range(max_iter):
         s = s_hi - f_hi * (s_hi - s_lo) / (f_hi - f_lo)
         width = s_hi - s_lo
-        if not (s_lo < s < s_hi) or min(s - s_lo, s_hi - s) < 1e-3 * width and width > 8 * tol:
+        if not (s_lo < s < s_hi) or not np.isfinite(s):
             s = 0.5 * (s_lo + s_hi)
         ok, y, t, J = point_at(G, jac, y_a, t_a, s, newton_tol, newton_max_iter)
         if not ok:                     # singular corrector at this s: try a nearby one once
