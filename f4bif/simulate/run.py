@@ -24,7 +24,7 @@ class SimulationOptions:
     """Integrator settings. `sample_rate` (Hz) sets the output grid; None keeps the integrator's steps.
 
     `range_margin` (internal units, e.g. rad) places the terminal range event that far inside each
-    table limit, so that no stage of a step reaches the limit itself.
+    table limit; trial stages beyond a limit are evaluated on it (counted in `options['n_clamped']`).
     """
 
     method: str = "DOP853"
@@ -33,7 +33,7 @@ class SimulationOptions:
     max_step: float = math.inf
     first_step: float | None = None
     sample_rate: float | None = 50.0
-    range_margin: float = 1e-3
+    range_margin: float = 0.1 * math.pi / 180.0
     bounds: Mapping[str, tuple[float, float]] | None = None   # overrides the model's table range
     max_switches: int = 1000   # feedback engage/disengage events before the run stops (chattering)
 
@@ -180,7 +180,11 @@ def simulate(model, x0, controls, t_span, *, schedules: Sequence[Any] = (),
             raise ValueError(f"x0: {k} = {_fmt(k, v)} is outside the table range "
                              f"[{_fmt(k, lo)}, {_fmt(k, hi)}]")
     oor = _out_of_range_type()
-    nfev = [0]
+    nfev, n_clamped = [0], [0]
+    clamp = None
+    if bounds:
+        clamp = (np.array([bounds.get(k, (-np.inf, np.inf))[0] for k in names]),
+                 np.array([bounds.get(k, (-np.inf, np.inf))[1] for k in names]))
 
     def rhs(t, y, eng, a=-math.inf, b=math.inf):
         # programs jump only at segment ends: seen from inside [a, b) (left limit at b), a step on
@@ -188,6 +192,14 @@ def simulate(model, x0, controls, t_span, *, schedules: Sequence[Any] = (),
         nfev[0] += 1
         t = min(max(t, a), np.nextafter(b, -math.inf))
         x, xa = y[:n], y[n:]
+        if clamp is not None:
+            # a trial stage beyond the tables is evaluated on their edge: the terminal range event
+            # (range_margin inside) stops every accepted step before the edge
+            xr = np.real(x)
+            xc = np.clip(xr, clamp[0], clamp[1])
+            if np.any(xc != xr):
+                n_clamped[0] += 1
+                x = xc + (x - xr)
         ucmd = cs.command(t, x, eng)
         u = cs.applied(t, x, xa, eng)
         return np.concatenate([np.asarray(model.f(x, u)), cs.actuator_rhs(t, x, xa, eng, ucmd)])
@@ -338,4 +350,5 @@ def simulate(model, x0, controls, t_span, *, schedules: Sequence[Any] = (),
         success=status >= 0, status=status, message=message, nfev=nfev[0],
         options=dict(method=opts.method, rtol=opts.rtol, atol=opts.atol, max_step=opts.max_step,
                      sample_rate=opts.sample_rate, range_margin=opts.range_margin, jacobian=jac_note,
+                     n_clamped=n_clamped[0],
                      t_span=(t0, t1)))

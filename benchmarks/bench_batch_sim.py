@@ -1,0 +1,77 @@
+"""Batch time histories: trajectories per second for 10^4 initial conditions over 60 s of flight (F-4 model).
+
+Run: OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_batch_sim.py [--n 10000] [--t-end 60] [--dt 0.02]
+Initial conditions scatter around the trim at delta_stab = -6 deg (p, q, r, alpha, beta perturbed); the
+controls are held. A few trajectories are re-run one by one with DOP853 (rtol 1e-9) to give the batch's
+error. Prints a Markdown section.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+import numpy as np
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+from f4bif.model import Aircraft  # noqa: E402
+from f4bif.simulate.batch import BatchOptions, simulate_batch  # noqa: E402
+from f4bif.simulate.run import SimulationOptions, simulate  # noqa: E402
+from f4bif.units import DEG  # noqa: E402
+
+
+def initial_conditions(ac, x_trim, n: int, seed: int = 0) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    X0 = np.tile(x_trim, (n, 1))
+    idx = {k: i for i, k in enumerate(ac.state_names)}
+    X0[:, idx["p"]] += rng.uniform(-60, 60, n) * DEG
+    X0[:, idx["q"]] += rng.uniform(-10, 10, n) * DEG
+    X0[:, idx["r"]] += rng.uniform(-10, 10, n) * DEG
+    X0[:, idx["alpha"]] += rng.uniform(-5, 10, n) * DEG
+    X0[:, idx["beta"]] += rng.uniform(-8, 8, n) * DEG
+    return X0
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--n", type=int, default=10_000)
+    ap.add_argument("--t-end", type=float, default=60.0)
+    ap.add_argument("--dt", type=float, default=0.02)
+    ap.add_argument("--check", type=int, default=4, help="trajectories re-run with DOP853 for the error")
+    a = ap.parse_args()
+    ac = Aircraft.from_config(order=8)
+    u = ac.controls({"delta_stab": -6 * DEG})
+    x_trim = ac.trim(u, ac.default_state(alpha=12 * DEG))
+    X0 = initial_conditions(ac, x_trim, a.n)
+    t0 = time.perf_counter()
+    res = simulate_batch(ac, X0, u, (0.0, a.t_end), options=BatchOptions(method="rk4", dt=a.dt))
+    wall = time.perf_counter() - t0
+    errs, single = [], []
+    for i in range(min(a.check, a.n)):
+        if res.status[i] != 0:
+            continue
+        s0 = time.perf_counter()
+        r = simulate(ac, X0[i], u, (0.0, a.t_end),
+                     options=SimulationOptions(rtol=1e-9, atol=1e-10, sample_rate=None))
+        single.append(time.perf_counter() - s0)
+        if r.status == 0:
+            errs.append(float(np.max(np.abs(r.x[-1] - res.x_final[i]))))
+    n_stop = int(np.sum(res.status != 0))
+    print("## Batch simulation (f4bif.simulate.batch)\n")
+    print(f"{a.n} initial conditions x {a.t_end:g} s, fixed-step RK4 dt = {a.dt:g} s "
+          f"({res.n_steps} steps, {res.n_rhs} batched evaluations of f on ({a.n}, 8)), one core.\n")
+    print("| quantity | value |\n| --- | --- |")
+    print(f"| wall time | {wall:.1f} s |")
+    print(f"| trajectories per second | {a.n / wall:.1f} |")
+    print(f"| time per batched f evaluation | {1e3 * wall / max(res.n_rhs, 1):.2f} ms |")
+    print(f"| trajectories stopped at the table range | {n_stop} |")
+    if errs:
+        print(f"| max state error vs DOP853 (rtol 1e-9), {len(errs)} trajectories | {max(errs):.2e} |")
+        print(f"| one DOP853 run of the same trajectory | {np.mean(single):.2f} s "
+              f"({1 / np.mean(single):.2f} trajectories per second) |")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,52 @@
+"""`f4bif simulate CASE`: a time history with control programs, schedules, feedback and actuator limits."""
+
+from __future__ import annotations
+
+import click
+
+from f4bif.cli import main
+from f4bif.cli._common import Progress, handle_errors
+from f4bif.io.case import load_case
+
+
+@main.command("simulate")
+@click.argument("case_file", metavar="CASE", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None,
+              help="Result file (default: output.h5 of the case, else results/<name>.h5).")
+@click.option("--no-schedules", is_flag=True, help="Run without the case's schedules (the baseline).")
+@click.option("--no-plots", is_flag=True, help="Write the HDF5 time history only.")
+@handle_errors
+def simulate_cmd(case_file: str, output: str | None, no_schedules: bool, no_plots: bool) -> None:
+    """Integrate the aircraft of CASE over `simulate.t_end` seconds from the `start` section (trim, explicit
+    state, a point of an equilibrium result) or from `simulate.from_periodic` (a point on a periodic orbit),
+    with the control programs, feedback laws and actuators of its `simulate` section and the case's
+    schedules. Writes the group `simulation` (states, controls, load factors, flight-path angle, altitude
+    rate; display units) to HDF5 and plots the states against time, and over the equilibrium diagram
+    when `simulate.plots.equilibria` names a result file. A run that reaches the edge of the aerodynamic
+    tables stops there with a message naming the state.
+
+    Example: f4bif simulate cases/fig9_time_history.yaml
+    """
+    from f4bif import units
+    from f4bif.simulate.pipeline import run_simulate
+    case = load_case(case_file)
+    case.require("simulate", "simulate")
+    with Progress(5, desc="simulate") as bar:
+        out = run_simulate(case, output=output, plots=not no_plots,
+                           use_schedules=False if no_schedules else None, progress=bar)
+    r = out.result
+    click.echo(f"{r.t.size} samples, t = {r.t[0]:.4g} ... {r.t[-1]:.4g} s, {r.nfev} evaluations, "
+               f"in {out.runtime_s:.2f} s -> {out.h5_path}")
+    click.echo(f"  {r.message}")
+    for e in r.events:
+        if e.kind in ("engage", "disengage"):
+            click.echo(f"  {e.message}")
+    for name in ("alpha", "beta", "V", "p"):
+        if name in r.state_names:
+            v = units.to_display(name, r.state(name))
+            click.echo(f"  {name}: start {v[0]:.4g}, end {v[-1]:.4g}, min {v.min():.4g}, max {v.max():.4g} "
+                       f"{units.display_unit(name)}")
+    for p in out.plot_paths:
+        click.echo(f"  plot {p}")
+    if r.status < 0:
+        raise SystemExit(1)

@@ -1,0 +1,105 @@
+"""Time histories against time, and trajectories projected onto an equilibrium diagram (e.g. alpha against delta_stab)."""
+
+from __future__ import annotations
+
+import os
+from typing import Sequence
+
+import numpy as np
+
+from f4bif import units
+from f4bif.continuation.types import Branch
+from f4bif.io.errors import CaseError
+from f4bif.plot import style
+
+DEFAULT_SERIES = ("alpha", "beta", "p", "q", "V", "phi", "delta_stab", "delta_tv", "delta_a")
+_DERIVED_LABELS = {"n_z": r"$n_z$", "n_y": r"$n_y$", "n_x": r"$n_x$", "gamma": r"$\gamma$ [deg]",
+                   "h_dot": r"$\dot h$ [m/s]"}
+
+
+def _series(res, name: str) -> np.ndarray:
+    try:
+        v = res.series(name)
+    except KeyError:
+        from f4bif.io.schema import suggest
+        have = list(res.state_names) + list(res.control_names) + list(res.derived)
+        raise CaseError(f"unknown series{suggest(name, have)}; the time history has {', '.join(have)}",
+                        key="simulate.plots.states", value=name) from None
+    return np.asarray(units.to_display("alpha" if name == "gamma" else name, v), float)
+
+
+def _label(name: str) -> str:
+    return _DERIVED_LABELS.get(name) or style.axis_label(name)
+
+
+def _plt():
+    import matplotlib
+    matplotlib.use(os.environ.get("MPLBACKEND", "Agg"), force=False)
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def time_history_figure(runs: Sequence[tuple[str, object]], series: Sequence[str], title: str | None = None):
+    """One panel per series (shared time axis), one line per run; events that stop a run are marked."""
+    plt = _plt()
+    ncol = 2 if len(series) > 4 else 1
+    nrow = int(np.ceil(len(series) / ncol))
+    fig, axes = plt.subplots(nrow, ncol, figsize=(style.FIGSIZE[0] * (1.0 + 0.5 * (ncol - 1)), 1.7 * nrow + 0.8),
+                             sharex=True, squeeze=False)
+    for k, name in enumerate(series):
+        ax = axes[k % nrow, k // nrow] if ncol > 1 else axes[k, 0]
+        for j, (label, res) in enumerate(runs):
+            ax.plot(res.t, _series(res, name), color=style.color(j), linewidth=1.2, label=label or None)
+            if res.status == 1 and res.t.size:
+                ax.plot([res.t[-1]], [_series(res, name)[-1]], color=style.color(j), marker="x", linestyle="none")
+        ax.set_ylabel(_label(name), fontsize=9)
+        ax.grid(True, alpha=0.3)
+    for ax in axes[-1, :]:
+        ax.set_xlabel("time [s]")
+    for k in range(len(series), nrow * ncol):
+        axes[k % nrow, k // nrow].set_visible(False)
+    if any(lab for lab, _ in runs):
+        axes[0, 0].legend(fontsize=8, loc="best")
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def projection_figure(runs: Sequence[tuple[str, object]], branches: Sequence[Branch], x: str = "delta_stab",
+                      y: str = "alpha", title: str | None = None):
+    """The equilibrium branches (solid stable, dashed unstable) with the trajectories y(t) against x(t)."""
+    from f4bif.plot.diagrams import draw
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=style.FIGSIZE)
+    draw(ax, branches, x, y, legend=False)
+    for j, (label, res) in enumerate(runs):
+        xs, ys = _series(res, x), _series(res, y)
+        c = style.COLORS[(j + 3) % len(style.COLORS)]
+        ax.plot(xs, ys, color=c, linewidth=0.9, alpha=0.9, label=f"time history{': ' + label if label else ''}")
+        ax.plot([xs[0]], [ys[0]], color=c, marker="o", markersize=4, linestyle="none")
+        ax.plot([xs[-1]], [ys[-1]], color=c, marker="x" if res.status == 1 else "s", markersize=6, linestyle="none")
+    ax.set_xlabel(style.axis_label(x))
+    ax.set_ylabel(style.axis_label(y))
+    ax.legend(fontsize=8, loc="best")
+    if title:
+        ax.set_title(title, fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def _save(fig, path: str) -> str:
+    d = os.path.dirname(os.path.abspath(path))
+    os.makedirs(d, exist_ok=True)
+    fig.savefig(path, dpi=style.DPI)
+    _plt().close(fig)
+    return path
+
+
+def save_time_history(path: str, runs, series, title: str | None = None) -> str:
+    return _save(time_history_figure(runs, series, title), path)
+
+
+def save_projection(path: str, runs, branches, x: str = "delta_stab", y: str = "alpha",
+                    title: str | None = None) -> str:
+    return _save(projection_figure(runs, branches, x, y, title), path)

@@ -1,0 +1,146 @@
+"""`simulate:` case section, `f4bif simulate` end to end on the aircraft, HDF5 round trip and plots."""
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from f4bif.cli import main
+from f4bif.io.case import load_case
+from f4bif.io.errors import CaseError
+from f4bif.simulate.programs import Doublet, Ramp, Sum
+
+CASE = """
+name: sim_small
+model: {order: 8}
+controls: {delta_stab: -2, thrust: 60000}
+start:
+  trim: {alpha_guess_deg: 8}
+simulate:
+  t_end: 3
+  sample_rate: 10
+  rtol: 1.0e-7
+  atol: 1.0e-9
+  programs:
+    - {control: delta_stab, ramp: {t0: 0.5, t1: 2.5, to: -4}}
+    - {control: delta_a, doublet: {t: 0.5, half_width: 0.5, amplitude: 2}}
+  feedback:
+    - {control: delta_tv, state: q, gain: -0.5, when: {state: alpha, op: ">=", value: 9}}
+  actuators:
+    - {control: delta_tv, min: -22, max: 22, rate: 60, tau: 0.05}
+output: {h5: OUT}
+"""
+
+
+def _case(write_case, tmp_path, text=CASE):
+    return write_case(text.replace("OUT", str(tmp_path / "sim.h5")))
+
+
+def test_section_converts_to_internal_units(write_case, tmp_path):
+    c = load_case(_case(write_case, tmp_path))
+    sec = c.sections["simulate"]
+    assert sec["t_span"] == (0.0, 3.0)
+    ramp = sec["programs"]["delta_stab"]
+    assert isinstance(ramp, Ramp) and ramp.start == pytest.approx(np.radians(-2)) and ramp.end == pytest.approx(np.radians(-4))
+    dbl = sec["programs"]["delta_a"]
+    assert isinstance(dbl, Sum) and isinstance(dbl.parts[1], Doublet)
+    assert dbl.value(0.75) == pytest.approx(np.radians(2))
+    (law,) = sec["feedback"]
+    assert law.gain == pytest.approx(-0.5) and law.when.threshold == pytest.approx(np.radians(9))
+    (act,) = sec["actuators"]
+    assert act.hi == pytest.approx(np.radians(22)) and act.rate == pytest.approx(np.radians(60))
+
+
+@pytest.mark.parametrize("patch, key", [
+    (("t_end: 3", "t_end: 3\n  t_ends: 4"), "simulate.t_ends"),
+    (("{t0: 0.5, t1: 2.5, to: -4}", "{t0: 2.5, t1: 0.5, to: -4}"), "simulate.programs[0].ramp.t1"),
+    (("state: q, gain", "state: qq, gain"), "simulate.feedback[0].state"),
+    (("rate: 60", "rate: -60"), "simulate.actuators[0].rate"),
+    (("start:\n  trim: {alpha_guess_deg: 8}\n", ""), "simulate"),
+])
+def test_bad_sections_name_the_key(write_case, tmp_path, patch, key):
+    text = CASE.replace(*patch)
+    with pytest.raises(CaseError) as err:
+        load_case(_case(write_case, tmp_path, text))
+    assert f"`{key}`" in str(err.value)
+
+
+def test_cli_end_to_end_and_round_trip(write_case, tmp_path):
+    from f4bif.simulate.store import read_simulation
+    p = _case(write_case, tmp_path)
+    r = CliRunner().invoke(main, ["simulate", str(p)])
+    assert r.exit_code == 0, r.output
+    assert "31 samples" in r.output and "end time reached" in r.output and "feedback[0]" in r.output
+    back = read_simulation(tmp_path / "sim.h5")
+    assert back.t.size == 31 and back.status == 0
+    a = back.state("alpha")
+    from f4bif.model import Aircraft
+    ac = Aircraft.from_config(order=8)
+    x_trim = ac.trim(ac.controls({"delta_stab": np.radians(-2)}), ac.default_state(alpha=np.radians(8)))
+    assert np.allclose(back.x[0], x_trim, atol=1e-9)                  # starts on the trim at -2 deg
+    assert np.max(np.abs(ac.f(back.x[0], back.u[0]))) < 1e-9
+    assert np.degrees(back.control("delta_stab")[-1]) == pytest.approx(-4.0)
+    assert np.degrees(back.control("delta_a")[[7, 12, 16]]) == pytest.approx([2.0, -2.0, 0.0])  # the doublet
+    assert {"n_z", "gamma", "h_dot"} <= set(back.derived)
+    # wings-level trimmed start: gamma = theta - alpha
+    assert np.degrees(back.derived["gamma"][0]) == pytest.approx(np.degrees(back.state("theta")[0] - a[0]), abs=1e-6)
+    assert back.events[0].kind == "engage"
+    assert (tmp_path / "sim_time_history.png").stat().st_size > 10_000
+
+
+def test_baseline_flag_and_start_from_equilibrium_result(write_case, tmp_path):
+    from f4bif.continuation.types import Branch
+    from f4bif.io.hdf5 import write_results
+    from f4bif.model import Aircraft
+    from f4bif.simulate.store import read_simulation
+    ac = Aircraft.from_config(order=8)
+    u = ac.controls({"delta_stab": np.radians(-3)})
+    x = ac.trim(u, ac.default_state(alpha=np.radians(9)))
+    b = Branch("0", "delta_stab", ac.state_names, np.array([np.radians(-3)]), x[None, :], np.zeros(1),
+               stable=np.array([True]), n_unstable=np.array([0]))
+    eq = tmp_path / "eq.h5"
+    write_results(eq, [b])
+    text = CASE.replace("start:\n  trim: {alpha_guess_deg: 8}\n", f"start:\n  from_result: {{file: {eq}, index: 0}}\n")
+    text = text.replace("    - {control: delta_stab, ramp: {t0: 0.5, t1: 2.5, to: -4}}\n", "")
+    p = _case(write_case, tmp_path, text)
+    r = CliRunner().invoke(main, ["simulate", str(p), "--no-plots"])
+    assert r.exit_code == 0, r.output
+    back = read_simulation(tmp_path / "sim.h5")
+    # the branch's delta_stab (-3 deg) replaces the controls value; the run starts on the equilibrium
+    assert np.degrees(back.control("delta_stab")[0]) == pytest.approx(-3.0)
+    assert np.allclose(back.x[0], x, atol=1e-12)
+
+
+def test_start_from_periodic_orbit_phase(write_case, tmp_path):
+    from f4bif.continuation.types import PeriodicBranch
+    from f4bif.io.hdf5 import write_results
+    from f4bif.model import Aircraft
+    from f4bif.simulate.pipeline import initial_state
+    ac = Aircraft.from_config(order=8)
+    u = ac.controls({"delta_stab": np.radians(-9)})
+    x = ac.trim(u, ac.default_state(alpha=np.radians(20)))
+    M = 21
+    mesh = np.linspace(0, 1, M)
+    prof = np.tile(x, (M, 1))
+    prof[:, 0] = np.radians(10) * np.sin(2 * np.pi * mesh)      # a roll-rate oscillation
+    pb = PeriodicBranch("A:HB0", "delta_stab", ac.state_names, np.array([np.radians(-9)]), np.array([1.2]),
+                        np.zeros(1), mesh[None], prof[None], prof.max(0)[None], prof.min(0)[None],
+                        np.ones((1, 8), complex), np.array([True]), np.zeros(1))
+    f = tmp_path / "po.h5"
+    write_results(f, periodic=[pb])
+    text = CASE.replace("start:\n  trim: {alpha_guess_deg: 8}\n", "")
+    text = text.replace("  t_end: 3\n", f"  t_end: 3\n  from_periodic: {{file: {f}, index: 0, phase: 0.25}}\n")
+    c = load_case(_case(write_case, tmp_path, text))
+    x0, u0 = initial_state(c, ac, [], np.array([c.controls[k] for k in ac.control_names]), c.sections["simulate"])
+    assert x0[0] == pytest.approx(np.radians(10) * np.interp(0.25, mesh, np.sin(2 * np.pi * mesh)))
+    assert u0[0] == pytest.approx(np.radians(-9))
+
+
+def test_range_stop_message_through_the_cli(write_case, tmp_path):
+    # a large nose-up stabilator step with the nozzle at full travel pitches past the table's alpha range
+    text = CASE.replace("    - {control: delta_stab, ramp: {t0: 0.5, t1: 2.5, to: -4}}\n",
+                        "    - {control: delta_stab, step: {t: 0.1, to: -21}}\n    - {control: delta_tv, constant: 22}\n")
+    text = text.replace("t_end: 3", "t_end: 40").replace("  feedback:\n    - {control: delta_tv, state: q, gain: -0.5, when: {state: alpha, op: \">=\", value: 9}}\n", "")
+    p = _case(write_case, tmp_path, text)
+    r = CliRunner().invoke(main, ["simulate", str(p), "--no-plots"])
+    assert r.exit_code == 0, r.output
+    assert "aerodynamic table range" in r.output and "alpha = 109.9 deg" in r.output
