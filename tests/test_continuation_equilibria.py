@@ -140,3 +140,20 @@ def test_lyapunov_through_a_slaved_stable_mode(c):
     hb = [sp for sp in b.special_points if sp.type == PointType.HB]
     assert len(hb) == 1
     assert hb[0].data["lyapunov"] == pytest.approx(2 * c / om, rel=1e-6)
+
+
+def test_vertical_segment_without_spurious_points():
+    # p = w(x1) with w = 0 on [-1, 1]: the branch is vertical there (p constant, x moving)
+    def w(x):
+        return np.where(np.abs(x) <= 1, 0.0, np.sign(x) * (np.abs(x) - 1) ** 3)
+
+    def rhs(x, p):
+        xr = np.real(x[0])
+        dw = 0.0 if abs(xr) <= 1 else 3 * (abs(xr) - 1) ** 2
+        return np.array([p[0] - w(xr) - dw * (x[0] - xr), -x[1] + x[0]])   # complex-step friendly
+    s = ODESystem(rhs, 2, 1)
+    o = ContinuationOptions(ds=0.05, ds_max=0.1, p_min=-0.2, p_max=0.2, max_steps=300)
+    b = continue_equilibrium(s, [-1.5, -1.5], [w(-1.5)], 0, o)
+    on = np.abs(b.states[:, 0]) < 0.99
+    assert on.sum() > 15 and np.max(np.abs(b.parameter[on])) < 1e-12 and np.ptp(b.states[on, 0]) > 1.8
+    assert b.special_points == []
