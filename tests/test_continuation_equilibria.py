@@ -157,3 +157,13 @@ def test_vertical_segment_without_spurious_points():
     on = np.abs(b.states[:, 0]) < 0.99
     assert on.sum() > 15 and np.max(np.abs(b.parameter[on])) < 1e-12 and np.ptp(b.states[on, 0]) > 1.8
     assert b.special_points == []
+
+
+def test_options_as_mapping_and_bad_type():
+    s = ODESystem(lambda x, p: np.array([p[0] - x[0] ** 2]), 1, 1)
+    b = continue_equilibrium(s, [0.9], [0.8], 0, {"ds": 0.05, "ds_max": 0.2, "p_min": -1.0, "p_max": 2.0})
+    assert [sp.type for sp in b.special_points] == [PointType.LP]
+    with pytest.raises(ValueError, match="unknown key"):
+        continue_equilibrium(s, [0.9], [0.8], 0, {"dss": 0.05})
+    with pytest.raises(TypeError, match="ContinuationOptions or a mapping"):
+        continue_equilibrium(s, [0.9], [0.8], 0, 0.05)

@@ -8,7 +8,7 @@ import numpy as np
 from scipy.stats import qmc
 
 from .equilibria import StartPointError, continue_equilibrium
-from .options import ContinuationOptions
+from .options import ContinuationOptions, as_options
 from .switching import SwitchError, switch_branch
 from .system import ODESystem
 from .types import Branch, PointType, SpecialPoint
@@ -115,7 +115,7 @@ def discover_branches(system: ODESystem, free, par_range, options: ContinuationO
     `stats`, if a dict, receives counts and timings (s).
     """
     t0 = time.perf_counter()
-    o = options or ContinuationOptions()
+    o = as_options(options)
     ifree = system.par_index(free)
     lo_p, hi_p = (float(v) for v in par_range)
     if not lo_p < hi_p:

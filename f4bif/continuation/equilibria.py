@@ -9,7 +9,7 @@ import numpy as np
 from .curve import CurveResult, correct, null_tangent, trace_curve
 from .detect import find_special_points
 from .eigen import eigen_sensitivities, figure4_indicators, track_eigen
-from .options import ContinuationOptions
+from .options import ContinuationOptions, as_options
 from .system import ODESystem
 from .types import Branch, PointType
 
@@ -102,7 +102,7 @@ def continue_equilibrium(system: ODESystem, x0, par0, free, options: Continuatio
     sensitivities are filled in. `tangent` (n+1,) optionally fixes the first direction (branch switching).
     Raises StartPointError when no equilibrium is found near the start guess.
     """
-    o = options or ContinuationOptions()
+    o = as_options(options)
     x0, par0, ifree, dirs = _check_inputs(system, x0, par0, free, directions)
     t_start = time.perf_counter()
     n = system.n

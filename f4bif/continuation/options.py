@@ -136,3 +136,14 @@ class ContinuationOptions:
         d = asdict(self)
         d.update(changes)
         return ContinuationOptions(**d)
+
+
+def as_options(options) -> ContinuationOptions:
+    """ContinuationOptions from None (defaults), an instance, or a mapping (unknown keys rejected)."""
+    if options is None:
+        return ContinuationOptions()
+    if isinstance(options, ContinuationOptions):
+        return options
+    if isinstance(options, dict):
+        return ContinuationOptions.from_dict(options)
+    raise TypeError(f"`options` must be ContinuationOptions or a mapping, got {type(options).__name__}")

@@ -8,7 +8,7 @@ import numpy as np
 
 from .curve import correct
 from .equilibria import continue_from_point, equilibrium_functions
-from .options import ContinuationOptions
+from .options import ContinuationOptions, as_options
 from .system import ODESystem
 from .types import Branch, PointType, SpecialPoint
 
@@ -50,7 +50,7 @@ def switch_branch(system: ODESystem, branch: Branch, bp: SpecialPoint | int,
     is then continued both ways (so the new branch runs through the BP). Raises SwitchError if no point
     off the original branch is found.
     """
-    o = options or ContinuationOptions()
+    o = as_options(options)
     if isinstance(bp, (int, np.integer)):
         bp = branch.special_points[int(bp)]
     if bp.type != PointType.BP:
