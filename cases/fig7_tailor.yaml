@@ -13,6 +13,8 @@ tailor:
   travel: 22
   on_travel: warn
   interpolation: cubic
+  grid: 0.1           # breakpoints every 0.1 deg, each an exact equilibrium of the swapped system
+  margin: 1.0         # data from 1 deg below the start: the spline end condition acts outside the range
   schedule_csv: results/fig7_tailor_schedule.csv
 continuation:
   ds: 0.1

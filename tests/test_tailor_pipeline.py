@@ -32,7 +32,8 @@ def test_tailor_writes_schedule_files_that_agree(results):
     header = [line for line in csv.read_text().splitlines() if not line.startswith("#")][0]
     assert header == "alpha,delta_tv"
     # the schedule starts at the trim at delta_stab = -8 deg with delta_tv = 0 there
-    assert abs(a.values[0]) < 1e-9
+    assert abs(float(np.real(a.value(a.start)))) < 1e-7
+    assert a.breakpoints[0] < a.start                 # data from below the start (margin)
     assert a.start == pytest.approx(18.6 * DEG, abs=0.3 * DEG)
     assert a.end == pytest.approx(42 * DEG, abs=1e-9)
     # monotonic schedule: the original system has no zero eigenvalue along it (det f_x = -S' det h_y)
@@ -59,6 +60,8 @@ def test_rows_are_computed_and_judged_consistently(results):
     assert rows["T5"].passed == (abs(tv - 17.84) <= 1.5)
     assert rows["T6"].passed, rows["T6"]              # vertical transition at -8 deg, alpha 18.6 -> >= 40
     assert rows["T6c"].passed, rows["T6c"]            # no overlap of stable branches (no hysteresis)
+    gap = float(rows["T6c"].ours.split("gap ")[1].split()[0])
+    assert gap < 0.05                                 # stable from (practically) exactly -8 deg
     top = float(rows["T6b"].ours.split()[0])
     assert 45.0 < top < 60.0 and rows["T6b"].passed == (abs(top - 50.0) <= 3.0)
     assert rows["T6d"].passed is None and "min|lambda|" in rows["T6d"].ours

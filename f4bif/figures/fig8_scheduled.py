@@ -40,13 +40,18 @@ def run_scheduled(name: str, results_dir: pathlib.Path, plots: bool = True):
     return res, build_schedules(case)[0], original, np.array(original.meta["par0"], dtype=float)
 
 
+def scheduled_of(original, sched):
+    from f4bif.tailoring.scheduled import scheduled_system
+    return scheduled_system(original, sched)
+
+
 def run(results_dir: pathlib.Path) -> list[ReportRow]:
     from f4bif.tailoring.analysis import transition_summary
     t0 = time.perf_counter()
     res, sched, original, par0 = run_scheduled("fig8_scheduled", results_dir)
     main = res.branches[0]
     p_fixed = units.from_display("delta_stab", P_FIXED_DEG)
-    t = transition_summary(main, sched, original, p_fixed, par0)
+    t = transition_summary(main, sched, original, p_fixed, par0, scheduled=scheduled_of(original, sched))
     from f4bif.plot.schedule import save_transition_eigenvalues
     save_transition_eigenvalues(str(pathlib.Path(results_dir) / "fig8_scheduled_eigenvalues.png"), main, sched,
                                 original, par0, t)
@@ -74,10 +79,12 @@ def run(results_dir: pathlib.Path) -> list[ReportRow]:
         gap = float(units.to_display("delta_stab", t.gap))
         rows.append(ReportRow("T6c", "scheduled system: no hysteresis (high-alpha branch stable only for "
                               "delta_stab <= -8 deg)", "stable from exactly -8 deg, no hysteresis",
-                              f"stable from {p_hi:.2f} deg (gap {gap:.2f} deg)", "no overlap with the low-alpha "
+                              f"stable from {p_hi:.3f} deg (gap {gap:.3f} deg)", "no overlap with the low-alpha "
                               "stable branch", p_hi <= P_FIXED_DEG + TOL_VERTICAL, None,
                               "between -8 deg and the start of the stable run no stable symmetric equilibrium exists"
-                              if gap > TOL_VERTICAL else ""))
+                              if gap > TOL_VERTICAL else
+                              f"the high-alpha branch turns stable where it leaves the transition, at alpha "
+                              f"{a_lo:.2f} deg (the schedule's end, {deg(sched.end):.1f} deg, is held beyond)"))
     rows.append(ReportRow("T6d", "eigenvalues along the transition (paper: 'no real eigenvalues are zero')",
                           "no zero real eigenvalue", f"scheduled Jacobian min|lambda| = {t.min_abs_eig_scheduled:.1e}; "
                           f"original (delta_tv frozen) min|lambda| = {t.min_abs_eig_original:.3f}", "", None, None,

@@ -17,6 +17,10 @@ TAILOR = Mapping({
     "on_travel": Scalar(str, choices=("error", "warn"), default="warn"),
     "interpolation": Scalar(str, choices=INTERPOLATION, default="cubic"),
     "blend": Scalar(float, min=0.0, default=0.0, doc="C1 blend width at the schedule start (display units)"),
+    "grid": Scalar(float, positive=True, doc="breakpoint spacing of the schedule (display units): exact "
+                   "equilibria on a uniform grid; default: the continuation points"),
+    "margin": Scalar(float, min=0.0, default=0.0, doc="extend the schedule data this far below its start "
+                     "(display units), so the spline's end condition lies outside the used range"),
     "schedule_csv": Scalar(str, doc="CSV path of the schedule (default <output.dir>/<name>_schedule.csv)"),
     "eigenvectors": Scalar(bool, default=False),
     "prescribed": List(Mapping({
@@ -45,6 +49,9 @@ def _convert(value: dict, settings: dict, ctx) -> dict:
     out["start_guess"] = float(units.from_display(st, value.get("start_guess", value["min"])))
     out["travel"] = float(units.from_display(ctl, travel))
     out["blend"] = float(units.from_display(st, value["blend"]))
+    out["margin"] = float(units.from_display(st, value["margin"]))
+    if "grid" in value:
+        out["grid"] = float(units.from_display(st, value["grid"]))
     for j, pr in enumerate(value.get("prescribed", [])):
         if pr["control"] == ctl:
             raise ctx.error(f"tailor.prescribed[{j}].control", "is the control being solved for", ctl)

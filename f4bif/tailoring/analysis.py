@@ -46,8 +46,37 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return out
 
 
+def refine_run_start(system: ODESystem, branch: Branch, i_unst: int, j: int, par0, n_steps: int = 100):
+    """(state, parameter) of the first stable point from branch point i_unst (unstable) towards its
+    neighbour j (stable), by a fine continuation of `system` (the scheduled one); None if none is found."""
+    from f4bif.continuation.equilibria import continue_equilibrium
+    from f4bif.continuation.options import ContinuationOptions
+    if not (0 <= i_unst < branch.n_points and 0 <= j < branch.n_points):
+        return None
+    arc = float(np.linalg.norm(np.append(branch.states[j] - branch.states[i_unst],
+                                         branch.parameter[j] - branch.parameter[i_unst])))
+    h = max(arc / n_steps, 1e-9)
+    par = np.array(par0, dtype=float)
+    ifree = system.par_index(branch.parameter_name)
+    par[ifree] = branch.parameter[i_unst]
+    lo, hi = sorted((branch.parameter[i_unst], branch.parameter[j]))
+    pad = 1e-3 * (hi - lo) + 1e-12
+    o = ContinuationOptions(ds=h, ds_min=h * 1e-3, ds_max=h, max_steps=3 * n_steps, detect=frozenset(),
+                            p_min=lo - pad, p_max=hi + pad)
+    d = +1 if branch.parameter[j] > branch.parameter[i_unst] else -1
+    fine = continue_equilibrium(system, branch.states[i_unst], par, branch.parameter_name, o, directions=(d,))
+    k = np.nonzero(np.asarray(fine.stable, bool))[0]
+    if k.size == 0:
+        return None
+    # the merged branch may run either way: take the stable point nearest the start along the arc
+    i0 = int(np.argmin(np.linalg.norm(fine.states - branch.states[i_unst], axis=1)))
+    kk = int(k[np.argmin(np.abs(fine.arclength[k] - fine.arclength[i0]))])
+    return fine.states[kk], float(fine.parameter[kk])
+
+
 def transition_summary(branch: Branch, schedule: Schedule, original: ODESystem, p_fixed: float,
-                       par0, width: float = 1e-2 * np.pi / 180) -> TransitionSummary:
+                       par0, width: float = 1e-2 * np.pi / 180, scheduled: ODESystem | None = None
+                       ) -> TransitionSummary:
     """Analyse a scheduled-system branch around its transition at p = p_fixed.
 
     `original` is the unscheduled system (same parameter layout), `par0` the parameter vector of the
@@ -101,5 +130,12 @@ def transition_summary(branch: Branch, schedule: Schedule, original: ODESystem, 
                 out.high_alpha_range = (min(out.high_alpha_range[0], a_sp), max(out.high_alpha_range[1], a_sp))
                 out.high_p_range = (min(out.high_p_range[0], p_sp), max(out.high_p_range[1], p_sp))
         j = high[0] if abs(s[high[0]] - hi_s) < abs(s[high[1]] - hi_s) else high[1]
-        out.gap = float(abs(p[j] - p_fixed))
+        pj = float(p[j])
+        if scheduled is not None:
+            fine = refine_run_start(scheduled, branch, j - 1 if j == high[0] else j + 1, j, par0)
+            if fine is not None:
+                pj = fine[1]
+                out.high_p_range = (min(out.high_p_range[0], pj), max(out.high_p_range[1], pj))
+                out.high_alpha_range = (min(out.high_alpha_range[0], float(fine[0][i])), out.high_alpha_range[1])
+        out.gap = float(abs(pj - p_fixed))
     return out

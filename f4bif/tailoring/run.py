@@ -103,7 +103,7 @@ def run_tailor(case, *, output: str | None = None, schedule_csv: str | None = No
     try:
         sched, br = compute_schedule(system, x0, u0, st, ctl, lo, tl["max"], _options(case),
                                      prescribed=prescribed, kind=tl["interpolation"], blend=tl["blend"],
-                                     branch_id="schedule")
+                                     branch_id="schedule", grid=tl.get("grid"), margin=tl["margin"])
     except ValueError as err:
         raise CaseError(str(err), file=case.path, key="tailor") from None
     sched.meta.update({f"{k}_{units.display_unit(k) or 'si'}".replace("/", "_per_"): float(units.to_display(k, u0[j]))

@@ -131,7 +131,8 @@ def swap(system: ODESystem, state, control,
 
 
 def compute_schedule(system: ODESystem, x0, par0, state, control, lo: float, hi: float, options, *,
-                     prescribed=None, kind: str = "cubic", blend: float = 0.0, branch_id: str = "schedule"):
+                     prescribed=None, kind: str = "cubic", blend: float = 0.0, branch_id: str = "schedule",
+                     grid: float | None = None, margin: float = 0.0):
     """Continue the swapped system in `state` over [lo, hi] from the equilibrium (x0, par0) of `system`.
 
     Returns (Schedule, Branch). The Branch (kind 'schedule') has `parameter` = the state, `states` = the
@@ -141,6 +142,11 @@ def compute_schedule(system: ODESystem, x0, par0, state, control, lo: float, hi:
     starts at x0[state] (the original system applies below it). Raises ValueError when the curve turns
     back in the state (the control is then not a function of the state) and RuntimeError when the
     continuation does not reach `hi` (its stop reason is quoted).
+
+    With `grid` (state spacing, internal units) the breakpoints are a uniform grid from
+    lo - margin to hi, each value an exact equilibrium of the swapped system (Newton at that state
+    value from the continuation curve); the spline's end conditions then act outside the used range
+    at the start (margin below it) and over one small interval at the end.
     """
     from f4bif.continuation.equilibria import continue_equilibrium
 
@@ -153,7 +159,12 @@ def compute_schedule(system: ODESystem, x0, par0, state, control, lo: float, hi:
     if not lo <= xi0 < hi:
         raise ValueError(f"the start value {state} = {xi0:g} must lie in [lo, hi) = [{lo:g}, {hi:g})")
     dirs = (+1,) if xi0 - lo <= 1e-9 * (1 + abs(lo)) else (+1, -1)
-    opts = options.replace(p_min=lo - 1e-12 * (1 + abs(lo)), p_max=hi)
+    if margin < 0:
+        raise ValueError(f"margin ({margin!r}) must be >= 0")
+    lo_c = lo - margin
+    if margin > 0:
+        dirs = (+1, -1)
+    opts = options.replace(p_min=lo_c - 1e-12 * (1 + abs(lo_c)), p_max=hi)
     br = continue_equilibrium(s.system, y0, q0, s.system.par_names[0], opts, directions=dirs,
                               branch_id=branch_id)
     xi = br.parameter
@@ -169,8 +180,11 @@ def compute_schedule(system: ODESystem, x0, par0, state, control, lo: float, hi:
         raise ValueError(f"the swapped curve turns back in {state} at {xi[j + 1]:g} (internal units): "
                          f"{control} is not a single-valued function of {state} there")
     order = np.argsort(xi)
-    uk = Y[order, s.state_index]
-    sched = Schedule(s.control_name, s.state_name, xi[order], uk, kind=kind, start=xi0, blend=blend,
+    xi, Y = xi[order], Y[order]
+    uk = Y[:, s.state_index]
+    if grid is not None:
+        xi, uk = _exact_grid(s, q0, xi, Y, max(lo_c, float(xi[0])), hi, grid, options)
+    sched = Schedule(s.control_name, s.state_name, xi, uk, kind=kind, start=xi0, blend=blend,
                      state_names=tuple(system.state_names), control_names=tuple(system.par_names))
     # eigenvalues of the original system along the schedule (control frozen), and of the swapped one
     W, swap_re = [], []
@@ -186,3 +200,22 @@ def compute_schedule(system: ODESystem, x0, par0, state, control, lo: float, hi:
     br.extra["swap_max_re"] = np.array(swap_re)
     br.kind = "schedule"
     return sched, br
+
+
+def _exact_grid(s: Swap, q0, xi, Y, a: float, b: float, h: float, options):
+    """Control values at a uniform state grid on [a, b]: Newton on the swapped system at each grid value,
+    started from the linear interpolant of the continuation points."""
+    from f4bif.continuation.equilibria import newton_fixed_par
+    if not h > 0:
+        raise ValueError(f"grid spacing ({h!r}) must be > 0")
+    n = max(int(np.ceil((b - a) / h)), 2) + 1
+    g = np.linspace(a, b, n)
+    out = np.empty(n)
+    for j, v in enumerate(g):
+        y0 = np.array([np.interp(v, xi, Y[:, c]) for c in range(Y.shape[1])])
+        q = np.concatenate([[v], q0[1:]])
+        ok, y = newton_fixed_par(s.system, y0, q, options.newton_tol, 4 * options.newton_max_iter)
+        if not ok:
+            raise RuntimeError(f"no equilibrium of the swapped system at {s.state_name} = {v:g} (grid point)")
+        out[j] = y[s.state_index]
+    return g, out
