@@ -12,6 +12,7 @@ from scipy.optimize import brentq, least_squares
 from f4bif.calibration import reconstruct as R
 from f4bif.calibration import trimline as TL
 from f4bif.calibration.model import aircraft
+from f4bif.continuation.lyapunov import first_lyapunov
 from f4bif.units import DEG
 
 THRUST = 60000.0
@@ -52,11 +53,14 @@ def measure(ac) -> dict[str, float]:
     out["hopf_delta_stab"] = h.control / DEG
     out["hopf_frequency"] = h.frequency
     out["hopf_lateral_share"] = h.lateral_share
+    sysm = ac.as_system(free="delta_stab", controls={"thrust": THRUST})
+    out["hopf_l1_x1e4"] = 1e4 * first_lyapunov(sysm, h.x, h.u, h.frequency)
 
     def ds_minus(a, target):
         return TL.symmetric_trim(ac, a, u0, guess=(100.0, 0.2, -0.1)).u[0] - target
 
     out["alpha_at_m8"] = brentq(ds_minus, 10 * DEG, 28 * DEG, args=(-8 * DEG,), xtol=1e-12) / DEG
+    out["alpha_at_m11.8"] = brentq(ds_minus, 10 * DEG, 35 * DEG, args=(-11.8 * DEG,), xtol=1e-12) / DEG
 
     cache = {"g": (80.0, 0.1, -0.7)}
 
@@ -156,9 +160,12 @@ SPEC_T1_T4 = FitSpec(
         Knob("Cl_beta", 15, -1.25, -0.30), Knob("Cl_beta", 20, -1.25, -0.30),  # dihedral: Hopf frequency
         Knob("Cl_p", 40, -0.25, 0.10),                                       # roll damping regained: T4 low end
         Knob("Cn_r", 55, -0.25, 0.05),                                       # yaw damping lost: T4 high end
+        Knob("Cm_de", 25, -0.55, -0.40), Knob("Cm_0", 25, -0.18, -0.12),    # tail in the wing wake
+        Knob("Cn_beta", 20, -0.03, 0.04),                                    # fin in the wake: Hopf l1
     ],
     goals=[
         Goal("hopf_alpha", 19.4, 0.1), Goal("hopf_delta_stab", -8.5, 0.06), Goal("hopf_frequency", 5.5, 0.3),
         Goal("alpha_at_m8", 18.6, 0.1), Goal("t4_lo", 40.0, 0.4), Goal("t4_hi", 53.0, 0.4),
+        Goal("alpha_at_m11.8", 21.5, 0.3), Goal("hopf_l1_x1e4", -1.5, 0.3),     # trim alpha where the paper's wing-rock cycle tori (T2)
     ],
 )
