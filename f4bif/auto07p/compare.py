@@ -70,3 +70,21 @@ def f4bif_orbit_at(system, family, options, par0, free: int, p_target: float):
     if abs(one.parameter[0] - p_target) > 1e-12 * max(1.0, abs(p_target)):
         raise RuntimeError(f"orbit correction moved the parameter from {p_target!r} to {one.parameter[0]!r}")
     return one
+
+
+def multipliers_by_integration(system, x0, par, period: float, rtol: float = 1e-12) -> np.ndarray:
+    """Floquet multipliers of the orbit through x0 by integrating the variational equations over one
+    period (DOP853, exact Jacobian): an oracle independent of either code's collocation."""
+    from scipy.integrate import solve_ivp
+    n = system.n
+    par = np.asarray(par, float)
+
+    def rhs(t, y):
+        x = y[:n]
+        return np.concatenate([system.rhs(x, par), (system.dfdx(x, par) @ y[n:].reshape(n, n)).ravel()])
+
+    out = solve_ivp(rhs, (0.0, float(period)), np.concatenate([np.asarray(x0, float), np.eye(n).ravel()]),
+                    method="DOP853", rtol=rtol, atol=rtol)
+    if not out.success:
+        raise RuntimeError(f"variational integration failed: {out.message}")
+    return np.linalg.eigvals(out.y[n:, -1].reshape(n, n))
