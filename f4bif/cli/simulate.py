@@ -13,14 +13,16 @@ from f4bif.io.case import load_case
 @click.argument("case_file", metavar="CASE", type=click.Path(dir_okay=False))
 @click.option("-o", "--output", type=click.Path(dir_okay=False), default=None,
               help="Result file (default: output.h5 of the case, else results/<name>.h5).")
-@click.option("--no-schedules", is_flag=True, help="Run without the case's schedules (the baseline).")
+@click.option("--no-schedules", is_flag=True, help="Run without the case's schedules.")
+@click.option("--no-feedback", is_flag=True, help="Run without the feedback laws of `simulate.feedback`.")
 @click.option("--no-plots", is_flag=True, help="Write the HDF5 time history only.")
 @handle_errors
-def simulate_cmd(case_file: str, output: str | None, no_schedules: bool, no_plots: bool) -> None:
+def simulate_cmd(case_file: str, output: str | None, no_schedules: bool, no_feedback: bool,
+                 no_plots: bool) -> None:
     """Integrate the aircraft of CASE over `simulate.t_end` seconds from the `start` section (trim, explicit
     state, a point of an equilibrium result) or from `simulate.from_periodic` (a point on a periodic orbit),
     with the control programs, feedback laws and actuators of its `simulate` section and the case's
-    schedules. Writes the group `simulation` (states, controls, load factors, flight-path angle, altitude
+    schedules (--no-schedules --no-feedback: the same inputs on the original aircraft). Writes the group `simulation` (states, controls, load factors, flight-path angle, altitude
     rate; display units) to HDF5 and plots the states against time, and over the equilibrium diagram
     when `simulate.plots.equilibria` names a result file. A run that reaches the edge of the aerodynamic
     tables stops there with a message naming the state.
@@ -33,7 +35,8 @@ def simulate_cmd(case_file: str, output: str | None, no_schedules: bool, no_plot
     case.require("simulate", "simulate")
     with Progress(5, desc="simulate") as bar:
         out = run_simulate(case, output=output, plots=not no_plots,
-                           use_schedules=False if no_schedules else None, progress=bar)
+                           use_schedules=False if no_schedules else None, use_feedback=not no_feedback,
+                           progress=bar)
     r = out.result
     click.echo(f"{r.t.size} samples, t = {r.t[0]:.4g} ... {r.t[-1]:.4g} s, {r.nfev} evaluations, "
                f"in {out.runtime_s:.2f} s -> {out.h5_path}")

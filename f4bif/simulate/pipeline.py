@@ -105,8 +105,12 @@ def initial_state(case, ac, schedules, u0: np.ndarray, sec: dict) -> tuple[np.nd
 
 
 def run_simulate(case, *, output: str | None = None, plots: bool = True, use_schedules: bool | None = None,
-                 progress: Callable[[str], None] | None = None, group: str = "simulation") -> SimRunResult:
-    """Simulate the case's `simulate` section; write `group` of the result file and the plots."""
+                 use_feedback: bool = True, progress: Callable[[str], None] | None = None,
+                 group: str = "simulation", write: bool = True) -> SimRunResult:
+    """Simulate the case's `simulate` section; write `group` of the result file and the plots.
+
+    `use_schedules=False` and `use_feedback=False` give the same inputs on the original aircraft.
+    """
     from f4bif.pipeline import build_aircraft, build_schedules
     say = progress or (lambda s: None)
     case.require("simulate", "simulate")
@@ -121,15 +125,19 @@ def run_simulate(case, *, output: str | None = None, plots: bool = True, use_sch
     x0, u0 = initial_state(case, ac, schedules, u0, sec)
     progs = ControlPrograms(tuple(ac.control_names), tuple(u0), sec["programs"])
     say("integrate")
-    res = simulate(ac, x0, progs, sec["t_span"], schedules=schedules, feedback=sec["feedback"],
+    res = simulate(ac, x0, progs, sec["t_span"], schedules=schedules,
+                   feedback=sec["feedback"] if use_feedback else (),
                    actuators=sec["actuators"], options=SimulationOptions(**sec["options"]))
     runtime = time.perf_counter() - t_start
     h5 = output or case.output_h5
+    if not write:
+        return SimRunResult(res, x0, None, [], runtime)
     say("write")
     from f4bif.io.hdf5 import write_results
     from f4bif.simulate.store import simulation_group
     extra = {group: simulation_group(res)}
     extra[group]["@attrs"]["schedules"] = bool(schedules)
+    extra[group]["@attrs"]["feedback"] = bool(use_feedback and sec["feedback"])
     write_results(h5, extra_groups=extra, case_text=case.text, settings=case.settings,
                   meta={"case_name": case.name, "command": "simulate", "runtime_s": runtime})
     paths = []

@@ -1,0 +1,84 @@
+"""Figure 9 through the pipeline: both time histories written, the T8 rows computed from them (target T8)."""
+
+import pathlib
+import shutil
+
+import numpy as np
+import pytest
+
+from f4bif.figures import fig9_time_history as fig9
+from f4bif.simulate.metrics import departure, transition
+from f4bif.simulate.store import read_simulation
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+DEG = np.pi / 180
+
+
+@pytest.fixture(scope="module")
+def fig9_run(tmp_path_factory):
+    d = tmp_path_factory.mktemp("fig9")
+    src = ROOT / "results" / "fig7_tailor_schedule.csv"
+    if src.is_file():          # the schedule fig7 wrote; otherwise fig9 runs the tailoring itself
+        shutil.copy(src, d / src.name)
+    sched, base, h5, paths = fig9.run_pair(d, plots=True)
+    rows = {r.id: r for r in fig9.rows_from(sched, base)}
+    return d, sched, base, h5, paths, rows
+
+
+def test_both_histories_in_the_result_file(fig9_run):
+    d, sched, base, h5, paths, rows = fig9_run
+    s2, b2 = read_simulation(h5, "simulation"), read_simulation(h5, "simulation_baseline")
+    assert np.allclose(s2.x, sched.x, rtol=1e-12, atol=1e-12) and np.allclose(b2.u, base.u, atol=1e-12)
+    # same input: the stabilator ramp -2 -> -18 deg and the aileron pulse, in both runs
+    for r in (s2, b2):
+        ds = np.degrees(r.control("delta_stab"))
+        assert ds[0] == pytest.approx(-2.0) and ds[-1] == pytest.approx(-18.0)
+        assert np.degrees(r.control("delta_a")).max() == pytest.approx(2.0)
+    assert np.all(b2.control("delta_tv") == 0.0) and s2.control("delta_tv").max() > 15 * DEG
+    assert s2.events and s2.events[0].kind == "engage"
+    assert (d / "fig9_time_history.png").stat().st_size > 20_000
+
+
+def test_rows_are_the_measured_values(fig9_run):
+    d, sched, base, h5, paths, rows = fig9_run
+    back = read_simulation(h5, "simulation")
+    tr = transition(back, alpha_min=40 * DEG)
+    assert f"alpha {np.degrees(tr.alpha_final):.1f} deg" in rows["T8a"].ours
+    assert f"{np.degrees(tr.overshoot):.1f} deg" in rows["T8b"].ours
+    assert rows["T8b"].passed == (np.degrees(tr.overshoot) <= fig9.OVERSHOOT_TOL_DEG)
+    assert f"{tr.V0:.1f} -> {tr.V_final:.1f} m/s" in rows["T8c"].ours
+    assert tr.overshoot == pytest.approx(tr.alpha_max - tr.alpha_final)
+
+
+def test_scheduled_run_ends_in_symmetric_flight_above_40_deg(fig9_run):
+    _, sched, _, _, _, rows = fig9_run
+    tr = transition(sched, alpha_min=40 * DEG)
+    assert sched.status == 0 and tr.reached and tr.symmetric, rows["T8a"].ours
+    assert rows["T8a"].passed
+
+
+def test_speed_drops_considerably(fig9_run):
+    _, sched, _, _, _, rows = fig9_run
+    tr = transition(sched, alpha_min=40 * DEG)
+    assert tr.V_drop >= fig9.V_DROP_MIN * tr.V0 and rows["T8c"].passed
+
+
+def test_baseline_departs_in_a_roll_oscillation(fig9_run):
+    _, _, base, _, _, rows = fig9_run
+    dep = departure(base)
+    assert dep.departed and np.isfinite(dep.t_wing_rock) and dep.t_wing_rock <= dep.t_departure
+    assert dep.p_max > 100 * DEG and rows["T8d"].passed
+
+
+@pytest.mark.xfail(strict=True, reason="reconstruction: the pitch-up overshoots the high-alpha trim by about "
+                   "26 deg (measured), the paper's is negligible")
+def test_overshoot_is_negligible(fig9_run):
+    _, sched, _, _, _, _ = fig9_run
+    assert np.degrees(transition(sched, alpha_min=40 * DEG).overshoot) <= fig9.OVERSHOOT_TOL_DEG
+
+
+@pytest.mark.xfail(strict=True, reason="reconstruction: the baseline's wing rock grows to |p| ~ 350 deg/s but "
+                   "does not turn into a spin within 150 s (measured)")
+def test_baseline_ends_in_a_spin(fig9_run):
+    _, _, base, _, _, _ = fig9_run
+    assert departure(base).spin
