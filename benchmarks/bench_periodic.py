@@ -72,7 +72,7 @@ def wing_rock_f4bif(ntst: int, ncol: int, repeat: int):
     return t, fam, ns, t_eq
 
 
-def wing_rock_auto(ntst: int, ncol: int, repeat: int, p_stop_deg: float | None):
+def wing_rock_auto(ntst: int, ncol: int, repeat: int):
     from f4bif.auto07p.export import export_model
     from f4bif.auto07p.runner import AutoSession, auto_available
     from f4bif.model import Aircraft
@@ -84,9 +84,8 @@ def wing_rock_auto(ntst: int, ncol: int, repeat: int, p_stop_deg: float | None):
     with AutoSession("f4bpo", exp.source, language="c") as s:
         s.run(exp.constants["m"], run_name="eq")
         c = dict(exp.constants["m"])
-        stop = [P_RANGE[0], P_RANGE[1]] if p_stop_deg is None else [p_stop_deg * DEG, P_RANGE[1]]
         c.update(IPS=2, ICP=[1, 11, 6, 7], NTST=ntst, NCOL=ncol, ISP=2, ILP=1, NMX=2000, DSMIN=1e-6,
-                 EPSS=1e-6, UZSTOP={1: stop}, DS=STEP["ds"], DSMAX=STEP["ds_max"])
+                 EPSS=1e-6, STOP=["TR1"], DS=STEP["ds"], DSMAX=STEP["ds_max"])     # stop at the first torus
         t, r = best(lambda: s.run(c, run_name="po", restart=("eq", "HB")), repeat)
         ns = [float(to_display("delta_stab", p["parameter"])) for p in r.output.of_type("NS")]
         return t, len(r.output.branches[0].pt), ns, s.compile_time
@@ -107,8 +106,7 @@ def main(argv=None) -> int:
     print(f"| F-4 wing rock, Hopf -> first torus | {a.ntst} | {a.ncol} | {fam.n_points} | {t:.2f} | "
           f"{1e3 * t / fam.n_points:.1f} | NS at {ns} deg; max trivial-multiplier error "
           f"{fam.trivial_multiplier_error.max():.1e}; equilibria first {t_eq:.2f} s |")
-    # AUTO stops on the torus point f4bif found (slightly past it), so both cover the same family
-    au = wing_rock_auto(a.ntst, a.ncol, a.repeat, (ns[0] - 0.01) if ns else None)
+    au = wing_rock_auto(a.ntst, a.ncol, a.repeat)      # both stop at their first torus point
     print()
     if au is None:
         print("AUTO-07p not installed: no side-by-side timing (`make bench` installs it).")

@@ -60,6 +60,7 @@ class _Engine:
         g = col.phase_gradient(Uref)
         wt = self.W * t_prev
         y = y_pred.copy()
+        prev_step = None
         for it in range(1, opts.newton_max_iter + 1):
             r, blk, cT, cp, _ = col.linearise(y, self.par0, Uref, g)
             r_arc = np.dot(wt, y - y_prev) - ds
@@ -71,6 +72,12 @@ class _Engine:
             step = float(np.max(np.abs(dy)))
             if step <= opts.newton_tol and float(np.max(np.abs(r))) <= max(opts.residual_tol, 1e3 * step):
                 return y, lu, it
+            # quadratic convergence: the error left after a small step is about step^3 / prev_step^2;
+            # the Jacobian (multipliers, tangent) is then from a point within `step` of the solution
+            if prev_step is not None and step <= 1e2 * opts.newton_tol and step < 1e-2 * prev_step \
+                    and step ** 3 <= opts.newton_tol * prev_step ** 2:
+                return y, lu, it
+            prev_step = step
             if step > 1e6 * (1.0 + float(np.max(np.abs(y)))):
                 raise FloatingPointError("Newton iteration diverged")
         raise RuntimeError(f"Newton did not converge in {opts.newton_max_iter} iterations "
