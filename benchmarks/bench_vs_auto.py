@@ -23,7 +23,6 @@ from f4bif.units import DEG, to_display  # noqa: E402
 
 P_RANGE = (-21.0 * DEG, 9.0 * DEG)
 EQ = dict(ds=0.01, ds_max=1.0, max_steps=3000)
-P_TORUS_STOP = -11.0 * DEG      # the wing-rock family is followed from the Hopf point to just past the torus
 
 
 def _best_f4bif(fn, repeat: int):
@@ -70,31 +69,55 @@ def equilibria(exp, session, repeat: int) -> dict:
             "auto_special": sp_auto, "f4bif_special": sp_f4}
 
 
+def _critical_modulus(mu) -> float:
+    mu = np.asarray(mu)
+    c = mu[np.abs(mu.imag) > 1e-6]
+    return float(np.abs(c[np.argmin(np.abs(np.abs(c) - 1.0))])) if c.size else float("nan")
+
+
 def wing_rock(exp, session, ntst: int, ncol: int, repeat: int) -> dict:
-    """Cycles from the Hopf point of the symmetric branch to just past the torus point, same NTST/NCOL."""
+    """Cycles from the Hopf point of the symmetric branch to the torus point, same NTST/NCOL in both codes.
+
+    AUTO-07p stops at its first TR (STOP=['TR1']); f4bif runs from its own Hopf point to 2 % (of the
+    Hopf-torus distance) past AUTO-07p's torus point. A second, untimed AUTO-07p run locates the torus
+    point again with small steps from the last stored orbit before it (the reference value)."""
     from f4bif.continuation.equilibria import continue_equilibrium
     from f4bif.periodic.continue_ import continue_periodic
     from f4bif.periodic.options import PeriodicOptions
     session.run(exp.constants["m"], run_name="eqhb")
     c = dict(exp.constants["m"])
-    c.update(IPS=2, ICP=[1, 11, 6, 7], NTST=ntst, NCOL=ncol, ISP=2, ILP=1, NMX=1000, DS=0.002, DSMIN=1e-6,
-             DSMAX=0.05, EPSS=1e-6, UZSTOP={1: [P_TORUS_STOP, P_RANGE[1]]})
+    c.update(IPS=2, ICP=[1, 11, 6, 7], NTST=ntst, NCOL=ncol, ISP=2, ILP=1, NMX=2000, NPR=15, DS=0.002,
+             DSMIN=1e-6, DSMAX=0.05, EPSS=1e-6, ITMX=40, STOP=["TR1"], UZSTOP={1: list(P_RANGE)})
     t_auto, c_auto, runs = _best_auto(lambda: [session.run(c, run_name="po", restart=("eqhb", "HB"))], repeat)
     r = runs[0]
+    tr = r.output.of_type("NS")
+    ns_auto = [float(to_display("delta_stab", p["parameter"])) for p in tr]
+    mod_auto = [_critical_modulus(r.output.multipliers[(p["branch"], p["pt"])]) for p in tr]
+    ns_ref, mod_ref = [], []
+    before = [x for x in r.output.solutions if x.code == 4 and tr and x.pt < tr[0]["pt"]]
+    if before:
+        fine = dict(c, DS=0.002, DSMAX=0.004, NMX=600, NPR=100000)
+        rf = session.run(fine, run_name="ns", restart=("po", before[-1].label))
+        for p in rf.output.of_type("NS"):
+            ns_ref.append(float(to_display("delta_stab", p["parameter"])))
+            mod_ref.append(_critical_modulus(rf.output.multipliers[(p["branch"], p["pt"])]))
     sysm = exp.system()
     eq = continue_equilibrium(sysm, exp.x0, exp.par0, "delta_stab",
                               ContinuationOptions(ds=EQ["ds"], ds_max=EQ["ds_max"], max_steps=EQ["max_steps"],
                                                   p_min=P_RANGE[0], p_max=P_RANGE[1]), directions=(-1,))
     hb = [sp for sp in eq.special_points if sp.type.value == "HB"][0]
-    opts = PeriodicOptions(ntst=ntst, ncol=ncol, ds=0.002, ds_max=0.05, max_steps=1000, p_min=P_TORUS_STOP,
-                           p_max=P_RANGE[1])
+    p_hb = hb.parameter["delta_stab"]
+    p_ns = tr[0]["parameter"] if tr else P_RANGE[0]
+    lo = p_ns - 0.02 * abs(p_ns - p_hb) if p_ns < p_hb else P_RANGE[0]
+    hi = P_RANGE[1] if p_ns < p_hb else p_ns + 0.02 * abs(p_ns - p_hb)
+    opts = PeriodicOptions(ntst=ntst, ncol=ncol, ds=0.002, ds_max=0.05, max_steps=2000, p_min=lo, p_max=hi)
     t_f4, c_f4, fam = _best_f4bif(lambda: continue_periodic(sysm, hb, "delta_stab", opts, par=exp.par0),
                                   max(1, repeat // 2))
-    ns_auto = [float(to_display("delta_stab", p["parameter"])) for p in r.output.of_type("NS")]
     ns_f4 = [float(to_display("delta_stab", sp.parameter["delta_stab"])) for sp in fam.special_points
              if sp.type.value == "NS"]
     return {"auto_s": t_auto, "auto_cpu_s": c_auto, "auto_points": len(r.output.branches[0].pt),
             "f4bif_s": t_f4, "f4bif_cpu_s": c_f4, "f4bif_points": fam.n_points, "ns_auto_deg": ns_auto,
+            "ns_auto_modulus": mod_auto, "ns_ref_deg": ns_ref, "ns_ref_modulus": mod_ref,
             "ns_f4bif_deg": ns_f4, "ntst": ntst, "ncol": ncol}
 
 
@@ -134,7 +157,9 @@ def report(eq: dict, wr: dict, compile_s: float) -> str:
         f"to the torus {qw['cpu_total']:.1f}: {'met' if qw['cpu_total'] <= 3 else 'MISSED'}.",
         "",
         f"Special points, equilibria (deg): AUTO-07p {eq['auto_special']}; f4bif {eq['f4bif_special']}.",
-        f"Torus (NS) delta_stab (deg): AUTO-07p {wr['ns_auto_deg']}; f4bif {wr['ns_f4bif_deg']}.",
+        f"Torus (NS) delta_stab (deg): AUTO-07p {wr['ns_auto_deg']} (critical pair modulus "
+        f"{wr['ns_auto_modulus']}), again with steps <= 0.004 {wr['ns_ref_deg']} (modulus {wr['ns_ref_modulus']}); "
+        f"f4bif {wr['ns_f4bif_deg']}.",
     ]
     return "\n".join(lines)
 
