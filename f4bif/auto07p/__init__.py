@@ -5,3 +5,4 @@ from f4bif.auto07p.runner import AutoNotFound, AutoRun, AutoRunError, AutoSessio
 
 __all__ = ["AutoBranch", "AutoOutput", "AutoSolution", "read_b", "read_d", "read_output", "read_s",
            "AutoNotFound", "AutoRun", "AutoRunError", "AutoSession", "auto_available"]
+# The aircraft export (needs f4bif.model): f4bif.auto07p.export.export_model / export_case / write_export.
