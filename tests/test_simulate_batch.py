@@ -96,3 +96,34 @@ def test_batch_bad_input():
         BatchOptions(method="euler")
     with pytest.raises(ValueError, match="X0 has shape"):
         simulate_batch(Oscillator(), np.zeros((3, 3)), [0.0], (0, 1))
+
+
+class DoubleWell:
+    """x'' = x - x^3 - c x': stable equilibria (+-1, 0), saddle at 0."""
+
+    state_names = ("x", "v")
+    control_names = ("u",)
+    n = 2
+    state_bounds = None
+
+    def f(self, x, u):
+        x = np.asarray(x)
+        return np.stack([x[..., 1], x[..., 0] - x[..., 0] ** 3 - 0.5 * x[..., 1]], axis=-1)
+
+
+def test_basin_map_of_a_double_well():
+    from f4bif.simulate.basins import UNSETTLED, basin_map
+    m = DoubleWell()
+    att = {"right": np.array([1.0, 0.0]), "left": np.array([-1.0, 0.0])}
+    bm = basin_map(m, [0.0, 0.0], {"x": (-1.35, 1.35, 10), "v": (-0.1, 0.1, 3)}, [0.0], (0.0, 40.0), att,
+                   scale=[0.01, 0.01], options=BatchOptions(dt=0.02))
+    g = bm.grid()
+    assert g.shape == (10, 3)
+    # below the saddle's energy (|x0| < sqrt(2), small v0) a trajectory stays in its own well
+    xs = np.linspace(-1.35, 1.35, 10)
+    assert all(g[i, j] == ("right" if xs[i] > 0 else "left") for i in range(10) for j in range(3))
+    assert bm.fractions() == {"left": 0.5, "right": 0.5} and np.max(bm.distance) < 0.01
+    # nothing is near an attractor that is not there
+    from f4bif.simulate.basins import classify
+    labels, _ = classify(bm.batch, {"far": np.array([5.0, 0.0])}, scale=[0.01, 0.01])
+    assert set(labels) == {UNSETTLED}
