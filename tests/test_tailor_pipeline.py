@@ -85,12 +85,12 @@ def test_scheduled_branch_transition_numbers(results):
     assert np.all(b.stable[lo])
 
 
-@pytest.mark.xfail(strict=True, reason="reconstruction 0.3: delta_tv(40 deg) = 23.4 deg, not 17.84 +- 1.5")
+@pytest.mark.xfail(strict=True, reason="reconstruction 0.4: delta_tv(40 deg) = 23.7 deg, not 17.84 +- 1.5")
 def test_target_T5(results):
     assert results[1]["T5"].passed
 
 
-@pytest.mark.xfail(strict=True, reason="reconstruction 0.3: the stable high-alpha run ends at 53.2 deg (BP)")
+@pytest.mark.xfail(strict=True, reason="reconstruction 0.4: the stable high-alpha run ends at 53.2 deg (BP), not about 50")
 def test_target_T6_stable_range(results):
     assert results[1]["T6b"].passed
 
