@@ -128,3 +128,25 @@ def test_condensed_solve_matches_sparse_lu():
     e[-1] = 1.0                                                 # the tangent's right-hand side
     t_ref = splu(full).solve(e)
     np.testing.assert_allclose(lu.solve(e), t_ref, rtol=0, atol=1e-11 * np.abs(t_ref).max())
+
+
+def test_point_by_point_model_gives_the_same_family(hopf_branch):
+    from f4bif.continuation.system import ODESystem
+
+    def f_scalar(x, p):          # indexes x[0], x[1]: not batch-capable, so evaluated per point
+        r2 = x[0] ** 2 + x[1] ** 2
+        return np.array([p[0] * x[0] - OMEGA * x[1] - x[0] * r2, OMEGA * x[0] + p[0] * x[1] - x[1] * r2])
+
+    opts = PeriodicOptions(ntst=20, ncol=4, ds=0.05, ds_max=0.2, max_steps=40, p_max=1.0)
+    b = continue_periodic(ODESystem(f_scalar, 2, 1, par_names=("mu",)), HopfStart(np.zeros(2), np.array([0.0])),
+                          "mu", opts)
+    assert b.n_points == hopf_branch.n_points
+    np.testing.assert_allclose(b.parameter, hopf_branch.parameter, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(b.state_max, hopf_branch.state_max, rtol=0, atol=1e-12)
+
+
+def test_hopf_start_shape_is_checked():
+    with pytest.raises(ValueError, match="shape"):
+        continue_periodic(hopf_normal_form(), HopfStart(np.zeros(3), np.array([0.0])), "mu")
+    with pytest.raises(ValueError, match="npar"):
+        continue_periodic(hopf_normal_form(), HopfStart(np.zeros(2), np.array([0.0, 1.0])), "mu")

@@ -41,8 +41,11 @@ class BatchedRHS:
         if self._batch_f is not None:
             return
         s, n = self.system, self.n
-        if X.shape[0] < 2:
-            X = np.vstack([X, X + 1e-3])
+        # two distinct, generic probe states near the first one (identical or zero states would let a
+        # model that mixes up rows and columns pass the comparison)
+        rng = np.random.default_rng(12345)
+        x0 = X[0]
+        X = x0[None, :] + 1e-4 * (1.0 + np.abs(x0))[None, :] * rng.uniform(0.5, 1.5, (2, n)) * np.array([[1.0], [-1.0]])
         self._batch_f = self._probe(s.f, X, par, s.f, (2, n))
         Xc = X.astype(complex)
         Xc[:, 0] += 1e-3j

@@ -144,6 +144,10 @@ def continue_periodic(system: ODESystem, start, free, options: PeriodicOptions |
     par0 = np.array(start.par, dtype=float, copy=True)
     if par0.shape != (system.npar,):
         raise ValueError(f"parameter vector has shape {par0.shape}, system has npar = {system.npar}")
+    if isinstance(start, HopfStart) and np.shape(start.x) != (system.n,):
+        raise ValueError(f"Hopf point state has shape {np.shape(start.x)}, system has n = {system.n}")
+    if not np.all(np.isfinite(par0)):
+        raise ValueError(f"parameter vector is not finite: {par0.tolist()}")
     t_start = time.perf_counter()
     rhs = BatchedRHS(system)
     eng = _Engine(rhs, Mesh(np.linspace(0.0, 1.0, opts.ntst + 1), opts.ncol), ifree, par0, opts)
