@@ -62,6 +62,9 @@ def measure(ac) -> dict[str, float]:
     out["alpha_at_m8"] = brentq(ds_minus, 10 * DEG, 28 * DEG, args=(-8 * DEG,), xtol=1e-12) / DEG
     out["alpha_at_m11.8"] = brentq(ds_minus, 10 * DEG, 35 * DEG, args=(-11.8 * DEG,), xtol=1e-12) / DEG
 
+    u8 = np.array([-8.0 * DEG, 0.0, 0.0, THRUST, 0.0])
+    out["tv_at_40"] = TL.symmetric_trim(ac, 40 * DEG, u8, free=4, guess=(80.0, 0.2, 0.3)).u[4] / DEG
+
     cache = {"g": (80.0, 0.1, -0.7)}
 
     def growth(a):
@@ -162,10 +165,12 @@ SPEC_T1_T4 = FitSpec(
         Knob("Cn_r", 55, -0.25, 0.05),                                       # yaw damping lost: T4 high end
         Knob("Cm_de", 25, -0.55, -0.40), Knob("Cm_0", 25, -0.18, -0.12),    # tail in the wing wake
         Knob("Cn_beta", 20, -0.03, 0.04),                                    # fin in the wake: Hopf l1
+        Knob("Cm_0", 40, -0.32, -0.20),                                      # high-alpha pitch break (T5)
     ],
     goals=[
         Goal("hopf_alpha", 19.4, 0.1), Goal("hopf_delta_stab", -8.5, 0.06), Goal("hopf_frequency", 5.5, 0.3),
         Goal("alpha_at_m8", 18.6, 0.1), Goal("t4_lo", 40.0, 0.4), Goal("t4_hi", 53.0, 0.4),
-        Goal("alpha_at_m11.8", 21.5, 0.3), Goal("hopf_l1_x1e4", -1.5, 0.3),     # trim alpha where the paper's wing-rock cycle tori (T2)
+        Goal("alpha_at_m11.8", 21.5, 0.3), Goal("hopf_l1_x1e4", -1.5, 0.3),
+        Goal("tv_at_40", 17.84, 0.1),          # design target T5: nozzle angle trimming 40 deg at -8 deg     # trim alpha where the paper's wing-rock cycle tori (T2)
     ],
 )

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 # Version of the reconstruction written into every CSV header. Bump when a knot changes.
-VERSION = "0.3-draft"
+VERSION = "0.4-draft"
 
 # Each curve: list of (alpha_deg, value). Interpolated shape-preservingly (PCHIP) between knots,
 # then sampled every 2 deg from -90 to 110 deg into the CSV tables. Values per radian of deflection or
@@ -53,7 +53,7 @@ KNOTS: dict[str, list[tuple[float, float]]] = {
     # ---- pitching moment (body axes) ---------------------------------------------------------------
     "Cm_0": [(-90, 0.42), (-70, 0.40), (-55, 0.36), (-40, 0.30), (-30, 0.24), (-20, 0.17), (-10, 0.10),
              (0, 0.035), (10, -0.030), (15, -0.058), (20, -0.093), (25, -0.150), (30, -0.230),
-             (35, -0.275), (40, -0.310), (45, -0.350), (50, -0.380), (55, -0.400), (60, -0.420),
+             (35, -0.245), (40, -0.260), (45, -0.320), (50, -0.360), (55, -0.400), (60, -0.420),
              (70, -0.460), (80, -0.500), (90, -0.530), (100, -0.540), (110, -0.530)],
     "Cm_de": [(-90, -0.12), (-70, -0.17), (-50, -0.30), (-30, -0.50), (-10, -0.62), (0, -0.62),
               (10, -0.62), (20, -0.60), (25, -0.46), (30, -0.41), (40, -0.40), (50, -0.34), (60, -0.27),
