@@ -13,7 +13,7 @@ continuation:
   max_steps: 400
   direction: backward
   detect: [LP, HB, BP]
-  labels: {"0": A}
+  labels: {"0": A, "P0": WR}
 periodic:
   hopf: 0
   ntst: 50

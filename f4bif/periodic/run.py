@@ -92,6 +92,7 @@ def run_periodic(case: Case, *, output: str | None = None, plots: bool = True,
     pb = continue_periodic(system, hb, case.free.name, opts, par=par, branch_id="P0",
                            source=f"{eq.id}:HB{sec['hopf']}")
     pb.options["scale"] = case.free.scale
+    pb.label = case.continuation["labels"].get(pb.id, pb.label)     # e.g. labels: {"P0": WR}
     timings["periodic_s"] = time.perf_counter() - t1
     runtime = time.perf_counter() - t0
     log.info("%d orbits in %.2f s (%s)", pb.n_points, timings["periodic_s"], pb.stop_reason)
