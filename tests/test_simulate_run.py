@@ -212,3 +212,33 @@ def test_derived_from_pitch_up_kinematics():
     xd = np.array([0, 0, 0, -0.5, 0, 0, 0, 0])
     d = derived_quantities(names, x, xd)
     assert d["n_z"] == pytest.approx(1.0 + 0.5 * V / G0)
+
+
+def test_model_range_error_becomes_a_stop():
+    # a model that only says so by raising (no state_bounds): the run ends cleanly, naming the state
+    from f4bif.model import OutOfTableRange
+
+    class Raising(Integrator):
+        def f(self, x, u):
+            if np.real(np.asarray(x)[..., 0]).max() > 2.0:
+                raise OutOfTableRange("x", float(np.real(np.asarray(x)[..., 0]).max()), -1.0, 2.0)
+            return super().f(x, u)
+    res = simulate(Raising(), [0.0], [1.0], (0.0, 10.0), options=SimulationOptions(sample_rate=10.0))
+    assert res.status == 1 and res.success and res.events[-1].kind == "model-range"
+    assert "left its table range in x" in res.message
+    assert res.t[-1] <= 2.0 + 1e-9 and res.state("x")[-1] == pytest.approx(res.t[-1])
+
+
+def test_stiff_method_falls_back_when_a_schedule_is_not_complex_safe():
+    class RealOnly:
+        def apply(self, x, u):
+            x = np.asarray(x)
+            if np.iscomplexobj(x):
+                raise TypeError("real input only")
+            u = np.array(u, dtype=float, copy=True)
+            u[..., 0] = 1.0
+            return u
+    res = simulate(Integrator(), [0.0], [0.0], (0.0, 1.0), schedules=[RealOnly()],
+                   options=SimulationOptions(method="Radau", rtol=1e-8, atol=1e-10))
+    assert res.options["jacobian"].startswith("finite differences")
+    assert res.state("x")[-1] == pytest.approx(1.0, abs=1e-7)
