@@ -11,11 +11,15 @@ start:
   trim: {alpha_guess_deg: 8, guess: {V: 120}}
 continuation:
   ds: 0.02
-  ds_max: 0.05
+  ds_max: 0.5
   max_steps: 1500
   detect: [LP, HB, BP]
   discover: true
-  discovery: {n_seeds: 160, n_par: 5, seed: 0}
+  discovery:
+    n_seeds: 160
+    n_par: 5
+    seed: 0
+    bounds: {p: [-300, 300], q: [-100, 100], r: [-250, 250], V: [20, 320]}
   eigenvectors: true
   sensitivities: true
   labels: {"0": A}
