@@ -88,7 +88,8 @@ def wing_rock_auto(ntst: int, ncol: int, repeat: int):
                  EPSS=1e-6, STOP=["TR1"], DS=STEP["ds"], DSMAX=STEP["ds_max"])     # stop at the first torus
         t, r = best(lambda: s.run(c, run_name="po", restart=("eq", "HB")), repeat)
         ns = [float(to_display("delta_stab", p["parameter"])) for p in r.output.of_type("NS")]
-        return t, len(r.output.branches[0].pt), ns, s.compile_time
+        last = float(to_display("delta_stab", r.output.branches[0].parameter[-1]))
+        return t, len(r.output.branches[0].pt), ns, s.compile_time, last
 
 
 def main(argv=None) -> int:
@@ -111,9 +112,14 @@ def main(argv=None) -> int:
     if au is None:
         print("AUTO-07p not installed: no side-by-side timing (`make bench` installs it).")
         return 0
-    ta, npa, nsa, tc = au
+    ta, npa, nsa, tc, last = au
     print(f"AUTO-07p, same family and settings: {npa} orbits in {ta:.2f} s ({1e3 * ta / npa:.1f} ms/orbit; "
-          f"model compile {tc:.2f} s apart); NS at {nsa} deg.")
+          f"model compile {tc:.2f} s apart); NS at {nsa} deg; last orbit at delta_stab = {last:.4f} deg.")
+    if ns and nsa:
+        print(f"Torus delta_stab: f4bif {ns[0]:.5f}, AUTO-07p {nsa[0]:.5f} deg (relative gap "
+              f"{abs(ns[0] - nsa[0]) / abs(nsa[0]):.1e}; issue target 1e-3).")
+    else:
+        print("The two runs did not both reach a torus point: compare per orbit only.")
     print(f"Ratio f4bif / AUTO-07p: total {t / ta:.2f}, per orbit {(t / fam.n_points) / (ta / npa):.2f} "
           f"(target <= 3: {'met' if t <= 3 * ta else 'MISSED'}).")
     return 0
