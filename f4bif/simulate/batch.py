@@ -157,12 +157,20 @@ def simulate_batch(model, X0, controls, t_span, *, schedules: Sequence[Any] = ()
     Y = np.concatenate([X0, XA], axis=1)
     counters = {"rhs": 0, "clamped": 0}
 
+    bounded = np.nonzero(np.isfinite(lo) | np.isfinite(hi))[0]
+
     def rhs(t, Y, eng):
         counters["rhs"] += 1
+        t = _common_time(t)
         X = Y[:, :n]
-        Xc = np.clip(X, lo, hi)
-        if not np.array_equal(Xc, X):
-            counters["clamped"] += 1
+        Xc = X
+        if bounded.size:
+            sub = X[:, bounded]
+            bad = (sub < lo[bounded]) | (sub > hi[bounded])
+            if bad.any():            # only bounded columns are checked and clamped (cheap)
+                counters["clamped"] += 1
+                Xc = X.copy()
+                Xc[:, bounded] = np.clip(sub, lo[bounded], hi[bounded])
         XA = Y[:, n:]
         ucmd = cs.command(t, Xc, eng)
         U = cs.applied(t, Xc, XA, eng)
@@ -213,8 +221,10 @@ def simulate_batch(model, X0, controls, t_span, *, schedules: Sequence[Any] = ()
             if not act.size or steps >= opts.max_steps:
                 break
             steps += 1
-            Ya, ta = Y[act], t_cur[act]
-            ea = eng[act]
+            if act.size == N:
+                Ya, ta, ea = Y, t_cur, eng
+            else:
+                Ya, ta, ea = Y[act], t_cur[act], eng[act]
             if opts.method == "rk4":
                 hh = np.minimum(opts.dt, seg_end - ta)
                 tm = _tclip(ta, hh / 2, seg_end)
@@ -244,11 +254,15 @@ def simulate_batch(model, X0, controls, t_span, *, schedules: Sequence[Any] = ()
             out = ~np.all((X >= stop_lo) & (X <= stop_hi), axis=1)
             # trajectories leaving the range stop at their last in-range state (before this step)
             keep, left = good[~out], good[out]
-            t_old_full = t_cur.copy()
-            Y_old_full = Y.copy()
-            Y[keep] = Yg[~out]
-            t_cur[keep] = t_new[~out]
-            record(keep, t_old_full, Y_old_full, t_cur, Y)
+            if samples is not None:
+                t_old_full, Y_old_full = t_cur.copy(), Y.copy()
+            if keep.size == N:       # every trajectory active and accepted: no fancy indexing
+                Y, t_cur = Yg, t_new
+            else:
+                Y[keep] = Yg[~out]
+                t_cur[keep] = t_new[~out]
+            if samples is not None:
+                record(keep, t_old_full, Y_old_full, t_cur, Y)
             if left.size:
                 active[left] = False
                 status[left] = 1
@@ -271,6 +285,14 @@ def simulate_batch(model, X0, controls, t_span, *, schedules: Sequence[Any] = ()
                        engaged_final=eng, n_steps=steps, n_rhs=counters["rhs"], n_clamped=counters["clamped"],
                        wall_s=wall, options=dict(method=opts.method, dt=opts.dt, rtol=opts.rtol, atol=opts.atol,
                                                  range_margin=opts.range_margin, t_span=(t0, t1)))
+
+
+def _common_time(t):
+    """A scalar when every row is at the same time (one program evaluation instead of one per row)."""
+    t = np.asarray(t, dtype=float)
+    if t.ndim and t.size and t.min() == t.max():
+        return float(t.flat[0])
+    return t
 
 
 def _tclip(t, dt, seg_end):
