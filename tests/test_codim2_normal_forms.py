@@ -127,3 +127,16 @@ def test_two_parameter_plot_and_result_file(tmp_path):
     bt = [sp for sp in back.branches[0].special_points if sp.type == PointType.BT]
     assert len(bt) == 1 and set(bt[0].parameter) == {"b1", "b2"}
     np.testing.assert_allclose(back.branches[0].extra["b2"], fold.extra["b2"], rtol=1e-14)
+
+
+@pytest.mark.parametrize("test", ["bordered", "det"])
+def test_fold_curve_defining_systems_agree_on_the_bt_normal_form(test):
+    sys = _bt_system()
+    br = continue_fold(sys, [0.3, 0.0], [0.09, -0.6], ("b1", "b2"), OPT, p2_range=(-1, 1), test=test)
+    np.testing.assert_allclose(br.parameter, br.extra["b2"] ** 2 / 4, atol=1e-10)
+    for x, b1, b2 in zip(br.states, br.parameter, br.extra["b2"]):
+        assert abs(np.linalg.det(sys.dfdx(x, np.array([b1, b2])))) < 1e-9
+    bts = [sp for sp in br.special_points if sp.type == PointType.BT]
+    assert len(bts) == 1 and abs(bts[0].parameter["b2"]) < 1e-8
+    with pytest.raises(ValueError, match="fold test 'trace'"):
+        continue_fold(sys, [0.3, 0.0], [0.09, -0.6], ("b1", "b2"), OPT, test="trace")

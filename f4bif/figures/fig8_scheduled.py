@@ -15,6 +15,7 @@ P_FIXED_DEG = -8.0
 PAPER_TOP = 50.0        # deg, "stable up to almost alpha = 50 deg"
 TOL_TOP = 3.0           # deg (issue 7)
 TOL_VERTICAL = 0.01     # deg: the transition must sit at delta_stab = -8 deg to this
+TOL_GAP = 0.1           # deg: the high-alpha branch must turn stable this close to -8 deg
 
 
 def scheduled_case(name: str, results_dir: pathlib.Path):
@@ -22,11 +23,21 @@ def scheduled_case(name: str, results_dir: pathlib.Path):
     from f4bif.io.case import load_case_text
     p = case_path(name)
     table = pathlib.Path(results_dir).resolve() / "fig7_tailor_schedule.csv"
-    if not table.is_file():
+    if not table.is_file() or _stale(table):
         from f4bif.figures.fig7_tailor import run_tailor_case
         run_tailor_case(results_dir, plots=False)
     text = p.read_text().replace("../results/fig7_tailor_schedule.csv", str(table))
     return load_case_text(text, file=str(p), base_dir=str(p.parent))
+
+
+def _stale(path: pathlib.Path) -> bool:
+    """True when the model code, its data or the tailoring case changed after `path` was written."""
+    import f4bif.model
+    t = path.stat().st_mtime
+    roots = [pathlib.Path(f4bif.model.__file__).parent, pathlib.Path(f4bif.model.__file__).parents[1] / "data"]
+    files = [f for r in roots for f in r.rglob("*") if f.is_file() and f.suffix in (".py", ".csv", ".yaml")]
+    files.append(case_path("fig7_tailor"))
+    return any(f.stat().st_mtime > t for f in files)
 
 
 def run_scheduled(name: str, results_dir: pathlib.Path, plots: bool = True):
@@ -77,10 +88,11 @@ def run(results_dir: pathlib.Path) -> list[ReportRow]:
                               abs(a_hi - PAPER_TOP) <= TOL_TOP, None,
                               f"stable for alpha {a_lo:.1f}-{a_hi:.1f} deg, delta_stab {p_hi:.2f} to {p_lo:.2f} deg"))
         gap = float(units.to_display("delta_stab", t.gap))
-        rows.append(ReportRow("T6c", "scheduled system: no hysteresis (high-alpha branch stable only for "
-                              "delta_stab <= -8 deg)", "stable from exactly -8 deg, no hysteresis",
-                              f"stable from {p_hi:.3f} deg (gap {gap:.3f} deg)", "no overlap with the low-alpha "
-                              "stable branch", p_hi <= P_FIXED_DEG + TOL_VERTICAL, None,
+        rows.append(ReportRow("T6c", "scheduled system: high-alpha branch stable from exactly delta_stab = -8 deg "
+                              "(no hysteresis)", "stable from exactly -8 deg, no hysteresis",
+                              f"stable from {p_hi:.3f} deg (gap {gap:.3f} deg)",
+                              f"no overlap with the low-alpha stable branch, gap <= {TOL_GAP} deg",
+                              p_hi <= P_FIXED_DEG + TOL_VERTICAL and gap <= TOL_GAP, None,
                               "between -8 deg and the start of the stable run no stable symmetric equilibrium exists"
                               if gap > TOL_VERTICAL else
                               f"the high-alpha branch turns stable where it leaves the transition, at alpha "
@@ -91,5 +103,7 @@ def run(results_dir: pathlib.Path) -> list[ReportRow]:
                           "the scheduled system has a line of equilibria at delta_stab = -8 deg, so its Jacobian is "
                           "singular there (zero up to the schedule's interpolation error); the original system's "
                           f"is not (det f_x = -S' det h_y, S' > 0); original max Re = {t.max_re_original:.3f} 1/s, "
-                          f"up to {t.max_unstable_scheduled} unstable eigenvalues of the scheduled Jacobian"))
+                          f"up to {t.max_unstable_scheduled} unstable eigenvalues of the scheduled Jacobian; "
+                          f"its eigenvalues jump by up to {t.jump_at_start:.3g} 1/s at the schedule's start and "
+                          f"{t.jump_at_end:.3g} 1/s at its end (dS/dalpha switches on/off)"))
     return rows

@@ -31,6 +31,8 @@ class TransitionSummary:
     high_alpha_range: tuple[float, float] | None = None   # state range of that run
     high_p_range: tuple[float, float] | None = None       # free parameter over that run
     gap: float | None = None             # |p at the start of the high stable run - p_fixed|
+    jump_at_start: float | None = None   # largest eigenvalue change of the scheduled Jacobian across the start
+    jump_at_end: float | None = None     # ... and across the schedule's end (held beyond)
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -63,8 +65,10 @@ def refine_run_start(system: ODESystem, branch: Branch, i_unst: int, j: int, par
     pad = 1e-3 * (hi - lo) + 1e-12
     o = ContinuationOptions(ds=h, ds_min=h * 1e-3, ds_max=h, max_steps=3 * n_steps, detect=frozenset(),
                             p_min=lo - pad, p_max=hi + pad)
-    d = +1 if branch.parameter[j] > branch.parameter[i_unst] else -1
-    fine = continue_equilibrium(system, branch.states[i_unst], par, branch.parameter_name, o, directions=(d,))
+    # head for point j (on a vertical piece the parameter's sign says nothing about the way to go)
+    tan = np.append(branch.states[j] - branch.states[i_unst], branch.parameter[j] - branch.parameter[i_unst])
+    fine = continue_equilibrium(system, branch.states[i_unst], par, branch.parameter_name, o, directions=(+1,),
+                                tangent=tan / np.linalg.norm(tan))
     k = np.nonzero(np.asarray(fine.stable, bool))[0]
     if k.size == 0:
         return None
@@ -72,6 +76,26 @@ def refine_run_start(system: ODESystem, branch: Branch, i_unst: int, j: int, par
     i0 = int(np.argmin(np.linalg.norm(fine.states - branch.states[i_unst], axis=1)))
     kk = int(k[np.argmin(np.abs(fine.arclength[k] - fine.arclength[i0]))])
     return fine.states[kk], float(fine.parameter[kk])
+
+
+def _matched_change(a: np.ndarray, b: np.ndarray) -> float:
+    """Largest |a_i - b_pi(i)| over the matching of two spectra that minimises the total distance."""
+    from scipy.optimize import linear_sum_assignment
+    d = np.abs(a[:, None] - b[None, :])
+    r, c = linear_sum_assignment(d)
+    return float(d[r, c].max())
+
+
+def eigen_jump(system: ODESystem, schedule: Schedule, x, par, at: float) -> float:
+    """Eigenvalue change of the scheduled system's Jacobian across state value `at` (start or end of the
+    schedule) at the state x (its scheduled entry set to `at`): the dS/dx term switches on or off there."""
+    from .scheduled import scheduled_system
+    F = scheduled_system(system, schedule)
+    i = list(system.state_names).index(schedule.state)
+    eps = 1e-9 * (1 + abs(at))
+    xa, xb = np.array(x, dtype=float), np.array(x, dtype=float)
+    xa[i], xb[i] = at - eps, at + eps
+    return _matched_change(np.linalg.eigvals(F.dfdx(xa, par)), np.linalg.eigvals(F.dfdx(xb, par)))
 
 
 def transition_summary(branch: Branch, schedule: Schedule, original: ODESystem, p_fixed: float,
@@ -119,17 +143,27 @@ def transition_summary(branch: Branch, schedule: Schedule, original: ODESystem, 
                             max_re_original=float(np.max(ev_o.real)), n_lp_on_transition=n_lp,
                             max_unstable_scheduled=int(np.max(branch.n_unstable[idx])),
                             stable_runs=runs, high_stable=high)
+    for attr, at in (("jump_at_start", schedule.start), ("jump_at_end", schedule.end)):
+        k = int(idx[np.argmin(np.abs(s[idx] - at))])
+        par = np.array(par0, dtype=float)
+        par[ifree] = p[k]
+        try:
+            setattr(out, attr, eigen_jump(original, schedule, branch.states[k], par, at))
+        except ValueError:
+            pass
     if high is not None:
         seg = slice(high[0], high[1] + 1)
         out.high_alpha_range = (float(s[seg].min()), float(s[seg].max()))
         out.high_p_range = (float(p[seg].min()), float(p[seg].max()))
-        # ends of the run at the located special points that bound it, where there are any
+        # the end of the run near the transition and the far end
+        j = high[0] if abs(s[high[0]] - hi_s) < abs(s[high[1]] - hi_s) else high[1]
+        far, i_far = (high[1], high[1]) if j == high[0] else (high[0], high[0] - 1)
+        # the far end at the located special point that bounds it, if there is one
         for sp in branch.special_points:
-            if sp.index in (high[0] - 1, high[1]) and branch.parameter_name in sp.parameter:
+            if sp.index == i_far and branch.parameter_name in sp.parameter:
                 a_sp, p_sp = float(sp.state[i]), float(sp.parameter[branch.parameter_name])
                 out.high_alpha_range = (min(out.high_alpha_range[0], a_sp), max(out.high_alpha_range[1], a_sp))
                 out.high_p_range = (min(out.high_p_range[0], p_sp), max(out.high_p_range[1], p_sp))
-        j = high[0] if abs(s[high[0]] - hi_s) < abs(s[high[1]] - hi_s) else high[1]
         pj = float(p[j])
         if scheduled is not None:
             fine = refine_run_start(scheduled, branch, j - 1 if j == high[0] else j + 1, j, par0)

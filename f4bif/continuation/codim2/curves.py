@@ -20,13 +20,15 @@ ALL_TESTS = {"LP curve": ("CP", "BT", "ZH"), "HB curve": ("BT", "ZH", "GH", "HH"
 
 def continue_fold(system: ODESystem, x0, par0, free: tuple, options: ContinuationOptions, *,
                   directions=(+1, -1), p2_range=(-math.inf, math.inf), tests=ALL_TESTS["LP curve"],
-                  branch_id: str = "LP0") -> Branch:
+                  branch_id: str = "LP0", test: str = "bordered") -> Branch:
     """Fold curve through the fold point (x0, par0) in the parameters free = (a, b).
 
     `options.p_min/p_max` bound a, `p2_range` bounds b (internal units). Returns a Branch of kind
     'LP curve': `parameter` holds a, `extra[b]` holds b; codim-2 points CP, BT, ZH as special points.
+    `test`: 'bordered' (minimally augmented, default) or 'det' (g = det f_x, as in the paper).
     """
-    return _continue(FoldProblem(system, x0, par0, free), options, directions, p2_range, tests, branch_id)
+    return _continue(FoldProblem(system, x0, par0, free, test=test), options, directions, p2_range, tests,
+                     branch_id)
 
 
 def continue_hopf(system: ODESystem, x0, par0, free: tuple, options: ContinuationOptions, *,

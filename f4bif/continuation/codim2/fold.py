@@ -1,8 +1,10 @@
-"""Fold (LP) curves in two parameters: the minimally augmented system f = 0, g = 0 (g = 0 iff det f_x = 0).
+"""Fold (LP) curves in two parameters: f = 0, g = 0 with g = 0 iff det f_x = 0 (bordered or plain determinant).
 
 g comes from the bordered system [[A, b], [c^T, 0]] [v; g] = [0; 1] with A = f_x (MatCont's choice):
 g vanishes exactly where A is singular, v is then its null vector, and g_z = -w^T (A_z v) with w from
 the transposed bordered system. The borders b, c are refreshed at each accepted point.
+With `test='det'` g is det f_x itself (scaled by its start magnitude), as the paper describes, with
+g_z = tr(adj(f_x) d f_x/dz) from the singular value decomposition (adj exact also where f_x is singular).
 Codim-2 test functions along the curve: cusp (CP, w^T f_xx[v, v] = 0), Bogdanov-Takens
 (BT, w^T v = 0: the zero eigenvalue becomes double) and zero-Hopf (ZH, a pair +-i omega appears).
 """
@@ -20,11 +22,15 @@ class FoldProblem(TwoPar):
 
     kind = "LP curve"
 
-    def __init__(self, system: ODESystem, x0, par0, free: tuple):
+    def __init__(self, system: ODESystem, x0, par0, free: tuple, test: str = "bordered"):
         super().__init__(system, par0, free, n_extra=0)
+        if test not in ("bordered", "det"):
+            raise ValueError(f"fold test {test!r}: use 'bordered' or 'det'")
+        self.test = test
         x0 = np.asarray(x0, dtype=float)
         A = system.dfdx(x0, self.par0)
-        U, _, Vt = np.linalg.svd(A)
+        U, sv, Vt = np.linalg.svd(A)
+        self.det_scale = float(np.prod(sv[:-1])) if sv.size > 1 else 1.0
         self.b = U[:, -1].copy()      # left singular vector of the smallest singular value
         self.c = Vt[-1].copy()        # right singular vector
         self.y0 = self.pack(x0, [], self.par0[self.ia], self.par0[self.ib])
@@ -45,17 +51,43 @@ class FoldProblem(TwoPar):
     def G(self, y) -> np.ndarray:
         x, par = self.x(y), self.par(y)
         f = np.asarray(self.system.f(x, par), dtype=float)
-        _, _, g = self._bordered(self.system.dfdx(x, par))
+        A = self.system.dfdx(x, par)
+        g = np.linalg.det(A) / self.det_scale if self.test == "det" else self._bordered(A)[2]
         return np.append(f, g)
 
     def jac(self, y) -> np.ndarray:
         x, par = self.x(y), self.par(y)
         A = self.system.dfdx(x, par)
         fp = self.fp2(self.system.dfdp(x, par))
-        v, w, _ = self._bordered(A)
-        Dx, Dp = dir_jacobians(self.system, x, par, v)
-        grow = -np.concatenate([w @ Dx, w @ self.fp2(Dp)])
+        if self.test == "det":
+            grow = self._det_gradient(x, par, A)
+        else:
+            v, w, _ = self._bordered(A)
+            Dx, Dp = dir_jacobians(self.system, x, par, v)
+            grow = -np.concatenate([w @ Dx, w @ self.fp2(Dp)])
         return np.vstack([np.hstack([A, fp]), grow[None, :]])
+
+    def _det_gradient(self, x, par, A) -> np.ndarray:
+        """d det(A) / d(x, p_a, p_b) / det_scale = tr(adj(A) dA/dz) / det_scale."""
+        U, sv, Vt = np.linalg.svd(A)
+        n = sv.size
+        cof = np.array([np.prod(np.delete(sv, i)) for i in range(n)])
+        adj = np.linalg.det(U) * np.linalg.det(Vt) * (Vt.T * cof) @ U.T
+        out = np.empty(n + 2)
+        # dA/dx_k v summed: tr(adj dA/dx_k) = sum_ij adj_ji (dA/dx_k)_ij; dA/dx_k = d/de f_x(x + e e_k)
+        for k in range(n):
+            e = np.zeros(n)
+            e[k] = 1.0
+            Dx, _ = dir_jacobians(self.system, x, par, e)
+            out[k] = np.sum(adj.T * Dx)
+        for m, ip in enumerate((self.ia, self.ib)):
+            h = 1e-5 * (1.0 + abs(par[ip]))
+            pp, pm = par.copy(), par.copy()
+            pp[ip] += h
+            pm[ip] -= h
+            D = (self.system.dfdx(x, pp) - self.system.dfdx(x, pm)) / (2 * h)
+            out[n + m] = np.sum(adj.T * D)
+        return out / self.det_scale
 
     def refresh(self, y) -> None:
         """New borders at an accepted point: b, c along the current left and right null vectors."""
