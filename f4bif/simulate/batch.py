@@ -173,7 +173,7 @@ def simulate_batch(model, X0, controls, t_span, *, schedules: Sequence[Any] = ()
                 Xc[:, bounded] = np.clip(sub, lo[bounded], hi[bounded])
         XA = Y[:, n:]
         ucmd = cs.command(t, Xc, eng)
-        U = cs.applied(t, Xc, XA, eng)
+        U = cs.applied(t, Xc, XA, eng, ucmd)
         return np.concatenate([np.asarray(model.f(Xc, U)), cs.actuator_rhs(t, Xc, XA, eng, ucmd).reshape(Y.shape[0], na)],
                               axis=1)
 

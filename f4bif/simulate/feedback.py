@@ -185,10 +185,10 @@ class ControlSystem:
                 u[..., self._cu[law.control]] += np.where(eng[..., j], dv, 0.0)
         return u
 
-    def applied(self, t, x, xa, engaged) -> np.ndarray:
+    def applied(self, t, x, xa, engaged, u_cmd=None) -> np.ndarray:
         """Controls that reach the model: position-limited commands, actuator states where dynamic."""
         xa = np.asarray(xa)
-        u = self.command(t, x, engaged)
+        u = self.command(t, x, engaged) if u_cmd is None else np.asarray(u_cmd)
         u = np.array(u, dtype=np.result_type(u.dtype, xa.dtype), copy=True)
         for a in self.static_actuators:
             k = self._cu[a.control]

@@ -201,7 +201,7 @@ def simulate(model, x0, controls, t_span, *, schedules: Sequence[Any] = (),
                 n_clamped[0] += 1
                 x = xc + (x - xr)
         ucmd = cs.command(t, x, eng)
-        u = cs.applied(t, x, xa, eng)
+        u = cs.applied(t, x, xa, eng, ucmd)
         return np.concatenate([np.asarray(model.f(x, u)), cs.actuator_rhs(t, x, xa, eng, ucmd)])
 
     jac_note = "not used"
@@ -339,8 +339,8 @@ def simulate(model, x0, controls, t_span, *, schedules: Sequence[Any] = (),
     Y = np.concatenate(ys)
     E = np.concatenate(es).reshape(T.size, m_laws)
     X, XA = Y[:, :n], Y[:, n:]
-    U = np.stack([cs.applied(tk, X[i], XA[i], E[i]) for i, tk in enumerate(T)]) if T.size else np.zeros((0, 5))
-    Xd = np.stack([np.asarray(model.f(X[i], U[i])) for i in range(T.size)])
+    U = np.asarray(cs.applied(T, X, XA, E), dtype=float)        # one batched pass over the samples
+    Xd = np.asarray(model.f(X, U), dtype=float)
     fixed = getattr(model, "fixed_states", None) or {}
     g = float(getattr(model, "g", G0))
     derived = derived_quantities(names, X, Xd, fixed, g)
