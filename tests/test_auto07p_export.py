@@ -81,6 +81,23 @@ def test_c_rhs_with_schedule_equals_scheduled_system(tmp_path):
     assert np.max(np.abs(Fo - Fp[on])) > 1e-3
 
 
+@needs_gcc
+def test_compiled_system_equals_python_model():
+    from f4bif.auto07p.compiled import compiled_system
+    ac = Aircraft.from_config(order=7)
+    cs = compiled_system(ac, controls={"delta_stab": -2 * DEG}, scale=4.0)
+    ps = ac.as_system(controls={"delta_stab": -2 * DEG}, scale=4.0)
+    X, P = _random_states(ac, np.random.default_rng(3), 40)
+    Fc, Fp = cs.rhs(X, P), ps.rhs(X, P)
+    assert np.max(np.abs(Fc - Fp) / np.maximum(np.abs(Fp), 1e-6 * np.abs(Fp).max(axis=0))) < 1e-12
+    for x, p in zip(X[:10], P[:10]):
+        Jc, Jp = cs.dfdx(x, p), ps.dfdx(x, p)
+        assert np.max(np.abs(Jc - Jp)) <= 1e-12 * np.abs(Jp).max()
+        Jc, Jp = cs.dfdp(x, p), ps.dfdp(x, p)
+        assert np.max(np.abs(Jc - Jp)) <= 1e-12 * np.abs(Jp).max()
+    assert cs.meta["par0"][0] == pytest.approx(-2 * DEG / 4.0)
+
+
 def _verified(pt_type, x, par, sysm) -> bool:
     """AUTO-07p's label checked against its defining condition with f4bif's exact Jacobian."""
     lam = np.linalg.eigvals(sysm.dfdx(x, par))

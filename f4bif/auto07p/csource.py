@@ -27,6 +27,20 @@ def _array(name: str, a: np.ndarray) -> str:
     return f"static const double {name}{dims} = {{\n  " + ",\n  ".join(rows) + "\n};\n"
 
 
+REAL_MACROS = """#define F4R double
+#define F4RE(z) (z)
+#define F4SIN sin
+#define F4COS cos
+#define F4TAN tan
+"""
+COMPLEX_MACROS = """#include <complex.h>
+#define F4R double complex
+#define F4RE(z) creal(z)
+#define F4SIN csin
+#define F4COS ccos
+#define F4TAN ctan
+"""
+
 _HELPERS = r"""
 static int f4_locate(const double *x, int m, double t)
 {
@@ -49,11 +63,11 @@ def _group_code(k: int, alpha: np.ndarray, c: np.ndarray, names: list[str]) -> t
     data = _array(f"G{k}_X", alpha) + _array(f"G{k}_C", np.transpose(c, (1, 0, 2)))   # [interval][power][table]
     idx = [ONE_D.index(n) for n in names]
     lines = [f"  {{ /* {', '.join(names)} */",
-             f"    int i = f4_locate(G{k}_X, {alpha.size}, alpha);",
-             f"    double d = alpha - G{k}_X[i];",
+             f"    int i = f4_locate(G{k}_X, {alpha.size}, F4RE(alpha));",
+             f"    F4R d = alpha - G{k}_X[i];",
              f"    int j;",
              f"    for (j = 0; j < {nt}; j++) {{",
-             f"      double v = G{k}_C[i][0][j];",
+             f"      F4R v = G{k}_C[i][0][j];",
              f"      int kk;",
              f"      for (kk = 1; kk < {K}; kk++) v = v * d + G{k}_C[i][kk][j];",
              f"      tab[G{k}_IDX[j]] = v;",
@@ -69,8 +83,8 @@ def _cl_beta_code(interp) -> tuple[str, str]:
     data = (_array("CLB_XA", interp.xs) + _array("CLB_XB", interp.xt)
             + _array("CLB_C", np.transpose(c, (1, 3, 0, 2))))                    # [ia][ib][ks][kt]
     code = f"""  {{ /* Cl_beta(alpha, beta): piecewise polynomial in both variables */
-    int i = f4_locate(CLB_XA, {interp.xs.size}, alpha), j = f4_locate(CLB_XB, {interp.xt.size}, beta);
-    double da = alpha - CLB_XA[i], db = beta - CLB_XB[j], acc[{Kt}], v;
+    int i = f4_locate(CLB_XA, {interp.xs.size}, F4RE(alpha)), j = f4_locate(CLB_XB, {interp.xt.size}, F4RE(beta));
+    F4R da = alpha - CLB_XA[i], db = beta - CLB_XB[j], acc[{Kt}], v;
     int ks, kt;
     for (kt = 0; kt < {Kt}; kt++) {{
       acc[kt] = CLB_C[i][j][0][kt];
@@ -99,18 +113,18 @@ def _schedule_code(j: int, sch, state_names) -> tuple[str, str]:
     data = _array(f"S{j}_X", ip.x) + _array(f"S{j}_C", c.T)    # [interval][power]
     blend = float(sch.blend)
     code = f"""  {{ /* schedule {sch.control}({sch.state}), {sch.kind}: from {_num(sch.start)} (rad), held beyond {_num(sch.end)} */
-    const double xi = x[{i}];
-    if (xi >= {_num(sch.start)}) {{
-      double sv;
-      if (xi > {_num(sch.end)}) sv = {_num(sch.values[-1])};
+    const F4R xi = x[{i}];
+    if (F4RE(xi) >= {_num(sch.start)}) {{
+      F4R sv;
+      if (F4RE(xi) > {_num(sch.end)}) sv = {_num(sch.values[-1])};
       else {{
-        int ii = f4_locate(S{j}_X, {ip.x.size}, xi), kk;
-        double d = xi - S{j}_X[ii];
+        int ii = f4_locate(S{j}_X, {ip.x.size}, F4RE(xi)), kk;
+        F4R d = xi - S{j}_X[ii];
         sv = S{j}_C[ii][0];
         for (kk = 1; kk < {K}; kk++) sv = sv * d + S{j}_C[ii][kk];
       }}
-      if ({_num(blend)} > 0.0 && xi < {_num(sch.start + blend)}) {{
-        double t = (xi - {_num(sch.start)}) / {_num(blend if blend > 0 else 1.0)}, w = t * t * (3.0 - 2.0 * t);
+      if ({_num(blend)} > 0.0 && F4RE(xi) < {_num(sch.start + blend)}) {{
+        F4R t = (xi - {_num(sch.start)}) / {_num(blend if blend > 0 else 1.0)}, w = t * t * (3.0 - 2.0 * t);
         pp[{k}] = pp[{k}] + w * (sv - pp[{k}]);
       }} else pp[{k}] = sv;
     }}
@@ -140,9 +154,9 @@ def rhs_source(aircraft, free_index: int, scale: float, schedules=()) -> str:
     get = []
     for s in STATE_NAMES:
         if s in held:
-            get.append(f"  const double {s} = {_num(held[s])};   /* held at order {ac.order} */")
+            get.append(f"  const F4R {s} = {_num(held[s])};   /* held at order {ac.order} */")
         else:
-            get.append(f"  const double {s} = x[{names.index(s)}];")
+            get.append(f"  const F4R {s} = x[{names.index(s)}];")
     sas = ac.sas if ac.order == 10 else None
     rudder = "x[9]" if sas is not None else "u[2]"
     outs = {"p": "p_dot", "q": "q_dot", "r": "r_dot", "alpha": "alpha_dot", "beta": "beta_dot",
@@ -158,21 +172,21 @@ def rhs_source(aircraft, free_index: int, scale: float, schedules=()) -> str:
 {''.join(data)}{d2}{_HELPERS}
 static const double F4_MULT[5] = {{{', '.join(_num(v) for v in mult)}}};
 
-void f4_rhs(const double *x, const double *par, double *f)
+void f4_rhs(const F4R *x, const F4R *par, F4R *f)
 {{
-  double u[5], pp[5], tab[{len(ONE_D)}], cl_beta = 0.0;
+  F4R u[5], pp[5], tab[{len(ONE_D)}], cl_beta = 0.0;
   int k;
 {chr(10).join(get)}
   for (k = 0; k < 5; k++) pp[k] = par[k];
 {sched_code}  for (k = 0; k < 5; k++) u[k] = pp[k] * F4_MULT[k];
   {{
-  const double ds = u[0], da = u[1], dr = {rudder}, thrust = u[3], dtv = u[4];
+  const F4R ds = u[0], da = u[1], dr = {rudder}, thrust = u[3], dtv = u[4];
   const double mass = {_num(P.mass)}, Ixx = {_num(P.Ixx)}, Iyy = {_num(P.Iyy)}, Izz = {_num(P.Izz)};
   const double Ixz = {_num(P.Ixz)}, S = {_num(P.S)}, b = {_num(P.b)}, c = {_num(P.c)};
   const double rho = {_num(P.rho)}, g = {_num(P.g)}, nx = {_num(P.nozzle_x)}, nz = {_num(P.nozzle_z)};
-  double qbar_s, two_v, phat, qhat, rhat, CL, CD, CY, Cl, Cm_static, Cn, sa, ca, sb, cb, fx, fy, fz;
-  double xw, yw, zw, alpha_dot, cm, thrust_moment, L, M, N, a_rhs, n_rhs, det;
-  double p_dot, q_dot, r_dot, beta_dot, v_dot, phi_dot, theta_dot;
+  F4R qbar_s, two_v, phat, qhat, rhat, CL, CD, CY, Cl, Cm_static, Cn, sa, ca, sb, cb, fx, fy, fz;
+  F4R xw, yw, zw, alpha_dot, cm, thrust_moment, L, M, N, a_rhs, n_rhs, det;
+  F4R p_dot, q_dot, r_dot, beta_dot, v_dot, phi_dot, theta_dot;
 {''.join(evals)}{e2}
   qbar_s = 0.5 * rho * V * V * S;
   two_v = 2.0 * V;
@@ -183,16 +197,16 @@ void f4_rhs(const double *x, const double *par, double *f)
   Cl = cl_beta * beta + {T['Cl_da']} * da + {T['Cl_dr']} * dr + {T['Cl_p']} * phat + {T['Cl_r']} * rhat;
   Cm_static = {T['Cm_0']} + {T['Cm_de']} * ds + {T['Cm_q']} * qhat;
   Cn = {T['Cn_beta']} * beta + {T['Cn_da']} * da + {T['Cn_dr']} * dr + {T['Cn_p']} * phat + {T['Cn_r']} * rhat;
-  sa = sin(alpha); ca = cos(alpha); sb = sin(beta); cb = cos(beta);
-  fx = -mass * g * sin(theta) + thrust * cos(dtv);
-  fy = mass * g * sin(phi) * cos(theta);
-  fz = mass * g * cos(phi) * cos(theta) + thrust * sin(dtv);
+  sa = F4SIN(alpha); ca = F4COS(alpha); sb = F4SIN(beta); cb = F4COS(beta);
+  fx = -mass * g * F4SIN(theta) + thrust * F4COS(dtv);
+  fy = mass * g * F4SIN(phi) * F4COS(theta);
+  fz = mass * g * F4COS(phi) * F4COS(theta) + thrust * F4SIN(dtv);
   xw = qbar_s * (-CD + CY * sb) + fx * ca * cb + fy * sb + fz * sa * cb;
   yw = qbar_s * CY * cb - fx * ca * sb + fy * cb - fz * sa * sb;
   zw = -qbar_s * CL - fx * sa + fz * ca;
-  alpha_dot = q - tan(beta) * (p * ca + r * sa) + zw / (mass * V * cb);
+  alpha_dot = q - F4TAN(beta) * (p * ca + r * sa) + zw / (mass * V * cb);
   cm = Cm_static + {T['Cm_adot']} * alpha_dot * c / two_v;
-  thrust_moment = nz * thrust * cos(dtv) - nx * thrust * sin(dtv);
+  thrust_moment = nz * thrust * F4COS(dtv) - nx * thrust * F4SIN(dtv);
   L = qbar_s * b * Cl; M = qbar_s * c * cm + thrust_moment; N = qbar_s * b * Cn;
   a_rhs = q * r * (Iyy - Izz) + Ixz * p * q + L;
   n_rhs = p * q * (Ixx - Iyy) - Ixz * q * r + N;
@@ -200,10 +214,10 @@ void f4_rhs(const double *x, const double *par, double *f)
   p_dot = (Izz * a_rhs + Ixz * n_rhs) / det;
   r_dot = (Ixz * a_rhs + Ixx * n_rhs) / det;
   q_dot = (r * p * (Izz - Ixx) + Ixz * (r * r - p * p) + M) / Iyy;
-  beta_dot = p * sin(alpha) - r * cos(alpha) + yw / (mass * V);
+  beta_dot = p * F4SIN(alpha) - r * F4COS(alpha) + yw / (mass * V);
   v_dot = xw / mass;
-  phi_dot = p + tan(theta) * (q * sin(phi) + r * cos(phi));
-  theta_dot = q * cos(phi) - r * sin(phi);
+  phi_dot = p + F4TAN(theta) * (q * F4SIN(phi) + r * F4COS(phi));
+  theta_dot = q * F4COS(phi) - r * F4SIN(phi);
   (void)v_dot; (void)phi_dot; (void)theta_dot;
 {chr(10).join(store)}
   }}
@@ -232,7 +246,7 @@ def auto_source(aircraft, free_index: int, scale: float, x0: np.ndarray, par0: n
  */
 #include <math.h>
 #include <stdio.h>
-{rhs_source(aircraft, free_index, scale, schedules)}
+{REAL_MACROS}{rhs_source(aircraft, free_index, scale, schedules)}
 #ifdef F4BIF_HARNESS
 int main(void)
 {{

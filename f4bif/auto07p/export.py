@@ -34,10 +34,13 @@ class AutoExport:
     files: list[Path] = field(default_factory=list)
     schedules: tuple = ()
 
+    def controls(self) -> dict:
+        """The start controls as applied (internal units), name -> value."""
+        return _controls_dict(self.par0, self.free_index, self.scale)
+
     def system(self):
         """The f4bif `ODESystem` of exactly this model (same free parameter, scale and schedules)."""
-        return _system(self.aircraft, self.free, _controls_dict(self.par0, self.free_index, self.scale),
-                       self.scale, self.schedules)
+        return _system(self.aircraft, self.free, self.controls(), self.scale, self.schedules)
 
 
 def _system(aircraft, free, controls, scale, schedules):
