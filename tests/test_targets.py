@@ -1,0 +1,120 @@
+"""Paper targets T1, T1b, T3 and T4 through the whole pipeline: case file -> continuation -> special points."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from f4bif.calibration.branches import alpha_range_deg, classify, label_branches, spin_sense, stable_alpha_runs_deg
+from f4bif.continuation.types import PointType
+from f4bif.figures import case_path
+from f4bif.io.case import load_case_text
+from f4bif.pipeline import build_aircraft, run_continue
+from f4bif.units import from_display, to_display
+
+# Targets and tolerances of issue 6 (paper values, display units).
+T1_DELTA, T1_DELTA_TOL = -8.5, 0.3
+T1_ALPHA, T1_ALPHA_TOL = 19.4, 0.5
+T1_FREQ, T1_FREQ_REL = 5.5, 0.20
+T1B_ALPHA, T1B_ALPHA_TOL = 18.6, 0.5
+T4_LO, T4_HI, T4_TOL = 40.0, 53.0, 2.0
+
+
+def _case(name: str, tmp_path, discover: bool):
+    p = case_path(name)
+    text = p.read_text()
+    if not discover:
+        text = text.replace("discover: true", "discover: false")
+    return load_case_text(text, file=str(p), base_dir=str(p.parent))
+
+
+@pytest.fixture(scope="module")
+def baseline(tmp_path_factory):
+    d = tmp_path_factory.mktemp("fig1")
+    case = _case("fig1_baseline", d, discover=False)
+    return case, run_continue(case, output=str(d / "fig1.h5"), plots=False)
+
+
+@pytest.fixture(scope="module")
+def high_alpha(tmp_path_factory):
+    d = tmp_path_factory.mktemp("fig3")
+    case = _case("fig3_high_alpha", d, discover=False)
+    return case, run_continue(case, output=str(d / "fig3.h5"), plots=False)
+
+
+def first_hopf(branch):
+    hb = sorted((s for s in branch.special_points if s.type == PointType.HB), key=lambda s: s.index)
+    assert hb, "no Hopf point on the symmetric branch"
+    return hb[0]
+
+
+def test_t1_first_instability_is_a_lateral_hopf(baseline):
+    _, res = baseline
+    a = res.branches[0]
+    hb = first_hopf(a)
+    ds = float(to_display("delta_stab", hb.parameter["delta_stab"]))
+    alpha = float(to_display("alpha", hb.state[3]))
+    assert hb.status.value == "located"
+    assert abs(ds - T1_DELTA) <= T1_DELTA_TOL, f"Hopf at delta_stab = {ds:.3f} deg"
+    assert abs(alpha - T1_ALPHA) <= T1_ALPHA_TOL, f"Hopf at alpha = {alpha:.3f} deg"
+    w = float(hb.data["frequency"])
+    assert abs(w - T1_FREQ) <= T1_FREQ_REL * T1_FREQ, f"frequency {w:.3f} rad/s"
+    # stable below the Hopf (low alpha), and p, r, beta, phi dominate the critical eigenvector
+    i = hb.index
+    lo = a.states[:, 3] < hb.state[3] - 1e-3
+    assert np.all(a.stable[lo & (a.states[:, 3] > np.radians(2.0))])
+    v = np.abs(np.asarray(hb.data["eigenvector"]))
+    names = list(a.state_names)
+    v[names.index("V")] /= a.states[i, names.index("V")]
+    lat = sum(v[names.index(n)] ** 2 for n in ("p", "r", "beta", "phi"))
+    assert lat / np.sum(v ** 2) > 0.95
+
+
+def test_t1b_trim_alpha_at_minus_8_deg(baseline):
+    case, res = baseline
+    a = res.branches[0]
+    ds = from_display("delta_stab", -8.0)
+    i = int(np.argmin(np.abs(a.parameter - ds) + 10 * (a.states[:, 3] > np.radians(25))))
+    ac = build_aircraft(case)
+    u = np.array([ds, 0.0, 0.0, case.controls.get("thrust", 60000.0), 0.0])
+    x = ac.trim(u, x_guess=a.states[i])
+    alpha = float(to_display("alpha", x[3]))
+    assert abs(alpha - T1B_ALPHA) <= T1B_ALPHA_TOL, f"trim alpha {alpha:.3f} deg at delta_stab = -8 deg"
+
+
+def test_t4_stable_symmetric_branch_at_high_alpha_with_4_delta_stab(high_alpha):
+    _, res = high_alpha
+    a = res.branches[0]
+    runs = [r for r in stable_alpha_runs_deg(a) if r[1] > 35.0]
+    assert len(runs) == 1, f"stable high-alpha runs: {runs}"
+    lo_pt, hi_pt = runs[0]
+    # the ends of the run are located special points (stability changes): take the nearest ones
+    located = [(float(to_display("alpha", s.state[3])), s) for s in a.special_points if s.status.value == "located"]
+    lo, s_lo = min(located, key=lambda e: abs(e[0] - lo_pt))
+    hi, s_hi = min(located, key=lambda e: abs(e[0] - hi_pt))
+    assert abs(lo - lo_pt) < 2.0 and abs(hi - hi_pt) < 2.0, (lo_pt, hi_pt, [e[0] for e in located])
+    assert abs(lo - T4_LO) <= T4_TOL and abs(hi - T4_HI) <= T4_TOL, f"stable for {lo:.2f} <= alpha <= {hi:.2f} deg"
+    assert {s_lo.type, s_hi.type} <= {PointType.HB, PointType.BP, PointType.LP}
+
+
+@pytest.mark.slow
+def test_t3_spins_autorotation_and_inverted_spin_exist_and_are_unstable(tmp_path):
+    case = _case("fig1_baseline", tmp_path, discover=True)
+    res = run_continue(case, output=str(tmp_path / "fig1.h5"), plots=False)
+    groups = label_branches(res.branches)
+    for label in ("C", "D", "E", "I"):
+        assert label in groups, f"no {label} branch; found {sorted(groups)}"
+        brs = groups[label]
+        assert all(not b.stable.any() for b in brs), f"{label} has stable points"
+        if label != "E":
+            assert {spin_sense(b) for b in brs} == {1, -1}, f"{label} has no mirror image"
+    lo_c, hi_c = zip(*(alpha_range_deg(b) for b in groups["C"]))
+    assert min(lo_c) >= 35.0 and max(hi_c) <= 65.0
+    lo_d, hi_d = zip(*(alpha_range_deg(b) for b in groups["D"]))
+    assert min(lo_d) >= 65.0 and max(hi_d) <= 90.0
+    for b in groups["I"]:
+        lo, hi = alpha_range_deg(b)
+        assert -62.0 <= lo and hi <= -48.0
+    for b in groups["E"]:
+        p = np.degrees(np.abs(b.states[:, 0]))
+        assert np.all(p > 5.0)
