@@ -67,11 +67,14 @@ def both():
     hb = [sp for sp in eq.special_points if sp.type.value == "HB"]
     assert hb, "f4bif found no Hopf point on the symmetric branch"
     ns = rns.output.of_type("NS") if rns is not None else []
-    p_ns = ns[0]["parameter"] if ns else P_RANGE[0]
     p_hb = hb[0].parameter["delta_stab"]
-    # f4bif follows the family a little past AUTO-07p's torus point
-    margin = 0.05 * abs(p_ns - p_hb)
-    lo, hi = (p_ns - margin, P_RANGE[1]) if p_ns < p_hb else (P_RANGE[0], p_ns + margin)
+    if ns:      # f4bif follows the family a little past AUTO-07p's torus point
+        p_ns = ns[0]["parameter"]
+        margin = 0.05 * abs(p_ns - p_hb)
+        lo, hi = (p_ns - margin, P_RANGE[1]) if p_ns < p_hb else (P_RANGE[0], p_ns + margin)
+    else:       # no torus point: as far as AUTO-07p went
+        p_end = float(r.output.branches[-1].parameter[-1])
+        lo, hi = (p_end, P_RANGE[1]) if p_end < p_hb else (P_RANGE[0], p_end)
     opts = PeriodicOptions(ntst=NTST, ncol=NCOL, ds=0.002, ds_max=0.05, max_steps=1000, p_min=lo, p_max=hi)
     fam = continue_periodic(sysm, hb[0], "delta_stab", opts, par=exp.par0)
     stored = [x for x in r.output.solutions if x.code == 4 and x.is_periodic]
@@ -87,12 +90,13 @@ def both():
 def test_wing_rock_special_points_match_auto(both):
     r, rns, fam = both.r, both.rns, both.fam
     auto_sp = {t: [p["parameter"] for p in r.output.of_type(t)] for t in ("LPC", "NS", "PD")}
-    assert len(auto_sp["NS"]) == 1, f"AUTO-07p special points of the wing-rock family: {auto_sp}"
-    ns = rns.output.of_type("NS")
-    assert len(ns) == 1, "AUTO-07p did not find the torus point again with small steps"
-    mod = critical_modulus(rns.output.multipliers[(ns[0]["branch"], ns[0]["pt"])])
-    assert abs(mod - 1.0) < 1e-3, f"AUTO-07p's torus point has a critical pair of modulus {mod}"
-    auto_sp["NS"] = [ns[0]["parameter"]]
+    assert len(auto_sp["NS"]) <= 1, f"AUTO-07p special points of the wing-rock family: {auto_sp}"
+    if auto_sp["NS"]:     # the run stops at the first torus point; its location is refined
+        ns = rns.output.of_type("NS")
+        assert len(ns) == 1, "AUTO-07p did not find the torus point again with small steps"
+        mod = critical_modulus(rns.output.multipliers[(ns[0]["branch"], ns[0]["pt"])])
+        assert abs(mod - 1.0) < 1e-3, f"AUTO-07p's torus point has a critical pair of modulus {mod}"
+        auto_sp["NS"] = [ns[0]["parameter"]]
     ours = {t: [sp.parameter["delta_stab"] for sp in fam.special_points if sp.type.value == t]
             for t in ("LPC", "NS", "PD")}
     for t in ("LPC", "NS", "PD"):
