@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from f4bif.continuation.system import ODESystem
@@ -24,6 +26,7 @@ class BatchedRHS:
         self._batch_fc: bool | None = None
         self._batch_jx: bool | None = None
         self._batch_jp: bool | None = None
+        self._route: str | None = None      # 'complex' (complex step on f) or 'own' (system Jacobians)
         self.n_calls = 0
 
     # ---- probes -----------------------------------------------------------------------------------
@@ -68,54 +71,60 @@ class BatchedRHS:
     def f_jac(self, X: np.ndarray, par: np.ndarray, free: int):
         """f (M, n), df/dx (M, n, n) and df/dp_free (M, n) at the states X (M, n).
 
-        Where f takes complex batches, two batched calls give everything by the complex step (exact to
-        rounding): one over the M states and their n perturbations, one with the free parameter
-        perturbed. Supplied Jacobians are used instead when `system.meta['analytic_jacobian']` is true
-        or f cannot take complex batches.
+        Two exact routes: the complex step on f over all points at once (two batched calls: the M states
+        with their n perturbations, then the free parameter perturbed), or the system's own batched
+        `jac_x`/`jac_p`. Where both work, the first call times each once and keeps the faster
+        (`system.meta['analytic_jacobian']` forces the system's own); otherwise a per-point loop.
         """
         X = np.asarray(X, dtype=float)
         par = np.asarray(par, dtype=float)
         self._ensure(X, par)
+        s = self.system
+        if self._route is None:
+            own = s.jac_x is not None and s.jac_p is not None and bool(self._batch_jx) and bool(self._batch_jp)
+            if s.meta.get("analytic_jacobian", False) and s.jac_x is not None:
+                self._route = "own"
+            elif self._batch_fc and own:
+                t0 = time.perf_counter()
+                a = self._complex_step(X, par, free)
+                t1 = time.perf_counter()
+                b = self._own(X, par, free)
+                t2 = time.perf_counter()
+                self._route = "complex" if (t1 - t0) <= (t2 - t1) else "own"
+                return a if self._route == "complex" else b
+            else:
+                self._route = "complex" if self._batch_fc else "own"
+        return self._complex_step(X, par, free) if self._route == "complex" else self._own(X, par, free)
+
+    def _complex_step(self, X, par, free):
         s, n, M = self.system, self.n, X.shape[0]
-        if self._batch_fc and not s.meta.get("analytic_jacobian", False):
-            Xc = np.repeat(X[None, :, :], n + 1, axis=0).astype(complex)       # (n+1, M, n)
-            Xc[1:, :, :] += 1j * _H * np.eye(n)[:, None, :]
-            out = np.asarray(s.f(Xc.reshape(-1, n), par.astype(complex))).reshape(n + 1, M, n)
-            self.n_calls += 2
-            fx = out[0].real.copy()
-            A = np.transpose(out[1:].imag / _H, (1, 2, 0))                      # (M, n_out, n_in)
-            parc = par.astype(complex)
-            parc[free] += 1j * _H
-            B = np.imag(s.f(X.astype(complex), parc)) / _H
-            return fx, np.ascontiguousarray(A), np.asarray(B, dtype=float)
+        Xc = np.repeat(X[None, :, :], n + 1, axis=0).astype(complex)       # (n+1, M, n)
+        Xc[1:, :, :] += 1j * _H * np.eye(n)[:, None, :]
+        out = np.asarray(s.f(Xc.reshape(-1, n), par.astype(complex))).reshape(n + 1, M, n)
+        self.n_calls += 2
+        fx = out[0].real.copy()
+        A = np.transpose(out[1:].imag / _H, (1, 2, 0))                      # (M, n_out, n_in)
+        parc = par.astype(complex)
+        parc[free] += 1j * _H
+        B = np.imag(s.f(X.astype(complex), parc)) / _H
+        return fx, np.ascontiguousarray(A), np.asarray(B, dtype=float)
+
+    def _own(self, X, par, free):
+        s, n, M = self.system, self.n, X.shape[0]
         fx = self.f(X, par)
-        # df/dx
         if s.jac_x is not None:
             A = np.asarray(s.jac_x(X, par)) if self._batch_jx else np.stack([s.dfdx(x, par) for x in X])
-        elif self._batch_fc:
-            A = np.empty((M, n, n))
-            parc = par.astype(complex)
-            for d in range(n):
-                Xc = X.astype(complex)
-                Xc[:, d] += 1j * _H
-                A[:, :, d] = np.imag(s.f(Xc, parc)) / _H
         else:
             A = np.stack([s.dfdx(x, par) for x in X])
-        # df/dp_free
         if s.jac_p is not None:
             Bf = np.asarray(s.jac_p(X, par)) if self._batch_jp else np.stack([s.dfdp(x, par) for x in X])
             B = Bf[:, :, free]
-        elif self._batch_fc:
-            parc = par.astype(complex)
-            parc[free] += 1j * _H
-            B = np.imag(s.f(X.astype(complex), parc)) / _H
         else:
             B = np.empty((M, n))
             for m, x in enumerate(X):
-                xc = x.astype(complex)
                 parc = par.astype(complex)
                 parc[free] += 1j * _H
-                B[m] = np.imag(s.f(xc, parc)) / _H
+                B[m] = np.imag(s.f(x.astype(complex), parc)) / _H
         return fx, np.asarray(A, dtype=float), np.asarray(B, dtype=float)
 
     def jac_x(self, X: np.ndarray, par: np.ndarray) -> np.ndarray:
