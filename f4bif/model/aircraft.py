@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from functools import lru_cache
 from pathlib import Path
 
@@ -24,6 +25,16 @@ H = 1e-30
 HELD = {8: (), 7: ("V",), 5: ("V", "phi", "theta"), 10: ()}
 MIRROR_STATES = frozenset({"p", "r", "beta", "phi", "r_washout", "delta_r_act"})
 MIRROR_CONTROLS = frozenset({"delta_a", "delta_r"})
+BACKENDS = ("compiled", "numpy")
+BACKEND_ENV = "F4BIF_MODEL_BACKEND"
+
+
+def _default_backend() -> str:
+    """'compiled' (numba kernels, `fast.py`) unless F4BIF_MODEL_BACKEND=numpy selects the reference path."""
+    b = os.environ.get(BACKEND_ENV, "compiled").strip().lower() or "compiled"
+    if b not in BACKENDS:
+        raise CaseError(f"must be one of {', '.join(BACKENDS)}", key=BACKEND_ENV, value=b)
+    return b
 
 
 def _num(d: dict, key: str, file: str, path: str) -> float:
@@ -84,7 +95,7 @@ class Aircraft:
     def __init__(self, params: ModelParams, order: int = 8, *, sas: SASParams | None = None,
                  fixed_states: dict | None = None, default_thrust: float = 60000.0, name: str = "aircraft",
                  tables_source: str = "", altitude: float = 0.0, nozzle_travel: float = 22.0 * DEG,
-                 stabilator_travel: tuple[float, float] = (-21.0 * DEG, 9.0 * DEG)):
+                 stabilator_travel: tuple[float, float] = (-21.0 * DEG, 9.0 * DEG), backend: str | None = None):
         if order not in HELD:
             raise CaseError("must be 5, 7, 8 or 10", key="model.order", value=order)
         self.params = params
@@ -114,12 +125,19 @@ class Aircraft:
         self.stabilator_travel = tuple(stabilator_travel)
         self.g = params.g
         self.aero = params.aero
+        self.backend = _default_backend() if backend is None else backend
+        self._fast = None          # fast.CompiledModel, built on first use
+        self._fast_key = None
 
     # ----------------------------------------------------------------- construction
     @classmethod
     def from_config(cls, order: int = 8, interpolation: str = "cubic", aero_tables=None, sas=None,
-                    fixed_states=None, aircraft_data=None) -> "Aircraft":
-        """Build from a case's `model` section (internal units); tables default to the packaged set."""
+                    fixed_states=None, aircraft_data=None, backend: str | None = None) -> "Aircraft":
+        """Build from a case's `model` section (internal units); tables default to the packaged set.
+
+        `backend`: 'compiled' (default; numba kernels) or 'numpy' (the vectorised reference path); the
+        default can be changed with the environment variable F4BIF_MODEL_BACKEND.
+        """
         if interpolation not in KINDS:
             raise CaseError(f"must be one of {', '.join(KINDS)}", key="model.interpolation", value=interpolation)
         if sas is not None and order != 10:
@@ -143,7 +161,7 @@ class Aircraft:
         return cls(params, order, sas=sas_p, fixed_states=defaults, default_thrust=d["condition.thrust"],
                    name=d["name"], tables_source=str(tables), altitude=altitude,
                    nozzle_travel=d["nozzle.travel_deg"] * DEG,
-                   stabilator_travel=tuple(v * DEG for v in d["stabilator_travel_deg"]))
+                   stabilator_travel=tuple(v * DEG for v in d["stabilator_travel_deg"]), backend=backend)
 
     # ----------------------------------------------------------------- right-hand side
     def expand(self, x) -> np.ndarray:
@@ -159,11 +177,45 @@ class Aircraft:
             x8[..., k] = self._fixed_all[s] if s in HELD[self.order] else x[..., self._idx8.index(k)]
         return x8
 
+    @property
+    def backend(self) -> str:
+        """'compiled' (numba kernels of `f4bif.model.fast`) or 'numpy' (the vectorised reference path)."""
+        return self._backend
+
+    @backend.setter
+    def backend(self, value: str) -> None:
+        if value not in BACKENDS:
+            raise CaseError(f"must be one of {', '.join(BACKENDS)}", key="model.backend", value=value)
+        self._backend = value
+
+    def compiled(self):
+        """The `fast.CompiledModel` of this aircraft (rebuilt when params, SAS or held states are replaced),
+        or None on the numpy backend or without numba."""
+        if self._backend != "compiled":
+            return None
+        k = self._fast_key
+        if k is None or k[0] is not self.params or k[1] is not self.sas or k[2] is not self._fixed_all:
+            from . import fast
+            if not fast.AVAILABLE:
+                return None
+            self._fast = fast.CompiledModel(self)
+            self._fast_key = (self.params, self.sas, self._fixed_all)
+        return self._fast
+
     def _f8(self, x8, u):
         return f8(x8, u, self.params)
 
     def f(self, x, u) -> np.ndarray:
         """x-dot (..., n) at x (..., n), u (..., 5); broadcasts; complex-safe."""
+        fm = self.compiled()
+        if fm is not None:
+            out = fm.f(x, u)
+            if out is not None:
+                return out
+        return self.f_reference(x, u)     # also what raises (OutOfTableRange, bad shapes) for the compiled path
+
+    def f_reference(self, x, u) -> np.ndarray:
+        """f by the vectorised numpy path (the reference the compiled kernels are tested against)."""
         x = np.asarray(x)
         u = np.asarray(u)
         if u.shape[-1] != 5:
@@ -174,18 +226,28 @@ class Aircraft:
         return xd if self.order == 8 else xd[..., self._idx8]
 
     def jac_x(self, x, u) -> np.ndarray:
-        """Exact d f/d x (..., n, n) by the complex step: one batched call with all n perturbations."""
+        """Exact d f/d x (..., n, n) by the complex step (compiled: the n complex evaluations in one call)."""
+        fm = self.compiled()
+        if fm is not None:
+            out = fm.jac_x(x, u)
+            if out is not None:
+                return out
         x = np.asarray(x, dtype=float)
         u = np.asarray(u, dtype=float)
         xx = x[..., None, :] + 1j * H * np.eye(self.n)
-        return np.swapaxes(np.imag(self.f(xx, u[..., None, :])) / H, -1, -2)
+        return np.swapaxes(np.imag(self.f_reference(xx, u[..., None, :])) / H, -1, -2)
 
     def jac_u(self, x, u) -> np.ndarray:
-        """Exact d f/d u (..., n, 5) by the complex step, one batched call."""
+        """Exact d f/d u (..., n, 5) by the complex step, one batched (or compiled) call."""
+        fm = self.compiled()
+        if fm is not None:
+            out = fm.jac_u(x, u)
+            if out is not None:
+                return out
         x = np.asarray(x, dtype=float)
         u = np.asarray(u, dtype=float)
         uu = u[..., None, :] + 1j * H * np.eye(5)
-        return np.swapaxes(np.imag(self.f(x[..., None, :], uu)) / H, -1, -2)
+        return np.swapaxes(np.imag(self.f_reference(x[..., None, :], uu)) / H, -1, -2)
 
     # ----------------------------------------------------------------- states and controls
     @property
@@ -308,10 +370,12 @@ class Aircraft:
         def jp(x, par):
             return self.jac_u(x, np.asarray(par, dtype=float) * mult) * mult
 
-        return ODESystem(fs, self.n, 5, jac_x=jx, jac_p=jp, state_names=self.state_names,
-                         par_names=CONTROL_NAMES, symmetry=(self.mirror_state, self.mirror_controls),
-                         state_bounds=self.state_bounds, batched=True,
-                         meta={"par0": par0, "free": free, "free_index": jf, "scale": scale, "aircraft": self})
+        system = _aircraft_system_class()(
+            fs, self.n, 5, jac_x=jx, jac_p=jp, state_names=self.state_names, par_names=CONTROL_NAMES,
+            symmetry=(self.mirror_state, self.mirror_controls), state_bounds=self.state_bounds, batched=True,
+            meta={"par0": par0, "free": free, "free_index": jf, "scale": scale, "aircraft": self})
+        system._compiled_for = (fs, self, mult)
+        return system
 
     def summary(self) -> str:
         P = self.params
@@ -334,3 +398,33 @@ class Aircraft:
 
 
 TrimError = _trim.TrimError
+
+_SYSTEM_CLASS = None
+
+
+def _aircraft_system_class():
+    """`ODESystem` whose fused Jacobian [f_x f_p[:, cols]] is one compiled call (same numbers as the
+    batched complex step of the base class; that one is used on the numpy backend or if f is replaced)."""
+    global _SYSTEM_CLASS
+    if _SYSTEM_CLASS is None:
+        from f4bif.continuation.system import ODESystem
+
+        class AircraftSystem(ODESystem):
+            _compiled_for = None
+
+            def dfdxp(self, x, par, cols):
+                tag = self._compiled_for
+                if tag is not None and tag[0] is self.f:
+                    ac, mult = tag[1], tag[2]
+                    fm = ac.compiled()
+                    if fm is not None:
+                        cols = list(cols)
+                        par = np.asarray(par, dtype=float)
+                        idx = fm.cols_xp(cols)
+                        out = fm.jac(x, par * mult, idx, fm.scale_xp(mult, cols))
+                        if out is not None:
+                            return out
+                return super().dfdxp(x, par, cols)
+
+        _SYSTEM_CLASS = AircraftSystem
+    return _SYSTEM_CLASS
