@@ -36,22 +36,37 @@ def test_tailor_writes_schedule_files_that_agree(results):
     assert a.breakpoints[0] < a.start                 # data from below the start (margin)
     assert a.start == pytest.approx(18.6 * DEG, abs=0.3 * DEG)
     assert a.end == pytest.approx(42 * DEG, abs=1e-9)
-    # monotonic schedule: the original system has no zero eigenvalue along it (det f_x = -S' det h_y)
-    assert np.all(np.diff(a.values) > 0)
+    # stationary points of the schedule are located: the derivative vanishes there
+    for xs in a.stationary_points():
+        assert abs(a.derivative(xs)) < 1e-6 * np.max(np.abs(np.diff(a.values) / np.diff(a.breakpoints)))
 
 
 def test_swap_points_are_equilibria_of_the_original_system(results):
+    from f4bif.io.hdf5 import read_results
     from f4bif.model import Aircraft
     d, _ = results
     ac = Aircraft.from_config(order=8)
     s = Schedule.load(d / "fig7_tailor_schedule.csv")
+    br = read_results(d / "fig7_tailor.h5").branches[0]
     u = ac.controls({"delta_stab": -8 * DEG})
-    for alpha in (25 * DEG, 33 * DEG, 40 * DEG):
+    for k in range(0, br.n_points, 9):
+        x = br.states[k].copy()
+        x[3] = br.parameter[k]
         u2 = u.copy()
-        u2[4] = float(np.real(s.value(alpha)))
-        x0 = ac.default_state(alpha=alpha, u=u2)
-        x = ac.trim(u2, x_guess=x0)
-        assert x[3] == pytest.approx(alpha, abs=2e-4 * DEG)   # spline error of the schedule only
+        u2[4] = br.states[k, 3]
+        assert np.max(np.abs(ac.f(x, u2))) < 1e-8
+        if s.start < br.parameter[k] < s.end:      # the spline through the grid reproduces the curve
+            assert float(np.real(s.value(br.parameter[k]))) == pytest.approx(u2[4], abs=1e-5 * DEG)
+
+
+def test_stationary_schedule_points_are_folds_of_the_original_system(results):
+    """det f_x = -S' det h_y: where dS/dalpha = 0 the original system (delta_tv frozen) is singular."""
+    _, rows = results
+    t = fig8_scheduled.LAST_SUMMARY
+    for alpha, ev in t.stationary:
+        assert ev < 1e-4, (alpha, ev)
+    if not t.stationary:
+        assert t.min_abs_eig_original > 1e-3
 
 
 def test_rows_are_computed_and_judged_consistently(results):
@@ -86,14 +101,14 @@ def test_scheduled_branch_transition_numbers(results):
     assert np.all(b.stable[lo])
 
 
-@pytest.mark.xfail(strict=True, reason="reconstruction 0.4: delta_tv(40 deg) = 23.7 deg, not 17.84 +- 1.5")
 def test_target_T5(results):
-    assert results[1]["T5"].passed
+    assert results[1]["T5"].passed, results[1]["T5"]          # delta_tv(40 deg) = 17.84 +- 1.5 deg
 
 
-@pytest.mark.xfail(strict=True, reason="reconstruction 0.4: the stable high-alpha run ends at 53.2 deg (BP), not about 50")
-def test_target_T6_stable_range(results):
-    assert results[1]["T6b"].passed
+def test_target_T6_stable_range_and_no_hysteresis(results):
+    rows = results[1]
+    assert rows["T6b"].passed, rows["T6b"]                     # stable up to about 50 +- 3 deg
+    assert rows["T6c"].passed, rows["T6c"]                     # stable from -8 deg (gap <= 0.1 deg)
 
 
 def test_cli_tailor_and_bad_input(tmp_path):
@@ -107,10 +122,10 @@ def test_cli_tailor_and_bad_input(tmp_path):
     r = runner.invoke(main, ["tailor", str(bad)])
     assert r.exit_code == 2 and "tailor.max" in r.output
     strict = tmp_path / "strict.yaml"
-    strict.write_text(case.read_text().replace("on_travel: warn", "on_travel: error")
+    strict.write_text(case.read_text().replace("on_travel: warn", "on_travel: error").replace("travel: 22", "travel: 15")
                       .replace("results/fig7_tailor_schedule.csv", str(tmp_path / "s.csv")))
     r = runner.invoke(main, ["tailor", str(strict), "-o", str(tmp_path / "t.h5"), "--no-plots"])
-    assert r.exit_code == 2 and "exceeds its travel" in r.output and "alpha from" in r.output
+    assert r.exit_code == 2 and "exceeds its travel ±15" in r.output and "alpha from" in r.output
 
 
 def test_two_parameter_hopf_curve_of_the_aircraft(results):

@@ -45,6 +45,16 @@ def run(results_dir: pathlib.Path) -> list[ReportRow]:
     t0 = time.perf_counter()
     res, sched, original, par0 = run_scheduled("fig10_scheduled_all", results_dir)
     spins = [describe(b) for b in spin_branches(res.branches)]
+    try:
+        from f4bif.plot.schedule import save_scheduled_diagram
+        from f4bif.tailoring.analysis import transition_summary
+        t = transition_summary(res.branches[0], sched, original, units.from_display("delta_stab", -8.0), par0)
+        for yname in ("alpha", "p"):
+            save_scheduled_diagram(str(pathlib.Path(results_dir) / f"fig10_scheduled_all_{yname}.png"),
+                                   res.branches, t, sched, y=yname,
+                                   title="scheduled system, all branches (paper fig. 10)")
+    except ValueError:       # the main branch has no transition: the case's own plots remain
+        pass
     dt = time.perf_counter() - t0
     nb = len(res.branches)
     if not spins:

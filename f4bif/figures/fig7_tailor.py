@@ -69,6 +69,9 @@ def run(results_dir: pathlib.Path) -> list[ReportRow]:
     over = res.travel_exceeded
     note = (f"schedule from the trim alpha = {a0:.2f} deg to {units.to_display('alpha', s.end):.1f} deg, "
             f"{s.breakpoints.size} points")
+    for xs in s.stationary_points():
+        note += (f"; dS/dalpha = 0 at alpha = {units.to_display('alpha', xs):.2f} deg "
+                 f"(delta_tv {units.to_display('delta_tv', float(np.real(s.value(xs)))):.2f} deg)")
     if over:
         note += (f"; |delta_tv| > 22 deg for alpha {units.to_display('alpha', min(over)):.1f}"
                  f"-{units.to_display('alpha', max(over)):.1f} deg")

@@ -15,6 +15,7 @@ P_FIXED_DEG = -8.0
 PAPER_TOP = 50.0        # deg, "stable up to almost alpha = 50 deg"
 TOL_TOP = 3.0           # deg (issue 7)
 TOL_VERTICAL = 0.01     # deg: the transition must sit at delta_stab = -8 deg to this
+LAST_SUMMARY = None     # the TransitionSummary of the last run (read by tests)
 TOL_GAP = 0.1           # deg: the high-alpha branch must turn stable this close to -8 deg
 
 
@@ -62,8 +63,12 @@ def run(results_dir: pathlib.Path) -> list[ReportRow]:
     res, sched, original, par0 = run_scheduled("fig8_scheduled", results_dir)
     main = res.branches[0]
     p_fixed = units.from_display("delta_stab", P_FIXED_DEG)
+    global LAST_SUMMARY
     t = transition_summary(main, sched, original, p_fixed, par0, scheduled=scheduled_of(original, sched))
-    from f4bif.plot.schedule import save_transition_eigenvalues
+    LAST_SUMMARY = t
+    from f4bif.plot.schedule import save_scheduled_diagram, save_transition_eigenvalues
+    save_scheduled_diagram(str(pathlib.Path(results_dir) / "fig8_scheduled.png"), [main], t, sched,
+                           title="scheduled system, delta_stab free (paper fig. 8)")
     save_transition_eigenvalues(str(pathlib.Path(results_dir) / "fig8_scheduled_eigenvalues.png"), main, sched,
                                 original, par0, t)
     dt = time.perf_counter() - t0
@@ -97,13 +102,19 @@ def run(results_dir: pathlib.Path) -> list[ReportRow]:
                               if gap > TOL_VERTICAL else
                               f"the high-alpha branch turns stable where it leaves the transition, at alpha "
                               f"{a_lo:.2f} deg (the schedule's end, {deg(sched.end):.1f} deg, is held beyond)"))
+    if t.stationary:
+        stat = "; ".join(f"alpha {deg(a):.2f} deg: min|lambda| {ev:.1e}" for a, ev in t.stationary)
+        orig = (f"the schedule is not monotonic: where dS/dalpha = 0 the original system (delta_tv frozen) is "
+                f"singular, det f_x = -S' det h_y ({stat})")
+    else:
+        orig = "the original system's is not (det f_x = -S' det h_y, S' != 0 throughout)"
     rows.append(ReportRow("T6d", "eigenvalues along the transition (paper: 'no real eigenvalues are zero')",
                           "no zero real eigenvalue", f"scheduled Jacobian min|lambda| = {t.min_abs_eig_scheduled:.1e}; "
-                          f"original (delta_tv frozen) min|lambda| = {t.min_abs_eig_original:.3f}", "", None, None,
+                          f"original (delta_tv frozen) min|lambda| = {t.min_abs_eig_original:.3f} at the branch points",
+                          "", None, None,
                           "the scheduled system has a line of equilibria at delta_stab = -8 deg, so its Jacobian is "
-                          "singular there (zero up to the schedule's interpolation error); the original system's "
-                          f"is not (det f_x = -S' det h_y, S' > 0); original max Re = {t.max_re_original:.3f} 1/s, "
-                          f"up to {t.max_unstable_scheduled} unstable eigenvalues of the scheduled Jacobian; "
-                          f"its eigenvalues jump by up to {t.jump_at_start:.3g} 1/s at the schedule's start and "
-                          f"{t.jump_at_end:.3g} 1/s at its end (dS/dalpha switches on/off)"))
+                          f"singular there (zero up to the schedule's interpolation error); {orig}; original max Re = "
+                          f"{t.max_re_original:.3f} 1/s, up to {t.max_unstable_scheduled} unstable eigenvalues of "
+                          f"the scheduled Jacobian; its eigenvalues jump by up to {t.jump_at_start:.3g} 1/s at the "
+                          f"schedule's start and {t.jump_at_end:.3g} 1/s at its end (dS/dalpha switches on/off)"))
     return rows

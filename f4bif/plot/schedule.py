@@ -112,3 +112,49 @@ def save_transition_eigenvalues(path: str, branch, schedule, original, par0, sum
         if os.path.exists(tmp):
             os.unlink(tmp)
     return path
+
+
+def save_scheduled_diagram(path: str, branches, summary, schedule, x: str = "delta_stab", y: str = "alpha",
+                           title: str | None = None) -> str:
+    """Bifurcation diagram of a scheduled system (paper figs. 8 and 10): the LPs located on the transition
+    (interpolation-scale wiggles of the schedule) are summarised in one note instead of drawn one by one."""
+    import dataclasses
+
+    import matplotlib
+    matplotlib.use(os.environ.get("MPLBACKEND", "Agg"), force=False)
+    import matplotlib.pyplot as plt
+    from f4bif.plot.diagrams import draw
+    main = branches[0]
+    i = list(main.state_names).index(schedule.state)
+    lo, hi = summary.state_range
+    width = max(summary.p_spread * 10, 1e-9)
+
+    def on_transition(sp):
+        return (getattr(sp.type, "value", str(sp.type)) == "LP" and lo - 1e-9 <= sp.state[i] <= hi + 1e-9
+                and abs(sp.parameter.get(main.parameter_name, np.inf) - summary.p_fixed) <= width)
+
+    shown = [dataclasses.replace(main, special_points=[sp for sp in main.special_points if not on_transition(sp)])]
+    shown += list(branches[1:])
+    fig, ax = plt.subplots(figsize=style.FIGSIZE)
+    draw(ax, shown, x, y)
+    if summary.n_lp_on_transition:
+        xt = float(units.to_display(x, summary.p_fixed))
+        yt = float(units.to_display(y, 0.5 * (lo + hi)))
+        ax.annotate(f"{summary.n_lp_on_transition} LPs within {units.to_display(x, summary.p_spread):.1g}°\n"
+                    f"of {xt:g}° (schedule wiggles)", (xt, yt), textcoords="offset points", xytext=(8, 0),
+                    fontsize=7, va="center")
+    if title:
+        ax.set_title(title)
+    fig.tight_layout()
+    d = os.path.dirname(os.path.abspath(path))
+    os.makedirs(d, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=d, prefix=".plot.", suffix=os.path.splitext(path)[1] or ".png")
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=style.DPI)
+        os.replace(tmp, path)
+    finally:
+        plt.close(fig)
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return path

@@ -33,6 +33,7 @@ class TransitionSummary:
     gap: float | None = None             # |p at the start of the high stable run - p_fixed|
     jump_at_start: float | None = None   # largest eigenvalue change of the scheduled Jacobian across the start
     jump_at_end: float | None = None     # ... and across the schedule's end (held beyond)
+    stationary: list = field(default_factory=list)   # (state, min |lambda| of the original system) where S' = 0
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -76,6 +77,16 @@ def refine_run_start(system: ODESystem, branch: Branch, i_unst: int, j: int, par
     i0 = int(np.argmin(np.linalg.norm(fine.states - branch.states[i_unst], axis=1)))
     kk = int(k[np.argmin(np.abs(fine.arclength[k] - fine.arclength[i0]))])
     return fine.states[kk], float(fine.parameter[kk])
+
+
+def _pinned(system: ODESystem, i: int, value: float) -> ODESystem:
+    """The system with state i held at `value` and its own equation dropped (n - 1 equations, n - 1 unknowns).
+
+    On a line of equilibria the remaining equations fix the point at the given state value."""
+    def f(z, par):
+        x = np.insert(np.asarray(z), i, value)
+        return np.delete(np.asarray(system.f(x, par)), i)
+    return ODESystem(f, system.n - 1, system.npar)
 
 
 def _matched_change(a: np.ndarray, b: np.ndarray) -> float:
@@ -136,13 +147,33 @@ def transition_summary(branch: Branch, schedule: Schedule, original: ODESystem, 
                 not np.any(np.isin(np.arange(r[0], r[1] + 1), idx[s[idx] < hi_s - 1e-6])):
             high = r
             break
+    stationary: list = []
     out = TransitionSummary(p_fixed=p_fixed, indices=idx, state_range=(lo_s, hi_s),
                             p_spread=float(np.max(np.abs(p[idx] - p_fixed))),
                             min_abs_eig_scheduled=float(np.min(np.abs(ev_s))),
                             min_abs_eig_original=float(np.min(np.abs(ev_o))),
                             max_re_original=float(np.max(ev_o.real)), n_lp_on_transition=n_lp,
                             max_unstable_scheduled=int(np.max(branch.n_unstable[idx])),
-                            stable_runs=runs, high_stable=high)
+                            stable_runs=runs, high_stable=high, stationary=stationary)
+    # where S' = 0 the original system (control frozen) is singular: det f_x = -S' det h_y
+    for xs in schedule.stationary_points():
+        k = int(idx[np.argmin(np.abs(s[idx] - xs))])
+        from f4bif.continuation.equilibria import newton_fixed_par
+        par = np.array(par0, dtype=float)
+        par[ifree] = p_fixed
+        x_guess = branch.states[k].copy()
+        x_guess[i] = xs
+        u = bound.apply(x_guess, par)
+        # the original system at fixed control: its equilibrium with the state pinned is the swap point;
+        # solve the scheduled system at p_fixed from the guess (the transition passes through it)
+        from .scheduled import scheduled_system
+        ok, xe = newton_fixed_par(_pinned(scheduled_system(original, schedule), i, xs), np.delete(x_guess, i),
+                                  par, 1e-11, 40)
+        if ok:
+            x_full = np.insert(xe, i, xs)
+            u = bound.apply(x_full, par)
+            out_ev = float(np.min(np.abs(np.linalg.eigvals(original.dfdx(x_full, u)))))
+            stationary.append((float(xs), out_ev))
     for attr, at in (("jump_at_start", schedule.start), ("jump_at_end", schedule.end)):
         k = int(idx[np.argmin(np.abs(s[idx] - at))])
         par = np.array(par0, dtype=float)

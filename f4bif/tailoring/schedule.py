@@ -153,6 +153,28 @@ class Schedule:
         h = 1e-30
         return float(np.imag(self.control_value(complex(float(xi), h), u_k)) / h)
 
+    def stationary_points(self, n_check: int = 2001, tol: float = 1e-12) -> list[float]:
+        """State values in (start, end) where dS/dx = 0 (located by bisection on the exact derivative).
+
+        Where the schedule from a swap is stationary, the original system with the control frozen has
+        a zero eigenvalue: det f_x = -S'(x_i) det h_y along the swapped curve.
+        """
+        grid = np.linspace(self.start, self.end, n_check)
+        d = np.array([self.derivative(g) for g in grid])
+        out = []
+        for k in np.nonzero(np.sign(d[:-1]) * np.sign(d[1:]) < 0)[0]:
+            a, b = grid[k], grid[k + 1]
+            da = d[k]
+            while b - a > tol * (1 + abs(a)):
+                m = 0.5 * (a + b)
+                dm = self.derivative(m)
+                if np.sign(dm) == np.sign(da):
+                    a, da = m, dm
+                else:
+                    b = m
+            out.append(float(0.5 * (a + b)))
+        return out
+
     # ------------------------------------------------------------------ checks
     def check_travel(self, limit: float, action: str = "error", n_check: int = 2001) -> list[float]:
         """Check |S| ≤ limit (internal units) on a fine grid over [start, end].
