@@ -167,6 +167,10 @@ def report(eq: dict, wr: dict, compile_s: float) -> str:
         f"{qe['cpu_per_point']:.1f}: {'met' if qe['cpu_per_point'] <= 3 else 'MISSED'}; wing rock, total time "
         f"to the torus {qw['cpu_total']:.1f}: {'met' if qw['cpu_total'] <= 3 else 'MISSED'}.",
         "",
+        f"Points per second (CPU) along the symmetric branch: AUTO-07p {eq['auto_points'] / eq['auto_cpu_s']:.0f}, "
+        f"f4bif {eq['f4bif_points'] / eq['f4bif_cpu_s']:.0f}, f4bif on the compiled model "
+        f"{eq['compiled_points'] / eq['compiled_cpu_s']:.0f}.",
+        "",
         f"Special points, equilibria (deg): AUTO-07p {eq['auto_special']}; f4bif {eq['f4bif_special']}.",
         f"Torus (NS) delta_stab (deg): AUTO-07p {wr['ns_auto_deg']} (critical pair modulus "
         f"{wr['ns_auto_modulus']}), again with steps <= 0.004 {wr['ns_ref_deg']} (modulus {wr['ns_ref_modulus']}); "
