@@ -4,7 +4,7 @@
 # (gain -8 deg per deg/s, i.e. opposing pitch rate) is added. The nozzle has its +-22 deg travel and a
 # 60 deg/s rate limit. Thrust is held at 60 kN. The baseline is the same input without the schedule and
 # without the feedback (`f4bif simulate --no-schedules --no-feedback`). The ramp rate, trigger and gain
-# are not given in the paper; they were chosen here (see docs/results: fig9 rows).
+# are not given in the paper; they were chosen here (measured outcome: the T8 rows of results/REPORT.md).
 name: fig9_time_history
 model: {order: 8, interpolation: cubic}
 controls: {delta_stab: -2, delta_a: 0, delta_r: 0, thrust: 60000, delta_tv: 0}

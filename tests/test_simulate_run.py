@@ -242,3 +242,28 @@ def test_stiff_method_falls_back_when_a_schedule_is_not_complex_safe():
                    options=SimulationOptions(method="Radau", rtol=1e-8, atol=1e-10))
     assert res.options["jacobian"].startswith("finite differences")
     assert res.state("x")[-1] == pytest.approx(1.0, abs=1e-7)
+
+
+def test_transition_and_departure_measures_on_constructed_histories():
+    from f4bif.simulate.metrics import departure, transition
+    from f4bif.simulate.run import SimulationResult
+    names = ("p", "q", "r", "alpha", "beta", "V", "phi", "theta")
+    t = np.linspace(0, 60, 601)
+    x = np.zeros((t.size, 8))
+    D = np.pi / 180
+    # alpha rises to 45 deg and rings down from a 55 deg peak; V falls from 130 to 80 m/s
+    x[:, 3] = np.where(t < 10, 10 * D, (45 + 10 * np.exp(-(t - 10) / 3) * np.cos((t - 10) / 3)) * D)
+    x[:, 5] = 80 + 50 * np.exp(-t / 5)
+    res = SimulationResult(t=t, x=x, u=np.zeros((t.size, 5)), state_names=names, control_names=("a",) * 5)
+    tr = transition(res, alpha_min=40 * D)
+    assert tr.reached and tr.symmetric and tr.t_cross == pytest.approx(10.0)
+    assert np.degrees(tr.alpha_max) == pytest.approx(55.0) and np.degrees(tr.alpha_final) == pytest.approx(45.0, abs=1e-3)
+    assert np.degrees(tr.overshoot) == pytest.approx(10.0, abs=1e-3) and tr.V_drop == pytest.approx(50.0, abs=0.1)
+    # a growing roll oscillation (|p| 20 deg/s near t = 30 s), |beta| 15 deg near t = 45 s: wing rock, then
+    # departure; no spin
+    x2 = x.copy()
+    x2[:, 0] = 40 * D * (t / 60) * np.sin(2 * t)
+    x2[:, 4] = 20 * D * (t / 60) * np.sin(2 * t + 1)
+    dep = departure(SimulationResult(t=t, x=x2, u=res.u, state_names=names, control_names=res.control_names))
+    assert dep.departed and not dep.spin and dep.t_wing_rock < dep.t_departure
+    assert dep.t_wing_rock == pytest.approx(30.0, abs=1.5) and dep.t_departure == pytest.approx(45.0, abs=1.5) and "beta" in dep.reason
