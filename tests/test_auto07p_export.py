@@ -110,11 +110,13 @@ def _verified(pt_type, x, par, sysm) -> bool:
 
 
 @needs_auto
-def test_symmetric_branch_special_points_match(tmp_path):
+@pytest.mark.parametrize("start_deg,scale,lo_deg,hi_deg", [(-2.0, 1.0, -21.0, 9.0),    # paper fig. 1
+                                                           (-8.0, 4.0, -20.0, 7.5)])   # fig. 3: 4 x delta_stab
+def test_symmetric_branch_special_points_match(tmp_path, start_deg, scale, lo_deg, hi_deg):
     ac = Aircraft.from_config(order=8)
-    p_range = (-21 * DEG, 9 * DEG)
-    exp = export_model(ac, free="delta_stab", controls={"delta_stab": -2 * DEG}, p_range=p_range, ds=0.01,
-                       ds_max=1.0, max_steps=3000, name="f4sym")
+    p_range = (lo_deg * DEG, hi_deg * DEG)
+    exp = export_model(ac, free="delta_stab", controls={"delta_stab": start_deg * DEG}, scale=scale,
+                       p_range=p_range, ds=0.01, ds_max=1.0, max_steps=3000, name="f4sym")
     files = write_export(exp, tmp_path)
     assert {p.name for p in files} == {"f4sym.c", "c.f4sym", "c.f4sym.m", "README.txt"}
     sysm = exp.system()
