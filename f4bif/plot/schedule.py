@@ -130,7 +130,8 @@ def save_scheduled_diagram(path: str, branches, summary, schedule, x: str = "del
     width = max(summary.p_spread * 10, 1e-9)
 
     def on_transition(sp):
-        return (getattr(sp.type, "value", str(sp.type)) == "LP" and lo - 1e-9 <= sp.state[i] <= hi + 1e-9
+        return (getattr(sp.type, "value", str(sp.type)) == "LP"
+                and min(lo, schedule.start) - 1e-9 <= sp.state[i] <= max(hi, schedule.end) + 1e-9
                 and abs(sp.parameter.get(main.parameter_name, np.inf) - summary.p_fixed) <= width)
 
     shown = [dataclasses.replace(main, special_points=[sp for sp in main.special_points if not on_transition(sp)])]

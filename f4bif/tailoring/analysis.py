@@ -138,7 +138,7 @@ def transition_summary(branch: Branch, schedule: Schedule, original: ODESystem, 
     lo_s, hi_s = float(s[idx].min()), float(s[idx].max())
     n_lp = sum(1 for sp in branch.special_points if sp.type == PointType.LP
                and abs(sp.parameter[branch.parameter_name] - p_fixed) <= width
-               and lo_s <= sp.state[i] <= hi_s)
+               and min(lo_s, schedule.start) - 1e-9 <= sp.state[i] <= max(hi_s, schedule.end) + 1e-9)
     stable = np.asarray(branch.stable, bool)
     runs = _runs(stable)
     high = None
