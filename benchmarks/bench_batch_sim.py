@@ -1,6 +1,7 @@
 """Batch time histories: trajectories per second for 10^4 initial conditions over 60 s of flight (F-4 model).
 
 Run: OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_batch_sim.py [--n 10000] [--t-end 60] [--dt 0.02]
+     [--method rk4|dopri5] [--rtol 1e-6]
 Initial conditions scatter around the trim at delta_stab = -6 deg (p, q, r, alpha, beta perturbed); the
 controls are held. A few trajectories are re-run one by one with DOP853 (rtol 1e-9) to give the batch's
 error. Prints a Markdown section.
@@ -39,6 +40,8 @@ def main() -> None:
     ap.add_argument("--n", type=int, default=10_000)
     ap.add_argument("--t-end", type=float, default=60.0)
     ap.add_argument("--dt", type=float, default=0.02)
+    ap.add_argument("--method", choices=("rk4", "dopri5"), default="rk4")
+    ap.add_argument("--rtol", type=float, default=1e-6, help="dopri5 relative tolerance (atol = rtol/100)")
     ap.add_argument("--check", type=int, default=4, help="trajectories re-run with DOP853 for the error")
     a = ap.parse_args()
     ac = Aircraft.from_config(order=8)
@@ -46,7 +49,8 @@ def main() -> None:
     x_trim = ac.trim(u, ac.default_state(alpha=12 * DEG))
     X0 = initial_conditions(ac, x_trim, a.n)
     t0 = time.perf_counter()
-    res = simulate_batch(ac, X0, u, (0.0, a.t_end), options=BatchOptions(method="rk4", dt=a.dt))
+    res = simulate_batch(ac, X0, u, (0.0, a.t_end),
+                         options=BatchOptions(method=a.method, dt=a.dt, rtol=a.rtol, atol=a.rtol / 100))
     wall = time.perf_counter() - t0
     errs, single = [], []
     for i in range(min(a.check, a.n)):
@@ -60,7 +64,9 @@ def main() -> None:
             errs.append(float(np.max(np.abs(r.x[-1] - res.x_final[i]))))
     n_stop = int(np.sum(res.status != 0))
     print("## Batch simulation (f4bif.simulate.batch)\n")
-    print(f"{a.n} initial conditions x {a.t_end:g} s, fixed-step RK4 dt = {a.dt:g} s "
+    how = (f"fixed-step RK4 dt = {a.dt:g} s" if a.method == "rk4" else
+           f"Dormand-Prince 5(4), a step per trajectory, rtol = {a.rtol:g}, atol = {a.rtol / 100:g}")
+    print(f"{a.n} initial conditions x {a.t_end:g} s, {how} "
           f"({res.n_steps} steps, {res.n_rhs} batched evaluations of f on ({a.n}, 8)), one core.\n")
     print("| quantity | value |\n| --- | --- |")
     print(f"| wall time | {wall:.1f} s |")
