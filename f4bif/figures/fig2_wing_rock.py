@@ -49,6 +49,18 @@ def wing_rock_summary(eq, pb: PeriodicBranch) -> dict:
     return out
 
 
+def cycle_at(pb: PeriodicBranch, p: float) -> dict | None:
+    """Amplitudes (display units) of the computed orbit nearest the parameter value p (internal)."""
+    if pb.n_points < 2:
+        return None
+    k = int(np.argmin(np.abs(pb.parameter[1:] - p))) + 1
+    names = list(pb.state_names)
+    half = lambda n: float(units.to_display(n, 0.5 * (pb.state_max[k, names.index(n)] - pb.state_min[k, names.index(n)])))
+    return dict(delta=float(units.to_display(pb.parameter_name, pb.parameter[k])),
+                alpha_max=float(units.to_display("alpha", pb.state_max[k, names.index("alpha")])),
+                phi_amp=half("phi"), beta_amp=half("beta"), stable=bool(pb.stable[k]))
+
+
 def run(results_dir: pathlib.Path) -> list[ReportRow]:
     from f4bif.io.case import load_case
     from f4bif.periodic.run import run_periodic
@@ -72,6 +84,14 @@ def run(results_dir: pathlib.Path) -> list[ReportRow]:
     if t is None:
         rows.append(ReportRow("T2b", "torus bifurcation of the wing-rock cycle", f"delta_stab = {PAPER_TORUS_DEG} deg",
                               f"no NS found ({pb.stop_reason})", f"±{TOL_TORUS_DEG} deg", False))
+        c = cycle_at(pb, float(units.from_display(pb.parameter_name, PAPER_TORUS_DEG)))
+        if c is not None:
+            rows.append(ReportRow("T2c-e", "cycle at the paper's torus delta_stab (no torus found here)",
+                                  f"alpha {PAPER_ALPHA_RANGE[0]:g}-{PAPER_ALPHA_RANGE[1]:g} deg, phi ±{PAPER_PHI_AMP:g}, "
+                                  f"beta ±{PAPER_BETA_AMP:g} deg",
+                                  f"alpha max {c['alpha_max']:.2f} deg, phi ±{c['phi_amp']:.1f}, beta ±{c['beta_amp']:.1f} deg",
+                                  "judged at the torus point only", None, None,
+                                  f"orbit at delta_stab = {c['delta']:.2f} deg, stable: {c['stable']}"))
         return rows
     lo_a, hi_a = PAPER_ALPHA_RANGE
     rows += [
