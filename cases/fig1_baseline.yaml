@@ -21,7 +21,7 @@ continuation:
     seed: 0
     bounds: {p: [-300, 300], q: [-100, 100], r: [-250, 250], V: [20, 320]}
   eigenvectors: true
-  sensitivities: true
+  sensitivities: false     # fig6 recomputes branch A with sensitivities on (figures/fig6_sensitivity.py)
   labels: {"0": A}
 output:
   h5: results/fig1_baseline.h5
