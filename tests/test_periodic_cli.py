@@ -109,3 +109,20 @@ def test_bad_periodic_section_exits_2_and_writes_nothing(toy, write_case, tmp_pa
     assert r.exit_code == 2
     assert expect in r.output
     assert not (tmp_path / "results" / "toy.h5").exists()
+
+
+def test_periodic_from_a_saved_equilibrium_result(toy, write_case, tmp_path):
+    eq_case = write_case(CASE.split("periodic:")[0].replace("name: toy", "name: eq"), name="eq.yaml")
+    r = _run(["--quiet", "continue", str(eq_case), "--no-plots"], tmp_path)
+    assert r.exit_code == 0, r.output
+    saved = tmp_path / "results" / "eq.h5"
+    text = CASE.replace("name: toy", "name: po").replace("periodic:\n", f"periodic:\n  equilibria: {saved}\n  branch: '0'\n")
+    case = write_case(text, name="po.yaml")
+    r = _run(["--quiet", "periodic", str(case), "--no-plots"], tmp_path)
+    assert r.exit_code == 0, r.output
+    pb = read_results(tmp_path / "results" / "po.h5").periodic[0]
+    lpc = [sp for sp in pb.special_points if sp.type.value == "LPC"]
+    assert len(lpc) == 1 and lpc[0].parameter["delta_stab"] == pytest.approx(-0.25, abs=1e-6)
+    bad = write_case(CASE.replace("periodic:\n", "periodic:\n  branch: '0'\n"), name="bad.yaml")
+    r = _run(["--quiet", "periodic", str(bad)], tmp_path)
+    assert r.exit_code == 2 and "periodic.branch" in r.output
