@@ -151,3 +151,44 @@ def test_symmetric_branch_special_points_match(tmp_path, start_deg, scale, lo_de
     # an AUTO-07p label failing its own condition must not be one f4bif reports
     for typ, pa, _ in spurious:
         assert not any(t == typ and abs(p - pa) <= 1e-4 * abs(pa) for t, p, _ in ours)
+
+
+@needs_auto
+def test_switched_branches_match():
+    """AUTO-07p's automatic branch switching (MXBF) against f4bif's `switch_branch` at every BP of the
+    4 x delta_stab symmetric branch (paper fig. 3): the asymmetric branches' folds agree to 1e-4."""
+    from f4bif.continuation.equilibria import continue_equilibrium
+    from f4bif.continuation.switching import switch_branch
+    ac = Aircraft.from_config(order=8)
+    p_range = (-20 * DEG, 7.5 * DEG)
+    exp = export_model(ac, free="delta_stab", controls={"delta_stab": -8 * DEG}, scale=4.0, p_range=p_range,
+                       ds=0.01, ds_max=1.0, max_steps=1500, name="f4bp")
+    sysm = exp.system()
+    ref, spurious = [], []
+    with AutoSession("f4bp", exp.source, language="c") as s:
+        for suffix in ("", "m"):
+            r = s.run(dict(exp.constants[suffix], MXBF=4))
+            for p in r.special_points:
+                if p["type"] not in ("LP", "HB", "BP") or p["branch"] == 1:
+                    continue
+                x, par = p["solution"].u[0], p["solution"].par[:5]
+                (ref if _verified(p["type"], x, par, sysm) else spurious).append((p["type"], p["parameter"], x))
+    opts = ContinuationOptions(ds=0.01, ds_max=1.0, max_steps=1500, p_min=p_range[0], p_max=p_range[1])
+    main_br = continue_equilibrium(sysm, exp.x0, exp.par0, "delta_stab", opts)
+    bps = [sp for sp in main_br.special_points if sp.type.value == "BP"]
+    assert bps, "f4bif found no branch point on the symmetric branch"
+    ours = []
+    for sp in bps:
+        b2 = switch_branch(sysm, main_br, sp, opts)
+        ours += [(q.type.value, q.parameter["delta_stab"], q.state) for q in b2.special_points
+                 if q.type.value in ("LP", "HB", "BP")]
+    assert any(t == "LP" for t, *_ in ref), f"AUTO-07p found no fold on the switched branches: {ref}"
+    near = lambda a, b: abs(a - b) <= 1e-4 * abs(b)   # noqa: E731
+    for typ, pa, xa in ref:
+        hit = [o for o in ours if o[0] == typ and near(o[1], pa) and np.allclose(o[2], xa, rtol=1e-4, atol=1e-6)]
+        assert hit, f"f4bif's switched branches have no {typ} at {pa / DEG:.6f} deg (AUTO-07p, beta = " \
+                    f"{xa[4] / DEG:.4f} deg); f4bif: {[(t, p / DEG) for t, p, _ in ours]}"
+    bp_pars = [sp.parameter["delta_stab"] for sp in bps]
+    for typ, p, _ in ours:     # a fold exactly at the pitchfork is the asymmetric branch turning there
+        assert any(near(p, q) for _, q, _ in ref + spurious) or any(near(p, q) for q in bp_pars), \
+            f"f4bif {typ} at {p / DEG:.6f} deg on a switched branch is not among AUTO-07p's points"
