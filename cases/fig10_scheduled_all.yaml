@@ -14,7 +14,7 @@ continuation:
   max_steps: 700
   detect: [LP, HB, BP]
   discover: true
-  discovery: {n_seeds: 48, n_par: 4, seed: 0, max_branches: 16}
+  discovery: {n_seeds: 128, n_par: 6, seed: 0, max_branches: 24}
   labels: {"0": A}
 output:
   h5: results/fig10_scheduled_all.h5

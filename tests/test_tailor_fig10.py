@@ -40,3 +40,10 @@ def test_spin_branches_and_row(run10):
         assert np.all(np.abs(b.states[:, 0]) + np.abs(b.states[:, 2]) > 0)
     rows = fig10_scheduled_all.run(d)
     assert rows[0].id == "T7" and rows[0].passed == any(s["n_stable"] for s in info)
+
+
+def test_original_system_comparison_has_the_spins_too(run10):
+    d, _, _ = run10
+    orig = fig10_scheduled_all.original_spins(d)
+    assert orig, "no spin branch of the original system"
+    assert all(o["min_max_re"] > 0 or o["n_stable"] > 0 for o in orig)

@@ -40,6 +40,24 @@ def describe(b) -> dict:
     return out
 
 
+def original_spins(results_dir: pathlib.Path) -> list[dict]:
+    """The same discovery on the original system (schedule off), for comparison; written to
+    <results_dir>/fig10_original_all.h5."""
+    import re
+
+    from f4bif.figures import case_path
+    from f4bif.io.case import load_case_text
+    from f4bif.pipeline import run_continue
+    p = case_path("fig10_scheduled_all")
+    text = re.sub(r"(?m)^schedules:\n(?:  - [^\n]*\n)+", "", p.read_text())
+    if "schedules:" in text or "discover: true" not in text:
+        raise ValueError("could not derive the unscheduled case from fig10_scheduled_all.yaml")
+    text = text.replace("name: fig10_scheduled_all", "name: fig10_original_all")
+    case = load_case_text(text, file=str(p), base_dir=str(p.parent))
+    res = run_continue(case, output=str(pathlib.Path(results_dir) / "fig10_original_all.h5"), plots=False)
+    return [describe(b) for b in spin_branches(res.branches)]
+
+
 def run(results_dir: pathlib.Path) -> list[ReportRow]:
     from f4bif.figures.fig8_scheduled import run_scheduled
     t0 = time.perf_counter()
@@ -65,6 +83,13 @@ def run(results_dir: pathlib.Path) -> list[ReportRow]:
     desc = "; ".join(f"branch {s['id']}: alpha {s['alpha'][0]:.1f}-{s['alpha'][1]:.1f} deg, p {s['p'][0]:.0f} to "
                      f"{s['p'][1]:.0f} deg/s, min over the branch of max Re lambda {s['min_max_re']:.3f} 1/s"
                      for s in spins)
+    try:
+        orig = original_spins(results_dir)
+        desc += "; original system (schedule off): " + ("; ".join(
+            f"alpha {o['alpha'][0]:.1f}-{o['alpha'][1]:.1f} deg, min max Re lambda {o['min_max_re']:.3f} 1/s, "
+            f"{o['n_stable']} stable points" for o in orig) or "no spin branch found")
+    except Exception as err:      # the comparison is a note; the row stands without it
+        desc += f"; original-system comparison failed ({type(err).__name__}: {err})"
     if stable:
         s = stable[0]
         ours = (f"stable on branch {s['id']} for alpha {s['stable_alpha'][0]:.1f}-{s['stable_alpha'][1]:.1f} deg, "
