@@ -1,7 +1,7 @@
 """Batch time histories: trajectories per second for 10^4 initial conditions over 60 s of flight (F-4 model).
 
 Run: OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_batch_sim.py [--n 10000] [--t-end 60] [--dt 0.02]
-     [--method rk4|dopri5] [--rtol 1e-6]
+     [--method dopri5|rk4] [--rtol 1e-6]
 Initial conditions scatter around the trim at delta_stab = -6 deg (p, q, r, alpha, beta perturbed); the
 controls are held. A few trajectories are re-run one by one with DOP853 (rtol 1e-9) to give the batch's
 error. Prints a Markdown section.
@@ -40,7 +40,7 @@ def main() -> None:
     ap.add_argument("--n", type=int, default=10_000)
     ap.add_argument("--t-end", type=float, default=60.0)
     ap.add_argument("--dt", type=float, default=0.02)
-    ap.add_argument("--method", choices=("rk4", "dopri5"), default="rk4")
+    ap.add_argument("--method", choices=("rk4", "dopri5"), default="dopri5")
     ap.add_argument("--rtol", type=float, default=1e-6, help="dopri5 relative tolerance (atol = rtol/100)")
     ap.add_argument("--check", type=int, default=4, help="trajectories re-run with DOP853 for the error")
     a = ap.parse_args()

@@ -47,7 +47,7 @@ def test_batch_agrees_with_single_run_through_programs_and_feedback():
     prog = ControlPrograms(("u",), (0.0,), {"u": Step(0.2, 0.0, 1.0)})
     law = FeedbackLaw("u", "x", gain=-3.0, when=Condition("x", ">=", 0.5))
     X0 = np.array([[0.0], [0.1], [0.3]])
-    b = simulate_batch(m, X0, prog, (0.0, 2.0), feedback=[law], options=BatchOptions(dt=1e-3))
+    b = simulate_batch(m, X0, prog, (0.0, 2.0), feedback=[law], options=BatchOptions(method="rk4", dt=1e-3))
     for i in range(3):
         s = simulate(m, X0[i], prog, (0.0, 2.0), feedback=[law],
                      options=SimulationOptions(rtol=1e-10, atol=1e-12))
@@ -58,7 +58,7 @@ def test_batch_agrees_with_single_run_through_programs_and_feedback():
 
 def test_pulse_in_batch_is_exact_at_its_edges():
     prog = ControlPrograms(("u",), (0.0,), {"u": Pulse(0.333, 0.5, 2.0)})
-    b = simulate_batch(Integrator(), np.zeros((4, 1)), prog, (0.0, 2.0), options=BatchOptions(dt=0.1))
+    b = simulate_batch(Integrator(), np.zeros((4, 1)), prog, (0.0, 2.0), options=BatchOptions(method="rk4", dt=0.1))
     assert np.allclose(b.x_final[:, 0], 1.0, atol=1e-12)
 
 
@@ -66,7 +66,7 @@ def test_range_stop_freezes_trajectory_and_names_state():
     m = Integrator(bounds={"x": (-1.0, 1.0)})
     X0 = np.array([[0.0], [0.5], [-0.5]])
     res = simulate_batch(m, X0, [1.0], (0.0, 2.0),
-                         options=BatchOptions(dt=0.01, range_margin=0.1, sample_rate=10.0))
+                         options=BatchOptions(method="rk4", dt=0.01, range_margin=0.1, sample_rate=10.0))
     assert res.status.tolist() == [1, 1, 1] and list(res.stop_variable) == ["x", "x", "x"]
     # each stops at its last state inside [-0.9, 0.9], within one step of where it crosses 0.9
     assert np.all(res.x_final[:, 0] <= 0.9) and np.allclose(res.x_final[:, 0], 0.9, atol=0.011)
@@ -116,7 +116,7 @@ def test_basin_map_of_a_double_well():
     m = DoubleWell()
     att = {"right": np.array([1.0, 0.0]), "left": np.array([-1.0, 0.0])}
     bm = basin_map(m, [0.0, 0.0], {"x": (-1.35, 1.35, 10), "v": (-0.1, 0.1, 3)}, [0.0], (0.0, 40.0), att,
-                   scale=[0.01, 0.01], options=BatchOptions(dt=0.02))
+                   scale=[0.01, 0.01], options=BatchOptions(method="rk4", dt=0.02))
     g = bm.grid()
     assert g.shape == (10, 3)
     # below the saddle's energy (|x0| < sqrt(2), small v0) a trajectory stays in its own well
@@ -127,3 +127,10 @@ def test_basin_map_of_a_double_well():
     from f4bif.simulate.basins import classify
     labels, _ = classify(bm.batch, {"far": np.array([5.0, 0.0])}, scale=[0.01, 0.01])
     assert set(labels) == {UNSETTLED}
+
+
+def test_dopri5_is_the_default_and_handles_programs():
+    # x' = u with a pulse: the adaptive steps stop at the program's corners, so the answer is exact
+    prog = ControlPrograms(("u",), (0.0,), {"u": Pulse(0.333, 0.5, 2.0)})
+    b = simulate_batch(Integrator(), np.zeros((3, 1)), prog, (0.0, 2.0))
+    assert b.options["method"] == "dopri5" and np.allclose(b.x_final[:, 0], 1.0, atol=1e-12)

@@ -27,13 +27,13 @@ _E = _B - np.array([5179 / 57600, 0.0, 7571 / 16695, 393 / 640, -92097 / 339200,
 
 @dataclass(frozen=True)
 class BatchOptions:
-    """`rk4`: fixed step `dt` (s). `dopri5`: each trajectory has its own step, controlled by rtol/atol.
+    """`dopri5` (default): each trajectory has its own step, controlled by rtol/atol. `rk4`: fixed step `dt` (s).
 
     `sample_rate` (Hz) stores states on a grid (memory N x n x samples); None keeps only the final states.
     A trajectory stops (and is frozen) once a state comes within `range_margin` of its table limit.
     """
 
-    method: str = "rk4"
+    method: str = "dopri5"
     dt: float = 0.01
     rtol: float = 1e-6
     atol: float = 1e-8
