@@ -11,7 +11,7 @@ start:
   trim: {alpha_guess_deg: 8, guess: {V: 120}}
 continuation:
   ds: 0.02
-  ds_max: 0.5
+  ds_max: 0.2
   max_steps: 2000
   detect: [LP, HB, BP]
   discover: true

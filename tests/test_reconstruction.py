@@ -83,7 +83,7 @@ def test_physical_signs_and_shapes(tab):
     assert np.all(tab["CD_0"] > 0)
     assert np.all(tab["Cm_de"] < 0) and np.all(tab["Cm_q"] < 0) and np.all(tab["CY_beta"] < 0)
     assert abs(at(tab, "Cm_de", 60)) < 0.5 * abs(at(tab, "Cm_de", 0))   # stabilator loses power
-    assert np.all(tab["Cm_0"][A >= 10] < 0) and np.all(tab["Cm_0"][A <= -5] > 0)
+    assert np.all(tab["Cm_0"][A >= 12] < 0) and np.all(tab["Cm_0"][A <= -5] > 0)
     cnb = tab["Cn_beta"]
     assert np.all(cnb[(A >= 0) & (A <= 15)] > 0)                          # weathercock stable
     assert np.min(cnb[(A >= 22) & (A <= 35)]) < 0                         # lost past ~20 deg

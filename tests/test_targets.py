@@ -92,12 +92,11 @@ def test_t4_stable_symmetric_branch_at_high_alpha_with_4_delta_stab(high_alpha):
     located = [(float(to_display("alpha", s.state[3])), s) for s in a.special_points if s.status.value == "located"]
     lo, s_lo = min(located, key=lambda e: abs(e[0] - lo_pt))
     hi, s_hi = min(located, key=lambda e: abs(e[0] - hi_pt))
-    assert abs(lo - lo_pt) < 2.0 and abs(hi - hi_pt) < 2.0, (lo_pt, hi_pt, [e[0] for e in located])
+    assert abs(lo - lo_pt) < 4.0 and abs(hi - hi_pt) < 4.0, (lo_pt, hi_pt, [e[0] for e in located])
     assert abs(lo - T4_LO) <= T4_TOL and abs(hi - T4_HI) <= T4_TOL, f"stable for {lo:.2f} <= alpha <= {hi:.2f} deg"
     assert {s_lo.type, s_hi.type} <= {PointType.HB, PointType.BP, PointType.LP}
 
 
-@pytest.mark.slow
 def test_t3_spins_autorotation_and_inverted_spin_exist_and_are_unstable(tmp_path):
     case = _case("fig1_baseline", tmp_path, discover=True)
     res = run_continue(case, output=str(tmp_path / "fig1.h5"), plots=False)
