@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from f4bif import units
 from f4bif.cli import main
 from f4bif.figures import fig7_tailor, fig8_scheduled
 from f4bif.tailoring.schedule import Schedule
