@@ -218,3 +218,14 @@ continuation: {{ds: 0.1, ds_max: 0.5, max_steps: 200, detect: []}}
         x[3] = a
         u = ac.controls({"delta_stab": float(np.real(blend.value(a))), "delta_tv": y[3]})
         assert np.max(np.abs(ac.f(x, u))) < 1e-8
+
+
+def test_batch_apply_equals_pointwise_apply():
+    S = _schedule(blend=0.1, start=0.3)
+    rng = np.random.default_rng(1)
+    X = np.column_stack([rng.uniform(0.0, 1.8, 200), rng.normal(size=200)])
+    U = np.column_stack([np.full(200, P0), rng.normal(size=200), np.full(200, 0.5)])
+    B = S.apply(X, U)
+    for x, u, b in zip(X, U, B):
+        np.testing.assert_allclose(S.apply(x, u), b, rtol=0, atol=1e-14)
+    assert S.apply(X[:3], U[0]).shape == (3, 3)       # one control vector for all rows

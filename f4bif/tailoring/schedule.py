@@ -142,11 +142,28 @@ class Schedule:
         if x.ndim == 1:
             out[self._k] = self.control_value(x[self._i], u[self._k])
             return out
-        xs = x.reshape(-1, x.shape[-1])
-        us = np.broadcast_to(out, xs.shape[:-1] + (out.shape[-1],)).copy()
+        us = np.array(np.broadcast_to(out, x.shape[:-1] + (out.shape[-1],)), copy=True)
+        if not (np.iscomplexobj(x) or np.iscomplexobj(u)):
+            us[..., self._k] = self._control_values(x[..., self._i], us[..., self._k])
+            return us
+        xs, uf = x.reshape(-1, x.shape[-1]), us.reshape(-1, us.shape[-1])
         for j in range(xs.shape[0]):
-            us[j, self._k] = self.control_value(xs[j, self._i], us[j, self._k])
-        return us.reshape(x.shape[:-1] + (out.shape[-1],))
+            uf[j, self._k] = self.control_value(xs[j, self._i], uf[j, self._k])
+        return uf.reshape(us.shape)
+
+    def _control_values(self, xi: np.ndarray, uk: np.ndarray) -> np.ndarray:
+        """`control_value` for real arrays at once (the same rule, vectorised)."""
+        if self.beyond == "error" and np.any(xi > self.end):
+            self.value(float(np.max(xi)))                      # raises with the message
+        inside = (xi >= self.start) & (xi <= self.end)
+        val = np.where(xi > self.end, self.values[-1], uk)
+        if np.any(inside):
+            val = np.array(val, dtype=float)
+            val[inside] = np.real(self._interp(xi[inside]))
+        if self.blend > 0:
+            t = np.clip((xi - self.start) / self.blend, 0.0, 1.0)
+            val = np.where(xi >= self.start, uk + _smoothstep(t) * (val - uk), val)
+        return np.where(xi < self.start, uk, val)
 
     def derivative(self, xi, u_k=0.0) -> float:
         """d(control)/d(xi) of `control_value` (exact, complex step)."""
