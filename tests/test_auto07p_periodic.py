@@ -1,4 +1,4 @@
-"""Cross-check of f4bif's periodic orbits against AUTO-07p on Roessler's system: period, amplitude, multipliers, PD."""
+"""f4bif's periodic orbits against AUTO-07p (Roessler: PD; Langford: torus): period, amplitude, multipliers."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import pytest
 
 from f4bif.auto07p.compare import f4bif_orbit_at, match_multipliers, relative_gap, solution_extrema
 from f4bif.auto07p.constants import TIGHT
-from f4bif.auto07p.problems import ROSSLER
+from f4bif.auto07p.problems import CYCLE_PROBLEMS
 from f4bif.auto07p.runner import AutoSession, auto_available
 from f4bif.continuation.options import ContinuationOptions
 
@@ -56,19 +56,20 @@ def f4bif_family(pb):
 
 
 @needs_auto
-def test_rossler_cycles_match_auto():
-    pb = ROSSLER
+@pytest.mark.parametrize("name", sorted(CYCLE_PROBLEMS))
+def test_cycles_match_auto(name):
+    pb = CYCLE_PROBLEMS[name]
     r, orbits = auto_cycles(pb)
-    pd_auto = [p["parameter"] for p in r.output.of_type("PD")]
-    assert len(pd_auto) == 1, f"AUTO-07p PD points: {pd_auto}"
     assert np.allclose(sorted(orbits), sorted(pb.compare_at), atol=1e-6), sorted(orbits)
-
     sysm, hb, fam, opts = f4bif_family(pb)
-    pd = [sp for sp in fam.special_points if sp.type.value == "PD"]
-    assert pd, f"f4bif found no PD on the {pb.name} cycles (stop: {fam.stop_reason})"
-    p_pd = next(iter(pd[0].parameter.values()))
-    assert pd[0].status.value == "located"
-    assert abs(p_pd - pd_auto[0]) <= RTOL_PD * abs(pd_auto[0]), (p_pd, pd_auto[0])
+    for typ in pb.cycle_points:            # PD (Roessler), NS (Langford)
+        ref = [p["parameter"] for p in r.output.of_type(typ)]
+        assert len(ref) == 1, f"AUTO-07p {typ} points: {ref}"
+        ours = [sp for sp in fam.special_points if sp.type.value == typ]
+        assert len(ours) == 1, f"f4bif {typ} points on the {pb.name} cycles: {ours} (stop: {fam.stop_reason})"
+        p_ours = next(iter(ours[0].parameter.values()))
+        assert ours[0].status.value == "located"
+        assert abs(p_ours - ref[0]) <= RTOL_PD * abs(ref[0]), (typ, p_ours, ref[0])
 
     for p_target, (sol, mu_auto) in sorted(orbits.items()):
         one, k = f4bif_orbit_at(sysm, fam, opts, pb.par0, pb.free, p_target), 0

@@ -70,6 +70,7 @@ class StandardProblem:
     seeds: tuple[tuple, ...] = ()                     # extra (x0, par0) start points for f4bif
     periodic: dict = field(default_factory=dict)      # AUTO constants of the cycle run from the first HB
     compare_at: tuple[float, ...] = ()                # parameter values where cycles are compared
+    cycle_points: tuple[str, ...] = ()                # special points of the cycle family (PD, NS, LPC)
 
     def start_points(self) -> list[tuple[np.ndarray, np.ndarray]]:
         """f4bif's start points: the AUTO start point, then `seeds` (points on AUTO's switched branches)."""
@@ -175,8 +176,35 @@ ROSSLER = StandardProblem(
     expected=("HB",), state_names=("x", "y", "z"), par_names=("a", "b", "c"), window=(0.0, 0.4),
     periodic={"IPS": 2, "ICP": [1, 11], "NTST": 60, "NCOL": 4, "ISP": 2, "NMX": 400, "NPR": 1000,
               "DS": 0.01, "DSMIN": 1e-6, "DSMAX": 0.05},
-    compare_at=(0.15, 0.2, 0.25, 0.3))
+    compare_at=(0.15, 0.2, 0.25, 0.3), cycle_points=("PD",))
+
+
+def _langford(x, p):
+    alpha, beta, lam, omega, rho, eps = p
+    return np.array([(x[2] - beta) * x[0] - omega * x[1],
+                     omega * x[0] + (x[2] - beta) * x[1],
+                     lam + alpha * x[2] - x[2] ** 3 / 3 - (x[0] ** 2 + x[1] ** 2) * (1 + rho * x[2])
+                     + eps * x[2] * x[0] ** 3])
+
+
+_LAN_P = np.array([-1.0, 0.7, 0.6, 3.5, 0.25, 0.1])
+_LAN_Z = float(max(r.real for r in np.roots([-1 / 3, 0.0, _LAN_P[0], _LAN_P[2]]) if abs(r.imag) < 1e-12))
+LANGFORD = StandardProblem(
+    # Langford's system, free alpha: the equilibrium on the z axis has a Hopf point where z = beta; its
+    # cycles lose stability in a torus (Neimark-Sacker) bifurcation.
+    name="langford", f=_langford, n=3, x0=np.array([0.0, 0.0, _LAN_Z]), par0=_LAN_P, free=0,
+    body="""  F(1)=(U(3)-PAR(2))*U(1)-PAR(4)*U(2)
+  F(2)=PAR(4)*U(1)+(U(3)-PAR(2))*U(2)
+  F(3)=PAR(3)+PAR(1)*U(3)-U(3)**3/3.0D0-(U(1)**2+U(2)**2)*(1.0D0+PAR(5)*U(3))+PAR(6)*U(3)*U(1)**3
+""",
+    constants={"ILP": 1, "ISP": 1, "ISW": 1, "NMX": 300, "NPR": 1000, "DS": 0.01, "DSMIN": 1e-5,
+               "DSMAX": 0.05},
+    expected=("HB",), state_names=("x", "y", "z"),
+    par_names=("alpha", "beta", "lambda", "omega", "rho", "epsilon"), window=(-1.0, 0.8),
+    periodic={"IPS": 2, "ICP": [1, 11], "NTST": 60, "NCOL": 4, "ISP": 2, "NMX": 400, "NPR": 1000,
+              "DS": 0.01, "DSMIN": 1e-6, "DSMAX": 0.05},
+    compare_at=(-0.4, 0.0, 0.4, 0.6), cycle_points=("NS",))
 
 
 PROBLEMS = {p.name: p for p in (AB, LORENZ, PP2)}
-CYCLE_PROBLEMS = {p.name: p for p in (ROSSLER,)}
+CYCLE_PROBLEMS = {p.name: p for p in (ROSSLER, LANGFORD)}
