@@ -53,3 +53,11 @@ $(FIGS): $(STAMP)
 
 clean:
 	rm -rf $(VENV) results/*.h5 results/*.png results/*.csv results/REPORT.md results/.report
+
+# Plots of every reconstructed aerodynamic coefficient (docs/reconstruction.md), and the tables themselves.
+.PHONY: reconstruction-plots reconstruction
+reconstruction-plots: $(STAMP)
+	MPLBACKEND=Agg $(VPY) -m f4bif.calibration.plots docs/img
+
+reconstruction: $(STAMP)
+	$(VPY) -m f4bif.calibration.reconstruct
