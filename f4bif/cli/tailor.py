@@ -37,6 +37,9 @@ def tailor_cmd(case_file: str, output: str | None, no_plots: bool, modal_file: s
     With --modal RESULT.h5 --label N (paper §5 step 3): the eigenvector of the critical eigenvalue at
     special point N of RESULT (table, dominant states, plane of symmetry, bar plot beside RESULT) and
     the controls ranked by the exact sensitivity of that eigenvalue; the case supplies the model.
+    With --curve RESULT.h5 --label N --second NAME: the fold curve (N an LP) or Hopf curve (N an HB)
+    in the branch's parameter and NAME, with cusp, Bogdanov-Takens, zero-Hopf, generalised and double
+    Hopf points located; written to RESULT_curveN.h5 (and .png).
 
     Example: f4bif tailor cases/fig7_tailor.yaml
     """

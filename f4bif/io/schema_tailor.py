@@ -22,7 +22,6 @@ TAILOR = Mapping({
     "margin": Scalar(float, min=0.0, default=0.0, doc="extend the schedule data this far below its start "
                      "(display units), so the spline's end condition lies outside the used range"),
     "schedule_csv": Scalar(str, doc="CSV path of the schedule (default <output.dir>/<name>_schedule.csv)"),
-    "eigenvectors": Scalar(bool, default=False),
     "prescribed": List(Mapping({
         "control": Scalar(str, choices=CONTROL_NAMES, required=True),
         "table": Path(suffixes=(".csv", ".h5", ".hdf5"), required=True,
