@@ -134,3 +134,27 @@ def test_dopri5_is_the_default_and_handles_programs():
     prog = ControlPrograms(("u",), (0.0,), {"u": Pulse(0.333, 0.5, 2.0)})
     b = simulate_batch(Integrator(), np.zeros((3, 1)), prog, (0.0, 2.0))
     assert b.options["method"] == "dopri5" and np.allclose(b.x_final[:, 0], 1.0, atol=1e-12)
+
+
+def test_dopri5_first_same_as_last_restarts_at_a_program_step():
+    # six new stages per step attempt, plus one fresh first stage per program segment (two here):
+    # a first stage carried over the step at t = 1.234 would be stale and cost rejected steps
+    m = Oscillator(w=2.0, zeta=0.1)
+    prog = ControlPrograms(("u",), (0.0,), {"u": Step(1.234, 0.0, 1.0)})
+    b = simulate_batch(m, np.zeros((2, 2)), prog, (0.0, 3.0), options=BatchOptions(rtol=1e-8, atol=1e-10))
+    assert b.n_rhs == 6 * b.n_steps + 2
+    x_e, v_e = m.exact(3.0 - 1.234, 0.0, 0.0, 1.0)
+    assert np.allclose(b.x_final, [[x_e, v_e]] * 2, atol=1e-7)
+
+
+def test_dopri5_with_feedback_agrees_with_single_run():
+    m = Oscillator(w=2.0, zeta=0.1)
+    law = FeedbackLaw("u", "v", gain=-0.5, when=Condition("x", ">=", 0.4, latch=True))
+    X0 = np.array([[0.0, 0.0], [0.1, -0.2], [-0.3, 0.5]])
+    prog = ControlPrograms(("u",), (0.0,), {"u": Step(1.234, 0.0, 1.0)})
+    b = simulate_batch(m, X0, prog, (0.0, 6.0), feedback=[law],
+                       options=BatchOptions(method="dopri5", rtol=1e-10, atol=1e-12, h_max=0.002))
+    for i in range(3):
+        s = simulate(m, X0[i], prog, (0.0, 6.0), feedback=[law], options=SimulationOptions(rtol=1e-11, atol=1e-13))
+        # engagement decided after each step of at most 2 ms: error ~ gain * h * |v|
+        assert np.max(np.abs(b.x_final[i] - s.x[-1])) < 2e-4

@@ -215,7 +215,12 @@ def simulate_batch(model, X0, controls, t_span, *, schedules: Sequence[Any] = ()
     wall0 = time.perf_counter()
     steps = 0
     h = np.full(N, min(opts.h0, opts.h_max))
+    # first-same-as-last: the last stage of an accepted Dormand-Prince step is the next step's first;
+    # a rejected step keeps its first stage. Invalid after a segment end or a feedback switch.
+    k1_cache = None
+    k1_valid = np.zeros(N, bool)
     for seg_end in cuts:
+        k1_valid[:] = False
         while True:
             act = np.nonzero(active & (t_cur < seg_end - 1e-12))[0]
             if not act.size or steps >= opts.max_steps:
@@ -236,10 +241,17 @@ def simulate_batch(model, X0, controls, t_span, *, schedules: Sequence[Any] = ()
                 accept = np.ones(act.size, bool)
             else:
                 hh = np.minimum(h[act], seg_end - ta)
-                K = []
-                for s in range(7):
-                    Ys = Ya + sum(hh[:, None] * _A[s][j] * K[j] for j in range(s)) if s else Ya
+                if k1_cache is None:
+                    k1_cache = np.empty((N, Y.shape[1]))
+                need = ~k1_valid[act]
+                if need.any():
+                    rows = act[need]
+                    k1_cache[rows] = rhs(_tclip(ta[need], 0.0, seg_end), Ya[need], ea[need])
+                K = [k1_cache[act]]
+                for s in range(1, 7):
+                    Ys = Ya + sum(hh[:, None] * _A[s][j] * K[j] for j in range(s))
                     K.append(rhs(_tclip(ta, _C[s] * hh, seg_end), Ys, ea))
+                k1_valid[act] = True
                 Ynew = Ya + hh[:, None] * sum(_B[s] * K[s] for s in range(6))
                 err = hh[:, None] * sum(_E[s] * K[s] for s in range(7))
                 scale = opts.atol + opts.rtol * np.maximum(np.abs(Ya), np.abs(Ynew))
@@ -247,6 +259,7 @@ def simulate_batch(model, X0, controls, t_span, *, schedules: Sequence[Any] = ()
                 accept = en <= 1.0
                 fac = np.clip(0.9 * np.where(en > 0, en, 1e-10) ** -0.2, 0.2, 5.0)
                 h[act] = np.minimum(hh * fac, opts.h_max)
+                k1_cache[act[accept]] = K[6][accept]
             good = act[accept]
             Yg = Ynew[accept]
             t_new = ta[accept] + hh[accept]
@@ -271,7 +284,10 @@ def simulate_batch(model, X0, controls, t_span, *, schedules: Sequence[Any] = ()
                     j = int(np.argmax((xrow < stop_lo) | (xrow > stop_hi)))
                     stop_var[r] = names[j]
             if feedback:
-                eng[keep] = cs.update_engaged(Y[keep, :n], eng[keep])
+                new_eng = cs.update_engaged(Y[keep, :n], eng[keep])
+                changed = np.any(new_eng != eng[keep], axis=-1)
+                k1_valid[keep[changed]] = False
+                eng[keep] = new_eng
     t_final[active] = t_cur[active]
     if samples is not None:
         # frozen trajectories keep their last state on the rest of the grid
