@@ -72,3 +72,35 @@ def test_rossler_period_doubling_from_a_simulated_orbit():
     assert np.min(np.abs(mu_sh + 1.0)) < 1e-5
     assert np.max(b.trivial_multiplier_error) < 1e-6
     assert b.stable[b.parameter < c_pd - 1e-3].all() and not b.stable[b.parameter > c_pd + 1e-3].any()
+
+
+def test_period_doubled_family_from_the_pd_point():
+    from f4bif.periodic import pd_start
+
+    s = rossler()
+    start = settled_orbit(s, np.array([0.2, 0.2, 2.5]), np.array([1.0, 1.0, 0.0]))
+    b = continue_periodic(s, start, "c", PeriodicOptions(ntst=40, ds=0.05, ds_max=0.5, max_steps=30,
+                                                         p_max=3.2, detect={"PD"}))
+    pd = b.special_points[0]
+    ps = pd_start(s, pd, "c", ntst=80)
+    assert abs(ps.multiplier + 1.0) < 1e-6
+    assert ps.period == pytest.approx(2 * pd.data["period"], rel=1e-14)
+    b2 = continue_periodic(s, ps, "c", PeriodicOptions(ntst=80, ds=0.02, ds_max=0.3, max_steps=60, p_max=4.2,
+                                                       detect={"PD"}))
+    assert b2.parameter[0] == pytest.approx(pd.parameter["c"], abs=1e-12)
+    assert np.all(np.diff(b2.parameter) > 0)                    # supercritical flip: the new family grows in c
+    np.testing.assert_allclose(b2.period[:3], 2 * pd.data["period"], rtol=1e-2)
+    # genuinely period two: the two traversals separate (the first orbit is the period-one orbit twice)
+    half = (b2.profiles.shape[1] - 1) // 2
+    split = np.abs(b2.profiles[:, :half] - b2.profiles[:, half:2 * half]).max(axis=(1, 2))
+    assert split[0] < 1e-10 and split[1] > 1e-2 and np.all(np.diff(split[1:6]) > 0)
+    assert b2.stable[1:5].all()
+    assert np.max(b2.trivial_multiplier_error) < 1e-6
+    # the next flip of the cascade, checked by shooting
+    pd2 = [sp for sp in b2.special_points if sp.type == PointType.PD]
+    assert len(pd2) == 1 and pd2[0].status == PointStatus.LOCATED
+    c2 = pd2[0].parameter["c"]
+    assert 3.6 < c2 < 4.0
+    mu_sh, xend = shooting_multipliers(s, pd2[0].state, np.array([0.2, 0.2, c2]), pd2[0].data["period"])
+    np.testing.assert_allclose(xend, pd2[0].state, atol=1e-6)
+    assert np.min(np.abs(mu_sh + 1.0)) < 1e-5

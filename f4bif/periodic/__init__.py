@@ -3,5 +3,6 @@
 from f4bif.periodic.continue_ import continue_periodic
 from f4bif.periodic.hopf_start import HopfStart, OrbitStart
 from f4bif.periodic.options import PeriodicOptions
+from f4bif.periodic.switching import PDStart, pd_start
 
-__all__ = ["continue_periodic", "HopfStart", "OrbitStart", "PeriodicOptions"]
+__all__ = ["continue_periodic", "HopfStart", "OrbitStart", "PDStart", "PeriodicOptions", "pd_start"]

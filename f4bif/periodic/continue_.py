@@ -19,6 +19,7 @@ from f4bif.periodic.floquet import floquet_multipliers, is_stable
 from f4bif.periodic.hopf_start import HopfStart, OrbitStart, hopf_from_special_point, hopf_profile
 from f4bif.periodic.mesh import adapted_mesh, remesh
 from f4bif.periodic.options import PeriodicOptions
+from f4bif.periodic.switching import PDStart
 
 log = logging.getLogger(__name__)
 
@@ -35,7 +36,7 @@ class _Point:
     psi: dict = field(default_factory=dict)
     s: float = 0.0
     niter: int = 0
-    zero_amplitude: bool = False
+    zero_amplitude: bool = False      # a start at a bifurcation (Hopf, PD): no detection on the first step
 
 
 class _Engine:
@@ -122,13 +123,25 @@ def _start_point(eng: _Engine, system, start: HopfStart, direction: int):
     return _Point(y0, t0, eng.mesh, mu, err, {}, 0.0, 0, True)
 
 
+def _pd_point(eng: _Engine, start: PDStart, direction: int):
+    """The doubled period-1 orbit and the tangent of the period-doubled family (Floquet function)."""
+    col = eng.col
+    y0 = col.join(start.U, start.period, float(start.par[eng.free]))
+    t0 = np.concatenate([direction * start.direction.ravel(), [0.0, 0.0]])
+    t0 = t0 / eng.norm(t0)
+    _, _, blk = col.jacobian(y0, eng.par0, start.U)
+    mu, err = floquet_multipliers(blk)
+    return _Point(y0, t0, eng.mesh, mu, err, {}, 0.0, 0, True)
+
+
 def continue_periodic(system: ODESystem, start, free, options: PeriodicOptions | None = None,
                       par: np.ndarray | None = None, branch_id: str = "P0", source: str = "",
                       label: str | None = None) -> PeriodicBranch:
     """Continue the periodic orbits of `system` in the parameter `free` (name or index).
 
     `start` is a `HopfStart`, an HB `SpecialPoint` (then `par`, the full parameter vector, is needed
-    unless `sp.data['par']` holds it) or an `OrbitStart`. Returns a `PeriodicBranch` (internal units);
+    unless `sp.data['par']` holds it), an `OrbitStart`, or a `PDStart` (`switching.pd_start`: the
+    period-doubled family at a PD point; its mesh replaces NTST/NCOL of the options). Returns a `PeriodicBranch` (internal units);
     a numerical failure ends the branch with `stop_reason`, bad input raises ValueError.
     """
     opts = PeriodicOptions() if options is None else options
@@ -139,8 +152,9 @@ def continue_periodic(system: ODESystem, start, free, options: PeriodicOptions |
         if start.type != PointType.HB:
             raise ValueError(f"periodic orbits start at an HB point, not {start.type.value}")
         start = hopf_from_special_point(start, system, par)
-    if not isinstance(start, (HopfStart, OrbitStart)):
-        raise TypeError(f"start must be HopfStart, OrbitStart or an HB SpecialPoint, not {type(start).__name__}")
+    if not isinstance(start, (HopfStart, OrbitStart, PDStart)):
+        raise TypeError(f"start must be HopfStart, OrbitStart, PDStart or an HB SpecialPoint, "
+                        f"not {type(start).__name__}")
     par0 = np.array(start.par, dtype=float, copy=True)
     if par0.shape != (system.npar,):
         raise ValueError(f"parameter vector has shape {par0.shape}, system has npar = {system.npar}")
@@ -150,11 +164,15 @@ def continue_periodic(system: ODESystem, start, free, options: PeriodicOptions |
         raise ValueError(f"parameter vector is not finite: {par0.tolist()}")
     t_start = time.perf_counter()
     rhs = BatchedRHS(system)
-    eng = _Engine(rhs, Mesh(np.linspace(0.0, 1.0, opts.ntst + 1), opts.ncol), ifree, par0, opts)
-    if isinstance(start, HopfStart):
-        first = _start_point(eng, system, start, opts.direction)
+    if isinstance(start, PDStart):
+        eng = _Engine(rhs, start.mesh, ifree, par0, opts)
+        first = _pd_point(eng, start, opts.direction)
     else:
-        first = _orbit_start(eng, start, opts.direction)
+        eng = _Engine(rhs, Mesh(np.linspace(0.0, 1.0, opts.ntst + 1), opts.ncol), ifree, par0, opts)
+        if isinstance(start, HopfStart):
+            first = _start_point(eng, system, start, opts.direction)
+        else:
+            first = _orbit_start(eng, start, opts.direction)
     first.psi = test_functions(first.mu, first.t[-1], opts.detect)
     points = [first]
     specials: list[SpecialPoint] = []
@@ -266,7 +284,7 @@ def _special(eng, typ, pt: _Point, index, system, ok, width, s, s_prev) -> Speci
     data = {"period": float(pt.y[-2]), "multipliers": pt.mu.copy(), "state_max": smax, "state_min": smin,
             "profile": U.copy(), "mesh": pt.mesh.node_times(), "trivial_multiplier_error": pt.mu_err,
             "test_function": float(test_functions(pt.mu, pt.t[-1], {typ})[typ]),
-            "par": eng.par0.copy()}
+            "par": eng.par0.copy(), "ncol": pt.mesh.ncol}
     data["par"][eng.free] = pt.y[-1]
     if typ == PointType.NS:
         data["ns_angle"] = ns_angle(pt.mu)

@@ -48,3 +48,26 @@ def is_stable(mu: np.ndarray, tol: float = 1e-6) -> bool:
 def n_unstable(mu: np.ndarray, tol: float = 1e-6) -> int:
     """Number of non-trivial multipliers outside the unit circle."""
     return int(np.sum(np.abs(mu[1:]) > 1.0 + tol))
+
+
+def floquet_function(blk: np.ndarray, target: complex) -> tuple[complex, np.ndarray]:
+    """The multiplier nearest `target` and its eigenfunction at all NTST*NCOL+1 nodes (real part, max-norm 1):
+    v(0) an eigenvector of the monodromy matrix, carried interval by interval through the linearised
+    collocation equations (interior nodes included)."""
+    ntst, ncol, ncp1, n, _ = blk.shape
+    B = np.transpose(blk, (0, 1, 3, 2, 4)).reshape(ntst, ncol * n, ncp1 * n)
+    X = np.linalg.solve(B[:, :, n:], -B[:, :, :n])           # (NTST, ncol*n, n): nodes 1..ncol from node 0
+    M = np.eye(n)
+    for P in X[:, -n:, :]:
+        M = P @ M
+    mu, V = np.linalg.eig(M)
+    k = int(np.argmin(np.abs(mu - target)))
+    v = V[:, k]
+    v = v * np.exp(-1j * np.angle(v[np.argmax(np.abs(v))]))
+    out = np.empty((ntst * ncol + 1, n), dtype=complex)
+    out[0] = v
+    for i in range(ntst):
+        nodes = X[i] @ out[i * ncol]
+        out[i * ncol + 1:(i + 1) * ncol + 1] = nodes.reshape(ncol, n)
+    re = out.real
+    return complex(mu[k]), re / np.abs(re).max()
