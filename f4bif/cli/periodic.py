@@ -29,14 +29,15 @@ def periodic_cmd(case_file: str, output: str | None, no_plots: bool) -> None:
     case.require("periodic", "periodic")
     with Progress(6, desc="periodic") as bar:
         res = run_periodic(case, output=output, plots=not no_plots, progress=bar)
+    for pb in res.periodic:
+        name = pb.parameter_name
+        lo, hi = units.to_display(name, pb.parameter.min()), units.to_display(name, pb.parameter.max())
+        click.echo(f"{pb.label or pb.id} ({pb.source}): {pb.n_points} orbits, {name} {lo:.4g} ... {hi:.4g} "
+                   f"{units.display_unit(name)}, period {pb.period.min():.4g} ... {pb.period.max():.4g} s, "
+                   f"max |mu_trivial - 1| = {pb.trivial_multiplier_error.max():.2e}")
+        click.echo(f"  stopped: {pb.stop_reason}")
+    click.echo(f"periodic continuation {res.timings.get('periodic_s', 0.0):.2f} s -> {res.h5_path}")
     pb = res.periodic[0]
-    name = pb.parameter_name
-    lo, hi = units.to_display(name, pb.parameter.min()), units.to_display(name, pb.parameter.max())
-    click.echo(f"{pb.n_points} orbits, {name} {lo:.4g} ... {hi:.4g} {units.display_unit(name)}, "
-               f"period {pb.period.min():.4g} ... {pb.period.max():.4g} s, "
-               f"max |mu_trivial - 1| = {pb.trivial_multiplier_error.max():.2e}, "
-               f"in {res.timings.get('periodic_s', 0.0):.2f} s -> {res.h5_path}")
-    click.echo(f"  stopped: {pb.stop_reason}")
     for p in res.plot_paths:
         click.echo(f"  plot {p}")
     states = ("alpha", "beta", "p") if {"alpha", "beta", "p"} <= set(pb.state_names) else None

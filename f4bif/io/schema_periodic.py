@@ -32,6 +32,8 @@ PERIODIC = Mapping({
     "detect": List(Scalar(str, choices=PERIODIC_TYPES), default=lambda: list(PERIODIC_TYPES)),
     "stop_on": List(Scalar(str, choices=PERIODIC_TYPES), default=list),
     "locate_tol": Scalar(float, positive=True, max=1.0, default=1e-7),
+    "pd_branches": Scalar(bool, default=False, doc="also continue the period-doubled family at every "
+                                                   "located PD point (branches P1, P2, ...)"),
     "amplitude_plots": List(Scalar(str, choices=STATES_8), default=lambda: ["alpha", "beta", "p"]),
     "portraits": List(Mapping({
         "x": Scalar(str, choices=STATES_8, required=True),
@@ -73,7 +75,7 @@ def _convert(value: dict, settings: dict, ctx) -> dict:
         opts["period_max"] = value["period_max"]
     return {"options": opts, "hopf": value["hopf"], "equilibria": value.get("equilibria"),
             "branch": value.get("branch"), "amplitude_plots": list(value["amplitude_plots"]),
-            "portraits": [dict(p) for p in value.get("portraits", [])]}
+            "portraits": [dict(p) for p in value.get("portraits", [])], "pd_branches": value["pd_branches"]}
 
 
 register_section("periodic", PERIODIC, _convert)

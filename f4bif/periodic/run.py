@@ -93,29 +93,51 @@ def run_periodic(case: Case, *, output: str | None = None, plots: bool = True,
                            source=f"{eq.id}:HB{sec['hopf']}")
     pb.options["scale"] = case.free.scale
     pb.label = case.continuation["labels"].get(pb.id, pb.label)     # e.g. labels: {"P0": WR}
+    families = [pb]
+    if sec.get("pd_branches"):
+        families += pd_families(system, pb, case, opts, par)
     timings["periodic_s"] = time.perf_counter() - t1
     runtime = time.perf_counter() - t0
     log.info("%d orbits in %.2f s (%s)", pb.n_points, timings["periodic_s"], pb.stop_reason)
     say("writing results")
     from f4bif.io.hdf5 import write_results
     h5 = output or case.output_h5
-    write_results(h5, branches=[eq], periodic=[pb], case_text=case.text, settings=case.settings,
+    write_results(h5, branches=[eq], periodic=families, case_text=case.text, settings=case.settings,
                   meta={"case_name": case.name, "command": "periodic", "runtime_s": runtime, "timings": timings})
     paths = []
     if plots:
         say("plots")
-        paths = save_plots(h5, [eq], pb, sec)
-    return PeriodicRunResult([eq], [pb], h5, paths, time.perf_counter() - t0, timings)
+        paths = save_plots(h5, [eq], families, sec)
+    return PeriodicRunResult([eq], families, h5, paths, time.perf_counter() - t0, timings)
 
 
-def save_plots(h5: str, branches: list[Branch], pb: PeriodicBranch, sec: dict) -> list[str]:
-    """The amplitude diagram (states of `amplitude_plots`) and the phase portraits of the section."""
+def pd_families(system, pb: PeriodicBranch, case: Case, opts, par) -> list[PeriodicBranch]:
+    """The period-doubled family at every located PD point of `pb` (ids P1, P2, ...)."""
+    from f4bif.continuation.types import PointStatus
+    from f4bif.periodic import continue_periodic, pd_start
+    out = []
+    for sp in pb.special_points:
+        if sp.type != PointType.PD or sp.status != PointStatus.LOCATED:
+            continue
+        bid = f"P{len(out) + 1}"
+        fam = continue_periodic(system, pd_start(system, sp, case.free.name, opts.ntst, opts.ncol),
+                                case.free.name, opts, par=par, branch_id=bid, source=f"{pb.id}:PD{sp.index}")
+        fam.options["scale"] = case.free.scale
+        fam.label = case.continuation["labels"].get(bid, fam.label)
+        out.append(fam)
+    return out
+
+
+def save_plots(h5: str, branches: list[Branch], families: list[PeriodicBranch], sec: dict) -> list[str]:
+    """The amplitude diagram (states of `amplitude_plots`, every family) and the phase portraits of the
+    section (of the first family)."""
     from f4bif.plot.periodic import amplitude_figure, portrait_figure, save
     stem = os.path.splitext(h5)[0]
     out = []
+    pb = families[0]
     ys = [y for y in sec["amplitude_plots"] if y in pb.state_names]
     if ys:
-        out.append(save(amplitude_figure(branches, [pb], ys), f"{stem}_amplitude.png"))
+        out.append(save(amplitude_figure(branches, families, ys), f"{stem}_amplitude.png"))
     for p in sec["portraits"]:
         path = p.get("file") or f"{stem}_{p['y']}_vs_{p['x']}.png"
         if p.get("file") and not os.path.isabs(path):
