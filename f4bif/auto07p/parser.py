@@ -10,10 +10,14 @@ import numpy as np
 
 # AUTO's type codes (ITP mod 10, with sign) -> f4bif's labels (`PointType` spelling; AUTO's TR is NS and
 # a fold of cycles, AUTO's LP with IPS=2, is LPC). 4 is a regular output point, 0 an ordinary point.
+# Codim-2 points on fold/Hopf curves: -1 BT, -2 CP, -3 ZH, -32 GH (AUTO's own numbering); -5..-8 are the
+# strong resonances of cycles, 23, 28, 77, 88 codim-2 points of maps.
 AUTO_CODES = {0: "", 4: "RG", -4: "UZ", 1: "BP", 2: "LP", 3: "HB", 5: "LP", 6: "BP", 7: "PD", 8: "TR",
-              9: "EP", -9: "MX"}
+              9: "EP", -9: "MX", -1: "BT", -2: "CP", -3: "ZH", -32: "GH", -5: "R1", -6: "R2", -7: "R3",
+              -8: "R4", 23: "LTR", 28: "LPD", 77: "PTR", 88: "TTR"}
 F4BIF_LABELS = {1: "BP", 2: "LP", 3: "HB", 5: "LPC", 6: "BP", 7: "PD", 8: "NS", 9: "EP", -9: "EP",
-                -4: "UZ"}
+                -4: "UZ", -1: "BT", -2: "CP", -3: "ZH", -32: "GH", -5: "R1", -6: "R2", -7: "R3", -8: "R4",
+                23: "LTR", 28: "LPD", 77: "PTR", 88: "TTR"}
 
 _EXP_FIX = re.compile(r"(?<=[0-9.])([+-]\d{2,3})$")
 
@@ -31,7 +35,14 @@ def _float(tok: str) -> float:
 
 
 def _code(itp: int) -> int:
-    """ITP as written (may carry 10 x the type of the starting point) -> AUTO type code."""
+    """ITP as written (may carry 10 x the type of the starting point) -> AUTO type code (as AUTO's own
+    reader: GH -32 and the map codes 23/83, 28/78, 77/87, 88 kept whole)."""
+    itp = int(itp)
+    if itp in (-32, 88):
+        return itp
+    for code, alias in ((28, 78), (23, 83), (77, 87)):
+        if itp in (code, alias):
+            return code
     return int(np.sign(itp)) * (abs(itp) % 10)
 
 
