@@ -126,3 +126,47 @@ def test_periodic_from_a_saved_equilibrium_result(toy, write_case, tmp_path):
     bad = write_case(CASE.replace("periodic:\n", "periodic:\n  branch: '0'\n"), name="bad.yaml")
     r = _run(["--quiet", "periodic", str(bad)], tmp_path)
     assert r.exit_code == 2 and "periodic.branch" in r.output
+
+
+class RosslerAircraft:
+    """Rossler (b = 0.2, c = 5.7) with a = delta_stab (rad): Hopf near a = 0.006, PD near a = 0.11."""
+
+    state_names = ("p", "alpha", "beta")
+    n = 3
+
+    def as_system(self, free, controls, scale=1.0):
+        names = ("delta_stab", "delta_a", "delta_r", "thrust", "delta_tv")
+        jf = names.index(free)
+
+        def f(x, par):
+            x = np.asarray(x)
+            a = par[jf] * scale
+            return np.stack([-x[..., 1] - x[..., 2], x[..., 0] + a * x[..., 1],
+                             0.2 + x[..., 2] * (x[..., 0] - 5.7)], axis=-1)
+
+        par0 = np.array([controls[n] for n in names], float)
+        par0[jf] /= scale
+        return ODESystem(f, 3, 5, state_names=self.state_names, par_names=names,
+                         meta={"par0": par0, "free": free, "scale": scale})
+
+
+def test_pd_branches_continue_the_doubled_family(monkeypatch, write_case, tmp_path):
+    monkeypatch.setattr(pipeline, "build_aircraft", lambda case: RosslerAircraft())
+    case = write_case("""\
+name: ros
+controls: {delta_stab: 1}
+free_parameter: {name: delta_stab, min: 0.05, max: 9}
+start: {trim: {guess: {p: 0, alpha: -0.035, beta: 0.035}}}
+continuation: {ds: 0.01, ds_max: 0.05, max_steps: 200}
+periodic: {ntst: 40, ds: 0.1, ds_max: 1.0, max_steps: 200, max: 8, detect: [PD], pd_branches: true}
+""")
+    r = _run(["--quiet", "periodic", str(case), "--no-plots"], tmp_path)
+    assert r.exit_code == 0, r.output
+    res = read_results(tmp_path / "results" / "ros.h5")
+    assert [p.id for p in res.periodic] == ["P0", "P1"]
+    p0, p1 = res.periodic
+    pd = [sp for sp in p0.special_points if sp.type.value == "PD"][0]
+    assert p1.source == f"P0:PD{pd.index}"
+    assert p1.parameter[0] == pytest.approx(pd.parameter["delta_stab"], abs=1e-12)
+    assert p1.period[0] == pytest.approx(2 * pd.data["period"], rel=1e-12)
+    assert p1.n_points > 5 and p1.stable[1:4].all()
