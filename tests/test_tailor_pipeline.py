@@ -25,6 +25,9 @@ def test_tailor_writes_schedule_files_that_agree(results):
     d, rows = results
     csv, h5 = d / "fig7_tailor_schedule.csv", d / "fig7_tailor.h5"
     assert csv.is_file() and h5.is_file()
+    for png in ("fig7_tailor.png", "fig7_tailor_hopf_curve.png", "fig8_scheduled.png",
+                "fig8_scheduled_eigenvalues.png"):
+        assert (d / png).stat().st_size > 10_000, png
     a, b = Schedule.load(csv), Schedule.load(h5)
     assert (a.state, a.control) == ("alpha", "delta_tv")
     np.testing.assert_allclose(a.values, b.values, rtol=1e-14)

@@ -229,3 +229,11 @@ def test_batch_apply_equals_pointwise_apply():
     for x, u, b in zip(X, U, B):
         np.testing.assert_allclose(S.apply(x, u), b, rtol=0, atol=1e-14)
     assert S.apply(X[:3], U[0]).shape == (3, 3)       # one control vector for all rows
+
+
+def test_csv_with_unit_suffixed_columns(tmp_path):
+    p = tmp_path / "s.csv"
+    p.write_text("alpha_deg,delta_tv_deg\n18.6,0\n30,10\n40,17.84\n")
+    S = Schedule.load(p)
+    assert (S.state, S.control) == ("alpha", "delta_tv")
+    assert float(np.real(S.value(40 * np.pi / 180))) == pytest.approx(17.84 * np.pi / 180, rel=1e-12)

@@ -59,7 +59,8 @@ def read_csv(path: Path) -> dict:
         rows.append(cells)
     if header is None or not rows:
         raise ValueError(f"{path}: no schedule data (need a header '<state>,<control>' and rows)")
-    s, c = header
+    # 'alpha_deg' and the like name the unit: the variable is 'alpha' (values in display units anyway)
+    s, c = (h[:-4] if h.endswith("_deg") and h[:-4] in units.UNITS else h for h in header)
     try:
         data = np.array([[float(a), float(b)] for a, b in rows])
     except ValueError as err:
