@@ -150,3 +150,16 @@ def test_hopf_start_shape_is_checked():
         continue_periodic(hopf_normal_form(), HopfStart(np.zeros(3), np.array([0.0])), "mu")
     with pytest.raises(ValueError, match="npar"):
         continue_periodic(hopf_normal_form(), HopfStart(np.zeros(2), np.array([0.0, 1.0])), "mu")
+
+
+def test_test_functions_change_sign_at_crossings_without_overflow():
+    from f4bif.periodic.detect import psi_ns, psi_pd
+
+    big = [1.0, 1e12, 3e11, 1e10, 5e9, 2e9, 1e9]                  # strongly unstable multipliers
+    for r in (0.99, 1.01):
+        mu = np.array(big + [r * np.exp(0.7j), r * np.exp(-0.7j)])
+        assert np.isfinite(psi_ns(mu))
+    lo = psi_ns(np.array(big + [0.99 * np.exp(0.7j), 0.99 * np.exp(-0.7j)]))
+    hi = psi_ns(np.array(big + [1.01 * np.exp(0.7j), 1.01 * np.exp(-0.7j)]))
+    assert lo * hi < 0
+    assert psi_pd(np.array(big + [-0.99])) * psi_pd(np.array(big + [-1.01])) < 0

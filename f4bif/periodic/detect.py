@@ -14,13 +14,21 @@ def psi_lpc(tangent_p: float) -> float:
     return float(tangent_p)
 
 
+def _bounded_product(factors: np.ndarray) -> float:
+    """Real part of the product of factors each divided by max(1, |factor|): the sign and the zeros of
+    the plain product, without overflow when some multipliers are large."""
+    f = np.asarray(factors, dtype=complex)
+    return float(np.real(np.prod(f / np.maximum(1.0, np.abs(f)))))
+
+
 def psi_pd(mu: np.ndarray) -> float:
     """Period doubling: prod over non-trivial multipliers of (mu + 1) (a real multiplier crosses -1)."""
-    return float(np.real(np.prod(mu[1:] + 1.0)))
+    return _bounded_product(mu[1:] + 1.0)
 
 
 def psi_ns(mu: np.ndarray) -> float:
-    """Torus (Neimark-Sacker): prod over pairs i < j of non-trivial multipliers of (mu_i mu_j - 1).
+    """Torus (Neimark-Sacker): prod over pairs i < j of non-trivial multipliers of (mu_i mu_j - 1)
+    (factors bounded as in `_bounded_product`).
 
     Zero when a complex pair crosses the unit circle (and at a neutral saddle, mu_i mu_j = 1 with real
     multipliers, which `is_ns` rejects).
@@ -29,7 +37,7 @@ def psi_ns(mu: np.ndarray) -> float:
     if m.size < 2:
         return 1.0
     i, j = np.triu_indices(m.size, 1)
-    return float(np.real(np.prod(m[i] * m[j] - 1.0)))
+    return _bounded_product(m[i] * m[j] - 1.0)
 
 
 def is_pd(mu: np.ndarray, tol: float = 1e-3) -> bool:
