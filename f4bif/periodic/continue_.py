@@ -187,7 +187,10 @@ def continue_periodic(system: ODESystem, start, free, options: PeriodicOptions |
         try:
             y, lu, it = eng.correct(y_pred, prev.y, prev.t, ds, Uref)
             new = eng.point(y, lu, prev.s + ds, it)
-        except Exception as exc:   # model out of range, singular matrix, no convergence
+            turn = np.degrees(np.arccos(np.clip(np.sum(eng.W * new.t * prev.t), -1.0, 1.0)))
+            if turn > opts.max_turn_deg:
+                raise RuntimeError(f"tangent turned {turn:.1f} deg (> max_turn_deg {opts.max_turn_deg:g})")
+        except Exception as exc:   # model out of range, singular matrix, no convergence, sharp turn
             last_err = f"{type(exc).__name__}: {exc}"
             ds *= opts.shrink
             if ds < opts.ds_min:

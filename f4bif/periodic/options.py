@@ -41,6 +41,7 @@ class PeriodicOptions:
     located; locate_max_iter: secant/bisection iterations.
     stop_on: special-point types after whose first location the branch ends (e.g. {NS}: Hopf to torus).
     grow, shrink, easy_iter: step factors after an easy step (<= easy_iter iterations) and a failure.
+    max_turn_deg: a step whose tangent turns more than this is rejected and shrunk (guards branch jumping).
     """
 
     ntst: int = 50
@@ -64,6 +65,7 @@ class PeriodicOptions:
     grow: float = 1.5
     shrink: float = 0.5
     easy_iter: int = 3
+    max_turn_deg: float = 45.0
 
     def __post_init__(self) -> None:
         s = object.__setattr__
@@ -72,7 +74,8 @@ class PeriodicOptions:
         if not self.stop_on <= self.detect:
             raise ValueError(f"`stop_on` ({sorted(t.value for t in self.stop_on)}) must be among `detect` "
                              f"({sorted(t.value for t in self.detect)})")
-        for name in ("ds", "ds_min", "ds_max", "newton_tol", "residual_tol", "locate_tol", "grow", "shrink"):
+        for name in ("ds", "ds_min", "ds_max", "newton_tol", "residual_tol", "locate_tol", "grow", "shrink",
+                     "max_turn_deg"):
             v = getattr(self, name)
             if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v) or v <= 0:
                 raise ValueError(f"`{name}` ({v!r}) must be a finite number > 0")
@@ -99,6 +102,8 @@ class PeriodicOptions:
             raise ValueError(f"`ds_max` ({self.ds_max}) must be >= `ds` ({self.ds})")
         if self.p_min >= self.p_max:
             raise ValueError(f"`p_min` ({self.p_min}) must be < `p_max` ({self.p_max})")
+        if self.max_turn_deg > 180.0:
+            raise ValueError(f"`max_turn_deg` ({self.max_turn_deg}) must be <= 180")
         if self.grow < 1.0:
             raise ValueError(f"`grow` ({self.grow}) must be >= 1")
         if self.shrink >= 1.0:
