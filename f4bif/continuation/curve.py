@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
-from scipy.linalg import lu_factor, lu_solve
+from scipy.linalg.lapack import dgesv, dgetrf, dgetrs
 
 from .options import ContinuationOptions
 
@@ -52,13 +52,24 @@ def null_tangent(J: np.ndarray, ref: np.ndarray | None = None) -> np.ndarray:
         _, _, vt = np.linalg.svd(J)
         return vt[-1] / np.linalg.norm(vt[-1])
     m = J.shape[0]
-    A = np.vstack([J, ref[None, :]])
+    A = np.empty((m + 1, m + 1))
+    A[:m] = J
+    A[m] = ref
     rhs = np.zeros(m + 1)
-    rhs[-1] = 1.0
-    t = np.linalg.solve(A, rhs)
-    if not np.all(np.isfinite(t)):
+    rhs[m] = 1.0
+    t = solve(A, rhs)
+    if not np.isfinite(t).all():
         raise np.linalg.LinAlgError("non-finite tangent")
-    return t / np.linalg.norm(t)
+    return t / math.sqrt(t @ t)
+
+
+def solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """x with A x = b for a small dense real A (LAPACK gesv without the wrappers' checks: the hot path
+    of the corrector); raises np.linalg.LinAlgError when A is exactly singular, as np.linalg.solve does."""
+    _, _, x, info = dgesv(A, b)
+    if info > 0:
+        raise np.linalg.LinAlgError("Singular matrix")
+    return x
 
 
 def correct(G: Fun, jac: Fun, y_pred: np.ndarray, normal: np.ndarray, tol: float, max_iter: int,
@@ -91,10 +102,10 @@ def _correct(G, jac, y_pred, normal, tol, max_iter, chord=None):
     res = math.inf
     A = np.empty((m + 1, m + 1))
     A[m] = normal
-    lu = None
+    lu = piv = None
     if chord is not None:
         A[:m] = chord
-        lu = lu_factor(A, check_finite=False)
+        lu, piv, _ = dgetrf(A)       # a singular chord gives non-finite steps: full Newton takes over
     rhs = np.empty(m + 1)
     n_newton = 0
     it = 0
@@ -111,15 +122,14 @@ def _correct(G, jac, y_pred, normal, tol, max_iter, chord=None):
         rhs[m] = normal @ (y - y_pred)
         dy = None
         if lu is not None:
-            dy = lu_solve(lu, rhs, check_finite=False)
+            dy, _ = dgetrs(lu, piv, rhs)
             size = float(np.abs(dy).max())
             if not math.isfinite(size) or (step < math.inf and size > CHORD_RATE * step):
                 lu, dy = None, (None if not math.isfinite(size) or size > step else dy)
         if dy is None:
             A[:m] = jac(y)
-            try:
-                dy = np.linalg.solve(A, rhs)
-            except np.linalg.LinAlgError:
+            _, _, dy, info = dgesv(A, rhs)
+            if info > 0:                # exactly singular
                 return False, y, it, res
             n_newton += 1
         size = float(np.abs(dy).max())

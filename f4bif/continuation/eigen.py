@@ -39,19 +39,51 @@ def match_order(w_prev: np.ndarray, V_prev: np.ndarray, w: np.ndarray, V: np.nda
     return w, V * ph
 
 
+def _eig_normalised_batch(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """`eig_normalised` of every matrix of A (N, n, n) in one call."""
+    w, V = np.linalg.eig(A)
+    V = V / np.linalg.norm(V, axis=1)[:, None, :]
+    k = np.argmax(np.abs(V), axis=1)
+    ph = np.take_along_axis(V, k[:, None, :], axis=1)
+    return w, V * (np.abs(ph) / ph)
+
+
+def _assignment(cost: np.ndarray) -> np.ndarray:
+    """Column of each row in the minimum-cost assignment: the row minima when they form a permutation
+    (then no other assignment costs less), else the Hungarian algorithm."""
+    col = np.argmin(cost, axis=1)
+    if len(set(col.tolist())) == col.size:
+        return col
+    return linear_sum_assignment(cost)[1]
+
+
 def track_eigen(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Eigenvalues (N, n) and eigenvectors (N, n, n) of the matrices A (N, n, n), ordered along the branch."""
+    """Eigenvalues (N, n) and eigenvectors (N, n, n) of the matrices A (N, n, n), ordered along the branch.
+
+    The same ordering and phases as `match_order` applied point after point (the eigen-decompositions and
+    eigenvalue distances are computed for all points in one call each).
+    """
+    A = np.asarray(A)
     N, n = A.shape[0], A.shape[1]
+    if N == 0:
+        return np.empty((0, n), complex), np.empty((0, n, n), complex)
+    w, V = _eig_normalised_batch(A)
     W = np.empty((N, n), complex)
     VV = np.empty((N, n, n), complex)
-    for k in range(N):
-        w, V = eig_normalised(A[k])
-        if k == 0:
-            order = np.lexsort((-w.imag, -w.real))   # first point: by real part, descending
-            w, V = w[order], V[:, order]
-        else:
-            w, V = match_order(W[k - 1], VV[k - 1], w, V)
-        W[k], VV[k] = w, V
+    order = np.lexsort((-w[0].imag, -w[0].real))   # first point: by real part, descending
+    W[0], VV[0] = w[0][order], V[0][:, order]
+    if N > 1:
+        dl = np.abs(w[:-1, :, None] - w[1:, None, :])           # |lambda_i(k-1) - lambda_j(k)| (raw order)
+        for k in range(1, N):
+            M = VV[k - 1].conj().T @ V[k]                          # v_i(k-1)^H v_j(k)
+            cost = dl[k - 1][order] / (1.0 + np.abs(W[k - 1])[:, None]) + (1.0 - np.abs(M))
+            col = _assignment(cost)
+            Vk = V[k][:, col]
+            d = np.sum(VV[k - 1].conj() * Vk, axis=0)             # as match_order: same rounding
+            ad = np.abs(d)
+            ph = np.where(ad > 1e-14, ad / np.where(d == 0, 1, d), 1.0)
+            W[k], VV[k] = w[k][col], Vk * ph
+            order = col
     return W, VV
 
 
@@ -59,24 +91,20 @@ def figure4_indicators(eigvals: np.ndarray) -> dict[str, np.ndarray]:
     """Per point: the real eigenvalue of smallest magnitude and the complex eigenvalue with Im > 0 whose
     real part is nearest zero (NaN where there is none), as plotted in the paper's figure 4, and their
     column indices in `eigvals` (-1 where there is none; e.g. to pick their sensitivities)."""
-    N = eigvals.shape[0]
-    lam_r = np.full(N, np.nan)
-    c_re = np.full(N, np.nan)
-    c_im = np.full(N, np.nan)
-    i_r = np.full(N, -1)
-    i_c = np.full(N, -1)
-    for k in range(N):
-        w = eigvals[k]
-        real = np.nonzero(np.abs(w.imag) <= 1e-12 * (1 + np.abs(w)))[0]
-        if real.size:
-            i_r[k] = real[np.argmin(np.abs(w[real].real))]
-            lam_r[k] = w[i_r[k]].real
-        cplx = np.nonzero(w.imag > 1e-12 * (1 + np.abs(w)))[0]
-        if cplx.size:
-            i_c[k] = cplx[np.argmin(np.abs(w[cplx].real))]
-            c_re[k], c_im[k] = w[i_c[k]].real, w[i_c[k]].imag
+    w = np.asarray(eigvals)
+    N = w.shape[0]
+    tol = 1e-12 * (1 + np.abs(w))
+    real = np.abs(w.imag) <= tol
+    cplx = w.imag > tol
+    rows = np.arange(N)
+    i_r = np.argmin(np.where(real, np.abs(w.real), np.inf), axis=1)
+    i_c = np.argmin(np.where(cplx, np.abs(w.real), np.inf), axis=1)
+    has_r, has_c = real.any(axis=1), cplx.any(axis=1)
+    lam_r = np.where(has_r, w[rows, i_r].real, np.nan) if N else np.full(0, np.nan)
+    c_re = np.where(has_c, w[rows, i_c].real, np.nan) if N else np.full(0, np.nan)
+    c_im = np.where(has_c, w[rows, i_c].imag, np.nan) if N else np.full(0, np.nan)
     return {"lambda_real_min": lam_r, "lambda_complex_re": c_re, "lambda_complex_im": c_im,
-            "lambda_real_min_index": i_r, "lambda_complex_index": i_c}
+            "lambda_real_min_index": np.where(has_r, i_r, -1), "lambda_complex_index": np.where(has_c, i_c, -1)}
 
 
 def left_eigenvectors(V: np.ndarray) -> np.ndarray:

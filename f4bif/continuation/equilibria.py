@@ -28,11 +28,27 @@ def equilibrium_functions(system: ODESystem, par0, ifree: int):
         p[ifree] = y[n]
         return p
 
-    def G(y):
+    def G_general(y):
         return np.asarray(system.rhs(y[:n], par_of(y)), dtype=float)
 
-    def jac(y):
+    def jac_general(y):
         return system.dfdxp(y[:n], par_of(y), [ifree])
+
+    # a system may offer the same two functions as single compiled calls (the aircraft does); they
+    # return None where the general path must take over (e.g. to raise on input outside the tables)
+    hook = getattr(system, "point_functions", None)
+    fast = hook(base, ifree) if hook is not None else None
+    if fast is None:
+        return G_general, jac_general, par_of
+    fast_G, fast_jac = fast
+
+    def G(y):
+        r = fast_G(y)
+        return G_general(y) if r is None else r
+
+    def jac(y):
+        J = fast_jac(y)
+        return jac_general(y) if J is None else J
 
     return G, jac, par_of
 

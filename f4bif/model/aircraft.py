@@ -426,5 +426,14 @@ def _aircraft_system_class():
                             return out
                 return super().dfdxp(x, par, cols)
 
+            def point_functions(self, par0, ifree: int):
+                """(G, jac) of y = (x, par[ifree]) as single compiled calls (`fast.CompiledModel.point_functions`:
+                None where alpha/beta leave the tables), or None when the compiled path does not apply."""
+                tag = self._compiled_for
+                if tag is None or tag[0] is not self.f:
+                    return None
+                fm = tag[1].compiled()
+                return None if fm is None else fm.point_functions(par0, ifree, tag[2])
+
         _SYSTEM_CLASS = AircraftSystem
     return _SYSTEM_CLASS

@@ -250,12 +250,17 @@ if AVAILABLE:
         return 0
 
     @njit(cache=True)
-    def jac_batch(x, u, cols, uscale, out, iv, fv):
+    def jac_batch(x, u, cols, uscale, out, fout, iv, fv):
         """out[b] (n, len(cols)): complex-step columns; cols[c] < n is d f/d x[cols[c]], cols[c] = n + k is
-        uscale[c] * d f/d u[k]. Returns 0, or 1/2 (alpha/beta out of range: nothing done)."""
+        uscale[c] * d f/d u[k]. If fout has as many rows as x, fout[b] = f(x[b], u[b]) too (real
+        arithmetic). Returns 0, or 1/2 (alpha/beta out of range: nothing done)."""
         code = _in_range(x, iv, fv)
         if code != 0:
             return code
+        if fout.shape[0] == x.shape[0]:
+            wr = np.empty(39, np.float64)
+            for b in range(x.shape[0]):
+                _point(x[b], u[b], fout[b], wr, iv, fv)
         n = x.shape[1]
         xc = np.empty(n, np.complex128)
         uc = np.empty(5, np.complex128)
@@ -333,6 +338,7 @@ class CompiledModel:
         self._cols_u = self.n + np.arange(5, dtype=np.int64)
         self._ones = np.ones(self.n + 5)
         self._xp_cache = {}
+        self._nof = np.empty((0, self.n))
 
     # ----------------------------------------------------------------- input handling
     def _rows(self, x, u, real: bool = False):
@@ -381,9 +387,41 @@ class CompiledModel:
         cols = np.asarray(cols, dtype=np.int64)
         uscale = self._ones[:cols.size] if uscale is None else np.ascontiguousarray(uscale, float)
         out = np.empty((X.shape[0], self.n, cols.size))
-        if jac_batch(X, U, cols, uscale, out, self.iv, self.fv):
+        if jac_batch(X, U, cols, uscale, out, self._nof, self.iv, self.fv):
             return None
         return out.reshape(shape + out.shape[1:]) if shape != () else out[0]
+
+    def point_functions(self, u0, ifree: int, mult):
+        """(G, jac) of y = (x, p) for one state: G(y) = f(x, u), jac(y) = [f_x, mult[ifree] d f/d u_ifree]
+        with u = par * mult, par = u0 except par[ifree] = p: one compiled call each, no broadcasting. Each
+        returns None when alpha/beta is outside the tables (the caller then takes the general path, which
+        raises)."""
+        n = self.n
+        mult = np.asarray(mult, float)
+        base = np.asarray(u0, float) * mult
+        mf = float(mult[ifree])
+        cols = self.cols_xp([ifree])
+        scale = self.scale_xp(mult, [ifree])
+        iv, fv, nof = self.iv, self.fv, self._nof
+
+        def rows(y):
+            X = np.empty((1, n))
+            X[0] = y[:n]
+            U = base.reshape(1, 5).copy()
+            U[0, ifree] = y[n] * mf
+            return X, U
+
+        def G(y):
+            X, U = rows(y)
+            out = np.empty((1, n))
+            return None if f_batch(X, U, out, iv, fv) else out[0]
+
+        def jac(y):
+            X, U = rows(y)
+            out = np.empty((1, n, n + 1))
+            return None if jac_batch(X, U, cols, scale, out, nof, iv, fv) else out[0]
+
+        return G, jac
 
     def cols_xp(self, cols) -> np.ndarray:
         """Column indices for [f_x, f_u[:, cols]] (cached per cols)."""
