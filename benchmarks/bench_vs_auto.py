@@ -22,7 +22,7 @@ from f4bif.model import Aircraft  # noqa: E402
 from f4bif.units import DEG, to_display  # noqa: E402
 
 P_RANGE = (-21.0 * DEG, 9.0 * DEG)
-EQ = dict(ds=0.01, ds_max=1.0, max_steps=3000)
+EQ = dict(ds=0.01, ds_max=0.1, max_steps=3000)
 
 
 def _best_f4bif(fn, repeat: int):

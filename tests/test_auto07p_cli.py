@@ -25,7 +25,7 @@ controls: {{delta_stab: -2, delta_a: 0, delta_r: 0, thrust: 60000, delta_tv: 0}}
 free_parameter: {{name: delta_stab, min: -21, max: 9}}
 start:
   trim: {{alpha_guess_deg: 8, guess: {{V: 120}}}}
-continuation: {{ds: 0.01, ds_max: 1.0, max_steps: 600}}
+continuation: {{ds: 0.01, ds_max: 0.1, max_steps: 600}}
 {extra}"""
 
 

@@ -116,7 +116,7 @@ def test_symmetric_branch_special_points_match(tmp_path, start_deg, scale, lo_de
     ac = Aircraft.from_config(order=8)
     p_range = (lo_deg * DEG, hi_deg * DEG)
     exp = export_model(ac, free="delta_stab", controls={"delta_stab": start_deg * DEG}, scale=scale,
-                       p_range=p_range, ds=0.01, ds_max=1.0, max_steps=3000, name="f4sym")
+                       p_range=p_range, ds=0.01, ds_max=0.1, max_steps=3000, name="f4sym")
     files = write_export(exp, tmp_path)
     assert {p.name for p in files} == {"f4sym.c", "c.f4sym", "c.f4sym.m", "README.txt"}
     sysm = exp.system()
@@ -134,7 +134,7 @@ def test_symmetric_branch_special_points_match(tmp_path, start_deg, scale, lo_de
     assert any(t == "HB" for t, *_ in ref), f"AUTO-07p found no Hopf point on the symmetric branch: {ref}"
     from f4bif.continuation.equilibria import continue_equilibrium
     br = continue_equilibrium(sysm, exp.x0, exp.par0, "delta_stab",
-                              ContinuationOptions(ds=0.01, ds_max=1.0, max_steps=3000, p_min=p_range[0],
+                              ContinuationOptions(ds=0.01, ds_max=0.1, max_steps=3000, p_min=p_range[0],
                                                   p_max=p_range[1]))
     ours = [(sp.type.value, sp.parameter["delta_stab"], sp) for sp in br.special_points
             if sp.type.value in ("LP", "HB", "BP")]
@@ -162,7 +162,7 @@ def test_switched_branches_match():
     ac = Aircraft.from_config(order=8)
     p_range = (-20 * DEG, 7.5 * DEG)
     exp = export_model(ac, free="delta_stab", controls={"delta_stab": -8 * DEG}, scale=4.0, p_range=p_range,
-                       ds=0.01, ds_max=1.0, max_steps=1500, name="f4bp")
+                       ds=0.01, ds_max=0.1, max_steps=1500, name="f4bp")
     sysm = exp.system()
     ref, spurious = [], []
     with AutoSession("f4bp", exp.source, language="c") as s:
@@ -173,7 +173,7 @@ def test_switched_branches_match():
                     continue
                 x, par = p["solution"].u[0], p["solution"].par[:5]
                 (ref if _verified(p["type"], x, par, sysm) else spurious).append((p["type"], p["parameter"], x))
-    opts = ContinuationOptions(ds=0.01, ds_max=1.0, max_steps=1500, p_min=p_range[0], p_max=p_range[1])
+    opts = ContinuationOptions(ds=0.01, ds_max=0.1, max_steps=1500, p_min=p_range[0], p_max=p_range[1])
     main_br = continue_equilibrium(sysm, exp.x0, exp.par0, "delta_stab", opts)
     bps = [sp for sp in main_br.special_points if sp.type.value == "BP"]
     assert bps, "f4bif found no branch point on the symmetric branch"

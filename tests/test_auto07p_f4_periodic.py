@@ -58,11 +58,11 @@ def both():
 
     ac = Aircraft.from_config(order=8)
     exp = export_model(ac, free="delta_stab", controls={"delta_stab": -2 * DEG}, p_range=P_RANGE,
-                       ds=0.01, ds_max=1.0, max_steps=3000, name="f4wr")
+                       ds=0.01, ds_max=0.1, max_steps=3000, name="f4wr")
     r, rns = _auto(exp)
     sysm = exp.system()
     eq = continue_equilibrium(sysm, exp.x0, exp.par0, "delta_stab",
-                              ContinuationOptions(ds=0.01, ds_max=1.0, max_steps=3000, p_min=P_RANGE[0],
+                              ContinuationOptions(ds=0.01, ds_max=0.1, max_steps=3000, p_min=P_RANGE[0],
                                                   p_max=P_RANGE[1]), directions=(-1,))
     hb = [sp for sp in eq.special_points if sp.type.value == "HB"]
     assert hb, "f4bif found no Hopf point on the symmetric branch"
