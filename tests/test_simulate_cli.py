@@ -24,7 +24,7 @@ simulate:
     - {control: delta_stab, ramp: {t0: 0.5, t1: 2.5, to: -4}}
     - {control: delta_a, doublet: {t: 0.5, half_width: 0.5, amplitude: 2}}
   feedback:
-    - {control: delta_tv, state: q, gain: -0.5, when: {state: alpha, op: ">=", value: 9}}
+    - {control: delta_tv, state: q, gain: -0.5, when: {state: q, op: ">=", value: 0.5}}
   actuators:
     - {control: delta_tv, min: -22, max: 22, rate: 60, tau: 0.05}
 output: {h5: OUT}
@@ -45,7 +45,7 @@ def test_section_converts_to_internal_units(write_case, tmp_path):
     assert isinstance(dbl, Sum) and isinstance(dbl.parts[1], Doublet)
     assert dbl.value(0.75) == pytest.approx(np.radians(2))
     (law,) = sec["feedback"]
-    assert law.gain == pytest.approx(-0.5) and law.when.threshold == pytest.approx(np.radians(9))
+    assert law.gain == pytest.approx(-0.5) and law.when.threshold == pytest.approx(np.radians(0.5))
     (act,) = sec["actuators"]
     assert act.hi == pytest.approx(np.radians(22)) and act.rate == pytest.approx(np.radians(60))
 
@@ -139,7 +139,7 @@ def test_range_stop_message_through_the_cli(write_case, tmp_path):
     # a large nose-up stabilator step with the nozzle at full travel pitches past the table's alpha range
     text = CASE.replace("    - {control: delta_stab, ramp: {t0: 0.5, t1: 2.5, to: -4}}\n",
                         "    - {control: delta_stab, step: {t: 0.1, to: -21}}\n    - {control: delta_tv, constant: 22}\n")
-    text = text.replace("t_end: 3", "t_end: 40").replace("  feedback:\n    - {control: delta_tv, state: q, gain: -0.5, when: {state: alpha, op: \">=\", value: 9}}\n", "")
+    text = text.replace("t_end: 3", "t_end: 40").replace("  feedback:\n    - {control: delta_tv, state: q, gain: -0.5, when: {state: q, op: \">=\", value: 0.5}}\n", "")
     p = _case(write_case, tmp_path, text)
     r = CliRunner().invoke(main, ["simulate", str(p), "--no-plots"])
     assert r.exit_code == 0, r.output
