@@ -163,3 +163,26 @@ def test_test_functions_change_sign_at_crossings_without_overflow():
     hi = psi_ns(np.array(big + [1.01 * np.exp(0.7j), 1.01 * np.exp(-0.7j)]))
     assert lo * hi < 0
     assert psi_pd(np.array(big + [-0.99])) * psi_pd(np.array(big + [-1.01])) < 0
+
+
+def test_collocation_jacobian_matches_finite_differences_of_the_residual():
+    from f4bif.periodic.batch import BatchedRHS
+    from f4bif.periodic.collocation import Collocation
+    from f4bif.periodic.problems import torus_problem
+
+    rng = np.random.default_rng(3)
+    t = np.sort(np.concatenate([[0.0, 1.0], rng.random(7)]))
+    col = Collocation(BatchedRHS(torus_problem()), Mesh(t, 3), 0)
+    U = rng.normal(size=(col.mesh.n_nodes, 4))
+    Uref = rng.normal(size=U.shape)
+    y = col.join(U, 2.1, 0.4)
+    par0 = np.array([0.0])
+    r, J, _ = col.jacobian(y, par0, Uref)
+    np.testing.assert_allclose(r, col.residual(y, par0, Uref), rtol=0, atol=1e-13)
+    J = J.toarray()
+    h = 1e-6
+    for j in rng.choice(col.size, 25, replace=False).tolist() + [col.size - 2, col.size - 1]:
+        e = np.zeros(col.size)
+        e[j] = h
+        fd = (col.residual(y + e, par0, Uref) - col.residual(y - e, par0, Uref)) / (2 * h)
+        np.testing.assert_allclose(J[:, j], fd, rtol=0, atol=1e-6 * max(1.0, np.abs(fd).max()))

@@ -274,8 +274,8 @@ def _detect(eng, prev: _Point, new: _Point, ds, Uref, index, system, opts) -> li
     return out
 
 
-def _orbit_summary(eng_or_mesh, y, n):
-    mesh = eng_or_mesh
+def _orbit_summary(mesh: Mesh, y: np.ndarray, n: int):
+    """Node values, and the maximum and minimum of each state over the collocation polynomial."""
     U = y[: mesh.n_nodes * n].reshape(mesh.n_nodes, n)
     fine = mesh.evaluate(U, np.linspace(0.0, 1.0, 4 * mesh.n_nodes, endpoint=False))
     return U, fine.max(axis=0), fine.min(axis=0)
