@@ -7,8 +7,10 @@ import numpy as np
 from f4bif.continuation.types import Branch
 
 SYMMETRIC_TOL = 1e-6        # rad, rad/s: |p|, |r|, |beta|, |phi| below this on every point -> symmetric branch
+SLOW_RATE = 5.0 * np.pi / 180   # rad/s: rotating branches turn faster than this somewhere
 NAMES = {"A": "symmetric (trim) branch", "C": "steep spin", "D": "flat spin", "E": "autorotation",
-         "I": "inverted spin"}
+         "I": "inverted spin", "S": "slow turning flight (banked, near-symmetric)"}
+ORDER = "ACDEIS"
 
 
 def _col(b: Branch, name: str) -> np.ndarray:
@@ -21,10 +23,12 @@ def is_symmetric(b: Branch) -> bool:
 
 
 def classify(b: Branch) -> str:
-    """'A' for symmetric branches; for rotating ones the kind of rotation from the median alpha
+    """'A' for symmetric branches, 'S' for slowly turning ones (|p|, |r| < 5 deg/s); for rotating ones the kind of rotation from the median alpha
     (|alpha| <= 30 deg: autorotation E; 30-65: steep spin C; above 65: flat spin D; below -30: inverted I)."""
     if is_symmetric(b):
         return "A"
+    if np.max(np.abs(b.states[:, [list(b.state_names).index(n) for n in ("p", "r")]])) < SLOW_RATE:
+        return "S"
     a = float(np.degrees(np.median(_col(b, "alpha"))))
     if abs(a) <= 30.0:
         return "E"

@@ -162,7 +162,7 @@ SPEC_T1_T4 = FitSpec(
         Knob("Cl_p", 15, -0.35, 0.0), Knob("Cl_p", 20, -0.30, 0.10),         # roll damping loss: Hopf alpha
         Knob("Cl_beta", 15, -1.25, -0.30), Knob("Cl_beta", 20, -1.25, -0.30),  # dihedral: Hopf frequency
         Knob("Cl_p", 40, -0.25, 0.10),                                       # roll damping regained: T4 low end
-        Knob("Cn_r", 55, -0.25, 0.05),                                       # yaw damping lost: T4 high end
+        Knob("Cl_p", 50, -0.22, 0.05),                                       # roll damping lost: T4 high end
         Knob("Cm_de", 25, -0.55, -0.40), Knob("Cm_0", 25, -0.18, -0.12),    # tail in the wing wake
         Knob("Cn_beta", 20, -0.03, 0.04),                                    # fin in the wake: Hopf l1
         Knob("Cm_0", 40, -0.32, -0.20),                                      # high-alpha pitch break (T5)

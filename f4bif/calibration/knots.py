@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 # Version of the reconstruction written into every CSV header. Bump when a knot changes.
-VERSION = "0.5-draft"
+VERSION = "0.6-draft"
 
 # Each curve: list of (alpha_deg, value). Interpolated shape-preservingly (PCHIP) between knots,
 # then sampled every 2 deg from -90 to 110 deg into the CSV tables. Values per radian of deflection or
@@ -47,7 +47,7 @@ KNOTS: dict[str, list[tuple[float, float]]] = {
               (110, 0.0)],
     "Cl_p": [(-90, -0.18), (-70, -0.18), (-55, -0.15), (-40, -0.15), (-20, -0.12), (-10, -0.32), (0,
            -0.35), (10, -0.3), (15, -0.18), (20, -0.02), (25, 0.08), (30, 0.08), (35, 0.04), (40,
-           -0.05), (45, -0.15), (50, -0.22), (60, -0.22), (70, 0.03), (90, -0.02), (110, -0.1)],
+           -0.05), (45, -0.15), (50, -0.22), (60, 0.05), (70, 0.03), (90, -0.02), (110, -0.1)],
     "Cl_r": [(-90, 0.0), (-55, -0.05), (-30, -0.15), (-20, -0.10), (-10, -0.02), (0, 0.05), (10, 0.12),
              (20, 0.25), (30, 0.30), (40, 0.20), (50, 0.05), (60, -0.05), (90, -0.05), (110, -0.03)],
     # ---- pitching moment (body axes) ---------------------------------------------------------------
