@@ -144,3 +144,37 @@ def test_range_stop_message_through_the_cli(write_case, tmp_path):
     r = CliRunner().invoke(main, ["simulate", str(p), "--no-plots"])
     assert r.exit_code == 0, r.output
     assert "aerodynamic table range" in r.output and "alpha = 109.9 deg" in r.output
+
+
+def test_perturbation_schedules_off_and_projection_plot(write_case, tmp_path):
+    from f4bif.continuation.types import Branch
+    from f4bif.io.hdf5 import write_results
+    from f4bif.model import Aircraft
+    from f4bif.simulate.store import read_simulation
+    ac = Aircraft.from_config(order=8)
+    pts = []
+    for ds in np.radians([-1.0, -2.0, -3.0, -4.0]):
+        u = ac.controls({"delta_stab": ds})
+        pts.append(ac.trim(u, ac.default_state(alpha=np.radians(8))))
+    b = Branch("0", "delta_stab", ac.state_names, np.radians([-1.0, -2.0, -3.0, -4.0]), np.array(pts),
+               np.arange(4.0), stable=np.ones(4, bool), n_unstable=np.zeros(4, int), label="A")
+    eq = tmp_path / "eq.h5"
+    write_results(eq, [b])
+    sched = tmp_path / "s.csv"
+    sched.write_text("alpha,delta_tv\n0,5\n90,5\n")           # would hold delta_tv at 5 deg if applied
+    text = CASE.replace("start:", f"schedules:\n  - {{control: delta_tv, state: alpha, table: {sched}}}\nstart:")
+    text = text.replace("  t_end: 3\n", f"  t_end: 3\n  schedules: false\n  perturb: {{beta: 2}}\n"
+                                       f"  plots: {{equilibria: {eq}, states: [alpha, beta, n_z, gamma]}}\n")
+    p = _case(write_case, tmp_path, text)
+    r = CliRunner().invoke(main, ["simulate", str(p)])
+    assert r.exit_code == 0, r.output
+    back = read_simulation(tmp_path / "sim.h5")
+    assert np.degrees(back.state("beta")[0]) == pytest.approx(2.0, abs=1e-9)
+    assert np.degrees(back.control("delta_tv")[0]) == pytest.approx(0.0)          # schedule not applied
+    assert (tmp_path / "sim_alpha_vs_delta_stab.png").stat().st_size > 10_000
+    assert (tmp_path / "sim_time_history.png").stat().st_size > 10_000
+    # the same case with the schedule on: delta_tv = 5 deg from the start
+    r = CliRunner().invoke(main, ["simulate", str(_case(write_case, tmp_path, text.replace("schedules: false", "schedules: true"))),
+                                  "--no-plots"])
+    assert r.exit_code == 0, r.output
+    assert np.degrees(read_simulation(tmp_path / "sim.h5").control("delta_tv")[0]) == pytest.approx(5.0)
