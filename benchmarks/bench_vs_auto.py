@@ -60,19 +60,13 @@ def equilibria(exp, session, repeat: int) -> dict:
                                p_max=P_RANGE[1])
     t_f4, c_f4, br = _best_f4bif(lambda: continue_equilibrium(sysm, exp.x0, exp.par0, "delta_stab", opts),
                                  max(1, repeat // 2))
-    # the same engine on the C model of export-auto compiled into a library: how much is the model's cost
-    from f4bif.auto07p.compiled import compiled_system
-    csys = compiled_system(exp.aircraft, free=exp.free, controls=exp.controls(), scale=exp.scale)
-    t_c, c_c, brc = _best_f4bif(lambda: continue_equilibrium(csys, exp.x0, exp.par0, "delta_stab", opts),
-                                max(1, repeat // 2))
     sp_auto = sorted((p["type"], round(float(to_display("delta_stab", p["parameter"])), 6))
                      for r in runs for p in r.special_points if p["type"] in ("LP", "HB", "BP"))
     sp_f4 = sorted((sp.type.value, round(float(to_display("delta_stab", sp.parameter["delta_stab"])), 6))
                    for sp in br.special_points)
     return {"auto_s": t_auto, "auto_cpu_s": c_auto, "auto_points": n_auto,
             "f4bif_s": t_f4, "f4bif_cpu_s": c_f4, "f4bif_points": br.n_points,
-            "auto_special": sp_auto, "f4bif_special": sp_f4,
-            "compiled_s": t_c, "compiled_cpu_s": c_c, "compiled_points": brc.n_points}
+            "auto_special": sp_auto, "f4bif_special": sp_f4}
 
 
 def _critical_modulus(mu) -> float:
@@ -156,10 +150,6 @@ def report(eq: dict, wr: dict, compile_s: float) -> str:
         "ratio per point | ratio total |",
         "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
         row("symmetric branch, free delta_stab (-21 ... 9 deg, both directions)", eq),
-        f"| same, f4bif on the compiled C model (`f4bif.auto07p.compiled`) | | | | {eq['compiled_points']} | "
-        f"{eq['compiled_cpu_s']:.3f} ({eq['compiled_s']:.3f}) | "
-        f"{1e3 * eq['compiled_cpu_s'] / eq['compiled_points']:.3f} | "
-        f"{(eq['compiled_cpu_s'] / eq['compiled_points']) / (eq['auto_cpu_s'] / eq['auto_points']):.1f} | |",
         row(f"wing rock, Hopf -> past torus (NTST={wr['ntst']}, NCOL={wr['ncol']})"
             + ("" if wr["ns_auto_deg"] else "; AUTO-07p found no torus point: to the end of the range"), wr),
         "",
@@ -168,8 +158,7 @@ def report(eq: dict, wr: dict, compile_s: float) -> str:
         f"to the torus {qw['cpu_total']:.1f}: {'met' if qw['cpu_total'] <= 3 else 'MISSED'}.",
         "",
         f"Points per second (CPU) along the symmetric branch: AUTO-07p {eq['auto_points'] / eq['auto_cpu_s']:.0f}, "
-        f"f4bif {eq['f4bif_points'] / eq['f4bif_cpu_s']:.0f}, f4bif on the compiled model "
-        f"{eq['compiled_points'] / eq['compiled_cpu_s']:.0f}.",
+        f"f4bif {eq['f4bif_points'] / eq['f4bif_cpu_s']:.0f}.",
         "",
         f"Special points, equilibria (deg): AUTO-07p {eq['auto_special']}; f4bif {eq['f4bif_special']}.",
         f"Torus (NS) delta_stab (deg): AUTO-07p {wr['ns_auto_deg']} (critical pair modulus "

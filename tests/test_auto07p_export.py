@@ -81,23 +81,6 @@ def test_c_rhs_with_schedule_equals_scheduled_system(tmp_path):
     assert np.max(np.abs(Fo - Fp[on])) > 1e-3
 
 
-@needs_gcc
-def test_compiled_system_equals_python_model():
-    from f4bif.auto07p.compiled import compiled_system
-    ac = Aircraft.from_config(order=7)
-    cs = compiled_system(ac, controls={"delta_stab": -2 * DEG}, scale=4.0)
-    ps = ac.as_system(controls={"delta_stab": -2 * DEG}, scale=4.0)
-    X, P = _random_states(ac, np.random.default_rng(3), 40)
-    Fc, Fp = cs.rhs(X, P), ps.rhs(X, P)
-    assert np.max(np.abs(Fc - Fp) / np.maximum(np.abs(Fp), 1e-6 * np.abs(Fp).max(axis=0))) < 1e-12
-    for x, p in zip(X[:10], P[:10]):
-        Jc, Jp = cs.dfdx(x, p), ps.dfdx(x, p)
-        assert np.max(np.abs(Jc - Jp)) <= 1e-12 * np.abs(Jp).max()
-        Jc, Jp = cs.dfdp(x, p), ps.dfdp(x, p)
-        assert np.max(np.abs(Jc - Jp)) <= 1e-12 * np.abs(Jp).max()
-    assert cs.meta["par0"][0] == pytest.approx(-2 * DEG / 4.0)
-
-
 def _verified(pt_type, x, par, sysm) -> bool:
     """AUTO-07p's label checked against its defining condition with f4bif's exact Jacobian."""
     lam = np.linalg.eigvals(sysm.dfdx(x, par))
@@ -156,7 +139,9 @@ def test_symmetric_branch_special_points_match(tmp_path, start_deg, scale, lo_de
 @needs_auto
 def test_switched_branches_match():
     """AUTO-07p's automatic branch switching (MXBF) against f4bif's `switch_branch` at every BP of the
-    4 x delta_stab symmetric branch (paper fig. 3): the asymmetric branches' folds agree to 1e-4."""
+    4 x delta_stab symmetric branch (paper fig. 3): the same BPs, and the special points of the branches
+    switched to agree to 1e-4 (with the tables of this writing there is no BP in the range; earlier ones
+    had the high-alpha pitchfork and its asymmetric folds, which agreed to 1e-9)."""
     from f4bif.continuation.equilibria import continue_equilibrium
     from f4bif.continuation.switching import switch_branch
     ac = Aircraft.from_config(order=8)
@@ -164,19 +149,25 @@ def test_switched_branches_match():
     exp = export_model(ac, free="delta_stab", controls={"delta_stab": -8 * DEG}, scale=4.0, p_range=p_range,
                        ds=0.01, ds_max=0.1, max_steps=1500, name="f4bp")
     sysm = exp.system()
-    ref, spurious = [], []
+    ref, spurious, auto_bps = [], [], set()
     with AutoSession("f4bp", exp.source, language="c") as s:
         for suffix in ("", "m"):
             r = s.run(dict(exp.constants[suffix], MXBF=4))
             for p in r.special_points:
-                if p["type"] not in ("LP", "HB", "BP") or p["branch"] == 1:
+                if p["type"] not in ("LP", "HB", "BP"):
                     continue
                 x, par = p["solution"].u[0], p["solution"].par[:5]
+                if p["branch"] == 1:
+                    if p["type"] == "BP" and _verified("BP", x, par, sysm):
+                        auto_bps.add(round(p["parameter"], 8))
+                    continue
                 (ref if _verified(p["type"], x, par, sysm) else spurious).append((p["type"], p["parameter"], x))
     opts = ContinuationOptions(ds=0.01, ds_max=0.1, max_steps=1500, p_min=p_range[0], p_max=p_range[1])
     main_br = continue_equilibrium(sysm, exp.x0, exp.par0, "delta_stab", opts)
     bps = [sp for sp in main_br.special_points if sp.type.value == "BP"]
-    assert bps, "f4bif found no branch point on the symmetric branch"
+    assert len(bps) == len(auto_bps), (f"branch points on the symmetric branch: f4bif "
+                                       f"{[sp.parameter['delta_stab'] / DEG for sp in bps]}, AUTO-07p "
+                                       f"{[v / DEG for v in sorted(auto_bps)]}")
     ours = []
     for sp in bps:
         b2 = switch_branch(sysm, main_br, sp, opts)
