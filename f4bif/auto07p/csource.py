@@ -27,20 +27,13 @@ def _array(name: str, a: np.ndarray) -> str:
     return f"static const double {name}{dims} = {{\n  " + ",\n  ".join(rows) + "\n};\n"
 
 
+# The model code is written over a scalar type F4R (double here) and its functions.
 REAL_MACROS = """#define F4R double
 #define F4RE(z) (z)
 #define F4SIN sin
 #define F4COS cos
 #define F4TAN tan
 """
-COMPLEX_MACROS = """#include <complex.h>
-#define F4R double complex
-#define F4RE(z) creal(z)
-#define F4SIN csin
-#define F4COS ccos
-#define F4TAN ctan
-"""
-
 _HELPERS = r"""
 static int f4_locate(const double *x, int m, double t)
 {
