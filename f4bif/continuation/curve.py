@@ -302,7 +302,7 @@ def trace_curve(G: Fun, jac: Fun, y0, options: ContinuationOptions, *, direction
             else:
                 if t_new @ t_old < cos_max:
                     ok, why = False, f"tangent turned more than {o.max_turn_deg} deg"
-                elif np.linalg.norm(y_new - y_old - ds * t_old) > ds:
+                elif _norm(y_new - y_old - ds * t_old) > ds:
                     ok, why = False, "corrector moved farther than the step (jump to another curve)"
         if not ok:
             ds *= o.shrink
@@ -346,7 +346,7 @@ def _append(ys, ts, Js, its, ss, mons, ev_vals, ev_list, events, monitor, y_new,
     """Accept a point: store it, call the monitor, evaluate the events."""
     y_old = ys[-1]
     ys.append(y_new); ts.append(t_new); Js.append(J_new); its.append(it)
-    ss.append(ss[-1] + float(np.linalg.norm(y_new - y_old)))
+    ss.append(ss[-1] + _norm(y_new - y_old))
     if monitor:
         mons.append(monitor(y_new, t_new, J_new))
     for k, f in events.items():
@@ -357,11 +357,15 @@ def _append(ys, ts, Js, its, ss, mons, ev_vals, ev_list, events, monitor, y_new,
             ev_list.append(CurveEvent(k, len(ys) - 2, (v_old, v)))
 
 
+def _norm(v: np.ndarray) -> float:
+    return math.sqrt(v @ v)
+
+
 def _box_crossing(lo, hi, y, t, ds):
     """(i, bound, s): the first face of the box that y + s t crosses for s in [0, ds], else None."""
     yp = y + ds * t
     out = (yp < lo) | (yp > hi)
-    if not np.any(out):
+    if not out.any():
         return None
     best = None
     for i in np.nonzero(out)[0]:

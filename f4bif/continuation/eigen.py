@@ -60,30 +60,33 @@ def _assignment(cost: np.ndarray) -> np.ndarray:
 def track_eigen(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Eigenvalues (N, n) and eigenvectors (N, n, n) of the matrices A (N, n, n), ordered along the branch.
 
-    The same ordering and phases as `match_order` applied point after point (the eigen-decompositions and
-    eigenvalue distances are computed for all points in one call each).
+    The ordering and phases of `match_order` applied point after point. The eigen-decompositions, the
+    overlaps v_i(k-1)^H v_j(k) of the raw decompositions and the eigenvalue distances are computed for all
+    points at once; point by point there remain the assignment (on the rows permuted to the previous
+    order) and the phase chain. (Rounding differs from `match_order` by ~1e-16, which can only matter
+    where two assignments cost exactly the same, e.g. the two members of a complex pair as it turns real.)
     """
     A = np.asarray(A)
     N, n = A.shape[0], A.shape[1]
     if N == 0:
         return np.empty((0, n), complex), np.empty((0, n, n), complex)
     w, V = _eig_normalised_batch(A)
-    W = np.empty((N, n), complex)
-    VV = np.empty((N, n, n), complex)
-    order = np.lexsort((-w[0].imag, -w[0].real))   # first point: by real part, descending
-    W[0], VV[0] = w[0][order], V[0][:, order]
+    order = np.empty((N, n), dtype=np.intp)
+    phase = np.ones((N, n), complex)
+    order[0] = np.lexsort((-w[0].imag, -w[0].real))   # first point: by real part, descending
     if N > 1:
-        dl = np.abs(w[:-1, :, None] - w[1:, None, :])           # |lambda_i(k-1) - lambda_j(k)| (raw order)
+        D = np.matmul(np.swapaxes(V[:-1], 1, 2).conj(), V[1:])          # (N-1, n, n), raw orders
+        cost = (np.abs(w[:-1, :, None] - w[1:, None, :]) / (1.0 + np.abs(w[:-1, :, None]))
+                + (1.0 - np.abs(D)))
         for k in range(1, N):
-            M = VV[k - 1].conj().T @ V[k]                          # v_i(k-1)^H v_j(k)
-            cost = dl[k - 1][order] / (1.0 + np.abs(W[k - 1])[:, None]) + (1.0 - np.abs(M))
-            col = _assignment(cost)
-            Vk = V[k][:, col]
-            d = np.sum(VV[k - 1].conj() * Vk, axis=0)             # as match_order: same rounding
+            prev = order[k - 1]
+            col = _assignment(cost[k - 1][prev])
+            order[k] = col
+            d = phase[k - 1].conj() * D[k - 1][prev, col]
             ad = np.abs(d)
-            ph = np.where(ad > 1e-14, ad / np.where(d == 0, 1, d), 1.0)
-            W[k], VV[k] = w[k][col], Vk * ph
-            order = col
+            phase[k] = np.where(ad > 1e-14, ad / np.where(d == 0, 1, d), 1.0)
+    W = np.take_along_axis(w, order, axis=1)
+    VV = np.take_along_axis(V, order[:, None, :], axis=2) * phase[:, None, :]
     return W, VV
 
 

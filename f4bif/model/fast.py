@@ -404,20 +404,18 @@ class CompiledModel:
         scale = self.scale_xp(mult, [ifree])
         iv, fv, nof = self.iv, self.fv, self._nof
 
-        def rows(y):
-            X = np.empty((1, n))
-            X[0] = y[:n]
-            U = base.reshape(1, 5).copy()
-            U[0, ifree] = y[n] * mf
-            return X, U
+        X = np.empty((1, n))                 # inputs only: copied in at each call, read by the kernel
+        U = base.reshape(1, 5).copy()
 
         def G(y):
-            X, U = rows(y)
+            X[0] = y[:n]
+            U[0, ifree] = y[n] * mf
             out = np.empty((1, n))
             return None if f_batch(X, U, out, iv, fv) else out[0]
 
         def jac(y):
-            X, U = rows(y)
+            X[0] = y[:n]
+            U[0, ifree] = y[n] * mf
             out = np.empty((1, n, n + 1))
             return None if jac_batch(X, U, cols, scale, out, nof, iv, fv) else out[0]
 
