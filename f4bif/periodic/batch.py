@@ -81,7 +81,7 @@ class BatchedRHS:
         self._ensure(X, par)
         s = self.system
         if self._route is None:
-            own = s.jac_x is not None and s.jac_p is not None and bool(self._batch_jx) and bool(self._batch_jp)
+            own = s.jac_x is not None and bool(self._batch_jx) and (s.jac_p is not None or self._batch_fc)
             if s.meta.get("analytic_jacobian", False) and s.jac_x is not None:
                 self._route = "own"
             elif self._batch_fc and own:
@@ -116,7 +116,11 @@ class BatchedRHS:
             A = np.asarray(s.jac_x(X, par)) if self._batch_jx else np.stack([s.dfdx(x, par) for x in X])
         else:
             A = np.stack([s.dfdx(x, par) for x in X])
-        if s.jac_p is not None:
+        if self._batch_fc:                  # only the free column: one complex call beats the full jac_p
+            parc = par.astype(complex)
+            parc[free] += 1j * _H
+            B = np.imag(s.f(X.astype(complex), parc)) / _H
+        elif s.jac_p is not None:
             Bf = np.asarray(s.jac_p(X, par)) if self._batch_jp else np.stack([s.dfdp(x, par) for x in X])
             B = Bf[:, :, free]
         else:
