@@ -22,7 +22,7 @@ TRIM_DELTA, TRIM_ALPHA, TRIM_ALPHA_TOL = -8.0, 18.6, 0.5
 SPIN_RANGES = {"C": (35.0, 65.0), "D": (65.0, 90.0), "I": (-62.0, -48.0)}
 
 
-def run_labelled(name: str, results_dir: pathlib.Path, text_edit=None):
+def run_labelled(name: str, results_dir: pathlib.Path, text_edit=None, out_name: str | None = None):
     """Run `f4bif continue` on cases/<name>.yaml, name the branches (A, C, D, E, I) and rewrite the HDF5
     result with those labels; returns (case, RunResult)."""
     from f4bif.io.case import load_case_text
@@ -31,13 +31,24 @@ def run_labelled(name: str, results_dir: pathlib.Path, text_edit=None):
     p = case_path(name)
     text = p.read_text() if text_edit is None else text_edit(p.read_text())
     case = load_case_text(text, file=str(p), base_dir=str(p.parent))
-    h5 = str(pathlib.Path(results_dir) / f"{name}.h5")
+    h5 = str(pathlib.Path(results_dir) / f"{out_name or name}.h5")
     res = run_continue(case, output=h5, plots=False)
     label_branches(res.branches)
     write_results(h5, branches=res.branches, case_text=case.text, settings=case.settings,
                   meta={"case_name": case.name, "command": "continue", "runtime_s": res.runtime_s,
                         "timings": res.timings, "labels": "f4bif.calibration.branches.classify"})
     return case, res
+
+
+def baseline_branch_a(results_dir: pathlib.Path):
+    """Branch A of results/fig1_baseline.h5 (written by this figure; run here if absent)."""
+    from f4bif.io.hdf5 import read_results
+    h5 = pathlib.Path(results_dir) / f"{CASE}.h5"
+    if not h5.is_file():
+        run_labelled(CASE, results_dir)
+    res = read_results(str(h5))
+    main = [b for b in res.branches if b.label == "A"] or res.branches[:1]
+    return main[0]
 
 
 def first_hopf(branch):
