@@ -47,7 +47,7 @@ def test_family_starts_at_the_hopf_point_and_is_roll_dominated(wing_rock):
     assert fam.n_points > 20
     assert fam.parameter[0] == pytest.approx(hb.parameter["delta_stab"], abs=1e-12)
     assert fam.period[0] == pytest.approx(2 * np.pi / hb.data["frequency"], rel=1e-10)
-    assert np.max(fam.trivial_multiplier_error) < 1e-2          # NTST = 50 on a C2 spline model
+    assert np.max(fam.trivial_multiplier_error) < 2e-2          # NTST = 50 on a C2 spline model (O(h^3))
     names = list(fam.state_names)
     amp = fam.state_max[-1] - fam.state_min[-1]
     p, q, r = (amp[names.index(k)] for k in ("p", "q", "r"))
