@@ -32,7 +32,7 @@ def test_hopf_normal_form_amplitude_period_multipliers(hopf_branch):
     b = hopf_branch
     assert b.n_points > 8 and "parameter left" in b.stop_reason
     mu = b.parameter
-    assert mu.max() > 0.9
+    assert mu[-1] == pytest.approx(1.0, abs=1e-7)                 # the branch ends on p_max
     r = 0.5 * (b.state_max[:, 0] - b.state_min[:, 0])
     np.testing.assert_allclose(r, np.sqrt(np.maximum(mu, 0)), rtol=0, atol=1e-6)
     np.testing.assert_allclose(b.period, 2 * np.pi / OMEGA, rtol=1e-9)

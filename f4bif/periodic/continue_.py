@@ -209,9 +209,14 @@ def continue_periodic(system: ODESystem, start, free, options: PeriodicOptions |
             break
         p_new, T_new = new.y[-1], new.y[-2]
         if not opts.p_min <= p_new <= opts.p_max:
+            bound = opts.p_min if p_new < opts.p_min else opts.p_max
+            end = _end_at_bound(eng, prev, new, ds, Uref, bound, opts)
+            if end is not None:
+                points[-1] = end
+                p_new = end.y[-1]
             pname = system.par_names[ifree]
             lo, hi, pv = (units.to_display(pname, v) for v in (opts.p_min, opts.p_max, p_new))
-            stop = f"parameter left [{lo:g}, {hi:g}] {units.display_unit(pname)} (reached {pv:.6g})"
+            stop = f"parameter left [{lo:g}, {hi:g}] {units.display_unit(pname)} (ends at {pv:.6g})".replace("  ", " ")
             break
         if T_new > opts.period_max:
             stop = f"period {T_new:.6g} exceeds period_max ({opts.period_max:g})"
@@ -227,6 +232,24 @@ def continue_periodic(system: ODESystem, start, free, options: PeriodicOptions |
             ds = min(ds * opts.grow, opts.ds_max)
     return _assemble(points, specials, system, ifree, opts, branch_id, source, label, stop,
                      time.perf_counter() - t_start, rhs)
+
+
+def _end_at_bound(eng, prev: _Point, new: _Point, ds, Uref, bound: float, opts):
+    """The orbit where the free parameter equals `bound` between prev and new (None if not found)."""
+    def fun(s):
+        try:
+            y, lu, it = eng.correct(prev.y + s * prev.t, prev.y, prev.t, s, Uref)
+            pt = eng.point(y, lu, prev.s + s, it)
+        except Exception:
+            return np.nan, None
+        pt.psi = test_functions(pt.mu, pt.t[-1], opts.detect)
+        return pt.y[-1] - bound, pt
+    f0, f1 = prev.y[-1] - bound, new.y[-1] - bound
+    if not f0 * f1 < 0:
+        return None
+    s, pt, ok, _ = locate_root(fun, 0.0, ds, f0, f1, lambda q: q.y[-1], opts.locate_tol, opts.locate_max_iter,
+                               pa=prev, pb=new)
+    return pt if ok and pt is not None and abs(pt.y[-1] - bound) <= 1e-6 * (1.0 + abs(bound)) else None
 
 
 def _adapt(eng: _Engine, pt: _Point) -> None:
