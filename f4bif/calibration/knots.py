@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 # Version of the reconstruction written into every CSV header. Bump when a knot changes.
-VERSION = "0.6-draft"
+VERSION = "0.7-draft"
 
 # Each curve: list of (alpha_deg, value). Interpolated shape-preservingly (PCHIP) between knots,
 # then sampled every 2 deg from -90 to 110 deg into the CSV tables. Values per radian of deflection or
@@ -51,7 +51,7 @@ KNOTS: dict[str, list[tuple[float, float]]] = {
     "Cl_r": [(-90, 0.0), (-55, -0.05), (-30, -0.15), (-20, -0.10), (-10, -0.02), (0, 0.05), (10, 0.12),
              (20, 0.25), (30, 0.30), (40, 0.20), (50, 0.05), (60, -0.05), (90, -0.05), (110, -0.03)],
     # ---- pitching moment (body axes) ---------------------------------------------------------------
-    "Cm_0": [(-90, 0.42), (-70, 0.40), (-55, 0.36), (-40, 0.30), (-30, 0.24), (-20, 0.25), (-10, 0.18),
+    "Cm_0": [(-90, 0.44), (-70, 0.42), (-55, 0.39), (-40, 0.34), (-30, 0.30), (-20, 0.25), (-10, 0.18),
              (0, 0.100), (10, 0.000), (15, -0.058), (20, -0.093), (25, -0.150), (30, -0.230),
              (35, -0.245), (40, -0.260), (45, -0.320), (50, -0.360), (55, -0.400), (60, -0.420),
              (70, -0.460), (80, -0.500), (90, -0.530), (100, -0.540), (110, -0.530)],
