@@ -7,8 +7,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from f4bif.auto07p.compare import (f4bif_orbit_at, match_multipliers, multipliers_by_integration, relative_gap,
-                                   solution_extrema)
+from f4bif.auto07p.compare import (f4bif_orbit_at, family_multipliers_at, match_multipliers,
+                                   multipliers_by_integration, relative_gap, solution_extrema)
 from f4bif.auto07p.export import export_model
 from f4bif.auto07p.runner import AutoSession, auto_available
 from f4bif.continuation.options import ContinuationOptions
@@ -19,7 +19,7 @@ pytestmark = pytest.mark.auto07p
 needs_auto = pytest.mark.skipif(not auto_available(),
                                 reason="AUTO-07p not installed (auto-07p, gfortran; `make test` installs them)")
 
-NTST, NCOL = 100, 4
+NTST, NCOL = 150, 4
 P_RANGE = (-21.0 * DEG, 9.0 * DEG)
 
 
@@ -124,7 +124,12 @@ def test_wing_rock_multipliers_match_auto(both):
     """Floquet multipliers to 1e-4 (AUTO-07p prints them to 6 digits; its trivial one reads 1.00000)."""
     bad = []
     for sol, mu_auto, one in both.pairs:
-        mu = match_multipliers(mu_auto, one.multipliers[0])
+        # f4bif's own orbits (adapted meshes) around AUTO-07p's parameter value, interpolated; near the
+        # ends of the family, f4bif's orbit corrected at exactly that value
+        try:
+            mu = family_multipliers_at(both.fam, float(sol.par[0]), mu_auto)
+        except ValueError:
+            mu = match_multipliers(mu_auto, one.multipliers[0])
         gap = relative_gap(mu, mu_auto, floor=1.0)
         if gap > 1e-4:
             bad.append((gap, sol, mu))

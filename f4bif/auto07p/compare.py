@@ -88,3 +88,23 @@ def multipliers_by_integration(system, x0, par, period: float, rtol: float = 1e-
     if not out.success:
         raise RuntimeError(f"variational integration failed: {out.message}")
     return np.linalg.eigvals(out.y[n:, -1].reshape(n, n))
+
+
+def family_multipliers_at(family, p_target: float, reference: np.ndarray, k: int = 4) -> np.ndarray:
+    """The family's own Floquet multipliers (on its adapted meshes) interpolated to `p_target`.
+
+    The `k` orbits nearest in the parameter (a stretch where it is monotone) each have their multipliers
+    ordered as `reference`; each is then interpolated by the Lagrange polynomial through the k points."""
+    p = np.asarray(family.parameter, float)
+    order = np.argsort(np.abs(p - p_target))
+    idx = np.sort(order[:k])
+    if np.any(np.diff(idx) != 1) or not (np.all(np.diff(p[idx]) > 0) or np.all(np.diff(p[idx]) < 0)):
+        raise ValueError(f"no monotone stretch of {k} consecutive orbits around {p_target!r}")
+    if not min(p[idx]) <= p_target <= max(p[idx]):
+        raise ValueError(f"{p_target!r} is outside the orbits {p[idx]}")
+    mus = np.array([match_multipliers(reference, family.multipliers[i]) for i in idx])
+    out = np.zeros(mus.shape[1], complex)
+    for a, i in enumerate(idx):
+        w = np.prod([(p_target - p[j]) / (p[i] - p[j]) for j in idx if j != i])
+        out += w * mus[a]
+    return out
