@@ -144,15 +144,20 @@ def store(ov: dict, note: str, version: str) -> None:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--measure", action="store_true", help="print the measured quantities of the shipped knots")
+    ap.add_argument("--run", choices=sorted(SPECS), help="run one fit of record and store its knots "
+                    "(then regenerate the tables with `python -m f4bif.calibration.reconstruct`)")
+    ap.add_argument("--version", default=None, help="version to write with --run")
     args = ap.parse_args(argv)
+    if args.run:
+        ov, m, res = run_fit(SPECS[args.run], verbose=True)
+        store(ov, f"{args.run}: {res.nfev} evaluations, cost {res.cost:.3g}", args.version or R.load_fit().get("version", "dev"))
+        for k, v in m.items():
+            print(f"{k:20s} {v:10.4f}")
     if args.measure:
         for k, v in measure(aircraft()).items():
             print(f"{k:20s} {v:10.4f}")
     return 0
 
-
-if __name__ == "__main__":
-    raise SystemExit(main())
 
 
 # The fit of record (docs/reconstruction.md, "Calibration"): the knots that govern each measured quantity.
@@ -174,3 +179,16 @@ SPEC_T1_T4 = FitSpec(
         Goal("tv_at_40", 17.84, 0.1),          # design target T5: nozzle angle trimming 40 deg at -8 deg     # trim alpha where the paper's wing-rock cycle tori (T2)
     ],
 )
+
+# The smaller fits of record (fitted_knots.json notes, fits 4-6), run after SPEC_T1_T4.
+SPEC_T5 = FitSpec(knobs=[Knob("Cm_0", 40, -0.32, -0.20)],
+                  goals=[Goal("tv_at_40", 17.84, 0.1), Goal("t4_lo", 40.0, 0.4)])
+SPEC_T1B_REFIT = FitSpec(knobs=[Knob("Cm_0", 15, -0.10, 0.0), Knob("Cm_0", 20, -0.14, -0.05)],
+                         goals=[Goal("hopf_delta_stab", -8.5, 0.06), Goal("alpha_at_m8", 18.6, 0.1)])
+SPEC_T4_ENDS = FitSpec(knobs=[Knob("Cl_p", 40, -0.25, 0.10), Knob("Cl_p", 50, -0.22, 0.05)],
+                       goals=[Goal("t4_lo", 40.0, 0.4), Goal("t4_hi", 53.0, 0.4)])
+SPECS = {"t1_t4": SPEC_T1_T4, "t5": SPEC_T5, "t1b_refit": SPEC_T1B_REFIT, "t4_ends": SPEC_T4_ENDS}
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
