@@ -186,3 +186,19 @@ def test_collocation_jacobian_matches_finite_differences_of_the_residual():
         e[j] = h
         fd = (col.residual(y + e, par0, Uref) - col.residual(y - e, par0, Uref)) / (2 * h)
         np.testing.assert_allclose(J[:, j], fd, rtol=0, atol=1e-6 * max(1.0, np.abs(fd).max()))
+
+
+def test_user_points_are_orbits_at_exactly_those_parameter_values():
+    opts = PeriodicOptions(ntst=20, ds=0.05, ds_max=0.2, max_steps=40, p_max=0.5,
+                           user_points=(-0.1, -0.2, 0.3))
+    b = continue_periodic(quintic_hopf(), HopfStart(np.zeros(2), np.array([0.0])), "mu", opts)
+    idx = b.options["user_point_indices"]
+    vals = b.parameter[idx]
+    # -0.1 and -0.2 are met twice (before and after the fold at -1/4), 0.3 once
+    assert sorted(np.round(vals, 12).tolist()) == [-0.2, -0.2, -0.1, -0.1, 0.3]
+    for k in idx:         # on the analytic family: mu = r^4 - r^2
+        r = 0.5 * (b.state_max[k, 0] - b.state_min[k, 0])
+        assert b.parameter[k] == pytest.approx(r ** 4 - r ** 2, abs=1e-7)
+    lpc = [s for s in b.special_points if s.type == PointType.LPC][0]
+    assert b.parameter[lpc.index] >= lpc.parameter["mu"] - 1e-12       # index: the orbit just before it
+    assert np.all(np.diff(b.arclength) > 0)

@@ -32,6 +32,8 @@ PERIODIC = Mapping({
     "detect": List(Scalar(str, choices=PERIODIC_TYPES), default=lambda: list(PERIODIC_TYPES)),
     "stop_on": List(Scalar(str, choices=PERIODIC_TYPES), default=list),
     "locate_tol": Scalar(float, positive=True, max=1.0, default=1e-7),
+    "user_points": List(Scalar(float), default=list, doc="free-parameter values (display units) at which "
+                                                          "orbits are located and stored (AUTO-07p's UZR)"),
     "pd_branches": Scalar(bool, default=False, doc="also continue the period-doubled family at every "
                                                    "located PD point (branches P1, P2, ...)"),
     "amplitude_plots": List(Scalar(str, choices=STATES_8), default=lambda: ["alpha", "beta", "p"]),
@@ -71,6 +73,7 @@ def _convert(value: dict, settings: dict, ctx) -> dict:
     opts["stop_on"] = frozenset(opts["stop_on"])
     opts["p_min"] = float(units.from_display(name, lo))
     opts["p_max"] = float(units.from_display(name, hi))
+    opts["user_points"] = tuple(float(units.from_display(name, v)) for v in value["user_points"])
     if "period_max" in value:
         opts["period_max"] = value["period_max"]
     return {"options": opts, "hopf": value["hopf"], "equilibria": value.get("equilibria"),

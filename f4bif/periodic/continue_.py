@@ -180,6 +180,7 @@ def continue_periodic(system: ODESystem, start, free, options: PeriodicOptions |
     stop = f"max_steps ({opts.max_steps}) reached"
     since_mesh = 0
     last_err = ""
+    user_idx: list[int] = []
     while len(points) - 1 < opts.max_steps:
         prev = points[-1]
         y_pred = prev.y + ds * prev.t
@@ -200,6 +201,15 @@ def continue_periodic(system: ODESystem, start, free, options: PeriodicOptions |
         new.psi = test_functions(new.mu, new.t[-1], opts.detect)
         found = [] if prev.zero_amplitude else _detect(eng, prev, new, ds, Uref, len(points) - 1, system, opts)
         specials += found
+        for v in sorted(opts.user_points, key=lambda v: abs(v - prev.y[-1])):
+            if (prev.y[-1] - v) * (new.y[-1] - v) < 0:
+                up = _end_at_bound(eng, prev, new, ds, Uref, v, opts)
+                if up is not None:
+                    user_idx.append(len(points))
+                    points.append(up)
+                    for sp in found:           # a special point beyond the inserted orbit now follows it
+                        if (sp.parameter[system.par_names[ifree]] - v) * (prev.y[-1] - v) < 0:
+                            sp.index = len(points) - 1
         points.append(new)
         hit = [sp for sp in found if sp.type in opts.stop_on]
         if hit:
@@ -230,8 +240,10 @@ def continue_periodic(system: ODESystem, start, free, options: PeriodicOptions |
             _adapt(eng, new)
         if it <= opts.easy_iter:
             ds = min(ds * opts.grow, opts.ds_max)
-    return _assemble(points, specials, system, ifree, opts, branch_id, source, label, stop,
-                     time.perf_counter() - t_start, rhs)
+    pb = _assemble(points, specials, system, ifree, opts, branch_id, source, label, stop,
+                   time.perf_counter() - t_start, rhs)
+    pb.options["user_point_indices"] = user_idx
+    return pb
 
 
 def _end_at_bound(eng, prev: _Point, new: _Point, ds, Uref, bound: float, opts):

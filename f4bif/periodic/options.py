@@ -40,6 +40,8 @@ class PeriodicOptions:
     detect: special points to look for (LPC, PD, NS); locate_tol: arclength width to which they are
     located; locate_max_iter: secant/bisection iterations.
     stop_on: special-point types after whose first location the branch ends (e.g. {NS}: Hopf to torus).
+    user_points: values of the free parameter at which an orbit is located and inserted into the branch
+    (AUTO-07p's UZR); their indices are listed in the branch's options['user_point_indices'].
     grow, shrink, easy_iter: step factors after an easy step (<= easy_iter iterations) and a failure.
     max_turn_deg: a step whose tangent turns more than this is rejected and shrunk (guards branch jumping).
     """
@@ -62,6 +64,7 @@ class PeriodicOptions:
     locate_tol: float = 1e-7
     locate_max_iter: int = 40
     stop_on: frozenset = frozenset()
+    user_points: tuple = ()
     grow: float = 1.5
     shrink: float = 0.5
     easy_iter: int = 3
@@ -71,6 +74,13 @@ class PeriodicOptions:
         s = object.__setattr__
         s(self, "detect", _as_point_types(self.detect))
         s(self, "stop_on", _as_point_types(self.stop_on))
+        try:
+            ups = tuple(float(v) for v in self.user_points)
+        except (TypeError, ValueError):
+            raise ValueError(f"`user_points` ({self.user_points!r}) must be a list of numbers") from None
+        if not all(math.isfinite(v) for v in ups):
+            raise ValueError(f"`user_points` ({list(ups)}) must be finite")
+        s(self, "user_points", ups)
         if not self.stop_on <= self.detect:
             raise ValueError(f"`stop_on` ({sorted(t.value for t in self.stop_on)}) must be among `detect` "
                              f"({sorted(t.value for t in self.detect)})")
@@ -126,6 +136,7 @@ class PeriodicOptions:
         d = asdict(self)
         d["detect"] = sorted(t.value for t in self.detect)
         d["stop_on"] = sorted(t.value for t in self.stop_on)
+        d["user_points"] = list(self.user_points)
         return d
 
     def replace(self, **changes) -> "PeriodicOptions":
