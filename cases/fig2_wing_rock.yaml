@@ -24,6 +24,7 @@ periodic:
   adapt_mesh: 3
   detect: [LPC, PD, NS]
   stop_on: [NS]
+  user_points: [-11.8]    # the orbit at the paper's torus value, for the report
   amplitude_plots: [alpha, beta, p]
   portraits:
     - {x: beta, y: p}
