@@ -86,13 +86,13 @@ if AVAILABLE:
         return impl_real
 
     @njit(cache=True)
-    def _locate(bp, m1, v):
-        """Largest i with bp[i] <= v, limited to m1 - 2 (v known to be inside [bp[0], bp[m1-1]])."""
+    def _locate(a, off, m1, v):
+        """Largest i with a[off + i] <= v, limited to m1 - 2 (v known to be inside [a[off], a[off + m1 - 1]])."""
         lo = 0
         hi = m1 - 1
         while hi - lo > 1:
             mid = (lo + hi) >> 1
-            if bp[mid] <= v:
+            if a[off + mid] <= v:
                 lo = mid
             else:
                 hi = mid
@@ -118,17 +118,12 @@ if AVAILABLE:
 
         The operations are those of `equations.loads` and `equations.f`, in the same order.
         """
-        prm = fv[F_PRM:F_PRM + 16]
+        # the packed data are read through offsets (no array views: those cost more than the arithmetic)
         ng, m1, kmax = iv[I_NG], iv[I_M1], iv[I_KMAX]
-        bp = fv[iv[I_OBP]:iv[I_OBP] + ng * m1]
-        coef = fv[iv[I_OCOEF]:iv[I_OCOEF] + (m1 - 1) * 23 * kmax]
-        nbp = iv[I_NBP:I_NBP + ng]
-        tg = iv[I_NBP + ng:I_NBP + ng + 23]
-        kdeg = iv[I_NBP + ng + 23:I_NBP + ng + 46]
+        obp, ocoef, oxs, oxt, occ = iv[I_OBP], iv[I_OCOEF], iv[I_OXS], iv[I_OXT], iv[I_OCC]
+        otg = I_NBP + ng
+        okd = I_NBP + ng + 23
         nxs, nxt, ks, kt = iv[I_NXS], iv[I_NXT], iv[I_KS], iv[I_KT]
-        cxs = fv[iv[I_OXS]:iv[I_OXS] + nxs]
-        cxt = fv[iv[I_OXT]:iv[I_OXT] + nxt]
-        cc = fv[iv[I_OCC]:iv[I_OCC] + ks * (nxs - 1) * kt * (nxt - 1)]
         for k in range(8):
             j = iv[I_IMAP + k]
             if j >= 0:
@@ -138,10 +133,10 @@ if AVAILABLE:
         p, q, r, alpha, beta, V, phi, theta = (work[0], work[1], work[2], work[3], work[4], work[5],
                                                work[6], work[7])
         ds, da, dr, thrust, dtv = u[0], u[1], u[2], u[3], u[4]
-        sas = prm[P_SAS] != 0.0
+        sas = fv[P_SAS] != 0.0
         if sas:
             dr = x[9]
-        rho, S, bspan, cbar = prm[P_RHO], prm[P_S], prm[P_B], prm[P_C]
+        rho, S, bspan, cbar = fv[P_RHO], fv[P_S], fv[P_B], fv[P_C]
         qbar_s = 0.5 * rho * V * V * S
         two_v = 2.0 * V
         phat = p * bspan / two_v
@@ -154,15 +149,15 @@ if AVAILABLE:
         i = 0
         dt = alpha
         for t in range(23):
-            g = tg[t]
+            g = iv[otg + t]
             if g != last_g:
-                i = _locate(bp[g * m1:], nbp[g], ar)
-                dt = alpha - bp[g * m1 + i]
+                i = _locate(fv, obp + g * m1, iv[I_NBP + g], ar)
+                dt = alpha - fv[obp + g * m1 + i]
                 last_g = g
-            base = (i * 23 + t) * kmax
-            acc = coef[base] + 0.0 * dt
-            for k in range(1, kdeg[t]):
-                acc = acc * dt + coef[base + k]
+            base = ocoef + (i * 23 + t) * kmax
+            acc = fv[base] + 0.0 * dt
+            for k in range(1, iv[okd + t]):
+                acc = acc * dt + fv[base + k]
             work[8 + t] = acc
         (CL_0, CL_de, CL_q, CD_0, CD_de, CY_beta, CY_da, CY_dr, CY_p, CY_r, Cl_da, Cl_dr, Cl_p, Cl_r,
          Cm_0, Cm_de, Cm_q, Cm_adot, Cn_beta, Cn_da, Cn_dr, Cn_p, Cn_r) = (
@@ -170,16 +165,16 @@ if AVAILABLE:
             work[17], work[18], work[19], work[20], work[21], work[22], work[23], work[24], work[25],
             work[26], work[27], work[28], work[29], work[30])
         # Cl_beta(alpha, beta) = sum c[k, i, l, j] da^(ks-1-k) db^(kt-1-l); Horner in alpha of each beta coefficient, then in beta
-        i2 = _locate(cxs, nxs, ar)
-        j2 = _locate(cxt, nxt, beta.real)
-        das = alpha - cxs[i2]
-        dbt = beta - cxt[j2]
-        cbase = (i2 * (nxt - 1) + j2) * kt * ks     # cell (i2, j2): ks * kt values, [l, k]
+        i2 = _locate(fv, oxs, nxs, ar)
+        j2 = _locate(fv, oxt, nxt, beta.real)
+        das = alpha - fv[oxs + i2]
+        dbt = beta - fv[oxt + j2]
+        cbase = occ + (i2 * (nxt - 1) + j2) * kt * ks     # cell (i2, j2): ks * kt values, [l, k]
         clb = dbt
         for l in range(kt):
-            acc = cc[cbase + l * ks] + 0.0 * das
+            acc = fv[cbase + l * ks] + 0.0 * das
             for k in range(1, ks):
-                acc = acc * das + cc[cbase + l * ks + k]
+                acc = acc * das + fv[cbase + l * ks + k]
             if l == 0:
                 clb = acc + 0.0 * dbt
             else:
@@ -199,8 +194,8 @@ if AVAILABLE:
         tth = tangent(theta, sth, cth)
         sphi, cphi = sincos(phi)
         stv, ctv = sincos(dtv)
-        m = prm[P_MASS]
-        g0 = prm[P_G]
+        m = fv[P_MASS]
+        g0 = fv[P_G]
         fx = -m * g0 * sth + thrust * ctv
         fy = m * g0 * sphi * cth
         fz = m * g0 * cphi * cth + thrust * stv
@@ -210,12 +205,12 @@ if AVAILABLE:
 
         alpha_dot = q - tb * (p * ca + r * sa) + zw / (m * V * cb)
         cm = Cm_static + Cm_adot * alpha_dot * cbar / two_v
-        thrust_moment = prm[P_NZ] * thrust * ctv - prm[P_NX] * thrust * stv
+        thrust_moment = fv[P_NZ] * thrust * ctv - fv[P_NX] * thrust * stv
         L = qbar_s * bspan * Cl
         M = qbar_s * cbar * cm + thrust_moment
         N = qbar_s * bspan * Cn
 
-        Ixx, Iyy, Izz, Ixz = prm[P_IXX], prm[P_IYY], prm[P_IZZ], prm[P_IXZ]
+        Ixx, Iyy, Izz, Ixz = fv[P_IXX], fv[P_IYY], fv[P_IZZ], fv[P_IXZ]
         a_rhs = q * r * (Iyy - Izz) + Ixz * p * q + L
         n_rhs = p * q * (Ixx - Iyy) - Ixz * q * r + N
         det = Ixx * Izz - Ixz ** 2
@@ -234,9 +229,9 @@ if AVAILABLE:
         if sas:
             w = x[8]
             rw = r - w
-            out[8] = rw / prm[P_TAUW]
-            dr_cmd = u[2] + prm[P_KR] * rw
-            out[9] = (dr_cmd - x[9]) / prm[P_TAUA]
+            out[8] = rw / fv[P_TAUW]
+            dr_cmd = u[2] + fv[P_KR] * rw
+            out[9] = (dr_cmd - x[9]) / fv[P_TAUA]
 
     @njit(cache=True)
     def f_batch(x, u, out, iv, fv):
