@@ -107,7 +107,11 @@ def main(argv=None) -> int:
     print(f"| F-4 wing rock, Hopf -> first torus | {a.ntst} | {a.ncol} | {fam.n_points} | {t:.2f} | "
           f"{1e3 * t / fam.n_points:.1f} | NS at {ns} deg; max trivial-multiplier error "
           f"{fam.trivial_multiplier_error.max():.1e}; equilibria first {t_eq:.2f} s |")
-    au = wing_rock_auto(a.ntst, a.ncol, a.repeat)      # both stop at their first torus point
+    try:
+        au = wing_rock_auto(a.ntst, a.ncol, a.repeat)      # both stop at their first torus point
+    except Exception as err:                               # AUTO-07p side failed: report, keep f4bif's figures
+        print(f"\nAUTO-07p run failed ({type(err).__name__}: {err}): no side-by-side timing.")
+        return 0
     print()
     if au is None:
         print("AUTO-07p not installed: no side-by-side timing (`make bench` installs it).")
