@@ -1,9 +1,10 @@
 """Points per second of equilibrium continuation: the 'ab' reaction and the F-4 symmetric branch, beside AUTO-07p.
 
-Run: `.venv/bin/python benchmarks/bench_continuation.py [--no-auto] [--repeat N]`. Times are process-CPU
-seconds for f4bif (best of N) and wall seconds of the AUTO-07p executable (its compile excluded, best
-of N, OMP_NUM_THREADS=1). Both codes run the same range with the same step limits; each reports its own
-number of points, so the comparison is time per point.
+Run: `.venv/bin/python benchmarks/bench_continuation.py [--no-auto] [--repeat N] [--backend B]`. Times are
+process-CPU seconds for f4bif (best of N) and wall seconds of the AUTO-07p executable (its compile excluded,
+best of N, OMP_NUM_THREADS=1). Both codes run the same range with the same step limits; each reports its
+own number of points, so the comparison is time per point. `--backend` picks the aircraft model's
+backend ('compiled', the default; 'numpy', the reference path; 'both': the f4bif row for each).
 """
 
 from __future__ import annotations
@@ -52,9 +53,9 @@ def bench_ab(repeat: int, with_auto: bool) -> dict:
     return row
 
 
-def bench_aircraft(repeat: int, with_auto: bool, max_steps: int = 400) -> dict:
+def bench_aircraft(repeat: int, with_auto: bool, max_steps: int = 400, backend: str = "compiled") -> dict:
     from f4bif.model import Aircraft
-    ac = Aircraft.from_config(order=8)
+    ac = Aircraft.from_config(order=8, backend=backend)
     controls = {"delta_stab": -2.0 * DEG, "thrust": 60000.0}
     p_range = (-21.0 * DEG, 9.0 * DEG)
     ds, ds_min, ds_max = 0.01, 1e-6, 0.5
@@ -64,7 +65,7 @@ def bench_aircraft(repeat: int, with_auto: bool, max_steps: int = 400) -> dict:
     opts = ContinuationOptions(ds=ds, ds_min=ds_min, ds_max=ds_max, max_steps=max_steps, p_min=p_range[0],
                                p_max=p_range[1], newton_tol=1e-9)
     t, br = best(lambda: continue_equilibrium(system, x0, par0, "delta_stab", opts, directions=(-1,)), repeat)
-    row = {"problem": "F-4 symmetric branch (order 8, delta_stab decreasing from -2 deg)",
+    row = {"problem": f"F-4 symmetric branch (order 8, delta_stab decreasing from -2 deg; {backend} model)",
            "f4bif_points": br.n_points, "f4bif_s": t,
            "f4bif_special": [(sp.type.value, round(sp.parameter["delta_stab"] / DEG, 5)) for sp in br.special_points],
            "f4bif_stop": br.stop_reason}
@@ -101,6 +102,7 @@ def main(argv=None) -> None:
     ap.add_argument("--no-auto", action="store_true", help="f4bif only")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--skip-aircraft", action="store_true")
+    ap.add_argument("--backend", choices=("compiled", "numpy", "both"), default="compiled")
     a = ap.parse_args(argv)
     with_auto = not a.no_auto
     if with_auto:
@@ -110,7 +112,8 @@ def main(argv=None) -> None:
             print("AUTO-07p not available: f4bif only")
     report(bench_ab(a.repeat, with_auto))
     if not a.skip_aircraft:
-        report(bench_aircraft(a.repeat, with_auto))
+        for backend in (("compiled", "numpy") if a.backend == "both" else (a.backend,)):
+            report(bench_aircraft(a.repeat, with_auto and backend != "numpy", backend=backend))
 
 
 if __name__ == "__main__":
