@@ -117,3 +117,19 @@ def test_t3_spins_autorotation_and_inverted_spin_exist_and_are_unstable(tmp_path
     for b in groups["E"]:
         p = np.degrees(np.abs(b.states[:, 0]))
         assert np.all(p > 5.0)
+
+
+def test_calibration_tools_agree_with_the_pipeline(baseline, high_alpha):
+    """The fit's own measurements (trim line in alpha, brentq-located Hopf) match the continuation engine's
+    located points on the shipped CSV tables (in-memory tables differ only by the CSV's 8 digits)."""
+    from f4bif.calibration.fit import measure
+    from f4bif.calibration.model import aircraft
+    m = measure(aircraft())
+    hb = first_hopf(baseline[1].branches[0])
+    assert m["hopf_delta_stab"] == pytest.approx(float(to_display("delta_stab", hb.parameter["delta_stab"])), abs=1e-4)
+    assert m["hopf_alpha"] == pytest.approx(float(to_display("alpha", hb.state[3])), abs=1e-4)
+    assert m["hopf_frequency"] == pytest.approx(float(hb.data["frequency"]), rel=1e-5)
+    assert np.sign(m["hopf_l1_x1e4"]) == np.sign(hb.data["lyapunov"])
+    a = high_alpha[1].branches[0]
+    ends = sorted(float(to_display("alpha", s.state[3])) for s in a.special_points if s.status.value == "located")
+    assert min(abs(e - m["t4_lo"]) for e in ends) < 1e-3 and min(abs(e - m["t4_hi"]) for e in ends) < 1e-3
