@@ -80,7 +80,7 @@ def wing_rock_auto(ntst: int, ncol: int, repeat: int):
         return None
     ac = Aircraft.from_config(order=8)
     exp = export_model(ac, free="delta_stab", controls={"delta_stab": -2.0 * DEG}, p_range=P_RANGE,
-                       ds=0.01, ds_max=1.0, max_steps=3000, name="f4bpo")
+                       ds=0.01, ds_max=0.05, max_steps=3000, name="f4bpo")   # small steps: AUTO sees the HB
     with AutoSession("f4bpo", exp.source, language="c") as s:
         s.run(exp.constants["m"], run_name="eq")
         c = dict(exp.constants["m"])
