@@ -132,7 +132,7 @@ def _correct(G, jac, y_pred, normal, tol, max_iter, chord=None):
             if info > 0:                # exactly singular
                 return False, y, it, res
             n_newton += 1
-        size = float(np.abs(dy).max())
+            size = float(np.abs(dy).max())
         if not math.isfinite(size):
             return False, y, it, res
         y = y - dy
