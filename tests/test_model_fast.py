@@ -176,3 +176,15 @@ def test_replaced_params_rebuild_the_kernel_data(tables):
     ref = ac.f_reference(x, u)
     close(ac.f(x, u), ref)
     assert not np.allclose(f0, ref)
+
+
+def test_subclass_with_its_own_rhs_keeps_the_numpy_path(tables):
+    class Modified(Aircraft):
+        def _f8(self, x8, u):
+            return 2.0 * super()._f8(x8, u)
+
+    base = Aircraft.from_config(order=8, aero_tables=tables)
+    mod = Modified(base.params, 8)
+    x, u = base.default_state(12 * DEG), base.controls({"delta_stab": -4 * DEG})
+    assert mod.compiled() is None
+    np.testing.assert_allclose(mod.f(x, u), 2.0 * base.f(x, u), rtol=1e-14)

@@ -196,9 +196,9 @@ class Aircraft:
         k = self._fast_key
         if k is None or k[0] is not self.params or k[1] is not self.sas or k[2] is not self._fixed_all:
             from . import fast
-            if not fast.AVAILABLE:
-                return None
-            self._fast = fast.CompiledModel(self)
+            # the kernels are equations.py itself: a subclass with its own right-hand side keeps numpy
+            own = type(self)._f8 is Aircraft._f8 and type(self).f_reference is Aircraft.f_reference
+            self._fast = fast.CompiledModel(self) if fast.AVAILABLE and own else None
             self._fast_key = (self.params, self.sas, self._fixed_all)
         return self._fast
 
