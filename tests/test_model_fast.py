@@ -188,3 +188,21 @@ def test_subclass_with_its_own_rhs_keeps_the_numpy_path(tables):
     x, u = base.default_state(12 * DEG), base.controls({"delta_stab": -4 * DEG})
     assert mod.compiled() is None
     np.testing.assert_allclose(mod.f(x, u), 2.0 * base.f(x, u), rtol=1e-14)
+
+
+def test_batched_eigen_tracking_equals_point_by_point():
+    """track_eigen (batched overlaps, phase chain) against eig_normalised + match_order point after point."""
+    from f4bif.continuation.eigen import eig_normalised, match_order, track_eigen
+    rng = np.random.default_rng(11)
+    B, C = rng.normal(size=(6, 6)), rng.normal(size=(6, 6))
+    ts = np.linspace(0.15, 0.6, 80)           # no complex pair turns real here (that would be a tie)
+    mats = np.array([B + t * C + 0.3 * np.sin(3 * t) * np.diag(np.arange(6)) for t in ts])
+    W, VV = track_eigen(mats)
+    w, V = eig_normalised(mats[0])
+    order = np.lexsort((-w.imag, -w.real))
+    w, V = w[order], V[:, order]
+    for k in range(len(ts)):
+        if k:
+            w, V = match_order(w, V, *eig_normalised(mats[k]))
+        np.testing.assert_allclose(W[k], w, rtol=0, atol=1e-13)
+        np.testing.assert_allclose(VV[k], V, rtol=0, atol=1e-12)

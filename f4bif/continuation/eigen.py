@@ -72,19 +72,27 @@ def track_eigen(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return np.empty((0, n), complex), np.empty((0, n, n), complex)
     w, V = _eig_normalised_batch(A)
     order = np.empty((N, n), dtype=np.intp)
-    phase = np.ones((N, n), complex)
     order[0] = np.lexsort((-w[0].imag, -w[0].real))   # first point: by real part, descending
+    phase = np.ones((N, n), complex)
     if N > 1:
         D = np.matmul(np.swapaxes(V[:-1], 1, 2).conj(), V[1:])          # (N-1, n, n), raw orders
         cost = (np.abs(w[:-1, :, None] - w[1:, None, :]) / (1.0 + np.abs(w[:-1, :, None]))
                 + (1.0 - np.abs(D)))
+        prev = order[0]
         for k in range(1, N):
-            prev = order[k - 1]
-            col = _assignment(cost[k - 1][prev])
-            order[k] = col
-            d = phase[k - 1].conj() * D[k - 1][prev, col]
-            ad = np.abs(d)
-            phase[k] = np.where(ad > 1e-14, ad / np.where(d == 0, 1, d), 1.0)
+            prev = order[k] = _assignment(cost[k - 1, prev])
+        # phases: v(k) turned so that v(k-1)^H v(k) is real > 0, i.e. phase(k) = phase(k-1) |d| / d with
+        # d the raw overlap; the chain restarts at 1 where |d| <= 1e-14 (as in match_order)
+        d = D[np.arange(N - 1)[:, None], order[:-1], order[1:]]
+        ad = np.abs(d)
+        ok = ad > 1e-14
+        step = np.where(ok, ad / np.where(d == 0, 1, d), 1.0)
+        for j in range(n):
+            starts = np.concatenate([[0], 1 + np.nonzero(~ok[:, j])[0], [N]])
+            for a, b in zip(starts[:-1], starts[1:]):
+                if b - a > 1:
+                    c = np.cumprod(step[a:b - 1, j])
+                    phase[a + 1:b, j] = c / np.abs(c)
     W = np.take_along_axis(w, order, axis=1)
     VV = np.take_along_axis(V, order[:, None, :], axis=2) * phase[:, None, :]
     return W, VV
