@@ -1,6 +1,6 @@
 """The compiled model (`f4bif.model.fast`) against the numpy reference path: f, both Jacobians, every order
 and interpolation kind, batch and single, complex input, out-of-range errors, the fused continuation
-Jacobian and the backend switch."""
+Jacobian, the backend switch, and the batched eigen tracking of the continuation."""
 
 import math
 
