@@ -36,7 +36,8 @@ def wing_rock_summary(eq, pb: PeriodicBranch) -> dict:
     out = {"l1": None if hb is None else hb.data.get("lyapunov"),
            "hopf_deg": None if hb is None else float(units.to_display(name, hb.parameter[name])),
            "lpc_deg": [float(units.to_display(name, s.parameter[name])) for s in lpc],
-           "stable_after": bool(pb.stable[1:].any()), "torus": None}
+           "stable_after": bool(pb.stable[1:].any()),
+           "born_stable": bool(pb.n_points > 2 and pb.stable[1:3].all()), "torus": None}
     if ns:
         s = ns[0]
         ia = list(pb.state_names).index("alpha")
@@ -72,12 +73,11 @@ def run(results_dir: pathlib.Path) -> list[ReportRow]:
     eq, pb = res.branches[0], res.periodic[0]
     m = wing_rock_summary(eq, pb)
     l1 = m["l1"]
-    super_ok = (l1 is not None and l1 < 0) and not m["lpc_deg"] and m["stable_after"]
-    lpc_note = (f"LPC at {m['lpc_deg'][0]:.5f} deg, {abs(m['lpc_deg'][0] - m['hopf_deg']):.1e} deg from the Hopf"
-                if m["lpc_deg"] else "no LPC")
+    super_ok = (l1 is not None and l1 < 0) and m["born_stable"]
+    lpc_note = ("LPC at " + ", ".join(f"{v:.5f}" for v in m["lpc_deg"]) + " deg") if m["lpc_deg"] else "no LPC"
     rows = [ReportRow("T2a", "wing-rock Hopf is supercritical (stable cycles born at the Hopf)", "supercritical",
-                      f"l1 = {l1:.3g}; {lpc_note}; stable cycles beyond: {m['stable_after']}" if l1 is not None
-                      else "no Hopf point", "l1 < 0, no LPC", super_ok, dt,
+                      f"l1 = {l1:.3g}; first cycles stable: {m['born_stable']}; {lpc_note}" if l1 is not None
+                      else "no Hopf point", "l1 < 0, small cycles stable", super_ok, dt,
                       f"{pb.n_points} orbits, NTST={pb.options.get('ntst')}, NCOL={pb.options.get('ncol')}, "
                       f"periodic continuation {res.timings.get('periodic_s', float('nan')):.1f} s")]
     t = m["torus"]

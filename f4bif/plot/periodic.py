@@ -48,8 +48,9 @@ def draw_cycles(ax, pb: PeriodicBranch, y: str, color_index: int = 0, minima: bo
         t = getattr(sp.type, "value", str(sp.type))
         smax = sp.data.get("state_max")
         if t in style.MARKERS and x in sp.parameter and smax is not None:
+            seen = {ln.get_label() for ln in ax.lines}
             ax.plot([units.to_display(x, sp.parameter[x])], [units.to_display(y, np.asarray(smax)[k])],
-                    color="k", linestyle="none", label=t, **style.MARKERS[t])
+                    color="k", linestyle="none", label=None if t in seen else t, **style.MARKERS[t])
 
 
 def amplitude_figure(branches: Sequence[Branch], periodic: Sequence[PeriodicBranch], y: Sequence[str],
