@@ -106,7 +106,9 @@ def main(argv=None) -> int:
     t, fam, ns, t_eq = wing_rock_f4bif(a.ntst, a.ncol, a.repeat)
     print(f"| F-4 wing rock, Hopf -> first torus | {a.ntst} | {a.ncol} | {fam.n_points} | {t:.2f} | "
           f"{1e3 * t / fam.n_points:.1f} | NS at {ns} deg; max trivial-multiplier error "
-          f"{fam.trivial_multiplier_error.max():.1e}; equilibria first {t_eq:.2f} s |")
+          f"{fam.trivial_multiplier_error.max():.1e}; other points "
+          f"{[(sp.type.value, round(float(to_display('delta_stab', sp.parameter['delta_stab'])), 4)) for sp in fam.special_points if sp.type.value != 'NS']}; "
+          f"ends: {fam.stop_reason}; equilibria first {t_eq:.2f} s |")
     try:
         au = wing_rock_auto(a.ntst, a.ncol, a.repeat)      # both stop at their first torus point
     except Exception as err:                               # AUTO-07p side failed: report, keep f4bif's figures
