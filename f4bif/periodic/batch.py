@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
 from f4bif.continuation.system import ODESystem
@@ -71,29 +69,21 @@ class BatchedRHS:
     def f_jac(self, X: np.ndarray, par: np.ndarray, free: int):
         """f (M, n), df/dx (M, n, n) and df/dp_free (M, n) at the states X (M, n).
 
-        Two exact routes: the complex step on f over all points at once (two batched calls: the M states
-        with their n perturbations, then the free parameter perturbed), or the system's own batched
-        `jac_x`/`jac_p`. Where both work, the first call times each once and keeps the faster
-        (`system.meta['analytic_jacobian']` forces the system's own); otherwise a per-point loop.
+        Two exact routes: the system's own batched `jac_x` (with df/dp_free by one complex-step call on
+        f, or `jac_p`) when it takes batches; else the complex step on f over all points at once (two
+        batched calls: the M states with their n perturbations, then the free parameter perturbed);
+        else a per-point loop. The route is fixed at the first call, so that runs are reproducible.
         """
         X = np.asarray(X, dtype=float)
         par = np.asarray(par, dtype=float)
         self._ensure(X, par)
         s = self.system
-        if self._route is None:
+        if self._route is None:            # fixed once per run, so that runs are reproducible
             own = s.jac_x is not None and bool(self._batch_jx) and (s.jac_p is not None or self._batch_fc)
             if s.meta.get("analytic_jacobian", False) and s.jac_x is not None:
                 self._route = "own"
-            elif self._batch_fc and own:
-                t0 = time.perf_counter()
-                a = self._complex_step(X, par, free)
-                t1 = time.perf_counter()
-                b = self._own(X, par, free)
-                t2 = time.perf_counter()
-                self._route = "complex" if (t1 - t0) <= (t2 - t1) else "own"
-                return a if self._route == "complex" else b
             else:
-                self._route = "complex" if self._batch_fc else "own"
+                self._route = "own" if own or not self._batch_fc else "complex"
         return self._complex_step(X, par, free) if self._route == "complex" else self._own(X, par, free)
 
     def _complex_step(self, X, par, free):
