@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import enum
 import math
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field
 
+from .options_base import (OptionsMixin, as_point_types, check_integers, check_step_factors, check_steps,
+                           set_numbers, set_positive_floats)
 from .types import PointType
 
 
@@ -21,22 +23,11 @@ _DETECTABLE = frozenset({PointType.LP, PointType.HB, PointType.BP})
 
 
 def _as_point_types(values) -> frozenset:
-    out = set()
-    for v in values:
-        try:
-            out.add(PointType(v.value if isinstance(v, PointType) else str(v).upper()))
-        except ValueError:
-            raise ValueError(f"`detect`: unknown point type {v!r}; use any of "
-                             f"{sorted(t.value for t in _DETECTABLE)}") from None
-    bad = out - _DETECTABLE
-    if bad:
-        raise ValueError(f"`detect`: {sorted(t.value for t in bad)} cannot be detected on equilibrium "
-                         f"branches; use any of {sorted(t.value for t in _DETECTABLE)}")
-    return frozenset(out)
+    return as_point_types(values, _DETECTABLE, "equilibrium")
 
 
 @dataclass(frozen=True)
-class ContinuationOptions:
+class ContinuationOptions(OptionsMixin):
     """Settings of a pseudo-arclength continuation run (internal units: radians, SI).
 
     ds, ds_min, ds_max: initial, smallest and largest arclength step (ds > 0; direction is set elsewhere).
@@ -73,6 +64,8 @@ class ContinuationOptions:
     max_turn_deg: float = 45.0
     chord: bool = True
 
+    _where = "continuation"    # key-path prefix of from_dict's messages
+
     def __post_init__(self) -> None:
         s = object.__setattr__
         s(self, "detect", _as_point_types(self.detect))
@@ -82,47 +75,15 @@ class ContinuationOptions:
         except ValueError:
             raise ValueError(f"`detection` ({self.detection!r}) must be one of "
                              f"{[d.value for d in Detection]}") from None
-        for name in ("ds", "ds_min", "ds_max", "newton_tol", "locate_tol", "grow", "shrink", "max_turn_deg"):
-            v = getattr(self, name)
-            if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v) or v <= 0:
-                raise ValueError(f"`{name}` ({v!r}) must be a finite number > 0")
-            s(self, name, float(v))
-        for name in ("max_steps", "newton_max_iter", "easy_iter"):
-            v = getattr(self, name)
-            if not isinstance(v, (int,)) or isinstance(v, bool) or v < 1:
-                raise ValueError(f"`{name}` ({v!r}) must be an integer >= 1")
-        for name in ("p_min", "p_max"):
-            v = getattr(self, name)
-            if not isinstance(v, (int, float)) or isinstance(v, bool) or math.isnan(v):
-                raise ValueError(f"`{name}` ({v!r}) must be a number (may be infinite)")
-            s(self, name, float(v))
+        set_positive_floats(self, ("ds", "ds_min", "ds_max", "newton_tol", "locate_tol", "grow", "shrink",
+                                   "max_turn_deg"))
+        check_integers(self, (("max_steps", 1), ("newton_max_iter", 1), ("easy_iter", 1)))
+        set_numbers(self, ("p_min", "p_max"))
         for name in ("eigenvectors", "sensitivities", "check_state_bounds", "chord"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"`{name}` ({getattr(self, name)!r}) must be true or false")
-        if self.ds_min > self.ds:
-            raise ValueError(f"`ds_min` ({self.ds_min}) must be <= `ds` ({self.ds})")
-        if self.ds > self.ds_max:
-            raise ValueError(f"`ds_max` ({self.ds_max}) must be >= `ds` ({self.ds})")
-        if self.p_min >= self.p_max:
-            raise ValueError(f"`p_min` ({self.p_min}) must be < `p_max` ({self.p_max})")
-        if self.grow < 1.0:
-            raise ValueError(f"`grow` ({self.grow}) must be >= 1")
-        if self.shrink >= 1.0:
-            raise ValueError(f"`shrink` ({self.shrink}) must be < 1")
-        if self.max_turn_deg > 180.0:
-            raise ValueError(f"`max_turn_deg` ({self.max_turn_deg}) must be <= 180")
-
-    @classmethod
-    def from_dict(cls, d: dict, where: str = "continuation") -> "ContinuationOptions":
-        """Build from a plain mapping, rejecting unknown keys by name (`where` prefixes messages)."""
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(d) - known)
-        if unknown:
-            raise ValueError(f"`{where}`: unknown key(s) {unknown}; known keys are {sorted(known)}")
-        try:
-            return cls(**d)
-        except ValueError as exc:
-            raise ValueError(f"`{where}`: {exc}") from None
+        check_steps(self)
+        check_step_factors(self, ("grow", "shrink", "max_turn_deg"))
 
     def to_dict(self) -> dict:
         """Plain, serialisable mapping (enums as strings, detect as a sorted list)."""
@@ -130,12 +91,6 @@ class ContinuationOptions:
         d["detect"] = sorted(t.value for t in self.detect)
         d["detection"] = self.detection.value
         return d
-
-    def replace(self, **changes) -> "ContinuationOptions":
-        """A copy with some settings changed (validated again)."""
-        d = asdict(self)
-        d.update(changes)
-        return ContinuationOptions(**d)
 
 
 def as_options(options) -> ContinuationOptions:

@@ -3,30 +3,21 @@
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import asdict, dataclass, field
 
+from f4bif.continuation.options_base import (OptionsMixin, as_point_types, check_integers, check_step_factors,
+                                             check_steps, set_numbers, set_positive_floats)
 from f4bif.continuation.types import PointType
 
 _DETECTABLE = frozenset({PointType.LPC, PointType.PD, PointType.NS})
 
 
 def _as_point_types(values) -> frozenset:
-    out = set()
-    for v in values:
-        try:
-            out.add(PointType(v.value if isinstance(v, PointType) else str(v).upper()))
-        except ValueError:
-            raise ValueError(f"`detect`: unknown point type {v!r}; use any of "
-                             f"{sorted(t.value for t in _DETECTABLE)}") from None
-    bad = out - _DETECTABLE
-    if bad:
-        raise ValueError(f"`detect`: {sorted(t.value for t in bad)} cannot be detected on periodic "
-                         f"branches; use any of {sorted(t.value for t in _DETECTABLE)}")
-    return frozenset(out)
+    return as_point_types(values, _DETECTABLE, "periodic")
 
 
 @dataclass(frozen=True)
-class PeriodicOptions:
+class PeriodicOptions(OptionsMixin):
     """Settings of a periodic-orbit continuation (internal units: radians, SI, seconds).
 
     ntst, ncol: mesh intervals and Gauss collocation points per interval (AUTO-07p's NTST, NCOL).
@@ -70,6 +61,8 @@ class PeriodicOptions:
     easy_iter: int = 3
     max_turn_deg: float = 45.0
 
+    _where = "periodic"    # key-path prefix of from_dict's messages
+
     def __post_init__(self) -> None:
         s = object.__setattr__
         s(self, "detect", _as_point_types(self.detect))
@@ -84,52 +77,19 @@ class PeriodicOptions:
         if not self.stop_on <= self.detect:
             raise ValueError(f"`stop_on` ({sorted(t.value for t in self.stop_on)}) must be among `detect` "
                              f"({sorted(t.value for t in self.detect)})")
-        for name in ("ds", "ds_min", "ds_max", "newton_tol", "residual_tol", "locate_tol", "grow", "shrink",
-                     "max_turn_deg"):
-            v = getattr(self, name)
-            if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v) or v <= 0:
-                raise ValueError(f"`{name}` ({v!r}) must be a finite number > 0")
-            s(self, name, float(v))
-        for name, lo in (("ntst", 2), ("ncol", 2), ("max_steps", 1), ("newton_max_iter", 1),
-                         ("adapt_mesh", 0), ("locate_max_iter", 1), ("easy_iter", 1)):
-            v = getattr(self, name)
-            if not isinstance(v, int) or isinstance(v, bool) or v < lo:
-                raise ValueError(f"`{name}` ({v!r}) must be an integer >= {lo}")
+        set_positive_floats(self, ("ds", "ds_min", "ds_max", "newton_tol", "residual_tol", "locate_tol", "grow",
+                                   "shrink", "max_turn_deg"))
+        check_integers(self, (("ntst", 2), ("ncol", 2), ("max_steps", 1), ("newton_max_iter", 1),
+                              ("adapt_mesh", 0), ("locate_max_iter", 1), ("easy_iter", 1)))
         if self.ncol > 7:
             raise ValueError(f"`ncol` ({self.ncol}) must be <= 7 (as in AUTO-07p)")
         if self.direction not in (1, -1):
             raise ValueError(f"`direction` ({self.direction!r}) must be +1 or -1")
-        for name in ("p_min", "p_max", "period_max"):
-            v = getattr(self, name)
-            if not isinstance(v, (int, float)) or isinstance(v, bool) or math.isnan(v):
-                raise ValueError(f"`{name}` ({v!r}) must be a number (may be infinite)")
-            s(self, name, float(v))
+        set_numbers(self, ("p_min", "p_max", "period_max"))
         if self.period_max <= 0:
             raise ValueError(f"`period_max` ({self.period_max}) must be > 0")
-        if self.ds_min > self.ds:
-            raise ValueError(f"`ds_min` ({self.ds_min}) must be <= `ds` ({self.ds})")
-        if self.ds > self.ds_max:
-            raise ValueError(f"`ds_max` ({self.ds_max}) must be >= `ds` ({self.ds})")
-        if self.p_min >= self.p_max:
-            raise ValueError(f"`p_min` ({self.p_min}) must be < `p_max` ({self.p_max})")
-        if self.max_turn_deg > 180.0:
-            raise ValueError(f"`max_turn_deg` ({self.max_turn_deg}) must be <= 180")
-        if self.grow < 1.0:
-            raise ValueError(f"`grow` ({self.grow}) must be >= 1")
-        if self.shrink >= 1.0:
-            raise ValueError(f"`shrink` ({self.shrink}) must be < 1")
-
-    @classmethod
-    def from_dict(cls, d: dict, where: str = "periodic") -> "PeriodicOptions":
-        """Build from a plain mapping, rejecting unknown keys by name (`where` prefixes messages)."""
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(d) - known)
-        if unknown:
-            raise ValueError(f"`{where}`: unknown key(s) {unknown}; known keys are {sorted(known)}")
-        try:
-            return cls(**d)
-        except ValueError as exc:
-            raise ValueError(f"`{where}`: {exc}") from None
+        check_steps(self)
+        check_step_factors(self, ("max_turn_deg", "grow", "shrink"))
 
     def to_dict(self) -> dict:
         """Plain, serialisable mapping (detect as a sorted list of labels)."""
@@ -138,8 +98,3 @@ class PeriodicOptions:
         d["stop_on"] = sorted(t.value for t in self.stop_on)
         d["user_points"] = list(self.user_points)
         return d
-
-    def replace(self, **changes) -> "PeriodicOptions":
-        d = asdict(self)
-        d.update(changes)
-        return PeriodicOptions(**d)
