@@ -24,13 +24,14 @@ P_RANGE = (-21.0 * DEG, 9.0 * DEG)
 
 
 def _auto(exp):
-    """Cycles from the Hopf point to AUTO-07p's first torus point, a stored orbit every 15 steps; then the
+    """Cycles from the Hopf point to AUTO-07p's first torus point (or the end of P_RANGE; NMX = 3000 leaves
+    room for the whole range at DSMAX = 0.05), a stored orbit every 15 steps; then the
     torus point again from the last stored orbit before it with steps of at most 0.004 (with DSMAX = 0.05
     AUTO-07p 0.9.2 may label TR a point its location did not converge on: a critical pair of modulus 1.02)."""
     with AutoSession("f4wr", exp.source, language="c") as s:
         s.run(exp.constants["m"], run_name="eq")
         c = dict(exp.constants["m"])
-        c.update(IPS=2, ICP=[1, 11, 6, 7], NTST=NTST, NCOL=NCOL, ISP=2, ILP=1, NMX=1000, NPR=15, DS=0.002,
+        c.update(IPS=2, ICP=[1, 11, 6, 7], NTST=NTST, NCOL=NCOL, ISP=2, ILP=1, NMX=3000, NPR=15, DS=0.002,
                  DSMIN=1e-6, DSMAX=0.05, EPSS=1e-6, ITMX=40, STOP=["TR1"], UZSTOP={1: list(P_RANGE)})
         r = s.run(c, run_name="po", restart=("eq", "HB"))
         tr = r.output.of_type("NS")
@@ -75,6 +76,11 @@ def both():
     else:       # no torus point: as far as AUTO-07p went
         p_end = float(r.output.branches[-1].parameter[-1])
         lo, hi = (p_end, P_RANGE[1]) if p_end < p_hb else (P_RANGE[0], p_end)
+    # the parameter range both codes covered: special points are compared on it only (f4bif's last step
+    # may cross its range end and locate a point just beyond where AUTO-07p stopped)
+    runs = [r] + ([rns] if rns is not None else [])
+    par_auto = np.concatenate([np.asarray(b.parameter, float) for x in runs for b in x.output.branches])
+    common = (max(lo, float(np.min(par_auto))), min(hi, float(np.max(par_auto))))
     opts = PeriodicOptions(ntst=NTST, ncol=NCOL, ds=0.002, ds_max=0.05, max_steps=1000, p_min=lo, p_max=hi)
     fam = continue_periodic(sysm, hb[0], "delta_stab", opts, par=exp.par0)
     stored = [x for x in r.output.solutions if x.code == 4 and x.is_periodic]
@@ -82,7 +88,7 @@ def both():
     for sol in stored[::3] + stored[-1:]:
         one = f4bif_orbit_at(sysm, fam, opts, exp.par0, 0, float(sol.par[0]))
         pairs.append((sol, r.output.multipliers[(sol.branch, sol.pt)], one))
-    return SimpleNamespace(r=r, rns=rns, fam=fam, pairs=pairs, system=sysm,
+    return SimpleNamespace(r=r, rns=rns, fam=fam, pairs=pairs, system=sysm, common=common,
                            mu_of=lambda sol: r.output.multipliers[(sol.branch, sol.pt)])
 
 
@@ -97,8 +103,10 @@ def test_wing_rock_special_points_match_auto(both):
         mod = critical_modulus(rns.output.multipliers[(ns[0]["branch"], ns[0]["pt"])])
         assert abs(mod - 1.0) < 1e-3, f"AUTO-07p's torus point has a critical pair of modulus {mod}"
         auto_sp["NS"] = [ns[0]["parameter"]]
-    ours = {t: [sp.parameter["delta_stab"] for sp in fam.special_points if sp.type.value == t]
-            for t in ("LPC", "NS", "PD")}
+    lo, hi = both.common
+    tol = 1e-3 * max(abs(lo), abs(hi))
+    ours = {t: [sp.parameter["delta_stab"] for sp in fam.special_points if sp.type.value == t
+                and lo - tol <= sp.parameter["delta_stab"] <= hi + tol] for t in ("LPC", "NS", "PD")}
     for t in ("LPC", "NS", "PD"):
         assert len(ours[t]) == len(auto_sp[t]), (t, ours[t], auto_sp[t])
         for a, b in zip(sorted(ours[t]), sorted(auto_sp[t])):

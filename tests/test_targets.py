@@ -1,4 +1,5 @@
-"""Paper targets T1, T1b, T3 and T4 through the whole pipeline: case file -> continuation -> special points."""
+"""Paper targets T1, T1b, T2, T3 and T4 through the whole pipeline: case file -> continuation -> special points
+(and, for T2, the periodic-orbit run of the fig2 case)."""
 
 from __future__ import annotations
 
@@ -18,6 +19,9 @@ T1_ALPHA, T1_ALPHA_TOL = 19.4, 0.5
 T1_FREQ, T1_FREQ_REL = 5.5, 0.20
 T1B_ALPHA, T1B_ALPHA_TOL = 18.6, 0.5
 T4_LO, T4_HI, T4_TOL = 40.0, 53.0, 2.0
+T2_TORUS, T2_TORUS_TOL = -11.8, 0.6
+T2_ALPHA_MAX = (21.0 - 0.5, 22.0 + 0.5)      # "alpha oscillations reach ca. 21-22 deg" at the torus point
+T2_PHI, T2_BETA, T2_AMP_REL = 30.0, 10.0, 0.30
 
 
 def _case(name: str, tmp_path, discover: bool):
@@ -40,6 +44,21 @@ def high_alpha(tmp_path_factory):
     d = tmp_path_factory.mktemp("fig3")
     case = _case("fig3_high_alpha", d, discover=False)
     return case, run_continue(case, output=str(d / "fig3.h5"), plots=False)
+
+
+@pytest.fixture(scope="module")
+def wing_rock(tmp_path_factory):
+    from f4bif.periodic.run import run_periodic
+    d = tmp_path_factory.mktemp("fig2")
+    return run_periodic(_case("fig2_wing_rock", d, discover=False), output=str(d / "fig2.h5"), plots=False)
+
+
+def cycle_extent(pb, k):
+    """alpha max, phi and beta half-amplitudes (deg) of orbit k of a periodic branch."""
+    names = list(pb.state_names)
+    amp = {n: float(np.degrees(pb.state_max[k][names.index(n)] - pb.state_min[k][names.index(n)])) / 2
+           for n in ("phi", "beta")}
+    return float(np.degrees(pb.state_max[k][names.index("alpha")])), amp["phi"], amp["beta"]
 
 
 def first_hopf(branch):
@@ -133,3 +152,49 @@ def test_calibration_tools_agree_with_the_pipeline(baseline, high_alpha):
     a = high_alpha[1].branches[0]
     ends = sorted(float(to_display("alpha", s.state[3])) for s in a.special_points if s.status.value == "located")
     assert min(abs(e - m["t4_lo"]) for e in ends) < 1e-3 and min(abs(e - m["t4_hi"]) for e in ends) < 1e-3
+
+
+def test_t2_wing_rock_hopf_is_supercritical_with_stable_cycles(wing_rock):
+    eq, pb = wing_rock.branches[0], wing_rock.periodic[0]
+    hb = first_hopf(eq)
+    assert hb.data["lyapunov"] < 0, f"first Lyapunov coefficient {hb.data['lyapunov']:.3g}"
+    assert pb.parameter[0] == pytest.approx(hb.parameter["delta_stab"], abs=1e-12)
+    # the cycles born at the Hopf point are stable (no fold of cycles next to it)
+    assert pb.stable[1:6].all()
+    near = [s for s in pb.special_points if s.type == PointType.LPC
+            and abs(pb.parameter[s.index] - pb.parameter[0]) < np.radians(0.5)]
+    assert not near, "a fold of cycles next to the Hopf point (subcritical)"
+
+
+@pytest.mark.xfail(strict=True, reason="reconstruction 0.9 (measured through the fig2 case): no torus (NS) "
+                   "point, the cycles stay stable down to delta_stab = -21 deg; at -11.8 deg the cycle reaches "
+                   "alpha 23.2 deg, phi +-54.3 deg, beta +-18.6 deg (paper: torus at -11.8 deg where alpha "
+                   "reaches 21-22 deg; phi +-30 deg, beta +-10 deg)")
+def test_t2_wing_rock_torus_and_amplitudes(wing_rock):
+    pb = wing_rock.periodic[0]
+    ns = [s for s in pb.special_points if s.type == PointType.NS]
+    at = pb.options.get("user_point_indices", [])
+    k = ns[0].index if ns else (at[0] if at else pb.n_points - 1)
+    alpha_max, phi, beta = cycle_extent(pb, k)
+    where = float(np.degrees(pb.parameter[k]))
+    msg = (f"torus {'at %.3f' % where if ns else 'none'} deg; cycle at {where:.2f} deg: alpha max {alpha_max:.2f}, "
+           f"phi +-{phi:.1f}, beta +-{beta:.1f} deg")
+    assert ns, msg
+    assert abs(where - T2_TORUS) <= T2_TORUS_TOL, msg
+    assert T2_ALPHA_MAX[0] <= alpha_max <= T2_ALPHA_MAX[1], msg
+    assert abs(phi - T2_PHI) <= T2_AMP_REL * T2_PHI and abs(beta - T2_BETA) <= T2_AMP_REL * T2_BETA, msg
+
+
+def test_wingrock_measures_agree_with_the_pipeline(wing_rock):
+    """The calibration's wing-rock measures (NTST = 30, Hopf point located on the trim line) against the
+    fig2 case's orbit at -11.8 deg (NTST = 50, adapted mesh)."""
+    from f4bif.calibration import wingrock
+    pb = wing_rock.periodic[0]
+    m = wingrock.measure(at_deg=(-11.8,))
+    at = pb.options["user_point_indices"][0]
+    alpha_max, phi, beta = cycle_extent(pb, at)
+    assert m["at_-11.8"]["alpha_max"] == pytest.approx(alpha_max, abs=0.05)
+    assert m["at_-11.8"]["phi_amp"] == pytest.approx(phi, abs=0.2)
+    assert m["at_-11.8"]["beta_amp"] == pytest.approx(beta, abs=0.1)
+    assert ("torus_delta_stab" in m) == any(s.type == PointType.NS for s in pb.special_points
+                                            if pb.parameter[s.index] >= np.radians(-14.0))

@@ -11,6 +11,7 @@ from scipy.optimize import brentq, least_squares
 
 from f4bif.calibration import reconstruct as R
 from f4bif.calibration import trimline as TL
+from f4bif.calibration import wingrock
 from f4bif.calibration.model import aircraft
 from f4bif.continuation.lyapunov import first_lyapunov
 from f4bif.units import DEG
@@ -93,7 +94,8 @@ def measure(ac) -> dict[str, float]:
 
 
 def _overrides(spec: FitSpec, z) -> dict:
-    ov: dict = {}
+    """The knob values z as knot overrides, on top of the spec's fixed `extra['base']` knots (if any)."""
+    ov: dict = {c: dict(p) for c, p in spec.extra.get("base", {}).items()}
     for k, v in zip(spec.knobs, z):
         ov.setdefault(k.curve, {})[k.alpha_deg] = float(v)
     return ov
@@ -101,7 +103,7 @@ def _overrides(spec: FitSpec, z) -> dict:
 
 def run_fit(spec: FitSpec, verbose: bool = True):
     """Fit the knobs; returns (overrides, measured quantities, scipy result)."""
-    base = R.knot_set()
+    base = R.knot_set(spec.extra.get("base"))
     z0 = np.array([dict(base[k.curve])[float(k.alpha_deg)] for k in spec.knobs])
     span = np.array([k.hi - k.lo for k in spec.knobs])
     lo = np.array([k.lo for k in spec.knobs])
@@ -110,7 +112,10 @@ def run_fit(spec: FitSpec, verbose: bool = True):
 
     def resid(z):
         try:
-            m = measure(aircraft(R.knot_set(_overrides(spec, z))))
+            ac = aircraft(R.knot_set(_overrides(spec, z)))
+            m = measure(ac)
+            if spec.extra.get("wingrock"):
+                m.update(wingrock.flat(wingrock.measure(ac=ac, to_deg=spec.extra.get("to_deg", -14.0))))
             r = [(m[g.name] - g.value) / g.scale for g in spec.goals]
             r = [x if np.isfinite(x) else 100.0 for x in r]
         except Exception as exc:   # a knot set with no Hopf or no trim: push back hard
@@ -123,7 +128,11 @@ def run_fit(spec: FitSpec, verbose: bool = True):
 
     res = least_squares(resid, z0, bounds=(lo, hi), diff_step=1e-3, xtol=1e-6, ftol=1e-6, max_nfev=60)
     ov = _overrides(spec, res.x)
-    return ov, measure(aircraft(R.knot_set(ov))), res
+    ac = aircraft(R.knot_set(ov))
+    m = measure(ac)
+    if spec.extra.get("wingrock"):
+        m.update(wingrock.flat(wingrock.measure(ac=ac, to_deg=spec.extra.get("to_deg", -14.0))))
+    return ov, m, res
 
 
 def store(ov: dict, note: str, version: str) -> None:
@@ -146,8 +155,15 @@ def main(argv=None) -> int:
     ap.add_argument("--measure", action="store_true", help="print the measured quantities of the shipped knots")
     ap.add_argument("--run", choices=sorted(SPECS), help="run one fit of record and store its knots "
                     "(then regenerate the tables with `python -m f4bif.calibration.reconstruct`)")
+    ap.add_argument("--explore", choices=sorted(EXPLORED), help="run an explored fit and print its knots and "
+                    "measures (nothing is stored)")
     ap.add_argument("--version", default=None, help="version to write with --run")
     args = ap.parse_args(argv)
+    if args.explore:
+        ov, m, res = run_fit(EXPLORED[args.explore], verbose=False)
+        print(json.dumps({c: {f"{a:g}": round(v, 6) for a, v in pts.items()} for c, pts in ov.items()}))
+        for k, v in m.items():
+            print(f"{k:20s} {v:10.4f}")
     if args.run:
         ov, m, res = run_fit(SPECS[args.run], verbose=True)
         store(ov, f"{args.run}: {res.nfev} evaluations, cost {res.cost:.3g}", args.version or R.load_fit().get("version", "dev"))
@@ -187,6 +203,21 @@ SPEC_T1B_REFIT = FitSpec(knobs=[Knob("Cm_0", 15, -0.10, 0.0), Knob("Cm_0", 20, -
                          goals=[Goal("hopf_delta_stab", -8.5, 0.06), Goal("alpha_at_m8", 18.6, 0.1)])
 SPEC_T4_ENDS = FitSpec(knobs=[Knob("Cl_p", 40, -0.25, 0.10), Knob("Cl_p", 50, -0.22, 0.05)],
                        goals=[Goal("t4_lo", 40.0, 0.4), Goal("t4_hi", 53.0, 0.4)])
+# Explored, not of record (docs/reconstruction.md, "Wing-rock amplitude and torus"): the wing-rock cycle's
+# size at delta_stab = -11.8 deg (continued from the Hopf point, f4bif.calibration.wingrock) with roll
+# damping and dihedral just above the Hopf alpha, the Hopf point (T1) and the trim at -8 deg (T1b) held by
+# the knots of fit 5 and the roll-damping knot at 20 deg. Run on top of Cl_beta 30 deg = -0.70 (by hand).
+# It reaches the paper's amplitudes but leaves the trim line past the Hopf point only weakly unstable.
+SPEC_T2_WINGROCK = FitSpec(
+    knobs=[Knob("Cm_0", 15, -0.10, 0.0), Knob("Cm_0", 20, -0.14, -0.05),
+           Knob("Cl_p", 20, -0.30, 0.10),                                    # roll damping at wing-rock onset
+           Knob("Cl_p", 25, -0.10, 0.08),                                    # roll damping regained above it
+           Knob("Cl_beta", 25, -1.25, -0.80)],                               # effective dihedral past 20 deg
+    goals=[Goal("hopf_alpha", 19.4, 0.1), Goal("hopf_delta_stab", -8.5, 0.06), Goal("alpha_at_m8", 18.6, 0.1),
+           Goal("wr_phi_amp", 30.0, 2.0), Goal("wr_beta_amp", 10.0, 1.0), Goal("wr_alpha_max", 22.0, 1.0)],
+    extra={"wingrock": True, "to_deg": -21.0, "base": {"Cl_beta": {30.0: -0.70}}},
+)
+EXPLORED = {"t2_wingrock": SPEC_T2_WINGROCK}
 SPECS = {"t1_t4": SPEC_T1_T4, "t5": SPEC_T5, "t1b_refit": SPEC_T1B_REFIT, "t4_ends": SPEC_T4_ENDS}
 
 
