@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
 from typing import Iterable, Sequence
 
 import numpy as np
@@ -125,20 +123,14 @@ def draw(ax, branches: Sequence[Branch], x: str, y: str, periodic: Sequence[Peri
                 ax.plot([units.to_display(x, sp.parameter[x])], [units.to_display(y, s[k])], color=c,
                         linestyle="none", **style.MARKERS[t])
         drawn += 1
-    ax.set_xlabel(style.axis_label(x, scale))
-    ax.set_ylabel(style.axis_label(y))
-    ax.grid(True, alpha=0.3)
-    if legend and drawn:
-        ax.legend(fontsize=8, loc="best")
+    style.label_axes(ax, x, y, scale, legend=bool(legend and drawn))
     return drawn
 
 
 def figure(branches: Sequence[Branch], x: str, y: Sequence[str], periodic: Sequence[PeriodicBranch] = (),
            title: str | None = None):
     """A matplotlib Figure with one panel per name in y (shared x). Unknown names raise CaseError."""
-    import matplotlib
-    matplotlib.use(os.environ.get("MPLBACKEND", "Agg"), force=False)
-    import matplotlib.pyplot as plt
+    plt = style.pyplot()
     names = known_names(branches, periodic)
     for key, n in [("--x", x)] + [("--y", v) for v in y]:
         if n not in names:
@@ -160,20 +152,4 @@ def figure(branches: Sequence[Branch], x: str, y: Sequence[str], periodic: Seque
 def save_diagram(path: str, branches: Sequence[Branch], x: str, y: Sequence[str],
                  periodic: Sequence[PeriodicBranch] = (), title: str | None = None) -> str:
     """Draw and write a PNG (or any format matplotlib knows from the suffix) atomically; returns path."""
-    import matplotlib.pyplot as plt
-    fig = figure(branches, x, y, periodic, title)
-    d = os.path.dirname(os.path.abspath(path))
-    os.makedirs(d, exist_ok=True)
-    suffix = os.path.splitext(path)[1] or ".png"
-    fd, tmp = tempfile.mkstemp(dir=d, prefix=f".{os.path.basename(path)}.", suffix=suffix)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=style.DPI)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    finally:
-        plt.close(fig)
-    return path
+    return style.save_figure(figure(branches, x, y, periodic, title), path)

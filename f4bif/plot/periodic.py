@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
 from typing import Sequence
 
 import numpy as np
@@ -13,13 +11,6 @@ from f4bif.continuation.types import Branch, PeriodicBranch
 from f4bif.io.errors import CaseError
 from f4bif.plot import style
 from f4bif.plot.diagrams import draw
-
-
-def _pyplot():
-    import matplotlib
-    matplotlib.use(os.environ.get("MPLBACKEND", "Agg"), force=False)
-    import matplotlib.pyplot as plt
-    return plt
 
 
 def _check_state(pb: PeriodicBranch, name: str, key: str) -> int:
@@ -59,7 +50,7 @@ def amplitude_figure(branches: Sequence[Branch], periodic: Sequence[PeriodicBran
     the cycle maxima of every periodic branch over them."""
     if not periodic:
         raise ValueError("amplitude_figure needs at least one periodic branch")
-    plt = _pyplot()
+    plt = style.pyplot()
     x = periodic[0].parameter_name
     fig, axes = plt.subplots(len(y), 1, figsize=(style.FIGSIZE[0], style.FIGSIZE[1] * (0.6 + 0.4 * len(y))),
                              sharex=True, squeeze=False)
@@ -97,7 +88,7 @@ def portrait_figure(pb: PeriodicBranch, x: str, y: str, orbits: Sequence[int] | 
     for i in idx:
         if not -pb.n_points <= i < pb.n_points:
             raise CaseError(f"orbit index out of range (the branch has {pb.n_points} orbits)", key="orbits", value=i)
-    plt = _pyplot()
+    plt = style.pyplot()
     fig, ax = plt.subplots(figsize=style.FIGSIZE)
     pn = pb.parameter_name
     for j, i in enumerate(idx):
@@ -109,31 +100,11 @@ def portrait_figure(pb: PeriodicBranch, x: str, y: str, orbits: Sequence[int] | 
         u = units.display_unit(pn)
         ax.plot(xv, yv, color=style.color(j), label=f"#{i % pb.n_points}: {style.SYMBOLS.get(pn, pn)} = {pv:.2f} {u}",
                 **kw)
-    ax.set_xlabel(style.axis_label(x))
-    ax.set_ylabel(style.axis_label(y))
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7, loc="best")
-    if title:
-        ax.set_title(title)
-    fig.tight_layout()
+    style.label_axes(ax, x, y, legend=True, legend_fontsize=7)
+    style.finish(fig, ax, title)
     return fig
 
 
 def save(fig, path: str) -> str:
     """Write a figure atomically (temporary file, then rename) and close it; returns path."""
-    plt = _pyplot()
-    d = os.path.dirname(os.path.abspath(path))
-    os.makedirs(d, exist_ok=True)
-    suffix = os.path.splitext(path)[1] or ".png"
-    fd, tmp = tempfile.mkstemp(dir=d, prefix=f".{os.path.basename(path)}.", suffix=suffix)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=style.DPI)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    finally:
-        plt.close(fig)
-    return path
+    return style.save_figure(fig, path)

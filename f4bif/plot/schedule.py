@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
-
 import numpy as np
 
 from f4bif import units
@@ -39,43 +36,24 @@ def draw_schedule(ax, schedule, branch=None, travel: float | None = None) -> Non
         for v in (t, -t):
             ax.axhline(v, color="0.4", linewidth=0.8, linestyle=":")
         ax.text(float(units.to_display(s, schedule.start)), t, f" travel ±{t:g}", va="bottom", fontsize=8)
-    ax.set_xlabel(style.axis_label(s))
-    ax.set_ylabel(style.axis_label(c))
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8, loc="best")
+    style.label_axes(ax, s, c, legend=True)
 
 
 def save_schedule_plot(path: str, schedule, branch=None, travel: float | None = None,
                        title: str | None = None) -> str:
     """Write the schedule figure (atomically, format from the suffix); returns the path."""
-    import matplotlib
-    matplotlib.use(os.environ.get("MPLBACKEND", "Agg"), force=False)
-    import matplotlib.pyplot as plt
+    plt = style.pyplot()
     fig, ax = plt.subplots(figsize=style.FIGSIZE)
     draw_schedule(ax, schedule, branch, travel)
     ax.set_title(title or f"{schedule.control} schedule against {schedule.state}")
     fig.tight_layout()
-    d = os.path.dirname(os.path.abspath(path))
-    os.makedirs(d, exist_ok=True)
-    suffix = os.path.splitext(path)[1] or ".png"
-    fd, tmp = tempfile.mkstemp(dir=d, prefix=".plot.", suffix=suffix)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=style.DPI)
-        os.replace(tmp, path)
-    finally:
-        plt.close(fig)
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
+    return style.save_figure(fig, path)
 
 
 def save_transition_eigenvalues(path: str, branch, schedule, original, par0, summary) -> str:
     """Real parts of the eigenvalues along the transition against the scheduled state: the scheduled
     system's (from the branch) and the original system's with the control frozen at S(state)."""
-    import matplotlib
-    matplotlib.use(os.environ.get("MPLBACKEND", "Agg"), force=False)
-    import matplotlib.pyplot as plt
+    plt = style.pyplot()
     idx = summary.indices
     i = list(branch.state_names).index(schedule.state)
     s = units.to_display(schedule.state, branch.states[idx, i])
@@ -100,18 +78,7 @@ def save_transition_eigenvalues(path: str, branch, schedule, original, par0, sum
         ax.grid(True, alpha=0.3)
     axes[1].set_xlabel(style.axis_label(schedule.state))
     fig.tight_layout()
-    d = os.path.dirname(os.path.abspath(path))
-    os.makedirs(d, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=d, prefix=".plot.", suffix=os.path.splitext(path)[1] or ".png")
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=style.DPI)
-        os.replace(tmp, path)
-    finally:
-        plt.close(fig)
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
+    return style.save_figure(fig, path)
 
 
 def save_scheduled_diagram(path: str, branches, summary, schedule, x: str = "delta_stab", y: str = "alpha",
@@ -120,9 +87,7 @@ def save_scheduled_diagram(path: str, branches, summary, schedule, x: str = "del
     (interpolation-scale wiggles of the schedule) are summarised in one note instead of drawn one by one."""
     import dataclasses
 
-    import matplotlib
-    matplotlib.use(os.environ.get("MPLBACKEND", "Agg"), force=False)
-    import matplotlib.pyplot as plt
+    plt = style.pyplot()
     from f4bif.plot.diagrams import draw
     main = branches[0]
     i = list(main.state_names).index(schedule.state)
@@ -144,18 +109,5 @@ def save_scheduled_diagram(path: str, branches, summary, schedule, x: str = "del
         ax.annotate(f"{summary.n_lp_on_transition} LPs within {units.to_display(x, summary.p_spread):.1g}°\n"
                     f"of {xt:g}° (schedule wiggles)", (xt, yt), textcoords="offset points", xytext=(8, 0),
                     fontsize=7, va="center")
-    if title:
-        ax.set_title(title)
-    fig.tight_layout()
-    d = os.path.dirname(os.path.abspath(path))
-    os.makedirs(d, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=d, prefix=".plot.", suffix=os.path.splitext(path)[1] or ".png")
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=style.DPI)
-        os.replace(tmp, path)
-    finally:
-        plt.close(fig)
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
+    style.finish(fig, ax, title)
+    return style.save_figure(fig, path)

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+import tempfile
+
 from f4bif import units
 
 # Axis labels (mathtext) for the names of design.md.
@@ -40,3 +43,51 @@ def axis_label(name: str, scale: float = 1.0) -> str:
 
 def color(i: int) -> str:
     return COLORS[i % len(COLORS)]
+
+
+def pyplot():
+    """`matplotlib.pyplot`, on the backend named by $MPLBACKEND (default Agg, no display needed)."""
+    import matplotlib
+    matplotlib.use(os.environ.get("MPLBACKEND", "Agg"), force=False)
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def label_axes(ax, x: str | None = None, y: str | None = None, scale: float = 1.0, grid: bool = True,
+               legend: bool = False, legend_fontsize: float = 8) -> None:
+    """Axis labels from state/control names (`axis_label`), a light grid and, if asked, the legend."""
+    if x is not None:
+        ax.set_xlabel(axis_label(x, scale))
+    if y is not None:
+        ax.set_ylabel(axis_label(y))
+    if grid:
+        ax.grid(True, alpha=0.3)
+    if legend:
+        ax.legend(fontsize=legend_fontsize, loc="best")
+
+
+def finish(fig, ax=None, title: str | None = None) -> None:
+    """Set the title of `ax` (when given) and tighten the figure's layout."""
+    if title:
+        ax.set_title(title)
+    fig.tight_layout()
+
+
+def save_figure(fig, path: str) -> str:
+    """Write a figure atomically (temporary file in the same folder, then rename; format from the suffix,
+    PNG if none) and close it; returns path."""
+    d = os.path.dirname(os.path.abspath(path))
+    os.makedirs(d, exist_ok=True)
+    suffix = os.path.splitext(path)[1] or ".png"
+    fd, tmp = tempfile.mkstemp(dir=d, prefix=f".{os.path.basename(path)}.", suffix=suffix)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=DPI)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    finally:
+        pyplot().close(fig)
+    return path

@@ -32,16 +32,9 @@ def _label(name: str) -> str:
     return _DERIVED_LABELS.get(name) or style.axis_label(name)
 
 
-def _plt():
-    import matplotlib
-    matplotlib.use(os.environ.get("MPLBACKEND", "Agg"), force=False)
-    import matplotlib.pyplot as plt
-    return plt
-
-
 def time_history_figure(runs: Sequence[tuple[str, object]], series: Sequence[str], title: str | None = None):
     """One panel per series (shared time axis), one line per run; events that stop a run are marked."""
-    plt = _plt()
+    plt = style.pyplot()
     ncol = 2 if len(series) > 4 else 1
     nrow = int(np.ceil(len(series) / ncol))
     fig, axes = plt.subplots(nrow, ncol, figsize=(style.FIGSIZE[0] * (1.0 + 0.5 * (ncol - 1)), 1.7 * nrow + 0.8),
@@ -70,7 +63,7 @@ def projection_figure(runs: Sequence[tuple[str, object]], branches: Sequence[Bra
                       y: str = "alpha", title: str | None = None):
     """The equilibrium branches (solid stable, dashed unstable) with the trajectories y(t) against x(t)."""
     from f4bif.plot.diagrams import draw
-    plt = _plt()
+    plt = style.pyplot()
     fig, ax = plt.subplots(figsize=style.FIGSIZE)
     draw(ax, branches, x, y, legend=False)
     for j, (label, res) in enumerate(runs):
@@ -92,7 +85,7 @@ def _save(fig, path: str) -> str:
     d = os.path.dirname(os.path.abspath(path))
     os.makedirs(d, exist_ok=True)
     fig.savefig(path, dpi=style.DPI)
-    _plt().close(fig)
+    style.pyplot().close(fig)
     return path
 
 

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
 from typing import Sequence
 
 import numpy as np
@@ -61,23 +59,8 @@ def draw_two_parameter(ax, curves: Sequence[Branch], x: str | None = None, y: st
 def save_two_parameter(path: str, curves: Sequence[Branch], x: str | None = None, y: str | None = None,
                        title: str | None = None) -> str:
     """Write a two-parameter diagram (atomically; format from the suffix); returns the path."""
-    import matplotlib
-    matplotlib.use(os.environ.get("MPLBACKEND", "Agg"), force=False)
-    import matplotlib.pyplot as plt
+    plt = style.pyplot()
     fig, ax = plt.subplots(figsize=style.FIGSIZE)
     draw_two_parameter(ax, curves, x, y)
-    if title:
-        ax.set_title(title)
-    fig.tight_layout()
-    d = os.path.dirname(os.path.abspath(path))
-    os.makedirs(d, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=d, prefix=".plot.", suffix=os.path.splitext(path)[1] or ".png")
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=style.DPI)
-        os.replace(tmp, path)
-    finally:
-        plt.close(fig)
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
+    style.finish(fig, ax, title)
+    return style.save_figure(fig, path)

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
 from dataclasses import dataclass
 
 import numpy as np
@@ -129,10 +127,8 @@ def _partial_only(system: ODESystem, x, par, V):
 
 def save_modal_plot(path: str, report: ModalReport, title: str | None = None) -> str:
     """Bar plot of the eigenvector magnitudes (paper fig. 5), written atomically; returns the path."""
-    import matplotlib
-    matplotlib.use(os.environ.get("MPLBACKEND", "Agg"), force=False)
-    import matplotlib.pyplot as plt
     from f4bif.plot import style
+    plt = style.pyplot()
     fig, ax = plt.subplots(figsize=style.FIGSIZE)
     labels = [style.SYMBOLS.get(n, n) for n in report.state_names]
     colors = [style.color(1) if n in report.dominant else style.color(6) for n in report.state_names]
@@ -143,18 +139,7 @@ def save_modal_plot(path: str, report: ModalReport, title: str | None = None) ->
     ax.set_title(title or f"mode {lam.real:.4g} {'+' if lam.imag >= 0 else '-'} {abs(lam.imag):.4g}i ({report.plane})")
     ax.grid(True, axis="y", alpha=0.3)
     fig.tight_layout()
-    d = os.path.dirname(os.path.abspath(path))
-    os.makedirs(d, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=d, prefix=".plot.", suffix=os.path.splitext(path)[1] or ".png")
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=style.DPI)
-        os.replace(tmp, path)
-    finally:
-        plt.close(fig)
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
+    return style.save_figure(fig, path)
 
 
 def modal_at_point(system: ODESystem, par0, branch, sp, controls=None) -> tuple[ModalReport, list[ControlSensitivity]]:
