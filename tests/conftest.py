@@ -1,4 +1,4 @@
-"""Shared pytest fixtures: a temporary case directory and a writer for case files."""
+"""Shared pytest fixtures: a writer for case files, the CLI runner, and a stand-in for the aircraft builder."""
 
 from __future__ import annotations
 
@@ -20,3 +20,32 @@ def write_case(tmp_path):
         return p
 
     return _write
+
+
+@pytest.fixture
+def run_cli():
+    """run_cli(args, cwd) -> click Result of `f4bif ARGS` run in directory cwd (exceptions propagate)."""
+    from click.testing import CliRunner
+
+    from f4bif.cli import main
+
+    def _run(args, cwd):
+        old = os.getcwd()
+        os.chdir(cwd)
+        try:
+            return CliRunner().invoke(main, args, catch_exceptions=False)
+        finally:
+            os.chdir(old)
+
+    return _run
+
+
+@pytest.fixture
+def use_aircraft(monkeypatch):
+    """use_aircraft(make): the pipeline builds its aircraft with make() instead of from the case file."""
+    from f4bif import pipeline
+
+    def _use(make):
+        monkeypatch.setattr(pipeline, "build_aircraft", lambda case: make())
+
+    return _use

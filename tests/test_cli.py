@@ -4,14 +4,10 @@ from __future__ import annotations
 
 import json
 import math
-import os
 
 import numpy as np
 import pytest
-from click.testing import CliRunner
 
-from f4bif import pipeline
-from f4bif.cli import main
 from f4bif.continuation.system import ODESystem
 from f4bif.units import DEG
 
@@ -53,30 +49,20 @@ output:
 
 
 @pytest.fixture
-def toy(monkeypatch):
-    monkeypatch.setattr(pipeline, "build_aircraft", lambda case: ToyAircraft())
+def toy(use_aircraft):
+    use_aircraft(ToyAircraft)
 
 
-def _run(args, cwd):
-    runner = CliRunner()
-    old = os.getcwd()
-    os.chdir(cwd)
-    try:
-        return runner.invoke(main, args, catch_exceptions=False)
-    finally:
-        os.chdir(old)
-
-
-def test_continue_points_plot(toy, write_case, tmp_path):
+def test_continue_points_plot(toy, write_case, tmp_path, run_cli):
     case = write_case(CASE)
-    r = _run(["--quiet", "continue", str(case)], tmp_path)
+    r = run_cli(["--quiet", "continue", str(case)], tmp_path)
     assert r.exit_code == 0, r.output
     h5 = tmp_path / "results" / "toy.h5"
     assert h5.is_file()
     assert (tmp_path / "results" / "toy_p_vs_delta_stab.png").stat().st_size > 1000
     assert (tmp_path / "results" / "toy_alpha_vs_delta_stab.png").is_file()
 
-    r = _run(["points", str(h5), "--json"], tmp_path)
+    r = run_cli(["points", str(h5), "--json"], tmp_path)
     assert r.exit_code == 0
     pts = json.loads(r.stdout)
     types = sorted(p["type"] for p in pts)
@@ -99,14 +85,14 @@ def test_continue_points_plot(toy, write_case, tmp_path):
     assert lp["parameter"]["delta_stab"] == pytest.approx(-C / DEG, rel=1e-6)
     assert lp["state"]["p"] == pytest.approx(0.0, abs=1e-3)
 
-    r = _run(["points", str(h5)], tmp_path)
+    r = run_cli(["points", str(h5)], tmp_path)
     assert r.exit_code == 0
     lines = r.stdout.splitlines()
     assert lines[0].split()[:4] == ["BR", "PT", "TY", "LAB"]
     assert any(" HB " in ln and "omega=2" in ln for ln in lines)
 
     out = tmp_path / "d.png"
-    r = _run(["plot", str(h5), "--x", "delta_stab", "--y", "p", "--y", "beta", "-o", str(out)], tmp_path)
+    r = run_cli(["plot", str(h5), "--x", "delta_stab", "--y", "p", "--y", "beta", "-o", str(out)], tmp_path)
     assert r.exit_code == 0 and out.stat().st_size > 1000
 
 
@@ -121,13 +107,13 @@ def _snapshot(d):
     ("model: {aero_tables: missing_tables}", "not found"),
     ("continuation: {ds: [0.01", "YAML syntax error at line"),
 ])
-def test_bad_case_exit_2_nothing_written(toy, write_case, tmp_path, snippet, expect):
+def test_bad_case_exit_2_nothing_written(toy, write_case, tmp_path, snippet, expect, run_cli):
     base = CASE.replace('continuation: {ds: 0.01, ds_max: 0.02, max_steps: 200, labels: {"0": A}}\n', "")
     base = base.replace("controls: {delta_stab: 3}\n", "")
     case = write_case(base + snippet + "\n")
     before = _snapshot(tmp_path)
     for cmd in (["continue", str(case)], ["check", str(case)]):
-        r = _run(cmd, tmp_path)
+        r = run_cli(cmd, tmp_path)
         assert r.exit_code == 2, r.output
         assert expect in r.stderr and str(case) in r.stderr
         assert "Traceback" not in r.output
@@ -136,31 +122,31 @@ def test_bad_case_exit_2_nothing_written(toy, write_case, tmp_path, snippet, exp
     assert _snapshot(tmp_path) == before
 
 
-def test_continue_needs_sections(toy, write_case, tmp_path):
+def test_continue_needs_sections(toy, write_case, tmp_path, run_cli):
     case = write_case("model: {order: 8}\n")
-    r = _run(["continue", str(case)], tmp_path)
+    r = run_cli(["continue", str(case)], tmp_path)
     assert r.exit_code == 2 and "`free_parameter`: is required by `f4bif continue`" in r.stderr
 
 
-def test_points_bad_file(tmp_path):
-    r = _run(["points", str(tmp_path / "none.h5")], tmp_path)
+def test_points_bad_file(tmp_path, run_cli):
+    r = run_cli(["points", str(tmp_path / "none.h5")], tmp_path)
     assert r.exit_code == 2 and "result file not found" in r.stderr
 
 
-def test_check_ok_and_help(write_case, tmp_path):
+def test_check_ok_and_help(write_case, tmp_path, run_cli):
     case = write_case(CASE)
-    r = _run(["check", "--no-model", str(case)], tmp_path)
+    r = run_cli(["check", "--no-model", str(case)], tmp_path)
     assert r.exit_code == 0 and "ok (order 8" in r.stdout and "free delta_stab -21 ... 9 deg" in r.stdout
     for cmd in ("check", "continue", "points", "plot", "info"):
-        r = _run([cmd, "--help"], tmp_path)
+        r = run_cli([cmd, "--help"], tmp_path)
         assert r.exit_code == 0 and "Example: f4bif" in r.stdout
 
 
-def test_info_states_reconstruction(tmp_path):
-    r = _run(["info", "--order", "7"], tmp_path)
+def test_info_states_reconstruction(tmp_path, run_cli):
+    r = run_cli(["info", "--order", "7"], tmp_path)
     assert r.exit_code == 0, r.output
     assert "reconstruction" in r.stdout and "Mitchell" in r.stdout
-    r = _run(["info", "--tables", str(tmp_path / "nope")], tmp_path)
+    r = run_cli(["info", "--tables", str(tmp_path / "nope")], tmp_path)
     assert r.exit_code == 2 and "--tables" in r.stderr
 
 
@@ -180,11 +166,11 @@ class ToyTwoBranches(ToyAircraft):
         return ODESystem(f, 3, 5, state_names=sys_.state_names, par_names=sys_.par_names, meta=sys_.meta)
 
 
-def test_continue_discover_finds_isolated_branch(monkeypatch, write_case, tmp_path):
-    monkeypatch.setattr(pipeline, "build_aircraft", lambda case: ToyTwoBranches())
+def test_continue_discover_finds_isolated_branch(use_aircraft, write_case, tmp_path, run_cli):
+    use_aircraft(ToyTwoBranches)
     case = write_case(CASE.replace("labels: {\"0\": A}}", "labels: {\"0\": A, \"1\": B}, discover: true, "
                                    "discovery: {n_seeds: 12, n_par: 2, bounds: {p: [-60, 180]}}}"))
-    r = _run(["--quiet", "continue", str(case), "--no-plots"], tmp_path)
+    r = run_cli(["--quiet", "continue", str(case), "--no-plots"], tmp_path)
     assert r.exit_code == 0, r.output
     from f4bif.io.hdf5 import read_results
     res = read_results(tmp_path / "results" / "toy.h5")
@@ -201,18 +187,18 @@ class ToyTrimFails(ToyAircraft):
         raise TrimError("trim (order 3): Newton stalled at residual 0.3")
 
 
-def test_trim_error_exit_2_nothing_written(monkeypatch, write_case, tmp_path):
-    monkeypatch.setattr(pipeline, "build_aircraft", lambda case: ToyTrimFails())
+def test_trim_error_exit_2_nothing_written(use_aircraft, write_case, tmp_path, run_cli):
+    use_aircraft(ToyTrimFails)
     case = write_case(CASE)
     before = _snapshot(tmp_path)
-    r = _run(["continue", str(case)], tmp_path)
+    r = run_cli(["continue", str(case)], tmp_path)
     assert r.exit_code == 2 and r.stderr.startswith("error: trim (order 3): Newton stalled")
     assert _snapshot(tmp_path) == before
 
 
-def test_start_from_result(toy, write_case, tmp_path):
+def test_start_from_result(toy, write_case, tmp_path, run_cli):
     case = write_case(CASE)
-    assert _run(["--quiet", "continue", str(case), "--no-plots"], tmp_path).exit_code == 0
+    assert run_cli(["--quiet", "continue", str(case), "--no-plots"], tmp_path).exit_code == 0
     h5 = tmp_path / "results" / "toy.h5"
     from f4bif.io.hdf5 import read_results
     first = read_results(h5).branches[0]
@@ -220,7 +206,7 @@ def test_start_from_result(toy, write_case, tmp_path):
                         f"start: {{from_result: {{file: {h5}, branch: A, index: 7}}}}").replace("name: toy",
                                                                                           "name: toy2")
     case2 = write_case(text, "case2.yaml")
-    r = _run(["--quiet", "continue", str(case2), "--no-plots"], tmp_path)
+    r = run_cli(["--quiet", "continue", str(case2), "--no-plots"], tmp_path)
     assert r.exit_code == 0, r.output
     second = read_results(tmp_path / "results" / "toy2.h5").branches[0]
     assert second.options.get("scale") == 1.0
@@ -228,11 +214,11 @@ def test_start_from_result(toy, write_case, tmp_path):
     d = np.min(np.abs(second.parameter - first.parameter[7]) + np.abs(second.states[:, 0] - first.states[7, 0]))
     assert d < 1e-9
     bad = write_case(text.replace("index: 7", "index: 100000"), "case3.yaml")
-    r = _run(["continue", str(bad)], tmp_path)
+    r = run_cli(["continue", str(bad)], tmp_path)
     assert r.exit_code == 2 and "start.from_result.index" in r.stderr
 
 
-def test_plot_with_cycles_and_progress_off(tmp_path):
+def test_plot_with_cycles_and_progress_off(tmp_path, run_cli):
     from test_hdf5 import make_branch, make_periodic
     from f4bif.cli._common import Progress
     from f4bif.io import hdf5
@@ -241,10 +227,10 @@ def test_plot_with_cycles_and_progress_off(tmp_path):
     b = make_branch("0")
     b.stable = np.arange(b.n_points) < 3
     hdf5.write_results(h5, branches=[b], periodic=[make_periodic()])
-    r = _run(["plot", str(h5), "--x", "delta_stab", "--y", "phi"], tmp_path)
+    r = run_cli(["plot", str(h5), "--x", "delta_stab", "--y", "phi"], tmp_path)
     assert r.exit_code == 0, r.output
     assert (tmp_path / "r_phi_vs_delta_stab.png").stat().st_size > 1000
-    r = _run(["plot", str(h5), "--x", "delta_stab", "--y", "alpah"], tmp_path)
+    r = run_cli(["plot", str(h5), "--x", "delta_stab", "--y", "alpah"], tmp_path)
     assert r.exit_code == 2 and "did you mean 'alpha'" in r.stderr
     res = hdf5.read_results(h5)
     import matplotlib.pyplot as plt
@@ -259,7 +245,7 @@ def test_plot_with_cycles_and_progress_off(tmp_path):
     assert Progress(3, enabled=False)._bar is None
 
 
-def test_continue_real_aircraft_short(write_case, tmp_path):
+def test_continue_real_aircraft_short(write_case, tmp_path, run_cli):
     """The real path: Aircraft.from_config -> as_system -> trim -> continue_equilibrium -> HDF5."""
     case = write_case("""\
         name: short
@@ -268,8 +254,8 @@ def test_continue_real_aircraft_short(write_case, tmp_path):
         start: {trim: {alpha_guess_deg: 6, guess: {V: 150}}}
         continuation: {ds: 0.02, ds_max: 0.05, max_steps: 15}
         """)
-    assert _run(["check", str(case)], tmp_path).exit_code == 0
-    r = _run(["--quiet", "continue", str(case), "--no-plots"], tmp_path)
+    assert run_cli(["check", str(case)], tmp_path).exit_code == 0
+    r = run_cli(["--quiet", "continue", str(case), "--no-plots"], tmp_path)
     assert r.exit_code == 0, r.output
     from f4bif.io.hdf5 import read_results
     from f4bif.model import Aircraft
@@ -284,21 +270,21 @@ def test_continue_real_aircraft_short(write_case, tmp_path):
     assert res.settings["controls"]["delta_stab"] == -2.0 and "name: short" in res.case_text
 
 
-def test_check_schedule_file(write_case, tmp_path):
+def test_check_schedule_file(write_case, tmp_path, run_cli):
     (tmp_path / "s.csv").write_text("# kind: cubic\n# start: 18.6\nalpha,delta_tv\n18.6,0\n30,9\n40,17.84\n")
     case = write_case(CASE + "schedules: [{control: delta_tv, state: alpha, table: s.csv}]\n")
-    r = _run(["check", str(case)], tmp_path)
+    r = run_cli(["check", str(case)], tmp_path)
     assert r.exit_code == 0, r.output
     assert "1 schedule(s)" in r.stdout
     (tmp_path / "s.csv").write_text("# start: 50\nalpha,delta_tv\n18.6,0\n30,9\n40,17.84\n")
-    r = _run(["check", str(case)], tmp_path)
+    r = run_cli(["check", str(case)], tmp_path)
     assert r.exit_code == 2 and "schedules[0]" in r.stderr and "start" in r.stderr
 
 
-def test_check_reports_every_case(write_case, tmp_path):
+def test_check_reports_every_case(write_case, tmp_path, run_cli):
     good = write_case(CASE, "good.yaml")
     bad = write_case("model: {order: 9}\n", "bad.yaml")
-    r = _run(["check", "--no-model", str(bad), str(good)], tmp_path)
+    r = run_cli(["check", "--no-model", str(bad), str(good)], tmp_path)
     assert r.exit_code == 2
     assert "good.yaml: ok" in r.stdout
     assert "bad.yaml:1: `model.order`" in r.stderr and "(got 9)" in r.stderr
@@ -313,9 +299,9 @@ def test_mirror_branches_share_colour():
     assert g["0"] == (0, "A") and g["1"] == (1, "1 (and mirror)") and g["1m"] == g["1"]
 
 
-def test_interrupt_leaves_old_result(monkeypatch, toy, write_case, tmp_path):
+def test_interrupt_leaves_old_result(monkeypatch, toy, write_case, tmp_path, run_cli):
     case = write_case(CASE)
-    assert _run(["--quiet", "continue", str(case), "--no-plots"], tmp_path).exit_code == 0
+    assert run_cli(["--quiet", "continue", str(case), "--no-plots"], tmp_path).exit_code == 0
     h5 = tmp_path / "results" / "toy.h5"
     before = h5.read_bytes()
     from f4bif.io import hdf5
@@ -324,7 +310,7 @@ def test_interrupt_leaves_old_result(monkeypatch, toy, write_case, tmp_path):
         raise KeyboardInterrupt
 
     monkeypatch.setattr(hdf5, "_write_branch", interrupted)
-    r = _run(["continue", str(case), "--no-plots"], tmp_path)
+    r = run_cli(["continue", str(case), "--no-plots"], tmp_path)
     assert r.exit_code == 130 and "interrupted" in r.stderr
     assert h5.read_bytes() == before
     assert sorted(p.name for p in (tmp_path / "results").iterdir()) == ["toy.h5"]
