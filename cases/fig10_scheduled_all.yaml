@@ -14,7 +14,12 @@ continuation:
   max_steps: 700
   detect: [LP, HB, BP]
   discover: true
-  discovery: {n_seeds: 128, n_par: 6, seed: 0, max_branches: 24}
+  discovery:
+    n_seeds: 160
+    n_par: 6
+    seed: 0
+    max_branches: 24
+    bounds: {p: [-300, 300], q: [-100, 100], r: [-250, 250], V: [20, 320]}   # as fig1: wide enough for autorotation E
   labels: {"0": A}
 output:
   h5: results/fig10_scheduled_all.h5

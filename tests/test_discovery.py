@@ -74,3 +74,29 @@ def test_bad_input():
     s2 = ODESystem(lambda x, p: -x + p[0], 1, 1)
     with pytest.raises(ValueError, match="bounds"):
         discover_branches(s2, 0, (0.0, 1.0), OPT)
+
+
+def _angle_system(periodic: bool):
+    # x0 is an angle: equilibria at x0 = 0 and x0 = +-pi (one solution when x0 is periodic); x1 = p
+    meta = {"periodic_states": {0: 2 * np.pi}} if periodic else {}
+    return ODESystem(lambda x, p: np.array([np.sin(x[0]), p[0] - x[1]]), 2, 1, meta=meta,
+                     state_bounds=(np.array([-4.0, -2.0]), np.array([4.0, 2.0])))
+
+
+def test_periodic_angle_states_are_deduplicated():
+    found = discover_branches(_angle_system(True), 0, (-1.0, 1.0), OPT, n_seeds=48, n_par=3)
+    angles = sorted(round(abs(float(b.states[0, 0])), 9) for b in found)
+    assert angles == [0.0, round(np.pi, 9)]
+    # without the declaration, x0 = pi and x0 = -pi are two different branches
+    plain = discover_branches(_angle_system(False), 0, (-1.0, 1.0), OPT, n_seeds=48, n_par=3)
+    assert sorted(round(float(b.states[0, 0]), 9) for b in plain) == [round(-np.pi, 9), 0.0, round(np.pi, 9)]
+
+
+def test_a_dense_branch_retracing_a_sparse_known_one_is_recognised():
+    from f4bif.continuation.discovery import covers
+    t = np.linspace(0.0, np.pi, 400)
+    dense = np.column_stack([np.cos(t), np.sin(t)])
+    sparse = dense[::80]                      # 5 points: the chords miss the arc by up to 0.08
+    assert covers(dense, sparse, tol=1e-3)
+    other = dense * 1.1                       # a different arc nearby
+    assert not covers(other, sparse, tol=1e-3)

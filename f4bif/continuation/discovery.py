@@ -57,6 +57,22 @@ def distance_to_branch(points_scaled: np.ndarray, y_scaled: np.ndarray) -> float
     return float(np.min(np.linalg.norm(a + lam[:, None] * d - y_scaled, axis=1)))
 
 
+def covers(new_scaled: np.ndarray, known_scaled: np.ndarray, tol: float, min_points: int = 3) -> bool:
+    """True when the new branch retraces a known one: most known points lying inside the new branch's box are
+    within `tol` of the new branch's polyline.
+
+    This is the check from the other side of `distance_to_branch`: a sparsely sampled known branch (long chords
+    through a curved stretch) can leave a seed on it farther than `tol` from its polyline, but the densely
+    continued new branch then passes through the known points themselves.
+    """
+    lo, hi = new_scaled.min(axis=0) - tol, new_scaled.max(axis=0) + tol
+    inside = known_scaled[np.all((known_scaled >= lo) & (known_scaled <= hi), axis=1)]
+    if inside.shape[0] < min_points:
+        return False
+    close = np.array([distance_to_branch(new_scaled, y) < tol for y in inside])
+    return bool(close.sum() >= min_points and close.mean() > 0.8)
+
+
 def mirror_branch(system: ODESystem, branch: Branch, ifree: int, branch_id: str) -> Branch:
     """The mirror image of `branch` under `system.symmetry` (assumed linear, e.g. sign flips)."""
     Sx, Sp = system.symmetry
@@ -143,13 +159,21 @@ def discover_branches(system: ODESystem, free, par_range, options: ContinuationO
     scaled = [_scaled(b, scale) for b in known]
     found_scaled: list[np.ndarray] = []
 
+    # states that are angles (x and x + period are one solution): compare every shifted image
+    periodic = dict(system.meta.get("periodic_states", {}))
+    shifts = [np.zeros(system.n + 1)]
+    for i, period in periodic.items():
+        e = np.zeros(system.n + 1)
+        e[i] = period / scale[i]
+        shifts = [s + k * e for s in shifts for k in (-1, 0, 1)]
+
     def on_known(x, p) -> bool:
         ys = [np.append(x, p) / scale]
         if sym_ok:
             Sx, Sp = system.symmetry
             pm = Sp(np.where(np.arange(par0.size) == ifree, p, par0))[ifree]
             ys.append(np.append(Sx(x), pm) / scale)
-        return any(distance_to_branch(P, y) < dedup_tol for P in scaled for y in ys)
+        return any(distance_to_branch(P, y + s) < dedup_tol for P in scaled for y in ys for s in shifts)
 
     def add(br: Branch) -> None:
         branches.append(br)
@@ -183,6 +207,11 @@ def discover_branches(system: ODESystem, free, par_range, options: ContinuationO
                 continue
             finally:
                 t_cont += time.perf_counter() - t1
+            images = [_scaled(br, scale)]
+            if sym_ok:
+                images.append(_scaled(mirror_branch(system, br, ifree, br.id + "m"), scale))
+            if any(covers(img + s, K, dedup_tol) for img in images for s in shifts for K in scaled):
+                continue
             br.options["discovered_from"] = {"state": x.tolist(), "parameter": float(p)}
             add(br)
             n_new += 1

@@ -33,7 +33,7 @@ def describe(b) -> dict:
     d = deg(b.parameter_name, b.parameter)
     st = np.asarray(b.stable, bool)
     max_re = np.max(b.eigenvalues.real, axis=1) if b.eigenvalues is not None else np.full(b.n_points, np.nan)
-    out = {"id": b.id, "alpha": (a.min(), a.max()), "p": (p.min(), p.max()), "n_stable": int(st.sum()),
+    out = {"id": b.id, "label": b.label, "alpha": (a.min(), a.max()), "p": (p.min(), p.max()), "n_stable": int(st.sum()),
            "min_max_re": float(np.min(max_re))}
     if st.any():
         out.update(stable_alpha=(a[st].min(), a[st].max()), stable_par=(d[st].min(), d[st].max()))
@@ -62,6 +62,8 @@ def run(results_dir: pathlib.Path) -> list[ReportRow]:
     from f4bif.figures.fig8_scheduled import run_scheduled
     t0 = time.perf_counter()
     res, sched, original, par0 = run_scheduled("fig10_scheduled_all", results_dir)
+    from f4bif.calibration.branches import label_branches
+    label_branches(res.branches)              # A trim, C steep spin, D flat spin, E autorotation, I inverted
     spins = [describe(b) for b in spin_branches(res.branches)]
     try:
         from f4bif.plot.schedule import save_scheduled_diagram
@@ -80,7 +82,7 @@ def run(results_dir: pathlib.Path) -> list[ReportRow]:
                           "part of the steep spin stable, near the new high-alpha region",
                           f"no spin branch found among {nb} branches", "a stable spin segment", False, dt)]
     stable = [s for s in spins if s["n_stable"]]
-    desc = "; ".join(f"branch {s['id']}: alpha {s['alpha'][0]:.1f}-{s['alpha'][1]:.1f} deg, p {s['p'][0]:.0f} to "
+    desc = "; ".join(f"branch {s['id']} ({s['label']}): alpha {s['alpha'][0]:.1f}-{s['alpha'][1]:.1f} deg, p {s['p'][0]:.0f} to "
                      f"{s['p'][1]:.0f} deg/s, min over the branch of max Re lambda {s['min_max_re']:.3f} 1/s"
                      for s in spins)
     try:

@@ -373,7 +373,10 @@ class Aircraft:
         system = _aircraft_system_class()(
             fs, self.n, 5, jac_x=jx, jac_p=jp, state_names=self.state_names, par_names=CONTROL_NAMES,
             symmetry=(self.mirror_state, self.mirror_controls), state_bounds=self.state_bounds, batched=True,
-            meta={"par0": par0, "free": free, "free_index": jf, "scale": scale, "aircraft": self})
+            meta={"par0": par0, "free": free, "free_index": jf, "scale": scale, "aircraft": self,
+                  # attitude angles: x and x + 2 pi are the same flight condition (used to deduplicate)
+                  "periodic_states": {self.state_names.index(a): 2 * np.pi
+                                      for a in ("phi", "theta") if a in self.state_names}})
         system._compiled_for = (fs, self, mult)
         return system
 
