@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import pathlib
 import time
 
@@ -28,10 +27,8 @@ def smallest_eigenvalues(branch) -> tuple[np.ndarray, np.ndarray]:
 
 
 def save_figure(path: str, branch, lam_r, re_c) -> str:
-    import matplotlib
-    matplotlib.use(os.environ.get("MPLBACKEND", "Agg"), force=False)
-    import matplotlib.pyplot as plt
     from f4bif.plot import style
+    plt = style.pyplot()
     ds = units.to_display("delta_stab", branch.parameter)
     al = units.to_display("alpha", branch.states[:, 3])
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.4, 6.4), sharex=True)
@@ -55,9 +52,7 @@ def save_figure(path: str, branch, lam_r, re_c) -> str:
     for a in (a1, a2):
         a.grid(True, alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=style.DPI)
-    plt.close(fig)
-    return path
+    return style.save_figure(fig, path)
 
 
 def run(results_dir: pathlib.Path) -> list[ReportRow]:

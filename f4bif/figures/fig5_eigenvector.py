@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import pathlib
 import time
 
@@ -25,9 +24,8 @@ def display_magnitudes(branch, sp) -> tuple[list[str], np.ndarray]:
 
 
 def save_figure(path: str, names, mags, eig) -> str:
-    import matplotlib
-    matplotlib.use(os.environ.get("MPLBACKEND", "Agg"), force=False)
-    import matplotlib.pyplot as plt
+    from f4bif.plot import style
+    plt = style.pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 3.6))
     ax.bar(range(len(names)), mags, color="C0")
     ax.set_xticks(range(len(names)))
@@ -37,9 +35,7 @@ def save_figure(path: str, names, mags, eig) -> str:
                  fontsize=9)
     ax.grid(True, axis="y", alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
-    return path
+    return style.save_figure(fig, path)
 
 
 def run(results_dir: pathlib.Path) -> list[ReportRow]:

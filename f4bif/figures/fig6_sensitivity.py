@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import pathlib
 import time
 
@@ -34,9 +33,8 @@ def sensitivity_to(branch, name: str, k: np.ndarray) -> np.ndarray:
 
 
 def save_figure(path: str, ds_deg, sens, lam) -> str:
-    import matplotlib
-    matplotlib.use(os.environ.get("MPLBACKEND", "Agg"), force=False)
-    import matplotlib.pyplot as plt
+    from f4bif.plot import style
+    plt = style.pyplot()
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.4, 5.6), sharex=True)
     a1.plot(ds_deg, lam, ".", ms=2.5, color="C1")
     a1.set_ylabel("second-smallest real\neigenvalue [1/s]")
@@ -48,9 +46,7 @@ def save_figure(path: str, ds_deg, sens, lam) -> str:
     a1.set_title("Fig. 6: sensitivity of the second-smallest real eigenvalue to delta_r (branch A, exact)",
                  fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
-    return path
+    return style.save_figure(fig, path)
 
 
 def run(results_dir: pathlib.Path) -> list[ReportRow]:
