@@ -40,27 +40,38 @@ def _tracked_re(n: int, lam_ref: list):
 def hopf_candidates(eigvals: np.ndarray) -> list[tuple[int, int]]:
     """(k, j): eigenvalue column j (Im > 0 at k and k+1) has a real part that changes sign between k and k+1.
 
-    Real pairs +-mu (neutral saddles) never count: only complex eigenvalues are followed.
+    Real pairs +-mu (neutral saddles) never count: only complex eigenvalues are followed. Where no column
+    changes sign but the number of complex eigenvalues with Re > 0 does (the ordering lost the crossing
+    pair), the complex one at k nearest the imaginary axis is taken. Sorted by k, then j.
     """
-    out = []
-    for k in range(eigvals.shape[0] - 1):
-        a, b = eigvals[k], eigvals[k + 1]
-        ca, cb = a.imag > OMEGA_MIN * (1 + np.abs(a)), b.imag > OMEGA_MIN * (1 + np.abs(b))
-        hits = np.nonzero(ca & cb & (np.sign(a.real) * np.sign(b.real) < 0))[0]
-        out += [(k, int(j)) for j in hits]
-        if hits.size == 0 and np.sum(ca & (a.real > 0)) != np.sum(cb & (b.real > 0)) \
-                and np.sum(ca) == np.sum(cb) and np.any(ca):
-            # the ordering lost the crossing pair: take the complex one nearest the imaginary axis
-            j = int(np.argmin(np.where(ca, np.abs(a.real), np.inf)))
-            out.append((k, j))
+    E = np.asarray(eigvals)
+    if E.shape[0] < 2:
+        return []
+    c = E.imag > OMEGA_MIN * (1 + np.abs(E))                   # complex with Im > 0, per point and column
+    s = np.sign(E.real)
+    hit = c[:-1] & c[1:] & (s[:-1] * s[1:] < 0)
+    n_pos = np.sum(c & (E.real > 0), axis=1)
+    n_c = np.sum(c, axis=1)
+    lost = ~hit.any(axis=1) & (n_pos[:-1] != n_pos[1:]) & (n_c[:-1] == n_c[1:]) & c[:-1].any(axis=1)
+    out = [(int(k), int(j)) for k, j in zip(*np.nonzero(hit))]
+    if lost.any():
+        j_near = np.argmin(np.where(c[:-1], np.abs(E.real[:-1]), np.inf), axis=1)
+        out += [(int(k), int(j_near[k])) for k in np.nonzero(lost)[0]]
+        out.sort(key=lambda kj: kj[0])                           # stable: columns stay in order per k
     return out
+
+
+def bp_values(ts: np.ndarray, Js: np.ndarray) -> np.ndarray:
+    """`bp_test` at every point of a branch: det [f_x f_p; t^T] of the stacked (N, n+1, n+1) matrices."""
+    ts, Js = np.asarray(ts, dtype=float), np.asarray(Js, dtype=float)
+    return np.linalg.det(np.concatenate([Js, ts[:, None, :]], axis=1))
 
 
 def _sign_changes(v: np.ndarray, floor: float) -> list[int]:
     """k where v changes sign between k and k+1 (both values above `floor` in magnitude)."""
     s = np.sign(v)
     big = np.abs(v) > floor
-    return [k for k in range(v.size - 1) if s[k] * s[k + 1] < 0 and big[k] and big[k + 1]]
+    return [int(k) for k in np.nonzero((s[:-1] * s[1:] < 0) & big[:-1] & big[1:])[0]]
 
 
 def refine_bp(jac, y0: np.ndarray, tol: float, max_iter: int = 12, h_rel: float = 1e-6):
@@ -124,10 +135,10 @@ def find_special_points(system: ODESystem, G, jac, ys, ts, Js, arclength, eigval
     name = system.par_names[ifree]
     cands: list[tuple[PointType, int, object, float, float]] = []
     if PointType.LP in o.detect:
-        v = np.array([lp_test(y, t, J) for y, t, J in zip(ys, ts, Js)])
+        v = np.asarray(ts, dtype=float)[:, -1]                  # lp_test at every point
         cands += [(PointType.LP, k, lp_test, v[k], v[k + 1]) for k in _sign_changes(v, 1e-12)]
     if PointType.BP in o.detect:
-        v = np.array([bp_test(y, t, J) for y, t, J in zip(ys, ts, Js)])
+        v = bp_values(ts, Js)
         scale = np.max(np.abs(v)) if v.size else 1.0
         cands += [(PointType.BP, k, bp_test, v[k], v[k + 1]) for k in _sign_changes(v, 1e-14 * scale)]
     if PointType.HB in o.detect:
