@@ -10,8 +10,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from f4bif.simulate.feedback import Actuator, ControlSystem, FeedbackLaw
-from f4bif.simulate.programs import ControlPrograms
-from f4bif.simulate.run import _control_names, model_bounds
+from f4bif.simulate.run import _span_and_programs, model_bounds
 
 BATCH_METHODS = ("rk4", "dopri5")
 
@@ -138,12 +137,7 @@ def simulate_batch(model, X0, controls, t_span, *, schedules: Sequence[Any] = ()
     if not np.all(np.isfinite(X0)):
         raise ValueError("X0 must be finite")
     N = X0.shape[0]
-    t0, t1 = (float(a) for a in t_span)
-    if not t1 > t0:
-        raise ValueError(f"t_span: end ({t1}) must be > start ({t0})")
-    cnames = _control_names(model)
-    if not isinstance(controls, ControlPrograms):
-        controls = ControlPrograms.constant(cnames, controls)
+    t0, t1, _, controls = _span_and_programs(model, t_span, controls)
     cs = ControlSystem(controls, names, _vectorise(schedules), feedback, actuators)
     bounds = model_bounds(model, names, None)
     lo = np.full(n, -np.inf)

@@ -115,6 +115,17 @@ def _control_names(model, m_default=5):
         return tuple(f"u{i}" for i in range(m_default))
 
 
+def _span_and_programs(model, t_span, controls):
+    """(t0, t1, control names, ControlPrograms): t_span checked (end > start), constant controls wrapped."""
+    t0, t1 = (float(a) for a in t_span)
+    if not t1 > t0:
+        raise ValueError(f"t_span: end ({t1}) must be > start ({t0})")
+    cnames = _control_names(model)
+    if not isinstance(controls, ControlPrograms):
+        controls = ControlPrograms.constant(cnames, controls)
+    return t0, t1, cnames, controls
+
+
 def model_bounds(model, state_names, override=None) -> dict[str, tuple[float, float]]:
     """Valid (table) range of each state: options override, else `model.state_bounds` if it has one."""
     if override is not None:
@@ -164,12 +175,7 @@ def simulate(model, x0, controls, t_span, *, schedules: Sequence[Any] = (),
         raise ValueError(f"x0 has shape {x0.shape}; the model has {n} states {list(names)}")
     if not np.all(np.isfinite(x0)):
         raise ValueError(f"x0 must be finite (got {x0.tolist()})")
-    t0, t1 = (float(a) for a in t_span)
-    if not t1 > t0:
-        raise ValueError(f"t_span: end ({t1}) must be > start ({t0})")
-    cnames = _control_names(model)
-    if not isinstance(controls, ControlPrograms):
-        controls = ControlPrograms.constant(cnames, controls)
+    t0, t1, cnames, controls = _span_and_programs(model, t_span, controls)
     if controls.names != cnames:
         raise ValueError(f"control programs are for {list(controls.names)}; the model takes {list(cnames)}")
     cs = ControlSystem(controls, names, schedules, feedback, actuators)
