@@ -1,4 +1,5 @@
-"""Shared pytest fixtures: a writer for case files, the CLI runner, and a stand-in for the aircraft builder."""
+"""Shared pytest fixtures: a writer for case files, the CLI runner, a stand-in for the aircraft builder, the
+synthetic aerodynamic tables and random control vectors."""
 
 from __future__ import annotations
 
@@ -49,3 +50,26 @@ def use_aircraft(monkeypatch):
         monkeypatch.setattr(pipeline, "build_aircraft", lambda case: make())
 
     return _use
+
+
+@pytest.fixture(scope="module")
+def tables(tmp_path_factory):
+    """A directory of synthetic aerodynamic tables (`f4bif.model.synthetic`), written once per test module."""
+    from f4bif.model.synthetic import write_synthetic_tables
+    return write_synthetic_tables(tmp_path_factory.mktemp("syn"))
+
+
+@pytest.fixture
+def random_controls():
+    """random_controls(rng, n) -> (n, 5) control vectors uniform within the travel limits (internal units)."""
+    import math
+
+    import numpy as np
+    deg = math.pi / 180
+
+    def _random(rng, n):
+        lo = np.array([-21 * deg, -0.3, -0.3, 20000.0, -22 * deg])
+        hi = np.array([9 * deg, 0.3, 0.3, 80000.0, 22 * deg])
+        return rng.uniform(lo, hi, (n, 5))
+
+    return _random

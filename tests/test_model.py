@@ -10,14 +10,8 @@ from f4bif.model import Aircraft, CONTROL_NAMES, OutOfTableRange, TrimError, loa
 from f4bif.model.atmosphere import FT, density, isa
 from f4bif.model.equations import loads
 from f4bif.model.interp import KINDS
-from f4bif.model.synthetic import write_synthetic_tables
 
 DEG = math.pi / 180
-
-
-@pytest.fixture(scope="module")
-def tables(tmp_path_factory):
-    return write_synthetic_tables(tmp_path_factory.mktemp("syn"))
 
 
 @pytest.fixture(scope="module")
@@ -31,12 +25,6 @@ def random_states(ac, rng, n):
             "beta": (-20 * DEG, 20 * DEG), "V": (60, 250), "phi": (-1.2, 1.2), "theta": (-1.0, 1.0),
             "r_washout": (-0.5, 0.5), "delta_r_act": (-0.2, 0.2)}
     return np.stack([rng.uniform(*cols[s], n) for s in ac.state_names], axis=-1)
-
-
-def random_controls(rng, n):
-    lo = np.array([-21 * DEG, -0.3, -0.3, 20000.0, -22 * DEG])
-    hi = np.array([9 * DEG, 0.3, 0.3, 80000.0, 22 * DEG])
-    return rng.uniform(lo, hi, (n, 5))
 
 
 def test_isa_density_at_15000_ft():
@@ -81,7 +69,7 @@ def reference_f(x, u, tab, P):
                      p + math.tan(th) * (q * math.sin(ph) + r * math.cos(ph)), q * math.cos(ph) - r * math.sin(ph)])
 
 
-def test_f_matches_independent_implementation(ac8, tables):
+def test_f_matches_independent_implementation(ac8, tables, random_controls):
     rng = np.random.default_rng(1)
     tab = load_tables(tables)
     X, U = random_states(ac8, rng, 6), random_controls(rng, 6)
@@ -91,7 +79,7 @@ def test_f_matches_independent_implementation(ac8, tables):
         np.testing.assert_allclose(g, ref, rtol=1e-11, atol=1e-12 * np.max(np.abs(ref)))
 
 
-def test_batch_equals_loop_and_broadcasts(ac8):
+def test_batch_equals_loop_and_broadcasts(ac8, random_controls):
     rng = np.random.default_rng(2)
     X, U = random_states(ac8, rng, 5), random_controls(rng, 5)
     batch = ac8.f(X, U)
@@ -112,7 +100,7 @@ def fd_jacobian(fun, z, h):
 
 @pytest.mark.parametrize("kind", KINDS)
 @pytest.mark.parametrize("order", [5, 7, 8, 10])
-def test_jacobians_against_finite_differences(tables, order, kind):
+def test_jacobians_against_finite_differences(tables, order, kind, random_controls):
     ac = Aircraft.from_config(order=order, interpolation=kind, aero_tables=tables)
     rng = np.random.default_rng(order * 10 + KINDS.index(kind))
     for x, u in zip(random_states(ac, rng, 3), random_controls(rng, 3)):
@@ -126,7 +114,7 @@ def test_jacobians_against_finite_differences(tables, order, kind):
         np.testing.assert_allclose(Ju, Fu, rtol=1e-6, atol=1e-7 * np.max(np.abs(Fu)))
 
 
-def test_batched_jacobian(ac8):
+def test_batched_jacobian(ac8, random_controls):
     rng = np.random.default_rng(3)
     X, U = random_states(ac8, rng, 4), random_controls(rng, 4)
     J = ac8.jac_x(X, U)
@@ -135,7 +123,7 @@ def test_batched_jacobian(ac8):
 
 
 @pytest.mark.parametrize("order", [5, 7, 8, 10])
-def test_mirror_symmetry(tables, order):
+def test_mirror_symmetry(tables, order, random_controls):
     ac = Aircraft.from_config(order=order, aero_tables=tables)
     rng = np.random.default_rng(4)
     X, U = random_states(ac, rng, 8), random_controls(rng, 8)
@@ -146,7 +134,7 @@ def test_mirror_symmetry(tables, order):
     assert np.any(ac.mirror_state(X) != X)
 
 
-def test_symmetric_states_have_no_lateral_loads(ac8):
+def test_symmetric_states_have_no_lateral_loads(ac8, random_controls):
     rng = np.random.default_rng(5)
     X, U = random_states(ac8, rng, 10), random_controls(rng, 10)
     X[:, [0, 2, 4, 6]] = 0.0          # p = r = beta = phi = 0
@@ -194,7 +182,7 @@ def test_trim_error_is_clear(ac8):
 
 
 @pytest.mark.parametrize("order", [5, 7, 10])
-def test_reduced_orders_agree_with_8th_on_their_subspace(tables, order):
+def test_reduced_orders_agree_with_8th_on_their_subspace(tables, order, random_controls):
     fixed = {"V": 123.0, "phi": 0.2, "theta": 0.1}
     held = {5: ("V", "phi", "theta"), 7: ("V",), 10: ()}[order]
     ac = Aircraft.from_config(order=order, aero_tables=tables, fixed_states={k: fixed[k] for k in held},

@@ -9,7 +9,6 @@ import pytest
 
 from f4bif.model import Aircraft, OutOfTableRange, fast
 from f4bif.model.interp import KINDS
-from f4bif.model.synthetic import write_synthetic_tables
 
 DEG = math.pi / 180
 RTOL = 1e-13
@@ -17,22 +16,11 @@ RTOL = 1e-13
 pytestmark = pytest.mark.skipif(not fast.AVAILABLE, reason="numba is not installed")
 
 
-@pytest.fixture(scope="module")
-def tables(tmp_path_factory):
-    return write_synthetic_tables(tmp_path_factory.mktemp("syn_fast"))
-
-
 def random_states(ac, rng, n):
     cols = {"p": (-1, 1), "q": (-0.5, 0.5), "r": (-0.8, 0.8), "alpha": (-89 * DEG, 109 * DEG),
             "beta": (-29 * DEG, 29 * DEG), "V": (60, 250), "phi": (-1.2, 1.2), "theta": (-1.0, 1.0),
             "r_washout": (-0.5, 0.5), "delta_r_act": (-0.2, 0.2)}
     return np.stack([rng.uniform(*cols[s], n) for s in ac.state_names], axis=-1)
-
-
-def random_controls(rng, n):
-    lo = np.array([-21 * DEG, -0.3, -0.3, 20000.0, -22 * DEG])
-    hi = np.array([9 * DEG, 0.3, 0.3, 80000.0, 22 * DEG])
-    return rng.uniform(lo, hi, (n, 5))
 
 
 def pair(order, kind, tables):
@@ -60,7 +48,7 @@ def close(got, ref, rtol=RTOL):
 
 @pytest.mark.parametrize("kind", KINDS)
 @pytest.mark.parametrize("order", [5, 7, 8, 10])
-def test_compiled_matches_reference(tables, order, kind):
+def test_compiled_matches_reference(tables, order, kind, random_controls):
     fa, ra = pair(order, kind, tables)
     rng = np.random.default_rng(100 * order + KINDS.index(kind))
     X, U = random_states(fa, rng, 7), random_controls(rng, 7)
@@ -90,7 +78,7 @@ def test_compiled_matches_reference(tables, order, kind):
     close(fa.f(X, Uc).imag / h, ra.f(X, Uc).imag / h)
 
 
-def test_jacobian_is_the_complex_step_of_f(tables):
+def test_jacobian_is_the_complex_step_of_f(tables, random_controls):
     """The compiled Jacobian columns are exactly the complex steps of the compiled f."""
     fa, _ = pair(8, "cubic", tables)
     rng = np.random.default_rng(7)
@@ -102,7 +90,7 @@ def test_jacobian_is_the_complex_step_of_f(tables):
         np.testing.assert_array_equal(J[:, j], fa.f(xc, u).imag / 1e-30)
 
 
-def test_broadcasting_and_shapes(tables):
+def test_broadcasting_and_shapes(tables, random_controls):
     fa, ra = pair(8, "cubic", tables)
     rng = np.random.default_rng(8)
     X, U = random_states(fa, rng, 6).reshape(2, 3, 8), random_controls(rng, 1)[0]
