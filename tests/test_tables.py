@@ -29,6 +29,15 @@ def _edit(path, old, new, count=1):
     path.write_text(s.replace(old, new, count))
 
 
+def _set_row(f, prefix, new_row):
+    """Replace the first line of file f starting with prefix by new_row(line); returns its 0-based index."""
+    lines = f.read_text().splitlines()
+    i = next(k for k, l in enumerate(lines) if l.startswith(prefix))
+    lines[i] = new_row(lines[i])
+    f.write_text("\n".join(lines) + "\n")
+    return i
+
+
 def test_round_trip_converts_degrees_once(good):
     t = load_tables(good)
     assert set(t.tables) == set(COEFFICIENTS) and len(COEFFICIENTS) == 24
@@ -102,34 +111,25 @@ def test_first_column_must_be_alpha(tdir):
 
 
 def test_not_a_number_names_row_and_column(tdir):
-    f = tdir / "Cn_p.csv"
-    lines = f.read_text().splitlines()
-    i = next(k for k, l in enumerate(lines) if l.startswith("10,"))
-    lines[i] = "10,abc"
-    f.write_text("\n".join(lines) + "\n")
+    i = _set_row(tdir / "Cn_p.csv", "10,", lambda row: "10,abc")
     with pytest.raises(CaseError, match=rf"Cn_p.csv.*row {i + 1}, column 'Cn_p'.*'abc'"):
         load_tables(tdir)
 
 
 @pytest.mark.parametrize("bad", ["nan", "inf", "-inf"])
 def test_nan_is_rejected(tdir, bad):
-    f = tdir / "Cl_da.csv"
-    lines = f.read_text().splitlines()
-    i = next(k for k, l in enumerate(lines) if l.startswith("20,"))
-    lines[i] = f"20,{bad}"
-    f.write_text("\n".join(lines) + "\n")
+    i = _set_row(tdir / "Cl_da.csv", "20,", lambda row: f"20,{bad}")
     with pytest.raises(CaseError, match=rf"row {i + 1}.*finite"):
         load_tables(tdir)
 
 
 def test_nan_in_2d_table(tdir):
-    f = tdir / "Cl_beta.csv"
-    lines = f.read_text().splitlines()
-    i = next(k for k, l in enumerate(lines) if l.startswith("0,"))
-    fields = lines[i].split(",")
-    fields[3] = "NaN"
-    lines[i] = ",".join(fields)
-    f.write_text("\n".join(lines) + "\n")
+    def nan_in_column_3(row):
+        fields = row.split(",")
+        fields[3] = "NaN"
+        return ",".join(fields)
+
+    i = _set_row(tdir / "Cl_beta.csv", "0,", nan_in_column_3)
     with pytest.raises(CaseError, match=rf"Cl_beta.csv.*row {i + 1}, column 'beta_deg=-10'"):
         load_tables(tdir)
 
