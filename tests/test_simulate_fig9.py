@@ -55,6 +55,18 @@ def test_scheduled_run_ends_in_symmetric_flight_above_40_deg(fig9_run):
     tr = transition(sched, alpha_min=40 * DEG)
     assert sched.status == 0 and tr.reached and tr.symmetric, rows["T8a"].ours
     assert rows["T8a"].passed
+    # the final window is settled (the overshoot of T8b is measured against the trim, not a passing swing)
+    assert np.degrees(tr.alpha_spread_final) <= 0.5, rows["T8a"].ours
+
+
+def test_feedback_engages_as_the_scheduled_region_is_entered(fig9_run):
+    _, sched, _, _, _, _ = fig9_run
+    ev = [e for e in sched.events if e.kind == "engage"]
+    assert ev, sched.events
+    i = int(np.searchsorted(sched.t, ev[0].t))
+    # engaged on the way up through the transition, before alpha reaches 40 deg
+    assert ev[0].t < transition(sched, alpha_min=40 * DEG).t_cross
+    assert 18.6 <= np.degrees(sched.state("alpha")[min(i, sched.t.size - 1)]) <= 25
 
 
 def test_speed_drops_considerably(fig9_run):
@@ -70,15 +82,18 @@ def test_baseline_departs_in_a_roll_oscillation(fig9_run):
     assert dep.p_max > 100 * DEG and rows["T8d"].passed
 
 
-@pytest.mark.xfail(strict=True, reason="reconstruction: the pitch-up overshoots the high-alpha trim by about "
-                   "26 deg (measured), the paper's is negligible")
+@pytest.mark.xfail(strict=True, reason="reconstruction: the pitch-up overshoots the high-alpha trim by 7.8 deg "
+                   "(measured; peak alpha 55.5 deg over a final 47.7 deg), the paper's is negligible: the "
+                   "high-alpha trims are steep dives and the nose comes down late")
 def test_overshoot_is_negligible(fig9_run):
     _, sched, _, _, _, _ = fig9_run
     assert np.degrees(transition(sched, alpha_min=40 * DEG).overshoot) <= fig9.OVERSHOOT_TOL_DEG
 
 
-@pytest.mark.xfail(strict=True, reason="reconstruction: the baseline's wing rock grows to |p| ~ 350 deg/s but "
-                   "does not turn into a spin within 150 s (measured)")
+@pytest.mark.xfail(strict=True, reason="reconstruction: the baseline's wing rock departs (T8d) but does not settle "
+                   "into a spin at alpha >= 30 deg within 391 s (measured: with the tables of 99116fe a roll "
+                   "oscillation, |p| ~ 350 deg/s, mean |r| 3 deg/s; with the lateral tables under "
+                   "recalibration a roll-yaw departure at alpha ~ 24 deg, mean |r| 7-23 deg/s)")
 def test_baseline_ends_in_a_spin(fig9_run):
     _, _, base, _, _, _ = fig9_run
     assert departure(base).spin
