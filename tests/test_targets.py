@@ -166,10 +166,10 @@ def test_t2_wing_rock_hopf_is_supercritical_with_stable_cycles(wing_rock):
     assert not near, "a fold of cycles next to the Hopf point (subcritical)"
 
 
-@pytest.mark.xfail(strict=True, reason="reconstruction 0.9 (measured through the fig2 case): no torus (NS) "
-                   "point, the cycles stay stable down to delta_stab = -21 deg; at -11.8 deg the cycle reaches "
-                   "alpha 23.2 deg, phi +-54.3 deg, beta +-18.6 deg (paper: torus at -11.8 deg where alpha "
-                   "reaches 21-22 deg; phi +-30 deg, beta +-10 deg)")
+@pytest.mark.xfail(strict=True, reason="reconstruction 1.0 (measured through the fig2 case): the torus (NS) "
+                   "point is at delta_stab = -11.800 deg (within -11.8 +- 0.6), but the cycle there reaches "
+                   "alpha 23.5 deg, phi +-45.0 deg, beta +-16.9 deg (paper: alpha 21-22 deg, phi +-30 deg, "
+                   "beta +-10 deg); test_t2_wing_rock_torus_location asserts the torus alone")
 def test_t2_wing_rock_torus_and_amplitudes(wing_rock):
     pb = wing_rock.periodic[0]
     ns = [s for s in pb.special_points if s.type == PointType.NS]
@@ -183,6 +183,18 @@ def test_t2_wing_rock_torus_and_amplitudes(wing_rock):
     assert abs(where - T2_TORUS) <= T2_TORUS_TOL, msg
     assert T2_ALPHA_MAX[0] <= alpha_max <= T2_ALPHA_MAX[1], msg
     assert abs(phi - T2_PHI) <= T2_AMP_REL * T2_PHI and abs(beta - T2_BETA) <= T2_AMP_REL * T2_BETA, msg
+
+
+def test_t2_wing_rock_torus_location(wing_rock):
+    """The wing-rock cycles lose stability at a torus (NS) point at delta_stab -11.8 +- 0.6 deg and are
+    stable from the Hopf point up to it."""
+    pb = wing_rock.periodic[0]
+    ns = [s for s in pb.special_points if s.type == PointType.NS]
+    assert ns, "no torus point on the wing-rock family"
+    k = ns[0].index
+    where = float(np.degrees(pb.parameter[k]))
+    assert abs(where - T2_TORUS) <= T2_TORUS_TOL, f"torus at {where:.3f} deg"
+    assert pb.stable[1:k].all(), "the cycles lose stability before the torus point"
 
 
 def test_wingrock_measures_agree_with_the_pipeline(wing_rock):

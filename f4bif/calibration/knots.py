@@ -76,8 +76,10 @@ KNOTS: dict[str, list[tuple[float, float]]] = {
 
 # Growth of the dihedral effect with sideslip: Cl_beta(alpha, beta) = Cl_beta(alpha) * (1 + K(alpha) s(beta)),
 # s(beta) = (beta/BETA_REF)^2 / (1 + (beta/BETA_REF)^2), even in beta.
-# K < 0: the dihedral effect saturates at large |beta|.
-BETA_REF_DEG = 10.0
+# K < 0: the dihedral effect saturates at large |beta|; below K = -8/9 the rolling moment Cl_beta*beta peaks
+# (K = -0.95: at |beta| = 1.13 BETA_REF_DEG) and falls to a minimum at 3.96 BETA_REF_DEG.
+# BETA_REF_DEG was 10 up to reconstruction 0.9, 7 from 1.0 (fit 7, docs/reconstruction.md).
+BETA_REF_DEG = 7.0
 CL_BETA_GROWTH: list[tuple[float, float]] = [(-90, 0.0), (-20, 0.0), (0, 0.0), (10, -0.2), (20, -0.5),
                                              (30, -0.5), (40, -0.3), (60, 0.0), (110, 0.0)]
 
