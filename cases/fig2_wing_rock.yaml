@@ -23,7 +23,7 @@ periodic:
   max_steps: 300
   adapt_mesh: 3
   detect: [LPC, PD, NS]
-  stop_on: [NS]
+  stop_on: []              # continue past the torus: the unstable cycles beyond it are drawn open
   user_points: [-11.8]    # the orbit at the paper's torus value, for the report
   amplitude_plots: [alpha, beta, p]
   portraits:

@@ -136,6 +136,8 @@ def test_t3_spins_autorotation_and_inverted_spin_exist_and_are_unstable(tmp_path
     for b in groups["E"]:
         p = np.degrees(np.abs(b.states[:, 0]))
         assert np.all(p > 5.0)
+    # autorotation at low alpha: at least one E branch lies within |alpha| <= 30 deg (as results/REPORT.md judges)
+    assert any(max(abs(a) for a in alpha_range_deg(b)) <= 30.0 for b in groups["E"])
 
 
 def test_calibration_tools_agree_with_the_pipeline(baseline, high_alpha):

@@ -118,11 +118,15 @@ def t3_rows(groups) -> list[ReportRow]:
         if lab in SPIN_RANGES:
             ok = ok and SPIN_RANGES[lab][0] <= lo and hi <= SPIN_RANGES[lab][1]
         else:
-            ok = ok and max(abs(lo), abs(hi)) <= 30.0
+            # the target asks for an autorotation branch at low alpha: at least one E branch lies within
+            # |alpha| <= 30 deg; every E branch's range is listed, so a further rotating branch shows too
+            ok = ok and any(max(abs(a) for a in alpha_range_deg(b)) <= 30.0 for b in brs)
+        ranges = sorted({f"{alpha_range_deg(b)[0]:.1f} ... {alpha_range_deg(b)[1]:.1f}" for b in brs})
         rows.append(ReportRow(f"T3{lab}", NAMES[lab], paper,
                               f"alpha {lo:.1f} ... {hi:.1f} deg, |p| up to {p:.0f} deg/s, "
                               f"{'all unstable' if unstable else 'HAS STABLE POINTS'}, "
-                              f"{'with' if mirror else 'no'} mirror image ({len(brs)} branches)", "", ok))
+                              f"{'with' if mirror else 'no'} mirror image ({len(brs)} branches)", "", ok,
+                              note=f"branch alpha ranges (deg): {'; '.join(ranges)}" if len(ranges) > 1 else ""))
     return rows
 
 
