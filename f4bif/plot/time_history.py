@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 from typing import Sequence
 
 import numpy as np
@@ -81,18 +80,10 @@ def projection_figure(runs: Sequence[tuple[str, object]], branches: Sequence[Bra
     return fig
 
 
-def _save(fig, path: str) -> str:
-    d = os.path.dirname(os.path.abspath(path))
-    os.makedirs(d, exist_ok=True)
-    fig.savefig(path, dpi=style.DPI)
-    style.pyplot().close(fig)
-    return path
-
-
 def save_time_history(path: str, runs, series, title: str | None = None) -> str:
-    return _save(time_history_figure(runs, series, title), path)
+    return style.save_figure(time_history_figure(runs, series, title), path)
 
 
 def save_projection(path: str, runs, branches, x: str = "delta_stab", y: str = "alpha",
                     title: str | None = None) -> str:
-    return _save(projection_figure(runs, branches, x, y, title), path)
+    return style.save_figure(projection_figure(runs, branches, x, y, title), path)
