@@ -1,7 +1,6 @@
 """Eigen data along branches: ordering by continuity, figure-4 indicators, exact sensitivities vs finite differences."""
 
 import numpy as np
-import pytest
 
 from f4bif.continuation.eigen import (eig_normalised, eigen_sensitivities, figure4_indicators,
                                       left_eigenvectors, track_eigen)

@@ -44,7 +44,7 @@ def test_symmetry_breaking_pitchfork_in_symmetric_system():
     bp = only_bp(sym)
     assert bp.parameter["p0"] == pytest.approx(0.5, abs=1e-9)
     asym = switch_branch(s, sym, bp, OPT)
-    x1, x2, m = asym.states[:, 0], asym.states[:, 1], asym.parameter
+    x1, m = asym.states[:, 0], asym.parameter
     # on the asymmetric branch 2m - 0.5 - x2 - x1^2 = 0 and x2 = m + x1^2: m = 0.5 + 2 x1^2
     assert np.max(np.abs(m - (0.5 + 2 * x1 ** 2))) < 1e-9
     assert x1.min() < -0.3 and x1.max() > 0.3

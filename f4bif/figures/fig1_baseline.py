@@ -130,15 +130,22 @@ def t3_rows(groups) -> list[ReportRow]:
     return rows
 
 
-def run(results_dir: pathlib.Path) -> list[ReportRow]:
+def labelled_diagram(name: str, results_dir: pathlib.Path, ys: list[str], title: str):
+    """Run cases/<name>.yaml with labelled branches and draw them, A first, against delta_stab into
+    <results_dir>/<name>.png; returns (case, RunResult, run time in s)."""
     from f4bif.plot.diagrams import save_diagram
     t0 = time.perf_counter()
     results_dir = pathlib.Path(results_dir)
-    case, res = run_labelled(CASE, results_dir)
+    case, res = run_labelled(name, results_dir)
     dt = time.perf_counter() - t0
     branches = sorted(res.branches, key=lambda b: (ORDER.index(b.label), b.id))
-    save_diagram(str(results_dir / "fig1_baseline.png"), branches, "delta_stab", ["alpha", "beta", "p", "r"],
-                 title="Fig. 1: equilibria (A trim, C/D steep/flat spin, E autorotation, I inverted spin)")
+    save_diagram(str(results_dir / f"{name}.png"), branches, "delta_stab", ys, title=title)
+    return case, res, dt
+
+
+def run(results_dir: pathlib.Path) -> list[ReportRow]:
+    case, res, dt = labelled_diagram(CASE, results_dir, ["alpha", "beta", "p", "r"],
+                                     "Fig. 1: equilibria (A trim, C/D spins, E autorotation, I inverted)")
     groups: dict = {}
     for b in res.branches:
         groups.setdefault(b.label, []).append(b)

@@ -3,13 +3,12 @@
 from __future__ import annotations
 
 import pathlib
-import time
 
 import numpy as np
 
 from f4bif import units
-from f4bif.calibration.branches import ORDER, stable_alpha_runs_deg
-from f4bif.figures.fig1_baseline import run_labelled
+from f4bif.calibration.branches import stable_alpha_runs_deg
+from f4bif.figures.fig1_baseline import labelled_diagram
 from f4bif.report import ReportRow
 
 CASE = "fig3_high_alpha"
@@ -33,14 +32,8 @@ def stable_high_alpha_segment(branch, above_deg: float = 35.0):
 
 
 def run(results_dir: pathlib.Path) -> list[ReportRow]:
-    from f4bif.plot.diagrams import save_diagram
-    t0 = time.perf_counter()
-    results_dir = pathlib.Path(results_dir)
-    case, res = run_labelled(CASE, results_dir)
-    dt = time.perf_counter() - t0
-    branches = sorted(res.branches, key=lambda b: (ORDER.index(b.label), b.id))
-    save_diagram(str(results_dir / "fig3_high_alpha.png"), branches, "delta_stab", ["alpha", "beta", "p"],
-                 title="Fig. 3: equilibria, free parameter 4 delta_stab")
+    case, res, dt = labelled_diagram(CASE, results_dir, ["alpha", "beta", "p"],
+                                     "Fig. 3: equilibria, free parameter 4 delta_stab")
     main = [b for b in res.branches if b.label == "A"]
     seg = stable_high_alpha_segment(main[0]) if main else None
     if seg is None:

@@ -348,7 +348,6 @@ class Aircraft:
         meta: 'par0' (the control vector from `controls`, with the free entry divided by `scale`, so that
         scale * par0[free] is the given control value), 'free', 'free_index', 'scale', 'aircraft'.
         """
-        from f4bif.continuation.system import ODESystem
         if free not in CONTROL_NAMES:
             raise CaseError(f"unknown control (known: {', '.join(CONTROL_NAMES)})", key="free_parameter.name",
                             value=free)
