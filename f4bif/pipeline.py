@@ -10,9 +10,9 @@ from typing import Any, Callable
 
 import numpy as np
 
-from f4bif.continuation.types import Branch
+from f4bif.results import Branch
 from f4bif.io.case import Case
-from f4bif.io.errors import CaseError
+from f4bif.errors import CaseError
 
 log = logging.getLogger(__name__)
 
@@ -204,7 +204,7 @@ def discover(system: Any, main: Branch, options: Any, case: Case) -> list[Branch
     """
     from f4bif.continuation.discovery import discover_branches
     from f4bif.continuation.switching import SwitchError, switch_branch
-    from f4bif.continuation.types import PointType
+    from f4bif.results import PointType
     d = case.continuation["discovery"]
     known = [main]
     if d["switch"]:

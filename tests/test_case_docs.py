@@ -8,7 +8,7 @@ import re
 import pytest
 
 from f4bif.io.case import load_case_text
-from f4bif.io.errors import CaseError
+from f4bif.errors import CaseError
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from f4bif.io.case import load_case, load_case_text
-from f4bif.io.errors import CaseError
+from f4bif.errors import CaseError
 from f4bif.units import DEG
 
 GOOD = """\
@@ -207,10 +207,7 @@ def test_sas_keys_checked(write_case):
     assert e.key == "model.sas" and "order 10" in msg
 
 
-def test_sas_keys_match_model():
-    from f4bif.io.sections import SAS_KEYS, SAS_STATES
-    from f4bif.model.sas import SAS_KEYS as MODEL_KEYS, SAS_STATE_NAMES
-    assert SAS_KEYS == tuple(MODEL_KEYS) and SAS_STATES == tuple(SAS_STATE_NAMES)
+def test_sas_states_in_case_files():
     case = load_case_text("model: {order: 10}\noutput: {plots: [{x: delta_stab, y: r_washout}]}\n")
     assert case.plots[0]["y"] == "r_washout"
     with pytest.raises(CaseError, match="output.plots"):

@@ -7,7 +7,7 @@ import pathlib
 import pytest
 
 from f4bif.io.case import load_case
-from f4bif.io.errors import CaseError
+from f4bif.errors import CaseError
 
 CASES = sorted((pathlib.Path(__file__).resolve().parents[1] / "cases").glob("*.yaml"))
 

@@ -6,7 +6,7 @@ import pytest
 from f4bif.continuation.codim2 import continue_fold, continue_hopf
 from f4bif.continuation.options import ContinuationOptions
 from f4bif.continuation.system import ODESystem
-from f4bif.continuation.types import PointStatus, PointType
+from f4bif.results import PointStatus, PointType
 
 OPT = ContinuationOptions(ds=0.02, ds_max=0.05, max_steps=200, p_min=-1.0, p_max=1.0, newton_tol=1e-11,
                           locate_tol=1e-10)

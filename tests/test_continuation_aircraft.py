@@ -10,7 +10,7 @@ import pytest
 from f4bif.continuation.discovery import discover_branches
 from f4bif.continuation.equilibria import continue_equilibrium
 from f4bif.continuation.options import ContinuationOptions
-from f4bif.continuation.types import PointStatus, PointType
+from f4bif.results import PointStatus, PointType
 from f4bif.units import DEG
 
 model = pytest.importorskip("f4bif.model")

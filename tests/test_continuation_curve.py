@@ -7,7 +7,7 @@ import pytest
 
 from f4bif.continuation.curve import trace_curve
 from f4bif.continuation.options import ContinuationOptions, Detection
-from f4bif.continuation.types import PointType
+from f4bif.results import PointType
 
 
 def circle():

@@ -9,7 +9,7 @@ from f4bif.continuation.equilibria import StartPointError, continue_equilibrium
 from f4bif.continuation.lyapunov import first_lyapunov
 from f4bif.continuation.options import ContinuationOptions
 from f4bif.continuation.system import ODESystem
-from f4bif.continuation.types import PointStatus, PointType
+from f4bif.results import PointStatus, PointType
 
 OPT = ContinuationOptions(ds=0.05, ds_max=0.2, p_min=-1.0, p_max=1.0, max_steps=200)
 

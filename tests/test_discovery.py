@@ -7,7 +7,7 @@ from f4bif.continuation.discovery import discover_branches
 from f4bif.continuation.equilibria import continue_equilibrium
 from f4bif.continuation.options import ContinuationOptions
 from f4bif.continuation.system import ODESystem
-from f4bif.continuation.types import PointType
+from f4bif.results import PointType
 
 OPT = ContinuationOptions(ds=0.02, ds_max=0.1, max_steps=300)
 MIRROR = (lambda x: np.array([-x[0], x[1]]), lambda p: np.array(p))

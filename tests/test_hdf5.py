@@ -8,9 +8,9 @@ import h5py
 import numpy as np
 import pytest
 
-from f4bif.continuation.types import Branch, PeriodicBranch, PointStatus, PointType, SpecialPoint
+from f4bif.results import Branch, PeriodicBranch, PointStatus, PointType, SpecialPoint
 from f4bif.io import hdf5
-from f4bif.io.errors import CaseError
+from f4bif.errors import CaseError
 from f4bif.units import DEG
 
 NAMES = ("p", "q", "r", "alpha", "beta", "V", "phi", "theta")

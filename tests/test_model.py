@@ -254,7 +254,7 @@ def test_as_system_scales_the_free_control(ac8):
 
 
 def test_config_errors(tables):
-    from f4bif.io.errors import CaseError
+    from f4bif.errors import CaseError
     with pytest.raises(CaseError, match="model.order"):
         Aircraft.from_config(order=6, aero_tables=tables)
     with pytest.raises(CaseError, match="model.interpolation"):
@@ -294,7 +294,7 @@ def test_units_and_names(ac8, tables):
 
 
 def test_aircraft_yaml_errors(tables, tmp_path):
-    from f4bif.io.errors import CaseError
+    from f4bif.errors import CaseError
     from f4bif.model.aircraft import DATA_DIR
     good = (DATA_DIR / "aircraft.yaml").read_text()
     f = tmp_path / "aircraft.yaml"

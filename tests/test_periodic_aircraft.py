@@ -9,7 +9,7 @@ from scipy.integrate import solve_ivp
 
 from f4bif.continuation.equilibria import continue_equilibrium
 from f4bif.continuation.options import ContinuationOptions
-from f4bif.continuation.types import PointStatus, PointType
+from f4bif.results import PointStatus, PointType
 from f4bif.model import Aircraft
 from f4bif.periodic import PeriodicOptions, continue_periodic
 from f4bif.units import DEG

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from f4bif.continuation.types import PointStatus, PointType
+from f4bif.results import PointStatus, PointType
 from f4bif.periodic import HopfStart, PeriodicOptions, continue_periodic
 from f4bif.periodic.collocation import Mesh, reference_basis
 from f4bif.periodic.mesh import adapted_mesh, remesh

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from f4bif.continuation.types import PointStatus, PointType
+from f4bif.results import PointStatus, PointType
 from f4bif.periodic import HopfStart, OrbitStart, PeriodicOptions, continue_periodic
 from f4bif.periodic.problems import hopf_with_stable_modes, rossler
 

@@ -6,7 +6,7 @@ from click.testing import CliRunner
 
 from f4bif.cli import main
 from f4bif.io.case import load_case
-from f4bif.io.errors import CaseError
+from f4bif.errors import CaseError
 from f4bif.simulate.programs import Doublet, Ramp, Sum
 
 CASE = """
@@ -88,7 +88,7 @@ def test_cli_end_to_end_and_round_trip(write_case, tmp_path):
 
 
 def test_baseline_flag_and_start_from_equilibrium_result(write_case, tmp_path):
-    from f4bif.continuation.types import Branch
+    from f4bif.results import Branch
     from f4bif.io.hdf5 import write_results
     from f4bif.model import Aircraft
     from f4bif.simulate.store import read_simulation
@@ -111,7 +111,7 @@ def test_baseline_flag_and_start_from_equilibrium_result(write_case, tmp_path):
 
 
 def test_start_from_periodic_orbit_phase(write_case, tmp_path):
-    from f4bif.continuation.types import PeriodicBranch
+    from f4bif.results import PeriodicBranch
     from f4bif.io.hdf5 import write_results
     from f4bif.model import Aircraft
     from f4bif.simulate.pipeline import initial_state
@@ -147,7 +147,7 @@ def test_range_stop_message_through_the_cli(write_case, tmp_path):
 
 
 def test_perturbation_schedules_off_and_projection_plot(write_case, tmp_path):
-    from f4bif.continuation.types import Branch
+    from f4bif.results import Branch
     from f4bif.io.hdf5 import write_results
     from f4bif.model import Aircraft
     from f4bif.simulate.store import read_simulation

@@ -7,7 +7,7 @@ from f4bif.continuation.equilibria import continue_equilibrium
 from f4bif.continuation.options import ContinuationOptions
 from f4bif.continuation.switching import SwitchError, switch_branch
 from f4bif.continuation.system import ODESystem
-from f4bif.continuation.types import PointStatus, PointType
+from f4bif.results import PointStatus, PointType
 
 OPT = ContinuationOptions(ds=0.02, ds_max=0.1, p_min=-1.0, p_max=1.0, max_steps=300)
 

@@ -5,7 +5,7 @@ import shutil
 import numpy as np
 import pytest
 
-from f4bif.io.errors import CaseError
+from f4bif.errors import CaseError
 from f4bif.model import load_tables
 from f4bif.model.synthetic import write_synthetic_tables
 from f4bif.model.tables import COEFFICIENTS, write_table

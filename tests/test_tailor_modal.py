@@ -61,7 +61,7 @@ def test_control_ranking_matches_finite_differences_of_eigenvalues():
 
 
 def test_modal_at_a_fold_falls_back_to_partial_sensitivities():
-    from f4bif.continuation.types import PointType, SpecialPoint
+    from f4bif.results import PointType, SpecialPoint
     from f4bif.tailoring.modal import modal_at_point
     # x' = u - x^2, y' = -y + v x: fold at u = 0, x = 0 (f_x singular: the total sensitivity is undefined)
     sys = ODESystem(lambda x, p: np.array([p[0] - x[0] ** 2, -x[1] + p[1] * x[0]]), 2, 2, par_names=("u", "v"))

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from f4bif.calibration.branches import alpha_range_deg, label_branches, spin_sense, stable_alpha_runs_deg
-from f4bif.continuation.types import PointType
+from f4bif.results import PointType
 from f4bif.figures import case_path
 from f4bif.io.case import load_case_text
 from f4bif.pipeline import build_aircraft, run_continue

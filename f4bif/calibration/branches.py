@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from f4bif.continuation.types import Branch
+from f4bif.results import Branch
 
 SYMMETRIC_TOL = 1e-6        # rad, rad/s: |p|, |r|, |beta|, |phi| below this on every point -> symmetric branch
 SLOW_RATE = 5.0 * np.pi / 180   # rad/s: rotating branches turn faster than this somewhere

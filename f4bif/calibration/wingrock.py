@@ -14,7 +14,7 @@ import numpy as np
 
 from f4bif.calibration import trimline as TL
 from f4bif.calibration.model import aircraft
-from f4bif.continuation.types import PointType
+from f4bif.results import PointType
 from f4bif.periodic import HopfStart, PeriodicOptions, continue_periodic
 from f4bif.units import DEG
 

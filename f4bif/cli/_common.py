@@ -9,7 +9,7 @@ from typing import Callable
 
 import click
 
-from f4bif.io.errors import CaseError
+from f4bif.errors import CaseError
 
 log = logging.getLogger("f4bif")
 EXIT_BAD_INPUT = 2

@@ -24,7 +24,7 @@ def info(order: str, interpolation: str, tables: str | None) -> None:
 
     Example: f4bif info --order 8
     """
-    from f4bif.io.errors import CaseError
+    from f4bif.errors import CaseError
     import os
     if tables is not None and not os.path.isdir(tables):
         raise CaseError("directory not found", key="--tables", value=tables)

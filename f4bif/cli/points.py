@@ -21,7 +21,7 @@ def points(result: str, as_json: bool, branch_ids: tuple[str, ...], types: tuple
 
     Example: f4bif points results/fig1_baseline.h5 --json
     """
-    from f4bif.io.errors import CaseError
+    from f4bif.errors import CaseError
     from f4bif.io.hdf5 import read_results
     from f4bif.io.points import points_json, points_table
     res = read_results(result)
@@ -37,7 +37,7 @@ def points(result: str, as_json: bool, branch_ids: tuple[str, ...], types: tuple
         pr = [b for b in pr if b.id in keep or b.label in keep]
     if types:
         import dataclasses
-        from f4bif.continuation.types import PointType
+        from f4bif.results import PointType
         want = set()
         for t in types:
             try:

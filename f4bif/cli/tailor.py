@@ -70,7 +70,7 @@ def tailor_cmd(case_file: str, output: str | None, no_plots: bool, modal_file: s
 
 
 def _point(path: str, label: int):
-    from f4bif.io.errors import CaseError
+    from f4bif.errors import CaseError
     from f4bif.io.hdf5 import read_results
     res = read_results(path)
     pts = [(b, sp) for b in res.branches for sp in b.special_points]
@@ -99,16 +99,16 @@ def _curve(case, path, label, second, second_range, output, plots) -> None:
     import os
 
     from f4bif.continuation.codim2.curves import curve_from_point
-    from f4bif.io.errors import CaseError
+    from f4bif.errors import CaseError
     from f4bif.io.hdf5 import write_results
     from f4bif.io.points import points_table
-    from f4bif.io.sections import CONTROL_RANGES
+    from f4bif.facts import CONTROL_TRAVEL
     b, sp = _point(path, label)
     system = _system_for(case, b)
     if second not in system.par_names or second == b.parameter_name:
         raise CaseError(f"must be a control other than {b.parameter_name} ({', '.join(system.par_names)})",
                         key="--second", value=second)
-    lo, hi = second_range if second_range else CONTROL_RANGES[second]
+    lo, hi = second_range if second_range else CONTROL_TRAVEL[second]
     opts = case.continuation_options()
     try:
         curve = curve_from_point(system, system.meta["par0"], b, sp, second, opts,

@@ -8,7 +8,7 @@ from .curve import locate_on_curve
 from .lyapunov import first_lyapunov
 from .options import ContinuationOptions, Detection
 from .system import ODESystem
-from .types import PointStatus, PointType, SpecialPoint
+from f4bif.results import PointStatus, PointType, SpecialPoint
 
 # a complex eigenvalue needs Im > OMEGA_MIN * (1 + |lambda|) to count as one of a Hopf pair
 OMEGA_MIN = 1e-8

@@ -11,7 +11,7 @@ from .equilibria import StartPointError, continue_equilibrium
 from .options import ContinuationOptions, as_options
 from .switching import SwitchError, switch_branch
 from .system import ODESystem
-from .types import Branch, PointType, SpecialPoint
+from f4bif.results import Branch, PointType, SpecialPoint
 
 
 def damped_newton(system: ODESystem, x0, par, tol: float, max_iter: int, lo=None, hi=None):

@@ -11,7 +11,7 @@ from .detect import find_special_points
 from .eigen import eigen_sensitivities, figure4_indicators, track_eigen
 from .options import ContinuationOptions, as_options
 from .system import ODESystem
-from .types import Branch, PointType
+from f4bif.results import Branch, PointType
 
 
 class StartPointError(ValueError):

@@ -8,7 +8,7 @@ from dataclasses import asdict, dataclass, field
 
 from .options_base import (OptionsMixin, as_point_types, check_integers, check_step_factors, check_steps,
                            set_numbers, set_positive_floats)
-from .types import PointType
+from f4bif.results import PointType
 
 
 class Detection(str, enum.Enum):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, fields
 
-from .types import PointType
+from f4bif.results import PointType
 
 
 def as_point_types(values, detectable: frozenset, branch_kind: str) -> frozenset:

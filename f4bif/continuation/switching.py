@@ -10,7 +10,7 @@ from .curve import correct
 from .equilibria import continue_from_point, equilibrium_functions
 from .options import ContinuationOptions, as_options
 from .system import ODESystem
-from .types import Branch, PointType, SpecialPoint
+from f4bif.results import Branch, PointType, SpecialPoint
 
 
 class SwitchError(ValueError):

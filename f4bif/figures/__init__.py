@@ -12,7 +12,7 @@ def case_path(name: str) -> pathlib.Path:
     """cases/<name>.yaml of the source tree (e.g. case_path('fig1_baseline'))."""
     p = CASES_DIR / f"{name}.yaml"
     if not p.is_file():
-        from f4bif.io.errors import CaseError
+        from f4bif.errors import CaseError
         raise CaseError("case file not found", file=str(p))
     return p
 

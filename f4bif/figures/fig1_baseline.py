@@ -9,7 +9,7 @@ import numpy as np
 
 from f4bif import units
 from f4bif.calibration.branches import NAMES, ORDER, alpha_range_deg, label_branches, spin_sense
-from f4bif.continuation.types import PointType
+from f4bif.results import PointType
 from f4bif.figures import case_path
 from f4bif.report import ReportRow
 

@@ -8,7 +8,7 @@ import time
 import numpy as np
 
 from f4bif import units
-from f4bif.continuation.types import PeriodicBranch, PointType
+from f4bif.results import PeriodicBranch, PointType
 from f4bif.figures import case_path
 from f4bif.report import ReportRow
 

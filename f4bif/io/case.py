@@ -13,10 +13,10 @@ import numpy as np
 import yaml
 
 from f4bif import units
-from f4bif.io.errors import CaseError
+from f4bif.errors import CaseError
 from f4bif.io.schema import Context, Mapping as MappingSpec, Spec
-from f4bif.io.sections import (CONTROL_DEFAULTS, CONTROL_NAMES, CONTROL_RANGES, CORE_SECTIONS, DROPPED,
-                               SAS_STATES, STATES_8)
+from f4bif.facts import CONTROL_DEFAULTS, CONTROL_NAMES, CONTROL_TRAVEL, HELD_STATES, SAS_STATE_NAMES, STATE_NAMES
+from f4bif.io.sections import CORE_SECTIONS
 
 # Sections other packages add (periodic, tailor, simulate): name -> (spec, convert or None).
 _EXTRA_SECTIONS: dict[str, tuple[Spec, Callable | None]] = {}
@@ -115,7 +115,7 @@ class Case:
     def continuation_options(self):
         """`ContinuationOptions` for this case (p_min/p_max from the free-parameter range)."""
         from f4bif.continuation.options import ContinuationOptions
-        from f4bif.continuation.types import PointType
+        from f4bif.results import PointType
         c = self.continuation
         kw = dict(ds=c["ds"], ds_min=c["ds_min"], ds_max=c["ds_max"], max_steps=c["max_steps"],
                   newton_tol=c["newton_tol"], newton_max_iter=c["newton_max_iter"],
@@ -200,8 +200,8 @@ def _build(s: dict, text: str, file: str | None, ctx: Context) -> Case:
     fixed = m.get("fixed_states")
     if fixed is not None:
         for k in fixed:
-            if k not in DROPPED[order]:
-                allowed = ", ".join(DROPPED[order]) or "none"
+            if k not in HELD_STATES[order]:
+                allowed = ", ".join(HELD_STATES[order]) or "none"
                 raise ctx.error(f"model.fixed_states.{k}", f"is not held fixed at order {order} "
                                 f"(fixed states at this order: {allowed})")
     if "sas" in m and order != 10:
@@ -214,7 +214,7 @@ def _build(s: dict, text: str, file: str | None, ctx: Context) -> Case:
     controls_disp = dict(CONTROL_DEFAULTS)
     controls_disp.update(s["controls"])
     for name, v in s["controls"].items():
-        lo, hi = CONTROL_RANGES[name]
+        lo, hi = CONTROL_TRAVEL[name]
         if free_s is not None and free_s["name"] == name and (free_s["scale"] != 1.0 or free_s["beyond_travel"]):
             continue
         if not lo <= v <= hi:
@@ -227,7 +227,7 @@ def _build(s: dict, text: str, file: str | None, ctx: Context) -> Case:
         if lo >= hi:
             raise ctx.error("free_parameter.max", f"must be > `free_parameter.min` ({lo:g})", hi)
         if k == 1.0 and not free_s["beyond_travel"]:
-            tlo, thi = CONTROL_RANGES[name]
+            tlo, thi = CONTROL_TRAVEL[name]
             for key, v in (("min", lo), ("max", hi)):
                 if not tlo <= v <= thi:
                     raise ctx.error(f"free_parameter.{key}", f"is outside the travel of {name} "
@@ -251,11 +251,11 @@ def _build(s: dict, text: str, file: str | None, ctx: Context) -> Case:
                 guess["alpha"] = st["trim"]["alpha_guess_deg"]
             start = Start("trim", _to_internal_states(guess))
         elif "state" in st:
-            names = [n for n in STATES_8 if n not in DROPPED[order]]
+            names = [n for n in STATE_NAMES if n not in HELD_STATES[order]]
             missing = [n for n in names if n not in st["state"]]
             if missing:
                 raise ctx.error("start.state", f"order {order} needs every state; missing {', '.join(missing)}")
-            extra = [n for n in st["state"] if n in DROPPED[order]]
+            extra = [n for n in st["state"] if n in HELD_STATES[order]]
             if extra:
                 raise ctx.error(f"start.state.{extra[0]}", f"is held fixed at order {order}; "
                                 "set it in model.fixed_states")
@@ -300,7 +300,7 @@ def _build(s: dict, text: str, file: str | None, ctx: Context) -> Case:
         plots = ({"x": free.name, "y": "alpha"},)
     else:
         plots = ()
-    known = set(STATES_8) | set(CONTROL_NAMES) | (set(SAS_STATES) if order == 10 else set())
+    known = set(STATE_NAMES) | set(CONTROL_NAMES) | (set(SAS_STATE_NAMES) if order == 10 else set())
     for i, p in enumerate(plots):
         for axis in ("x", "y"):
             if p[axis] not in known:

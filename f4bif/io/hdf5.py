@@ -14,8 +14,8 @@ import h5py
 import numpy as np
 
 from f4bif import __version__, units
-from f4bif.continuation.types import Branch, PeriodicBranch, PointStatus, PointType, SpecialPoint
-from f4bif.io.errors import CaseError
+from f4bif.results import Branch, PeriodicBranch, PointStatus, PointType, SpecialPoint
+from f4bif.errors import CaseError
 from f4bif.io.jsonable import _from_jsonable, _to_jsonable, dumps
 
 FORMAT = "f4bif-results"

@@ -9,7 +9,7 @@ from typing import Any, Iterable
 import numpy as np
 
 from f4bif import units
-from f4bif.continuation.types import Branch, PeriodicBranch, SpecialPoint
+from f4bif.results import Branch, PeriodicBranch, SpecialPoint
 
 _DATA_KEYS = ("frequency", "period", "multipliers", "lyapunov", "eigenvalues")
 

@@ -8,7 +8,7 @@ import os
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping, Sequence
 
-from f4bif.io.errors import CaseError
+from f4bif.errors import CaseError
 
 _MISSING = object()
 

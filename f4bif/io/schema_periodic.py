@@ -5,7 +5,7 @@ from __future__ import annotations
 from f4bif import units
 from f4bif.io.case import register_section
 from f4bif.io.schema import List, Mapping, Path, Scalar
-from f4bif.io.sections import STATES_8
+from f4bif.facts import STATE_NAMES
 
 PERIODIC_TYPES = ("LPC", "PD", "NS")
 
@@ -36,10 +36,10 @@ PERIODIC = Mapping({
                                                           "orbits are located and stored (AUTO-07p's UZR)"),
     "pd_branches": Scalar(bool, default=False, doc="also continue the period-doubled family at every "
                                                    "located PD point (branches P1, P2, ...)"),
-    "amplitude_plots": List(Scalar(str, choices=STATES_8), default=lambda: ["alpha", "beta", "p"]),
+    "amplitude_plots": List(Scalar(str, choices=STATE_NAMES), default=lambda: ["alpha", "beta", "p"]),
     "portraits": List(Mapping({
-        "x": Scalar(str, choices=STATES_8, required=True),
-        "y": Scalar(str, choices=STATES_8, required=True),
+        "x": Scalar(str, choices=STATE_NAMES, required=True),
+        "y": Scalar(str, choices=STATE_NAMES, required=True),
         "orbits": List(Scalar(int), doc="indices of the orbits drawn (default: up to 6 spread over the branch)"),
         "file": Scalar(str),
     })),

@@ -7,7 +7,8 @@ import math
 from f4bif import units
 from f4bif.io.case import register_section
 from f4bif.io.schema import List, Mapping, Path, Scalar
-from f4bif.io.sections import CONTROL_NAMES, CONTROL_RANGES, STATES_8, StateMapping
+from f4bif.facts import CONTROL_NAMES, CONTROL_TRAVEL, STATE_NAMES
+from f4bif.io.sections import StateMapping
 
 METHODS = ("DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA")
 PROGRAM_KINDS = ("constant", "step", "ramp", "pulse", "doublet", "table")
@@ -31,7 +32,7 @@ PROGRAM = Mapping({
 }, one_of=[PROGRAM_KINDS])
 
 CONDITION = Mapping({
-    "state": Scalar(str, choices=STATES_8, required=True),
+    "state": Scalar(str, choices=STATE_NAMES, required=True),
     "op": Scalar(str, choices=OPS, default=">="),
     "value": _NUM(required=True, doc="threshold (display units)"),
     "latch": Scalar(bool, default=True, doc="stay engaged once the condition has held"),
@@ -39,7 +40,7 @@ CONDITION = Mapping({
 
 FEEDBACK = Mapping({
     "control": Scalar(str, choices=CONTROL_NAMES, required=True),
-    "state": Scalar(str, choices=STATES_8, required=True),
+    "state": Scalar(str, choices=STATE_NAMES, required=True),
     "gain": _NUM(required=True, doc="control per state, display units (e.g. deg per deg/s)"),
     "reference": _NUM(default=0.0, doc="state value subtracted (display units)"),
     "when": CONDITION,
@@ -64,7 +65,7 @@ PLOT = Mapping({
     "states": List(Scalar(str), doc="series against time (default alpha, beta, p, q, V, phi and the controls)"),
     "equilibria": Path(suffixes=(".h5", ".hdf5"), doc="equilibrium result to draw the trajectory over"),
     "x": Scalar(str, choices=CONTROL_NAMES, default="delta_stab"),
-    "y": Scalar(str, choices=STATES_8, default="alpha"),
+    "y": Scalar(str, choices=STATE_NAMES, default="alpha"),
 })
 
 SIMULATE = Mapping({
@@ -128,7 +129,7 @@ def _convert(value: dict, settings: dict, ctx) -> dict:
     if not t1 > t0:
         raise ctx.error("simulate.t_end", f"must be > simulate.t_start ({t0:g} s)", t1)
     controls = dict(settings.get("controls") or {})
-    from f4bif.io.sections import CONTROL_DEFAULTS
+    from f4bif.facts import CONTROL_DEFAULTS
     base = {c: controls.get(c, CONTROL_DEFAULTS[c]) for c in CONTROL_NAMES}
     progs: dict[str, list] = {}
     for i, p in enumerate(value["programs"]):
@@ -162,7 +163,7 @@ def _convert(value: dict, settings: dict, ctx) -> dict:
         if c in seen:
             raise ctx.error(f"{key}.control", f"already has an actuator (simulate.actuators[{seen[c]}])", c)
         seen[c] = i
-        lo_d, hi_d = a.get("min", CONTROL_RANGES[c][0]), a.get("max", CONTROL_RANGES[c][1])
+        lo_d, hi_d = a.get("min", CONTROL_TRAVEL[c][0]), a.get("max", CONTROL_TRAVEL[c][1])
         if not lo_d < hi_d:
             raise ctx.error(f"{key}.max", f"must be > {key}.min ({lo_d:g})", hi_d)
         rate = _cv(c, a["rate"]) if "rate" in a else math.inf

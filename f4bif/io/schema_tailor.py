@@ -5,10 +5,11 @@ from __future__ import annotations
 from f4bif import units
 from f4bif.io.case import register_section
 from f4bif.io.schema import List, Mapping, Path, Scalar
-from f4bif.io.sections import CONTROL_NAMES, CONTROL_RANGES, INTERPOLATION, STATES_8
+from f4bif.facts import CONTROL_NAMES, CONTROL_TRAVEL, STATE_NAMES
+from f4bif.io.sections import INTERPOLATION
 
 TAILOR = Mapping({
-    "state": Scalar(str, choices=STATES_8, required=True, doc="state made the free parameter, e.g. alpha"),
+    "state": Scalar(str, choices=STATE_NAMES, required=True, doc="state made the free parameter, e.g. alpha"),
     "control": Scalar(str, choices=CONTROL_NAMES, required=True, doc="control made an unknown, e.g. delta_tv"),
     "min": Scalar(float, required=True, doc="lower end of the state range (display units)"),
     "max": Scalar(float, required=True, doc="upper end of the state range (display units)"),
@@ -40,7 +41,7 @@ def _convert(value: dict, settings: dict, ctx) -> dict:
     if fp and fp.get("name") == ctl:
         raise ctx.error("tailor.control", "is also the free parameter; the tailoring run keeps the "
                         "original free parameter fixed at its `controls` value", ctl)
-    lo_c, hi_c = CONTROL_RANGES[ctl]
+    lo_c, hi_c = CONTROL_TRAVEL[ctl]
     travel = value.get("travel", max(abs(lo_c), abs(hi_c)))
     out = dict(value)
     out["min"] = float(units.from_display(st, value["min"]))

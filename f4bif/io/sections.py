@@ -2,43 +2,17 @@
 
 from __future__ import annotations
 
+from f4bif.facts import CONTROL_NAMES, SAS_KEYS, SAS_STATE_NAMES, STATE_NAMES, STATE_RANGES
 from f4bif.io.schema import Context, List, Mapping, Path, Scalar, Spec
+from f4bif.units import display_unit
 
-CONTROL_NAMES = ("delta_stab", "delta_a", "delta_r", "thrust", "delta_tv")
-STATES_8 = ("p", "q", "r", "alpha", "beta", "V", "phi", "theta")
-DROPPED = {5: ("V", "phi", "theta"), 7: ("V",), 8: (), 10: ()}
 INTERPOLATION = ("cubic", "linear", "pchip", "akima")
-SAS_KEYS = ("yaw_rate_gain", "washout_tau", "actuator_tau")   # = f4bif.model.sas.SAS_KEYS (tested)
-SAS_STATES = ("r_washout", "delta_r_act")                     # = f4bif.model.sas.SAS_STATE_NAMES (tested)
 DETECTABLE = ("LP", "HB", "BP")
-
-# Physical travel of each control, display units (deg, N). design.md: stabilator -21 ... 9 deg
-# (negative = nose up), thrust-vector nozzle +-22 deg; aileron and rudder +-30 deg; thrust up to the
-# two J79s' afterburning thrust (about 2 x 80 kN).
-CONTROL_RANGES: dict[str, tuple[float, float]] = {
-    "delta_stab": (-21.0, 9.0),
-    "delta_a": (-30.0, 30.0),
-    "delta_r": (-30.0, 30.0),
-    "thrust": (0.0, 160_000.0),
-    "delta_tv": (-22.0, 22.0),
-}
-CONTROL_DEFAULTS: dict[str, float] = {"delta_stab": 0.0, "delta_a": 0.0, "delta_r": 0.0,
-                                      "thrust": 60_000.0, "delta_tv": 0.0}
-CONTROL_UNITS = {"delta_stab": "deg", "delta_a": "deg", "delta_r": "deg", "thrust": "N", "delta_tv": "deg"}
-
-# Ranges a state may take in a case file (display units): alpha and beta within the table grids.
-STATE_RANGES: dict[str, tuple[float | None, float | None]] = {
-    "alpha": (-90.0, 110.0), "beta": (-30.0, 30.0), "V": (1.0, 1000.0),
-    "phi": (-360.0, 360.0), "theta": (-360.0, 360.0),
-    "p": (None, None), "q": (None, None), "r": (None, None),
-}
-STATE_UNITS = {"p": "deg/s", "q": "deg/s", "r": "deg/s", "alpha": "deg", "beta": "deg", "V": "m/s",
-               "phi": "deg", "theta": "deg"}
 
 
 def _state_value(name: str) -> Scalar:
     lo, hi = STATE_RANGES.get(name, (None, None))
-    return Scalar(float, min=lo, max=hi, unit=STATE_UNITS.get(name, ""))
+    return Scalar(float, min=lo, max=hi, unit=display_unit(name))
 
 
 class StateMapping(Spec):
@@ -58,10 +32,10 @@ class StateMapping(Spec):
             sub = f"{path}.{k}"
             if k in STATE_RANGES:
                 out[k] = _state_value(k).validate(v, sub, ctx)
-            elif self.allow_extra and k in SAS_STATES:
+            elif self.allow_extra and k in SAS_STATE_NAMES:
                 out[k] = Scalar(float).validate(v, sub, ctx)
             else:
-                names = STATES_8 + (SAS_STATES if self.allow_extra else ())
+                names = STATE_NAMES + (SAS_STATE_NAMES if self.allow_extra else ())
                 raise ctx.error(sub, f"unknown state{suggest(str(k), names)}; states: {', '.join(names)}")
         return self._post(out, path, ctx)
 
@@ -75,7 +49,7 @@ MODEL = Mapping({
     "sas": Mapping(values=Scalar(float), keys=SAS_KEYS),
 }, default={})
 
-CONTROLS = Mapping({name: Scalar(float, unit=CONTROL_UNITS[name]) for name in CONTROL_NAMES}, default={})
+CONTROLS = Mapping({name: Scalar(float, unit=display_unit(name)) for name in CONTROL_NAMES}, default={})
 
 FREE_PARAMETER = Mapping({
     "name": Scalar(str, choices=CONTROL_NAMES, required=True, doc="the control to continue in"),
@@ -101,7 +75,7 @@ START = Mapping({
 
 SCHEDULE = Mapping({
     "control": Scalar(str, choices=CONTROL_NAMES, required=True),
-    "state": Scalar(str, choices=STATES_8, required=True),
+    "state": Scalar(str, choices=STATE_NAMES, required=True),
     "table": Path(suffixes=(".csv",)),
     "from_result": Path(suffixes=(".csv", ".h5", ".hdf5")),
     "interpolation": Scalar(str, choices=INTERPOLATION),
@@ -127,7 +101,7 @@ CONTINUATION = Mapping({
         "mirrors": Scalar(bool, default=True),
         "switch": Scalar(bool, default=True),
         "dedup_tol": Scalar(float, positive=True, default=1e-3),
-        "bounds": Mapping(values=List(Scalar(float), min_len=2, max_len=2), keys=STATES_8),
+        "bounds": Mapping(values=List(Scalar(float), min_len=2, max_len=2), keys=STATE_NAMES),
     }, default={}),
     "labels": Mapping(values=Scalar(str)),
     "eigenvectors": Scalar(bool, default=False),

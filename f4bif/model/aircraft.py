@@ -9,7 +9,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from f4bif.io.errors import CaseError
+from f4bif.errors import CaseError
+from f4bif.facts import HELD_STATES, MIRROR_CONTROLS, MIRROR_STATES
 from f4bif.units import DEG, INTERNAL_UNITS, display_unit
 
 from . import trim as _trim
@@ -22,9 +23,7 @@ from .tables import load_tables
 
 DATA_DIR = Path(__file__).resolve().parent.parent / "data" / "f4j"
 H = 1e-30
-HELD = {8: (), 7: ("V",), 5: ("V", "phi", "theta"), 10: ()}
-MIRROR_STATES = frozenset({"p", "r", "beta", "phi", "r_washout", "delta_r_act"})
-MIRROR_CONTROLS = frozenset({"delta_a", "delta_r"})
+HELD = HELD_STATES
 BACKENDS = ("compiled", "numpy")
 BACKEND_ENV = "F4BIF_MODEL_BACKEND"
 

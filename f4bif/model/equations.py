@@ -8,8 +8,7 @@ import numpy as np
 
 from .aero import AeroModel, build_up
 
-STATE_NAMES: tuple[str, ...] = ("p", "q", "r", "alpha", "beta", "V", "phi", "theta")
-CONTROL_NAMES: tuple[str, ...] = ("delta_stab", "delta_a", "delta_r", "thrust", "delta_tv")
+from f4bif.facts import CONTROL_NAMES, STATE_NAMES  # noqa: F401  (re-exported)
 
 
 @dataclass(frozen=True)

@@ -6,10 +6,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from f4bif.io.errors import CaseError
+from f4bif.errors import CaseError
 
-SAS_STATE_NAMES: tuple[str, str] = ("r_washout", "delta_r_act")
-SAS_KEYS = ("yaw_rate_gain", "washout_tau", "actuator_tau")
+from f4bif.facts import SAS_KEYS, SAS_STATE_NAMES  # noqa: F401  (re-exported)
 
 
 @dataclass(frozen=True)

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from f4bif.io.errors import CaseError
+from f4bif.errors import CaseError
 from f4bif.units import DEG
 
 # The 24 coefficients of the build-up (docs/architecture.md); Cl_beta is the one 2-D table (alpha, beta).

@@ -6,7 +6,7 @@ from typing import Callable
 
 import numpy as np
 
-from f4bif.continuation.types import PointType
+from f4bif.results import PointType
 
 
 def psi_lpc(tangent_p: float) -> float:

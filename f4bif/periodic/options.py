@@ -7,7 +7,7 @@ from dataclasses import asdict, dataclass, field
 
 from f4bif.continuation.options_base import (OptionsMixin, as_point_types, check_integers, check_step_factors,
                                              check_steps, set_numbers, set_positive_floats)
-from f4bif.continuation.types import PointType
+from f4bif.results import PointType
 
 _DETECTABLE = frozenset({PointType.LPC, PointType.PD, PointType.NS})
 

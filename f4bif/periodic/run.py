@@ -10,9 +10,9 @@ from typing import Callable
 
 import numpy as np
 
-from f4bif.continuation.types import Branch, PeriodicBranch, PointType
+from f4bif.results import Branch, PeriodicBranch, PointType
 from f4bif.io.case import Case
-from f4bif.io.errors import CaseError
+from f4bif.errors import CaseError
 
 log = logging.getLogger(__name__)
 
@@ -113,7 +113,7 @@ def run_periodic(case: Case, *, output: str | None = None, plots: bool = True,
 
 def pd_families(system, pb: PeriodicBranch, case: Case, opts, par) -> list[PeriodicBranch]:
     """The period-doubled family at every located PD point of `pb` (ids P1, P2, ...)."""
-    from f4bif.continuation.types import PointStatus
+    from f4bif.results import PointStatus
     from f4bif.periodic import continue_periodic, pd_start
     out = []
     for sp in pb.special_points:

@@ -7,8 +7,8 @@ from typing import Sequence
 import numpy as np
 
 from f4bif import units
-from f4bif.continuation.types import Branch, PeriodicBranch
-from f4bif.io.errors import CaseError
+from f4bif.results import Branch, PeriodicBranch
+from f4bif.errors import CaseError
 from f4bif.plot import style
 from f4bif.plot.diagrams import draw
 

@@ -7,7 +7,7 @@ from typing import Sequence
 import numpy as np
 
 from f4bif import units
-from f4bif.continuation.types import Branch
+from f4bif.results import Branch
 from f4bif.plot import style
 
 CODIM2_MARKERS = {

@@ -6,9 +6,11 @@ from typing import Mapping
 
 import numpy as np
 
+from f4bif.facts import STATE_NAMES
+
 G0 = 9.80665  # m/s^2, standard gravity (used when the model does not state its own)
 
-_NEEDED = ("p", "q", "r", "alpha", "beta", "V", "phi", "theta")
+_NEEDED = STATE_NAMES
 
 # name -> (internal unit, description)
 DERIVED_UNITS: dict[str, tuple[str, str]] = {

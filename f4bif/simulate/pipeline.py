@@ -9,7 +9,7 @@ from typing import Callable
 
 import numpy as np
 
-from f4bif.io.errors import CaseError
+from f4bif.errors import CaseError
 from f4bif.simulate.programs import ControlPrograms
 from f4bif.simulate.run import SimulationOptions, SimulationResult, simulate
 

@@ -54,7 +54,7 @@ def _attr_json(a, key, default):
 
 def read_simulation(source, group: str = "simulation") -> SimulationResult:
     """A `SimulationResult` (internal units) from a result file path or a `Results` object."""
-    from f4bif.io.errors import CaseError
+    from f4bif.errors import CaseError
     from f4bif.io.hdf5 import Results, read_results
     res = source if isinstance(source, Results) else read_results(source)
     if group not in res.extra:

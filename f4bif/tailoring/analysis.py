@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from f4bif.continuation.system import ODESystem
-from f4bif.continuation.types import Branch, PointType
+from f4bif.results import Branch, PointType
 
 from .schedule import Schedule
 

@@ -19,7 +19,7 @@ from f4bif.continuation.curve import trace_curve
 from f4bif.continuation.eigen import eig_normalised
 from f4bif.continuation.options import ContinuationOptions
 from f4bif.continuation.system import ODESystem
-from f4bif.continuation.types import Branch
+from f4bif.results import Branch
 
 
 class EigenvalueSelector:

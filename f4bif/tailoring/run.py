@@ -11,8 +11,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from f4bif import units
-from f4bif.continuation.types import Branch
-from f4bif.io.errors import CaseError
+from f4bif.results import Branch
+from f4bif.errors import CaseError
 
 from .schedule import Schedule, ScheduleTravelError
 from .swap import compute_schedule
@@ -39,7 +39,7 @@ class TailorResult:
 
 def _options(case):
     from f4bif.continuation.options import ContinuationOptions
-    from f4bif.continuation.types import PointType
+    from f4bif.results import PointType
     c = case.continuation
     return ContinuationOptions(ds=c["ds"], ds_min=c["ds_min"], ds_max=c["ds_max"], max_steps=c["max_steps"],
                                newton_tol=c["newton_tol"], newton_max_iter=c["newton_max_iter"],

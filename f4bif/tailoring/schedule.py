@@ -12,11 +12,10 @@ from typing import Sequence
 import numpy as np
 
 from f4bif import units
-
 # Default layouts: the aircraft's state names (8th order; lower orders keep alpha, beta, p, q, r at the
 # same positions) and control names. `bind` re-targets a schedule at another layout.
-STATE_NAMES_8 = ("p", "q", "r", "alpha", "beta", "V", "phi", "theta")
-CONTROL_NAMES = ("delta_stab", "delta_a", "delta_r", "thrust", "delta_tv")
+from f4bif.facts import CONTROL_NAMES, STATE_NAMES as STATE_NAMES_8
+
 KINDS = ("cubic", "linear", "pchip", "akima")
 BEYOND = ("hold", "error")
 

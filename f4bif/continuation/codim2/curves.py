@@ -10,7 +10,7 @@ from ..curve import locate_on_curve, trace_curve
 from ..eigen import track_eigen
 from ..options import ContinuationOptions
 from ..system import ODESystem
-from ..types import Branch, PointStatus, PointType, SpecialPoint
+from f4bif.results import Branch, PointStatus, PointType, SpecialPoint
 from .common import has_imaginary_pair
 from .fold import FoldProblem
 from .hopf import HopfProblem
