@@ -18,6 +18,20 @@ class CaseError(Exception):
         self.message = message
         super().__init__(self._format())
 
+    @property
+    def message_line(self) -> str:
+        """The one line the CLI prints."""
+        return self._format()
+
+    @classmethod
+    def wrap(cls, err: "DataError", *, file: str | None = None, prefix: str | None = None) -> "CaseError":
+        """A `CaseError` for a `DataError` met while running a case: the error's own file wins (a table
+        file, say); otherwise `file` (the case file) and the key under `prefix` (e.g. ``model``)."""
+        key = err.key
+        if prefix and not err.file:
+            key = f"{prefix}.{key}" if key else prefix
+        return cls(err.message, file=err.file or file, key=key, value=err.value, has_value=err.has_value)
+
     def _format(self) -> str:
         where = []
         if self.file:
@@ -27,3 +41,21 @@ class CaseError(Exception):
         head = ": ".join(where)
         val = f" (got {self.value!r})" if self.has_value else ""
         return f"{head}: {self.message}{val}" if head else f"{self.message}{val}"
+
+
+class DataError(ValueError):
+    """Bad data met below the case layer: a table or aircraft file, a model setting, a result file.
+
+    Raised by the model, the engines, io readers and plots, which know nothing of case files. It names
+    what it can (`file`, a `key` relative to its own data, e.g. ``sas.washout_tau``, and the `value`);
+    the run layer turns it into a `CaseError` with the case file and the full key (`CaseError.wrap`).
+    """
+
+    def __init__(self, message: str, *, file: str | None = None, key: str | None = None,
+                 value: object = None, has_value: bool = False):
+        self.file = file
+        self.key = key
+        self.value = value
+        self.has_value = has_value or value is not None
+        self.message = message
+        super().__init__(CaseError(message, file=file, key=key, value=value, has_value=has_value).message_line)
