@@ -80,6 +80,11 @@ class Branch:
     def n_points(self) -> int:
         return int(self.parameter.shape[0])
 
+    @property
+    def scale(self) -> float:
+        """Factor between the continued parameter and the control applied (the paper's k in k * delta_stab)."""
+        return float(self.options.get("scale", 1.0)) if isinstance(self.options, dict) else 1.0
+
 
 @dataclass
 class PeriodicBranch:
@@ -107,3 +112,8 @@ class PeriodicBranch:
     @property
     def n_points(self) -> int:
         return int(self.parameter.shape[0])
+
+    @property
+    def scale(self) -> float:
+        """Factor between the continued parameter and the control applied (the paper's k in k * delta_stab)."""
+        return float(self.options.get("scale", 1.0)) if isinstance(self.options, dict) else 1.0

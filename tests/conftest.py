@@ -43,11 +43,11 @@ def run_cli():
 
 @pytest.fixture
 def use_aircraft(monkeypatch):
-    """use_aircraft(make): the pipeline builds its aircraft with make() instead of from the case file."""
-    from f4bif import pipeline
+    """use_aircraft(make): the run layer builds its aircraft with make() instead of from the case file."""
+    from f4bif.runs import build
 
     def _use(make):
-        monkeypatch.setattr(pipeline, "build_aircraft", lambda case: make())
+        monkeypatch.setattr(build, "build_aircraft", lambda case: make())
 
     return _use
 

@@ -44,9 +44,9 @@ def test_good_case_converts_to_internal_units(write_case):
     assert math.isclose(case.free.start, -2 * DEG)
     assert case.start.kind == "trim"
     assert math.isclose(case.start.state["alpha"], 5 * DEG) and case.start.state["V"] == 150.0
-    assert case.continuation["ds_min"] == 1e-7          # 1e-7 without a dot is a float
-    assert case.continuation["detect"] == ["HB", "LP"]
-    assert case.continuation["max_steps"] == 500        # default filled in
+    assert case.continuation.options.ds_min == 1e-7     # 1e-7 without a dot is a float
+    assert sorted(t.value for t in case.continuation.options.detect) == ["HB", "LP"]
+    assert case.continuation.options.max_steps == 500   # default filled in
     assert case.output_h5.endswith("demo.h5")
     assert case.plots == ({"x": "delta_stab", "y": "alpha"},)
     assert case.text.startswith("name: demo")

@@ -114,7 +114,7 @@ def test_start_from_periodic_orbit_phase(write_case, tmp_path):
     from f4bif.results import PeriodicBranch
     from f4bif.io.hdf5 import write_results
     from f4bif.model import Aircraft
-    from f4bif.simulate.pipeline import initial_state
+    from f4bif.runs.simulate import initial_state
     ac = Aircraft.from_config(order=8)
     u = ac.controls({"delta_stab": np.radians(-9)})
     x = ac.trim(u, ac.default_state(alpha=np.radians(20)))

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from f4bif.figures import fig10_scheduled_all
-from f4bif.figures.fig8_scheduled import run_scheduled
+from f4bif.figures.fig8_scheduled import run_scheduled_case
 
 DEG = np.pi / 180
 
@@ -12,8 +12,8 @@ DEG = np.pi / 180
 @pytest.fixture(scope="module")
 def run10(tmp_path_factory):
     d = tmp_path_factory.mktemp("results10")
-    res, sched, original, par0 = run_scheduled("fig10_scheduled_all", d)
-    return d, res, sched
+    study = run_scheduled_case("fig10_scheduled_all", d)
+    return d, study.run, study.schedule
 
 
 def test_branches_are_equilibria_of_the_scheduled_system(run10):

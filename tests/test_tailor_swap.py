@@ -196,7 +196,7 @@ def test_tailor_with_prescribed_stabilator_blend(tmp_path):
     """delta_stab prescribed as a function of alpha: the swap reproduces it in the resulting equilibria."""
     from f4bif.io.case import load_case_text
     from f4bif.model import Aircraft
-    from f4bif.tailoring.run import run_tailor
+    from f4bif.runs.tailor import run_tailor
     deg = np.pi / 180
     blend = Schedule("delta_stab", "alpha", np.array([10, 25, 40]) * deg, np.array([-8, -8.5, -9]) * deg,
                      kind="linear")

@@ -10,7 +10,8 @@ from f4bif.calibration.branches import alpha_range_deg, label_branches, spin_sen
 from f4bif.results import PointType
 from f4bif.figures import case_path
 from f4bif.io.case import load_case_text
-from f4bif.pipeline import build_aircraft, run_continue
+from f4bif.runs.build import build_aircraft
+from f4bif.runs.continue_ import run_continue
 from f4bif.units import from_display, to_display
 
 # Targets and tolerances of issue 6 (paper values, display units).
@@ -48,7 +49,7 @@ def high_alpha(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def wing_rock(tmp_path_factory):
-    from f4bif.periodic.run import run_periodic
+    from f4bif.runs.periodic import run_periodic
     d = tmp_path_factory.mktemp("fig2")
     return run_periodic(_case("fig2_wing_rock", d, discover=False), output=str(d / "fig2.h5"), plots=False)
 

@@ -6,6 +6,8 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from f4bif.auto07p.parser import AutoSolution
+from f4bif.periodic.continue_ import continue_periodic
+from f4bif.periodic.hopf_start import OrbitStart
 
 
 def profile_extrema(t: np.ndarray, u: np.ndarray, ncol: int, per_interval: int = 32):
@@ -60,8 +62,6 @@ def f4bif_orbit_at(system, family, options, par0, free: int, p_target: float):
 
     Returns a one-orbit-and-one-step `PeriodicBranch` whose point 0 is the corrected orbit (uniform mesh
     of `options.ntst` intervals)."""
-    from f4bif.periodic.continue_ import continue_periodic
-    from f4bif.periodic.hopf_start import OrbitStart
     k = int(np.argmin(np.abs(family.parameter - p_target)))
     par = np.array(par0, float)
     par[free] = p_target
@@ -75,7 +75,7 @@ def f4bif_orbit_at(system, family, options, par0, free: int, p_target: float):
 def multipliers_by_integration(system, x0, par, period: float, rtol: float = 1e-12) -> np.ndarray:
     """Floquet multipliers of the orbit through x0 by integrating the variational equations over one
     period (DOP853, exact Jacobian): an oracle independent of either code's collocation."""
-    from scipy.integrate import solve_ivp
+    from scipy.integrate import solve_ivp  # deferred: scipy.integrate only for this check
     n = system.n
     par = np.asarray(par, float)
 

@@ -12,6 +12,8 @@ from f4bif import __version__, units
 from f4bif.auto07p.constants import format_constants
 from f4bif.auto07p.csource import PAR_ALPHA_DEG, PAR_CONTROL_DEG, auto_source
 from f4bif.model import CONTROL_NAMES, Aircraft
+from f4bif.tailoring.scheduled import scheduled_system
+from f4bif.auto07p.runner import AUTO_DIR
 
 
 @dataclass
@@ -45,12 +47,7 @@ class AutoExport:
 
 def _system(aircraft, free, controls, scale, schedules):
     system = aircraft.as_system(free=free, controls=controls, scale=scale)
-    if schedules:
-        from f4bif.tailoring.scheduled import scheduled_system
-        meta = dict(system.meta)
-        system = scheduled_system(system, list(schedules))
-        system.meta = {**meta, **system.meta}
-    return system
+    return scheduled_system(system, list(schedules)) if schedules else system
 
 
 def _controls_dict(par0, jf, scale) -> dict:
@@ -142,7 +139,6 @@ control as applied, in display units.
 
 def write_export(exp: AutoExport, out_dir: str | Path) -> list[Path]:
     """Write `<name>.c`, `c.<name>`, `c.<name>.m` and README.txt into out_dir (created if needed)."""
-    from f4bif.auto07p.runner import AUTO_DIR
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     files = [out / f"{exp.name}.c"]
@@ -156,42 +152,3 @@ def write_export(exp: AutoExport, out_dir: str | Path) -> list[Path]:
     files.append(readme)
     exp.files = files
     return files
-
-
-def _newton(system, x0, par0, case):
-    """The equilibrium of `system` near x0 at par0 (the scheduled system too), or a TrimError."""
-    from f4bif.model import TrimError
-    from f4bif.model.trim import newton
-    try:
-        return newton(lambda z: np.stack([system.rhs(zz, par0) for zz in np.atleast_2d(z)]), x0,
-                      names=system.state_names, what="export-auto start point")
-    except TrimError as err:
-        raise TrimError(f"{case.path}: {err}") from None
-
-
-def export_case(case_path: str | Path, out_dir: str | Path, name: str | None = None) -> AutoExport:
-    """Export the model, free parameter, controls and start of a case file (as `f4bif continue` sees it)."""
-    from f4bif.io.case import load_case
-    from f4bif.pipeline import build_aircraft, build_schedules, start_point
-    case = load_case(case_path)
-    case.require("free_parameter", "export-auto")
-    case.require("start", "export-auto")
-    ac = build_aircraft(case)
-    schedules = build_schedules(case)
-    fp = case.free
-    system = _system(ac, fp.name, case.controls, fp.scale, schedules)
-    x0, par0 = start_point(case, ac, system)
-    u = par0.copy()
-    u[system.par_index(fp.name)] *= fp.scale
-    if float(np.max(np.abs(system.rhs(x0, par0)))) > 1e-8:     # a guess: AUTO needs an equilibrium
-        x0 = _newton(system, x0, par0, case)
-    c = case.continuation
-    nm = name or "".join(ch if ch.isalnum() else "_" for ch in case.name)
-    if not nm or not nm[0].isalpha():
-        nm = "f4_" + nm
-    controls = {n: float(u[k]) for k, n in enumerate(CONTROL_NAMES)}
-    exp = export_model(ac, free=fp.name, controls=controls, scale=fp.scale, x0=x0, p_range=(fp.min, fp.max),
-                       name=nm, ds=abs(c["ds"]), ds_min=c["ds_min"], ds_max=c["ds_max"],
-                       max_steps=c["max_steps"], note=f"Case: {case.path}", schedules=schedules)
-    write_export(exp, out_dir)
-    return exp

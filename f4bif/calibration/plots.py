@@ -21,9 +21,9 @@ GROUPS = {
 
 
 def _plt():
-    import matplotlib
+    import matplotlib  # deferred: matplotlib is heavy; only plotting needs it
     matplotlib.use(os.environ.get("MPLBACKEND", "Agg"), force=False)
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # deferred: matplotlib is heavy; only plotting needs it
     return plt
 
 

@@ -9,7 +9,7 @@ from typing import Callable
 
 import click
 
-from f4bif.errors import CaseError
+from f4bif.runs.common import INPUT_ERRORS
 
 log = logging.getLogger("f4bif")
 EXIT_BAD_INPUT = 2
@@ -17,18 +17,8 @@ EXIT_INTERRUPTED = 130
 
 
 def input_errors() -> tuple[type[BaseException], ...]:
-    errs: list[type[BaseException]] = [CaseError]
-    try:
-        from f4bif.model import OutOfTableRange, TrimError
-        errs += [OutOfTableRange, TrimError]
-    except ImportError:  # the model package is not importable
-        pass
-    try:
-        from f4bif.continuation.equilibria import StartPointError
-        errs.append(StartPointError)
-    except ImportError:
-        pass
-    return tuple(errs)
+    """The exception types that mean bad input (exit status 2, one line, no traceback)."""
+    return INPUT_ERRORS
 
 
 def handle_errors(fn: Callable) -> Callable:
@@ -67,7 +57,7 @@ class Progress:
         on = (not quiet()) and sys.stderr.isatty() if enabled is None else enabled
         self._bar = None
         if on:
-            from tqdm import tqdm
+            from tqdm import tqdm  # deferred: the progress bar only under a terminal
             self._bar = tqdm(total=stages, desc=desc, file=sys.stderr, leave=False, unit="stage")
         self._started = False
 

@@ -7,9 +7,10 @@ import sys
 import click
 
 from f4bif import units
-from f4bif.cli import main
 from f4bif.cli._common import EXIT_BAD_INPUT, handle_errors, input_errors
+from f4bif.cli.group import main
 from f4bif.io.case import load_case
+from f4bif.runs.check import run_check
 
 
 def describe(case) -> str:
@@ -46,11 +47,7 @@ def check(cases: tuple[str, ...], no_model: bool) -> None:
     for path in cases:
         try:
             case = load_case(path)
-            if not no_model:
-                from f4bif.pipeline import build_aircraft, build_schedules
-                build_aircraft(case)
-                if case.schedules:
-                    build_schedules(case)
+            run_check(case, model=not no_model)
         except input_errors() as err:
             click.echo(f"error: {' '.join(str(err).splitlines())}", err=True)
             bad += 1

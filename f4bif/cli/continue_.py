@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import click
 
-from f4bif.cli import main
 from f4bif.cli._common import Progress, handle_errors
+from f4bif.cli.group import main
 from f4bif.io.case import load_case
+from f4bif.io.points import points_table
+from f4bif.runs.continue_ import run_continue
 
 
 @main.command("continue")
@@ -21,10 +23,8 @@ def continue_cmd(case_file: str, output: str | None, no_plots: bool) -> None:
 
     Example: f4bif continue cases/fig1_baseline.yaml
     """
-    from f4bif.io.points import points_table
-    from f4bif.pipeline import run_continue
     case = load_case(case_file)
-    with Progress(7 if case.continuation["discover"] else 6, desc="continue") as bar:
+    with Progress(7 if case.continuation.discover else 6, desc="continue") as bar:
         res = run_continue(case, output=output, plots=not no_plots, progress=bar)
     n = sum(b.n_points for b in res.branches)
     click.echo(f"{len(res.branches)} branch(es), {n} points in {res.runtime_s:.2f} s -> {res.h5_path}")

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import click
 
-from f4bif.cli import main
 from f4bif.cli._common import handle_errors
+from f4bif.cli.group import main
+from f4bif.io.case import load_case
+from f4bif.runs.export_auto import run_export_auto
 
 
 @main.command("export-auto")
@@ -22,7 +24,6 @@ def export_auto(case: str, directory: str, name: str | None) -> None:
 
     Example: f4bif export-auto cases/fig1_baseline.yaml auto/fig1
     """
-    from f4bif.auto07p.export import export_case
-    exp = export_case(case, directory, name=name)
+    exp = run_export_auto(load_case(case), directory, name=name)
     for p in exp.files:
         click.echo(str(p))

@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import os
+
 import click
 
-from f4bif.cli import main
 from f4bif.cli._common import handle_errors
+from f4bif.cli.group import main
+from f4bif.errors import CaseError
+from f4bif.runs.check import run_info
 
 RECONSTRUCTION = ("The F-4J data shipped with f4bif are a documented reconstruction of an F-4J-class data "
                   "set, calibrated to reproduce the dynamics published by Lowenberg (1998); they are not the "
@@ -24,13 +28,9 @@ def info(order: str, interpolation: str, tables: str | None) -> None:
 
     Example: f4bif info --order 8
     """
-    from f4bif.errors import CaseError
-    import os
     if tables is not None and not os.path.isdir(tables):
         raise CaseError("directory not found", key="--tables", value=tables)
-    from f4bif.model import Aircraft
-    ac = Aircraft.from_config(order=int(order), interpolation=interpolation, aero_tables=tables)
-    text = ac.summary()
+    text = run_info(order=int(order), interpolation=interpolation, tables=tables)
     click.echo(text)
     if "reconstruction" not in text:
         click.echo(RECONSTRUCTION)

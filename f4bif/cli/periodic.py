@@ -4,9 +4,12 @@ from __future__ import annotations
 
 import click
 
-from f4bif.cli import main
+from f4bif import units
 from f4bif.cli._common import Progress, handle_errors
+from f4bif.cli.group import main
 from f4bif.io.case import load_case
+from f4bif.io.points import points_table
+from f4bif.runs.periodic import run_periodic
 
 
 @main.command("periodic")
@@ -22,9 +25,6 @@ def periodic_cmd(case_file: str, output: str | None, no_plots: bool) -> None:
 
     Example: f4bif periodic cases/fig2_wing_rock.yaml
     """
-    from f4bif import units
-    from f4bif.io.points import points_table
-    from f4bif.periodic.run import run_periodic
     case = load_case(case_file)
     case.require("periodic", "periodic")
     with Progress(6, desc="periodic") as bar:

@@ -6,8 +6,10 @@ import os
 
 import click
 
-from f4bif.cli import main
 from f4bif.cli._common import handle_errors
+from f4bif.cli.group import main
+from f4bif.io.hdf5 import read_results
+from f4bif.plot.diagrams import save_diagram
 
 
 @main.command("plot")
@@ -28,8 +30,6 @@ def plot(result: str, x: str, y: tuple[str, ...], output: str | None, branch_ids
 
     Example: f4bif plot results/fig1_baseline.h5 --x delta_stab --y alpha --y p
     """
-    from f4bif.io.hdf5 import read_results
-    from f4bif.plot.diagrams import save_diagram
     res = read_results(result)
     br, pr = res.branches, [] if no_periodic else res.periodic
     if branch_ids:

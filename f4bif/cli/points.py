@@ -2,10 +2,16 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import click
 
-from f4bif.cli import main
 from f4bif.cli._common import handle_errors
+from f4bif.cli.group import main
+from f4bif.errors import CaseError
+from f4bif.io.hdf5 import read_results
+from f4bif.io.points import points_json, points_table
+from f4bif.results import PointType
 
 
 @main.command("points")
@@ -21,9 +27,6 @@ def points(result: str, as_json: bool, branch_ids: tuple[str, ...], types: tuple
 
     Example: f4bif points results/fig1_baseline.h5 --json
     """
-    from f4bif.errors import CaseError
-    from f4bif.io.hdf5 import read_results
-    from f4bif.io.points import points_json, points_table
     res = read_results(result)
     br, pr = res.branches, res.periodic
     if branch_ids:
@@ -36,8 +39,6 @@ def points(result: str, as_json: bool, branch_ids: tuple[str, ...], types: tuple
         br = [b for b in br if b.id in keep or b.label in keep]
         pr = [b for b in pr if b.id in keep or b.label in keep]
     if types:
-        import dataclasses
-        from f4bif.results import PointType
         want = set()
         for t in types:
             try:

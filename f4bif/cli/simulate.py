@@ -4,9 +4,11 @@ from __future__ import annotations
 
 import click
 
-from f4bif.cli import main
+from f4bif import units
 from f4bif.cli._common import Progress, handle_errors
+from f4bif.cli.group import main
 from f4bif.io.case import load_case
+from f4bif.runs.simulate import run_simulate
 
 
 @main.command("simulate")
@@ -29,8 +31,6 @@ def simulate_cmd(case_file: str, output: str | None, no_schedules: bool, no_feed
 
     Example: f4bif simulate cases/fig9_time_history.yaml
     """
-    from f4bif import units
-    from f4bif.simulate.pipeline import run_simulate
     case = load_case(case_file)
     case.require("simulate", "simulate")
     with Progress(5, desc="simulate") as bar:

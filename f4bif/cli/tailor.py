@@ -6,9 +6,11 @@ import click
 import numpy as np
 
 from f4bif import units
-from f4bif.cli import main
 from f4bif.cli._common import Progress, handle_errors
+from f4bif.cli.group import main
 from f4bif.io.case import load_case
+from f4bif.io.points import points_table
+from f4bif.runs.tailor import run_curve, run_modal, run_tailor
 
 
 @main.command("tailor")
@@ -43,13 +45,12 @@ def tailor_cmd(case_file: str, output: str | None, no_plots: bool, modal_file: s
 
     Example: f4bif tailor cases/fig7_tailor.yaml
     """
-    from f4bif.tailoring.run import run_tailor
     case = load_case(case_file)
     if modal_file is not None:
-        _modal(case, modal_file, label, plots=not no_plots)
+        _echo_modal(run_modal(case, modal_file, label, plots=not no_plots), label)
         return
     if curve_file is not None:
-        _curve(case, curve_file, label, second, second_range, output, plots=not no_plots)
+        _echo_curve(run_curve(case, curve_file, label, second, second_range, output=output, plots=not no_plots))
         return
     with Progress(5, desc="tailor") as bar:
         res = run_tailor(case, output=output, plots=not no_plots, progress=bar)
@@ -69,70 +70,17 @@ def tailor_cmd(case_file: str, output: str | None, no_plots: bool, modal_file: s
         click.echo(f"  plot {p}")
 
 
-def _point(path: str, label: int):
-    from f4bif.errors import CaseError
-    from f4bif.io.hdf5 import read_results
-    res = read_results(path)
-    pts = [(b, sp) for b in res.branches for sp in b.special_points]
-    if not 1 <= label <= len(pts):
-        raise CaseError(f"the result has special points 1..{len(pts)}", key="--label", value=label)
-    return pts[label - 1]
-
-
-def _system_for(case, b):
-    """The case's aircraft system with the branch's parameter free (its scale kept), schedules applied."""
-    from f4bif.model import Aircraft
-    from f4bif.model.equations import CONTROL_NAMES
-    ac = Aircraft.from_config(**case.model)
-    free = b.parameter_name if b.parameter_name in CONTROL_NAMES else "delta_stab"
-    system = ac.as_system(free=free, controls=case.controls, scale=float(b.options.get("scale", 1.0)))
-    if case.schedules:
-        from f4bif.pipeline import build_schedules
-        from f4bif.tailoring.scheduled import scheduled_system
-        meta = dict(system.meta)
-        system = scheduled_system(system, build_schedules(case))
-        system.meta = {**meta, **system.meta}
-    return system
-
-
-def _curve(case, path, label, second, second_range, output, plots) -> None:
-    import os
-
-    from f4bif.continuation.codim2.curves import curve_from_point
-    from f4bif.errors import CaseError
-    from f4bif.io.hdf5 import write_results
-    from f4bif.io.points import points_table
-    from f4bif.facts import CONTROL_TRAVEL
-    b, sp = _point(path, label)
-    system = _system_for(case, b)
-    if second not in system.par_names or second == b.parameter_name:
-        raise CaseError(f"must be a control other than {b.parameter_name} ({', '.join(system.par_names)})",
-                        key="--second", value=second)
-    lo, hi = second_range if second_range else CONTROL_TRAVEL[second]
-    opts = case.continuation_options()
-    try:
-        curve = curve_from_point(system, system.meta["par0"], b, sp, second, opts,
-                                 p2_range=(units.from_display(second, lo), units.from_display(second, hi)))
-    except ValueError as err:
-        raise CaseError(str(err), key="--label", value=label) from None
-    out = output or os.path.splitext(path)[0] + f"_curve{label}.h5"
-    write_results(out, branches=[curve], case_text=case.text, settings=case.settings,
-                  meta={"case_name": case.name, "command": "tailor --curve"})
-    click.echo(f"{curve.kind}: {curve.n_points} points ({curve.stop_reason}) -> {out}")
+def _echo_curve(res) -> None:
+    curve = res.curve
+    click.echo(f"{curve.kind}: {curve.n_points} points ({curve.stop_reason}) -> {res.h5_path}")
     if curve.special_points:
         click.echo(points_table([curve]))
-    if plots:
-        from f4bif.plot.two_parameter import save_two_parameter
-        click.echo(f"  plot {save_two_parameter(os.path.splitext(out)[0] + '.png', [curve])}")
+    for p in res.plot_paths:
+        click.echo(f"  plot {p}")
 
 
-def _modal(case, path: str, label: int, plots: bool) -> None:
-    import os
-
-    from f4bif.tailoring.modal import modal_at_point, save_modal_plot
-    b, sp = _point(path, label)
-    system = _system_for(case, b)
-    rep, ranking = modal_at_point(system, system.meta["par0"], b, sp)
+def _echo_modal(res, label: int) -> None:
+    b, sp, rep = res.branch, res.point, res.report
     t = getattr(sp.type, "value", str(sp.type))
     click.echo(f"special point {label}: {t} on branch {b.label or b.id}, "
                + ", ".join(f"{k} = {units.to_display(k, v):.5g} {units.display_unit(k)}"
@@ -140,12 +88,11 @@ def _modal(case, path: str, label: int, plots: bool) -> None:
     click.echo(rep.table())
     click.echo("controls ranked by |d Re lambda / d control| per display unit (total: equilibrium moving; "
                "partial: state held):")
-    for c in ranking:
+    for c in res.ranking:
         u = units.display_unit(c.name) or "unit"
         f = units.from_display(c.name, 1.0)
         tot = "undefined (f_x singular)" if not np.isfinite(c.dlambda) else f"{c.dlambda.real * f:+.4g}{c.dlambda.imag * f:+.4g}i"
         click.echo(f"  {c.name:>10}: total {tot}, partial {c.dlambda_partial.real * f:+.4g}"
                    f"{c.dlambda_partial.imag * f:+.4g}i per {u}")
-    if plots:
-        out = os.path.splitext(path)[0] + f"_mode{label}.png"
-        click.echo(f"  plot {save_modal_plot(out, rep)}")
+    for p in res.plot_paths:
+        click.echo(f"  plot {p}")

@@ -11,6 +11,8 @@ import sys
 import time
 import traceback
 
+import f4bif.figures as pkg
+from f4bif.io.hdf5 import git_commit
 from f4bif.report import ReportRow, load_figure_rows, save_figure_rows, write_report
 
 _NAME = re.compile(r"^fig(\d+)_\w+$")
@@ -18,7 +20,6 @@ _NAME = re.compile(r"^fig(\d+)_\w+$")
 
 def discover() -> list[str]:
     """Figure module names (fig1_baseline, fig2_..., ...) in figure order."""
-    import f4bif.figures as pkg
     names = [m.name for m in pkgutil.iter_modules(pkg.__path__) if _NAME.match(m.name)]
     return sorted(names, key=lambda n: (int(_NAME.match(n).group(1)), n))
 
@@ -75,7 +76,6 @@ def main(argv: list[str] | None = None) -> int:
               f"{dt:.1f} s" + (f"; RAISED {err}" if err else ""), file=sys.stderr, flush=True)
         if err:
             failed.append(name)
-    from f4bif.io.hdf5 import git_commit
     path = write_report(results / "REPORT.md", load_figure_rows(results, names), commit=git_commit())
     print(f"wrote {path}", file=sys.stderr)
     if failed:

@@ -3,12 +3,19 @@
 from __future__ import annotations
 
 import pathlib
+import re
 import time
 
 import numpy as np
 
 from f4bif import units
+from f4bif.calibration.branches import label_branches
+from f4bif.figures import case_path
+from f4bif.figures.fig8_scheduled import run_scheduled_case
+from f4bif.io.case import load_case_text
+from f4bif.plot.schedule import save_scheduled_diagram
 from f4bif.report import ReportRow
+from f4bif.runs.continue_ import run_continue
 
 SPIN_RATE = 5.0 * np.pi / 180      # |p| or |r| above this (rad/s) on a branch at alpha > 0: a spin branch
 
@@ -43,11 +50,6 @@ def describe(b) -> dict:
 def original_spins(results_dir: pathlib.Path) -> list[dict]:
     """The same discovery on the original system (schedule off), for comparison; written to
     <results_dir>/fig10_original_all.h5."""
-    import re
-
-    from f4bif.figures import case_path
-    from f4bif.io.case import load_case_text
-    from f4bif.pipeline import run_continue
     p = case_path("fig10_scheduled_all")
     text = re.sub(r"(?m)^schedules:\n(?:  - [^\n]*\n)+", "", p.read_text())
     if "schedules:" in text or "discover: true" not in text:
@@ -59,16 +61,13 @@ def original_spins(results_dir: pathlib.Path) -> list[dict]:
 
 
 def run(results_dir: pathlib.Path) -> list[ReportRow]:
-    from f4bif.figures.fig8_scheduled import run_scheduled
     t0 = time.perf_counter()
-    res, sched, original, par0 = run_scheduled("fig10_scheduled_all", results_dir)
-    from f4bif.calibration.branches import label_branches
+    study = run_scheduled_case("fig10_scheduled_all", results_dir)
+    res, sched = study.run, study.schedule
     label_branches(res.branches)              # A trim, C steep spin, D flat spin, E autorotation, I inverted
     spins = [describe(b) for b in spin_branches(res.branches)]
     try:
-        from f4bif.plot.schedule import save_scheduled_diagram
-        from f4bif.tailoring.analysis import transition_summary
-        t = transition_summary(res.branches[0], sched, original, units.from_display("delta_stab", -8.0), par0)
+        t = study.transition(units.from_display("delta_stab", -8.0))
         for yname in ("alpha", "p"):
             save_scheduled_diagram(str(pathlib.Path(results_dir) / f"fig10_scheduled_all_{yname}.png"),
                                    res.branches, t, sched, y=yname,
@@ -90,7 +89,7 @@ def run(results_dir: pathlib.Path) -> list[ReportRow]:
         desc += "; original system (schedule off): " + ("; ".join(
             f"alpha {o['alpha'][0]:.1f}-{o['alpha'][1]:.1f} deg, min max Re lambda {o['min_max_re']:.3f} 1/s, "
             f"{o['n_stable']} stable points" for o in orig) or "no spin branch found")
-    except Exception as err:      # the comparison is a note; the row stands without it
+    except (ValueError, ArithmeticError, np.linalg.LinAlgError) as err:   # a note; the row stands without it
         desc += f"; original-system comparison failed ({type(err).__name__}: {err})"
     if stable:
         s = stable[0]

@@ -8,13 +8,24 @@ import time
 import numpy as np
 
 from f4bif import units
-from f4bif.calibration.branches import NAMES, ORDER, alpha_range_deg, label_branches, spin_sense
-from f4bif.results import PointType
+from f4bif.calibration.branches import (
+    NAMES,
+    ORDER,
+    alpha_range_deg,
+    label_branches,
+    spin_sense,
+)
 from f4bif.figures import case_path
+from f4bif.io.case import load_case_text
+from f4bif.io.hdf5 import read_results
+from f4bif.plot.diagrams import save_diagram
 from f4bif.report import ReportRow
+from f4bif.results import PointType
+from f4bif.runs import build
+from f4bif.runs.continue_ import run_continue
 
 CASE = "fig1_baseline"
-# paper values and issue-6 tolerances (display units)
+# paper values and the tolerances the report judges them by (display units)
 HOPF_DELTA, HOPF_DELTA_TOL = -8.5, 0.3
 HOPF_ALPHA, HOPF_ALPHA_TOL = 19.4, 0.5
 HOPF_FREQ, HOPF_FREQ_REL = 5.51, 0.20
@@ -23,26 +34,18 @@ SPIN_RANGES = {"C": (35.0, 65.0), "D": (65.0, 90.0), "I": (-62.0, -48.0)}
 
 
 def run_labelled(name: str, results_dir: pathlib.Path, text_edit=None, out_name: str | None = None):
-    """Run `f4bif continue` on cases/<name>.yaml, name the branches (A, C, D, E, I) and rewrite the HDF5
-    result with those labels; returns (case, RunResult)."""
-    from f4bif.io.case import load_case_text
-    from f4bif.io.hdf5 import write_results
-    from f4bif.pipeline import run_continue
+    """Run `f4bif continue` on cases/<name>.yaml with the branches named (A, C, D, E, I) before the HDF5
+    result is written; returns (case, ContinueResult)."""
     p = case_path(name)
     text = p.read_text() if text_edit is None else text_edit(p.read_text())
     case = load_case_text(text, file=str(p), base_dir=str(p.parent))
     h5 = str(pathlib.Path(results_dir) / f"{out_name or name}.h5")
-    res = run_continue(case, output=h5, plots=False)
-    label_branches(res.branches)
-    write_results(h5, branches=res.branches, case_text=case.text, settings=case.settings,
-                  meta={"case_name": case.name, "command": "continue", "runtime_s": res.runtime_s,
-                        "timings": res.timings, "labels": "f4bif.calibration.branches.classify"})
+    res = run_continue(case, output=h5, plots=False, labeller=label_branches)
     return case, res
 
 
 def baseline_branch_a(results_dir: pathlib.Path):
     """Branch A of results/fig1_baseline.h5 (written by this figure; run here if absent)."""
-    from f4bif.io.hdf5 import read_results
     h5 = pathlib.Path(results_dir) / f"{CASE}.h5"
     if not h5.is_file():
         run_labelled(CASE, results_dir)
@@ -66,13 +69,11 @@ def lateral_share(branch, sp) -> float:
 
 def trim_alpha_deg(case, branch, delta_deg: float) -> float:
     """alpha of the low-alpha trim at delta_stab = delta_deg, solved by Newton from the nearest point of A."""
-    from f4bif.pipeline import build_aircraft
-    ds = units.from_display("delta_stab", delta_deg)
+    d_stab = units.from_display("delta_stab", delta_deg)
     low = branch.states[:, 3] < np.radians(25.0)
-    i = int(np.argmin(np.where(low, np.abs(branch.parameter - ds), np.inf)))
-    ac = build_aircraft(case)
-    u = np.array([ds, 0.0, 0.0, case.controls.get("thrust", 60000.0), case.controls.get("delta_tv", 0.0)])
-    return float(units.to_display("alpha", ac.trim(u, x_guess=branch.states[i])[3]))
+    i = int(np.argmin(np.where(low, np.abs(branch.parameter - d_stab), np.inf)))
+    u = np.array([d_stab, 0.0, 0.0, case.controls.get("thrust", 60000.0), case.controls.get("delta_tv", 0.0)])
+    return float(units.to_display("alpha", build.trim(case, u, branch.states[i])[3]))
 
 
 def t1_rows(case, main, dt) -> list[ReportRow]:
@@ -80,14 +81,14 @@ def t1_rows(case, main, dt) -> list[ReportRow]:
     if hb is None:
         return [ReportRow("T1", "first instability of the trim branch: Hopf", "delta_stab -8.5 deg, alpha 19.4 deg",
                           "no Hopf point", "", False, dt)]
-    ds = float(units.to_display("delta_stab", hb.parameter["delta_stab"]))
+    d_stab = float(units.to_display("delta_stab", hb.parameter["delta_stab"]))
     al = float(units.to_display("alpha", hb.state[3]))
     w = float(hb.data["frequency"])
     share = lateral_share(main, hb)
     a8 = trim_alpha_deg(case, main, TRIM_DELTA)
     return [
-        ReportRow("T1a", "Hopf point on the trim branch A: delta_stab", f"{HOPF_DELTA} deg", f"{ds:.3f} deg",
-                  f"±{HOPF_DELTA_TOL} deg", abs(ds - HOPF_DELTA) <= HOPF_DELTA_TOL, dt, f"status {hb.status.value}"),
+        ReportRow("T1a", "Hopf point on the trim branch A: delta_stab", f"{HOPF_DELTA} deg", f"{d_stab:.3f} deg",
+                  f"±{HOPF_DELTA_TOL} deg", abs(d_stab - HOPF_DELTA) <= HOPF_DELTA_TOL, dt, f"status {hb.status.value}"),
         ReportRow("T1b", "Hopf point: alpha", f"{HOPF_ALPHA} deg", f"{al:.3f} deg", f"±{HOPF_ALPHA_TOL} deg",
                   abs(al - HOPF_ALPHA) <= HOPF_ALPHA_TOL),
         ReportRow("T1c", "Hopf point: frequency of the critical pair", f"{HOPF_FREQ} rad/s", f"{w:.3f} rad/s",
@@ -133,7 +134,6 @@ def t3_rows(groups) -> list[ReportRow]:
 def labelled_diagram(name: str, results_dir: pathlib.Path, ys: list[str], title: str):
     """Run cases/<name>.yaml with labelled branches and draw them, A first, against delta_stab into
     <results_dir>/<name>.png; returns (case, RunResult, run time in s)."""
-    from f4bif.plot.diagrams import save_diagram
     t0 = time.perf_counter()
     results_dir = pathlib.Path(results_dir)
     case, res = run_labelled(name, results_dir)

@@ -8,9 +8,11 @@ import time
 import numpy as np
 
 from f4bif import units
-from f4bif.results import PeriodicBranch, PointType
 from f4bif.figures import case_path
+from f4bif.io.case import load_case
 from f4bif.report import ReportRow
+from f4bif.results import PeriodicBranch, PointType
+from f4bif.runs.periodic import run_periodic
 
 PAPER_TORUS_DEG = -11.8
 TOL_TORUS_DEG = 0.6
@@ -63,8 +65,6 @@ def cycle_at(pb: PeriodicBranch, p: float) -> dict | None:
 
 
 def run(results_dir: pathlib.Path) -> list[ReportRow]:
-    from f4bif.io.case import load_case
-    from f4bif.periodic.run import run_periodic
     t0 = time.perf_counter()
     results_dir = pathlib.Path(results_dir)
     case = load_case(case_path("fig2_wing_rock"))

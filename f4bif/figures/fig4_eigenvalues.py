@@ -9,6 +9,7 @@ import numpy as np
 
 from f4bif import units
 from f4bif.figures.fig1_baseline import baseline_branch_a, first_hopf
+from f4bif.plot import style
 from f4bif.report import ReportRow
 
 IMAG_TOL = 1e-8      # 1/s: |Im| below this counts as a real eigenvalue
@@ -27,7 +28,6 @@ def smallest_eigenvalues(branch) -> tuple[np.ndarray, np.ndarray]:
 
 
 def save_figure(path: str, branch, lam_r, re_c) -> str:
-    from f4bif.plot import style
     plt = style.pyplot()
     ds = units.to_display("delta_stab", branch.parameter)
     al = units.to_display("alpha", branch.states[:, 3])

@@ -9,6 +9,7 @@ import numpy as np
 
 from f4bif import units
 from f4bif.figures.fig1_baseline import baseline_branch_a, first_hopf, lateral_share
+from f4bif.plot import style
 from f4bif.report import ReportRow
 
 PAPER_EIG = complex(-0.008, 5.51)
@@ -24,7 +25,6 @@ def display_magnitudes(branch, sp) -> tuple[list[str], np.ndarray]:
 
 
 def save_figure(path: str, names, mags, eig) -> str:
-    from f4bif.plot import style
     plt = style.pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 3.6))
     ax.bar(range(len(names)), mags, color="C0")

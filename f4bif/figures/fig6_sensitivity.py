@@ -9,6 +9,7 @@ import numpy as np
 
 from f4bif import units
 from f4bif.figures.fig1_baseline import CASE, run_labelled
+from f4bif.plot import style
 from f4bif.report import ReportRow
 
 IMAG_TOL = 1e-8
@@ -33,7 +34,6 @@ def sensitivity_to(branch, name: str, k: np.ndarray) -> np.ndarray:
 
 
 def save_figure(path: str, ds_deg, sens, lam, others: dict[str, np.ndarray] | None = None) -> str:
-    from f4bif.plot import style
     plt = style.pyplot()
     others = others or {}
     rows = 3 if others else 2

@@ -5,15 +5,17 @@ from __future__ import annotations
 import pathlib
 import time
 
-import numpy as np
-
 from f4bif import units
 from f4bif.figures import case_path
+from f4bif.figures.fig7_tailor import run_tailor_case
+from f4bif.io.case import load_case_text
+from f4bif.plot.schedule import save_scheduled_diagram, save_transition_eigenvalues
 from f4bif.report import ReportRow
+from f4bif.runs.tailor import run_scheduled
 
 P_FIXED_DEG = -8.0
 PAPER_TOP = 50.0        # deg, "stable up to almost alpha = 50 deg"
-TOL_TOP = 3.0           # deg (issue 7)
+TOL_TOP = 3.0           # deg
 TOL_VERTICAL = 0.01     # deg: the transition must sit at delta_stab = -8 deg to this
 LAST_SUMMARY = None     # the TransitionSummary of the last run (read by tests)
 TOL_GAP = 0.1           # deg: the high-alpha branch must turn stable this close to -8 deg
@@ -21,11 +23,9 @@ TOL_GAP = 0.1           # deg: the high-alpha branch must turn stable this close
 
 def scheduled_case(name: str, results_dir: pathlib.Path):
     """cases/<name>.yaml with its schedule table read from `results_dir` (written there by fig7)."""
-    from f4bif.io.case import load_case_text
     p = case_path(name)
     table = pathlib.Path(results_dir).resolve() / "fig7_tailor_schedule.csv"
     if not table.is_file() or _stale(table):
-        from f4bif.figures.fig7_tailor import run_tailor_case
         run_tailor_case(results_dir, plots=False)
     text = p.read_text().replace("../results/fig7_tailor_schedule.csv", str(table))
     return load_case_text(text, file=str(p), base_dir=str(p.parent))
@@ -33,40 +33,30 @@ def scheduled_case(name: str, results_dir: pathlib.Path):
 
 def _stale(path: pathlib.Path) -> bool:
     """True when the model code, its data or the tailoring case changed after `path` was written."""
-    import f4bif.model
     t = path.stat().st_mtime
-    roots = [pathlib.Path(f4bif.model.__file__).parent, pathlib.Path(f4bif.model.__file__).parents[1] / "data"]
+    package = pathlib.Path(__file__).resolve().parents[1]
+    roots = [package / "model", package / "data"]
     files = [f for r in roots for f in r.rglob("*") if f.is_file() and f.suffix in (".py", ".csv", ".yaml")]
     files.append(case_path("fig7_tailor"))
     return any(f.stat().st_mtime > t for f in files)
 
 
-def run_scheduled(name: str, results_dir: pathlib.Path, plots: bool = True):
-    """Run `f4bif continue` on a scheduled case; returns (RunResult, Schedule, original system, par0)."""
-    from f4bif.pipeline import build_aircraft, build_schedules, run_continue
+def run_scheduled_case(name: str, results_dir: pathlib.Path, plots: bool = True, labeller=None):
+    """Run `f4bif continue` on a scheduled case -> `ScheduledResult` (run, schedule, original system, par0)."""
     results_dir = pathlib.Path(results_dir)
     case = scheduled_case(name, results_dir)
-    res = run_continue(case, output=str(results_dir / f"{name}.h5"), plots=plots)
-    ac = build_aircraft(case)
-    original = ac.as_system(free=case.free.name, controls=case.controls, scale=case.free.scale)
-    return res, build_schedules(case)[0], original, np.array(original.meta["par0"], dtype=float)
-
-
-def scheduled_of(original, sched):
-    from f4bif.tailoring.scheduled import scheduled_system
-    return scheduled_system(original, sched)
+    return run_scheduled(case, output=str(results_dir / f"{name}.h5"), plots=plots, labeller=labeller)
 
 
 def run(results_dir: pathlib.Path) -> list[ReportRow]:
-    from f4bif.tailoring.analysis import transition_summary
     t0 = time.perf_counter()
-    res, sched, original, par0 = run_scheduled("fig8_scheduled", results_dir)
+    study = run_scheduled_case("fig8_scheduled", results_dir)
+    res, sched, original, par0 = study.run, study.schedule, study.original, study.par0
     main = res.branches[0]
     p_fixed = units.from_display("delta_stab", P_FIXED_DEG)
     global LAST_SUMMARY
-    t = transition_summary(main, sched, original, p_fixed, par0, scheduled=scheduled_of(original, sched))
+    t = study.transition(p_fixed, scheduled=True)
     LAST_SUMMARY = t
-    from f4bif.plot.schedule import save_scheduled_diagram, save_transition_eigenvalues
     save_scheduled_diagram(str(pathlib.Path(results_dir) / "fig8_scheduled.png"), [main], t, sched,
                            title="scheduled system, delta_stab free (paper fig. 8)")
     save_transition_eigenvalues(str(pathlib.Path(results_dir) / "fig8_scheduled_eigenvalues.png"), main, sched,

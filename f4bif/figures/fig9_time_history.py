@@ -9,7 +9,12 @@ import numpy as np
 
 from f4bif import units
 from f4bif.figures import case_path
+from f4bif.figures.fig7_tailor import run_tailor_case
+from f4bif.io.case import load_case_text
+from f4bif.io.hdf5 import read_results
+from f4bif.plot.time_history import save_projection, save_time_history
 from f4bif.report import ReportRow
+from f4bif.runs.simulate import departure_of, run_simulate_pair, transition_of
 
 NAME = "fig9_time_history"
 ALPHA_MIN_DEG = 40.0        # paper: "symmetric flight at alpha >= 40 deg"
@@ -20,11 +25,9 @@ SERIES = ("alpha", "beta", "p", "r", "V", "phi", "delta_stab", "delta_tv")
 
 def fig9_case(results_dir: pathlib.Path):
     """cases/fig9_time_history.yaml with its schedule and diagram read from `results_dir` (fig7, fig8)."""
-    from f4bif.io.case import load_case_text
     results_dir = pathlib.Path(results_dir).resolve()
     table = results_dir / "fig7_tailor_schedule.csv"
     if not table.is_file():
-        from f4bif.figures.fig7_tailor import run_tailor_case
         run_tailor_case(results_dir, plots=False)
     p = case_path(NAME)
     text = p.read_text().replace("../results/fig7_tailor_schedule.csv", str(table))
@@ -36,20 +39,10 @@ def fig9_case(results_dir: pathlib.Path):
 
 def run_pair(results_dir: pathlib.Path, plots: bool = True):
     """Run the scheduled case and its baseline; write results/fig9_time_history.h5 with both groups."""
-    from f4bif.io.hdf5 import write_results
-    from f4bif.simulate.pipeline import run_simulate
-    from f4bif.simulate.store import simulation_group
     results_dir = pathlib.Path(results_dir)
     case = fig9_case(results_dir)
-    sched = run_simulate(case, write=False, plots=False)
-    base = run_simulate(case, use_schedules=False, use_feedback=False, write=False, plots=False)
-    g1, g2 = simulation_group(sched.result), simulation_group(base.result)
-    g1["@attrs"].update(schedules=True, feedback=True)
-    g2["@attrs"].update(schedules=False, feedback=False)
     h5 = str(results_dir / f"{NAME}.h5")
-    write_results(h5, extra_groups={"simulation": g1, "simulation_baseline": g2}, case_text=case.text,
-                  settings=case.settings, meta={"case_name": NAME, "command": "simulate",
-                                                "runtime_s": sched.runtime_s + base.runtime_s})
+    sched, base = run_simulate_pair(case, output=h5, name=NAME)
     paths = []
     if plots:
         paths = save_plots(results_dir, sched.result, base.result)
@@ -57,8 +50,6 @@ def run_pair(results_dir: pathlib.Path, plots: bool = True):
 
 
 def save_plots(results_dir: pathlib.Path, sched, base) -> list[str]:
-    from f4bif.io.hdf5 import read_results
-    from f4bif.plot.time_history import save_projection, save_time_history
     d = pathlib.Path(results_dir)
     runs = [("delta_tv scheduled + q feedback", sched), ("baseline (no schedule)", base)]
     paths = [save_time_history(str(d / f"{NAME}.png"), runs, SERIES,
@@ -76,11 +67,10 @@ def save_plots(results_dir: pathlib.Path, sched, base) -> list[str]:
 
 def rows_from(sched, base, runtime_s: float | None = None) -> list[ReportRow]:
     """The T8 rows from the two time histories."""
-    from f4bif.simulate.metrics import departure, transition
     deg = lambda v: float(units.to_display("alpha", v))  # noqa: E731
-    tr = transition(sched, alpha_min=units.from_display("alpha", ALPHA_MIN_DEG))
-    dep = departure(base)
-    dep_s = departure(sched)
+    tr = transition_of(sched, alpha_min=units.from_display("alpha", ALPHA_MIN_DEG))
+    dep = departure_of(base)
+    dep_s = departure_of(sched)
     rows = [
         ReportRow("T8a", "scheduled pitch-up: final state (last 10 s)", "symmetric flight at alpha >= 40 deg",
                   f"alpha {deg(tr.alpha_final):.1f} deg (spread {deg(tr.alpha_spread_final):.2f}), "

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import csv
-import importlib
 import os
 import re
 from dataclasses import dataclass, field
@@ -13,17 +12,33 @@ import numpy as np
 import yaml
 
 from f4bif import units
+from f4bif.continuation.options import ContinuationOptions
 from f4bif.errors import CaseError
-from f4bif.io.schema import Context, Mapping as MappingSpec, Spec
-from f4bif.facts import CONTROL_DEFAULTS, CONTROL_NAMES, CONTROL_TRAVEL, HELD_STATES, SAS_STATE_NAMES, STATE_NAMES
+from f4bif.facts import (
+    CONTROL_DEFAULTS,
+    CONTROL_NAMES,
+    CONTROL_TRAVEL,
+    HELD_STATES,
+    SAS_STATE_NAMES,
+    STATE_NAMES,
+)
+from f4bif.io import schema_periodic, schema_simulate, schema_tailor
+from f4bif.io.schema import Context, Spec, suggest
+from f4bif.io.schema import Mapping as MappingSpec
 from f4bif.io.sections import CORE_SECTIONS
+from f4bif.results import PointType
 
-# Sections other packages add (periodic, tailor, simulate): name -> (spec, convert or None).
-_EXTRA_SECTIONS: dict[str, tuple[Spec, Callable | None]] = {}
+# Sections beside the core ones: name -> (spec, convert or None). `convert(value, settings, ctx)` turns the
+# validated value into the section's frozen dataclass (or raises `ctx.error(key, message, value)`).
+_EXTRA_SECTIONS: dict[str, tuple[Spec, Callable | None]] = {
+    "periodic": (schema_periodic.PERIODIC, schema_periodic.convert),
+    "tailor": (schema_tailor.TAILOR, schema_tailor.convert),
+    "simulate": (schema_simulate.SIMULATE, schema_simulate.convert),
+}
 
 
 def register_section(name: str, spec: Spec, convert: Callable | None = None) -> None:
-    """Add a top-level case-file section.
+    """Add a top-level case-file section (an extension's own settings).
 
     `spec` validates it (see `f4bif.io.schema`); `convert(value, settings, ctx)`, if given, turns the
     validated value into whatever its engine wants (raise `ctx.error(key, message, value)` for bad
@@ -32,14 +47,6 @@ def register_section(name: str, spec: Spec, convert: Callable | None = None) -> 
     if name in CORE_SECTIONS:
         raise ValueError(f"section {name!r} is a core section")
     _EXTRA_SECTIONS[name] = (spec, convert)
-
-
-for _mod in ("schema_periodic", "schema_tailor", "schema_simulate"):
-    try:
-        importlib.import_module(f"f4bif.io.{_mod}")
-    except ModuleNotFoundError as _err:  # that section's owner has not landed yet
-        if _err.name != f"f4bif.io.{_mod}":
-            raise
 
 
 class _Loader(yaml.SafeLoader):
@@ -85,6 +92,32 @@ class Schedule:
 
 
 @dataclass(frozen=True)
+class DiscoverySettings:
+    """`continuation.discovery`: seeding and deduplication of branch discovery (bounds in internal units)."""
+
+    n_seeds: int
+    n_par: int
+    seed: int
+    max_branches: int
+    mirrors: bool
+    switch: bool
+    dedup_tol: float
+    bounds: dict[str, tuple[float, float]]
+
+
+@dataclass(frozen=True)
+class ContinuationSection:
+    """`continuation`: the step settings as `ContinuationOptions` (p_min/p_max from the free parameter),
+    the directions, discovery and branch labels."""
+
+    options: ContinuationOptions
+    direction: str                       # both | forward | backward
+    discover: bool
+    discovery: DiscoverySettings
+    labels: dict[str, str]
+
+
+@dataclass(frozen=True)
 class Case:
     """A validated case. Controls, states and ranges are in internal units (rad, rad/s, SI);
     `settings` keeps the validated values as written (display units), with defaults filled in."""
@@ -97,7 +130,7 @@ class Case:
     free: FreeParameter | None
     start: Start | None
     schedules: tuple[Schedule, ...]
-    continuation: dict[str, Any]
+    continuation: ContinuationSection
     output_h5: str
     plots: tuple[dict[str, str], ...]
     sections: dict[str, Any]
@@ -112,18 +145,20 @@ class Case:
         if section not in self.settings:
             raise CaseError(f"is required by `f4bif {command}`", file=self.path, key=section)
 
-    def continuation_options(self):
-        """`ContinuationOptions` for this case (p_min/p_max from the free-parameter range)."""
-        from f4bif.continuation.options import ContinuationOptions
-        from f4bif.results import PointType
-        c = self.continuation
-        kw = dict(ds=c["ds"], ds_min=c["ds_min"], ds_max=c["ds_max"], max_steps=c["max_steps"],
-                  newton_tol=c["newton_tol"], newton_max_iter=c["newton_max_iter"],
-                  locate_tol=c["locate_tol"], detect=frozenset(PointType(d) for d in c["detect"]),
-                  eigenvectors=c["eigenvectors"], sensitivities=c["sensitivities"])
-        if self.free is not None:
-            kw.update(p_min=self.free.min, p_max=self.free.max)
-        return ContinuationOptions(**kw)
+    @property
+    def periodic(self):
+        """The `periodic` section (`schema_periodic.PeriodicSection`), or None."""
+        return self.sections.get("periodic")
+
+    @property
+    def tailor(self):
+        """The `tailor` section (`schema_tailor.TailorSection`), or None."""
+        return self.sections.get("tailor")
+
+    @property
+    def simulate(self):
+        """The `simulate` section, or None."""
+        return self.sections.get("simulate")
 
 
 def _marks(node, path: str, out: dict, ctx_file: str | None) -> None:
@@ -284,12 +319,7 @@ def _build(s: dict, text: str, file: str | None, ctx: Context) -> Case:
     for k, (lo, hi) in c["discovery"].get("bounds", {}).items():
         if not lo < hi:
             raise ctx.error(f"continuation.discovery.bounds.{k}", "needs [lo, hi] with lo < hi", [lo, hi])
-    cont = dict(c)
-    cont["discovery"] = dict(c["discovery"])
-    cont["discovery"]["bounds"] = {k: (float(units.from_display(k, lo)), float(units.from_display(k, hi)))
-                                   for k, (lo, hi) in c["discovery"].get("bounds", {}).items()}
-    cont["detect"] = sorted(set(c["detect"]))
-    cont["labels"] = dict(c.get("labels", {}))
+    cont = _continuation_section(c, free, ctx)
 
     out = s["output"]
     stem = s.get("name") or (os.path.splitext(os.path.basename(file))[0] if file else "case")
@@ -304,7 +334,6 @@ def _build(s: dict, text: str, file: str | None, ctx: Context) -> Case:
     for i, p in enumerate(plots):
         for axis in ("x", "y"):
             if p[axis] not in known:
-                from f4bif.io.schema import suggest
                 raise ctx.error(f"output.plots[{i}].{axis}",
                                 f"unknown variable{suggest(p[axis], sorted(known))}", p[axis])
 
@@ -314,6 +343,28 @@ def _build(s: dict, text: str, file: str | None, ctx: Context) -> Case:
             sections[name] = convert(s[name], s, ctx) if convert is not None else s[name]
     return Case(path=file, text=text, settings=s, model=model, controls=controls, free=free, start=start,
                 schedules=schedules, continuation=cont, output_h5=h5, plots=plots, sections=sections)
+
+
+def _continuation_section(c: dict, free: FreeParameter | None, ctx: Context) -> ContinuationSection:
+    """The validated `continuation` mapping as a `ContinuationSection` (internal units)."""
+    d = c["discovery"]
+    bounds = {k: (float(units.from_display(k, lo)), float(units.from_display(k, hi)))
+              for k, (lo, hi) in d.get("bounds", {}).items()}
+    discovery = DiscoverySettings(n_seeds=d["n_seeds"], n_par=d["n_par"], seed=d["seed"],
+                                  max_branches=d["max_branches"], mirrors=d["mirrors"], switch=d["switch"],
+                                  dedup_tol=d["dedup_tol"], bounds=bounds)
+    kw = dict(ds=c["ds"], ds_min=c["ds_min"], ds_max=c["ds_max"], max_steps=c["max_steps"],
+              newton_tol=c["newton_tol"], newton_max_iter=c["newton_max_iter"], locate_tol=c["locate_tol"],
+              detect=frozenset(PointType(t) for t in c["detect"]), eigenvectors=c["eigenvectors"],
+              sensitivities=c["sensitivities"])
+    if free is not None:
+        kw.update(p_min=free.min, p_max=free.max)
+    try:
+        options = ContinuationOptions(**kw)
+    except ValueError as err:
+        raise ctx.error("continuation", str(err)) from None
+    return ContinuationSection(options=options, direction=c["direction"], discover=c["discover"],
+                               discovery=discovery, labels=dict(c.get("labels", {})))
 
 
 def _load_schedule(sc: dict, key: str, ctx: Context) -> Schedule:
@@ -364,7 +415,7 @@ def _schedule_from_csv(path: str, state: str, control: str, key: str, ctx: Conte
 
 
 def _schedule_from_h5(path: str, state: str, control: str, key: str, ctx: Context):
-    import h5py
+    import h5py  # deferred: h5py only when an HDF5 file is read
     try:
         with h5py.File(path, "r") as f:
             if "schedule" not in f:

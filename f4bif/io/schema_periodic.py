@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 from f4bif import units
-from f4bif.io.case import register_section
-from f4bif.io.schema import List, Mapping, Path, Scalar
 from f4bif.facts import STATE_NAMES
+from f4bif.io.schema import List, Mapping, Path, Scalar
+from f4bif.periodic.options import PeriodicOptions
 
 PERIODIC_TYPES = ("LPC", "PD", "NS")
 
@@ -49,8 +51,22 @@ _OPTION_KEYS = ("ntst", "ncol", "ds", "ds_min", "ds_max", "max_steps", "directio
                 "residual_tol", "newton_max_iter", "adapt_mesh", "detect", "stop_on", "locate_tol")
 
 
-def _convert(value: dict, settings: dict, ctx) -> dict:
-    """Keyword arguments of `PeriodicOptions` (internal units) plus the start and plot settings."""
+@dataclass(frozen=True)
+class PeriodicSection:
+    """`periodic`: the collocation and step settings as `PeriodicOptions` (internal units), the Hopf point
+    that starts the family, and the plots."""
+
+    options: PeriodicOptions
+    hopf: int                         # index of the HB point along the equilibrium branch
+    equilibria: str | None            # result file holding the equilibrium branch (None: continue it now)
+    branch: str | None
+    amplitude_plots: tuple[str, ...]
+    portraits: tuple[dict, ...]
+    pd_branches: bool
+
+
+def convert(value: dict, settings: dict, ctx) -> PeriodicSection:
+    """The validated section as a `PeriodicSection` (internal units)."""
     fp = settings.get("free_parameter")
     if not fp:
         raise ctx.error("periodic", "needs a `free_parameter` section (the parameter the cycles are continued in)")
@@ -76,9 +92,11 @@ def _convert(value: dict, settings: dict, ctx) -> dict:
     opts["user_points"] = tuple(float(units.from_display(name, v)) for v in value["user_points"])
     if "period_max" in value:
         opts["period_max"] = value["period_max"]
-    return {"options": opts, "hopf": value["hopf"], "equilibria": value.get("equilibria"),
-            "branch": value.get("branch"), "amplitude_plots": list(value["amplitude_plots"]),
-            "portraits": [dict(p) for p in value.get("portraits", [])], "pd_branches": value["pd_branches"]}
-
-
-register_section("periodic", PERIODIC, _convert)
+    try:
+        options = PeriodicOptions(**opts)
+    except ValueError as err:
+        raise ctx.error("periodic", str(err)) from None
+    return PeriodicSection(options=options, hopf=value["hopf"], equilibria=value.get("equilibria"),
+                           branch=value.get("branch"), amplitude_plots=tuple(value["amplitude_plots"]),
+                           portraits=tuple(dict(p) for p in value.get("portraits", [])),
+                           pd_branches=value["pd_branches"])

@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 
 from f4bif import units
-from f4bif.io.case import register_section
 from f4bif.io.schema import List, Mapping, Path, Scalar
 from f4bif.facts import CONTROL_NAMES, CONTROL_TRAVEL, STATE_NAMES
 from f4bif.io.sections import StateMapping
@@ -121,7 +120,7 @@ def _program(p: dict, key: str, base: float, ctx):
     return P.Table(tuple(tab["t"]), tuple(_cv(c, v) for v in tab["values"]))
 
 
-def _convert(value: dict, settings: dict, ctx) -> dict:
+def convert(value: dict, settings: dict, ctx) -> dict:
     """Engine objects in internal units: programs per control, feedback laws, actuators, options."""
     from f4bif.simulate import programs as P
     from f4bif.simulate.feedback import Actuator, Condition, FeedbackLaw
@@ -186,5 +185,3 @@ def _convert(value: dict, settings: dict, ctx) -> dict:
             "perturb": {k: _cv(k, v) for k, v in (value.get("perturb") or {}).items()},
             "plots": plots}
 
-
-register_section("simulate", SIMULATE, _convert)

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 from f4bif import units
-from f4bif.io.case import register_section
-from f4bif.io.schema import List, Mapping, Path, Scalar
 from f4bif.facts import CONTROL_NAMES, CONTROL_TRAVEL, STATE_NAMES
+from f4bif.io.schema import List, Mapping, Path, Scalar
 from f4bif.io.sections import INTERPOLATION
 
 TAILOR = Mapping({
@@ -32,7 +33,27 @@ TAILOR = Mapping({
 }, default=None)
 
 
-def _convert(value: dict, settings: dict, ctx) -> dict:
+@dataclass(frozen=True)
+class TailorSection:
+    """`tailor`: the state made the free parameter, the control made an unknown, range and checks
+    (internal units)."""
+
+    state: str
+    control: str
+    min: float
+    max: float
+    start_guess: float
+    travel: float
+    on_travel: str                    # error | warn
+    interpolation: str
+    blend: float
+    margin: float
+    grid: float | None
+    schedule_csv: str | None
+    prescribed: tuple[dict, ...]      # {control, table, interpolation?}
+
+
+def convert(value: dict, settings: dict, ctx) -> TailorSection:
     """Internal units; check the range and that the control is not also the free parameter."""
     st, ctl = value["state"], value["control"]
     if not value["min"] < value["max"]:
@@ -43,19 +64,15 @@ def _convert(value: dict, settings: dict, ctx) -> dict:
                         "original free parameter fixed at its `controls` value", ctl)
     lo_c, hi_c = CONTROL_TRAVEL[ctl]
     travel = value.get("travel", max(abs(lo_c), abs(hi_c)))
-    out = dict(value)
-    out["min"] = float(units.from_display(st, value["min"]))
-    out["max"] = float(units.from_display(st, value["max"]))
-    out["start_guess"] = float(units.from_display(st, value.get("start_guess", value["min"])))
-    out["travel"] = float(units.from_display(ctl, travel))
-    out["blend"] = float(units.from_display(st, value["blend"]))
-    out["margin"] = float(units.from_display(st, value["margin"]))
-    if "grid" in value:
-        out["grid"] = float(units.from_display(st, value["grid"]))
     for j, pr in enumerate(value.get("prescribed", [])):
         if pr["control"] == ctl:
             raise ctx.error(f"tailor.prescribed[{j}].control", "is the control being solved for", ctl)
-    return out
-
-
-register_section("tailor", TAILOR, _convert)
+    conv = lambda name, v: float(units.from_display(name, v))  # noqa: E731
+    return TailorSection(state=st, control=ctl, min=conv(st, value["min"]), max=conv(st, value["max"]),
+                         start_guess=conv(st, value.get("start_guess", value["min"])),
+                         travel=conv(ctl, travel), on_travel=value["on_travel"],
+                         interpolation=value["interpolation"], blend=conv(st, value["blend"]),
+                         margin=conv(st, value["margin"]),
+                         grid=conv(st, value["grid"]) if "grid" in value else None,
+                         schedule_csv=value.get("schedule_csv"),
+                         prescribed=tuple(dict(pr) for pr in value.get("prescribed", [])))

@@ -2,8 +2,14 @@
 
 from __future__ import annotations
 
-from f4bif.facts import CONTROL_NAMES, SAS_KEYS, SAS_STATE_NAMES, STATE_NAMES, STATE_RANGES
-from f4bif.io.schema import Context, List, Mapping, Path, Scalar, Spec
+from f4bif.facts import (
+    CONTROL_NAMES,
+    SAS_KEYS,
+    SAS_STATE_NAMES,
+    STATE_NAMES,
+    STATE_RANGES,
+)
+from f4bif.io.schema import Context, List, Mapping, Path, Scalar, Spec, suggest
 from f4bif.units import display_unit
 
 INTERPOLATION = ("cubic", "linear", "pchip", "akima")
@@ -27,7 +33,6 @@ class StateMapping(Spec):
         if not isinstance(value, dict):
             raise ctx.error(path, f"must be a mapping state name -> value, not {type(value).__name__}", value)
         out = {}
-        from f4bif.io.schema import suggest
         for k, v in value.items():
             sub = f"{path}.{k}"
             if k in STATE_RANGES:

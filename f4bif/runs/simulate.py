@@ -1,31 +1,43 @@
-"""The `simulate` run as a library call: case -> aircraft, schedules, initial state -> time history -> HDF5 + plots."""
+"""`f4bif simulate`: case -> aircraft, schedules, initial state -> time history -> HDF5 + plots."""
 
 from __future__ import annotations
 
 import os
 import time
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 
 from f4bif.errors import CaseError
+from f4bif.facts import CONTROL_NAMES
+from f4bif.io.case import Case
+from f4bif.io.hdf5 import read_results, write_results
+from f4bif.model.trim import newton
+from f4bif.plot.time_history import DEFAULT_SERIES, save_projection, save_time_history
+from f4bif.runs import build
+from f4bif.runs.common import Progress, ShortRepr, say_nothing
+from f4bif.simulate.metrics import departure, transition
 from f4bif.simulate.programs import ControlPrograms
 from f4bif.simulate.run import SimulationOptions, SimulationResult, simulate
+from f4bif.simulate.store import simulation_group
 
 
-@dataclass
-class SimRunResult:
+@dataclass(repr=False)
+class SimulateResult(ShortRepr):
     result: SimulationResult
     x0: np.ndarray
     h5_path: str | None
     plot_paths: list[str] = field(default_factory=list)
     runtime_s: float = 0.0
 
+    def _summary(self) -> str:
+        r = self.result
+        return (f"t = {r.t[0]:g} .. {r.t[-1]:g} s, {r.t.size} samples, {r.message or 'end reached'}, "
+                f"h5={self.h5_path!r}, {self.runtime_s:.2f} s")
 
-def _periodic_start(sec: dict, ac, case) -> tuple[np.ndarray, dict]:
+
+def _periodic_start(sec: dict, ac, case: Case) -> tuple[np.ndarray, dict]:
     """State on a periodic orbit of a result file at the given phase; the orbit's parameter as a control."""
-    from f4bif.io.hdf5 import read_results
     fp = sec["from_periodic"]
     res = read_results(fp["file"])
     if not res.periodic:
@@ -50,25 +62,23 @@ def _periodic_start(sec: dict, ac, case) -> tuple[np.ndarray, dict]:
     return x0, {pb.parameter_name: float(pb.parameter[i])}
 
 
-def _equilibrium_start(st, ac, case) -> tuple[np.ndarray, dict]:
-    from f4bif.io.hdf5 import read_results
-    res = read_results(st.file)
-    b = res.branch(st.branch) if st.branch is not None else (res.branches[0] if res.branches else None)
-    if b is None:
-        raise CaseError("the result file holds no branch", file=case.path, key="start.from_result.file")
-    if not -b.n_points <= st.index < b.n_points:
-        raise CaseError(f"branch {b.id} has {b.n_points} points", file=case.path, key="start.from_result.index",
-                        value=st.index)
-    if tuple(b.state_names) != tuple(ac.state_names):
-        raise CaseError(f"branch {b.id} has states {', '.join(b.state_names)}; this model has "
-                        f"{', '.join(ac.state_names)}", file=case.path, key="start.from_result.file")
-    scale = float(b.options.get("scale", 1.0)) if isinstance(b.options, dict) else 1.0
-    return np.array(b.states[st.index], float), {b.parameter_name: float(b.parameter[st.index]) * scale}
+def _equilibrium_start(st, ac, case: Case) -> tuple[np.ndarray, dict]:
+    b = build.result_branch(st.file, st.branch, st.index, ac.state_names, case=case, key="start.from_result")
+    return np.array(b.states[st.index], float), {b.parameter_name: float(b.parameter[st.index]) * b.scale}
 
 
-def initial_state(case, ac, schedules, u0: np.ndarray, sec: dict) -> tuple[np.ndarray, np.ndarray]:
+def _trimmed(ac, schedules, u0: np.ndarray, x0: np.ndarray) -> np.ndarray:
+    """The equilibrium near x0 with the schedules applied to the controls."""
+    def g(z):
+        u = np.broadcast_to(u0, z.shape[:-1] + (u0.size,))
+        for s in schedules:
+            u = s.apply(z, u)
+        return ac.f(z, u)
+    return newton(g, x0, names=tuple(ac.state_names), what="simulate start trim (schedules applied)")
+
+
+def initial_state(case: Case, ac, schedules, u0: np.ndarray, sec: dict) -> tuple[np.ndarray, np.ndarray]:
     """(x0, u0) with u0 updated by a result point's parameter; a trim is solved with the schedules on."""
-    from f4bif.model import CONTROL_NAMES
     u0 = np.array(u0, float)
     names = tuple(ac.state_names)
     if sec.get("from_periodic"):
@@ -77,22 +87,11 @@ def initial_state(case, ac, schedules, u0: np.ndarray, sec: dict) -> tuple[np.nd
         x0, par = _equilibrium_start(case.start, ac, case)
     else:
         st = case.start
-        x0 = ac.default_state(alpha=st.state.get("alpha", 5.0 * np.pi / 180), u=u0)
-        for k, v in st.state.items():
-            if k not in names:
-                raise CaseError(f"is not a state of this model (states: {', '.join(names)})", file=case.path,
-                                key=f"start.state.{k}")
-            x0[names.index(k)] = v
+        x0 = build.set_states(names, st.state, ac.default_state(alpha=st.state.get("alpha", 5.0 * np.pi / 180),
+                                                                u=u0), "start.state", case)
         par = {}
         if st.kind == "trim":
-            from f4bif.model.trim import newton
-
-            def g(z):
-                u = np.broadcast_to(u0, z.shape[:-1] + (u0.size,))
-                for s in schedules:
-                    u = s.apply(z, u)
-                return ac.f(z, u)
-            x0 = newton(g, x0, names=names, what="simulate start trim (schedules applied)")
+            x0 = _trimmed(ac, schedules, u0, x0)
     for k, v in par.items():
         if k in CONTROL_NAMES:
             u0[list(CONTROL_NAMES).index(k)] = v
@@ -104,22 +103,21 @@ def initial_state(case, ac, schedules, u0: np.ndarray, sec: dict) -> tuple[np.nd
     return x0, u0
 
 
-def run_simulate(case, *, output: str | None = None, plots: bool = True, use_schedules: bool | None = None,
-                 use_feedback: bool = True, progress: Callable[[str], None] | None = None,
-                 group: str = "simulation", write: bool = True) -> SimRunResult:
+def run_simulate(case: Case, *, output: str | None = None, plots: bool = True, use_schedules: bool | None = None,
+                 use_feedback: bool = True, progress: Progress | None = None,
+                 group: str = "simulation", write: bool = True) -> SimulateResult:
     """Simulate the case's `simulate` section; write `group` of the result file and the plots.
 
     `use_schedules=False` and `use_feedback=False` give the same inputs on the original aircraft.
     """
-    from f4bif.pipeline import build_aircraft, build_schedules
-    say = progress or (lambda s: None)
+    say = progress or say_nothing
     case.require("simulate", "simulate")
-    sec = case.sections["simulate"]
+    sec = case.simulate
     t_start = time.perf_counter()
     say("aircraft")
-    ac = build_aircraft(case)
+    ac = build.build_aircraft(case)
     on = sec["use_schedules"] if use_schedules is None else use_schedules
-    schedules = [s.bind(ac.state_names, ac.control_names) for s in build_schedules(case)] if on else []
+    schedules = [s.bind(ac.state_names, ac.control_names) for s in build.build_schedules(case)] if on else []
     u0 = np.array([case.controls[c] for c in ac.control_names], float)
     say("initial state")
     x0, u0 = initial_state(case, ac, schedules, u0, sec)
@@ -131,10 +129,8 @@ def run_simulate(case, *, output: str | None = None, plots: bool = True, use_sch
     runtime = time.perf_counter() - t_start
     h5 = output or case.output_h5
     if not write:
-        return SimRunResult(res, x0, None, [], runtime)
+        return SimulateResult(res, x0, None, [], runtime)
     say("write")
-    from f4bif.io.hdf5 import write_results
-    from f4bif.simulate.store import simulation_group
     extra = {group: simulation_group(res)}
     extra[group]["@attrs"]["schedules"] = bool(schedules)
     extra[group]["@attrs"]["feedback"] = bool(use_feedback and sec["feedback"])
@@ -144,17 +140,41 @@ def run_simulate(case, *, output: str | None = None, plots: bool = True, use_sch
     if plots:
         say("plots")
         paths = save_plots(h5, res, sec["plots"], label=case.name)
-    return SimRunResult(res, x0, h5, paths, runtime)
+    return SimulateResult(res, x0, h5, paths, runtime)
 
 
 def save_plots(h5: str, res: SimulationResult, plot: dict, label: str = "") -> list[str]:
-    from f4bif.plot.time_history import DEFAULT_SERIES, save_projection, save_time_history
+    """The time history of the plotted series and, with `plots.equilibria`, the projection on its branches."""
     stem = os.path.splitext(h5)[0]
     series = plot.get("states") or [s for s in DEFAULT_SERIES if s in res.state_names or s in res.control_names]
     paths = [save_time_history(f"{stem}_time_history.png", [(label, res)], series)]
     if plot.get("equilibria"):
-        from f4bif.io.hdf5 import read_results
         eq = read_results(plot["equilibria"])
         paths.append(save_projection(f"{stem}_{plot['y']}_vs_{plot['x']}.png", [(label, res)], eq.branches,
                                      plot["x"], plot["y"]))
     return paths
+
+
+def run_simulate_pair(case: Case, *, output: str, name: str | None = None) -> tuple[SimulateResult, SimulateResult]:
+    """The case with its schedules and feedback, and the same inputs on the original aircraft (baseline);
+    both written to one result file (groups `simulation` and `simulation_baseline`)."""
+    sched = run_simulate(case, write=False, plots=False)
+    base = run_simulate(case, use_schedules=False, use_feedback=False, write=False, plots=False)
+    g1, g2 = simulation_group(sched.result), simulation_group(base.result)
+    g1["@attrs"].update(schedules=True, feedback=True)
+    g2["@attrs"].update(schedules=False, feedback=False)
+    write_results(output, extra_groups={"simulation": g1, "simulation_baseline": g2}, case_text=case.text,
+                  settings=case.settings, meta={"case_name": name or case.name, "command": "simulate",
+                                                "runtime_s": sched.runtime_s + base.runtime_s})
+    sched.h5_path = base.h5_path = output
+    return sched, base
+
+
+def transition_of(result: SimulationResult, alpha_min: float):
+    """The pitch-up transition measures of a time history (`f4bif.simulate.metrics.transition`)."""
+    return transition(result, alpha_min=alpha_min)
+
+
+def departure_of(result: SimulationResult):
+    """The departure measures of a time history (`f4bif.simulate.metrics.departure`)."""
+    return departure(result)

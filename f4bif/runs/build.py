@@ -1,0 +1,138 @@
+"""The builder: a validated case -> aircraft, system, schedules and start point (internal units).
+
+Errors of the model and the io readers (`DataError`) come back as `CaseError`s naming the case file and
+the key, e.g. ``case.yaml: `model.sas.washout_tau`: must be positive``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from f4bif.errors import CaseError, DataError
+from f4bif.facts import CONTROL_NAMES
+from f4bif.io.case import Case
+from f4bif.io.hdf5 import read_results
+from f4bif.model import Aircraft
+from f4bif.results import Branch
+from f4bif.tailoring.schedule import Schedule
+from f4bif.tailoring.scheduled import scheduled_system
+
+DIRECTIONS = {"both": (+1, -1), "forward": (+1,), "backward": (-1,)}
+
+
+def build_aircraft(case: Case) -> Aircraft:
+    """`Aircraft.from_config` from the case's `model` section."""
+    try:
+        return Aircraft.from_config(**case.model)
+    except DataError as err:
+        raise CaseError.wrap(err, file=case.path, prefix="model") from None
+    except CaseError as err:
+        if err.file:
+            raise
+        raise CaseError(err.message, file=case.path, key=err.key, value=err.value,
+                        has_value=err.has_value) from None
+
+
+def build_schedules(case: Case) -> list[Schedule]:
+    """The case's schedules as `Schedule` objects (file metadata such as the start kept)."""
+    out = []
+    for i, sc in enumerate(case.schedules):
+        try:
+            s = Schedule.load(sc.source, kind=sc.interpolation)
+        except (ValueError, OSError) as err:
+            raise CaseError(str(err), file=case.path, key=f"schedules[{i}]") from None
+        if (s.state, s.control) != (sc.state, sc.control):
+            raise CaseError(f"{sc.source} schedules {s.control}({s.state}), not {sc.control}({sc.state})",
+                            file=case.path, key=f"schedules[{i}]")
+        out.append(s)
+    return out
+
+
+def build_system(case: Case, ac: Aircraft, *, free: str | None = None, scale: float | None = None,
+                 schedules: bool = True) -> Any:
+    """The case's `ODESystem`: the aircraft with the free control (times its scale) and, unless
+    `schedules=False`, the case's schedules applied. `free`/`scale` override the case's free parameter."""
+    if free is None:
+        case.require("free_parameter", "continue")
+        free = case.free.name
+    if scale is None:
+        scale = case.free.scale if case.free is not None and case.free.name == free else 1.0
+    system = ac.as_system(free=free, controls=case.controls, scale=scale)
+    schedules = build_schedules(case) if schedules else []
+    return scheduled_system(system, schedules) if schedules else system
+
+
+def system_for_branch(case: Case, branch: Branch) -> Any:
+    """The case's aircraft system with the branch's parameter free (its scale kept), schedules applied."""
+    ac = build_aircraft(case)
+    free = branch.parameter_name if branch.parameter_name in CONTROL_NAMES else "delta_stab"
+    return build_system(case, ac, free=free, scale=branch.scale)
+
+
+def directions(case: Case) -> tuple[int, ...]:
+    """The continuation directions of the case (+1 forward, -1 backward)."""
+    return DIRECTIONS[case.continuation.direction]
+
+
+def result_branch(file: str, branch: str | None, index: int, state_names, *, case: Case, key: str) -> Branch:
+    """Branch `branch` (default the first) of a result file, checked to hold point `index` and the states
+    of this model; bad references are `CaseError`s at `key` (e.g. ``start.from_result``)."""
+    res = read_results(file)
+    b = res.branch(branch) if branch is not None else (res.branches[0] if res.branches else None)
+    if b is None:
+        raise CaseError("the result file holds no branch", file=case.path, key=f"{key}.file")
+    if not -b.n_points <= index < b.n_points:
+        raise CaseError(f"branch {b.id} has {b.n_points} points", file=case.path, key=f"{key}.index", value=index)
+    if tuple(b.state_names) != tuple(state_names):
+        raise CaseError(f"branch {b.id} has states {', '.join(b.state_names)}; this model has "
+                        f"{', '.join(state_names)}", file=case.path, key=f"{key}.file")
+    return b
+
+
+def set_states(names, values: dict, x: np.ndarray, key: str, case: Case) -> np.ndarray:
+    """x with the named states set from `values`; a name that is not a state is a `CaseError` at key.name."""
+    x = np.array(x, dtype=float)
+    for k, v in values.items():
+        if k not in names:
+            raise CaseError(f"is not a state of this model (states: {', '.join(names)})", file=case.path,
+                            key=f"{key}.{k}")
+        x[list(names).index(k)] = v
+    return x
+
+
+def start_point(case: Case, ac: Aircraft, system: Any) -> tuple[np.ndarray, np.ndarray]:
+    """(x0, par0) in internal units. A trim request is solved here (raises TrimError with its message)."""
+    case.require("start", "continue")
+    par0 = np.array(system.meta.get("par0", [case.controls[n] for n in system.par_names]), dtype=float)
+    ifree = system.par_index(case.free.name)
+    st = case.start
+    names = tuple(system.state_names)
+    if st.kind == "from_result":
+        b = result_branch(st.file, st.branch, st.index, names, case=case, key="start.from_result")
+        x0 = np.array(b.states[st.index], dtype=float)
+        if b.parameter_name == case.free.name:
+            par0[ifree] = float(b.parameter[st.index])
+        return x0, par0
+    alpha = st.state.get("alpha", 5.0 * np.pi / 180.0)
+    u = par0.copy()
+    u[ifree] *= case.free.scale
+    # A stand-in aircraft (a user's own model object) may lack the F-4's default state and trim.
+    default = ac.default_state(alpha=alpha, u=u) if hasattr(ac, "default_state") else np.zeros(system.n)
+    key = "start.trim.guess" if st.kind == "trim" else "start.state"
+    x0 = set_states(names, st.state, default, key, case)
+    if st.kind == "trim" and not case.schedules and hasattr(ac, "trim"):
+        x0 = np.asarray(ac.trim(u, x_guess=x0), dtype=float)
+    return x0, par0
+
+
+def label_branch(b, case: Case, scale: float | None = None) -> None:
+    """The case's label for the branch (`continuation.labels`) and the scale of its parameter."""
+    b.label = case.continuation.labels.get(b.id, b.label)
+    b.options.setdefault("scale", case.free.scale if scale is None else scale)
+
+
+def trim(case: Case, u: np.ndarray, x_guess: np.ndarray) -> np.ndarray:
+    """The trim of the case's aircraft at controls `u` (internal units) from `x_guess`."""
+    return np.asarray(build_aircraft(case).trim(u, x_guess=x_guess), dtype=float)

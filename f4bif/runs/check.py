@@ -1,0 +1,26 @@
+"""`f4bif check` and `f4bif info`: validate what a case needs before computing, and describe the model."""
+
+from __future__ import annotations
+
+from f4bif.errors import CaseError, DataError
+from f4bif.io.case import Case
+from f4bif.model import Aircraft
+from f4bif.runs import build
+
+
+def run_check(case: Case, *, model: bool = True) -> None:
+    """Load the case's aircraft tables and schedules (the case itself validated when it was loaded);
+    raises `CaseError` (or the model's input errors) on the first problem. Nothing is computed."""
+    if model:
+        build.build_aircraft(case)
+        if case.schedules:
+            build.build_schedules(case)
+
+
+def run_info(order: int = 8, interpolation: str = "cubic", tables: str | None = None) -> str:
+    """The model summary `f4bif info` prints (states, mass and geometry, condition, table source)."""
+    try:
+        ac = Aircraft.from_config(order=order, interpolation=interpolation, aero_tables=tables)
+    except DataError as err:
+        raise CaseError.wrap(err) from None
+    return ac.summary()

@@ -1,0 +1,39 @@
+"""What every run shares: the progress callback, the short `repr` of run results, plot file names."""
+
+from __future__ import annotations
+
+import os
+from typing import Callable
+
+from f4bif.continuation.equilibria import StartPointError
+from f4bif.errors import CaseError, DataError
+from f4bif.model import OutOfTableRange, TrimError
+
+Progress = Callable[[str], None]
+
+# Errors that mean bad input (a case, a table, a start guess that cannot be trimmed): the command line
+# prints them as one line and exits with status 2.
+INPUT_ERRORS: tuple[type[Exception], ...] = (CaseError, DataError, OutOfTableRange, TrimError, StartPointError)
+
+
+def say_nothing(stage: str) -> None:
+    """The progress callback of a run called without one."""
+
+
+class ShortRepr:
+    """Mixin for run results: a one-line `repr` naming what was computed and where it went, never the
+    arrays themselves (a result holds thousands of numbers)."""
+
+    def _summary(self) -> str:
+        raise NotImplementedError
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self._summary()})"
+
+
+def plot_file(h5: str, spec: dict, default_stem: str) -> str:
+    """Path of a plot: the spec's `file` (relative to the result's directory) or `<h5 stem>_<default_stem>.png`."""
+    if spec.get("file"):
+        path = spec["file"]
+        return path if os.path.isabs(path) else os.path.join(os.path.dirname(h5), path)
+    return f"{os.path.splitext(h5)[0]}_{default_stem}.png"

@@ -1,0 +1,157 @@
+"""`f4bif continue`: case -> aircraft -> system -> start point -> branches (and discovery) -> HDF5 + plots."""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+
+from f4bif import units
+from f4bif.continuation.discovery import discover_branches
+from f4bif.continuation.equilibria import continue_equilibrium
+from f4bif.continuation.switching import SwitchError, switch_branch
+from f4bif.io.case import Case
+from f4bif.io.hdf5 import write_results
+from f4bif.plot.diagrams import save_diagram
+from f4bif.results import Branch, PointType
+from f4bif.runs import build
+from f4bif.runs.common import Progress, ShortRepr, plot_file, say_nothing
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(repr=False)
+class ContinueResult(ShortRepr):
+    """What a continuation run produced (branches in internal units) and where it was written."""
+
+    branches: list[Branch]
+    h5_path: str | None
+    plot_paths: list[str] = field(default_factory=list)
+    runtime_s: float = 0.0
+    timings: dict[str, float] = field(default_factory=dict)
+
+    def _summary(self) -> str:
+        n = sum(b.n_points for b in self.branches)
+        return f"{len(self.branches)} branch(es), {n} points, h5={self.h5_path!r}, {self.runtime_s:.2f} s"
+
+
+def run_continue(case: Case, *, output: str | None = None, plots: bool = True,
+                 progress: Progress | None = None,
+                 labeller: Callable[[list[Branch]], object] | None = None) -> ContinueResult:
+    """Run `f4bif continue` for a validated case; writes the HDF5 result and the case's plots.
+
+    `labeller(branches)`, if given, names the branches (e.g. `f4bif.calibration.branches.label_branches`)
+    after the case's own labels and before anything is written; the result file records which one."""
+    say = progress or say_nothing
+    case.require("free_parameter", "continue")
+    case.require("start", "continue")
+    t0 = time.perf_counter()
+    timings: dict[str, float] = {}
+
+    say("model")
+    ac = build.build_aircraft(case)
+    system = build.build_system(case, ac)
+    say("start point")
+    x0, par0 = build.start_point(case, ac, system)
+    timings["setup_s"] = time.perf_counter() - t0
+    options = case.continuation.options
+
+    say("continuation")
+    t1 = time.perf_counter()
+    main = continue_equilibrium(system, x0, par0, case.free.name, options, directions=build.directions(case),
+                                branch_id="0")
+    branches = [main]
+    timings["continuation_s"] = time.perf_counter() - t1
+    if case.continuation.discover:
+        say("branch discovery")
+        t2 = time.perf_counter()
+        branches = discover(system, main, options, case)
+        timings["discovery_s"] = time.perf_counter() - t2
+    for b in branches:
+        build.label_branch(b, case)
+    meta = {"case_name": case.name, "command": "continue"}
+    if labeller is not None:
+        labeller(branches)
+        meta["labels"] = f"{labeller.__module__}.{labeller.__qualname__}"
+    runtime = time.perf_counter() - t0
+    log.info("%d branch(es), %d points in %.2f s", len(branches), sum(b.n_points for b in branches), runtime)
+
+    say("writing results")
+    h5 = output or case.output_h5
+    write_results(h5, branches=branches, case_text=case.text, settings=case.settings,
+                  meta={**meta, "runtime_s": runtime, "timings": timings})
+    plot_paths = []
+    if plots and case.plots:
+        say("plots")
+        for p in case.plots:
+            path = plot_file(h5, p, f"{p['y']}_vs_{p['x']}")
+            plot_paths.append(save_diagram(path, branches, x=p["x"], y=[p["y"]], title=p.get("title")))
+    return ContinueResult(branches, h5, plot_paths, time.perf_counter() - t0, timings)
+
+
+# Seed box of branch discovery where the model leaves a state unbounded (display units: deg/s, deg, m/s).
+DEFAULT_BOUNDS_DISPLAY = {"p": (-200.0, 200.0), "q": (-100.0, 100.0), "r": (-200.0, 200.0),
+                          "alpha": (-90.0, 110.0), "beta": (-30.0, 30.0), "V": (20.0, 300.0),
+                          "phi": (-180.0, 180.0), "theta": (-90.0, 90.0)}
+
+
+def discovery_bounds(system: Any, given: dict[str, tuple[float, float]]) -> tuple[np.ndarray, np.ndarray]:
+    """Finite seed box: the case's bounds, else the model's, else DEFAULT_BOUNDS_DISPLAY; SAS states +-1."""
+    n = system.n
+    lo, hi = np.full(n, -np.inf), np.full(n, np.inf)
+    if system.state_bounds is not None:
+        lo, hi = (np.array(b, float) for b in system.state_bounds)
+    for i, name in enumerate(system.state_names):
+        if name in given:
+            lo[i], hi[i] = given[name]
+            continue
+        d = DEFAULT_BOUNDS_DISPLAY.get(name, (-1.0, 1.0))
+        dlo, dhi = (float(units.from_display(name, v)) for v in d)
+        lo[i] = max(lo[i], dlo) if np.isfinite(lo[i]) else dlo
+        hi[i] = min(hi[i], dhi) if np.isfinite(hi[i]) else dhi
+    return lo, hi
+
+
+def _switched_at_bps(system: Any, main: Branch, options: Any) -> list[Branch]:
+    """The branches switched to at the branch points of the main branch (ids s1, s2, ...)."""
+    out: list[Branch] = []
+    for sp in main.special_points:
+        if sp.type == PointType.BP:
+            try:
+                out.append(switch_branch(system, main, sp, options, branch_id=f"s{len(out) + 1}"))
+            except SwitchError as err:
+                log.info("no branch switched to at %s (index %d): %s", sp.type.value, sp.index, err)
+    return out
+
+
+def _renumber(branches: list[Branch]) -> list[Branch]:
+    """Ids '1', '2', ... in order of discovery; a mirror image keeps its original's number plus 'm'."""
+    new_id: dict[str, str] = {}
+    for b in branches:
+        old = b.id
+        if old.endswith("m") and old[:-1] in new_id:
+            b.id = new_id[old[:-1]] + "m"
+        else:
+            b.id = str(len(new_id) + 1)
+            new_id[old] = b.id
+        b.options["discovery_id"] = old
+    return branches
+
+
+def discover(system: Any, main: Branch, options: Any, case: Case) -> list[Branch]:
+    """The main branch ('0'), the branches switched to at its BPs, then all that `discover_branches` finds."""
+    d = case.continuation.discovery
+    known = [main] + (_switched_at_bps(system, main, options) if d.switch else [])
+    par0 = np.array(system.meta["par0"], float)
+    stats: dict = {}
+    found = discover_branches(system, case.free.name, (case.free.min, case.free.max), options,
+                              n_seeds=d.n_seeds, n_par=d.n_par, par0=par0,
+                              bounds=discovery_bounds(system, d.bounds), known=known, seed=d.seed,
+                              mirrors=d.mirrors, switch=d.switch, max_branches=d.max_branches,
+                              dedup_tol=d.dedup_tol, id_prefix="d", stats=stats)
+    log.info("discovery: %s", stats)
+    main.options["discovery_stats"] = stats
+    return [main] + _renumber(known[1:] + list(found))

@@ -1,0 +1,141 @@
+"""`f4bif periodic`: case -> equilibrium branch -> Hopf point -> cycle families -> HDF5 + plots."""
+
+from __future__ import annotations
+
+import logging
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from f4bif.continuation.equilibria import continue_equilibrium
+from f4bif.errors import CaseError
+from f4bif.io.case import Case
+from f4bif.io.hdf5 import read_results, write_results
+from f4bif.periodic import continue_periodic, pd_start
+from f4bif.plot.periodic import amplitude_figure, portrait_figure, save
+from f4bif.results import Branch, PeriodicBranch, PointStatus, PointType
+from f4bif.runs import build
+from f4bif.runs.common import Progress, ShortRepr, plot_file, say_nothing
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(repr=False)
+class PeriodicResult(ShortRepr):
+    """Equilibrium branch(es) and the periodic families of a run (internal units) and where they went."""
+
+    branches: list[Branch]
+    periodic: list[PeriodicBranch]
+    h5_path: str | None
+    plot_paths: list[str] = field(default_factory=list)
+    runtime_s: float = 0.0
+    timings: dict[str, float] = field(default_factory=dict)
+
+    def _summary(self) -> str:
+        fams = ", ".join(f"{p.id}: {p.n_points} orbits" for p in self.periodic)
+        return f"{fams or 'no family'}, h5={self.h5_path!r}, {self.runtime_s:.2f} s"
+
+
+def hopf_points(branch: Branch) -> list:
+    """HB special points of a branch in the order they lie along it (by index)."""
+    return sorted((sp for sp in branch.special_points if sp.type == PointType.HB), key=lambda sp: sp.index)
+
+
+def _stored_branch(case: Case, system) -> Branch:
+    sec = case.periodic
+    res = read_results(sec.equilibria)
+    if not res.branches:
+        raise CaseError("the result file holds no equilibrium branch", file=case.path, key="periodic.equilibria")
+    b = res.branch(sec.branch) if sec.branch is not None else res.branches[0]
+    if b.parameter_name != case.free.name:
+        raise CaseError(f"branch {b.id} is continued in {b.parameter_name}, not {case.free.name}",
+                        file=case.path, key="periodic.equilibria")
+    if tuple(b.state_names) != tuple(system.state_names):
+        raise CaseError(f"branch {b.id} has states {', '.join(b.state_names)}; the model has "
+                        f"{', '.join(system.state_names)}", file=case.path, key="periodic.equilibria")
+    return b
+
+
+def equilibrium_branch(case: Case, ac, system) -> Branch:
+    """The branch the Hopf point is taken from: read from `periodic.equilibria`, or continued now."""
+    if case.periodic.equilibria:
+        return _stored_branch(case, system)
+    x0, par0 = build.start_point(case, ac, system)
+    b = continue_equilibrium(system, x0, par0, case.free.name, case.continuation.options,
+                             directions=build.directions(case), branch_id="0")
+    build.label_branch(b, case)
+    return b
+
+
+def run_periodic(case: Case, *, output: str | None = None, plots: bool = True,
+                 progress: Progress | None = None) -> PeriodicResult:
+    """Run `f4bif periodic` for a validated case; writes the HDF5 result and the plots."""
+    say = progress or say_nothing
+    case.require("periodic", "periodic")
+    case.require("free_parameter", "periodic")
+    sec = case.periodic
+    t0 = time.perf_counter()
+    timings: dict[str, float] = {}
+    say("model")
+    ac = build.build_aircraft(case)
+    system = build.build_system(case, ac)
+    say("equilibria")
+    eq = equilibrium_branch(case, ac, system)
+    timings["equilibria_s"] = time.perf_counter() - t0
+    hbs = hopf_points(eq)
+    if sec.hopf >= len(hbs):
+        raise CaseError(f"the equilibrium branch {eq.id} has {len(hbs)} Hopf point(s)", file=case.path,
+                        key="periodic.hopf", value=sec.hopf)
+    par = np.array(system.meta.get("par0", [case.controls[n] for n in system.par_names]), dtype=float)
+    say("periodic orbits")
+    t1 = time.perf_counter()
+    pb = continue_periodic(system, hbs[sec.hopf], case.free.name, sec.options, par=par, branch_id="P0",
+                           source=f"{eq.id}:HB{sec.hopf}")
+    _tag(pb, case)                                   # e.g. labels: {"P0": WR}
+    families = [pb] + (pd_families(system, pb, case, par) if sec.pd_branches else [])
+    timings["periodic_s"] = time.perf_counter() - t1
+    runtime = time.perf_counter() - t0
+    log.info("%d orbits in %.2f s (%s)", pb.n_points, timings["periodic_s"], pb.stop_reason)
+    say("writing results")
+    h5 = output or case.output_h5
+    write_results(h5, branches=[eq], periodic=families, case_text=case.text, settings=case.settings,
+                  meta={"case_name": case.name, "command": "periodic", "runtime_s": runtime, "timings": timings})
+    paths = []
+    if plots:
+        say("plots")
+        paths = save_plots(h5, [eq], families, sec)
+    return PeriodicResult([eq], families, h5, paths, time.perf_counter() - t0, timings)
+
+
+def _tag(fam: PeriodicBranch, case: Case) -> None:
+    fam.options["scale"] = case.free.scale
+    fam.label = case.continuation.labels.get(fam.id, fam.label)
+
+
+def pd_families(system, pb: PeriodicBranch, case: Case, par) -> list[PeriodicBranch]:
+    """The period-doubled family at every located PD point of `pb` (ids P1, P2, ...)."""
+    opts = case.periodic.options
+    out = []
+    for sp in pb.special_points:
+        if sp.type != PointType.PD or sp.status != PointStatus.LOCATED:
+            continue
+        bid = f"P{len(out) + 1}"
+        fam = continue_periodic(system, pd_start(system, sp, case.free.name, opts.ntst, opts.ncol),
+                                case.free.name, opts, par=par, branch_id=bid, source=f"{pb.id}:PD{sp.index}")
+        _tag(fam, case)
+        out.append(fam)
+    return out
+
+
+def save_plots(h5: str, branches: list[Branch], families: list[PeriodicBranch], sec) -> list[str]:
+    """The amplitude diagram (states of `amplitude_plots`, every family) and the phase portraits of the
+    section (of the first family)."""
+    out = []
+    pb = families[0]
+    ys = [y for y in sec.amplitude_plots if y in pb.state_names]
+    if ys:
+        out.append(save(amplitude_figure(branches, families, ys), plot_file(h5, {}, "amplitude")))
+    for p in sec.portraits:
+        out.append(save(portrait_figure(pb, p["x"], p["y"], p.get("orbits")), plot_file(h5, p, f"{p['y']}_vs_{p['x']}")))
+    return out
