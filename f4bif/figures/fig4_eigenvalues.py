@@ -29,20 +29,20 @@ def smallest_eigenvalues(branch) -> tuple[np.ndarray, np.ndarray]:
 
 def save_figure(path: str, branch, lam_r, re_c) -> str:
     plt = style.pyplot()
-    ds = units.to_display("delta_stab", branch.parameter)
+    d_stab = units.to_display("delta_stab", branch.parameter)
     al = units.to_display("alpha", branch.states[:, 3])
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.4, 6.4), sharex=True)
     st = np.asarray(branch.stable, bool)
     for mask, kw in ((st, style.STABLE), (~st, style.UNSTABLE)):
-        a1.plot(np.where(mask, ds, np.nan), np.where(mask, al, np.nan), color="C0", **kw)
+        a1.plot(np.where(mask, d_stab, np.nan), np.where(mask, al, np.nan), color="C0", **kw)
     hb = first_hopf(branch)
     if hb is not None:
         a1.plot([units.to_display("delta_stab", hb.parameter["delta_stab"])], [units.to_display("alpha", hb.state[3])],
                 color="C0", linestyle="none", **style.MARKERS["HB"])
     a1.set_ylabel(style.axis_label("alpha"))
     a1.set_title("Fig. 4a: symmetric branch A", fontsize=9)
-    a2.plot(ds, lam_r, ".", ms=2.5, color="C1", label="smallest real eigenvalue")
-    a2.plot(ds, re_c, ".", ms=2.5, color="C2", label="real part of least-damped complex pair")
+    a2.plot(d_stab, lam_r, ".", ms=2.5, color="C1", label="smallest real eigenvalue")
+    a2.plot(d_stab, re_c, ".", ms=2.5, color="C2", label="real part of least-damped complex pair")
     a2.axhline(0.0, color="k", lw=0.6)
     a2.set_ylabel("eigenvalue [1/s]")
     a2.set_xlabel(style.axis_label("delta_stab"))
@@ -61,12 +61,12 @@ def run(results_dir: pathlib.Path) -> list[ReportRow]:
     a = baseline_branch_a(results_dir)
     lam_r, re_c = smallest_eigenvalues(a)
     save_figure(str(results_dir / "fig4_eigenvalues.png"), a, lam_r, re_c)
-    ds = units.to_display("delta_stab", a.parameter)
+    d_stab = units.to_display("delta_stab", a.parameter)
     # where the least-damped complex pair crosses zero (first crossing from the low-alpha end)
     order = np.argsort(a.states[:, 3])
     s = np.sign(re_c[order])
     k = np.nonzero((s[:-1] < 0) & (s[1:] > 0))[0]
-    cross = f"{ds[order][k[0]]:.2f} ... {ds[order][k[0] + 1]:.2f} deg (between points)" if k.size else "none"
+    cross = f"{d_stab[order][k[0]]:.2f} ... {d_stab[order][k[0] + 1]:.2f} deg (between points)" if k.size else "none"
     low = a.states[:, 3] < np.radians(15.0)
     return [ReportRow("F4", "least-damped complex pair on branch A crosses zero (the Hopf of T1)",
                       "at delta_stab = -8.5 deg", cross, "", None, time.perf_counter() - t0,

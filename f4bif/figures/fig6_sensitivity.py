@@ -33,22 +33,22 @@ def sensitivity_to(branch, name: str, k: np.ndarray) -> np.ndarray:
     return np.where(k >= 0, np.real(s) * per_deg, np.nan)
 
 
-def save_figure(path: str, ds_deg, sens, lam, others: dict[str, np.ndarray] | None = None) -> str:
+def save_figure(path: str, d_stab_deg, sens, lam, others: dict[str, np.ndarray] | None = None) -> str:
     plt = style.pyplot()
     others = others or {}
     rows = 3 if others else 2
     fig, axes = plt.subplots(rows, 1, figsize=(6.4, 2.8 * rows), sharex=True)
     a1, a2 = axes[0], axes[1]
-    a1.plot(ds_deg, lam, ".", ms=2.5, color="C1")
+    a1.plot(d_stab_deg, lam, ".", ms=2.5, color="C1")
     a1.set_ylabel("second-smallest real\neigenvalue [1/s]")
     a1.grid(True, alpha=0.3)
-    a2.plot(ds_deg, sens, ".", ms=2.5, color="C3")
+    a2.plot(d_stab_deg, sens, ".", ms=2.5, color="C3")
     a2.set_ylabel("d lambda / d delta_r\n[1/s per deg]")
     a2.grid(True, alpha=0.3)
     if others:
         a3 = axes[2]
         for i, (name, v) in enumerate(others.items()):
-            a3.plot(ds_deg, v, ".", ms=2.5, color=f"C{i + 4}", label=f"d lambda / d {name}")
+            a3.plot(d_stab_deg, v, ".", ms=2.5, color=f"C{i + 4}", label=f"d lambda / d {name}")
         a3.set_ylabel("sensitivity to the symmetric\ncontrols [1/s per deg]")
         a3.legend(fontsize=8)
         a3.grid(True, alpha=0.3)
@@ -73,10 +73,10 @@ def run(results_dir: pathlib.Path) -> list[ReportRow]:
                           "no sensitivities stored", "", False, time.perf_counter() - t0)]
     k, lam = second_smallest_real(a)
     sens = sensitivity_to(a, "delta_r", k)
-    ds = units.to_display("delta_stab", a.parameter)
+    d_stab = units.to_display("delta_stab", a.parameter)
     # beside it, the same eigenvalue's (non-zero, smooth) sensitivity to the symmetric controls
     others = {c: sensitivity_to(a, c, k) for c in ("delta_stab", "delta_tv") if c in a.sensitivity_names}
-    save_figure(str(results_dir / "fig6_sensitivity.png"), ds, sens, lam, others)
+    save_figure(str(results_dir / "fig6_sensitivity.png"), d_stab, sens, lam, others)
     big = float(np.nanmax(np.abs(sens)))
     lam_scale = float(np.nanmax(np.abs(lam)))
     return [ReportRow("F6", "sensitivity of the second-smallest real eigenvalue to delta_r on branch A",
