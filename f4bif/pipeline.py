@@ -44,11 +44,11 @@ def build_aircraft(case: Case):
 
 def build_schedules(case: Case) -> list:
     """The case's schedules as `f4bif.tailoring.Schedule` objects (file metadata such as start kept)."""
-    from f4bif.tailoring.schedule import Schedule
+    from f4bif.io.schedule_files import read_schedule
     out = []
     for i, sc in enumerate(case.schedules):
         try:
-            s = Schedule.load(sc.source, kind=sc.interpolation)
+            s = read_schedule(sc.source, kind=sc.interpolation)
         except (ValueError, OSError) as err:
             raise CaseError(str(err), file=case.path, key=f"schedules[{i}]") from None
         if (s.state, s.control) != (sc.state, sc.control):

@@ -7,11 +7,10 @@ import datetime as _dt
 import json
 import math
 import os
-import tempfile
 from dataclasses import dataclass
 from typing import Any, Iterable, Mapping
 
-from f4bif import __version__
+from f4bif import __version__, files
 
 HEADER = """# f4bif: reproduction of Lowenberg (1998)
 
@@ -86,31 +85,12 @@ def render(figures: Mapping[str, Mapping[str, Any]], commit: str | None = None,
     return "\n".join(out) + "\n"
 
 
-def write_atomic(path: str | os.PathLike, text: str) -> str:
-    """Write text to path through a temporary file in the same directory and a rename."""
-    path = os.fspath(path)
-    d = os.path.dirname(os.path.abspath(path))
-    os.makedirs(d, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=d, prefix=f".{os.path.basename(path)}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
-
-
 def save_figure_rows(results_dir: str | os.PathLike, module: str, rows: Iterable[ReportRow],
                      runtime_s: float, error: str | None = None) -> None:
     """Keep one figure module's rows in results/.report/<module>.json so single-figure runs merge."""
     rec = {"rows": [r.to_dict() for r in rows], "runtime_s": runtime_s, "error": error,
            "finished": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")}
-    write_atomic(os.path.join(results_dir, ".report", f"{module}.json"), json.dumps(rec, indent=1))
+    files.write_text(os.path.join(results_dir, ".report", f"{module}.json"), json.dumps(rec, indent=1))
 
 
 def load_figure_rows(results_dir: str | os.PathLike, modules: Iterable[str]) -> dict[str, dict[str, Any]]:
@@ -128,4 +108,4 @@ def load_figure_rows(results_dir: str | os.PathLike, modules: Iterable[str]) -> 
 def write_report(path: str | os.PathLike, figures: Mapping[str, Mapping[str, Any]],
                  commit: str | None = None) -> str:
     """Render and write REPORT.md atomically; returns its path."""
-    return write_atomic(path, render(figures, commit))
+    return files.write_text(path, render(figures, commit))

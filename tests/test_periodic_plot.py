@@ -7,7 +7,7 @@ import pytest
 
 from f4bif.continuation.equilibria import continue_equilibrium
 from f4bif.continuation.options import ContinuationOptions
-from f4bif.errors import CaseError
+from f4bif.errors import DataError
 from f4bif.periodic import HopfStart, PeriodicOptions, continue_periodic
 from f4bif.periodic.problems import quintic_hopf
 from f4bif.plot.periodic import amplitude_figure, default_orbits, portrait_figure, save
@@ -51,7 +51,7 @@ def test_portrait_draws_chosen_orbits_and_rejects_bad_ones(quintic, tmp_path):
     r = np.hypot(x, y)
     assert np.ptp(r) < 1e-6 and x[0] == x[-1]
     save(fig, str(tmp_path / "p.png"))
-    with pytest.raises(CaseError, match="orbit index"):
+    with pytest.raises(DataError, match="orbit index"):
         portrait_figure(pb, "x0", "x1", [pb.n_points + 3])
-    with pytest.raises(CaseError, match="unknown state"):
+    with pytest.raises(DataError, match="unknown state"):
         portrait_figure(pb, "x0", "beta")

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from f4bif.continuation.system import ODESystem
-from f4bif.tailoring.modal import modal_report, rank_controls, save_modal_plot
+from f4bif.plot.modal import save_modal_plot
+from f4bif.tailoring.modal import modal_report, rank_controls
 
 # states: a, b (symmetric plane), c, d (mirrored: c -> -c, d -> -d); parameters u (symmetric), v (mirrored)
 

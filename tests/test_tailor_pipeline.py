@@ -8,7 +8,7 @@ from click.testing import CliRunner
 
 from f4bif.cli import main
 from f4bif.figures import fig7_tailor, fig8_scheduled
-from f4bif.tailoring.schedule import Schedule
+from f4bif.io.schedule_files import read_schedule
 
 DEG = np.pi / 180
 
@@ -28,7 +28,7 @@ def test_tailor_writes_schedule_files_that_agree(results):
     for png in ("fig7_tailor.png", "fig7_tailor_hopf_curve.png", "fig8_scheduled.png",
                 "fig8_scheduled_eigenvalues.png"):
         assert (d / png).stat().st_size > 10_000, png
-    a, b = Schedule.load(csv), Schedule.load(h5)
+    a, b = read_schedule(csv), read_schedule(h5)
     assert (a.state, a.control) == ("alpha", "delta_tv")
     np.testing.assert_allclose(a.values, b.values, rtol=1e-14)
     header = [line for line in csv.read_text().splitlines() if not line.startswith("#")][0]
@@ -48,7 +48,7 @@ def test_swap_points_are_equilibria_of_the_original_system(results):
     from f4bif.model import Aircraft
     d, _ = results
     ac = Aircraft.from_config(order=8)
-    s = Schedule.load(d / "fig7_tailor_schedule.csv")
+    s = read_schedule(d / "fig7_tailor_schedule.csv")
     br = read_results(d / "fig7_tailor.h5").branches[0]
     u = ac.controls({"delta_stab": -8 * DEG})
     for k in range(0, br.n_points, 9):

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from f4bif.continuation.system import ODESystem, complex_step_jacobian
+from f4bif.io.schedule_files import read_schedule, write_schedule
 from f4bif.tailoring.schedule import Schedule, ScheduleTravelError
 from f4bif.tailoring.scheduled import scheduled_system
 from f4bif.tailoring.swap import swap
@@ -178,8 +179,8 @@ def test_schedule_file_round_trip(tmp_path, suffix):
     deg = np.pi / 180
     S = Schedule("delta_tv", "alpha", np.linspace(18.6, 41, 12) * deg, np.linspace(0, 18, 12) * deg,
                  kind="pchip", blend=0.5 * deg, meta={"delta_stab_deg": -8.0})
-    path = S.save(tmp_path / f"sched{suffix}")
-    T = Schedule.load(path)
+    path = write_schedule(S, tmp_path / f"sched{suffix}")
+    T = read_schedule(path)
     assert (T.state, T.control, T.kind) == ("alpha", "delta_tv", "pchip")
     np.testing.assert_allclose(T.breakpoints, S.breakpoints, rtol=1e-15)
     np.testing.assert_allclose(T.values, S.values, rtol=1e-15)
@@ -200,7 +201,7 @@ def test_tailor_with_prescribed_stabilator_blend(tmp_path):
     deg = np.pi / 180
     blend = Schedule("delta_stab", "alpha", np.array([10, 25, 40]) * deg, np.array([-8, -8.5, -9]) * deg,
                      kind="linear")
-    blend.save(tmp_path / "stab.csv")
+    write_schedule(blend, tmp_path / "stab.csv")
     text = f"""
 name: t
 model: {{order: 8}}
@@ -234,6 +235,6 @@ def test_batch_apply_equals_pointwise_apply():
 def test_csv_with_unit_suffixed_columns(tmp_path):
     p = tmp_path / "s.csv"
     p.write_text("alpha_deg,delta_tv_deg\n18.6,0\n30,10\n40,17.84\n")
-    S = Schedule.load(p)
+    S = read_schedule(p)
     assert (S.state, S.control) == ("alpha", "delta_tv")
     assert float(np.real(S.value(40 * np.pi / 180))) == pytest.approx(17.84 * np.pi / 180, rel=1e-12)

@@ -9,7 +9,7 @@ from typing import Callable
 
 import click
 
-from f4bif.errors import CaseError
+from f4bif.errors import CaseError, DataError
 
 log = logging.getLogger("f4bif")
 EXIT_BAD_INPUT = 2
@@ -17,7 +17,7 @@ EXIT_INTERRUPTED = 130
 
 
 def input_errors() -> tuple[type[BaseException], ...]:
-    errs: list[type[BaseException]] = [CaseError]
+    errs: list[type[BaseException]] = [CaseError, DataError]
     try:
         from f4bif.model import OutOfTableRange, TrimError
         errs += [OutOfTableRange, TrimError]
@@ -32,8 +32,9 @@ def input_errors() -> tuple[type[BaseException], ...]:
 
 
 def handle_errors(fn: Callable) -> Callable:
-    """Decorator for commands: CaseError, OutOfTableRange, TrimError, StartPointError -> 'error: ...' on
-    stderr and exit status 2, without a traceback (the traceback is logged at debug level, -vv)."""
+    """Decorator for commands: CaseError, DataError, OutOfTableRange, TrimError, StartPointError ->
+    'error: ...' on stderr and exit status 2, without a traceback (the traceback is logged at debug
+    level, -vv)."""
 
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):

@@ -129,7 +129,8 @@ def _curve(case, path, label, second, second_range, output, plots) -> None:
 def _modal(case, path: str, label: int, plots: bool) -> None:
     import os
 
-    from f4bif.tailoring.modal import modal_at_point, save_modal_plot
+    from f4bif.plot.modal import save_modal_plot
+    from f4bif.tailoring.modal import modal_at_point
     b, sp = _point(path, label)
     system = _system_for(case, b)
     rep, ranking = modal_at_point(system, system.meta["par0"], b, sp)

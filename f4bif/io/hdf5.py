@@ -6,7 +6,6 @@ import datetime as _dt
 import json
 import os
 import subprocess
-import tempfile
 from dataclasses import dataclass, field
 from typing import Any, Iterable, Mapping
 
@@ -14,6 +13,7 @@ import h5py
 import numpy as np
 
 from f4bif import __version__, units
+from f4bif.files import atomic_path
 from f4bif.results import Branch, PeriodicBranch, PointStatus, PointType, SpecialPoint
 from f4bif.errors import CaseError
 from f4bif.io.jsonable import _from_jsonable, _to_jsonable, dumps
@@ -275,36 +275,14 @@ def _read_extra(g: h5py.Group) -> dict[str, Any]:
 
 # ---------------------------------------------------------------- public API
 def atomic_write(path: str | os.PathLike, write: Any) -> None:
-    """Call `write(h5py.File)` on a temporary file beside `path`, fsync it, then rename it over `path`.
+    """Call `write(h5py.File)` on a temporary file beside `path`, then fsync it and rename it over `path`
+    (`f4bif.files.atomic_path`).
 
     If `write` raises (or the process dies), `path` keeps its old content and no temporary file remains
     (a hard kill can leave a hidden `.<name>.*.h5.tmp`, never a truncated `path`).
     """
-    path = os.fspath(path)
-    d = os.path.dirname(os.path.abspath(path))
-    os.makedirs(d, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=d, prefix=f".{os.path.basename(path)}.", suffix=".h5.tmp")
-    os.close(fd)
-    try:
-        with h5py.File(tmp, "w") as f:
-            write(f)
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
-    try:
-        dfd = os.open(d, os.O_RDONLY)
-        try:
-            os.fsync(dfd)
-        finally:
-            os.close(dfd)
-    except OSError:
-        pass
+    with atomic_path(path, suffix=".h5.tmp") as tmp, h5py.File(tmp, "w") as f:
+        write(f)
 
 
 def write_results(path: str | os.PathLike, branches: Iterable[Branch] = (),

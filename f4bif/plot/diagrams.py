@@ -7,9 +7,9 @@ from typing import Iterable, Sequence
 import numpy as np
 
 from f4bif import units
-from f4bif.results import Branch, PeriodicBranch
-from f4bif.errors import CaseError
+from f4bif.errors import DataError
 from f4bif.plot import style
+from f4bif.results import Branch, PeriodicBranch
 
 
 def _values(b: Branch, name: str) -> np.ndarray | None:
@@ -129,13 +129,12 @@ def draw(ax, branches: Sequence[Branch], x: str, y: str, periodic: Sequence[Peri
 
 def figure(branches: Sequence[Branch], x: str, y: Sequence[str], periodic: Sequence[PeriodicBranch] = (),
            title: str | None = None):
-    """A matplotlib Figure with one panel per name in y (shared x). Unknown names raise CaseError."""
+    """A matplotlib Figure with one panel per name in y (shared x). Unknown names raise DataError."""
     plt = style.pyplot()
     names = known_names(branches, periodic)
     for key, n in [("--x", x)] + [("--y", v) for v in y]:
         if n not in names:
-            from f4bif.io.schema import suggest
-            raise CaseError(f"unknown variable{suggest(n, names)}; the result has {', '.join(names)}",
+            raise DataError(f"unknown variable{style.suggest(n, names)}; the result has {', '.join(names)}",
                             key=key, value=n)
     fig, axes = plt.subplots(len(y), 1, figsize=(style.FIGSIZE[0], style.FIGSIZE[1] * (0.6 + 0.4 * len(y))),
                              sharex=True, squeeze=False)

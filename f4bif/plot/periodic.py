@@ -7,15 +7,15 @@ from typing import Sequence
 import numpy as np
 
 from f4bif import units
-from f4bif.results import Branch, PeriodicBranch
-from f4bif.errors import CaseError
+from f4bif.errors import DataError
 from f4bif.plot import style
 from f4bif.plot.diagrams import draw
+from f4bif.results import Branch, PeriodicBranch
 
 
 def _check_state(pb: PeriodicBranch, name: str, key: str) -> int:
     if name not in pb.state_names:
-        raise CaseError(f"unknown state; the periodic branch has {', '.join(pb.state_names)}", key=key, value=name)
+        raise DataError(f"unknown state; the periodic branch has {', '.join(pb.state_names)}", key=key, value=name)
     return list(pb.state_names).index(name)
 
 
@@ -87,7 +87,7 @@ def portrait_figure(pb: PeriodicBranch, x: str, y: str, orbits: Sequence[int] | 
     idx = list(default_orbits(pb) if orbits is None else orbits)
     for i in idx:
         if not -pb.n_points <= i < pb.n_points:
-            raise CaseError(f"orbit index out of range (the branch has {pb.n_points} orbits)", key="orbits", value=i)
+            raise DataError(f"orbit index out of range (the branch has {pb.n_points} orbits)", key="orbits", value=i)
     plt = style.pyplot()
     fig, ax = plt.subplots(figsize=style.FIGSIZE)
     pn = pb.parameter_name

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from f4bif import units
 from f4bif.plot import style
+from f4bif.plot.diagrams import draw
 
 
 def draw_schedule(ax, schedule, branch=None, travel: float | None = None) -> None:
@@ -85,10 +88,7 @@ def save_scheduled_diagram(path: str, branches, summary, schedule, x: str = "del
                            title: str | None = None) -> str:
     """Bifurcation diagram of a scheduled system (paper figs. 8 and 10): the LPs located on the transition
     (interpolation-scale wiggles of the schedule) are summarised in one note instead of drawn one by one."""
-    import dataclasses
-
     plt = style.pyplot()
-    from f4bif.plot.diagrams import draw
     main = branches[0]
     i = list(main.state_names).index(schedule.state)
     lo, hi = summary.state_range

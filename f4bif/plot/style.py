@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import difflib
 import os
-import tempfile
+from collections.abc import Sequence
 
 from f4bif import units
+from f4bif.files import atomic_path
 
-# Axis labels (mathtext) for the names of design.md.
+# Axis labels (mathtext) for the state and control names of `f4bif.facts`.
 SYMBOLS = {
     "p": r"$p$", "q": r"$q$", "r": r"$r$", "alpha": r"$\alpha$", "beta": r"$\beta$", "V": r"$V$",
     "phi": r"$\phi$", "theta": r"$\theta$", "delta_stab": r"$\delta_{stab}$", "delta_a": r"$\delta_a$",
@@ -41,15 +43,22 @@ def axis_label(name: str, scale: float = 1.0) -> str:
     return f"{sym} [{u}]" if u else sym
 
 
+def suggest(word: str, choices: Sequence[str]) -> str:
+    """' (did you mean 'x'?)' for the closest of `choices`, or '' when none is close (the hint that
+    case-file errors give too)."""
+    close = difflib.get_close_matches(word, list(choices), n=1, cutoff=0.6)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
 def color(i: int) -> str:
     return COLORS[i % len(COLORS)]
 
 
 def pyplot():
     """`matplotlib.pyplot`, on the backend named by $MPLBACKEND (default Agg, no display needed)."""
-    import matplotlib
+    import matplotlib  # deferred: matplotlib is heavy; only drawing code pays for it
     matplotlib.use(os.environ.get("MPLBACKEND", "Agg"), force=False)
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # deferred: after the backend is chosen
     return plt
 
 
@@ -74,20 +83,12 @@ def finish(fig, ax=None, title: str | None = None) -> None:
 
 
 def save_figure(fig, path: str) -> str:
-    """Write a figure atomically (temporary file in the same folder, then rename; format from the suffix,
-    PNG if none) and close it; returns path."""
-    d = os.path.dirname(os.path.abspath(path))
-    os.makedirs(d, exist_ok=True)
+    """Write a figure atomically (`f4bif.files.atomic_path`; format from the suffix, PNG if none) and
+    close it; returns path."""
     suffix = os.path.splitext(path)[1] or ".png"
-    fd, tmp = tempfile.mkstemp(dir=d, prefix=f".{os.path.basename(path)}.", suffix=suffix)
-    os.close(fd)
     try:
-        fig.savefig(tmp, dpi=DPI)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+        with atomic_path(path, suffix=suffix) as tmp:
+            fig.savefig(tmp, dpi=DPI)
     finally:
         pyplot().close(fig)
     return path

@@ -7,9 +7,10 @@ from typing import Sequence
 import numpy as np
 
 from f4bif import units
-from f4bif.results import Branch
-from f4bif.errors import CaseError
+from f4bif.errors import DataError
 from f4bif.plot import style
+from f4bif.plot.diagrams import draw
+from f4bif.results import Branch
 
 DEFAULT_SERIES = ("alpha", "beta", "p", "q", "V", "phi", "delta_stab", "delta_tv", "delta_a")
 _DERIVED_LABELS = {"n_z": r"$n_z$", "n_y": r"$n_y$", "n_x": r"$n_x$", "gamma": r"$\gamma$ [deg]",
@@ -20,9 +21,8 @@ def _series(res, name: str) -> np.ndarray:
     try:
         v = res.series(name)
     except KeyError:
-        from f4bif.io.schema import suggest
         have = list(res.state_names) + list(res.control_names) + list(res.derived)
-        raise CaseError(f"unknown series{suggest(name, have)}; the time history has {', '.join(have)}",
+        raise DataError(f"unknown series{style.suggest(name, have)}; the time history has {', '.join(have)}",
                         key="simulate.plots.states", value=name) from None
     return np.asarray(units.to_display("alpha" if name == "gamma" else name, v), float)
 
@@ -61,7 +61,6 @@ def time_history_figure(runs: Sequence[tuple[str, object]], series: Sequence[str
 def projection_figure(runs: Sequence[tuple[str, object]], branches: Sequence[Branch], x: str = "delta_stab",
                       y: str = "alpha", title: str | None = None):
     """The equilibrium branches (solid stable, dashed unstable) with the trajectories y(t) against x(t)."""
-    from f4bif.plot.diagrams import draw
     plt = style.pyplot()
     fig, ax = plt.subplots(figsize=style.FIGSIZE)
     draw(ax, branches, x, y, legend=False)

@@ -5,11 +5,15 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.optimize import linear_sum_assignment
 
+from f4bif.continuation.equilibria import continue_equilibrium, newton_fixed_par
+from f4bif.continuation.options import ContinuationOptions
 from f4bif.continuation.system import ODESystem
 from f4bif.results import Branch, PointType
 
 from .schedule import Schedule
+from .scheduled import scheduled_system
 
 
 @dataclass
@@ -52,8 +56,6 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
 def refine_run_start(system: ODESystem, branch: Branch, i_unst: int, j: int, par0, n_steps: int = 100):
     """(state, parameter) of the first stable point from branch point i_unst (unstable) towards its
     neighbour j (stable), by a fine continuation of `system` (the scheduled one); None if none is found."""
-    from f4bif.continuation.equilibria import continue_equilibrium
-    from f4bif.continuation.options import ContinuationOptions
     if not (0 <= i_unst < branch.n_points and 0 <= j < branch.n_points):
         return None
     arc = float(np.linalg.norm(np.append(branch.states[j] - branch.states[i_unst],
@@ -91,7 +93,6 @@ def _pinned(system: ODESystem, i: int, value: float) -> ODESystem:
 
 def _matched_change(a: np.ndarray, b: np.ndarray) -> float:
     """Largest |a_i - b_pi(i)| over the matching of two spectra that minimises the total distance."""
-    from scipy.optimize import linear_sum_assignment
     d = np.abs(a[:, None] - b[None, :])
     r, c = linear_sum_assignment(d)
     return float(d[r, c].max())
@@ -100,7 +101,6 @@ def _matched_change(a: np.ndarray, b: np.ndarray) -> float:
 def eigen_jump(system: ODESystem, schedule: Schedule, x, par, at: float) -> float:
     """Eigenvalue change of the scheduled system's Jacobian across state value `at` (start or end of the
     schedule) at the state x (its scheduled entry set to `at`): the dS/dx term switches on or off there."""
-    from .scheduled import scheduled_system
     F = scheduled_system(system, schedule)
     i = list(system.state_names).index(schedule.state)
     eps = 1e-9 * (1 + abs(at))
@@ -158,7 +158,6 @@ def transition_summary(branch: Branch, schedule: Schedule, original: ODESystem, 
     # where S' = 0 the original system (control frozen) is singular: det f_x = -S' det h_y
     for xs in schedule.stationary_points():
         k = int(idx[np.argmin(np.abs(s[idx] - xs))])
-        from f4bif.continuation.equilibria import newton_fixed_par
         par = np.array(par0, dtype=float)
         par[ifree] = p_fixed
         x_guess = branch.states[k].copy()
@@ -166,7 +165,6 @@ def transition_summary(branch: Branch, schedule: Schedule, original: ODESystem, 
         u = bound.apply(x_guess, par)
         # the original system at fixed control: its equilibrium with the state pinned is the swap point;
         # solve the scheduled system at p_fixed from the guess (the transition passes through it)
-        from .scheduled import scheduled_system
         ok, xe = newton_fixed_par(_pinned(scheduled_system(original, schedule), i, xs), np.delete(x_guess, i),
                                   par, 1e-11, 40)
         if ok:

@@ -1,4 +1,7 @@
-"""Modal report at a bifurcation (eigenvector table, dominant states, plane of symmetry) and ranking of controls by eigenvalue sensitivity."""
+"""Modal report at a bifurcation (eigenvector table, dominant states, plane of symmetry) and ranking of controls by eigenvalue sensitivity.
+
+Numbers only; the bar plot of a `ModalReport` is `f4bif.plot.modal.save_modal_plot`.
+"""
 
 from __future__ import annotations
 
@@ -123,23 +126,6 @@ def _partial_only(system: ODESystem, x, par, V):
         D = (system.dfdx(x, par + e) - system.dfdx(x, par - e)) / (2 * h)
         partial[:, j] = np.sum(W.conj() * (D @ V), axis=0)
     return np.full((n, m), np.nan + 0j), partial
-
-
-def save_modal_plot(path: str, report: ModalReport, title: str | None = None) -> str:
-    """Bar plot of the eigenvector magnitudes (paper fig. 5), written atomically; returns the path."""
-    from f4bif.plot import style
-    plt = style.pyplot()
-    fig, ax = plt.subplots(figsize=style.FIGSIZE)
-    labels = [style.SYMBOLS.get(n, n) for n in report.state_names]
-    colors = [style.color(1) if n in report.dominant else style.color(6) for n in report.state_names]
-    ax.bar(range(len(labels)), report.magnitudes, color=colors)
-    ax.set_xticks(range(len(labels)), labels)
-    ax.set_ylabel("|eigenvector component| (internal units)")
-    lam = report.eigenvalue
-    ax.set_title(title or f"mode {lam.real:.4g} {'+' if lam.imag >= 0 else '-'} {abs(lam.imag):.4g}i ({report.plane})")
-    ax.grid(True, axis="y", alpha=0.3)
-    fig.tight_layout()
-    return style.save_figure(fig, path)
 
 
 def modal_at_point(system: ODESystem, par0, branch, sp, controls=None) -> tuple[ModalReport, list[ControlSensitivity]]:

@@ -13,6 +13,7 @@ import numpy as np
 from f4bif import units
 from f4bif.results import Branch
 from f4bif.errors import CaseError
+from f4bif.io.schedule_files import read_schedule, write_schedule
 
 from .schedule import Schedule, ScheduleTravelError
 from .swap import compute_schedule
@@ -54,7 +55,7 @@ def _prescribed(case, tl, system) -> dict:
     out = {}
     for j, pr in enumerate(tl.get("prescribed", [])):
         try:
-            s = Schedule.load(pr["table"], kind=pr.get("interpolation")).bind(system.state_names, system.par_names)
+            s = read_schedule(pr["table"], kind=pr.get("interpolation")).bind(system.state_names, system.par_names)
         except (ValueError, OSError) as err:
             raise CaseError(str(err), file=case.path, key=f"tailor.prescribed[{j}].table") from None
         if s.control != pr["control"]:
@@ -62,7 +63,7 @@ def _prescribed(case, tl, system) -> dict:
                             key=f"tailor.prescribed[{j}].table")
         k = system.par_index(s.control)
         base = float(np.asarray(system.meta["par0"])[k])
-        out[s.control] = (lambda sch, b: (lambda x: sch.control_value(x[sch._i], b)))(s, base)
+        out[s.control] = (lambda sch, b: (lambda x: sch.control_at(x, b)))(s, base)
     return out
 
 
@@ -129,8 +130,8 @@ def run_tailor(case, *, output: str | None = None, schedule_csv: str | None = No
     br.label = "schedule"
     write_results(h5, branches=[br], case_text=case.text, settings=case.settings,
                   meta={"case_name": case.name, "command": "tailor", "runtime_s": runtime})
-    sched.save(h5, group="schedule")
-    sched.save(csv)
+    write_schedule(sched, h5, group="schedule")
+    write_schedule(sched, csv)
     paths = []
     if plots:
         say("plots")

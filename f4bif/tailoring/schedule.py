@@ -1,17 +1,19 @@
-"""`Schedule`: a control as a function of one state (δk = S(xi)), with file I/O, a travel check and `apply(x, u)`."""
+"""`Schedule`: a control as a function of one state (δk = S(xi)), with a travel check and `apply(x, u)`.
+
+The one implementation of how a schedule acts on a state and control vector: the scheduled system,
+the tailoring run and the plots evaluate schedules through it. Files: `f4bif.io.schedule_files`.
+"""
 
 from __future__ import annotations
 
-import os
-import tempfile
 import warnings
 from dataclasses import dataclass, field, replace
-from pathlib import Path
 from typing import Sequence
 
 import numpy as np
 
 from f4bif import units
+from f4bif.model.interp import make_interpolant
 # Default layouts: the aircraft's state names (8th order; lower orders keep alpha, beta, p, q, r at the
 # same positions) and control names. `bind` re-targets a schedule at another layout.
 from f4bif.facts import CONTROL_NAMES, STATE_NAMES as STATE_NAMES_8
@@ -91,13 +93,22 @@ class Schedule:
                              f"{self.control_names}")
         self._i = self.state_names.index(self.state)
         self._k = self.control_names.index(self.control)
-        from f4bif.model.interp import make_interpolant
         self._interp = make_interpolant(self.breakpoints, self.values, self.kind, name=self.state)
 
     # ------------------------------------------------------------------ evaluation
     @property
     def end(self) -> float:
         return float(self.breakpoints[-1])
+
+    @property
+    def state_index(self) -> int:
+        """Position of the scheduling state in `state_names`."""
+        return self._i
+
+    @property
+    def control_index(self) -> int:
+        """Position of the scheduled control in `control_names`."""
+        return self._k
 
     def bind(self, state_names: Sequence[str], control_names: Sequence[str]) -> "Schedule":
         """The same schedule addressed to another state/control layout (e.g. an `ODESystem`'s names)."""
@@ -164,10 +175,20 @@ class Schedule:
             val = np.where(xi >= self.start, uk + _smoothstep(t) * (val - uk), val)
         return np.where(xi < self.start, uk, val)
 
+    def control_at(self, x, u_k):
+        """`control_value` at the state vector `x` (laid out as `state_names`)."""
+        return self.control_value(x[self._i], u_k)
+
     def derivative(self, xi, u_k=0.0) -> float:
         """d(control)/d(xi) of `control_value` (exact, complex step)."""
         h = 1e-30
         return float(np.imag(self.control_value(complex(float(xi), h), u_k)) / h)
+
+    def derivative_control(self, xi, u_k) -> float:
+        """d(control)/d(u_k) of `control_value` at real xi (exact, complex step): 1 below the start,
+        1 - w over the blend, 0 where the schedule alone sets the control."""
+        h = 1e-30
+        return float(np.imag(self.control_value(xi, complex(u_k, h))) / h)
 
     def stationary_points(self, n_check: int = 2001, tol: float = 1e-12) -> list[float]:
         """State values in (start, end) where dS/dx = 0 (located by bisection on the exact derivative).
@@ -216,38 +237,3 @@ class Schedule:
                 raise ScheduleTravelError(msg)
             warnings.warn(msg, stacklevel=2)
         return [float(b) for b in bad]
-
-    # ------------------------------------------------------------------ files
-    def save(self, path, group: str = "schedule") -> Path:
-        """Write the schedule (atomically) as CSV (`.csv`, display units) or HDF5 (`.h5`/`.hdf5`)."""
-        path = Path(path)
-        suffix = path.suffix.lower()
-        if suffix == ".csv":
-            from .schedule_io import write_csv
-            write_csv(self, path)
-        elif suffix in (".h5", ".hdf5"):
-            from .schedule_io import write_hdf5
-            write_hdf5(self, path, group)
-        else:
-            raise ValueError(f"schedule file {str(path)!r}: use a .csv, .h5 or .hdf5 name")
-        return path
-
-    @classmethod
-    def load(cls, path, group: str = "schedule", kind: str | None = None) -> "Schedule":
-        """Read a schedule written by `save` (or any CSV with two columns `<state>,<control>` in display units)."""
-        path = Path(path)
-        if not path.is_file():
-            raise FileNotFoundError(f"schedule file {str(path)!r} does not exist")
-        from .schedule_io import read_csv, read_hdf5
-        fields = read_csv(path) if path.suffix.lower() == ".csv" else read_hdf5(path, group)
-        if kind is not None:
-            fields["kind"] = kind
-        return cls(**fields)
-
-
-def _atomic_target(path: Path):
-    """A temporary file beside `path` (same file system) for an atomic replace."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    os.close(fd)
-    return Path(tmp)

@@ -22,7 +22,7 @@ def scheduled_system(system: ODESystem, schedules: Schedule | Sequence[Schedule]
     if isinstance(schedules, Schedule):
         schedules = [schedules]
     bound = [s.bind(system.state_names, system.par_names) for s in schedules]
-    ks = [s._k for s in bound]
+    ks = [s.control_index for s in bound]
     if len(set(ks)) != len(ks):
         raise ValueError("two schedules drive the same control: "
                          f"{[s.control for s in bound]}")
@@ -42,9 +42,9 @@ def scheduled_system(system: ODESystem, schedules: Schedule | Sequence[Schedule]
         J = np.array(system.dfdx(x, pt), dtype=float)
         fp = system.dfdp(x, pt)
         for s in bound:
-            xi = x[s._i]
-            if xi >= s.start:
-                J[:, s._i] += fp[:, s._k] * s.derivative(xi, float(np.asarray(par)[s._k]))
+            i, k = s.state_index, s.control_index
+            if x[i] >= s.start:
+                J[:, i] += fp[:, k] * s.derivative(x[i], float(np.asarray(par)[k]))
         return J
 
     def jac_p(x, par):
@@ -53,14 +53,10 @@ def scheduled_system(system: ODESystem, schedules: Schedule | Sequence[Schedule]
         pt = tilde(x, par)
         P = np.array(system.dfdp(x, pt), dtype=float)
         for s in bound:
-            xi = x[s._i]
-            if xi >= s.start:
-                # blended region: d par~_k / d par_k = 1 - w; fully scheduled: 0
-                dk = 0.0
-                if s.blend > 0 and xi < s.start + s.blend:
-                    h = 1e-30
-                    dk = float(np.imag(s.control_value(xi, complex(par[s._k], h))) / h)
-                P[:, s._k] *= dk
+            i, k = s.state_index, s.control_index
+            if x[i] >= s.start:
+                # d par~_k / d par_k: 1 - w over the blend, 0 where the schedule alone acts
+                P[:, k] *= s.derivative_control(x[i], par[k])
         return P
 
     meta = {**system.meta, "schedules": [f"{s.control}({s.state})" for s in bound]}

@@ -7,7 +7,11 @@ from typing import Callable, Mapping
 
 import numpy as np
 
+from f4bif.continuation.eigen import track_eigen
+from f4bif.continuation.equilibria import continue_equilibrium, newton_fixed_par
 from f4bif.continuation.system import ODESystem
+
+from .schedule import Schedule
 
 
 def _index(names, key, what: str) -> int:
@@ -148,9 +152,6 @@ def compute_schedule(system: ODESystem, x0, par0, state, control, lo: float, hi:
     value from the continuation curve); the spline's end conditions then act outside the used range
     at the start (margin below it) and over one small interval at the end.
     """
-    from f4bif.continuation.equilibria import continue_equilibrium
-
-    from .schedule import Schedule
     s = swap(system, state, control, prescribed)
     x0 = np.asarray(x0, dtype=float)
     par0 = np.asarray(par0, dtype=float)
@@ -192,7 +193,6 @@ def compute_schedule(system: ODESystem, x0, par0, state, control, lo: float, hi:
         x, par = s.to_original(y, np.concatenate([[p], q0[1:]]))
         W.append(system.dfdx(x, par))
         swap_re.append(np.linalg.eigvals(s.system.dfdx(y, np.concatenate([[p], q0[1:]]))).real.max())
-    from f4bif.continuation.eigen import track_eigen
     W, _ = track_eigen(np.array(W))
     br.eigenvalues = W
     br.n_unstable = np.sum(W.real > 0, axis=1)
@@ -205,7 +205,6 @@ def compute_schedule(system: ODESystem, x0, par0, state, control, lo: float, hi:
 def _exact_grid(s: Swap, q0, xi, Y, a: float, b: float, h: float, options):
     """Control values at a uniform state grid on [a, b]: Newton on the swapped system at each grid value,
     started from the linear interpolant of the continuation points."""
-    from f4bif.continuation.equilibria import newton_fixed_par
     if not h > 0:
         raise ValueError(f"grid spacing ({h!r}) must be > 0")
     n = max(int(np.ceil((b - a) / h)), 2) + 1

@@ -1,0 +1,165 @@
+"""Schedule files: CSV (`alpha,delta_tv` in display units, `# key: value` header) and a group of an HDF5 file.
+
+`read_schedule` returns a `f4bif.tailoring.Schedule`; `write_schedule` writes one atomically
+(`f4bif.files.atomic_path`). Bad file content raises `DataError` naming the file.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import shutil
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from f4bif import units
+from f4bif.errors import DataError
+from f4bif.files import atomic_path, write_text
+from f4bif.tailoring.schedule import Schedule
+
+DEFAULT_GROUP = "schedule"
+_META_KEYS = ("kind", "start", "beyond", "blend")
+_HDF5_SUFFIXES = (".h5", ".hdf5")
+
+
+def read_schedule(path: str | os.PathLike, kind: str | None = None, group: str | None = None) -> Schedule:
+    """The schedule of a file written by `write_schedule`, or of any CSV with two columns
+    `<state>,<control>` in display units (`alpha_deg`-style names are read as `alpha`).
+
+    `kind` overrides the interpolation the file names; `group` is the HDF5 group (default `schedule`).
+    A missing file raises FileNotFoundError, bad content DataError (naming the file) and values that
+    make no schedule the ValueError of `Schedule`.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"schedule file {str(path)!r} does not exist")
+    if path.suffix.lower() == ".csv":
+        fields = _read_csv(path)
+    else:
+        fields = _read_hdf5(path, group or DEFAULT_GROUP)
+    if kind is not None:
+        fields["kind"] = kind
+    return Schedule(**fields)
+
+
+def write_schedule(schedule: Schedule, path: str | os.PathLike, group: str | None = None) -> Path:
+    """Write `schedule` atomically as CSV (`.csv`, display units) or into `group` (default `schedule`)
+    of an HDF5 file (`.h5`/`.hdf5`; the rest of an existing file is kept). Returns the path."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix == ".csv":
+        write_text(path, _csv_text(schedule))
+    elif suffix in _HDF5_SUFFIXES:
+        _write_hdf5(schedule, path, group or DEFAULT_GROUP)
+    else:
+        raise ValueError(f"schedule file {str(path)!r}: use a .csv, .h5 or .hdf5 name")
+    return path
+
+
+# ---------------------------------------------------------------- CSV
+def _csv_text(schedule: Schedule) -> str:
+    s, c = schedule.state, schedule.control
+    buf = io.StringIO()
+    buf.write(f"# schedule: {c} as a function of {s}\n")
+    buf.write(f"# units: {s} {units.display_unit(s) or '-'}, {c} {units.display_unit(c) or '-'}\n")
+    buf.write(f"# kind: {schedule.kind}\n")
+    buf.write(f"# start: {float(units.to_display(s, schedule.start))!r}\n")
+    buf.write(f"# beyond: {schedule.beyond}\n")
+    buf.write(f"# blend: {float(units.to_display(s, schedule.blend))!r}\n")
+    for key, val in schedule.meta.items():
+        if isinstance(val, (str, int, float)):
+            buf.write(f"# {key}: {val}\n")
+    buf.write(f"{s},{c}\n")
+    for xv, uv in zip(units.to_display(s, schedule.breakpoints), units.to_display(c, schedule.values)):
+        buf.write(f"{float(xv)!r},{float(uv)!r}\n")
+    return buf.getvalue()
+
+
+def _read_csv(path: Path) -> dict:
+    meta: dict[str, str] = {}
+    rows: list[list[str]] = []
+    header = None
+    for lineno, line in enumerate(path.read_text().splitlines(), start=1):
+        line = line.strip()
+        if not line:
+            continue
+        if line.startswith("#"):
+            if ":" in line:
+                key, val = line[1:].split(":", 1)
+                meta[key.strip()] = val.strip()
+            continue
+        cells = [c.strip() for c in line.split(",")]
+        if header is None:
+            header = cells
+            if len(header) != 2:
+                raise DataError(f"line {lineno}: expected a header of two columns '<state>,<control>', "
+                                f"got {line!r}", file=str(path))
+            continue
+        if len(cells) != 2:
+            raise DataError(f"line {lineno}: expected 2 values, got {line!r}", file=str(path))
+        rows.append(cells)
+    if header is None or not rows:
+        raise DataError("no schedule data (need a header '<state>,<control>' and rows)", file=str(path))
+    # 'alpha_deg' and the like name the unit: the variable is 'alpha' (values in display units anyway)
+    s, c = (h[:-4] if h.endswith("_deg") and h[:-4] in units.UNITS else h for h in header)
+    try:
+        data = np.array([[float(a), float(b)] for a, b in rows])
+    except ValueError as err:
+        raise DataError(f"non-numeric schedule value ({err})", file=str(path)) from None
+    out = {"state": s, "control": c, "breakpoints": units.from_display(s, data[:, 0]),
+           "values": units.from_display(c, data[:, 1])}
+    if "kind" in meta:
+        out["kind"] = meta["kind"]
+    if "start" in meta:
+        out["start"] = float(units.from_display(s, float(meta["start"])))
+    if "beyond" in meta:
+        out["beyond"] = meta["beyond"]
+    if "blend" in meta:
+        out["blend"] = float(units.from_display(s, float(meta["blend"])))
+    out["meta"] = {k: v for k, v in meta.items() if k not in _META_KEYS + ("units", "schedule")}
+    return out
+
+
+# ---------------------------------------------------------------- HDF5
+def _write_hdf5(schedule: Schedule, path: Path, group: str) -> None:
+    """Write into `group` of `path` (replacing that group only; the file is rewritten atomically)."""
+    s, c = schedule.state, schedule.control
+    with atomic_path(path) as tmp:
+        if path.exists():
+            shutil.copyfile(path, tmp)
+        else:
+            os.unlink(tmp)                     # h5py creates the file
+        with h5py.File(tmp, "a") as h5:
+            if group in h5:
+                del h5[group]
+            g = h5.create_group(group)
+            g.attrs.update({"state": s, "control": c, "kind": schedule.kind, "beyond": schedule.beyond,
+                            "start": float(units.to_display(s, schedule.start)),
+                            "blend": float(units.to_display(s, schedule.blend)),
+                            "start_units": units.display_unit(s)})
+            d = g.create_dataset(s, data=units.to_display(s, schedule.breakpoints))
+            d.attrs["units"] = units.display_unit(s)
+            d = g.create_dataset(c, data=units.to_display(c, schedule.values))
+            d.attrs["units"] = units.display_unit(c)
+            for key, val in schedule.meta.items():
+                if isinstance(val, (str, int, float)):
+                    g.attrs[f"meta_{key}"] = val
+
+
+def _read_hdf5(path: Path, group: str) -> dict:
+    with h5py.File(path, "r") as h5:
+        if group not in h5:
+            raise DataError(f"no group {group!r} holding a schedule", file=str(path))
+        g = h5[group]
+        s, c = str(g.attrs["state"]), str(g.attrs["control"])
+        out = {"state": s, "control": c,
+               "breakpoints": units.from_display(s, np.asarray(g[s][()], dtype=float)),
+               "values": units.from_display(c, np.asarray(g[c][()], dtype=float)),
+               "kind": str(g.attrs.get("kind", "cubic")), "beyond": str(g.attrs.get("beyond", "hold")),
+               "start": float(units.from_display(s, float(g.attrs["start"]))),
+               "blend": float(units.from_display(s, float(g.attrs.get("blend", 0.0)))),
+               "meta": {k[5:]: (v.item() if hasattr(v, "item") else v)
+                        for k, v in g.attrs.items() if k.startswith("meta_")}}
+    return out
