@@ -10,7 +10,14 @@ from f4bif.runs.continue_ import ContinueResult, run_continue
 from f4bif.runs.export_auto import run_export_auto
 from f4bif.runs.periodic import PeriodicResult, run_periodic
 from f4bif.runs.simulate import SimulateResult, run_simulate
-from f4bif.runs.tailor import CurveResult, ModalResult, TailorResult, run_curve, run_modal, run_tailor
+from f4bif.runs.tailor import (
+           CurveResult,
+           ModalResult,
+           TailorResult,
+           run_curve,
+           run_modal,
+           run_tailor,
+)
 
 __all__ = ["ContinueResult", "CurveResult", "ModalResult", "PeriodicResult", "SimulateResult", "TailorResult",
            "run_continue", "run_curve", "run_export_auto", "run_modal", "run_periodic", "run_simulate",

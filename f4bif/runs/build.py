@@ -14,6 +14,7 @@ from f4bif.errors import CaseError, DataError
 from f4bif.facts import CONTROL_NAMES
 from f4bif.io.case import Case
 from f4bif.io.hdf5 import read_results
+from f4bif.io.schedule_files import read_schedule
 from f4bif.model import Aircraft
 from f4bif.results import Branch
 from f4bif.tailoring.schedule import Schedule
@@ -40,7 +41,7 @@ def build_schedules(case: Case) -> list[Schedule]:
     out = []
     for i, sc in enumerate(case.schedules):
         try:
-            s = Schedule.load(sc.source, kind=sc.interpolation)
+            s = read_schedule(sc.source, kind=sc.interpolation)
         except (ValueError, OSError) as err:
             raise CaseError(str(err), file=case.path, key=f"schedules[{i}]") from None
         if (s.state, s.control) != (sc.state, sc.control):

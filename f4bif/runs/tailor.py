@@ -21,7 +21,9 @@ from f4bif.errors import CaseError
 from f4bif.facts import CONTROL_TRAVEL
 from f4bif.io.case import Case
 from f4bif.io.hdf5 import read_results, write_results
+from f4bif.io.schedule_files import read_schedule, write_schedule
 from f4bif.model import Aircraft
+from f4bif.plot.modal import save_modal_plot
 from f4bif.plot.schedule import save_schedule_plot
 from f4bif.plot.two_parameter import save_two_parameter
 from f4bif.results import Branch, SpecialPoint
@@ -29,9 +31,9 @@ from f4bif.runs import build
 from f4bif.runs.common import Progress, ShortRepr, say_nothing
 from f4bif.runs.continue_ import ContinueResult, run_continue
 from f4bif.tailoring.analysis import TransitionSummary, transition_summary
-from f4bif.tailoring.modal import ControlSensitivity, ModalReport, modal_at_point, save_modal_plot
-from f4bif.tailoring.schedule import Schedule, ScheduleTravelError
+from f4bif.tailoring.modal import ControlSensitivity, ModalReport, modal_at_point
 from f4bif.tailoring.placement import drag_eigenvalue
+from f4bif.tailoring.schedule import Schedule, ScheduleTravelError
 from f4bif.tailoring.scheduled import scheduled_system
 from f4bif.tailoring.swap import compute_schedule
 
@@ -73,14 +75,14 @@ def _prescribed(case: Case, system) -> dict:
     out = {}
     for j, pr in enumerate(case.tailor.prescribed):
         try:
-            s = Schedule.load(pr["table"], kind=pr.get("interpolation")).bind(system.state_names, system.par_names)
+            s = read_schedule(pr["table"], kind=pr.get("interpolation")).bind(system.state_names, system.par_names)
         except (ValueError, OSError) as err:
             raise CaseError(str(err), file=case.path, key=f"tailor.prescribed[{j}].table") from None
         if s.control != pr["control"]:
             raise CaseError(f"the file schedules {s.control}, not {pr['control']}", file=case.path,
                             key=f"tailor.prescribed[{j}].table")
         base = float(np.asarray(system.meta["par0"])[system.par_index(s.control)])
-        out[s.control] = (lambda sch, b: (lambda x: sch.control_value(x[sch._i], b)))(s, base)
+        out[s.control] = (lambda sch, b: (lambda x: sch.control_at(x, b)))(s, base)
     return out
 
 
@@ -158,8 +160,8 @@ def run_tailor(case: Case, *, output: str | None = None, schedule_csv: str | Non
     br.label = "schedule"
     write_results(h5, branches=[br], case_text=case.text, settings=case.settings,
                   meta={"case_name": case.name, "command": "tailor", "runtime_s": runtime})
-    sched.save(h5, group="schedule")
-    sched.save(csv)
+    write_schedule(sched, h5, group="schedule")
+    write_schedule(sched, csv)
     paths = []
     if plots:
         say("plots")
