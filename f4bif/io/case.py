@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import csv
 import os
 import re
 from dataclasses import dataclass, field
@@ -13,7 +12,7 @@ import yaml
 
 from f4bif import units
 from f4bif.continuation.options import ContinuationOptions
-from f4bif.errors import CaseError
+from f4bif.errors import CaseError, DataError
 from f4bif.facts import (
     CONTROL_DEFAULTS,
     CONTROL_NAMES,
@@ -23,10 +22,12 @@ from f4bif.facts import (
     STATE_NAMES,
 )
 from f4bif.io import schema_periodic, schema_simulate, schema_tailor
+from f4bif.io.schedule_files import read_schedule
 from f4bif.io.schema import Context, Spec, suggest
 from f4bif.io.schema import Mapping as MappingSpec
 from f4bif.io.sections import CORE_SECTIONS
 from f4bif.results import PointType
+from f4bif.tailoring.schedule import Schedule
 
 # Sections beside the core ones: name -> (spec, convert or None). `convert(value, settings, ctx)` turns the
 # validated value into the section's frozen dataclass (or raises `ctx.error(key, message, value)`).
@@ -82,13 +83,24 @@ class Start:
 
 
 @dataclass(frozen=True)
-class Schedule:
+class ScheduleEntry:
+    """One entry of `schedules`: the schedule file, read once when the case is loaded."""
+
     control: str
     state: str
-    x: np.ndarray        # state grid, internal units, strictly increasing
-    y: np.ndarray        # control values, internal units
     interpolation: str | None   # None: the kind written in the schedule file (else cubic)
     source: str
+    schedule: Schedule          # f4bif.tailoring.Schedule, internal units
+
+    @property
+    def x(self) -> np.ndarray:
+        """State grid, internal units, strictly increasing."""
+        return self.schedule.breakpoints
+
+    @property
+    def y(self) -> np.ndarray:
+        """Control values, internal units."""
+        return self.schedule.values
 
 
 @dataclass(frozen=True)
@@ -129,7 +141,7 @@ class Case:
     controls: dict[str, float]            # all five controls
     free: FreeParameter | None
     start: Start | None
-    schedules: tuple[Schedule, ...]
+    schedules: tuple[ScheduleEntry, ...]
     continuation: ContinuationSection
     output_h5: str
     plots: tuple[dict[str, str], ...]
@@ -367,63 +379,15 @@ def _continuation_section(c: dict, free: FreeParameter | None, ctx: Context) -> 
                                discovery=discovery, labels=dict(c.get("labels", {})))
 
 
-def _load_schedule(sc: dict, key: str, ctx: Context) -> Schedule:
+def _load_schedule(sc: dict, key: str, ctx: Context) -> ScheduleEntry:
+    """Read the schedule file of one `schedules` entry (the only time it is read)."""
     src_key = "table" if "table" in sc else "from_result"
     src = sc[src_key]
     state, control = sc["state"], sc["control"]
-    if src.lower().endswith((".h5", ".hdf5")):
-        x, y = _schedule_from_h5(src, state, control, f"{key}.{src_key}", ctx)
-    else:
-        x, y = _schedule_from_csv(src, state, control, f"{key}.{src_key}", ctx)
-    if x.size < 2:
-        raise ctx.error(f"{key}.{src_key}", f"a schedule needs at least 2 points, {src} has {x.size}")
-    d = np.diff(x)
-    if not (np.all(d > 0) or np.all(d < 0)):
-        i = int(np.argmax(~((d > 0) if d[0] > 0 else (d < 0))))
-        raise ctx.error(f"{key}.{src_key}", f"the {state} column must be strictly monotonic "
-                        f"({x[i]:g} is followed by {x[i + 1]:g})", src)
-    order = np.argsort(x)
-    x, y = x[order], y[order]
-    return Schedule(control, state, np.asarray(units.from_display(state, x), float),
-                    np.asarray(units.from_display(control, y), float), sc.get("interpolation"), src)
-
-
-def _schedule_from_csv(path: str, state: str, control: str, key: str, ctx: Context):
     try:
-        with open(path, encoding="utf-8", newline="") as fh:
-            rows = [r for r in csv.reader(line for line in fh if not line.lstrip().startswith("#")) if r]
-    except OSError as err:
-        raise ctx.error(key, f"cannot read {path}: {err}") from None
-    if not rows:
-        raise ctx.error(key, f"{path} is empty")
-    header = [h.strip() for h in rows[0]]
-    cols = {}
-    for want in (state, control):
-        for cand in (want, f"{want}_deg"):
-            if cand in header:
-                cols[want] = header.index(cand)
-                break
-        else:
-            raise ctx.error(key, f"{path} has no column {want!r} (columns: {', '.join(header)})")
-    try:
-        arr = np.array([[float(r[cols[state]]), float(r[cols[control]])] for r in rows[1:]], float)
-    except (ValueError, IndexError) as err:
-        raise ctx.error(key, f"{path}: not a numeric table ({err})") from None
-    if arr.size == 0:
-        return np.empty(0), np.empty(0)
-    return arr[:, 0], arr[:, 1]
-
-
-def _schedule_from_h5(path: str, state: str, control: str, key: str, ctx: Context):
-    import h5py  # deferred: h5py only when an HDF5 file is read
-    try:
-        with h5py.File(path, "r") as f:
-            if "schedule" not in f:
-                raise ctx.error(key, f"{path} has no `schedule` group")
-            g = f["schedule"]
-            for want in (state, control):
-                if want not in g:
-                    raise ctx.error(key, f"{path}: `schedule` has no dataset {want!r}")
-            return np.asarray(g[state][()], float), np.asarray(g[control][()], float)
-    except OSError as err:
-        raise ctx.error(key, f"cannot read {path}: {err}") from None
+        schedule = read_schedule(src, kind=sc.get("interpolation"), columns=(state, control))
+    except DataError as err:
+        raise ctx.error(f"{key}.{src_key}", err.message) from None
+    except (ValueError, OSError) as err:
+        raise ctx.error(f"{key}.{src_key}", f"{src}: {err}") from None
+    return ScheduleEntry(control, state, sc.get("interpolation"), src, schedule)

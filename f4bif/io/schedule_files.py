@@ -24,11 +24,14 @@ _META_KEYS = ("kind", "start", "beyond", "blend")
 _HDF5_SUFFIXES = (".h5", ".hdf5")
 
 
-def read_schedule(path: str | os.PathLike, kind: str | None = None, group: str | None = None) -> Schedule:
+def read_schedule(path: str | os.PathLike, kind: str | None = None, group: str | None = None,
+                  columns: tuple[str, str] | None = None) -> Schedule:
     """The schedule of a file written by `write_schedule`, or of any CSV with two columns
     `<state>,<control>` in display units (`alpha_deg`-style names are read as `alpha`).
 
     `kind` overrides the interpolation the file names; `group` is the HDF5 group (default `schedule`).
+    `columns=(state, control)` picks those two columns of a CSV with any number of columns (rows in
+    either monotonic order) and checks that an HDF5 schedule is of that pair.
     A missing file raises FileNotFoundError, bad content DataError (naming the file) and values that
     make no schedule the ValueError of `Schedule`.
     """
@@ -36,9 +39,12 @@ def read_schedule(path: str | os.PathLike, kind: str | None = None, group: str |
     if not path.is_file():
         raise FileNotFoundError(f"schedule file {str(path)!r} does not exist")
     if path.suffix.lower() == ".csv":
-        fields = _read_csv(path)
+        fields = _read_csv(path) if columns is None else _read_csv_columns(path, *columns)
     else:
         fields = _read_hdf5(path, group or DEFAULT_GROUP)
+        if columns is not None and (fields["state"], fields["control"]) != tuple(columns):
+            raise DataError(f"schedules {fields['control']}({fields['state']}), not {columns[1]}({columns[0]})",
+                            file=str(path))
     if kind is not None:
         fields["kind"] = kind
     return Schedule(**fields)
@@ -78,46 +84,72 @@ def _csv_text(schedule: Schedule) -> str:
 
 
 def _read_csv(path: Path) -> dict:
-    meta: dict[str, str] = {}
-    rows: list[list[str]] = []
-    header = None
-    for lineno, line in enumerate(path.read_text().splitlines(), start=1):
-        line = line.strip()
-        if not line:
-            continue
-        if line.startswith("#"):
-            if ":" in line:
-                key, val = line[1:].split(":", 1)
-                meta[key.strip()] = val.strip()
-            continue
-        cells = [c.strip() for c in line.split(",")]
-        if header is None:
-            header = cells
-            if len(header) != 2:
-                raise DataError(f"line {lineno}: expected a header of two columns '<state>,<control>', "
-                                f"got {line!r}", file=str(path))
-            continue
-        if len(cells) != 2:
-            raise DataError(f"line {lineno}: expected 2 values, got {line!r}", file=str(path))
-        rows.append(cells)
-    if header is None or not rows:
-        raise DataError("no schedule data (need a header '<state>,<control>' and rows)", file=str(path))
+    """A two-column CSV `<state>,<control>` (as `write_schedule` writes it)."""
+    header = next((line.strip() for line in _text(path).splitlines()
+                   if line.strip() and not line.strip().startswith("#")), None)
+    cells = [c.strip() for c in header.split(",")] if header is not None else []
+    if len(cells) != 2:
+        raise DataError(f"expected a header of two columns '<state>,<control>', got {header!r}", file=str(path))
     # 'alpha_deg' and the like name the unit: the variable is 'alpha' (values in display units anyway)
-    s, c = (h[:-4] if h.endswith("_deg") and h[:-4] in units.UNITS else h for h in header)
+    s, c = (h[:-4] if h.endswith("_deg") and h[:-4] in units.UNITS else h for h in cells)
+    return _read_csv_columns(path, s, c)
+
+
+def _text(path: Path) -> str:
     try:
-        data = np.array([[float(a), float(b)] for a, b in rows])
-    except ValueError as err:
-        raise DataError(f"non-numeric schedule value ({err})", file=str(path)) from None
-    out = {"state": s, "control": c, "breakpoints": units.from_display(s, data[:, 0]),
-           "values": units.from_display(c, data[:, 1])}
+        return path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as err:
+        raise DataError(f"not a UTF-8 text file ({err.reason} at byte {err.start})", file=str(path)) from None
+
+
+def _read_csv_columns(path: Path, state: str, control: str) -> dict:
+    """`state` and `control` columns (or `<name>_deg`) of a CSV with a `# key: value` header, sorted
+    by the state when the rows run in decreasing order."""
+    lines = _text(path).splitlines()
+    meta = {}
+    rows = []
+    for line in lines:
+        s = line.strip()
+        if s.startswith("#"):
+            if ":" in s:
+                key, val = s[1:].split(":", 1)
+                meta[key.strip()] = val.strip()
+        elif s:
+            rows.append([c.strip() for c in s.split(",")])
+    if not rows:
+        raise DataError(f"{path} is empty", file=str(path))
+    header = rows[0]
+    idx = {}
+    for want in (state, control):
+        for cand in (want, f"{want}_deg"):
+            if cand in header:
+                idx[want] = header.index(cand)
+                break
+        else:
+            raise DataError(f"{path} has no column {want!r} (columns: {', '.join(header)})", file=str(path))
+    try:
+        data = np.array([[float(r[idx[state]]), float(r[idx[control]])] for r in rows[1:]], float).reshape(-1, 2)
+    except (ValueError, IndexError) as err:
+        raise DataError(f"{path}: not a numeric table ({err})", file=str(path)) from None
+    x, y = data[:, 0], data[:, 1]
+    if x.size < 2:
+        raise DataError(f"a schedule needs at least 2 points, {path} has {x.size}", file=str(path))
+    d = np.diff(x)
+    if not (np.all(d > 0) or np.all(d < 0)):
+        i = int(np.argmax(~((d > 0) if d[0] > 0 else (d < 0))))
+        raise DataError(f"the {state} column must be strictly monotonic ({x[i]:g} is followed by {x[i + 1]:g})",
+                        file=str(path))
+    order = np.argsort(x)
+    out = {"state": state, "control": control, "breakpoints": units.from_display(state, x[order]),
+           "values": units.from_display(control, y[order])}
     if "kind" in meta:
         out["kind"] = meta["kind"]
     if "start" in meta:
-        out["start"] = float(units.from_display(s, float(meta["start"])))
+        out["start"] = float(units.from_display(state, float(meta["start"])))
     if "beyond" in meta:
         out["beyond"] = meta["beyond"]
     if "blend" in meta:
-        out["blend"] = float(units.from_display(s, float(meta["blend"])))
+        out["blend"] = float(units.from_display(state, float(meta["blend"])))
     out["meta"] = {k: v for k, v in meta.items() if k not in _META_KEYS + ("units", "schedule")}
     return out
 

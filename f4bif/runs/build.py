@@ -14,7 +14,6 @@ from f4bif.errors import CaseError, DataError
 from f4bif.facts import CONTROL_NAMES
 from f4bif.io.case import Case
 from f4bif.io.hdf5 import read_results
-from f4bif.io.schedule_files import read_schedule
 from f4bif.model import Aircraft
 from f4bif.results import Branch
 from f4bif.tailoring.schedule import Schedule
@@ -37,18 +36,9 @@ def build_aircraft(case: Case) -> Aircraft:
 
 
 def build_schedules(case: Case) -> list[Schedule]:
-    """The case's schedules as `Schedule` objects (file metadata such as the start kept)."""
-    out = []
-    for i, sc in enumerate(case.schedules):
-        try:
-            s = read_schedule(sc.source, kind=sc.interpolation)
-        except (ValueError, OSError) as err:
-            raise CaseError(str(err), file=case.path, key=f"schedules[{i}]") from None
-        if (s.state, s.control) != (sc.state, sc.control):
-            raise CaseError(f"{sc.source} schedules {s.control}({s.state}), not {sc.control}({sc.state})",
-                            file=case.path, key=f"schedules[{i}]")
-        out.append(s)
-    return out
+    """The case's schedules as `Schedule` objects (read when the case was loaded; file metadata such as
+    the start kept)."""
+    return [sc.schedule for sc in case.schedules]
 
 
 def build_system(case: Case, ac: Aircraft, *, free: str | None = None, scale: float | None = None,
