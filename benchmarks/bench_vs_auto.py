@@ -153,7 +153,7 @@ def report(eq: dict, wr: dict, compile_s: float) -> str:
         row(f"wing rock, Hopf -> past torus (NTST={wr['ntst']}, NCOL={wr['ncol']})"
             + ("" if wr["ns_auto_deg"] else "; AUTO-07p found no torus point: to the end of the range"), wr),
         "",
-        f"Targets (issues 4 and 5), f4bif / AUTO-07p <= 3: equilibria, time per point "
+        f"Targets, f4bif / AUTO-07p <= 3: equilibria, time per point "
         f"{qe['cpu_per_point']:.1f}: {'met' if qe['cpu_per_point'] <= 3 else 'MISSED'}; wing rock, total time "
         f"to the torus {qw['cpu_total']:.1f}: {'met' if qw['cpu_total'] <= 3 else 'MISSED'}.",
         "",

@@ -1,4 +1,4 @@
-"""Special points of a result as the JSON contract of design.md and as an AUTO-07p-like terminal table."""
+"""Special points of a result as the JSON contract of docs/results-format.md and as an AUTO-07p-like terminal table."""
 
 from __future__ import annotations
 

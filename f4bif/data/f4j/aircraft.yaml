@@ -1,6 +1,6 @@
 # F-4J-class mass, inertia and geometry (SI), and the flight condition of Lowenberg (1998).
 # Mass and inertia: NASA CR-2144 (Heffley & Jewell 1972) F-4C values, as carried in the public
-# AOS55/flyer-rs data/f4.yaml (see ../shared/reference/f4-public-data.md, section 1).
+# AOS55/flyer-rs data/f4.yaml.
 # The aerodynamic tables beside this file are a reconstruction, not the Mitchell et al. (1980) data.
 name: F-4J-class (reconstruction)
 mass: 17642.0            # kg (about 38,900 lb)
