@@ -242,7 +242,24 @@ def _to_internal_states(d: Mapping[str, float]) -> dict[str, float]:
 
 
 def _build(s: dict, text: str, file: str | None, ctx: Context) -> Case:
-    m = s["model"]
+    """The validated settings as a `Case`, section by section (internal units)."""
+    model = _model_section(s["model"], ctx)
+    order = model["order"]
+    free, controls = _free_and_controls(s, ctx)
+    start = _start_section(s.get("start"), order, ctx)
+    schedules = _schedules_section(s["schedules"], free, ctx)
+    cont = _continuation_section(s["continuation"], free, ctx)
+    h5, plots = _output_section(s, file, free, order, ctx)
+    sections = {}
+    for name, (spec, convert) in _EXTRA_SECTIONS.items():
+        if name in s:
+            sections[name] = convert(s[name], s, ctx) if convert is not None else s[name]
+    return Case(path=file, text=text, settings=s, model=model, controls=controls, free=free, start=start,
+                schedules=schedules, continuation=cont, output_h5=h5, plots=plots, sections=sections)
+
+
+def _model_section(m: dict, ctx: Context) -> dict:
+    """`model` as keyword arguments of `Aircraft.from_config` (fixed states in internal units)."""
     order = m["order"]
     fixed = m.get("fixed_states")
     if fixed is not None:
@@ -253,10 +270,13 @@ def _build(s: dict, text: str, file: str | None, ctx: Context) -> Case:
                                 f"(fixed states at this order: {allowed})")
     if "sas" in m and order != 10:
         raise ctx.error("model.sas", f"SAS gains need model.order 10, not {order}")
-    model = dict(order=order, interpolation=m["interpolation"], aero_tables=m.get("aero_tables"),
-                 sas=dict(m["sas"]) if "sas" in m else None,
-                 fixed_states=_to_internal_states(fixed) if fixed is not None else None)
+    return dict(order=order, interpolation=m["interpolation"], aero_tables=m.get("aero_tables"),
+                sas=dict(m["sas"]) if "sas" in m else None,
+                fixed_states=_to_internal_states(fixed) if fixed is not None else None)
 
+
+def _free_and_controls(s: dict, ctx: Context) -> tuple[FreeParameter | None, dict[str, float]]:
+    """The free parameter and all five controls (internal units), each checked against its travel."""
     free_s = s.get("free_parameter")
     controls_disp = dict(CONTROL_DEFAULTS)
     controls_disp.update(s["controls"])
@@ -266,7 +286,6 @@ def _build(s: dict, text: str, file: str | None, ctx: Context) -> Case:
             continue
         if not lo <= v <= hi:
             raise ctx.error(f"controls.{name}", f"is outside its travel {lo:g} ... {hi:g}", v)
-
     free = None
     if free_s is not None:
         name, k = free_s["name"], free_s["scale"]
@@ -285,34 +304,38 @@ def _build(s: dict, text: str, file: str | None, ctx: Context) -> Case:
         conv = lambda v: float(units.from_display(name, v))  # noqa: E731
         free = FreeParameter(name, conv(lo), conv(hi), conv(start), k)
         controls_disp[name] = start * k
-    controls = {c: float(units.from_display(c, controls_disp[c])) for c in CONTROL_NAMES}
+    return free, {c: float(units.from_display(c, controls_disp[c])) for c in CONTROL_NAMES}
 
-    start = None
-    st = s.get("start")
-    if st is not None:
-        if "trim" in st:
-            guess = dict(st["trim"].get("guess", {}))
-            if "alpha_guess_deg" in st["trim"]:
-                if "alpha" in guess:
-                    raise ctx.error("start.trim.guess.alpha", "alpha is given twice (also alpha_guess_deg)")
-                guess["alpha"] = st["trim"]["alpha_guess_deg"]
-            start = Start("trim", _to_internal_states(guess))
-        elif "state" in st:
-            names = [n for n in STATE_NAMES if n not in HELD_STATES[order]]
-            missing = [n for n in names if n not in st["state"]]
-            if missing:
-                raise ctx.error("start.state", f"order {order} needs every state; missing {', '.join(missing)}")
-            extra = [n for n in st["state"] if n in HELD_STATES[order]]
-            if extra:
-                raise ctx.error(f"start.state.{extra[0]}", f"is held fixed at order {order}; "
-                                "set it in model.fixed_states")
-            start = Start("state", _to_internal_states(st["state"]))
-        else:
-            fr = st["from_result"]
-            start = Start("from_result", file=fr["file"], branch=fr.get("branch"), index=fr["index"])
 
-    schedules = tuple(_load_schedule(sc, f"schedules[{i}]", ctx) for i, sc in enumerate(s["schedules"]))
-    seen = {}
+def _start_section(st: dict | None, order: int, ctx: Context) -> Start | None:
+    """`start`: a trim request, an explicit state or a point of a result file."""
+    if st is None:
+        return None
+    if "trim" in st:
+        guess = dict(st["trim"].get("guess", {}))
+        if "alpha_guess_deg" in st["trim"]:
+            if "alpha" in guess:
+                raise ctx.error("start.trim.guess.alpha", "alpha is given twice (also alpha_guess_deg)")
+            guess["alpha"] = st["trim"]["alpha_guess_deg"]
+        return Start("trim", _to_internal_states(guess))
+    if "state" in st:
+        names = [n for n in STATE_NAMES if n not in HELD_STATES[order]]
+        missing = [n for n in names if n not in st["state"]]
+        if missing:
+            raise ctx.error("start.state", f"order {order} needs every state; missing {', '.join(missing)}")
+        extra = [n for n in st["state"] if n in HELD_STATES[order]]
+        if extra:
+            raise ctx.error(f"start.state.{extra[0]}", f"is held fixed at order {order}; "
+                            "set it in model.fixed_states")
+        return Start("state", _to_internal_states(st["state"]))
+    fr = st["from_result"]
+    return Start("from_result", file=fr["file"], branch=fr.get("branch"), index=fr["index"])
+
+
+def _schedules_section(entries: list, free: FreeParameter | None, ctx: Context) -> tuple[ScheduleEntry, ...]:
+    """`schedules`: each file read once; one schedule per control, never the free parameter."""
+    schedules = tuple(_load_schedule(sc, f"schedules[{i}]", ctx) for i, sc in enumerate(entries))
+    seen: dict[str, int] = {}
     for i, sc in enumerate(schedules):
         if sc.control in seen:
             raise ctx.error(f"schedules[{i}].control", f"is already scheduled by schedules[{seen[sc.control]}]",
@@ -321,18 +344,12 @@ def _build(s: dict, text: str, file: str | None, ctx: Context) -> Case:
             raise ctx.error(f"schedules[{i}].control", "is the free parameter; it cannot also be scheduled",
                             sc.control)
         seen[sc.control] = i
+    return schedules
 
-    c = s["continuation"]
-    ads = abs(c["ds"])
-    if c["ds_min"] > ads:
-        raise ctx.error("continuation.ds_min", f"must be <= |`continuation.ds`| ({ads:g})", c["ds_min"])
-    if c["ds_max"] < ads:
-        raise ctx.error("continuation.ds_max", f"must be >= |`continuation.ds`| ({ads:g})", c["ds_max"])
-    for k, (lo, hi) in c["discovery"].get("bounds", {}).items():
-        if not lo < hi:
-            raise ctx.error(f"continuation.discovery.bounds.{k}", "needs [lo, hi] with lo < hi", [lo, hi])
-    cont = _continuation_section(c, free, ctx)
 
+def _output_section(s: dict, file: str | None, free: FreeParameter | None, order: int,
+                    ctx: Context) -> tuple[str, tuple[dict[str, str], ...]]:
+    """`output`: the HDF5 path and the plots (every axis a state or a control of this model)."""
     out = s["output"]
     stem = s.get("name") or (os.path.splitext(os.path.basename(file))[0] if file else "case")
     h5 = out.get("h5") or os.path.join(out["dir"], f"{stem}.h5")
@@ -348,17 +365,19 @@ def _build(s: dict, text: str, file: str | None, ctx: Context) -> Case:
             if p[axis] not in known:
                 raise ctx.error(f"output.plots[{i}].{axis}",
                                 f"unknown variable{suggest(p[axis], sorted(known))}", p[axis])
-
-    sections = {}
-    for name, (spec, convert) in _EXTRA_SECTIONS.items():
-        if name in s:
-            sections[name] = convert(s[name], s, ctx) if convert is not None else s[name]
-    return Case(path=file, text=text, settings=s, model=model, controls=controls, free=free, start=start,
-                schedules=schedules, continuation=cont, output_h5=h5, plots=plots, sections=sections)
+    return h5, plots
 
 
 def _continuation_section(c: dict, free: FreeParameter | None, ctx: Context) -> ContinuationSection:
     """The validated `continuation` mapping as a `ContinuationSection` (internal units)."""
+    ads = abs(c["ds"])
+    if c["ds_min"] > ads:
+        raise ctx.error("continuation.ds_min", f"must be <= |`continuation.ds`| ({ads:g})", c["ds_min"])
+    if c["ds_max"] < ads:
+        raise ctx.error("continuation.ds_max", f"must be >= |`continuation.ds`| ({ads:g})", c["ds_max"])
+    for k, (lo, hi) in c["discovery"].get("bounds", {}).items():
+        if not lo < hi:
+            raise ctx.error(f"continuation.discovery.bounds.{k}", "needs [lo, hi] with lo < hi", [lo, hi])
     d = c["discovery"]
     bounds = {k: (float(units.from_display(k, lo)), float(units.from_display(k, hi)))
               for k, (lo, hi) in d.get("bounds", {}).items()}
