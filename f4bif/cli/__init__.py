@@ -1,17 +1,6 @@
-"""The `f4bif` command line: a click group (`group.py`); each command lives in its own module, which adds
-itself to the group when imported here."""
+"""The `f4bif` command line: a click group (`group.py`) whose commands, one module each, are imported when
+they run."""
 
-from f4bif.cli import (  # noqa: F401  (commands)
-                       check,
-                       continue_,
-                       export_auto,
-                       info,
-                       periodic,
-                       plot,
-                       points,
-                       simulate,
-                       tailor,
-)
 from f4bif.cli.group import main
 
 __all__ = ["main"]

@@ -8,7 +8,6 @@ import click
 
 from f4bif import units
 from f4bif.cli._common import EXIT_BAD_INPUT, handle_errors, input_errors
-from f4bif.cli.group import main
 from f4bif.io.case import load_case
 from f4bif.runs.check import run_check
 
@@ -31,7 +30,7 @@ def describe(case) -> str:
     return ", ".join(parts)
 
 
-@main.command("check")
+@click.command("check")
 @click.argument("cases", nargs=-1, required=True, type=click.Path(dir_okay=False))
 @click.option("--no-model", is_flag=True, help="Skip loading the aircraft tables (schema check only).")
 @handle_errors

@@ -5,13 +5,12 @@ from __future__ import annotations
 import click
 
 from f4bif.cli._common import Progress, handle_errors
-from f4bif.cli.group import main
 from f4bif.io.case import load_case
 from f4bif.io.points import points_table
 from f4bif.runs.continue_ import run_continue
 
 
-@main.command("continue")
+@click.command("continue")
 @click.argument("case_file", metavar="CASE", type=click.Path(dir_okay=False))
 @click.option("-o", "--output", type=click.Path(dir_okay=False), default=None,
               help="Result file (default: output.h5 of the case, else results/<name>.h5).")

@@ -5,12 +5,11 @@ from __future__ import annotations
 import click
 
 from f4bif.cli._common import handle_errors
-from f4bif.cli.group import main
 from f4bif.io.case import load_case
 from f4bif.runs.export_auto import run_export_auto
 
 
-@main.command("export-auto")
+@click.command("export-auto")
 @click.argument("case", type=click.Path(dir_okay=False, exists=True))
 @click.argument("directory", type=click.Path(file_okay=False))
 @click.option("--name", default=None, help="AUTO model name (file stem); default: the case name.")

@@ -7,7 +7,6 @@ import os
 import click
 
 from f4bif.cli._common import handle_errors
-from f4bif.cli.group import main
 from f4bif.errors import CaseError
 from f4bif.runs.check import run_info
 
@@ -16,7 +15,7 @@ RECONSTRUCTION = ("The F-4J data shipped with f4bif are a documented reconstruct
                   "Mitchell, Johnston & Myers (1980) tables.")
 
 
-@main.command("info")
+@click.command("info")
 @click.option("--order", type=click.Choice(["5", "7", "8", "10"]), default="8", show_default=True)
 @click.option("--interpolation", type=click.Choice(["cubic", "linear", "pchip", "akima"]), default="cubic",
               show_default=True)

@@ -7,12 +7,11 @@ import os
 import click
 
 from f4bif.cli._common import handle_errors
-from f4bif.cli.group import main
 from f4bif.io.hdf5 import read_results
 from f4bif.plot.diagrams import save_diagram
 
 
-@main.command("plot")
+@click.command("plot")
 @click.argument("result", type=click.Path(dir_okay=False))
 @click.option("--x", "x", required=True, help="Horizontal axis: the free parameter or a state.")
 @click.option("--y", "y", required=True, multiple=True, help="Vertical axis (repeat for stacked panels).")

@@ -7,14 +7,13 @@ import dataclasses
 import click
 
 from f4bif.cli._common import handle_errors
-from f4bif.cli.group import main
 from f4bif.errors import CaseError
 from f4bif.io.hdf5 import read_results
 from f4bif.io.points import points_json, points_table
 from f4bif.results import PointType
 
 
-@main.command("points")
+@click.command("points")
 @click.argument("result", type=click.Path(dir_okay=False))
 @click.option("--json", "as_json", is_flag=True, help="One JSON array (contract in docs/results-format.md).")
 @click.option("--branch", "branch_ids", multiple=True, help="Only this branch (id or label); repeatable.")

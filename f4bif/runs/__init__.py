@@ -1,24 +1,36 @@
 """The run layer: the only code that turns a validated case into engine calls.
 
-One module per command (`continue_`, `periodic`, `tailor`, `simulate`, `export_auto`) and one builder
-(`build`) that makes the aircraft, the system, the schedules and the start point of a case. The command
-line (`f4bif.cli`) and the paper's figures (`f4bif.figures`) call these functions and nothing below them.
-Each run returns a typed result with a short `repr`.
+One module per command (`continue_`, `periodic`, `tailor`, `simulate`, `export_auto`, `check`) and one
+builder (`build`) that makes the aircraft, the system, the schedules and the start point of a case. The
+command line (`f4bif.cli`) and the paper's figures (`f4bif.figures`) call these functions and nothing below
+them. Each run returns a typed result with a short `repr`.
+
+``from f4bif.runs import run_continue`` works for every name below; a run's module is imported when one of
+its names is first asked for, so that importing one command does not load every engine.
 """
 
-from f4bif.runs.continue_ import ContinueResult, run_continue
-from f4bif.runs.export_auto import run_export_auto
-from f4bif.runs.periodic import PeriodicResult, run_periodic
-from f4bif.runs.simulate import SimulateResult, run_simulate
-from f4bif.runs.tailor import (
-           CurveResult,
-           ModalResult,
-           TailorResult,
-           run_curve,
-           run_modal,
-           run_tailor,
-)
+from __future__ import annotations
 
-__all__ = ["ContinueResult", "CurveResult", "ModalResult", "PeriodicResult", "SimulateResult", "TailorResult",
-           "run_continue", "run_curve", "run_export_auto", "run_modal", "run_periodic", "run_simulate",
-           "run_tailor"]
+import importlib
+
+_WHERE = {
+    "ContinueResult": "continue_", "run_continue": "continue_",
+    "PeriodicResult": "periodic", "run_periodic": "periodic",
+    "TailorResult": "tailor", "CurveResult": "tailor", "ModalResult": "tailor", "ScheduledResult": "tailor",
+    "run_tailor": "tailor", "run_curve": "tailor", "run_modal": "tailor", "run_scheduled": "tailor",
+    "SimulateResult": "simulate", "run_simulate": "simulate",
+    "run_export_auto": "export_auto",
+    "run_check": "check", "run_info": "check",
+}
+
+__all__ = sorted(_WHERE)
+
+
+def __getattr__(name: str):
+    if name not in _WHERE:
+        raise AttributeError(f"module 'f4bif.runs' has no attribute {name!r}")
+    return getattr(importlib.import_module(f"f4bif.runs.{_WHERE[name]}"), name)
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_WHERE))
