@@ -18,8 +18,8 @@ import numpy as np
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 from f4bif.model import Aircraft  # noqa: E402
-from f4bif.simulate.batch import BatchOptions, simulate_batch  # noqa: E402
-from f4bif.simulate.run import SimulationOptions, simulate  # noqa: E402
+from f4bif.simulate.integrate_batch import BatchOptions, simulate_batch  # noqa: E402
+from f4bif.simulate.integrate import SimulationOptions, simulate  # noqa: E402
 from f4bif.units import DEG  # noqa: E402
 
 
@@ -63,7 +63,7 @@ def main() -> None:
         if r.status == 0:
             errs.append(float(np.max(np.abs(r.x[-1] - res.x_final[i]))))
     n_stop = int(np.sum(res.status != 0))
-    print("## Batch simulation (f4bif.simulate.batch)\n")
+    print("## Batch simulation (f4bif.simulate.integrate_batch)\n")
     how = (f"fixed-step RK4 dt = {a.dt:g} s" if a.method == "rk4" else
            f"Dormand-Prince 5(4), a step per trajectory, rtol = {a.rtol:g}, atol = {a.rtol / 100:g}")
     print(f"{a.n} initial conditions x {a.t_end:g} s, {how} "

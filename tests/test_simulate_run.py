@@ -7,7 +7,7 @@ from f4bif.simulate.derived import G0, derived_quantities
 from f4bif.simulate.feedback import Actuator, Condition, FeedbackLaw
 from f4bif.simulate.programs import (Constant, ControlPrograms, Doublet, Pulse, Ramp, Step, Sum,
                                      Table)
-from f4bif.simulate.run import SimulationOptions, simulate
+from f4bif.simulate.integrate import SimulationOptions, simulate
 from test_simulate_models import FirstOrder, Integrator, Oscillator, Stiff
 
 
@@ -246,7 +246,7 @@ def test_stiff_method_falls_back_when_a_schedule_is_not_complex_safe():
 
 def test_transition_and_departure_measures_on_constructed_histories():
     from f4bif.simulate.metrics import departure, transition
-    from f4bif.simulate.run import SimulationResult
+    from f4bif.simulate.integrate import SimulationResult
     names = ("p", "q", "r", "alpha", "beta", "V", "phi", "theta")
     t = np.linspace(0, 60, 601)
     x = np.zeros((t.size, 8))

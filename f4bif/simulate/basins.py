@@ -7,7 +7,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from f4bif.simulate.batch import BatchOptions, BatchResult, simulate_batch
+from f4bif.simulate.integrate_batch import BatchOptions, BatchResult, simulate_batch
 
 DEPARTED = "departed"    # the run left the aerodynamic tables
 UNSETTLED = "none"       # the final state is near no given attractor

@@ -11,7 +11,7 @@ import numpy as np
 
 from f4bif.errors import CaseError
 from f4bif.simulate.programs import ControlPrograms
-from f4bif.simulate.run import SimulationOptions, SimulationResult, simulate
+from f4bif.simulate.integrate import SimulationOptions, SimulationResult, simulate
 
 
 @dataclass

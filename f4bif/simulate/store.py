@@ -8,7 +8,7 @@ import numpy as np
 
 from f4bif import units
 from f4bif.simulate.derived import DERIVED_UNITS
-from f4bif.simulate.run import SimEvent, SimulationResult
+from f4bif.simulate.integrate import SimEvent, SimulationResult
 
 _DERIVED_DISPLAY = {"gamma": "alpha"}   # derived angles convert like an angle
 
