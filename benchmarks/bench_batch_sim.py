@@ -18,8 +18,8 @@ import numpy as np
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 from f4bif.model import Aircraft  # noqa: E402
-from f4bif.simulate.integrate_batch import BatchOptions, simulate_batch  # noqa: E402
 from f4bif.simulate.integrate import SimulationOptions, simulate  # noqa: E402
+from f4bif.simulate.integrate_batch import BatchOptions, simulate_batch  # noqa: E402
 from f4bif.units import DEG  # noqa: E402
 
 

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from f4bif.simulate.integrate_batch import BatchOptions, VectorSchedule, simulate_batch
 from f4bif.simulate.feedback import Condition, FeedbackLaw
-from f4bif.simulate.programs import ControlPrograms, Pulse, Step
 from f4bif.simulate.integrate import SimulationOptions, simulate
+from f4bif.simulate.integrate_batch import BatchOptions, VectorSchedule, simulate_batch
+from f4bif.simulate.programs import ControlPrograms, Pulse, Step
 from test_simulate_models import Integrator, Oscillator
 
 

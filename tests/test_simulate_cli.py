@@ -5,9 +5,14 @@ import pytest
 from click.testing import CliRunner
 
 from f4bif.cli import main
+from f4bif.errors import CaseError, DataError
+from f4bif.io import schema_simulate
 from f4bif.io.case import load_case
-from f4bif.errors import CaseError
-from f4bif.simulate.programs import Doublet, Ramp, Sum
+from f4bif.io.hdf5 import read_results
+from f4bif.simulate.feedback import CONDITION_OPS, actuators_from_data, feedback_from_data
+from f4bif.simulate.integrate import ADAPTIVE_METHODS, STIFF_METHODS, SimulationOptions
+from f4bif.simulate.programs import PROGRAM_TYPES, Constant, Doublet, Pulse, Ramp, Sum, programs_from_data
+from f4bif.simulate.store import read_simulation
 
 CASE = """
 name: sim_small
@@ -39,15 +44,51 @@ def test_section_converts_to_internal_units(write_case, tmp_path):
     c = load_case(_case(write_case, tmp_path))
     sec = c.sections["simulate"]
     assert sec["t_span"] == (0.0, 3.0)
-    ramp = sec["programs"]["delta_stab"]
+    # plain data (no engine objects), built into programs, laws and actuators by f4bif.simulate
+    assert sec["programs"]["delta_stab"] == [{"kind": "ramp", "t0": 0.5, "t1": 2.5, "start": pytest.approx(np.radians(-2)),
+                                              "end": pytest.approx(np.radians(-4))}]
+    progs = programs_from_data(sec["programs"])
+    ramp = progs["delta_stab"]
     assert isinstance(ramp, Ramp) and ramp.start == pytest.approx(np.radians(-2)) and ramp.end == pytest.approx(np.radians(-4))
-    dbl = sec["programs"]["delta_a"]
-    assert isinstance(dbl, Sum) and isinstance(dbl.parts[1], Doublet)
+    dbl = progs["delta_a"]
+    assert isinstance(dbl, Sum) and isinstance(dbl.parts[0], Constant) and isinstance(dbl.parts[1], Doublet)
     assert dbl.value(0.75) == pytest.approx(np.radians(2))
-    (law,) = sec["feedback"]
+    (law,) = feedback_from_data(sec["feedback"])
     assert law.gain == pytest.approx(-0.5) and law.when.threshold == pytest.approx(np.radians(0.5))
-    (act,) = sec["actuators"]
+    (act,) = actuators_from_data(sec["actuators"])
     assert act.hi == pytest.approx(np.radians(22)) and act.rate == pytest.approx(np.radians(60))
+    assert SimulationOptions(**sec["options"]).rtol == 1e-7
+
+
+def test_a_lone_pulse_rides_on_the_controls_value(write_case, tmp_path):
+    text = CASE.replace("{control: delta_a, doublet: {t: 0.5, half_width: 0.5, amplitude: 2}}",
+                        "{control: delta_stab, pulse: {t: 0.5, duration: 1, amplitude: 2}}")
+    text = text.replace("    - {control: delta_stab, ramp: {t0: 0.5, t1: 2.5, to: -4}}\n", "")
+    p = programs_from_data(load_case(_case(write_case, tmp_path, text)).sections["simulate"]["programs"])
+    s = p["delta_stab"]
+    assert isinstance(s, Sum) and isinstance(s.parts[1], Pulse)
+    assert float(s.value(0.0)) == pytest.approx(np.radians(-2)) and float(s.value(1.0)) == pytest.approx(0.0)
+
+
+def test_case_vocabulary_is_what_the_integrator_takes():
+    # the case schema keeps its own names (it imports nothing of f4bif.simulate): they must agree
+    assert set(schema_simulate.METHODS) == set(ADAPTIVE_METHODS + STIFF_METHODS)
+    assert set(schema_simulate.PROGRAM_KINDS) == set(PROGRAM_TYPES)
+    assert set(schema_simulate.ADDITIVE_KINDS) == {"pulse", "doublet"}
+    assert set(schema_simulate.OPS) == set(CONDITION_OPS)
+    d = SimulationOptions()
+    f = schema_simulate.SIMULATE.fields
+    assert f["method"].default == d.method and f["rtol"].default == d.rtol and f["atol"].default == d.atol
+    assert f["sample_rate"].default == d.sample_rate
+    assert np.radians(f["range_margin"].default) == pytest.approx(d.range_margin, rel=1e-15)
+
+
+def test_missing_time_history_is_a_data_error(tmp_path):
+    from f4bif.io.hdf5 import write_results
+    write_results(tmp_path / "e.h5")
+    with pytest.raises(DataError, match="no time history 'simulation' in the result file") as err:
+        read_simulation(read_results(tmp_path / "e.h5"))
+    assert str(tmp_path / "e.h5") in str(err.value)
 
 
 @pytest.mark.parametrize("patch, key", [
@@ -65,12 +106,11 @@ def test_bad_sections_name_the_key(write_case, tmp_path, patch, key):
 
 
 def test_cli_end_to_end_and_round_trip(write_case, tmp_path):
-    from f4bif.simulate.store import read_simulation
     p = _case(write_case, tmp_path)
     r = CliRunner().invoke(main, ["simulate", str(p)])
     assert r.exit_code == 0, r.output
     assert "31 samples" in r.output and "end time reached" in r.output and "feedback[0]" in r.output
-    back = read_simulation(tmp_path / "sim.h5")
+    back = read_simulation(read_results(tmp_path / "sim.h5"))
     assert back.t.size == 31 and back.status == 0
     a = back.state("alpha")
     from f4bif.model import Aircraft
@@ -88,10 +128,9 @@ def test_cli_end_to_end_and_round_trip(write_case, tmp_path):
 
 
 def test_baseline_flag_and_start_from_equilibrium_result(write_case, tmp_path):
-    from f4bif.results import Branch
     from f4bif.io.hdf5 import write_results
     from f4bif.model import Aircraft
-    from f4bif.simulate.store import read_simulation
+    from f4bif.results import Branch
     ac = Aircraft.from_config(order=8)
     u = ac.controls({"delta_stab": np.radians(-3)})
     x = ac.trim(u, ac.default_state(alpha=np.radians(9)))
@@ -104,16 +143,16 @@ def test_baseline_flag_and_start_from_equilibrium_result(write_case, tmp_path):
     p = _case(write_case, tmp_path, text)
     r = CliRunner().invoke(main, ["simulate", str(p), "--no-plots"])
     assert r.exit_code == 0, r.output
-    back = read_simulation(tmp_path / "sim.h5")
+    back = read_simulation(read_results(tmp_path / "sim.h5"))
     # the branch's delta_stab (-3 deg) replaces the controls value; the run starts on the equilibrium
     assert np.degrees(back.control("delta_stab")[0]) == pytest.approx(-3.0)
     assert np.allclose(back.x[0], x, atol=1e-12)
 
 
 def test_start_from_periodic_orbit_phase(write_case, tmp_path):
-    from f4bif.results import PeriodicBranch
     from f4bif.io.hdf5 import write_results
     from f4bif.model import Aircraft
+    from f4bif.results import PeriodicBranch
     from f4bif.simulate.pipeline import initial_state
     ac = Aircraft.from_config(order=8)
     u = ac.controls({"delta_stab": np.radians(-9)})
@@ -147,10 +186,9 @@ def test_range_stop_message_through_the_cli(write_case, tmp_path):
 
 
 def test_perturbation_schedules_off_and_projection_plot(write_case, tmp_path):
-    from f4bif.results import Branch
     from f4bif.io.hdf5 import write_results
     from f4bif.model import Aircraft
-    from f4bif.simulate.store import read_simulation
+    from f4bif.results import Branch
     ac = Aircraft.from_config(order=8)
     pts = []
     for ds in np.radians([-1.0, -2.0, -3.0, -4.0]):
@@ -168,7 +206,7 @@ def test_perturbation_schedules_off_and_projection_plot(write_case, tmp_path):
     p = _case(write_case, tmp_path, text)
     r = CliRunner().invoke(main, ["simulate", str(p)])
     assert r.exit_code == 0, r.output
-    back = read_simulation(tmp_path / "sim.h5")
+    back = read_simulation(read_results(tmp_path / "sim.h5"))
     assert np.degrees(back.state("beta")[0]) == pytest.approx(2.0, abs=1e-9)
     assert np.degrees(back.control("delta_tv")[0]) == pytest.approx(0.0)          # schedule not applied
     assert (tmp_path / "sim_alpha_vs_delta_stab.png").stat().st_size > 10_000
@@ -177,4 +215,4 @@ def test_perturbation_schedules_off_and_projection_plot(write_case, tmp_path):
     r = CliRunner().invoke(main, ["simulate", str(_case(write_case, tmp_path, text.replace("schedules: false", "schedules: true"))),
                                   "--no-plots"])
     assert r.exit_code == 0, r.output
-    assert np.degrees(read_simulation(tmp_path / "sim.h5").control("delta_tv")[0]) == pytest.approx(5.0)
+    assert np.degrees(read_simulation(read_results(tmp_path / "sim.h5")).control("delta_tv")[0]) == pytest.approx(5.0)

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from f4bif.figures import fig9_time_history as fig9
+from f4bif.io.hdf5 import read_results
 from f4bif.simulate.metrics import departure, transition
 from f4bif.simulate.store import read_simulation
 
@@ -27,7 +28,8 @@ def fig9_run(tmp_path_factory):
 
 def test_both_histories_in_the_result_file(fig9_run):
     d, sched, base, h5, paths, rows = fig9_run
-    s2, b2 = read_simulation(h5, "simulation"), read_simulation(h5, "simulation_baseline")
+    res = read_results(h5)
+    s2, b2 = read_simulation(res, "simulation"), read_simulation(res, "simulation_baseline")
     assert np.allclose(s2.x, sched.x, rtol=1e-12, atol=1e-12) and np.allclose(b2.u, base.u, atol=1e-12)
     # same input: the stabilator ramp -2 -> -18 deg and the aileron pulse, in both runs
     for r in (s2, b2):
@@ -41,7 +43,7 @@ def test_both_histories_in_the_result_file(fig9_run):
 
 def test_rows_are_the_measured_values(fig9_run):
     d, sched, base, h5, paths, rows = fig9_run
-    back = read_simulation(h5, "simulation")
+    back = read_simulation(read_results(h5), "simulation")
     tr = transition(back, alpha_min=40 * DEG)
     assert f"alpha {np.degrees(tr.alpha_final):.1f} deg" in rows["T8a"].ours
     assert f"{np.degrees(tr.overshoot):.1f} deg" in rows["T8b"].ours

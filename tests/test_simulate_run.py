@@ -245,8 +245,8 @@ def test_stiff_method_falls_back_when_a_schedule_is_not_complex_safe():
 
 
 def test_transition_and_departure_measures_on_constructed_histories():
-    from f4bif.simulate.metrics import departure, transition
     from f4bif.simulate.integrate import SimulationResult
+    from f4bif.simulate.metrics import departure, transition
     names = ("p", "q", "r", "alpha", "beta", "V", "phi", "theta")
     t = np.linspace(0, 60, 601)
     x = np.zeros((t.size, 8))

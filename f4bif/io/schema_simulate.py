@@ -1,17 +1,24 @@
-"""The `simulate:` case-file section: time span, integrator, control programs, feedback laws, actuators, start."""
+"""The `simulate:` case-file section: time span, integrator, control programs, feedback laws, actuators, start.
+
+Validation and conversion only: the section becomes plain data in internal units (dicts, lists, numbers),
+which the run layer hands to `f4bif.simulate` (`programs_from_data`, `feedback_from_data`,
+`actuators_from_data`, `SimulationOptions(**options)`). The names below are the case-file vocabulary;
+tests/test_simulate_cli.py checks that they match what the integrator accepts.
+"""
 
 from __future__ import annotations
 
 import math
 
 from f4bif import units
+from f4bif.facts import CONTROL_DEFAULTS, CONTROL_NAMES, CONTROL_TRAVEL, STATE_NAMES
 from f4bif.io.case import register_section
 from f4bif.io.schema import List, Mapping, Path, Scalar
-from f4bif.facts import CONTROL_NAMES, CONTROL_TRAVEL, STATE_NAMES
 from f4bif.io.sections import StateMapping
 
-METHODS = ("DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA")
+METHODS = ("DOP853", "RK45", "RK23", "Radau", "BDF", "LSODA")     # scipy solve_ivp methods
 PROGRAM_KINDS = ("constant", "step", "ramp", "pulse", "doublet", "table")
+ADDITIVE_KINDS = ("pulse", "doublet")     # ride on the level of the control's other programs
 OPS = (">=", ">", "<=", "<")
 
 _NUM = lambda **kw: Scalar(float, **kw)  # noqa: E731
@@ -92,25 +99,26 @@ def _cv(name, v):
     return float(units.from_display(name, v))
 
 
-def _program(p: dict, key: str, base: float, ctx):
-    from f4bif.simulate import programs as P
+def _program(p: dict, key: str, base: float, ctx) -> dict:
+    """One program as plain data: its kind and the fields of that program type (internal units)."""
     c = p["control"]
     if "constant" in p:
-        return P.Constant(_cv(c, p["constant"]))
+        return {"kind": "constant", "level": _cv(c, p["constant"])}
     if "step" in p:
         s = p["step"]
-        return P.Step(s["t"], _cv(c, s.get("from", base)), _cv(c, s["to"]))
+        return {"kind": "step", "t0": s["t"], "before": _cv(c, s.get("from", base)), "after": _cv(c, s["to"])}
     if "ramp" in p:
         r = p["ramp"]
         if not r["t1"] > r["t0"]:
             raise ctx.error(f"{key}.ramp.t1", f"must be > {key}.ramp.t0 ({r['t0']:g} s)", r["t1"])
-        return P.Ramp(r["t0"], r["t1"], _cv(c, r.get("from", base)), _cv(c, r["to"]))
+        return {"kind": "ramp", "t0": r["t0"], "t1": r["t1"], "start": _cv(c, r.get("from", base)),
+                "end": _cv(c, r["to"])}
     if "pulse" in p:
         s = p["pulse"]
-        return P.Pulse(s["t"], s["duration"], _cv(c, s["amplitude"]))
+        return {"kind": "pulse", "t0": s["t"], "duration": s["duration"], "amplitude": _cv(c, s["amplitude"])}
     if "doublet" in p:
         s = p["doublet"]
-        return P.Doublet(s["t"], s["half_width"], _cv(c, s["amplitude"]))
+        return {"kind": "doublet", "t0": s["t"], "half_width": s["half_width"], "amplitude": _cv(c, s["amplitude"])}
     tab = p["table"]
     if len(tab["t"]) != len(tab["values"]):
         raise ctx.error(f"{key}.table.values", f"has {len(tab['values'])} values for {len(tab['t'])} times")
@@ -118,45 +126,47 @@ def _program(p: dict, key: str, base: float, ctx):
         if not tab["t"][i] > tab["t"][i - 1]:
             raise ctx.error(f"{key}.table.t[{i}]", f"times must increase ({tab['t'][i - 1]:g} is followed "
                             f"by {tab['t'][i]:g})", tab["t"][i])
-    return P.Table(tuple(tab["t"]), tuple(_cv(c, v) for v in tab["values"]))
+    return {"kind": "table", "times": tuple(tab["t"]), "values": tuple(_cv(c, v) for v in tab["values"])}
 
 
-def _convert(value: dict, settings: dict, ctx) -> dict:
-    """Engine objects in internal units: programs per control, feedback laws, actuators, options."""
-    from f4bif.simulate import programs as P
-    from f4bif.simulate.feedback import Actuator, Condition, FeedbackLaw
-    t0, t1 = value["t_start"], value["t_end"]
-    if not t1 > t0:
-        raise ctx.error("simulate.t_end", f"must be > simulate.t_start ({t0:g} s)", t1)
+def _programs(value: dict, settings: dict, ctx) -> dict[str, list[dict]]:
+    """{control: [program, ...]}; additive programs alone on a control ride on its `controls` value."""
     controls = dict(settings.get("controls") or {})
-    from f4bif.facts import CONTROL_DEFAULTS
     base = {c: controls.get(c, CONTROL_DEFAULTS[c]) for c in CONTROL_NAMES}
-    progs: dict[str, list] = {}
+    progs: dict[str, list[dict]] = {}
     for i, p in enumerate(value["programs"]):
         key = f"simulate.programs[{i}]"
         c = p["control"]
-        if c in progs and ("constant" in p or any(isinstance(q, P.Constant) for q in progs[c])):
+        if c in progs and ("constant" in p or any(q["kind"] == "constant" for q in progs[c])):
             raise ctx.error(f"{key}.control", "a constant program cannot be combined with another program "
                             "on the same control", c)
         progs.setdefault(c, []).append(_program(p, key, base[c], ctx))
-    programs = {}
     for c, lst in progs.items():
-        # additive programs (pulse, doublet) ride on the level of the others, or on the controls value
-        levels = [q for q in lst if not isinstance(q, (P.Pulse, P.Doublet))]
-        if not levels:
-            lst = [P.Constant(_cv(c, base[c]))] + lst
-        programs[c] = lst[0] if len(lst) == 1 else P.Sum(tuple(lst))
-    feedback = []
-    for i, f in enumerate(value["feedback"]):
+        if all(q["kind"] in ADDITIVE_KINDS for q in lst):
+            lst.insert(0, {"kind": "constant", "level": _cv(c, base[c])})
+    return progs
+
+
+def _feedback(value: dict) -> list[dict]:
+    """Feedback laws: gains and references from display to internal units."""
+    out = []
+    for f in value["feedback"]:
         st, c = f["state"], f["control"]
         # gain in display units (control per state) -> internal
         k_disp = units.UNITS.get(c, ("", 1.0))[1] / units.UNITS.get(st, ("", 1.0))[1]
         when = None
         if "when" in f:
             w = f["when"]
-            when = Condition(w["state"], w["op"], _cv(w["state"], w["value"]), w["latch"])
-        feedback.append(FeedbackLaw(c, st, f["gain"] / k_disp, _cv(st, f["reference"]), when))
-    actuators, seen = [], {}
+            when = {"variable": w["state"], "op": w["op"], "threshold": _cv(w["state"], w["value"]),
+                    "latch": w["latch"]}
+        out.append({"control": c, "variable": st, "gain": f["gain"] / k_disp, "reference": _cv(st, f["reference"]),
+                    "when": when})
+    return out
+
+
+def _actuators(value: dict, ctx) -> list[dict]:
+    """Actuators: one per control, limits defaulting to the control's travel, internal units."""
+    out, seen = [], {}
     for i, a in enumerate(value["actuators"]):
         key = f"simulate.actuators[{i}]"
         c = a["control"]
@@ -167,7 +177,18 @@ def _convert(value: dict, settings: dict, ctx) -> dict:
         if not lo_d < hi_d:
             raise ctx.error(f"{key}.max", f"must be > {key}.min ({lo_d:g})", hi_d)
         rate = _cv(c, a["rate"]) if "rate" in a else math.inf
-        actuators.append(Actuator(c, _cv(c, lo_d), _cv(c, hi_d), rate, a.get("tau")))
+        out.append({"control": c, "lo": _cv(c, lo_d), "hi": _cv(c, hi_d), "rate": rate, "tau": a.get("tau")})
+    return out
+
+
+def _convert(value: dict, settings: dict, ctx) -> dict:
+    """Plain data in internal units: time span, options, programs per control, feedback laws, actuators."""
+    t0, t1 = value["t_start"], value["t_end"]
+    if not t1 > t0:
+        raise ctx.error("simulate.t_end", f"must be > simulate.t_start ({t0:g} s)", t1)
+    programs = _programs(value, settings, ctx)
+    feedback = _feedback(value)
+    actuators = _actuators(value, ctx)
     if "from_periodic" in value and "start" in settings:
         raise ctx.error("simulate.from_periodic", "give either the `start` section or simulate.from_periodic")
     if "from_periodic" not in value and "start" not in settings:

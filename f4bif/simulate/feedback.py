@@ -5,13 +5,14 @@ from __future__ import annotations
 import math
 import operator
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
 from f4bif.simulate.programs import ControlPrograms
 
 _OPS = {">=": operator.ge, ">": operator.gt, "<=": operator.le, "<": operator.lt}
+CONDITION_OPS = tuple(_OPS)
 
 
 def cclip(z, lo, hi):
@@ -92,6 +93,18 @@ class Actuator:
     @property
     def time_constant(self) -> float:
         return self.tau if self.tau is not None else 0.05
+
+
+def feedback_from_data(laws: Sequence[Mapping]) -> tuple[FeedbackLaw, ...]:
+    """Feedback laws from plain data: ``{"control", "variable", "gain", "reference", "when"}`` each, `when`
+    None or ``{"variable", "op", "threshold", "latch"}`` (internal units), e.g. a case's `simulate.feedback`."""
+    return tuple(FeedbackLaw(**{**d, "when": None if d.get("when") is None else Condition(**d["when"])})
+                 for d in laws)
+
+
+def actuators_from_data(items: Sequence[Mapping]) -> tuple[Actuator, ...]:
+    """Actuators from plain data: ``{"control", "lo", "hi", "rate", "tau"}`` each (internal units)."""
+    return tuple(Actuator(**d) for d in items)
 
 
 @dataclass

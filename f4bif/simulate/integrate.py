@@ -207,7 +207,7 @@ class _SingleRun:
 
     def __init__(self, model, x0, controls, t_span, schedules, feedback, actuators, opts: SimulationOptions):
         self.model, self.opts = model, opts
-        names = self.names = tuple(getattr(model, "state_names"))
+        names = self.names = tuple(model.state_names)
         n = self.n = len(names)
         x0 = np.asarray(x0, dtype=float)
         if x0.shape != (n,):
@@ -258,7 +258,7 @@ class _SingleRun:
     def integrate(self) -> None:
         """Segment by segment between program corners; a feedback switch restarts the segment."""
         t1 = self.t1
-        stops = sorted(set(b for b in self.cs.breakpoints() if self.t0 < b < t1)) + [t1]
+        stops = sorted({b for b in self.cs.breakpoints() if self.t0 < b < t1}) + [t1]
         stop_i = 0
         while self.t < t1 and stop_i < len(stops):
             t_end = stops[stop_i]

@@ -10,8 +10,9 @@ from typing import Callable
 import numpy as np
 
 from f4bif.errors import CaseError
-from f4bif.simulate.programs import ControlPrograms
+from f4bif.simulate.feedback import actuators_from_data, feedback_from_data
 from f4bif.simulate.integrate import SimulationOptions, SimulationResult, simulate
+from f4bif.simulate.programs import ControlPrograms, programs_from_data
 
 
 @dataclass
@@ -123,11 +124,11 @@ def run_simulate(case, *, output: str | None = None, plots: bool = True, use_sch
     u0 = np.array([case.controls[c] for c in ac.control_names], float)
     say("initial state")
     x0, u0 = initial_state(case, ac, schedules, u0, sec)
-    progs = ControlPrograms(tuple(ac.control_names), tuple(u0), sec["programs"])
+    progs = ControlPrograms(tuple(ac.control_names), tuple(u0), programs_from_data(sec["programs"]))
     say("integrate")
     res = simulate(ac, x0, progs, sec["t_span"], schedules=schedules,
-                   feedback=sec["feedback"] if use_feedback else (),
-                   actuators=sec["actuators"], options=SimulationOptions(**sec["options"]))
+                   feedback=feedback_from_data(sec["feedback"]) if use_feedback else (),
+                   actuators=actuators_from_data(sec["actuators"]), options=SimulationOptions(**sec["options"]))
     runtime = time.perf_counter() - t_start
     h5 = output or case.output_h5
     if not write:

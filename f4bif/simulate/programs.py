@@ -159,6 +159,22 @@ class Sum(Program):
         return tuple(sorted({b for p in self.parts for b in p.breakpoints()}))
 
 
+PROGRAM_TYPES: dict[str, type[Program]] = {"constant": Constant, "step": Step, "ramp": Ramp, "pulse": Pulse,
+                                           "doublet": Doublet, "table": Table}
+
+
+def program_from_data(parts: Sequence[Mapping]) -> Program:
+    """A program from plain data: a list of ``{"kind": <PROGRAM_TYPES key>, <field>: <value>, ...}``
+    (internal units, the fields of that program type); several parts make a `Sum` in that order."""
+    progs = [PROGRAM_TYPES[p["kind"]](**{k: v for k, v in p.items() if k != "kind"}) for p in parts]
+    return progs[0] if len(progs) == 1 else Sum(tuple(progs))
+
+
+def programs_from_data(data: Mapping[str, Sequence[Mapping]]) -> dict[str, Program]:
+    """{control: Program} from {control: parts} (see `program_from_data`), e.g. a case's `simulate.programs`."""
+    return {c: program_from_data(parts) for c, parts in data.items()}
+
+
 @dataclass(frozen=True)
 class ControlPrograms:
     """The control vector in time: a base vector `u0` with some components replaced by programs.

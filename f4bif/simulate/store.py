@@ -1,4 +1,9 @@
-"""Time histories in result files: a `SimulationResult` as an HDF5 group (display units) and back."""
+"""Time histories in result files: a `SimulationResult` as an HDF5 group (display units) and back.
+
+Plain data only: `simulation_group` builds the group as nested dicts for the result-file writer
+(`f4bif.io.hdf5.write_results(extra_groups=...)`); `read_simulation` turns the groups the reader
+returns (`f4bif.io.hdf5.read_results(...)`, or any object with `extra` and `path`) back into a result.
+"""
 
 from __future__ import annotations
 
@@ -7,6 +12,7 @@ import json
 import numpy as np
 
 from f4bif import units
+from f4bif.errors import DataError
 from f4bif.simulate.derived import DERIVED_UNITS
 from f4bif.simulate.integrate import SimEvent, SimulationResult
 
@@ -52,13 +58,11 @@ def _attr_json(a, key, default):
     return v
 
 
-def read_simulation(source, group: str = "simulation") -> SimulationResult:
-    """A `SimulationResult` (internal units) from a result file path or a `Results` object."""
-    from f4bif.errors import CaseError
-    from f4bif.io.hdf5 import Results, read_results
-    res = source if isinstance(source, Results) else read_results(source)
+def read_simulation(res, group: str = "simulation") -> SimulationResult:
+    """A `SimulationResult` (internal units) from the group `group` of a read result file (`res.extra`);
+    a `DataError` naming the file (`res.path`) when there is no such group."""
     if group not in res.extra:
-        raise CaseError(f"no time history {group!r} in the result file (groups: {', '.join(res.extra) or 'none'})",
+        raise DataError(f"no time history {group!r} in the result file (groups: {', '.join(res.extra) or 'none'})",
                         file=res.path)
     g = res.extra[group]
     a = g.get("@attrs", {})
