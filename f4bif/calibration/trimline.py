@@ -112,7 +112,7 @@ def hopf_on_line(model, a_lo: float, a_hi: float, u_fixed, free: int = 0, guess=
 
 def stable_intervals(points: list[TrimPoint], tol: float = 0.0) -> list[tuple[float, float]]:
     """Alpha intervals (ends at sample points) where every eigenvalue has real part < tol."""
-    out, start = [], None
+    out, start, prev = [], None, None
     for tp in points:
         st = np.max(tp.eig.real) < tol
         if st and start is None:

@@ -17,8 +17,9 @@ from f4bif.plot.time_history import DEFAULT_SERIES, save_projection, save_time_h
 from f4bif.runs import build
 from f4bif.runs.common import Progress, ShortRepr, say_nothing
 from f4bif.simulate.metrics import departure, transition
-from f4bif.simulate.programs import ControlPrograms
-from f4bif.simulate.run import SimulationOptions, SimulationResult, simulate
+from f4bif.simulate.feedback import actuators_from_data, feedback_from_data
+from f4bif.simulate.integrate import SimulationOptions, SimulationResult, simulate
+from f4bif.simulate.programs import ControlPrograms, programs_from_data
 from f4bif.simulate.store import simulation_group
 
 
@@ -121,11 +122,11 @@ def run_simulate(case: Case, *, output: str | None = None, plots: bool = True, u
     u0 = np.array([case.controls[c] for c in ac.control_names], float)
     say("initial state")
     x0, u0 = initial_state(case, ac, schedules, u0, sec)
-    progs = ControlPrograms(tuple(ac.control_names), tuple(u0), sec["programs"])
+    progs = ControlPrograms(tuple(ac.control_names), tuple(u0), programs_from_data(sec["programs"]))
     say("integrate")
     res = simulate(ac, x0, progs, sec["t_span"], schedules=schedules,
-                   feedback=sec["feedback"] if use_feedback else (),
-                   actuators=sec["actuators"], options=SimulationOptions(**sec["options"]))
+                   feedback=feedback_from_data(sec["feedback"]) if use_feedback else (),
+                   actuators=actuators_from_data(sec["actuators"]), options=SimulationOptions(**sec["options"]))
     runtime = time.perf_counter() - t_start
     h5 = output or case.output_h5
     if not write:
