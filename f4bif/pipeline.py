@@ -12,7 +12,7 @@ import numpy as np
 
 from f4bif.results import Branch
 from f4bif.io.case import Case
-from f4bif.errors import CaseError
+from f4bif.errors import CaseError, DataError
 
 log = logging.getLogger(__name__)
 
@@ -35,11 +35,8 @@ def build_aircraft(case: Case):
     from f4bif.model import Aircraft
     try:
         return Aircraft.from_config(**case.model)
-    except CaseError as err:
-        if err.file:
-            raise
-        raise CaseError(err.message, file=case.path, key=err.key, value=err.value,
-                        has_value=err.has_value) from None
+    except DataError as err:
+        raise CaseError.wrap(err, file=case.path, prefix="model") from None
 
 
 def build_schedules(case: Case) -> list:

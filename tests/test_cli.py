@@ -150,6 +150,23 @@ def test_info_states_reconstruction(tmp_path, run_cli):
     assert r.exit_code == 2 and "--tables" in r.stderr
 
 
+def test_bad_table_file_named_by_check_and_info(tables, write_case, tmp_path, run_cli):
+    """A table error from the model (a DataError) reaches the user as the same one line from `check` and
+    `info`: the table file, its key and the value, exit status 2, no traceback."""
+    import shutil
+    d = tmp_path / "tabs"
+    shutil.copytree(tables, d)
+    f = d / "Cl_p.csv"
+    f.write_text(f.read_text().replace("# units: 1/rad", "# units: furlongs", 1))
+    line = (f"error: {f}: `units`: header `units` not understood for Cl_p (use 1/rad, 1/deg or 1) "
+            "(got 'furlongs')")
+    case = write_case(CASE + f"model: {{order: 8, aero_tables: {d}}}\n")
+    for args in (["check", str(case)], ["info", "--tables", str(d)]):
+        r = run_cli(args, tmp_path)
+        assert r.exit_code == 2 and r.stderr.strip() == line, r.output
+        assert "Traceback" not in r.output
+
+
 class ToyTwoBranches(ToyAircraft):
     """p' = (mu + C - p^2)(p - P2): besides the fold branch, an isolated branch p = P2 for every mu."""
 

@@ -254,18 +254,23 @@ def test_as_system_scales_the_free_control(ac8):
 
 
 def test_config_errors(tables):
-    from f4bif.errors import CaseError
-    with pytest.raises(CaseError, match="model.order"):
+    """The model raises DataError with keys relative to a case's `model` section; the run layer's
+    CaseError.wrap(prefix="model") gives the case-file key."""
+    from f4bif.errors import CaseError, DataError
+    with pytest.raises(DataError, match="`order`") as e:
         Aircraft.from_config(order=6, aero_tables=tables)
-    with pytest.raises(CaseError, match="model.interpolation"):
+    assert e.value.key == "order" and e.value.value == 6
+    wrapped = CaseError.wrap(e.value, file="case.yaml", prefix="model")
+    assert str(wrapped) == "case.yaml: `model.order`: must be 5, 7, 8 or 10 (got 6)"
+    with pytest.raises(DataError, match="`interpolation`"):
         Aircraft.from_config(interpolation="spline", aero_tables=tables)
-    with pytest.raises(CaseError, match="model.sas.gain"):
+    with pytest.raises(DataError, match="`sas.gain`"):
         Aircraft.from_config(order=10, aero_tables=tables, sas={"gain": 1.0})
-    with pytest.raises(CaseError, match="model.sas"):
+    with pytest.raises(DataError, match="`sas`: SAS gains need model.order 10"):
         Aircraft.from_config(order=8, aero_tables=tables, sas={"yaw_rate_gain": 1.0})
-    with pytest.raises(CaseError, match="model.fixed_states.psi"):
+    with pytest.raises(DataError, match="`fixed_states.psi`"):
         Aircraft.from_config(order=7, aero_tables=tables, fixed_states={"psi": 0.0})
-    with pytest.raises(CaseError, match="controls.thrust_N"):
+    with pytest.raises(DataError, match="controls.thrust_N"):
         Aircraft.from_config(aero_tables=tables).controls({"thrust_N": 1.0})
 
 
@@ -294,7 +299,7 @@ def test_units_and_names(ac8, tables):
 
 
 def test_aircraft_yaml_errors(tables, tmp_path):
-    from f4bif.errors import CaseError
+    from f4bif.errors import DataError
     from f4bif.model.aircraft import DATA_DIR
     good = (DATA_DIR / "aircraft.yaml").read_text()
     f = tmp_path / "aircraft.yaml"
@@ -305,6 +310,6 @@ def test_aircraft_yaml_errors(tables, tmp_path):
                             ("[-21.0, 9.0]", "[9.0, -21.0]", "stabilator_travel_deg")):
         assert old in good
         f.write_text(good.replace(old, new))
-        with pytest.raises(CaseError, match=match) as e:
+        with pytest.raises(DataError, match=match) as e:
             Aircraft.from_config(aero_tables=tables, aircraft_data=f)
         assert str(f) in str(e.value)

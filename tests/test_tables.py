@@ -5,7 +5,7 @@ import shutil
 import numpy as np
 import pytest
 
-from f4bif.errors import CaseError
+from f4bif.errors import DataError
 from f4bif.model import load_tables
 from f4bif.model.synthetic import write_synthetic_tables
 from f4bif.model.tables import COEFFICIENTS, write_table
@@ -60,15 +60,15 @@ def test_per_degree_units_are_converted(tdir):
 
 
 def test_missing_directory(tmp_path):
-    with pytest.raises(CaseError, match="not found") as e:
+    with pytest.raises(DataError, match="not found") as e:
         load_tables(tmp_path / "nope")
-    assert e.value.key == "model.aero_tables"
+    assert e.value.key == "aero_tables"
 
 
 def test_missing_coefficient(tdir):
     (tdir / "Cn_r.csv").unlink()
     (tdir / "CL_q.csv").unlink()
-    with pytest.raises(CaseError, match="CL_q.csv, Cn_r.csv"):
+    with pytest.raises(DataError, match="CL_q.csv, Cn_r.csv"):
         load_tables(tdir)
 
 
@@ -76,50 +76,50 @@ def test_missing_coefficient(tdir):
 def test_missing_header_key(tdir, key):
     f = tdir / "CD_0.csv"
     f.write_text("\n".join(l for l in f.read_text().splitlines() if not l.startswith(f"# {key}:")) + "\n")
-    with pytest.raises(CaseError, match=f"# {key}") as e:
+    with pytest.raises(DataError, match=f"# {key}") as e:
         load_tables(tdir)
     assert "CD_0.csv" in str(e.value)
 
 
 def test_coefficient_name_mismatch(tdir):
     _edit(tdir / "Cm_q.csv", "# coefficient: Cm_q", "# coefficient: Cm_0")
-    with pytest.raises(CaseError, match="Cm_q.csv.*coefficient.*'Cm_0'"):
+    with pytest.raises(DataError, match="Cm_q.csv.*coefficient.*'Cm_0'"):
         load_tables(tdir)
 
 
 def test_bad_units(tdir):
     _edit(tdir / "Cl_p.csv", "# units: 1/rad", "# units: furlongs")
-    with pytest.raises(CaseError, match="furlongs"):
+    with pytest.raises(DataError, match="furlongs"):
         load_tables(tdir)
     _edit(tdir / "Cl_p.csv", "# units: furlongs", "# units: 1/rad (per p b/2V)")
     load_tables(tdir)                     # a parenthesised note after the unit is fine
     _edit(tdir / "CL_0.csv", "# units: 1", "# units: 1/deg")
-    with pytest.raises(CaseError, match="CL_0"):
+    with pytest.raises(DataError, match="CL_0"):
         load_tables(tdir)                 # a static coefficient has no per-degree form
 
 
 def test_wrong_columns(tdir):
     _edit(tdir / "CY_r.csv", "alpha_deg,CY_r", "alpha_deg,CY_p")
-    with pytest.raises(CaseError, match="CY_r.csv.*alpha_deg,CY_r"):
+    with pytest.raises(DataError, match="CY_r.csv.*alpha_deg,CY_r"):
         load_tables(tdir)
 
 
 def test_first_column_must_be_alpha(tdir):
     _edit(tdir / "CY_r.csv", "alpha_deg,CY_r", "alpha,CY_r")
-    with pytest.raises(CaseError, match="alpha_deg"):
+    with pytest.raises(DataError, match="alpha_deg"):
         load_tables(tdir)
 
 
 def test_not_a_number_names_row_and_column(tdir):
     i = _set_row(tdir / "Cn_p.csv", "10,", lambda row: "10,abc")
-    with pytest.raises(CaseError, match=rf"Cn_p.csv.*row {i + 1}, column 'Cn_p'.*'abc'"):
+    with pytest.raises(DataError, match=rf"Cn_p.csv.*row {i + 1}, column 'Cn_p'.*'abc'"):
         load_tables(tdir)
 
 
 @pytest.mark.parametrize("bad", ["nan", "inf", "-inf"])
 def test_nan_is_rejected(tdir, bad):
     i = _set_row(tdir / "Cl_da.csv", "20,", lambda row: f"20,{bad}")
-    with pytest.raises(CaseError, match=rf"row {i + 1}.*finite"):
+    with pytest.raises(DataError, match=rf"row {i + 1}.*finite"):
         load_tables(tdir)
 
 
@@ -130,33 +130,33 @@ def test_nan_in_2d_table(tdir):
         return ",".join(fields)
 
     i = _set_row(tdir / "Cl_beta.csv", "0,", nan_in_column_3)
-    with pytest.raises(CaseError, match=rf"Cl_beta.csv.*row {i + 1}, column 'beta_deg=-10'"):
+    with pytest.raises(DataError, match=rf"Cl_beta.csv.*row {i + 1}, column 'beta_deg=-10'"):
         load_tables(tdir)
 
 
 def test_alpha_must_increase(tdir):
     _edit(tdir / "CD_de.csv", "\n15,", "\n12,")
     _edit(tdir / "CD_de.csv", "\n10,", "\n15,")
-    with pytest.raises(CaseError, match=r"CD_de.csv.*alpha grid must increase strictly \(15.0 is followed by 12.0"):
+    with pytest.raises(DataError, match=r"CD_de.csv.*alpha grid must increase strictly \(15.0 is followed by 12.0"):
         load_tables(tdir)
 
 
 def test_beta_must_increase(tdir):
     _edit(tdir / "Cl_beta.csv", "beta_deg=10", "beta_deg=-20")
-    with pytest.raises(CaseError, match=r"beta grid must increase strictly \(0.0 is followed by -20.0"):
+    with pytest.raises(DataError, match=r"beta grid must increase strictly \(0.0 is followed by -20.0"):
         load_tables(tdir)
 
 
 def test_beta_columns_named(tdir):
     _edit(tdir / "Cl_beta.csv", "beta_deg=10", "b=10")
-    with pytest.raises(CaseError, match="beta_deg=<value>.*'b=10'"):
+    with pytest.raises(DataError, match="beta_deg=<value>.*'b=10'"):
         load_tables(tdir)
 
 
 def test_alpha_coverage(tdir):
     f = tdir / "Cm_0.csv"
     f.write_text("\n".join(l for l in f.read_text().splitlines() if not l.startswith("110,")) + "\n")
-    with pytest.raises(CaseError, match=r"Cm_0.csv.*cover -90 \.\.\. 110 deg \(it runs -90 \.\.\. 105\)"):
+    with pytest.raises(DataError, match=r"Cm_0.csv.*cover -90 \.\.\. 110 deg \(it runs -90 \.\.\. 105\)"):
         load_tables(tdir)
 
 
@@ -164,17 +164,17 @@ def test_beta_coverage(tdir):
     a = np.arange(-90.0, 110.1, 5.0)
     write_table(tdir / "Cl_beta.csv", "Cl_beta", a, np.zeros((a.size, 3)), provenance="x",
                 beta_deg=[-20.0, 0.0, 20.0])
-    with pytest.raises(CaseError, match=r"beta grid must cover -30 \.\.\. 30 deg"):
+    with pytest.raises(DataError, match=r"beta grid must cover -30 \.\.\. 30 deg"):
         load_tables(tdir)
 
 
 def test_field_count(tdir):
     _edit(tdir / "CY_da.csv", "\n0,", "\n0,1,")
-    with pytest.raises(CaseError, match="CY_da.csv.*3 fields, the header has 2"):
+    with pytest.raises(DataError, match="CY_da.csv.*3 fields, the header has 2"):
         load_tables(tdir)
 
 
 def test_no_header_row(tdir):
     (tdir / "CY_dr.csv").write_text("# coefficient: CY_dr\n")
-    with pytest.raises(CaseError, match="no header row"):
+    with pytest.raises(DataError, match="no header row"):
         load_tables(tdir)

@@ -24,12 +24,15 @@ def info(order: str, interpolation: str, tables: str | None) -> None:
 
     Example: f4bif info --order 8
     """
-    from f4bif.errors import CaseError
+    from f4bif.errors import CaseError, DataError
     import os
     if tables is not None and not os.path.isdir(tables):
         raise CaseError("directory not found", key="--tables", value=tables)
     from f4bif.model import Aircraft
-    ac = Aircraft.from_config(order=int(order), interpolation=interpolation, aero_tables=tables)
+    try:
+        ac = Aircraft.from_config(order=int(order), interpolation=interpolation, aero_tables=tables)
+    except DataError as err:   # no case file here: the table file (or the directory) names the problem
+        raise CaseError.wrap(err) from None
     text = ac.summary()
     click.echo(text)
     if "reconstruction" not in text:

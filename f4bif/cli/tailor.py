@@ -43,6 +43,7 @@ def tailor_cmd(case_file: str, output: str | None, no_plots: bool, modal_file: s
 
     Example: f4bif tailor cases/fig7_tailor.yaml
     """
+    from f4bif.errors import CaseError, DataError
     from f4bif.tailoring.run import run_tailor
     case = load_case(case_file)
     if modal_file is not None:
@@ -52,7 +53,10 @@ def tailor_cmd(case_file: str, output: str | None, no_plots: bool, modal_file: s
         _curve(case, curve_file, label, second, second_range, output, plots=not no_plots)
         return
     with Progress(5, desc="tailor") as bar:
-        res = run_tailor(case, output=output, plots=not no_plots, progress=bar)
+        try:
+            res = run_tailor(case, output=output, plots=not no_plots, progress=bar)
+        except DataError as err:   # from the model's tables or settings (run_tailor builds the aircraft)
+            raise CaseError.wrap(err, file=case.path, prefix="model") from None
     s = res.schedule
     su, cu = units.display_unit(s.state), units.display_unit(s.control)
     click.echo(f"schedule {s.control}({s.state}): {s.breakpoints.size} points, {s.state} "
@@ -81,9 +85,13 @@ def _point(path: str, label: int):
 
 def _system_for(case, b):
     """The case's aircraft system with the branch's parameter free (its scale kept), schedules applied."""
+    from f4bif.errors import CaseError, DataError
     from f4bif.model import Aircraft
     from f4bif.model.equations import CONTROL_NAMES
-    ac = Aircraft.from_config(**case.model)
+    try:
+        ac = Aircraft.from_config(**case.model)
+    except DataError as err:
+        raise CaseError.wrap(err, file=case.path, prefix="model") from None
     free = b.parameter_name if b.parameter_name in CONTROL_NAMES else "delta_stab"
     system = ac.as_system(free=free, controls=case.controls, scale=float(b.options.get("scale", 1.0)))
     if case.schedules:

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from f4bif.errors import CaseError
+from f4bif.errors import DataError
 from f4bif.facts import HELD_STATES, MIRROR_CONTROLS, MIRROR_STATES
 from f4bif.units import DEG, INTERNAL_UNITS, display_unit
 
@@ -32,17 +32,17 @@ def _default_backend() -> str:
     """'compiled' (numba kernels, `fast.py`) unless F4BIF_MODEL_BACKEND=numpy selects the reference path."""
     b = os.environ.get(BACKEND_ENV, "compiled").strip().lower() or "compiled"
     if b not in BACKENDS:
-        raise CaseError(f"must be one of {', '.join(BACKENDS)}", key=BACKEND_ENV, value=b)
+        raise DataError(f"must be one of {', '.join(BACKENDS)}", key=BACKEND_ENV, value=b)
     return b
 
 
 def _num(d: dict, key: str, file: str, path: str) -> float:
     if key not in d:
-        raise CaseError("missing value", file=file, key=f"{path}{key}")
+        raise DataError("missing value", file=file, key=f"{path}{key}")
     try:
         return float(d[key])
     except (TypeError, ValueError):
-        raise CaseError("must be a number", file=file, key=f"{path}{key}", value=d[key]) from None
+        raise DataError("must be a number", file=file, key=f"{path}{key}", value=d[key]) from None
 
 
 def read_aircraft_yaml(path: Path) -> dict:
@@ -51,15 +51,15 @@ def read_aircraft_yaml(path: Path) -> dict:
     try:
         d = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
     except FileNotFoundError:
-        raise CaseError("aircraft data file not found", file=file) from None
+        raise DataError("aircraft data file not found", file=file) from None
     if not isinstance(d, dict):
-        raise CaseError("must hold a mapping", file=file)
+        raise DataError("must hold a mapping", file=file)
     out = {"name": str(d.get("name", "aircraft")), "mass": _num(d, "mass", file, "")}
     for sect, keys in (("inertia", ("Ixx", "Iyy", "Izz", "Ixz")), ("geometry", ("S", "b", "c")),
                        ("nozzle", ("x", "z")), ("condition", ("altitude_ft", "thrust"))):
         sub = d.get(sect)
         if not isinstance(sub, dict):
-            raise CaseError("missing section", file=file, key=sect)
+            raise DataError("missing section", file=file, key=sect)
         for k in keys:
             out[f"{sect}.{k}"] = _num(sub, k, file, f"{sect}.")
     out["fixed_states"] = dict(d.get("fixed_states") or {})
@@ -67,12 +67,12 @@ def read_aircraft_yaml(path: Path) -> dict:
     out["nozzle.travel_deg"] = float(d.get("nozzle", {}).get("travel_deg", 22.0))
     st = d.get("stabilator_travel_deg", [-21.0, 9.0])
     if not (isinstance(st, (list, tuple)) and len(st) == 2 and float(st[0]) < float(st[1])):
-        raise CaseError("must be [min, max] in degrees with min < max", file=file, key="stabilator_travel_deg",
+        raise DataError("must be [min, max] in degrees with min < max", file=file, key="stabilator_travel_deg",
                         value=st)
     out["stabilator_travel_deg"] = (float(st[0]), float(st[1]))
     for k in ("mass", "inertia.Ixx", "inertia.Iyy", "inertia.Izz", "geometry.S", "geometry.b", "geometry.c"):
         if not out[k] > 0:
-            raise CaseError("must be positive", file=file, key=k, value=out[k])
+            raise DataError("must be positive", file=file, key=k, value=out[k])
     return out
 
 
@@ -96,7 +96,7 @@ class Aircraft:
                  tables_source: str = "", altitude: float = 0.0, nozzle_travel: float = 22.0 * DEG,
                  stabilator_travel: tuple[float, float] = (-21.0 * DEG, 9.0 * DEG), backend: str | None = None):
         if order not in HELD:
-            raise CaseError("must be 5, 7, 8 or 10", key="model.order", value=order)
+            raise DataError("must be 5, 7, 8 or 10", key="order", value=order)
         self.params = params
         self.order = order
         self.sas = sas if order == 10 else None
@@ -105,10 +105,10 @@ class Aircraft:
         fixed = {"V": 150.0, "phi": 0.0, "theta": 0.0}
         for k, v in (fixed_states or {}).items():
             if k not in fixed:
-                raise CaseError("unknown fixed state (known: V, phi, theta)", key=f"model.fixed_states.{k}")
+                raise DataError("unknown fixed state (known: V, phi, theta)", key=f"fixed_states.{k}")
             fixed[k] = float(v)
         if not fixed["V"] > 0:
-            raise CaseError("must be positive", key="model.fixed_states.V", value=fixed["V"])
+            raise DataError("must be positive", key="fixed_states.V", value=fixed["V"])
         self.fixed_states = {k: fixed[k] for k in HELD[order]}
         self._fixed_all = fixed
         names = tuple(s for s in STATE_NAMES if s not in HELD[order])
@@ -138,9 +138,9 @@ class Aircraft:
         default can be changed with the environment variable F4BIF_MODEL_BACKEND.
         """
         if interpolation not in KINDS:
-            raise CaseError(f"must be one of {', '.join(KINDS)}", key="model.interpolation", value=interpolation)
+            raise DataError(f"must be one of {', '.join(KINDS)}", key="interpolation", value=interpolation)
         if sas is not None and order != 10:
-            raise CaseError(f"SAS gains need model.order 10, not {order}", key="model.sas")
+            raise DataError(f"SAS gains need model.order 10, not {order}", key="sas")
         tables = Path(aero_tables) if aero_tables is not None else DATA_DIR
         if aircraft_data is None:
             aircraft_data = tables / "aircraft.yaml" if (tables / "aircraft.yaml").is_file() \
@@ -184,7 +184,7 @@ class Aircraft:
     @backend.setter
     def backend(self, value: str) -> None:
         if value not in BACKENDS:
-            raise CaseError(f"must be one of {', '.join(BACKENDS)}", key="model.backend", value=value)
+            raise DataError(f"must be one of {', '.join(BACKENDS)}", key="backend", value=value)
         self._backend = value
 
     def compiled(self):
@@ -275,7 +275,7 @@ class Aircraft:
         u = np.array([0.0, 0.0, 0.0, self.default_thrust, 0.0])
         for k, v in (values or {}).items():
             if k not in CONTROL_NAMES:
-                raise CaseError(f"unknown control (known: {', '.join(CONTROL_NAMES)})", key=f"controls.{k}")
+                raise DataError(f"unknown control (known: {', '.join(CONTROL_NAMES)})", key=f"controls.{k}")
             u[CONTROL_NAMES.index(k)] = float(v)
         return u
 
@@ -348,11 +348,11 @@ class Aircraft:
         scale * par0[free] is the given control value), 'free', 'free_index', 'scale', 'aircraft'.
         """
         if free not in CONTROL_NAMES:
-            raise CaseError(f"unknown control (known: {', '.join(CONTROL_NAMES)})", key="free_parameter.name",
+            raise DataError(f"unknown control (known: {', '.join(CONTROL_NAMES)})", key="free_parameter.name",
                             value=free)
         scale = float(scale)
         if not (np.isfinite(scale) and scale != 0.0):
-            raise CaseError("must be a finite non-zero number", key="free_parameter.scale", value=scale)
+            raise DataError("must be a finite non-zero number", key="free_parameter.scale", value=scale)
         jf = CONTROL_NAMES.index(free)
         mult = np.ones(5)
         mult[jf] = scale

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from f4bif.errors import CaseError
+from f4bif.errors import DataError
 
 from f4bif.facts import SAS_KEYS, SAS_STATE_NAMES  # noqa: F401  (re-exported)
 
@@ -31,20 +31,20 @@ class SASParams:
         for key in ("washout_tau", "actuator_tau"):
             v = getattr(self, key)
             if not (np.isfinite(v) and v > 0):
-                raise CaseError("must be a positive time constant in seconds", key=f"model.sas.{key}", value=v)
+                raise DataError("must be a positive time constant in seconds", key=f"sas.{key}", value=v)
         if not np.isfinite(self.yaw_rate_gain):
-            raise CaseError("must be finite", key="model.sas.yaw_rate_gain", value=self.yaw_rate_gain)
+            raise DataError("must be finite", key="sas.yaw_rate_gain", value=self.yaw_rate_gain)
 
     @classmethod
     def from_config(cls, cfg: dict | None, defaults: dict | None = None) -> "SASParams":
         merged = dict(defaults or {})
         for k, v in (cfg or {}).items():
             if k not in SAS_KEYS:
-                raise CaseError(f"unknown SAS key (known: {', '.join(SAS_KEYS)})", key=f"model.sas.{k}", value=v)
+                raise DataError(f"unknown SAS key (known: {', '.join(SAS_KEYS)})", key=f"sas.{k}", value=v)
             merged[k] = v
         unknown = [k for k in merged if k not in SAS_KEYS]
         if unknown:
-            raise CaseError(f"unknown SAS key (known: {', '.join(SAS_KEYS)})", key=f"model.sas.{unknown[0]}")
+            raise DataError(f"unknown SAS key (known: {', '.join(SAS_KEYS)})", key=f"sas.{unknown[0]}")
         return cls(**{k: float(v) for k, v in merged.items()})
 
 

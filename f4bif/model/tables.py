@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from f4bif.errors import CaseError
+from f4bif.errors import DataError
 from f4bif.units import DEG
 
 # The 24 coefficients of the build-up (docs/architecture.md); Cl_beta is the one 2-D table (alpha, beta).
@@ -75,9 +75,9 @@ def _float(text: str, path: Path, row: int, col: str) -> float:
     try:
         v = float(text)
     except ValueError:
-        raise CaseError(f"row {row}, column {col!r}: not a number", file=str(path), value=text) from None
+        raise DataError(f"row {row}, column {col!r}: not a number", file=str(path), value=text) from None
     if not math.isfinite(v):
-        raise CaseError(f"row {row}, column {col!r}: value must be finite (no NaN or inf)",
+        raise DataError(f"row {row}, column {col!r}: value must be finite (no NaN or inf)",
                         file=str(path), value=text)
     return v
 
@@ -85,13 +85,13 @@ def _float(text: str, path: Path, row: int, col: str) -> float:
 def _increasing(values: list[float], path: Path, what: str, where) -> None:
     for i in range(len(values) - 1):
         if not values[i + 1] > values[i]:
-            raise CaseError(f"the {what} grid must increase strictly ({values[i]!r} is followed by "
+            raise DataError(f"the {what} grid must increase strictly ({values[i]!r} is followed by "
                             f"{values[i + 1]!r}, {where(i + 1)})", file=str(path))
 
 
 def _covers(values: list[float], cover: tuple[float, float], path: Path, what: str) -> None:
     if values[0] > cover[0] or values[-1] < cover[1]:
-        raise CaseError(f"the {what} grid must cover {cover[0]:g} ... {cover[1]:g} deg "
+        raise DataError(f"the {what} grid must cover {cover[0]:g} ... {cover[1]:g} deg "
                         f"(it runs {values[0]:g} ... {values[-1]:g})", file=str(path))
 
 
@@ -101,7 +101,7 @@ def _unit_factor(units: str, name: str, path: Path) -> float:
         return 1.0
     if u in _PER_DEG and name not in STATIC:
         return 1.0 / DEG
-    raise CaseError(f"header `units` not understood for {name} (use 1/rad, 1/deg or 1)",
+    raise DataError(f"header `units` not understood for {name} (use 1/rad, 1/deg or 1)",
                     file=str(path), key="units", value=units)
 
 
@@ -127,7 +127,7 @@ def read_csv(path: Path) -> tuple[dict, list[str], list[tuple[int, list[str]]]]:
             else:
                 rows.append((lineno, fields))
     if columns is None:
-        raise CaseError("no header row (expected e.g. `alpha_deg,CL_0`)", file=str(path))
+        raise DataError("no header row (expected e.g. `alpha_deg,CL_0`)", file=str(path))
     return meta, columns, rows
 
 
@@ -135,32 +135,32 @@ def _load_one(path: Path, name: str):
     meta, columns, rows = read_csv(path)
     for key in REQUIRED_KEYS:
         if key not in meta:
-            raise CaseError(f"missing header line `# {key}: ...`", file=str(path), key=key)
+            raise DataError(f"missing header line `# {key}: ...`", file=str(path), key=key)
     if meta["coefficient"] != name:
-        raise CaseError(f"header `coefficient` must name the file's coefficient {name!r}",
+        raise DataError(f"header `coefficient` must name the file's coefficient {name!r}",
                         file=str(path), key="coefficient", value=meta["coefficient"])
     factor = _unit_factor(meta["units"], name, path)
     if columns[0] != "alpha_deg":
-        raise CaseError("the first column must be `alpha_deg`", file=str(path), value=columns[0])
+        raise DataError("the first column must be `alpha_deg`", file=str(path), value=columns[0])
     if name == TABLE_2D:
         betas = []
         for col in columns[1:]:
             if not col.startswith("beta_deg="):
-                raise CaseError("2-D table columns after `alpha_deg` must be `beta_deg=<value>`",
+                raise DataError("2-D table columns after `alpha_deg` must be `beta_deg=<value>`",
                                 file=str(path), value=col)
             betas.append(_float(col[len("beta_deg="):], path, 0, col))
         if len(betas) < 2:
-            raise CaseError("a 2-D table needs at least two `beta_deg=` columns", file=str(path))
+            raise DataError("a 2-D table needs at least two `beta_deg=` columns", file=str(path))
         _increasing(betas, path, "beta", lambda i: f"column {i + 2}")
         _covers(betas, BETA_COVER_DEG, path, "beta")
     elif columns[1:] != [name]:
-        raise CaseError(f"columns must be `alpha_deg,{name}`", file=str(path), value=",".join(columns))
+        raise DataError(f"columns must be `alpha_deg,{name}`", file=str(path), value=",".join(columns))
     if len(rows) < 2:
-        raise CaseError("a table needs at least two rows", file=str(path))
+        raise DataError("a table needs at least two rows", file=str(path))
     alpha, vals = [], []
     for lineno, fields in rows:
         if len(fields) != len(columns):
-            raise CaseError(f"row at line {lineno} has {len(fields)} fields, the header has {len(columns)}",
+            raise DataError(f"row at line {lineno} has {len(fields)} fields, the header has {len(columns)}",
                             file=str(path))
         alpha.append(_float(fields[0], path, lineno, "alpha_deg"))
         vals.append([_float(v, path, lineno, c) for v, c in zip(fields[1:], columns[1:])])
@@ -174,14 +174,14 @@ def _load_one(path: Path, name: str):
 
 
 def load_tables(path) -> AeroTables:
-    """Read and check the 24 `<NAME>.csv` tables in directory `path`; raises `CaseError` naming what is wrong."""
+    """Read and check the 24 `<NAME>.csv` tables in directory `path`; raises `DataError` naming what is wrong."""
     root = Path(path)
     if not root.is_dir():
-        raise CaseError("aerodynamic table directory not found", key="model.aero_tables", value=str(path))
+        raise DataError("aerodynamic table directory not found", key="aero_tables", value=str(path))
     missing = [n for n in COEFFICIENTS if not (root / f"{n}.csv").is_file()]
     if missing:
-        raise CaseError(f"missing coefficient table(s): {', '.join(m + '.csv' for m in missing)}",
-                        file=str(root), key="model.aero_tables")
+        raise DataError(f"missing coefficient table(s): {', '.join(m + '.csv' for m in missing)}",
+                        file=str(root), key="aero_tables")
     tables = {n: _load_one(root / f"{n}.csv", n) for n in COEFFICIENTS}
     return AeroTables(str(root), tables)
 
