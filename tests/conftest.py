@@ -54,8 +54,8 @@ def use_aircraft(monkeypatch):
 
 @pytest.fixture(scope="module")
 def tables(tmp_path_factory):
-    """A directory of synthetic aerodynamic tables (`f4bif.model.synthetic`), written once per test module."""
-    from f4bif.model.synthetic import write_synthetic_tables
+    """A directory of synthetic aerodynamic tables (`support/synthetic.py`), written once per test module."""
+    from support.synthetic import write_synthetic_tables
     return write_synthetic_tables(tmp_path_factory.mktemp("syn"))
 
 

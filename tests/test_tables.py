@@ -7,8 +7,8 @@ import pytest
 
 from f4bif.errors import DataError
 from f4bif.model import load_tables
-from f4bif.model.synthetic import write_synthetic_tables
 from f4bif.model.tables import COEFFICIENTS, write_table
+from support.synthetic import write_synthetic_tables
 
 
 @pytest.fixture(scope="module")

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-
 G0 = 9.80665            # m/s^2, standard gravity (also the model's constant g)
 R_AIR = 287.05287       # J/(kg K), specific gas constant of dry air
 T0 = 288.15             # K, sea-level temperature
@@ -34,7 +32,3 @@ def density(h_geometric: float) -> float:
     """ISA air density in kg/m^3 at a geometric altitude in metres (0.7711 at 15,000 ft)."""
     return isa(h_geometric)[2]
 
-
-def speed_of_sound(h_geometric: float) -> float:
-    """ISA speed of sound in m/s (gamma = 1.4)."""
-    return math.sqrt(1.4 * R_AIR * isa(h_geometric)[0])

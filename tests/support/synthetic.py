@@ -1,4 +1,4 @@
-"""A small smooth synthetic table set in the f4bif format, for tests and examples (not an aircraft's data)."""
+"""A small smooth synthetic table set in the f4bif format, for the tests (not an aircraft's data)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .tables import COEFFICIENTS, write_table
+from f4bif.model.tables import COEFFICIENTS, write_table
 
 
 def _curves(a: np.ndarray, b: np.ndarray) -> dict:
@@ -33,6 +33,6 @@ def write_synthetic_tables(directory, alpha_step_deg: float = 5.0, beta_step_deg
     for name in COEFFICIENTS:
         units = "1" if name in ("CL_0", "CD_0", "Cm_0") else "1/rad"
         write_table(root / f"{name}.csv", name, alpha_deg, curves[name], units=units,
-                    provenance="synthetic smooth test set (f4bif.model.synthetic)",
+                    provenance="synthetic smooth test set (tests/support/synthetic.py)",
                     beta_deg=beta_deg if name == "Cl_beta" else None)
     return root
