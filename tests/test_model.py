@@ -37,7 +37,7 @@ def test_isa_density_at_15000_ft():
 def reference_f(x, u, tab, P):
     """An independent scalar implementation written from docs/model.md (scipy splines, math module)."""
     p, q, r, al, be, V, ph, th = (float(v) for v in x)
-    ds, da, dr, T, dtv = (float(v) for v in u)
+    d_stab, da, dr, T, dtv = (float(v) for v in u)
     c = {n: float(CubicSpline(t.alpha, t.values, bc_type="natural")(al))
          for n, t in tab.tables.items() if n != "Cl_beta"}
     cb = tab["Cl_beta"]
@@ -45,8 +45,8 @@ def reference_f(x, u, tab, P):
     clb = float(CubicSpline(cb.beta, col, bc_type="natural")(be))
     qs = 0.5 * P.rho * V ** 2 * P.S
     ph_, qh, rh = p * P.b / (2 * V), q * P.c / (2 * V), r * P.b / (2 * V)
-    CL = c["CL_0"] + c["CL_de"] * ds + c["CL_q"] * qh
-    CD = c["CD_0"] + c["CD_de"] * ds
+    CL = c["CL_0"] + c["CL_de"] * d_stab + c["CL_q"] * qh
+    CD = c["CD_0"] + c["CD_de"] * d_stab
     CY = c["CY_beta"] * be + c["CY_da"] * da + c["CY_dr"] * dr + c["CY_p"] * ph_ + c["CY_r"] * rh
     Cl = clb * be + c["Cl_da"] * da + c["Cl_dr"] * dr + c["Cl_p"] * ph_ + c["Cl_r"] * rh
     Cn = c["Cn_beta"] * be + c["Cn_da"] * da + c["Cn_dr"] * dr + c["Cn_p"] * ph_ + c["Cn_r"] * rh
@@ -58,7 +58,7 @@ def reference_f(x, u, tab, P):
     Cwb = np.array([[ca * cbt, sbt, sa * cbt], [-ca * sbt, cbt, -sa * sbt], [-sa, 0, ca]])
     Xw, Yw, Zw = Cwb @ F + qs * np.array([-CD + CY * sbt, CY * cbt, -CL])
     ad = q - math.tan(be) * (p * ca + r * sa) + Zw / (m * V * cbt)
-    Cm = c["Cm_0"] + c["Cm_de"] * ds + c["Cm_q"] * qh + c["Cm_adot"] * ad * P.c / (2 * V)
+    Cm = c["Cm_0"] + c["Cm_de"] * d_stab + c["Cm_q"] * qh + c["Cm_adot"] * ad * P.c / (2 * V)
     L, N = qs * P.b * Cl, qs * P.b * Cn
     M = qs * P.c * Cm + P.nozzle_z * T * math.cos(dtv) - P.nozzle_x * T * math.sin(dtv)
     I = np.array([[P.Ixx, -P.Ixz], [-P.Ixz, P.Izz]])

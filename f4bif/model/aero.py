@@ -19,8 +19,8 @@ class _Group:
         self.c = pp_coefficients(alpha, values, kind)       # (K, m, len(names))
 
     def __call__(self, a):
-        idx, da = locate(self.alpha, a, "alpha")
-        return horner(self.c, idx, da)                     # (*shape(a), len(names))
+        idx, off = locate(self.alpha, a, "alpha")
+        return horner(self.c, idx, off)                    # (*shape(a), len(names))
 
 
 class AeroModel:
@@ -71,19 +71,22 @@ class AeroModel:
         return out
 
 
-def build_up(aero: AeroModel, alpha, beta, phat, qhat, rhat, ds, da, dr) -> dict:
+def build_up(aero: AeroModel, alpha, beta, phat, qhat, rhat, delta_stab, delta_a, delta_r) -> dict:
     """CL, CD, CY, Cl, Cn and Cm without its alpha-dot term, plus the Cm_adot table value.
 
-    Rates are non-dimensional (p b/2V, q c/2V, r b/2V); angles and deflections in radians.
+    Rates are non-dimensional (p b/2V, q c/2V, r b/2V); angles and the deflections delta_stab (stabilator),
+    delta_a (aileron), delta_r (rudder) in radians.
     """
     c = aero.coefficients(alpha)
     return {
-        "CL": c["CL_0"] + c["CL_de"] * ds + c["CL_q"] * qhat,
-        "CD": c["CD_0"] + c["CD_de"] * ds,
-        "CY": c["CY_beta"] * beta + c["CY_da"] * da + c["CY_dr"] * dr + c["CY_p"] * phat + c["CY_r"] * rhat,
-        "Cl": (aero.cl_beta(alpha, beta) * beta + c["Cl_da"] * da + c["Cl_dr"] * dr + c["Cl_p"] * phat
+        "CL": c["CL_0"] + c["CL_de"] * delta_stab + c["CL_q"] * qhat,
+        "CD": c["CD_0"] + c["CD_de"] * delta_stab,
+        "CY": (c["CY_beta"] * beta + c["CY_da"] * delta_a + c["CY_dr"] * delta_r + c["CY_p"] * phat
+               + c["CY_r"] * rhat),
+        "Cl": (aero.cl_beta(alpha, beta) * beta + c["Cl_da"] * delta_a + c["Cl_dr"] * delta_r + c["Cl_p"] * phat
                + c["Cl_r"] * rhat),
-        "Cm_static": c["Cm_0"] + c["Cm_de"] * ds + c["Cm_q"] * qhat,
+        "Cm_static": c["Cm_0"] + c["Cm_de"] * delta_stab + c["Cm_q"] * qhat,
         "Cm_adot": c["Cm_adot"],
-        "Cn": c["Cn_beta"] * beta + c["Cn_da"] * da + c["Cn_dr"] * dr + c["Cn_p"] * phat + c["Cn_r"] * rhat,
+        "Cn": (c["Cn_beta"] * beta + c["Cn_da"] * delta_a + c["Cn_dr"] * delta_r + c["Cn_p"] * phat
+               + c["Cn_r"] * rhat),
     }

@@ -38,20 +38,21 @@ def loads(x, u, params: ModelParams) -> dict:
     x = np.asarray(x)
     u = np.asarray(u)
     p, q, r, alpha, beta, V, phi, theta = (x[..., i] for i in range(8))
-    ds, da, dr, thrust, dtv = (u[..., j] for j in range(5))
+    delta_stab, delta_a, delta_r, thrust, delta_tv = (u[..., j] for j in range(5))
     P = params
     qbar_s = 0.5 * P.rho * V * V * P.S
     two_v = 2.0 * V
-    co = build_up(P.aero, alpha, beta, p * P.b / two_v, q * P.c / two_v, r * P.b / two_v, ds, da, dr)
+    co = build_up(P.aero, alpha, beta, p * P.b / two_v, q * P.c / two_v, r * P.b / two_v, delta_stab, delta_a,
+                  delta_r)
 
     sa, ca = np.sin(alpha), np.cos(alpha)
     sb, cb = np.sin(beta), np.cos(beta)
     # gravity and thrust in body axes; the thrust line is body x turned by delta_tv in the x-z plane
     # (positive delta_tv: a +z component at the tail nozzle, i.e. a nose-up moment)
     m = P.mass
-    fx = -m * P.g * np.sin(theta) + thrust * np.cos(dtv)
+    fx = -m * P.g * np.sin(theta) + thrust * np.cos(delta_tv)
     fy = m * P.g * np.sin(phi) * np.cos(theta)
-    fz = m * P.g * np.cos(phi) * np.cos(theta) + thrust * np.sin(dtv)
+    fz = m * P.g * np.cos(phi) * np.cos(theta) + thrust * np.sin(delta_tv)
     # aerodynamic: drag along -x_w, lift along -z_w, side force along body y (= sin b x_w + cos b y_w)
     xw = qbar_s * (-co["CD"] + co["CY"] * sb) + fx * ca * cb + fy * sb + fz * sa * cb
     yw = qbar_s * co["CY"] * cb - fx * ca * sb + fy * cb - fz * sa * sb
@@ -59,7 +60,7 @@ def loads(x, u, params: ModelParams) -> dict:
 
     alpha_dot = q - np.tan(beta) * (p * ca + r * sa) + zw / (m * V * cb)
     cm = co["Cm_static"] + co["Cm_adot"] * alpha_dot * P.c / two_v
-    thrust_moment = P.nozzle_z * thrust * np.cos(dtv) - P.nozzle_x * thrust * np.sin(dtv)
+    thrust_moment = P.nozzle_z * thrust * np.cos(delta_tv) - P.nozzle_x * thrust * np.sin(delta_tv)
     return {
         "X_w": xw, "Y_w": yw, "Z_w": zw,
         "L": qbar_s * P.b * co["Cl"],

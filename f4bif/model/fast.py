@@ -12,35 +12,84 @@ as that path does.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 try:
-    from numba import njit
+    from numba import njit, types
+    from numba.extending import overload
 except ImportError:          # pragma: no cover - numba is a dependency; the numpy path still works
     njit = None
+
+from f4bif.facts import CONTROL_NAMES, SAS_STATE_NAMES, STATE_NAMES
 
 from .tables import COEFFICIENTS, TABLE_2D
 
 H = 1e-30
 ONE_D = tuple(n for n in COEFFICIENTS if n != TABLE_2D)
-_T = {name: k for k, name in enumerate(ONE_D)}
-# parameter vector layout (prm)
-(P_MASS, P_IXX, P_IYY, P_IZZ, P_IXZ, P_S, P_B, P_C, P_RHO, P_G, P_NX, P_NZ,
- P_KR, P_TAUW, P_TAUA, P_SAS) = range(16)
-
 AVAILABLE = njit is not None
 
-# packed layout of the integer array `iv` (the float array `fv` holds prm, held, rng, then the tables)
-I_IA, I_IB, I_IMAP, I_OMAP, I_NG, I_M1, I_KMAX, I_NXS, I_NXT, I_KS, I_KT, I_OBP, I_OCOEF, I_OXS, I_OXT, \
-    I_OCC, I_NBP = 0, 1, 2, 10, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29, 30
-F_PRM, F_HELD, F_RNG, F_TABLES = 0, 16, 24, 28
+N_X8 = len(STATE_NAMES)       # the 8 rigid-body states
+N_U = len(CONTROL_NAMES)      # the 5 controls
+N_1D = len(ONE_D)             # the 23 one-dimensional tables (all but Cl_beta)
+
+# index of each rigid-body state in the 8 states [p, q, r, alpha, beta, V, phi, theta] (and of its derivative)
+X8_P, X8_Q, X8_R, X8_ALPHA, X8_BETA, X8_V, X8_PHI, X8_THETA = (
+    STATE_NAMES.index(s) for s in ("p", "q", "r", "alpha", "beta", "V", "phi", "theta"))
+# index of the SAS states in the order-10 state vector (after the 8 rigid-body states)
+X10_WASHOUT, X10_RUDDER = (N_X8 + SAS_STATE_NAMES.index(s) for s in ("r_washout", "delta_r_act"))
+# index of each control in u
+U_STAB, U_AIL, U_RUD, U_THRUST, U_TV = (
+    CONTROL_NAMES.index(c) for c in ("delta_stab", "delta_a", "delta_r", "thrust", "delta_tv"))
+
+# the parameter vector `prm` (mass, inertia, geometry, air, nozzle, SAS gains; P_SAS = 1.0 at order 10)
+(P_MASS, P_IXX, P_IYY, P_IZZ, P_IXZ, P_S, P_B, P_C, P_RHO, P_G, P_NX, P_NZ,
+ P_KR, P_TAUW, P_TAUA, P_SAS) = range(16)
+N_PRM = P_SAS + 1
+
+# the float array `fv`: prm first (so the P_* are fv indices too), the held values of the 8 states (0 where
+# free), the alpha and beta range of the tables, then the tables from F_TABLES at the offsets stored in `iv`
+F_PRM = 0
+F_HELD = F_PRM + N_PRM
+F_RNG = F_HELD + N_X8
+F_ALPHA_LO, F_ALPHA_HI, F_BETA_LO, F_BETA_HI = F_RNG, F_RNG + 1, F_RNG + 2, F_RNG + 3
+F_TABLES = F_RNG + 4
+
+# the integer array `iv`
+I_IA, I_IB = 0, 1                 # index of alpha and of beta in x
+I_IMAP = 2                        # N_X8 entries: where each of the 8 states is in x (-1: held)
+I_OMAP = I_IMAP + N_X8            # N_X8 entries: where each derivative goes in x-dot (the same map)
+I_NG = I_OMAP + N_X8              # number of distinct alpha grids of the 1-D tables
+# padded alpha-grid size; most polynomial coefficients of a 1-D table; Cl_beta's alpha and beta grid sizes
+# and its numbers of polynomial coefficients in alpha and in beta
+I_M1, I_KMAX, I_NXS, I_NXT, I_KS, I_KT = range(I_NG + 1, I_NG + 7)
+# offsets in fv of the 1-D breakpoints, the 1-D coefficients, Cl_beta's alpha grid, beta grid and cells
+I_OBP, I_OCOEF, I_OXS, I_OXT, I_OCC = range(I_KT + 1, I_KT + 6)
+# from here: the size of each alpha grid (I_NG entries), the grid of each 1-D table (N_1D), the number of
+# polynomial coefficients of each 1-D table (N_1D)
+I_NBP = I_OCC + 1
+
+# the scratch vector `work` of one point: the 8 states (held ones filled in), the 1-D table values at
+# alpha (ONE_D order), the 8 state derivatives
+W_X8 = 0
+W_TABLES = W_X8 + N_X8
+W_XDOT8 = W_TABLES + N_1D
+N_WORK = W_XDOT8 + N_X8
+
+
+def _w(name: str) -> int:
+    """Index in `work` of the value of 1-D table `name`."""
+    return W_TABLES + ONE_D.index(name)
+
+
+W_CL_0, W_CL_de, W_CL_q, W_CD_0, W_CD_de = (_w(n) for n in ("CL_0", "CL_de", "CL_q", "CD_0", "CD_de"))
+W_CY_beta, W_CY_da, W_CY_dr, W_CY_p, W_CY_r = (_w(n) for n in ("CY_beta", "CY_da", "CY_dr", "CY_p", "CY_r"))
+W_Cl_da, W_Cl_dr, W_Cl_p, W_Cl_r = (_w(n) for n in ("Cl_da", "Cl_dr", "Cl_p", "Cl_r"))
+W_Cm_0, W_Cm_de, W_Cm_q, W_Cm_adot = (_w(n) for n in ("Cm_0", "Cm_de", "Cm_q", "Cm_adot"))
+W_Cn_beta, W_Cn_da, W_Cn_dr, W_Cn_p, W_Cn_r = (_w(n) for n in ("Cn_beta", "Cn_da", "Cn_dr", "Cn_p", "Cn_r"))
 
 if AVAILABLE:
-    import math
-
-    from numba import types
-    from numba.extending import overload
-
     def sincos(z):
         """(sin z, cos z); compiled for float64 and complex128 below."""
         return np.sin(z), np.cos(z)
@@ -104,68 +153,57 @@ if AVAILABLE:
         ia, ib = iv[I_IA], iv[I_IB]
         for b in range(x.shape[0]):
             v = x[b, ia].real
-            if not (fv[F_RNG] <= v <= fv[F_RNG + 1]):
+            if not (fv[F_ALPHA_LO] <= v <= fv[F_ALPHA_HI]):
                 return 1
         for b in range(x.shape[0]):
             v = x[b, ib].real
-            if not (fv[F_RNG + 2] <= v <= fv[F_RNG + 3]):
+            if not (fv[F_BETA_LO] <= v <= fv[F_BETA_HI]):
                 return 2
         return 0
 
-    @njit(cache=True)
-    def _point(x, u, out, work, iv, fv):
-        """x-dot of one state x (n,) at controls u (5,) into out (n,); float64 or complex128.
+    # The steps of one point (`_point`), inlined into it by numba. The packed data are read through
+    # offsets (no array views: those cost more than the arithmetic).
 
-        The operations are those of `equations.loads` and `equations.f`, in the same order.
-        """
-        # the packed data are read through offsets (no array views: those cost more than the arithmetic)
-        ng, m1, kmax = iv[I_NG], iv[I_M1], iv[I_KMAX]
-        obp, ocoef, oxs, oxt, occ = iv[I_OBP], iv[I_OCOEF], iv[I_OXS], iv[I_OXT], iv[I_OCC]
-        otg = I_NBP + ng
-        okd = I_NBP + ng + 23
-        nxs, nxt, ks, kt = iv[I_NXS], iv[I_NXT], iv[I_KS], iv[I_KT]
-        for k in range(8):
+    @njit(cache=True, inline="always")
+    def _gather_states(x, work, iv, fv):
+        """The 8 rigid-body states into work[W_X8:]: from x where free, the held values otherwise."""
+        for k in range(N_X8):
             j = iv[I_IMAP + k]
             if j >= 0:
-                work[k] = x[j]
+                work[W_X8 + k] = x[j]
             else:
-                work[k] = fv[F_HELD + k]
-        p, q, r, alpha, beta, V, phi, theta = (work[0], work[1], work[2], work[3], work[4], work[5],
-                                               work[6], work[7])
-        ds, da, dr, thrust, dtv = u[0], u[1], u[2], u[3], u[4]
-        sas = fv[P_SAS] != 0.0
-        if sas:
-            dr = x[9]
-        rho, S, bspan, cbar = fv[P_RHO], fv[P_S], fv[P_B], fv[P_C]
-        qbar_s = 0.5 * rho * V * V * S
-        two_v = 2.0 * V
-        phat = p * bspan / two_v
-        qhat = q * cbar / two_v
-        rhat = r * bspan / two_v
+                work[W_X8 + k] = fv[F_HELD + k]
 
-        # 1-D tables: one interval search per alpha grid, Horner per table
+    @njit(cache=True, inline="always")
+    def _tables_1d(alpha, work, iv, fv):
+        """The 1-D tables at alpha into work[W_TABLES:]: one interval search per alpha grid, Horner per table."""
+        m1, kmax = iv[I_M1], iv[I_KMAX]
+        obp, ocoef = iv[I_OBP], iv[I_OCOEF]
+        otg = I_NBP + iv[I_NG]            # the alpha grid of each table
+        okd = otg + N_1D                  # the number of polynomial coefficients of each table
         ar = alpha.real
         last_g = -1
         i = 0
         dt = alpha
-        for t in range(23):
+        for t in range(N_1D):
             g = iv[otg + t]
             if g != last_g:
                 i = _locate(fv, obp + g * m1, iv[I_NBP + g], ar)
                 dt = alpha - fv[obp + g * m1 + i]
                 last_g = g
-            base = ocoef + (i * 23 + t) * kmax
+            base = ocoef + (i * N_1D + t) * kmax
             acc = fv[base] + 0.0 * dt
             for k in range(1, iv[okd + t]):
                 acc = acc * dt + fv[base + k]
-            work[8 + t] = acc
-        (CL_0, CL_de, CL_q, CD_0, CD_de, CY_beta, CY_da, CY_dr, CY_p, CY_r, Cl_da, Cl_dr, Cl_p, Cl_r,
-         Cm_0, Cm_de, Cm_q, Cm_adot, Cn_beta, Cn_da, Cn_dr, Cn_p, Cn_r) = (
-            work[8], work[9], work[10], work[11], work[12], work[13], work[14], work[15], work[16],
-            work[17], work[18], work[19], work[20], work[21], work[22], work[23], work[24], work[25],
-            work[26], work[27], work[28], work[29], work[30])
-        # Cl_beta(alpha, beta) = sum c[k, i, l, j] da^(ks-1-k) db^(kt-1-l); Horner in alpha of each beta coefficient, then in beta
-        i2 = _locate(fv, oxs, nxs, ar)
+            work[W_TABLES + t] = acc
+
+    @njit(cache=True, inline="always")
+    def _cl_beta(alpha, beta, iv, fv):
+        """Cl_beta(alpha, beta) = sum c[k, i, l, j] da^(ks-1-k) db^(kt-1-l): Horner in alpha of each beta
+        coefficient, then in beta."""
+        oxs, oxt, occ = iv[I_OXS], iv[I_OXT], iv[I_OCC]
+        nxs, nxt, ks, kt = iv[I_NXS], iv[I_NXT], iv[I_KS], iv[I_KT]
+        i2 = _locate(fv, oxs, nxs, alpha.real)
         j2 = _locate(fv, oxt, nxt, beta.real)
         das = alpha - fv[oxs + i2]
         dbt = beta - fv[oxt + j2]
@@ -179,21 +217,35 @@ if AVAILABLE:
                 clb = acc + 0.0 * dbt
             else:
                 clb = clb * dbt + acc
+        return clb
 
-        CL = CL_0 + CL_de * ds + CL_q * qhat
-        CD = CD_0 + CD_de * ds
-        CY = CY_beta * beta + CY_da * da + CY_dr * dr + CY_p * phat + CY_r * rhat
-        Cl = clb * beta + Cl_da * da + Cl_dr * dr + Cl_p * phat + Cl_r * rhat
-        Cm_static = Cm_0 + Cm_de * ds + Cm_q * qhat
-        Cn = Cn_beta * beta + Cn_da * da + Cn_dr * dr + Cn_p * phat + Cn_r * rhat
+    @njit(cache=True, inline="always")
+    def _coefficients(work, clb, beta, phat, qhat, rhat, d_stab, d_ail, d_rud):
+        """CL, CD, CY, Cl, Cm without its alpha-dot term, the Cm_adot table value and Cn (`aero.build_up`)."""
+        CL = work[W_CL_0] + work[W_CL_de] * d_stab + work[W_CL_q] * qhat
+        CD = work[W_CD_0] + work[W_CD_de] * d_stab
+        CY = (work[W_CY_beta] * beta + work[W_CY_da] * d_ail + work[W_CY_dr] * d_rud + work[W_CY_p] * phat
+              + work[W_CY_r] * rhat)
+        Cl = clb * beta + work[W_Cl_da] * d_ail + work[W_Cl_dr] * d_rud + work[W_Cl_p] * phat + work[W_Cl_r] * rhat
+        Cm_static = work[W_Cm_0] + work[W_Cm_de] * d_stab + work[W_Cm_q] * qhat
+        Cn = (work[W_Cn_beta] * beta + work[W_Cn_da] * d_ail + work[W_Cn_dr] * d_rud + work[W_Cn_p] * phat
+              + work[W_Cn_r] * rhat)
+        return CL, CD, CY, Cl, Cm_static, work[W_Cm_adot], Cn
 
+    @njit(cache=True, inline="always")
+    def _rigid_body(work, fv, qbar_s, two_v, CL, CD, CY, Cl, Cm_static, Cm_adot, Cn, thrust, d_tv):
+        """Forces, moments and the 8 derivatives (`equations.loads`, `equations.f`) into work[W_XDOT8:]."""
+        p, q, r = work[W_X8 + X8_P], work[W_X8 + X8_Q], work[W_X8 + X8_R]
+        alpha, beta, V = work[W_X8 + X8_ALPHA], work[W_X8 + X8_BETA], work[W_X8 + X8_V]
+        phi, theta = work[W_X8 + X8_PHI], work[W_X8 + X8_THETA]
+        bspan, cbar = fv[P_B], fv[P_C]
         sa, ca = sincos(alpha)
         sb, cb = sincos(beta)
         tb = tangent(beta, sb, cb)
         sth, cth = sincos(theta)
         tth = tangent(theta, sth, cth)
         sphi, cphi = sincos(phi)
-        stv, ctv = sincos(dtv)
+        stv, ctv = sincos(d_tv)
         m = fv[P_MASS]
         g0 = fv[P_G]
         fx = -m * g0 * sth + thrust * ctv
@@ -214,24 +266,51 @@ if AVAILABLE:
         a_rhs = q * r * (Iyy - Izz) + Ixz * p * q + L
         n_rhs = p * q * (Ixx - Iyy) - Ixz * q * r + N
         det = Ixx * Izz - Ixz ** 2
-        work[31] = (Izz * a_rhs + Ixz * n_rhs) / det
-        work[32] = (r * p * (Izz - Ixx) + Ixz * (r * r - p * p) + M) / Iyy
-        work[33] = (Ixz * a_rhs + Ixx * n_rhs) / det
-        work[34] = alpha_dot
-        work[35] = p * sa - r * ca + yw / (m * V)
-        work[36] = xw / m
-        work[37] = p + tth * (q * sphi + r * cphi)
-        work[38] = q * cphi - r * sphi
-        for k in range(8):
+        work[W_XDOT8 + X8_P] = (Izz * a_rhs + Ixz * n_rhs) / det
+        work[W_XDOT8 + X8_Q] = (r * p * (Izz - Ixx) + Ixz * (r * r - p * p) + M) / Iyy
+        work[W_XDOT8 + X8_R] = (Ixz * a_rhs + Ixx * n_rhs) / det
+        work[W_XDOT8 + X8_ALPHA] = alpha_dot
+        work[W_XDOT8 + X8_BETA] = p * sa - r * ca + yw / (m * V)
+        work[W_XDOT8 + X8_V] = xw / m
+        work[W_XDOT8 + X8_PHI] = p + tth * (q * sphi + r * cphi)
+        work[W_XDOT8 + X8_THETA] = q * cphi - r * sphi
+
+    @njit(cache=True)
+    def _point(x, u, out, work, iv, fv):
+        """x-dot of one state x (n,) at controls u (N_U,) into out (n,); float64 or complex128.
+
+        The operations are those of `equations.loads` and `equations.f`, in the same order; `work`
+        (N_WORK,) is scratch space.
+        """
+        _gather_states(x, work, iv, fv)
+        p, q, r = work[W_X8 + X8_P], work[W_X8 + X8_Q], work[W_X8 + X8_R]
+        alpha, beta, V = work[W_X8 + X8_ALPHA], work[W_X8 + X8_BETA], work[W_X8 + X8_V]
+        d_stab, d_ail, d_rud, thrust, d_tv = u[U_STAB], u[U_AIL], u[U_RUD], u[U_THRUST], u[U_TV]
+        sas = fv[P_SAS] != 0.0
+        if sas:
+            d_rud = x[X10_RUDDER]             # the aerodynamics see the actuator's rudder
+        rho, S, bspan, cbar = fv[P_RHO], fv[P_S], fv[P_B], fv[P_C]
+        qbar_s = 0.5 * rho * V * V * S
+        two_v = 2.0 * V
+        phat = p * bspan / two_v
+        qhat = q * cbar / two_v
+        rhat = r * bspan / two_v
+
+        _tables_1d(alpha, work, iv, fv)
+        clb = _cl_beta(alpha, beta, iv, fv)
+        CL, CD, CY, Cl, Cm_static, Cm_adot, Cn = _coefficients(work, clb, beta, phat, qhat, rhat,
+                                                                d_stab, d_ail, d_rud)
+        _rigid_body(work, fv, qbar_s, two_v, CL, CD, CY, Cl, Cm_static, Cm_adot, Cn, thrust, d_tv)
+        for k in range(N_X8):
             o = iv[I_OMAP + k]
             if o >= 0:
-                out[o] = work[31 + k]
+                out[o] = work[W_XDOT8 + k]
         if sas:
-            w = x[8]
+            w = x[X10_WASHOUT]
             rw = r - w
-            out[8] = rw / fv[P_TAUW]
-            dr_cmd = u[2] + fv[P_KR] * rw
-            out[9] = (dr_cmd - x[9]) / fv[P_TAUA]
+            out[X10_WASHOUT] = rw / fv[P_TAUW]
+            dr_cmd = u[U_RUD] + fv[P_KR] * rw
+            out[X10_RUDDER] = (dr_cmd - x[X10_RUDDER]) / fv[P_TAUA]
 
     @njit(cache=True)
     def f_batch(x, u, out, iv, fv):
@@ -239,7 +318,7 @@ if AVAILABLE:
         code = _in_range(x, iv, fv)
         if code != 0:
             return code
-        work = np.empty(39, out.dtype)
+        work = np.empty(N_WORK, out.dtype)
         for b in range(x.shape[0]):
             _point(x[b], u[b], out[b], work, iv, fv)
         return 0
@@ -253,19 +332,19 @@ if AVAILABLE:
         if code != 0:
             return code
         if fout.shape[0] == x.shape[0]:
-            wr = np.empty(39, np.float64)
+            wr = np.empty(N_WORK, np.float64)
             for b in range(x.shape[0]):
                 _point(x[b], u[b], fout[b], wr, iv, fv)
         n = x.shape[1]
         xc = np.empty(n, np.complex128)
-        uc = np.empty(5, np.complex128)
+        uc = np.empty(N_U, np.complex128)
         fc = np.empty(out.shape[1], np.complex128)
-        work = np.empty(39, np.complex128)
+        work = np.empty(N_WORK, np.complex128)
         for b in range(x.shape[0]):
             for c in range(cols.shape[0]):
                 for k in range(n):
                     xc[k] = x[b, k]
-                for k in range(5):
+                for k in range(N_U):
                     uc[k] = u[b, k]
                 j = cols[c]
                 if j < n:
@@ -282,10 +361,9 @@ class CompiledModel:
     """The compiled f and Jacobians of one `Aircraft` (its params, order, held states and SAS), frozen."""
 
     def __init__(self, aircraft):
-        from .equations import STATE_NAMES
         P = aircraft.params
         aero = P.aero
-        prm = np.zeros(16)
+        prm = np.zeros(N_PRM)
         prm[[P_MASS, P_IXX, P_IYY, P_IZZ, P_IXZ, P_S, P_B, P_C, P_RHO, P_G, P_NX, P_NZ]] = (
             P.mass, P.Ixx, P.Iyy, P.Izz, P.Ixz, P.S, P.b, P.c, P.rho, P.g, P.nozzle_x, P.nozzle_z)
         if aircraft.order == 10:
@@ -313,36 +391,37 @@ class CompiledModel:
             bp[gi, :g.size] = g
             bp[gi, g.size:] = g[-1]
         kmax = max(c.shape[0] for c in pieces)
-        coef = np.zeros((m1 - 1, len(ONE_D), kmax))          # [interval, table, power]: one cell contiguous
+        coef = np.zeros((m1 - 1, N_1D, kmax))          # [interval, table, power]: one cell contiguous
         for t, c in enumerate(pieces):
             coef[:c.shape[1], t, :c.shape[0]] = c.T
         xs, xt, cc = (np.asarray(v, float) for v in aero.piecewise(TABLE_2D))
         rng = [max([g[0] for g in grids] + [xs[0]]), min([g[-1] for g in grids] + [xs[-1]]), xt[0], xt[-1]]
         head = np.concatenate([prm, held, rng])
         assert head.size == F_TABLES
+        # at offsets I_OBP, I_OCOEF, I_OXS, I_OXT, I_OCC: breakpoints, 1-D coefficients, Cl_beta grids and cells
         parts = [bp.ravel(), coef.ravel(), xs, xt, np.transpose(cc, (1, 3, 2, 0)).ravel()]  # [i, j, l, k]
         offs = np.cumsum([F_TABLES] + [q.size for q in parts])
         self.fv = np.ascontiguousarray(np.concatenate([head] + parts))
         iv = [names.index("alpha"), names.index("beta")] + imap + imap + [
-            len(grids), m1, kmax, xs.size, xt.size, cc.shape[0], cc.shape[2]] + [int(o) for o in offs[:5]]
+            len(grids), m1, kmax, xs.size, xt.size, cc.shape[0], cc.shape[2]] + [int(o) for o in offs[:len(parts)]]
         assert len(iv) == I_NBP
         iv += [g.size for g in grids] + tg + [c.shape[0] for c in pieces]
         self.iv = np.array(iv, dtype=np.int64)
         self.n = aircraft.n
         self._cols_x = np.arange(self.n, dtype=np.int64)
-        self._cols_u = self.n + np.arange(5, dtype=np.int64)
-        self._ones = np.ones(self.n + 5)
+        self._cols_u = self.n + np.arange(N_U, dtype=np.int64)
+        self._ones = np.ones(self.n + N_U)
         self._xp_cache = {}
         self._nof = np.empty((0, self.n))
 
     # ----------------------------------------------------------------- input handling
     def _rows(self, x, u, real: bool = False):
-        """(shape, X (k, n), U (k, 5)) C-contiguous float64 or complex128, broadcast over the leading
+        """(shape, X (k, n), U (k, N_U)) C-contiguous float64 or complex128, broadcast over the leading
         dimensions; None when the input is not for the kernels (wrong sizes or dtypes): the numpy path
         then raises its own error."""
         x = np.asarray(x)
         u = np.asarray(u)
-        if x.ndim == 0 or u.ndim == 0 or x.shape[-1] != self.n or u.shape[-1] != 5:
+        if x.ndim == 0 or u.ndim == 0 or x.shape[-1] != self.n or u.shape[-1] != N_U:
             return None
         kx, ku = x.dtype.kind, u.dtype.kind
         if kx not in "fciub" or ku not in "fciub":
@@ -354,10 +433,10 @@ class CompiledModel:
         else:
             dt = np.complex128 if (kx == "c" or ku == "c") else np.float64
         if x.ndim == 1 and u.ndim == 1:
-            return (), np.ascontiguousarray(x, dt).reshape(1, self.n), np.ascontiguousarray(u, dt).reshape(1, 5)
+            return (), np.ascontiguousarray(x, dt).reshape(1, self.n), np.ascontiguousarray(u, dt).reshape(1, N_U)
         shape = np.broadcast_shapes(x.shape[:-1], u.shape[:-1])
         X = np.ascontiguousarray(np.broadcast_to(x, shape + (self.n,)), dt).reshape(-1, self.n)
-        U = np.ascontiguousarray(np.broadcast_to(u, shape + (5,)), dt).reshape(-1, 5)
+        U = np.ascontiguousarray(np.broadcast_to(u, shape + (N_U,)), dt).reshape(-1, N_U)
         return shape, X, U
 
     def f(self, x, u):
@@ -400,7 +479,7 @@ class CompiledModel:
         iv, fv, nof = self.iv, self.fv, self._nof
 
         X = np.empty((1, n))                 # inputs only: copied in at each call, read by the kernel
-        U = base.reshape(1, 5).copy()
+        U = base.reshape(1, N_U).copy()
 
         def G(y):
             X[0] = y[:n]

@@ -166,15 +166,15 @@ class Interpolant2D:
 
     def __call__(self, s, t):
         s, t = np.broadcast_arrays(np.asarray(s), np.asarray(t))
-        i, ds = locate(self.xs, s, self.names[0])
-        j, dt = locate(self.xt, t, self.names[1])
+        i, s_off = locate(self.xs, s, self.names[0])       # interval and offset s - xs[i]
+        j, t_off = locate(self.xt, t, self.names[1])
         blk = self.c[:, i, :, j]                           # (*shape, Ks, Kt)
-        acc = blk[..., 0, :] * np.ones_like(ds)[..., None]
+        acc = blk[..., 0, :] * np.ones_like(s_off)[..., None]
         for k in range(1, blk.shape[-2]):
-            acc = acc * ds[..., None] + blk[..., k, :]
-        out = acc[..., 0] * np.ones_like(dt)
+            acc = acc * s_off[..., None] + blk[..., k, :]
+        out = acc[..., 0] * np.ones_like(t_off)
         for k in range(1, acc.shape[-1]):
-            out = out * dt + acc[..., k]
+            out = out * t_off + acc[..., k]
         return out
 
 
