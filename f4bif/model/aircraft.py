@@ -9,16 +9,17 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from f4bif.continuation.system import ODESystem
 from f4bif.errors import DataError
-from f4bif.facts import HELD_STATES, MIRROR_CONTROLS, MIRROR_STATES
+from f4bif.facts import CONTROL_NAMES, HELD_STATES, MIRROR_CONTROLS, MIRROR_STATES, SAS_STATE_NAMES, STATE_NAMES
 from f4bif.units import DEG, INTERNAL_UNITS, display_unit
 
 from . import trim as _trim
 from .aero import AeroModel
 from .atmosphere import FT, G0, density
-from .equations import CONTROL_NAMES, STATE_NAMES, ModelParams, f as f8
+from .equations import ModelParams, f as f8
 from .interp import KINDS, OutOfTableRange
-from .sas import SAS_STATE_NAMES, SASParams, sas_rhs
+from .sas import SASParams, sas_rhs
 from .tables import load_tables
 
 DATA_DIR = Path(__file__).resolve().parent.parent / "data" / "f4j"
@@ -194,7 +195,7 @@ class Aircraft:
             return None
         k = self._fast_key
         if k is None or k[0] is not self.params or k[1] is not self.sas or k[2] is not self._fixed_all:
-            from . import fast
+            from . import fast  # deferred: numba (imported by fast.py), only when the compiled backend is used
             # the kernels are equations.py itself: a subclass with its own right-hand side keeps numpy
             own = type(self)._f8 is Aircraft._f8 and type(self).f_reference is Aircraft.f_reference
             self._fast = fast.CompiledModel(self) if fast.AVAILABLE and own else None
@@ -368,7 +369,7 @@ class Aircraft:
         def jp(x, par):
             return self.jac_u(x, np.asarray(par, dtype=float) * mult) * mult
 
-        system = _aircraft_system_class()(
+        system = AircraftSystem(
             fs, self.n, 5, jac_x=jx, jac_p=jp, state_names=self.state_names, par_names=CONTROL_NAMES,
             symmetry=(self.mirror_state, self.mirror_controls), state_bounds=self.state_bounds, batched=True,
             meta={"par0": par0, "free": free, "free_index": jf, "scale": scale, "aircraft": self,
@@ -400,41 +401,32 @@ class Aircraft:
 
 TrimError = _trim.TrimError
 
-_SYSTEM_CLASS = None
+class AircraftSystem(ODESystem):
+    """`ODESystem` of `Aircraft.as_system`: the fused Jacobian [f_x f_p[:, cols]] is one compiled call (same
+    numbers as the batched complex step of the base class; that one is used on the numpy backend or if f is
+    replaced)."""
 
+    _compiled_for = None
 
-def _aircraft_system_class():
-    """`ODESystem` whose fused Jacobian [f_x f_p[:, cols]] is one compiled call (same numbers as the
-    batched complex step of the base class; that one is used on the numpy backend or if f is replaced)."""
-    global _SYSTEM_CLASS
-    if _SYSTEM_CLASS is None:
-        from f4bif.continuation.system import ODESystem
+    def dfdxp(self, x, par, cols):
+        tag = self._compiled_for
+        if tag is not None and tag[0] is self.f:
+            ac, mult = tag[1], tag[2]
+            fm = ac.compiled()
+            if fm is not None:
+                cols = list(cols)
+                par = np.asarray(par, dtype=float)
+                idx = fm.cols_xp(cols)
+                out = fm.jac(x, par * mult, idx, fm.scale_xp(mult, cols))
+                if out is not None:
+                    return out
+        return super().dfdxp(x, par, cols)
 
-        class AircraftSystem(ODESystem):
-            _compiled_for = None
-
-            def dfdxp(self, x, par, cols):
-                tag = self._compiled_for
-                if tag is not None and tag[0] is self.f:
-                    ac, mult = tag[1], tag[2]
-                    fm = ac.compiled()
-                    if fm is not None:
-                        cols = list(cols)
-                        par = np.asarray(par, dtype=float)
-                        idx = fm.cols_xp(cols)
-                        out = fm.jac(x, par * mult, idx, fm.scale_xp(mult, cols))
-                        if out is not None:
-                            return out
-                return super().dfdxp(x, par, cols)
-
-            def point_functions(self, par0, ifree: int):
-                """(G, jac) of y = (x, par[ifree]) as single compiled calls (`fast.CompiledModel.point_functions`:
-                None where alpha/beta leave the tables), or None when the compiled path does not apply."""
-                tag = self._compiled_for
-                if tag is None or tag[0] is not self.f:
-                    return None
-                fm = tag[1].compiled()
-                return None if fm is None else fm.point_functions(par0, ifree, tag[2])
-
-        _SYSTEM_CLASS = AircraftSystem
-    return _SYSTEM_CLASS
+    def point_functions(self, par0, ifree: int):
+        """(G, jac) of y = (x, par[ifree]) as single compiled calls (`fast.CompiledModel.point_functions`:
+        None where alpha/beta leave the tables), or None when the compiled path does not apply."""
+        tag = self._compiled_for
+        if tag is None or tag[0] is not self.f:
+            return None
+        fm = tag[1].compiled()
+        return None if fm is None else fm.point_functions(par0, ifree, tag[2])

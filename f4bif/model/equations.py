@@ -1,4 +1,5 @@
-"""The eight rigid-body equations (3.1a-h) of Lowenberg (1998) as a pure, vectorised, complex-safe f(x, u, params)."""
+"""The eight rigid-body equations (3.1a-h) of Lowenberg (1998), docs/model.md §6, as a pure, vectorised, complex-safe
+f(x, u, params)."""
 
 from __future__ import annotations
 
@@ -6,9 +7,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .aero import AeroModel, build_up
-
 from f4bif.facts import CONTROL_NAMES, STATE_NAMES  # noqa: F401  (re-exported)
+
+from .aero import AeroModel, build_up
 
 
 @dataclass(frozen=True)
@@ -81,7 +82,7 @@ def f(x, u, params: ModelParams):
     P = params
     ld = loads(x, u, params)
     p, q, r = x[..., 0], x[..., 1], x[..., 2]
-    beta, V, phi, theta = x[..., 4], x[..., 5], x[..., 6], x[..., 7]
+    V, phi, theta = x[..., 5], x[..., 6], x[..., 7]
     alpha = x[..., 3]
     a_rhs = q * r * (P.Iyy - P.Izz) + P.Ixz * p * q + ld["L"]
     n_rhs = p * q * (P.Ixx - P.Iyy) - P.Ixz * q * r + ld["N"]

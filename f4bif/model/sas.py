@@ -7,7 +7,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from f4bif.errors import DataError
-
 from f4bif.facts import SAS_KEYS, SAS_STATE_NAMES  # noqa: F401  (re-exported)
 
 

@@ -11,7 +11,7 @@ import numpy as np
 from f4bif.errors import DataError
 from f4bif.units import DEG
 
-# The 24 coefficients of the build-up (docs/architecture.md); Cl_beta is the one 2-D table (alpha, beta).
+# The 24 coefficients of the build-up (docs/model.md §3); Cl_beta is the one 2-D table (alpha, beta).
 COEFFICIENTS: tuple[str, ...] = (
     "CL_0", "CL_de", "CL_q",
     "CD_0", "CD_de",

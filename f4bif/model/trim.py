@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from f4bif.facts import CONTROL_NAMES
+from f4bif.units import display_unit, to_display
+
 from .interp import OutOfTableRange
 
 H = 1e-30   # complex step
@@ -65,7 +68,6 @@ def newton(fun, z0, *, names=None, tol: float = 1e-10, max_iter: int = 50, what:
 
 
 def _fmt(names, z) -> str:
-    from f4bif.units import display_unit, to_display
     return ", ".join(f"{n} = {to_display(n, v):.5g} {display_unit(n)}".rstrip() for n, v in zip(names, z))
 
 
@@ -80,7 +82,6 @@ def trim_symmetric(ac, alpha: float, u, *, unknown: str = "delta_stab", guess: d
     be 0 for a true symmetric solution. Unknowns: q, and V, theta where the order has them, plus `unknown`
     (a control name). Equations: q-dot, alpha-dot and V-dot, theta-dot where present. Returns (x, u).
     """
-    from .equations import CONTROL_NAMES
     u = np.asarray(u, dtype=float).copy()
     if unknown not in CONTROL_NAMES:
         raise ValueError(f"unknown control {unknown!r}; have {list(CONTROL_NAMES)}")
@@ -140,7 +141,6 @@ def trim_level(ac, V: float, u, *, alpha_guess: float = np.radians(5.0), tol: fl
 
     Needs an order with V as a state (8 or 10). Returns (x, u).
     """
-    from .equations import CONTROL_NAMES
     names = ac.state_names
     if "V" not in names:
         raise ValueError(f"level trim needs V as a state; order {ac.order} holds V fixed")
