@@ -37,7 +37,7 @@ def test_isa_density_at_15000_ft():
 def reference_f(x, u, tab, P):
     """An independent scalar implementation written from docs/model.md (scipy splines, math module)."""
     p, q, r, al, be, V, ph, th = (float(v) for v in x)
-    ds, da, dr, T, dtv = (float(v) for v in u)
+    d_stab, da, dr, T, dtv = (float(v) for v in u)
     c = {n: float(CubicSpline(t.alpha, t.values, bc_type="natural")(al))
          for n, t in tab.tables.items() if n != "Cl_beta"}
     cb = tab["Cl_beta"]
@@ -45,8 +45,8 @@ def reference_f(x, u, tab, P):
     clb = float(CubicSpline(cb.beta, col, bc_type="natural")(be))
     qs = 0.5 * P.rho * V ** 2 * P.S
     ph_, qh, rh = p * P.b / (2 * V), q * P.c / (2 * V), r * P.b / (2 * V)
-    CL = c["CL_0"] + c["CL_de"] * ds + c["CL_q"] * qh
-    CD = c["CD_0"] + c["CD_de"] * ds
+    CL = c["CL_0"] + c["CL_de"] * d_stab + c["CL_q"] * qh
+    CD = c["CD_0"] + c["CD_de"] * d_stab
     CY = c["CY_beta"] * be + c["CY_da"] * da + c["CY_dr"] * dr + c["CY_p"] * ph_ + c["CY_r"] * rh
     Cl = clb * be + c["Cl_da"] * da + c["Cl_dr"] * dr + c["Cl_p"] * ph_ + c["Cl_r"] * rh
     Cn = c["Cn_beta"] * be + c["Cn_da"] * da + c["Cn_dr"] * dr + c["Cn_p"] * ph_ + c["Cn_r"] * rh
@@ -58,7 +58,7 @@ def reference_f(x, u, tab, P):
     Cwb = np.array([[ca * cbt, sbt, sa * cbt], [-ca * sbt, cbt, -sa * sbt], [-sa, 0, ca]])
     Xw, Yw, Zw = Cwb @ F + qs * np.array([-CD + CY * sbt, CY * cbt, -CL])
     ad = q - math.tan(be) * (p * ca + r * sa) + Zw / (m * V * cbt)
-    Cm = c["Cm_0"] + c["Cm_de"] * ds + c["Cm_q"] * qh + c["Cm_adot"] * ad * P.c / (2 * V)
+    Cm = c["Cm_0"] + c["Cm_de"] * d_stab + c["Cm_q"] * qh + c["Cm_adot"] * ad * P.c / (2 * V)
     L, N = qs * P.b * Cl, qs * P.b * Cn
     M = qs * P.c * Cm + P.nozzle_z * T * math.cos(dtv) - P.nozzle_x * T * math.sin(dtv)
     I = np.array([[P.Ixx, -P.Ixz], [-P.Ixz, P.Izz]])
@@ -254,18 +254,23 @@ def test_as_system_scales_the_free_control(ac8):
 
 
 def test_config_errors(tables):
-    from f4bif.errors import CaseError
-    with pytest.raises(CaseError, match="model.order"):
+    """The model raises DataError with keys relative to a case's `model` section; the run layer's
+    CaseError.wrap(prefix="model") gives the case-file key."""
+    from f4bif.errors import CaseError, DataError
+    with pytest.raises(DataError, match="`order`") as e:
         Aircraft.from_config(order=6, aero_tables=tables)
-    with pytest.raises(CaseError, match="model.interpolation"):
+    assert e.value.key == "order" and e.value.value == 6
+    wrapped = CaseError.wrap(e.value, file="case.yaml", prefix="model")
+    assert str(wrapped) == "case.yaml: `model.order`: must be 5, 7, 8 or 10 (got 6)"
+    with pytest.raises(DataError, match="`interpolation`"):
         Aircraft.from_config(interpolation="spline", aero_tables=tables)
-    with pytest.raises(CaseError, match="model.sas.gain"):
+    with pytest.raises(DataError, match="`sas.gain`"):
         Aircraft.from_config(order=10, aero_tables=tables, sas={"gain": 1.0})
-    with pytest.raises(CaseError, match="model.sas"):
+    with pytest.raises(DataError, match="`sas`: SAS gains need model.order 10"):
         Aircraft.from_config(order=8, aero_tables=tables, sas={"yaw_rate_gain": 1.0})
-    with pytest.raises(CaseError, match="model.fixed_states.psi"):
+    with pytest.raises(DataError, match="`fixed_states.psi`"):
         Aircraft.from_config(order=7, aero_tables=tables, fixed_states={"psi": 0.0})
-    with pytest.raises(CaseError, match="controls.thrust_N"):
+    with pytest.raises(DataError, match="controls.thrust_N"):
         Aircraft.from_config(aero_tables=tables).controls({"thrust_N": 1.0})
 
 
@@ -294,7 +299,7 @@ def test_units_and_names(ac8, tables):
 
 
 def test_aircraft_yaml_errors(tables, tmp_path):
-    from f4bif.errors import CaseError
+    from f4bif.errors import DataError
     from f4bif.model.aircraft import DATA_DIR
     good = (DATA_DIR / "aircraft.yaml").read_text()
     f = tmp_path / "aircraft.yaml"
@@ -305,6 +310,6 @@ def test_aircraft_yaml_errors(tables, tmp_path):
                             ("[-21.0, 9.0]", "[9.0, -21.0]", "stabilator_travel_deg")):
         assert old in good
         f.write_text(good.replace(old, new))
-        with pytest.raises(CaseError, match=match) as e:
+        with pytest.raises(DataError, match=match) as e:
             Aircraft.from_config(aero_tables=tables, aircraft_data=f)
         assert str(f) in str(e.value)

@@ -9,16 +9,17 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from f4bif.errors import CaseError
-from f4bif.facts import HELD_STATES, MIRROR_CONTROLS, MIRROR_STATES
+from f4bif.continuation.system import ODESystem
+from f4bif.errors import DataError
+from f4bif.facts import CONTROL_NAMES, HELD_STATES, MIRROR_CONTROLS, MIRROR_STATES, SAS_STATE_NAMES, STATE_NAMES
 from f4bif.units import DEG, INTERNAL_UNITS, display_unit
 
 from . import trim as _trim
 from .aero import AeroModel
 from .atmosphere import FT, G0, density
-from .equations import CONTROL_NAMES, STATE_NAMES, ModelParams, f as f8
+from .equations import ModelParams, f as f8
 from .interp import KINDS, OutOfTableRange
-from .sas import SAS_STATE_NAMES, SASParams, sas_rhs
+from .sas import SASParams, sas_rhs
 from .tables import load_tables
 
 DATA_DIR = Path(__file__).resolve().parent.parent / "data" / "f4j"
@@ -32,17 +33,17 @@ def _default_backend() -> str:
     """'compiled' (numba kernels, `fast.py`) unless F4BIF_MODEL_BACKEND=numpy selects the reference path."""
     b = os.environ.get(BACKEND_ENV, "compiled").strip().lower() or "compiled"
     if b not in BACKENDS:
-        raise CaseError(f"must be one of {', '.join(BACKENDS)}", key=BACKEND_ENV, value=b)
+        raise DataError(f"must be one of {', '.join(BACKENDS)}", file="environment", key=BACKEND_ENV, value=b)
     return b
 
 
 def _num(d: dict, key: str, file: str, path: str) -> float:
     if key not in d:
-        raise CaseError("missing value", file=file, key=f"{path}{key}")
+        raise DataError("missing value", file=file, key=f"{path}{key}")
     try:
         return float(d[key])
     except (TypeError, ValueError):
-        raise CaseError("must be a number", file=file, key=f"{path}{key}", value=d[key]) from None
+        raise DataError("must be a number", file=file, key=f"{path}{key}", value=d[key]) from None
 
 
 def read_aircraft_yaml(path: Path) -> dict:
@@ -51,15 +52,15 @@ def read_aircraft_yaml(path: Path) -> dict:
     try:
         d = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
     except FileNotFoundError:
-        raise CaseError("aircraft data file not found", file=file) from None
+        raise DataError("aircraft data file not found", file=file) from None
     if not isinstance(d, dict):
-        raise CaseError("must hold a mapping", file=file)
+        raise DataError("must hold a mapping", file=file)
     out = {"name": str(d.get("name", "aircraft")), "mass": _num(d, "mass", file, "")}
     for sect, keys in (("inertia", ("Ixx", "Iyy", "Izz", "Ixz")), ("geometry", ("S", "b", "c")),
                        ("nozzle", ("x", "z")), ("condition", ("altitude_ft", "thrust"))):
         sub = d.get(sect)
         if not isinstance(sub, dict):
-            raise CaseError("missing section", file=file, key=sect)
+            raise DataError("missing section", file=file, key=sect)
         for k in keys:
             out[f"{sect}.{k}"] = _num(sub, k, file, f"{sect}.")
     out["fixed_states"] = dict(d.get("fixed_states") or {})
@@ -67,12 +68,12 @@ def read_aircraft_yaml(path: Path) -> dict:
     out["nozzle.travel_deg"] = float(d.get("nozzle", {}).get("travel_deg", 22.0))
     st = d.get("stabilator_travel_deg", [-21.0, 9.0])
     if not (isinstance(st, (list, tuple)) and len(st) == 2 and float(st[0]) < float(st[1])):
-        raise CaseError("must be [min, max] in degrees with min < max", file=file, key="stabilator_travel_deg",
+        raise DataError("must be [min, max] in degrees with min < max", file=file, key="stabilator_travel_deg",
                         value=st)
     out["stabilator_travel_deg"] = (float(st[0]), float(st[1]))
     for k in ("mass", "inertia.Ixx", "inertia.Iyy", "inertia.Izz", "geometry.S", "geometry.b", "geometry.c"):
         if not out[k] > 0:
-            raise CaseError("must be positive", file=file, key=k, value=out[k])
+            raise DataError("must be positive", file=file, key=k, value=out[k])
     return out
 
 
@@ -96,7 +97,7 @@ class Aircraft:
                  tables_source: str = "", altitude: float = 0.0, nozzle_travel: float = 22.0 * DEG,
                  stabilator_travel: tuple[float, float] = (-21.0 * DEG, 9.0 * DEG), backend: str | None = None):
         if order not in HELD:
-            raise CaseError("must be 5, 7, 8 or 10", key="model.order", value=order)
+            raise DataError("must be 5, 7, 8 or 10", key="order", value=order)
         self.params = params
         self.order = order
         self.sas = sas if order == 10 else None
@@ -105,10 +106,10 @@ class Aircraft:
         fixed = {"V": 150.0, "phi": 0.0, "theta": 0.0}
         for k, v in (fixed_states or {}).items():
             if k not in fixed:
-                raise CaseError("unknown fixed state (known: V, phi, theta)", key=f"model.fixed_states.{k}")
+                raise DataError("unknown fixed state (known: V, phi, theta)", key=f"fixed_states.{k}")
             fixed[k] = float(v)
         if not fixed["V"] > 0:
-            raise CaseError("must be positive", key="model.fixed_states.V", value=fixed["V"])
+            raise DataError("must be positive", key="fixed_states.V", value=fixed["V"])
         self.fixed_states = {k: fixed[k] for k in HELD[order]}
         self._fixed_all = fixed
         names = tuple(s for s in STATE_NAMES if s not in HELD[order])
@@ -138,9 +139,9 @@ class Aircraft:
         default can be changed with the environment variable F4BIF_MODEL_BACKEND.
         """
         if interpolation not in KINDS:
-            raise CaseError(f"must be one of {', '.join(KINDS)}", key="model.interpolation", value=interpolation)
+            raise DataError(f"must be one of {', '.join(KINDS)}", key="interpolation", value=interpolation)
         if sas is not None and order != 10:
-            raise CaseError(f"SAS gains need model.order 10, not {order}", key="model.sas")
+            raise DataError(f"SAS gains need model.order 10, not {order}", key="sas")
         tables = Path(aero_tables) if aero_tables is not None else DATA_DIR
         if aircraft_data is None:
             aircraft_data = tables / "aircraft.yaml" if (tables / "aircraft.yaml").is_file() \
@@ -184,7 +185,7 @@ class Aircraft:
     @backend.setter
     def backend(self, value: str) -> None:
         if value not in BACKENDS:
-            raise CaseError(f"must be one of {', '.join(BACKENDS)}", key="model.backend", value=value)
+            raise DataError(f"must be one of {', '.join(BACKENDS)}", key="backend", value=value)
         self._backend = value
 
     def compiled(self):
@@ -194,7 +195,7 @@ class Aircraft:
             return None
         k = self._fast_key
         if k is None or k[0] is not self.params or k[1] is not self.sas or k[2] is not self._fixed_all:
-            from . import fast
+            from . import fast  # deferred: numba (imported by fast.py), only when the compiled backend is used
             # the kernels are equations.py itself: a subclass with its own right-hand side keeps numpy
             own = type(self)._f8 is Aircraft._f8 and type(self).f_reference is Aircraft.f_reference
             self._fast = fast.CompiledModel(self) if fast.AVAILABLE and own else None
@@ -275,7 +276,7 @@ class Aircraft:
         u = np.array([0.0, 0.0, 0.0, self.default_thrust, 0.0])
         for k, v in (values or {}).items():
             if k not in CONTROL_NAMES:
-                raise CaseError(f"unknown control (known: {', '.join(CONTROL_NAMES)})", key=f"controls.{k}")
+                raise DataError(f"unknown control (known: {', '.join(CONTROL_NAMES)})", key=f"controls.{k}")
             u[CONTROL_NAMES.index(k)] = float(v)
         return u
 
@@ -348,11 +349,11 @@ class Aircraft:
         scale * par0[free] is the given control value), 'free', 'free_index', 'scale', 'aircraft'.
         """
         if free not in CONTROL_NAMES:
-            raise CaseError(f"unknown control (known: {', '.join(CONTROL_NAMES)})", key="free_parameter.name",
+            raise DataError(f"unknown control (known: {', '.join(CONTROL_NAMES)})", key="free_parameter.name",
                             value=free)
         scale = float(scale)
         if not (np.isfinite(scale) and scale != 0.0):
-            raise CaseError("must be a finite non-zero number", key="free_parameter.scale", value=scale)
+            raise DataError("must be a finite non-zero number", key="free_parameter.scale", value=scale)
         jf = CONTROL_NAMES.index(free)
         mult = np.ones(5)
         mult[jf] = scale
@@ -368,7 +369,7 @@ class Aircraft:
         def jp(x, par):
             return self.jac_u(x, np.asarray(par, dtype=float) * mult) * mult
 
-        system = _aircraft_system_class()(
+        system = AircraftSystem(
             fs, self.n, 5, jac_x=jx, jac_p=jp, state_names=self.state_names, par_names=CONTROL_NAMES,
             symmetry=(self.mirror_state, self.mirror_controls), state_bounds=self.state_bounds, batched=True,
             meta={"par0": par0, "free": free, "free_index": jf, "scale": scale, "aircraft": self,
@@ -400,41 +401,32 @@ class Aircraft:
 
 TrimError = _trim.TrimError
 
-_SYSTEM_CLASS = None
+class AircraftSystem(ODESystem):
+    """`ODESystem` of `Aircraft.as_system`: the fused Jacobian [f_x f_p[:, cols]] is one compiled call (same
+    numbers as the batched complex step of the base class; that one is used on the numpy backend or if f is
+    replaced)."""
 
+    _compiled_for = None
 
-def _aircraft_system_class():
-    """`ODESystem` whose fused Jacobian [f_x f_p[:, cols]] is one compiled call (same numbers as the
-    batched complex step of the base class; that one is used on the numpy backend or if f is replaced)."""
-    global _SYSTEM_CLASS
-    if _SYSTEM_CLASS is None:
-        from f4bif.continuation.system import ODESystem
+    def dfdxp(self, x, par, cols):
+        tag = self._compiled_for
+        if tag is not None and tag[0] is self.f:
+            ac, mult = tag[1], tag[2]
+            fm = ac.compiled()
+            if fm is not None:
+                cols = list(cols)
+                par = np.asarray(par, dtype=float)
+                idx = fm.cols_xp(cols)
+                out = fm.jac(x, par * mult, idx, fm.scale_xp(mult, cols))
+                if out is not None:
+                    return out
+        return super().dfdxp(x, par, cols)
 
-        class AircraftSystem(ODESystem):
-            _compiled_for = None
-
-            def dfdxp(self, x, par, cols):
-                tag = self._compiled_for
-                if tag is not None and tag[0] is self.f:
-                    ac, mult = tag[1], tag[2]
-                    fm = ac.compiled()
-                    if fm is not None:
-                        cols = list(cols)
-                        par = np.asarray(par, dtype=float)
-                        idx = fm.cols_xp(cols)
-                        out = fm.jac(x, par * mult, idx, fm.scale_xp(mult, cols))
-                        if out is not None:
-                            return out
-                return super().dfdxp(x, par, cols)
-
-            def point_functions(self, par0, ifree: int):
-                """(G, jac) of y = (x, par[ifree]) as single compiled calls (`fast.CompiledModel.point_functions`:
-                None where alpha/beta leave the tables), or None when the compiled path does not apply."""
-                tag = self._compiled_for
-                if tag is None or tag[0] is not self.f:
-                    return None
-                fm = tag[1].compiled()
-                return None if fm is None else fm.point_functions(par0, ifree, tag[2])
-
-        _SYSTEM_CLASS = AircraftSystem
-    return _SYSTEM_CLASS
+    def point_functions(self, par0, ifree: int):
+        """(G, jac) of y = (x, par[ifree]) as single compiled calls (`fast.CompiledModel.point_functions`:
+        None where alpha/beta leave the tables), or None when the compiled path does not apply."""
+        tag = self._compiled_for
+        if tag is None or tag[0] is not self.f:
+            return None
+        fm = tag[1].compiled()
+        return None if fm is None else fm.point_functions(par0, ifree, tag[2])
