@@ -183,3 +183,22 @@ def test_switched_branches_match():
     for typ, p, _ in ours:     # a fold exactly at the pitchfork is the asymmetric branch turning there
         assert any(near(p, q) for _, q, _ in ref + spurious) or any(near(p, q) for q in bp_pars), \
             f"f4bif {typ} at {p / DEG:.6f} deg on a switched branch is not among AUTO-07p's points"
+
+
+@needs_auto
+def test_readme_run_line_works_as_written(tmp_path):
+    """The run line of the exported README.txt runs in a shell that has no AUTO_DIR set."""
+    import os
+    import re
+    ac = Aircraft.from_config(order=8)
+    exp = export_model(ac, controls={"delta_stab": -2 * DEG}, name="f4readme", max_steps=20)
+    write_export(exp, tmp_path)
+    text = (tmp_path / "README.txt").read_text()
+    lines = re.search(r"Run with[^\n]*\n(  export AUTO_DIR=[^\n]*)\n(  \S+ f4readme)", text)
+    assert lines, text
+    env = {k: v for k, v in os.environ.items() if k != "AUTO_DIR"}
+    env["OMP_NUM_THREADS"] = "1"
+    script = lines.group(1).split("#")[0] + "\n" + lines.group(2).split("#")[0]
+    r = subprocess.run(["bash", "-c", script], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert (tmp_path / "fort.7").stat().st_size > 0

@@ -126,7 +126,8 @@ Files
   c.{name}.m     the same, decreasing
 
 Run with the Debian auto-07p package (OMP_NUM_THREADS=1 makes runs deterministic):
-  {auto_dir}/cmds/@r {name}          # or:  @r {name} m   for the decreasing direction
+  export AUTO_DIR={auto_dir}          # the @r script needs it
+  $AUTO_DIR/cmds/@r {name}            # or:  $AUTO_DIR/cmds/@r {name} m   for the decreasing direction
 or compile by hand:
   gcc -O2 -I{auto_dir}/include -c {name}.c
   gfortran -fopenmp {name}.o -o {name}.exe {auto_dir}/lib/*.o -L{auto_dir}/lib -lauto_c
