@@ -1,38 +1,23 @@
-"""`CaseError`: the one error type for bad input, carrying the file, the key path and the offending value."""
+"""The errors of bad input: `CaseError` (a case file, a command-line value) and `DataError` (bad data met
+below the case layer). Both carry the file, the key path and the offending value."""
 
 from __future__ import annotations
 
 
-class CaseError(Exception):
-    """Bad input (case file, table file, result file, command-line value).
+class _Located:
+    """The file, key and value an input error names, and the one line that says it."""
 
-    The CLI prints `str(err)` and exits with status 2, without a traceback and without writing anything.
-    """
-
-    def __init__(self, message: str, *, file: str | None = None, key: str | None = None,
-                 value: object = None, has_value: bool = False):
+    def _locate(self, message: str, file: str | None, key: str | None, value: object, has_value: bool) -> str:
         self.file = file
         self.key = key
         self.value = value
         self.has_value = has_value or value is not None
         self.message = message
-        super().__init__(self._format())
+        return self.message_line
 
     @property
     def message_line(self) -> str:
-        """The one line the CLI prints."""
-        return self._format()
-
-    @classmethod
-    def wrap(cls, err: "DataError", *, file: str | None = None, prefix: str | None = None) -> "CaseError":
-        """A `CaseError` for a `DataError` met while running a case: the error's own file wins (a table
-        file, say); otherwise `file` (the case file) and the key under `prefix` (e.g. ``model``)."""
-        key = err.key
-        if prefix and not err.file:
-            key = f"{prefix}.{key}" if key else prefix
-        return cls(err.message, file=err.file or file, key=key, value=err.value, has_value=err.has_value)
-
-    def _format(self) -> str:
+        """The one line the CLI prints: ``file: `key`: message (got value)``."""
         where = []
         if self.file:
             where.append(str(self.file))
@@ -43,7 +28,27 @@ class CaseError(Exception):
         return f"{head}: {self.message}{val}" if head else f"{self.message}{val}"
 
 
-class DataError(ValueError):
+class CaseError(_Located, Exception):
+    """Bad input (case file, table file, result file, command-line value).
+
+    The CLI prints `str(err)` and exits with status 2, without a traceback and without writing anything.
+    """
+
+    def __init__(self, message: str, *, file: str | None = None, key: str | None = None,
+                 value: object = None, has_value: bool = False):
+        super().__init__(self._locate(message, file, key, value, has_value))
+
+    @classmethod
+    def wrap(cls, err: "DataError", *, file: str | None = None, prefix: str | None = None) -> "CaseError":
+        """A `CaseError` for a `DataError` met while running a case: the error's own file wins (a table
+        file, say); otherwise `file` (the case file) and the key under `prefix` (e.g. ``model``)."""
+        key = err.key
+        if prefix and not err.file:
+            key = f"{prefix}.{key}" if key else prefix
+        return cls(err.message, file=err.file or file, key=key, value=err.value, has_value=err.has_value)
+
+
+class DataError(_Located, ValueError):
     """Bad data met below the case layer: a table or aircraft file, a model setting, a result file.
 
     Raised by the model, the engines, io readers and plots, which know nothing of case files. It names
@@ -53,9 +58,4 @@ class DataError(ValueError):
 
     def __init__(self, message: str, *, file: str | None = None, key: str | None = None,
                  value: object = None, has_value: bool = False):
-        self.file = file
-        self.key = key
-        self.value = value
-        self.has_value = has_value or value is not None
-        self.message = message
-        super().__init__(CaseError(message, file=file, key=key, value=value, has_value=has_value).message_line)
+        super().__init__(self._locate(message, file, key, value, has_value))

@@ -50,8 +50,24 @@ class SpecialPoint:
     data: dict[str, Any] = field(default_factory=dict)
 
 
+class _Along:
+    """What every branch (of equilibria or of orbits) says of itself: its size and its parameter's scale."""
+
+    parameter: np.ndarray
+    options: dict[str, Any]
+
+    @property
+    def n_points(self) -> int:
+        return int(self.parameter.shape[0])
+
+    @property
+    def scale(self) -> float:
+        """Factor between the continued parameter and the control applied (the paper's k in k * delta_stab)."""
+        return float(self.options.get("scale", 1.0)) if isinstance(self.options, dict) else 1.0
+
+
 @dataclass
-class Branch:
+class Branch(_Along):
     """A one-parameter branch of equilibria (or a curve of an augmented system).
 
     Per-point arrays have the number of points N as first dimension.
@@ -76,18 +92,9 @@ class Branch:
     stop_reason: str = ""
     options: dict[str, Any] = field(default_factory=dict)
 
-    @property
-    def n_points(self) -> int:
-        return int(self.parameter.shape[0])
-
-    @property
-    def scale(self) -> float:
-        """Factor between the continued parameter and the control applied (the paper's k in k * delta_stab)."""
-        return float(self.options.get("scale", 1.0)) if isinstance(self.options, dict) else 1.0
-
 
 @dataclass
-class PeriodicBranch:
+class PeriodicBranch(_Along):
     """A family of periodic orbits continued in one parameter."""
 
     id: str
@@ -108,12 +115,3 @@ class PeriodicBranch:
     label: str | None = None
     stop_reason: str = ""
     options: dict[str, Any] = field(default_factory=dict)
-
-    @property
-    def n_points(self) -> int:
-        return int(self.parameter.shape[0])
-
-    @property
-    def scale(self) -> float:
-        """Factor between the continued parameter and the control applied (the paper's k in k * delta_stab)."""
-        return float(self.options.get("scale", 1.0)) if isinstance(self.options, dict) else 1.0
