@@ -10,13 +10,17 @@ backend ('compiled', the default; 'numpy', the reference path; 'both': the f4bif
 from __future__ import annotations
 
 import argparse
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
-from f4bif.continuation.equilibria import continue_equilibrium
-from f4bif.continuation.options import ContinuationOptions
-from f4bif.units import DEG
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))   # tests/support: the standard problems
+
+from f4bif.continuation.equilibria import continue_equilibrium  # noqa: E402
+from f4bif.continuation.options import ContinuationOptions  # noqa: E402
+from f4bif.units import DEG  # noqa: E402
 
 
 def best(fun, repeat: int):
@@ -34,7 +38,7 @@ def auto_points(run) -> int:
 
 
 def bench_ab(repeat: int, with_auto: bool) -> dict:
-    from f4bif.auto07p.problems import PROBLEMS
+    from support.auto_problems import PROBLEMS
     pb = PROBLEMS["ab"]
     lo, hi = pb.window
     c = pb.constants

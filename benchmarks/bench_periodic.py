@@ -12,13 +12,15 @@ import argparse
 import os
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))   # tests/support: the standard problems
 
 from f4bif.periodic import HopfStart, PeriodicOptions, continue_periodic  # noqa: E402
-from f4bif.periodic.problems import hopf_with_stable_modes, torus_problem  # noqa: E402
+from support.periodic_problems import hopf_with_stable_modes, torus_problem  # noqa: E402
 from f4bif.units import DEG, to_display  # noqa: E402
 
 STEP = dict(ds=0.002, ds_max=0.05)        # the wing-rock step settings of both codes

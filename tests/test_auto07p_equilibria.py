@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from f4bif.auto07p.constants import TIGHT
-from f4bif.auto07p.problems import PROBLEMS
+from support.auto_problems import PROBLEMS
 from f4bif.auto07p.runner import AutoSession, auto_available
 from f4bif.continuation.options import ContinuationOptions
 

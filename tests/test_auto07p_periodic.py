@@ -7,7 +7,7 @@ import pytest
 
 from f4bif.auto07p.compare import f4bif_orbit_at, match_multipliers, relative_gap, solution_extrema
 from f4bif.auto07p.constants import TIGHT
-from f4bif.auto07p.problems import CYCLE_PROBLEMS
+from support.auto_problems import CYCLE_PROBLEMS
 from f4bif.auto07p.runner import AutoSession, auto_available
 from f4bif.continuation.options import ContinuationOptions
 

@@ -8,7 +8,7 @@ import pytest
 
 from f4bif.auto07p.constants import TIGHT, format_constants
 from f4bif.auto07p.parser import _float
-from f4bif.auto07p.problems import AB, LORENZ, PP2
+from support.auto_problems import AB, LORENZ, PP2
 from f4bif.auto07p.runner import AutoSession, auto_available
 
 pytestmark = pytest.mark.auto07p

@@ -9,7 +9,7 @@ from f4bif.results import PointStatus, PointType
 from f4bif.periodic import HopfStart, PeriodicOptions, continue_periodic
 from f4bif.periodic.collocation import Mesh, reference_basis
 from f4bif.periodic.mesh import adapted_mesh, remesh
-from f4bif.periodic.problems import OMEGA, SQ2, hopf_normal_form, quintic_hopf, torus_problem
+from support.periodic_problems import OMEGA, SQ2, hopf_normal_form, quintic_hopf, torus_problem
 
 
 def test_reference_basis_is_exact_for_polynomials():
@@ -104,10 +104,10 @@ def test_condensed_solve_matches_sparse_lu():
     import scipy.sparse as sp
     from scipy.sparse.linalg import splu
 
-    from f4bif.periodic.batch import BatchedRHS
+    from f4bif.periodic.batched_rhs import BatchedRHS
     from f4bif.periodic.collocation import Collocation
     from f4bif.periodic.condensed import CondensedLU
-    from f4bif.periodic.problems import hopf_with_stable_modes
+    from support.periodic_problems import hopf_with_stable_modes
 
     rng = np.random.default_rng(1)
     t = np.sort(np.concatenate([[0.0, 1.0], rng.random(29)]))
@@ -166,9 +166,9 @@ def test_test_functions_change_sign_at_crossings_without_overflow():
 
 
 def test_collocation_jacobian_matches_finite_differences_of_the_residual():
-    from f4bif.periodic.batch import BatchedRHS
+    from f4bif.periodic.batched_rhs import BatchedRHS
     from f4bif.periodic.collocation import Collocation
-    from f4bif.periodic.problems import torus_problem
+    from support.periodic_problems import torus_problem
 
     rng = np.random.default_rng(3)
     t = np.sort(np.concatenate([[0.0, 1.0], rng.random(7)]))

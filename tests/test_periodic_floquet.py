@@ -8,7 +8,7 @@ from scipy.integrate import solve_ivp
 
 from f4bif.results import PointStatus, PointType
 from f4bif.periodic import HopfStart, OrbitStart, PeriodicOptions, continue_periodic
-from f4bif.periodic.problems import hopf_with_stable_modes, rossler
+from support.periodic_problems import hopf_with_stable_modes, rossler
 
 
 def shooting_multipliers(system, x0, par, T):

@@ -9,7 +9,7 @@ from f4bif.continuation.equilibria import continue_equilibrium
 from f4bif.continuation.options import ContinuationOptions
 from f4bif.errors import CaseError
 from f4bif.periodic import HopfStart, PeriodicOptions, continue_periodic
-from f4bif.periodic.problems import quintic_hopf
+from support.periodic_problems import quintic_hopf
 from f4bif.plot.periodic import amplitude_figure, default_orbits, portrait_figure, save
 
 

@@ -53,24 +53,6 @@ def equilibrium_functions(system: ODESystem, par0, ifree: int):
     return G, jac, par_of
 
 
-def state_bounds_stop(system: ODESystem):
-    """A `stop` callable for trace_curve naming the state that left `system.state_bounds` (None if unset)."""
-    if system.state_bounds is None:
-        return None
-    lo, hi = (np.asarray(b, dtype=float) for b in system.state_bounds)
-    n = system.n
-
-    def stop(y):
-        x = y[:n]
-        bad = np.nonzero((x < lo) | (x > hi))[0]
-        if bad.size:
-            i = int(bad[0])
-            return f"state bound: {system.state_names[i]} = {x[i]:.6g} outside [{lo[i]:.6g}, {hi[i]:.6g}]"
-        return None
-
-    return stop
-
-
 def newton_fixed_par(system: ODESystem, x0, par, tol: float, max_iter: int) -> tuple[bool, np.ndarray]:
     """Newton on f(x, par) = 0 at fixed par; converged when residual and step max-norms are <= tol."""
     x = np.array(x0, dtype=float)

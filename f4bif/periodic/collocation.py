@@ -16,7 +16,7 @@ from math import factorial
 import numpy as np
 import scipy.sparse as sp
 
-from f4bif.periodic.batch import BatchedRHS
+from f4bif.periodic.batched_rhs import BatchedRHS
 
 
 @lru_cache(maxsize=16)
@@ -106,9 +106,6 @@ class Mesh:
         lv = lagrange_at(self.ncol, s)                       # (M, ncol+1)
         nodes = self.interval_nodes(U)[i]                    # (M, ncol+1, n)
         return np.einsum("mj,mjc->mc", lv, nodes)
-
-    def uniform_like(self) -> "Mesh":
-        return Mesh(np.linspace(0.0, 1.0, self.ntst + 1), self.ncol)
 
 
 class Collocation:

@@ -11,7 +11,7 @@ import numpy as np
 from f4bif import units
 from f4bif.continuation.system import ODESystem
 from f4bif.results import PeriodicBranch, PointStatus, PointType, SpecialPoint
-from f4bif.periodic.batch import BatchedRHS
+from f4bif.periodic.batched_rhs import BatchedRHS
 from f4bif.periodic.collocation import Collocation, Mesh
 from f4bif.periodic.condensed import CondensedLU
 from f4bif.periodic.detect import is_ns, is_pd, locate_root, ns_angle, test_functions

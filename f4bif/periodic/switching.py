@@ -8,7 +8,7 @@ import numpy as np
 
 from f4bif.continuation.system import ODESystem
 from f4bif.results import PointType, SpecialPoint
-from f4bif.periodic.batch import BatchedRHS
+from f4bif.periodic.batched_rhs import BatchedRHS
 from f4bif.periodic.collocation import Collocation, Mesh
 from f4bif.periodic.floquet import floquet_function
 from f4bif.periodic.mesh import adapted_mesh, remesh

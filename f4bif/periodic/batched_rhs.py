@@ -8,6 +8,12 @@ from f4bif.continuation.system import ODESystem
 
 _H = 1e-30   # complex step
 
+# How a right-hand side written for one state refuses a batch of states (M, n): float() or a scalar
+# conversion of an array (TypeError), broadcasting or the truth value of an array, or a model's own
+# range check (ValueError), indexing past the second axis (IndexError), arithmetic on the wrong shapes
+# (ArithmeticError). Such a model is then evaluated point by point.
+BATCH_REFUSALS = (TypeError, ValueError, IndexError, ArithmeticError)
+
 
 class BatchedRHS:
     """Evaluates an `ODESystem` at M states (M, n) in one call where the model accepts batches.
@@ -31,7 +37,7 @@ class BatchedRHS:
     def _probe(self, fun, X, par, loop_fun, shape) -> bool:
         try:
             out = np.asarray(fun(X[:2], par))
-        except Exception:
+        except BATCH_REFUSALS:
             return False
         if out.shape != shape:
             return False
