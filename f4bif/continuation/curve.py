@@ -1,4 +1,9 @@
-"""Pseudo-arclength tracing of any curve G(y) = 0, G: R^(m+1) -> R^m, with an exact Jacobian G_y."""
+"""Pseudo-arclength tracing of any curve G(y) = 0, G: R^(m+1) -> R^m, with an exact Jacobian G_y.
+
+The corrector (Keller's bordered Newton, with chord iterations), tangents, the location of a zero of a
+test function between two points, and `CurveTracer`: the parts of the shared loop `arclength.trace` for
+such a curve, which `trace_curve` runs.
+"""
 
 from __future__ import annotations
 
@@ -9,6 +14,7 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 from scipy.linalg.lapack import dgesv, dgetrf, dgetrs
 
+from .arclength import Accepted, ParameterBounds, Rejected, StepControl, Stop, Traced, Tracer, trace
 from .options import ContinuationOptions
 
 Fun = Callable[[np.ndarray], np.ndarray]
@@ -233,21 +239,33 @@ def trace_curve(G: Fun, jac: Fun, y0, options: ContinuationOptions, *, direction
     a region the curve must stay in (e.g. the range of the tables): when a step would leave it, the end
     point is solved for on the face crossed (Newton on [G(y); y_i - bound] = 0, so G is never evaluated
     outside) and the run stops with reason "state bound: <box_names[i]> = <bound> reached".
+    The steps are those of `arclength.trace`, with `CurveTracer` as the curve.
     """
     if direction not in (1, -1):
         raise ValueError(f"`direction` ({direction!r}) must be +1 or -1")
-    o = options
     y = np.array(y0, dtype=float)
     if y.ndim != 1:
         raise ValueError(f"`y0` must be a vector, got shape {y.shape}")
     pi = par_index % y.size
-    events = dict(events or {})
+    first = _first_point(G, jac, y, options, direction, tangent, pi, correct_start)
+    if isinstance(first, str):
+        return _empty(y, first)
+    tracer = CurveTracer(G, jac, options, first, pi, stop=stop, monitor=monitor, events=events, box=box,
+                         box_names=box_names)
+    easy = 2 * options.easy_iter if options.chord else options.easy_iter
+    run = trace(tracer, first, StepControl.of(options, easy_iter=easy), options.max_steps)
+    return tracer.result(run)
+
+
+def _first_point(G, jac, y, o: ContinuationOptions, direction: int, tangent, pi: int, correct_start: bool):
+    """The start point (corrected onto the curve unless `correct_start` is False) with its tangent
+    oriented by `direction`; a string saying why when the correction fails."""
     if correct_start:
         J0 = np.asarray(jac(y), dtype=float)
         guess = null_tangent(J0) if tangent is None else np.asarray(tangent, float)
         ok, yc, _, res = correct(G, jac, y, guess / np.linalg.norm(guess), o.newton_tol, 4 * o.newton_max_iter)
         if not ok:
-            return _empty(y, f"start point did not converge (residual {res:.3g})")
+            return f"start point did not converge (residual {res:.3g})"
         y = yc
     J = np.asarray(jac(y), dtype=float)
     if J.shape != (y.size - 1, y.size):
@@ -257,104 +275,132 @@ def trace_curve(G: Fun, jac: Fun, y0, options: ContinuationOptions, *, direction
     else:
         t = np.asarray(tangent, dtype=float) * direction
         t = null_tangent(J, t / np.linalg.norm(t))
-    ys, ts, Js, its, ss = [y], [t], [J], [0], [0.0]
-    mons = [monitor(y, t, J)] if monitor else []
-    ev_vals = {k: [float(f(y, t, J))] for k, f in events.items()}
-    ev_list: list[CurveEvent] = []
-    cos_max = math.cos(math.radians(o.max_turn_deg))
-    ds = o.ds
-    reason = f"max_steps ({o.max_steps}) reached"
-    y_start, t_start = y.copy(), t.copy()
+    return CurvePoint(y, t, J)
 
-    if box is not None:
-        blo, bhi = (np.broadcast_to(np.asarray(b, dtype=float), y.shape) for b in box)
-        bnames = list(box_names) if box_names is not None else [f"y[{i}]" for i in range(y.size)]
-    steps = 0
-    while steps < o.max_steps:
-        y_old, t_old = ys[-1], ts[-1]
+
+@dataclass
+class CurvePoint:
+    """An accepted point of a traced curve: y, unit tangent t, G_y = J, corrector iterations and arclength."""
+
+    y: np.ndarray
+    t: np.ndarray
+    J: np.ndarray
+    niter: int = 0
+    s: float = 0.0
+
+
+class CurveTracer(Tracer):
+    """The parts of `trace` for a curve G(y) = 0 (see `trace_curve` for the arguments).
+
+    predict: the tangent step y + ds t. correct: Keller's corrector from there (chord iterations on the
+    last Jacobian when options.chord), the new tangent from the bordered system; refused when Newton
+    fails, the tangent turns more than max_turn_deg or the correction is longer than the step. A
+    prediction leaving `box` is replaced by the point on the face it crosses, which ends the run.
+    limits: options.p_min/p_max on component `pi` (the end point located on the bound), then `stop`.
+    store: arclength, `monitor` and the `events` functions at every point, their sign changes listed.
+    after_step: the curve closed on itself.
+    """
+
+    def __init__(self, G: Fun, jac: Fun, o: ContinuationOptions, first: CurvePoint, pi: int, *, stop=None,
+                 monitor=None, events=None, box=None, box_names=None):
+        self.G, self.jac, self.o, self.pi = G, jac, o, pi
+        self.stop, self.monitor, self.events = stop, monitor, dict(events or {})
+        self.cos_max = math.cos(math.radians(o.max_turn_deg))
+        self.y_start, self.t_start = first.y.copy(), first.t.copy()
+        self.box = None
         if box is not None:
-            hit = _box_crossing(blo, bhi, y_old, t_old, ds)
+            lo, hi = (np.broadcast_to(np.asarray(b, dtype=float), first.y.shape) for b in box)
+            names = list(box_names) if box_names is not None else [f"y[{i}]" for i in range(first.y.size)]
+            self.box = (lo, hi, names)
+        bounds = ParameterBounds(o.p_min, o.p_max, lambda pt: pt.y[pi], self._on_bound, self._bound_reason)
+        self.limits = (bounds, self._user_stop) if stop is not None else (bounds,)
+        self.monitored: list = []
+        self.event_values: dict[str, list] = {k: [] for k in self.events}
+        self.sign_changes: list[CurveEvent] = []
+
+    # ---- predictor and corrector ------------------------------------------------------------------
+    def predict(self, prev: CurvePoint, ds: float) -> np.ndarray:
+        return prev.y + ds * prev.t
+
+    def correct(self, prev: CurvePoint, y_pred: np.ndarray, ds: float):
+        if self.box is not None:
+            hit = _box_crossing(self.box[0], self.box[1], prev.y, prev.t, ds)
             if hit is not None:
-                end = _solve_on_face(G, jac, y_old, t_old, hit, blo, bhi, ds, o)
-                if end is not None:
-                    y_new, t_new, J_new, it = end
-                    i, b, _ = hit
-                    reason = f"state bound: {bnames[i]} = {b:.6g} reached"
-                    if np.linalg.norm(y_new - y_old) > 1e-14 * (1.0 + np.linalg.norm(y_old)):
-                        _append(ys, ts, Js, its, ss, mons, ev_vals, ev_list, events, monitor, y_new, t_new,
-                                J_new, it)
-                    break
-                ds = max(0.5 * hit[2], o.shrink * ds) if hit[2] > 0 else o.shrink * ds
-                if ds < o.ds_min:
-                    reason = f"step below ds_min ({o.ds_min:g}) at the bound of {bnames[hit[0]]}"
-                    break
-                continue
+                return self._on_face(prev, hit, ds)
+        o = self.o
         errs: list = []
-        ok, y_new, it, res = correct(G, jac, y_old + ds * t_old, t_old, o.newton_tol, o.newton_max_iter, errs,
-                                     chord=Js[-1] if o.chord else None)
-        why = errs[-1] if errs else f"Newton did not converge (residual {res:.3g})"
-        if ok:
-            try:
-                J_new = np.asarray(jac(y_new), dtype=float)
-                t_new = null_tangent(J_new, t_old)
-            except (ValueError, ArithmeticError) as exc:
-                ok, why = False, f"singular bordered Jacobian ({exc})"
-            else:
-                if t_new @ t_old < cos_max:
-                    ok, why = False, f"tangent turned more than {o.max_turn_deg} deg"
-                elif _norm(y_new - y_old - ds * t_old) > ds:
-                    ok, why = False, "corrector moved farther than the step (jump to another curve)"
+        ok, y_new, it, res = correct(self.G, self.jac, y_pred, prev.t, o.newton_tol, o.newton_max_iter, errs,
+                                     chord=prev.J if o.chord else None)
         if not ok:
-            ds *= o.shrink
-            if ds < o.ds_min:
-                reason = f"step below ds_min ({o.ds_min:g}): {why}"
-                break
-            continue
-        steps += 1
-        # parameter bounds: put the end point on the bound
-        p_new = y_new[pi]
-        bound = o.p_max if p_new > o.p_max else (o.p_min if p_new < o.p_min else None)
-        if bound is not None:
-            f_a, f_b = y_old[pi] - bound, p_new - bound
-            loc = locate_on_curve(G, jac, y_old, t_old, y_new, lambda yy, tt, JJ: yy[pi] - bound, f_a, f_b,
-                                  o.locate_tol, o.newton_tol, o.newton_max_iter)
-            reason = f"{'p_max' if bound == o.p_max else 'p_min'} ({bound:g}) reached"
-            if loc["located"] and (stop is None or stop(loc["y"]) is None):
-                y_new, t_new, J_new = loc["y"], loc["t"], loc["J"]
-            else:
-                break
-        elif stop is not None:
-            why_stop = stop(y_new)
-            if why_stop:
-                reason = why_stop
-                break
-        _append(ys, ts, Js, its, ss, mons, ev_vals, ev_list, events, monitor, y_new, t_new, J_new, it)
-        if bound is not None:
-            break
-        if len(ys) > 3 and _closes(y_start, t_start, y_old, y_new, ds):
-            reason = "closed loop"
-            break
-        if it <= (2 * o.easy_iter if o.chord else o.easy_iter):
-            ds = min(ds * o.grow, o.ds_max)
-    return CurveResult(y=np.array(ys), tangent=np.array(ts), arclength=np.array(ss), jac=np.array(Js),
-                       newton_iter=np.array(its), monitor=mons,
-                       event_values={k: np.array(v) for k, v in ev_vals.items()}, events=ev_list,
-                       stop_reason=reason)
+            return Rejected(errs[-1] if errs else f"Newton did not converge (residual {res:.3g})")
+        try:
+            J_new = np.asarray(self.jac(y_new), dtype=float)
+            t_new = null_tangent(J_new, prev.t)
+        except (ValueError, ArithmeticError) as exc:
+            return Rejected(f"singular bordered Jacobian ({exc})")
+        if t_new @ prev.t < self.cos_max:
+            return Rejected(f"tangent turned more than {o.max_turn_deg} deg")
+        if _norm(y_new - prev.y - ds * prev.t) > ds:
+            return Rejected("corrector moved farther than the step (jump to another curve)")
+        return Accepted(CurvePoint(y_new, t_new, J_new, it), it)
 
+    def _on_face(self, prev: CurvePoint, hit, ds: float):
+        """The end of the run on the face of the box the step crosses, or a shorter step towards it."""
+        lo, hi, names = self.box
+        i, b, s = hit
+        end = _solve_on_face(self.G, self.jac, prev.y, prev.t, hit, lo, hi, ds, self.o)
+        if end is not None:
+            y_new, t_new, J_new, it = end
+            moved = np.linalg.norm(y_new - prev.y) > 1e-14 * (1.0 + np.linalg.norm(prev.y))
+            return Stop(f"state bound: {names[i]} = {b:.6g} reached",
+                        CurvePoint(y_new, t_new, J_new, it) if moved else None)
+        o = self.o
+        return Rejected(f"at the bound of {names[i]}", ds=max(0.5 * s, o.shrink * ds) if s > 0 else o.shrink * ds,
+                        stop=f"step below ds_min ({o.ds_min:g}) at the bound of {names[i]}")
 
-def _append(ys, ts, Js, its, ss, mons, ev_vals, ev_list, events, monitor, y_new, t_new, J_new, it) -> None:
-    """Accept a point: store it, call the monitor, evaluate the events."""
-    y_old = ys[-1]
-    ys.append(y_new); ts.append(t_new); Js.append(J_new); its.append(it)
-    ss.append(ss[-1] + _norm(y_new - y_old))
-    if monitor:
-        mons.append(monitor(y_new, t_new, J_new))
-    for k, f in events.items():
-        v = float(f(y_new, t_new, J_new))
-        v_old = ev_vals[k][-1]
-        ev_vals[k].append(v)
-        if v * v_old < 0:
-            ev_list.append(CurveEvent(k, len(ys) - 2, (v_old, v)))
+    # ---- limits -----------------------------------------------------------------------------------
+    def _on_bound(self, prev: CurvePoint, new: CurvePoint, ds: float, bound: float):
+        """The curve point where component pi equals `bound` (None if not located or `stop` refuses it)."""
+        o, pi = self.o, self.pi
+        loc = locate_on_curve(self.G, self.jac, prev.y, prev.t, new.y, lambda yy, tt, JJ: yy[pi] - bound,
+                              prev.y[pi] - bound, new.y[pi] - bound, o.locate_tol, o.newton_tol, o.newton_max_iter)
+        if loc["located"] and (self.stop is None or self.stop(loc["y"]) is None):
+            return CurvePoint(loc["y"], loc["t"], loc["J"], new.niter)
+        return None
+
+    def _bound_reason(self, bound: float, last) -> str:
+        return f"{'p_max' if bound == self.o.p_max else 'p_min'} ({bound:g}) reached"
+
+    def _user_stop(self, prev: CurvePoint, new: CurvePoint, ds: float) -> Stop | None:
+        why = self.stop(new.y)
+        return Stop(why) if why else None
+
+    # ---- per-point outputs and the check after a step ---------------------------------------------
+    def store(self, points: list, pt: CurvePoint) -> None:
+        if points:
+            pt.s = points[-1].s + _norm(pt.y - points[-1].y)
+        points.append(pt)
+        if self.monitor:
+            self.monitored.append(self.monitor(pt.y, pt.t, pt.J))
+        for k, f in self.events.items():
+            v = float(f(pt.y, pt.t, pt.J))
+            values = self.event_values[k]
+            if values and v * values[-1] < 0:
+                self.sign_changes.append(CurveEvent(k, len(points) - 2, (values[-1], v)))
+            values.append(v)
+
+    def after_step(self, points: list, ds: float) -> str | None:
+        if len(points) > 3 and _closes(self.y_start, self.t_start, points[-2].y, points[-1].y, ds):
+            return "closed loop"
+        return None
+
+    def result(self, run: Traced) -> CurveResult:
+        pts = run.points
+        return CurveResult(y=np.array([p.y for p in pts]), tangent=np.array([p.t for p in pts]),
+                           arclength=np.array([p.s for p in pts]), jac=np.array([p.J for p in pts]),
+                           newton_iter=np.array([p.niter for p in pts]), monitor=self.monitored,
+                           event_values={k: np.array(v) for k, v in self.event_values.items()},
+                           events=self.sign_changes, stop_reason=run.stop_reason)
 
 
 def _norm(v: np.ndarray) -> float:

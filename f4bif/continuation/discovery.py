@@ -133,6 +133,25 @@ def discover_branches(system: ODESystem, free, par_range, options: ContinuationO
     t0 = time.perf_counter()
     o = as_options(options)
     ifree = system.par_index(free)
+    (lo_p, hi_p), par0, (blo, bhi) = _checked_ranges(system, par_range, n_seeds, n_par, par0, bounds)
+    oc = o.replace(p_min=max(o.p_min, lo_p), p_max=min(o.p_max, hi_p))
+    search = _Search(system, ifree, par0, oc, np.append(bhi - blo, hi_p - lo_p), known, dedup_tol, max_branches,
+                     id_prefix)
+    seeds = qmc.Halton(d=system.n, scramble=True, seed=seed).random(n_seeds)
+    search.from_seeds(blo + seeds * (bhi - blo), np.linspace(lo_p, hi_p, n_par), o.newton_tol, newton_max_iter,
+                      blo, bhi)
+    if switch:
+        search.from_branch_points()
+    out = search.with_mirrors() if mirrors else list(search.branches)
+    if stats is not None:
+        stats.update(n_seeds=int(n_seeds), n_par=int(n_par), newton_converged=search.n_converged,
+                     continued=search.n_new, branches=len(out), time_newton_s=search.t_newton,
+                     time_continuation_s=search.t_cont, time_total_s=time.perf_counter() - t0)
+    return out
+
+
+def _checked_ranges(system: ODESystem, par_range, n_seeds, n_par, par0, bounds):
+    """((lo, hi) of the parameter, the full parameter vector, (lo, hi) of the state box); ValueError if bad."""
     lo_p, hi_p = (float(v) for v in par_range)
     if not lo_p < hi_p:
         raise ValueError(f"`par_range` ({lo_p}, {hi_p}) must have lo < hi")
@@ -151,100 +170,123 @@ def discover_branches(system: ODESystem, free, par_range, options: ContinuationO
     if not (np.all(np.isfinite(blo)) and np.all(np.isfinite(bhi)) and np.all(blo < bhi)):
         raise ValueError(f"`bounds` must be finite with lo < hi in every state; got lo = {blo.tolist()}, "
                          f"hi = {bhi.tolist()}")
-    oc = o.replace(p_min=max(o.p_min, lo_p), p_max=min(o.p_max, hi_p))
-    scale = np.append(bhi - blo, hi_p - lo_p)
-    sym_ok = system.symmetry is not None and _symmetry_keeps_slice(system, par0, ifree)
+    return (lo_p, hi_p), par0, (blo, bhi)
 
-    branches: list[Branch] = []
-    scaled = [_scaled(b, scale) for b in known]
-    found_scaled: list[np.ndarray] = []
 
-    # states that are angles (x and x + period are one solution): compare every shifted image
-    periodic = dict(system.meta.get("periodic_states", {}))
-    shifts = [np.zeros(system.n + 1)]
-    for i, period in periodic.items():
-        e = np.zeros(system.n + 1)
-        e[i] = period / scale[i]
-        shifts = [s + k * e for s in shifts for k in (-1, 0, 1)]
+class _Search:
+    """The branches found so far in one `discover_branches` call, the known ones (scaled) and the tests
+    for "already known"; counts and timings of the seeds' Newton solves and of the continuations."""
 
-    def on_known(x, p) -> bool:
-        ys = [np.append(x, p) / scale]
-        if sym_ok:
-            Sx, Sp = system.symmetry
-            pm = Sp(np.where(np.arange(par0.size) == ifree, p, par0))[ifree]
-            ys.append(np.append(Sx(x), pm) / scale)
-        return any(distance_to_branch(P, y + s) < dedup_tol for P in scaled for y in ys for s in shifts)
+    def __init__(self, system: ODESystem, ifree: int, par0: np.ndarray, options: ContinuationOptions,
+                 scale: np.ndarray, known, tol: float, max_branches: int, id_prefix: str):
+        self.system, self.ifree, self.par0, self.options = system, ifree, par0, options
+        self.scale, self.tol, self.max_branches, self.id_prefix = scale, tol, max_branches, id_prefix
+        self.sym_ok = system.symmetry is not None and _symmetry_keeps_slice(system, par0, ifree)
+        self.branches: list[Branch] = []
+        self.scaled = [_scaled(b, scale) for b in known]
+        self.shifts = _angle_shifts(system, scale)
+        self.n_converged = self.n_new = 0
+        self.t_newton = self.t_cont = 0.0
 
-    def add(br: Branch) -> None:
-        branches.append(br)
-        scaled.append(_scaled(br, scale))
+    def on_known(self, x, p) -> bool:
+        """(x, p) or its mirror image lies on a known or found branch (angles compared modulo their period)."""
+        ys = [np.append(x, p) / self.scale]
+        if self.sym_ok:
+            Sx, Sp = self.system.symmetry
+            pm = Sp(np.where(np.arange(self.par0.size) == self.ifree, p, self.par0))[self.ifree]
+            ys.append(np.append(Sx(x), pm) / self.scale)
+        return any(distance_to_branch(P, y + s) < self.tol for P in self.scaled for y in ys for s in self.shifts)
 
-    seeds = qmc.Halton(d=system.n, scramble=True, seed=seed).random(n_seeds)
-    seeds = blo + seeds * (bhi - blo)
-    n_conv = n_new = 0
-    t_newton = t_cont = 0.0
-    for p in np.linspace(lo_p, hi_p, n_par):
-        par = par0.copy()
-        par[ifree] = p
-        for xs in seeds:
-            if len(branches) >= max_branches:
-                break
-            t1 = time.perf_counter()
-            x = damped_newton(system, xs, par, o.newton_tol, newton_max_iter, blo, bhi)
-            t_newton += time.perf_counter() - t1
-            if x is None:
-                continue
-            n_conv += 1
-            if any(np.linalg.norm((np.append(x, p) - f) / scale) < 1e-8 for f in found_scaled):
-                continue
-            found_scaled.append(np.append(x, p))
-            if on_known(x, p):
-                continue
-            t1 = time.perf_counter()
-            try:
-                br = continue_equilibrium(system, x, par, ifree, oc, branch_id=f"{id_prefix}{len(branches)}")
-            except StartPointError:
-                continue
-            finally:
-                t_cont += time.perf_counter() - t1
-            images = [_scaled(br, scale)]
-            if sym_ok:
-                images.append(_scaled(mirror_branch(system, br, ifree, br.id + "m"), scale))
-            if any(covers(img + s, K, dedup_tol) for img in images for s in shifts for K in scaled):
-                continue
-            br.options["discovered_from"] = {"state": x.tolist(), "parameter": float(p)}
-            add(br)
-            n_new += 1
-    if switch:
+    def retraces(self, br: Branch) -> bool:
+        """The new branch (or its mirror image) retraces a known or found one."""
+        images = [_scaled(br, self.scale)]
+        if self.sym_ok:
+            images.append(_scaled(mirror_branch(self.system, br, self.ifree, br.id + "m"), self.scale))
+        return any(covers(img + s, K, self.tol) for img in images for s in self.shifts for K in self.scaled)
+
+    def add(self, br: Branch) -> None:
+        self.branches.append(br)
+        self.scaled.append(_scaled(br, self.scale))
+
+    def from_seeds(self, seeds: np.ndarray, par_values, newton_tol: float, newton_max_iter: int, blo, bhi):
+        """Solve every seed at every parameter value; continue each new solution off the known branches."""
+        solutions: list[np.ndarray] = []      # every distinct Newton solution (x, p) so far
+        for p in par_values:
+            par = self.par0.copy()
+            par[self.ifree] = p
+            for xs in seeds:
+                if len(self.branches) >= self.max_branches:
+                    break
+                t1 = time.perf_counter()
+                x = damped_newton(self.system, xs, par, newton_tol, newton_max_iter, blo, bhi)
+                self.t_newton += time.perf_counter() - t1
+                if x is None:
+                    continue
+                self.n_converged += 1
+                if any(np.linalg.norm((np.append(x, p) - f) / self.scale) < 1e-8 for f in solutions):
+                    continue
+                solutions.append(np.append(x, p))
+                if not self.on_known(x, p):
+                    self._continue_from(x, par, p)
+
+    def _continue_from(self, x, par, p) -> None:
         t1 = time.perf_counter()
-        for br in list(branches):
+        try:
+            br = continue_equilibrium(self.system, x, par, self.ifree, self.options,
+                                      branch_id=f"{self.id_prefix}{len(self.branches)}")
+        except StartPointError:
+            return
+        finally:
+            self.t_cont += time.perf_counter() - t1
+        if self.retraces(br):
+            return
+        br.options["discovered_from"] = {"state": x.tolist(), "parameter": float(p)}
+        self.add(br)
+        self.n_new += 1
+
+    def from_branch_points(self) -> None:
+        """Add the branches that leave the found ones at their BPs."""
+        t1 = time.perf_counter()
+        for br in list(self.branches):
             for sp in br.special_points:
-                if sp.type != PointType.BP or len(branches) >= max_branches:
+                if sp.type != PointType.BP or len(self.branches) >= self.max_branches:
                     continue
                 try:
-                    nb = switch_branch(system, br, sp, oc, branch_id=f"{id_prefix}{len(branches)}")
+                    nb = switch_branch(self.system, br, sp, self.options,
+                                       branch_id=f"{self.id_prefix}{len(self.branches)}")
                 except SwitchError:
                     continue
                 mid = nb.n_points // 2
-                if on_known(nb.states[mid], nb.parameter[mid]):
+                if self.on_known(nb.states[mid], nb.parameter[mid]):
                     continue
-                add(nb)
-        t_cont += time.perf_counter() - t1
-    out = list(branches)
-    if mirrors and sym_ok:
-        for br in branches:
-            if len(out) >= max_branches:
+                self.add(nb)
+        self.t_cont += time.perf_counter() - t1
+
+    def with_mirrors(self) -> list[Branch]:
+        """The branches found, then the mirror image of each that is not its own mirror."""
+        out = list(self.branches)
+        if not self.sym_ok:
+            return out
+        for br in self.branches:
+            if len(out) >= self.max_branches:
                 break
-            mb = mirror_branch(system, br, ifree, br.id + "m")
+            mb = mirror_branch(self.system, br, self.ifree, br.id + "m")
             mid = mb.n_points // 2
-            if distance_to_branch(_scaled(br, scale), np.append(mb.states[mid], mb.parameter[mid]) / scale) \
-                    >= dedup_tol:
+            if distance_to_branch(_scaled(br, self.scale),
+                                  np.append(mb.states[mid], mb.parameter[mid]) / self.scale) >= self.tol:
                 out.append(mb)
-    if stats is not None:
-        stats.update(n_seeds=int(n_seeds), n_par=int(n_par), newton_converged=n_conv, continued=n_new,
-                     branches=len(out), time_newton_s=t_newton, time_continuation_s=t_cont,
-                     time_total_s=time.perf_counter() - t0)
-    return out
+        return out
+
+
+def _angle_shifts(system: ODESystem, scale: np.ndarray) -> list[np.ndarray]:
+    """Scaled shifts by -1, 0, +1 periods of every state that is an angle (x and x + period are one
+    solution; `system.meta['periodic_states']`), all combinations."""
+    shifts = [np.zeros(system.n + 1)]
+    for i, period in dict(system.meta.get("periodic_states", {})).items():
+        e = np.zeros(system.n + 1)
+        e[i] = period / scale[i]
+        shifts = [s + k * e for s in shifts for k in (-1, 0, 1)]
+    return shifts
 
 
 def _symmetry_keeps_slice(system: ODESystem, par0: np.ndarray, ifree: int) -> bool:

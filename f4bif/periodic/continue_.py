@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from f4bif import units
+from f4bif.continuation.arclength import Accepted, Detected, ParameterBounds, Rejected, StepControl, Stop, Tracer, trace
 from f4bif.continuation.system import ODESystem
 from f4bif.results import PeriodicBranch, PointStatus, PointType, SpecialPoint
 from f4bif.periodic.batched_rhs import BatchedRHS
@@ -22,6 +23,13 @@ from f4bif.periodic.options import PeriodicOptions
 from f4bif.periodic.switching import PDStart
 
 log = logging.getLogger(__name__)
+
+# What a corrector step on the collocation system raises when it fails: ValueError (the model asked
+# outside its tables, i.e. DataError; numpy's LinAlgError from a singular interval block or eigenvalue
+# problem), ArithmeticError (FloatingPointError: a non-finite or diverging Newton step; overflow in the
+# model), RuntimeError (SuperLU's "Factor is exactly singular"; Newton not converged within
+# newton_max_iter; the tangent turning more than max_turn_deg). The step is then refused.
+STEP_ERRORS = (ValueError, ArithmeticError, RuntimeError)
 
 
 @dataclass
@@ -37,6 +45,7 @@ class _Point:
     s: float = 0.0
     niter: int = 0
     zero_amplitude: bool = False      # a start at a bifurcation (Hopf, PD): no detection on the first step
+    uref: np.ndarray | None = None    # the phase reference of the step that reached this orbit
 
 
 class _Engine:
@@ -141,10 +150,28 @@ def continue_periodic(system: ODESystem, start, free, options: PeriodicOptions |
 
     `start` is a `HopfStart`, an HB `SpecialPoint` (then `par`, the full parameter vector, is needed
     unless `sp.data['par']` holds it), an `OrbitStart`, or a `PDStart` (`switching.pd_start`: the
-    period-doubled family at a PD point; its mesh replaces NTST/NCOL of the options). Returns a `PeriodicBranch` (internal units);
-    a numerical failure ends the branch with `stop_reason`, bad input raises ValueError.
+    period-doubled family at a PD point; its mesh replaces NTST/NCOL of the options). Returns a
+    `PeriodicBranch` (internal units); a numerical failure ends the branch with `stop_reason`, bad input
+    raises ValueError. The steps are those of `f4bif.continuation.arclength.trace` with `OrbitTracer`.
     """
     opts = PeriodicOptions() if options is None else options
+    ifree, start, par0 = _checked_start(system, start, free, par)
+    t_start = time.perf_counter()
+    rhs = BatchedRHS(system)
+    eng, first = _first_orbit(system, rhs, start, ifree, par0, opts)
+    first.psi = test_functions(first.mu, first.t[-1], opts.detect)
+    tracer = OrbitTracer(eng, system, opts)
+    control = StepControl.of(opts, below_min="step size below ds_min ({ds_min:g}) after: {why}")
+    run = trace(tracer, first, control, opts.max_steps)
+    pb = _assemble(run.points, run.found, system, ifree, opts, branch_id, source, label, run.stop_reason,
+                   time.perf_counter() - t_start, rhs)
+    pb.options["user_point_indices"] = tracer.user_indices
+    return pb
+
+
+def _checked_start(system: ODESystem, start, free, par):
+    """(free index, start as HopfStart / OrbitStart / PDStart, its parameter vector); ValueError or
+    TypeError on bad input."""
     ifree = system.par_index(free)
     if not 0 <= ifree < system.npar:
         raise ValueError(f"free parameter index {ifree} out of range 0..{system.npar - 1}")
@@ -162,88 +189,104 @@ def continue_periodic(system: ODESystem, start, free, options: PeriodicOptions |
         raise ValueError(f"Hopf point state has shape {np.shape(start.x)}, system has n = {system.n}")
     if not np.all(np.isfinite(par0)):
         raise ValueError(f"parameter vector is not finite: {par0.tolist()}")
-    t_start = time.perf_counter()
-    rhs = BatchedRHS(system)
+    return ifree, start, par0
+
+
+def _first_orbit(system, rhs: BatchedRHS, start, ifree: int, par0: np.ndarray, opts: PeriodicOptions):
+    """The engine on the start's mesh (a PDStart's own, else uniform NTST x NCOL) and the first orbit."""
     if isinstance(start, PDStart):
         eng = _Engine(rhs, start.mesh, ifree, par0, opts)
-        first = _pd_point(eng, start, opts.direction)
-    else:
-        eng = _Engine(rhs, Mesh(np.linspace(0.0, 1.0, opts.ntst + 1), opts.ncol), ifree, par0, opts)
-        if isinstance(start, HopfStart):
-            first = _start_point(eng, system, start, opts.direction)
-        else:
-            first = _orbit_start(eng, start, opts.direction)
-    first.psi = test_functions(first.mu, first.t[-1], opts.detect)
-    points = [first]
-    specials: list[SpecialPoint] = []
-    ds = opts.ds
-    stop = f"max_steps ({opts.max_steps}) reached"
-    since_mesh = 0
-    last_err = ""
-    user_idx: list[int] = []
-    while len(points) - 1 < opts.max_steps:
-        prev = points[-1]
+        return eng, _pd_point(eng, start, opts.direction)
+    eng = _Engine(rhs, Mesh(np.linspace(0.0, 1.0, opts.ntst + 1), opts.ncol), ifree, par0, opts)
+    if isinstance(start, HopfStart):
+        return eng, _start_point(eng, system, start, opts.direction)
+    return eng, _orbit_start(eng, start, opts.direction)
+
+
+class OrbitTracer(Tracer):
+    """The parts of `trace` for a family of periodic orbits on the engine `eng` (its mesh adapts).
+
+    predict: the tangent step; the phase condition refers to the last orbit (to the predicted one after a
+    zero-amplitude start). correct: Newton on the condensed collocation system, the tangent and the
+    Floquet multipliers; refused when Newton fails or the model or a factorisation raises (STEP_ERRORS),
+    or the tangent turns more than max_turn_deg. detect: LPC / PD / NS located between the orbits,
+    orbits at `user_points` inserted, the stop at a type of `stop_on`. limits: [p_min, p_max] (the end
+    orbit located on the bound), period_max, a non-positive period. after_step: the mesh adapted every
+    `adapt_mesh` steps.
+    """
+
+    def __init__(self, eng: _Engine, system: ODESystem, opts: PeriodicOptions):
+        self.eng, self.system, self.opts = eng, system, opts
+        self.pname = system.par_names[eng.free]
+        self.user_indices: list[int] = []
+        self.since_mesh = 0
+        self.limits = (ParameterBounds(opts.p_min, opts.p_max, lambda pt: pt.y[-1], self._on_bound,
+                                       self._left_range, keep_outside=True),
+                       self._period_stop)
+
+    def predict(self, prev: _Point, ds: float):
         y_pred = prev.y + ds * prev.t
-        Uref = eng.col.split(y_pred if prev.zero_amplitude else prev.y)[0]
+        return y_pred, self.eng.col.split(y_pred if prev.zero_amplitude else prev.y)[0]
+
+    def correct(self, prev: _Point, prediction, ds: float):
+        y_pred, Uref = prediction
+        eng, opts = self.eng, self.opts
         try:
             y, lu, it = eng.correct(y_pred, prev.y, prev.t, ds, Uref)
             new = eng.point(y, lu, prev.s + ds, it)
             turn = np.degrees(np.arccos(np.clip(np.sum(eng.W * new.t * prev.t), -1.0, 1.0)))
             if turn > opts.max_turn_deg:
                 raise RuntimeError(f"tangent turned {turn:.1f} deg (> max_turn_deg {opts.max_turn_deg:g})")
-        except Exception as exc:   # model out of range, singular matrix, no convergence, sharp turn
-            last_err = f"{type(exc).__name__}: {exc}"
-            ds *= opts.shrink
-            if ds < opts.ds_min:
-                stop = f"step size below ds_min ({opts.ds_min:g}) after: {last_err}"
-                break
-            continue
+        except STEP_ERRORS as exc:
+            return Rejected(f"{type(exc).__name__}: {exc}")
+        new.uref = Uref
         new.psi = test_functions(new.mu, new.t[-1], opts.detect)
-        found = [] if prev.zero_amplitude else _detect(eng, prev, new, ds, Uref, len(points) - 1, system, opts)
-        specials += found
+        return Accepted(new, it)
+
+    def detect(self, prev: _Point, new: _Point, ds: float, index: int) -> Detected:
+        eng, opts = self.eng, self.opts
+        found = [] if prev.zero_amplitude else _detect(eng, prev, new, ds, new.uref, index, self.system, opts)
+        inserted = []
         for v in sorted(opts.user_points, key=lambda v: abs(v - prev.y[-1])):
             if (prev.y[-1] - v) * (new.y[-1] - v) < 0:
-                up = _end_at_bound(eng, prev, new, ds, Uref, v, opts)
+                up = _end_at_bound(eng, prev, new, ds, new.uref, v, opts)
                 if up is not None:
-                    user_idx.append(len(points))
-                    points.append(up)
+                    k = index + 1 + len(inserted)
+                    self.user_indices.append(k)
+                    inserted.append(up)
                     for sp in found:           # a special point beyond the inserted orbit now follows it
-                        if (sp.parameter[system.par_names[ifree]] - v) * (prev.y[-1] - v) < 0:
-                            sp.index = len(points) - 1
-        points.append(new)
+                        if (sp.parameter[self.pname] - v) * (prev.y[-1] - v) < 0:
+                            sp.index = k
         hit = [sp for sp in found if sp.type in opts.stop_on]
-        if hit:
-            pname = system.par_names[ifree]
-            pv = units.to_display(pname, hit[0].parameter[pname])
-            stop = f"stopped at {hit[0].type.value} ({pname} = {pv:.6g} {units.display_unit(pname)})".replace(" )", ")")
-            break
-        p_new, T_new = new.y[-1], new.y[-2]
-        if not opts.p_min <= p_new <= opts.p_max:
-            bound = opts.p_min if p_new < opts.p_min else opts.p_max
-            end = _end_at_bound(eng, prev, new, ds, Uref, bound, opts)
-            if end is not None:
-                points[-1] = end
-                p_new = end.y[-1]
-            pname = system.par_names[ifree]
-            lo, hi, pv = (units.to_display(pname, v) for v in (opts.p_min, opts.p_max, p_new))
-            stop = f"parameter left [{lo:g}, {hi:g}] {units.display_unit(pname)} (ends at {pv:.6g})".replace("  ", " ")
-            break
-        if T_new > opts.period_max:
-            stop = f"period {T_new:.6g} exceeds period_max ({opts.period_max:g})"
-            break
+        return Detected(found, inserted, self._stopped_at(hit[0]) if hit else None)
+
+    def _stopped_at(self, sp: SpecialPoint) -> str:
+        name = self.pname
+        pv = units.to_display(name, sp.parameter[name])
+        return f"stopped at {sp.type.value} ({name} = {pv:.6g} {units.display_unit(name)})".replace(" )", ")")
+
+    def _on_bound(self, prev: _Point, new: _Point, ds: float, bound: float):
+        return _end_at_bound(self.eng, prev, new, ds, new.uref, bound, self.opts)
+
+    def _left_range(self, bound: float, last: _Point) -> str:
+        name, o = self.pname, self.opts
+        lo, hi, pv = (units.to_display(name, v) for v in (o.p_min, o.p_max, last.y[-1]))
+        return f"parameter left [{lo:g}, {hi:g}] {units.display_unit(name)} (ends at {pv:.6g})".replace("  ", " ")
+
+    def _period_stop(self, prev: _Point, new: _Point, ds: float) -> Stop | None:
+        T_new = new.y[-2]
+        if T_new > self.opts.period_max:
+            return Stop(f"period {T_new:.6g} exceeds period_max ({self.opts.period_max:g})", new)
         if T_new <= 0:
-            stop = f"period became non-positive ({T_new:.3g})"
-            break
-        since_mesh += 1
-        if opts.adapt_mesh and since_mesh >= opts.adapt_mesh:
-            since_mesh = 0
-            _adapt(eng, new)
-        if it <= opts.easy_iter:
-            ds = min(ds * opts.grow, opts.ds_max)
-    pb = _assemble(points, specials, system, ifree, opts, branch_id, source, label, stop,
-                   time.perf_counter() - t_start, rhs)
-    pb.options["user_point_indices"] = user_idx
-    return pb
+            return Stop(f"period became non-positive ({T_new:.3g})", new)
+        return None
+
+    def after_step(self, points: list, ds: float) -> None:
+        self.since_mesh += 1
+        if self.opts.adapt_mesh and self.since_mesh >= self.opts.adapt_mesh:
+            self.since_mesh = 0
+            _adapt(self.eng, points[-1])
+        return None
 
 
 def _end_at_bound(eng, prev: _Point, new: _Point, ds, Uref, bound: float, opts):
@@ -252,7 +295,7 @@ def _end_at_bound(eng, prev: _Point, new: _Point, ds, Uref, bound: float, opts):
         try:
             y, lu, it = eng.correct(prev.y + s * prev.t, prev.y, prev.t, s, Uref)
             pt = eng.point(y, lu, prev.s + s, it)
-        except Exception:
+        except STEP_ERRORS:
             return np.nan, None
         pt.psi = test_functions(pt.mu, pt.t[-1], opts.detect)
         return pt.y[-1] - bound, pt
@@ -291,7 +334,7 @@ def _detect(eng, prev: _Point, new: _Point, ds, Uref, index, system, opts) -> li
             try:
                 y, lu, it = eng.correct(prev.y + s * prev.t, prev.y, prev.t, s, Uref)
                 pt = eng.point(y, lu, prev.s + s, it)
-            except Exception:
+            except STEP_ERRORS:
                 return np.nan, None
             return test_functions(pt.mu, pt.t[-1], {typ})[typ], pt
 
