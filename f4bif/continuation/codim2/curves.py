@@ -18,6 +18,10 @@ from .hopf import HopfProblem
 ALL_TESTS = {"LP curve": ("CP", "BT", "ZH"), "HB curve": ("BT", "ZH", "GH", "HH")}
 
 
+class CurveStartError(ValueError):
+    """The start point of a fold or Hopf curve could not be corrected onto the curve (in any direction)."""
+
+
 def continue_fold(system: ODESystem, x0, par0, free: tuple, options: ContinuationOptions, *,
                   directions=(+1, -1), p2_range=(-math.inf, math.inf), tests=ALL_TESTS["LP curve"],
                   branch_id: str = "LP0", test: str = "bordered") -> Branch:
@@ -109,7 +113,7 @@ def _merge(prob, parts, funs, o: ContinuationOptions, branch_id: str) -> Branch:
             for ev in res.events:
                 sps += _locate(prob, res, ev, funs, o, index=offset + ev.index)
     if not ys:
-        raise RuntimeError(f"{prob.kind}: the start point did not converge ({'; '.join(reasons)})")
+        raise CurveStartError(f"{prob.kind}: the start point did not converge ({'; '.join(reasons)})")
     Y = np.vstack(ys)
     S = np.concatenate(ss)
     if prob.kind == "HB curve":
