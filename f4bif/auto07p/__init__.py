@@ -1,4 +1,5 @@
-"""AUTO-07p as the reference: compile and run models, parse its output, standard problems and `export-auto`."""
+"""AUTO-07p as the reference: compile and run models, parse its output, and `export-auto` (the standard test
+problems written for both codes are the test fixture tests/support/auto_problems.py)."""
 
 from f4bif.auto07p.parser import AutoBranch, AutoOutput, AutoSolution, read_b, read_d, read_output, read_s
 from f4bif.auto07p.runner import AutoNotFound, AutoRun, AutoRunError, AutoSession, auto_available
