@@ -47,23 +47,50 @@ def _stability_runs(stable: np.ndarray) -> list[tuple[int, int, bool]]:
 
 
 def _mirror_groups(branches: Sequence[Branch]) -> dict[str, tuple[int, str]]:
-    """branch id -> (colour index, legend name); a mirror image ('<id>m') shares its original's."""
-    ids = [b.id for b in branches]
-    out: dict[str, tuple[int, str]] = {}
-    k = 0
+    """branch id -> (colour index, legend name). Branches of one label (e.g. every 'E' branch) share a
+    colour and one legend entry; a mirror image ('<id>m') shares its original's; unlabelled branches
+    each get their own."""
+    ids = {b.id for b in branches}
+    base = {b.id: (b.id[:-1] if b.id.endswith("m") and b.id[:-1] in ids else b.id) for b in branches}
+    by_id = {b.id: b for b in branches}
+    key: dict[str, str] = {}
     for b in branches:
-        base = b.id[:-1] if b.id.endswith("m") and b.id[:-1] in ids else None
-        if base is not None:
-            continue
-        name = b.label or b.id
-        if f"{b.id}m" in ids:
-            name = f"{name} (and mirror)"
-        out[b.id] = (k, name)
-        k += 1
+        root = by_id[base[b.id]]
+        key[b.id] = f"label:{root.label}" if root.label else f"id:{root.id}"
+    mirrored = {key[b.id] for b in branches if base[b.id] != b.id}
+    colour: dict[str, int] = {}
     for b in branches:
-        if b.id not in out:
-            out[b.id] = out[b.id[:-1]]
+        colour.setdefault(key[b.id], len(colour))
+    out = {}
+    for b in branches:
+        k = key[b.id]
+        root = by_id[base[b.id]]
+        name = root.label or root.id
+        out[b.id] = (colour[k], f"{name} (and mirror)" if k in mirrored else name)
     return out
+
+
+def _thin(points: list[tuple[float, float]], px: float, py: float, spans: tuple[float, float],
+          frac: float = 0.012) -> bool:
+    """True when (px, py) lies within `frac` of the axis spans of a marker already drawn (no pile-ups)."""
+    sx, sy = (max(s, 1e-300) for s in spans)
+    return any(abs(px - qx) <= frac * sx and abs(py - qy) <= frac * sy for qx, qy in points)
+
+
+def _span(values: list[np.ndarray]) -> float:
+    v = np.concatenate([np.ravel(a) for a in values]) if values else np.zeros(1)
+    v = v[np.isfinite(v)]
+    return float(np.ptp(v)) if v.size else 0.0
+
+
+def _no_rounding_noise(ax, ys: list[np.ndarray], name: str) -> None:
+    """A quantity that is zero to rounding along every branch (p, r, beta on a symmetric branch) is drawn
+    on a span of at least one display unit, not as a spike on a 1e-26 axis."""
+    v = np.concatenate([np.ravel(a) for a in ys]) if ys else np.zeros(0)
+    v = v[np.isfinite(v)]
+    if v.size and float(np.ptp(v)) < 1e-6 * max(1.0, float(np.max(np.abs(v)))):
+        mid = float(np.round(np.mean(v), 6))
+        ax.set_ylim(mid - 1.0, mid + 1.0)
 
 
 def known_names(branches: Iterable[Branch], periodic: Iterable[PeriodicBranch] = ()) -> list[str]:
@@ -83,6 +110,9 @@ def draw(ax, branches: Sequence[Branch], x: str, y: str, periodic: Sequence[Peri
     scale = 1.0
     groups = _mirror_groups(branches)
     legend_done: set[int] = set()
+    xs_all = [v for b in branches if (v := _values(b, x)) is not None]
+    ys_all = [v for b in branches if (v := _values(b, y)) is not None and _values(b, x) is not None]
+    spans = (_span(xs_all), _span(ys_all))
     for b in branches:
         xs, ys = _values(b, x), _values(b, y)
         if xs is None or ys is None or b.n_points == 0:
@@ -98,11 +128,15 @@ def draw(ax, branches: Sequence[Branch], x: str, y: str, periodic: Sequence[Peri
             kw = style.STABLE if st else style.UNSTABLE
             ax.plot(xs[i0:i1 + 1], ys[i0:i1 + 1], color=c, **kw)
         drawn += 1
+        placed: dict[str, list[tuple[float, float]]] = {}
         for sp in b.special_points:
             px, py = _point_value(b, sp, x), _point_value(b, sp, y)
             t = getattr(sp.type, "value", str(sp.type))
             if px is None or py is None or t not in style.MARKERS:
                 continue
+            if _thin(placed.setdefault(t, []), px, py, spans):
+                continue                                           # a cluster of folds: one marker
+            placed[t].append((px, py))
             ax.plot([px], [py], color=c, linestyle="none", **style.MARKERS[t])
     for j, pb in enumerate(periodic):
         if x != pb.parameter_name or y not in pb.state_names:
@@ -123,7 +157,8 @@ def draw(ax, branches: Sequence[Branch], x: str, y: str, periodic: Sequence[Peri
                 ax.plot([units.to_display(x, sp.parameter[x])], [units.to_display(y, s[k])], color=c,
                         linestyle="none", **style.MARKERS[t])
         drawn += 1
-    style.label_axes(ax, x, y, scale, legend=bool(legend and drawn))
+    _no_rounding_noise(ax, ys_all, y)
+    style.label_axes(ax, x, y, scale, legend=bool(legend and drawn), outside=True)
     return drawn
 
 
@@ -136,7 +171,7 @@ def figure(branches: Sequence[Branch], x: str, y: Sequence[str], periodic: Seque
         if n not in names:
             raise DataError(f"unknown variable{style.suggest(n, names)}; the result has {', '.join(names)}",
                             key=key, value=n)
-    fig, axes = plt.subplots(len(y), 1, figsize=(style.FIGSIZE[0], style.FIGSIZE[1] * (0.6 + 0.4 * len(y))),
+    fig, axes = plt.subplots(len(y), 1, figsize=(style.FIGSIZE[0] + 1.6, style.FIGSIZE[1] * (0.6 + 0.4 * len(y))),
                              sharex=True, squeeze=False)
     for k, (ax, yn) in enumerate(zip(axes[:, 0], y)):
         draw(ax, branches, x, yn, periodic, legend=(k == 0))

@@ -29,7 +29,8 @@ MARKERS = {
 }
 CYCLE_STABLE = dict(marker="o", markersize=3.5, linestyle="none")
 CYCLE_UNSTABLE = dict(marker="o", markersize=3.5, linestyle="none", markerfacecolor="none")
-COLORS = ("#1f3b73", "#b03a2e", "#1e8449", "#7d3c98", "#b9770e", "#117a65", "#5d6d7e", "#922b21")
+# Distinct hues (navy, red, green, purple, orange, sky blue, brown, grey): no two branches alike.
+COLORS = ("#1f3b73", "#b03a2e", "#1e8449", "#7d3c98", "#d68910", "#2e86c1", "#6e2c00", "#7f8c8d")
 FIGSIZE = (6.4, 4.4)
 DPI = 150
 
@@ -63,15 +64,18 @@ def pyplot():
 
 
 def label_axes(ax, x: str | None = None, y: str | None = None, scale: float = 1.0, grid: bool = True,
-               legend: bool = False, legend_fontsize: float = 8) -> None:
-    """Axis labels from state/control names (`axis_label`), a light grid and, if asked, the legend."""
+               legend: bool = False, legend_fontsize: float = 8, outside: bool = False) -> None:
+    """Axis labels from state/control names (`axis_label`), a light grid and, if asked, the legend
+    (`outside=True`: to the right of the axes, where it covers no data)."""
     if x is not None:
         ax.set_xlabel(axis_label(x, scale))
     if y is not None:
         ax.set_ylabel(axis_label(y))
     if grid:
         ax.grid(True, alpha=0.3)
-    if legend:
+    if legend and outside:
+        ax.legend(fontsize=legend_fontsize, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
+    elif legend:
         ax.legend(fontsize=legend_fontsize, loc="best")
 
 
