@@ -113,6 +113,7 @@ class Definition:
     table_specs: dict             # name -> TableSpec
     tables: dict                  # name -> Table
     condition: dict               # default flight condition {h, V} (SI)
+    rounded: dict | None = None   # optional published rounded constants c1..c9, inverse_mass (SI)
     notes: list = field(default_factory=list)
 
     @property
@@ -198,7 +199,7 @@ class _Reader:
             raise self.err(f"unknown format (this f4bif reads {FORMAT})", "format", fmt)
         known = {"format", "name", "title", "provenance", "mass", "weight", "inertia", "geometry", "gravity",
                  "atmosphere", "cg", "parameters", "controls", "engine", "tables", "aerodynamics", "condition",
-                 "notes"}
+                 "notes", "rounded_constants"}
         for k in d:
             if k not in known:
                 raise self.err(f"unknown key (known: {', '.join(sorted(known))})", str(k))
@@ -263,7 +264,20 @@ class _Reader:
             provenance=str(d.get("provenance", "")).strip(), mass=mass, inertia=inertia, S=S, b=b, cbar=cbar,
             g=g, atmosphere=atm, cg_reference=cg_ref, cg_parameter=cg_par, parameters=params,
             controls=controls, engine=engine, force_axes=axes, coefficients=coeffs, table_specs=specs,
-            tables=tables, condition=condition, notes=list(d.get("notes") or []))
+            tables=tables, condition=condition, notes=list(d.get("notes") or []),
+            rounded=self.rounded(d.get("rounded_constants")))
+
+    def rounded(self, rc) -> dict | None:
+        if rc is None:
+            return None
+        key = "rounded_constants"
+        per_inertia = (-2, -1, 0, 0, 0)
+        out = {"inverse_mass": self.q(self.need(rc, "inverse_mass", key), (0, -1, 0, 0, 0), f"{key}.inverse_mass")}
+        for i in range(1, 10):
+            k = f"c{i}"
+            dim = per_inertia if i in (3, 4, 7, 9) else qty.DIMENSIONLESS
+            out[k] = self.q(self.need(rc, k, key), dim, f"{key}.{k}")
+        return out
 
     def controls(self, cin) -> dict:
         if not isinstance(cin, dict) or not cin:

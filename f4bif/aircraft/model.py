@@ -51,7 +51,15 @@ class TrimResult:
 class FlightModel:
     """Right-hand side and trims of one `Definition`."""
 
-    def __init__(self, d: Definition):
+    def __init__(self, d: Definition, constants: str = "exact"):
+        """`constants`: 'exact' (inertia and mass as given) or 'rounded' (the definition's
+        `rounded_constants`, as a published reference implementation uses them)."""
+        if constants not in ("exact", "rounded"):
+            raise DataError("constants must be exact or rounded", key="constants", value=constants)
+        if constants == "rounded" and d.rounded is None:
+            raise DataError("this definition has no rounded_constants", file=d.yaml_file, key="rounded_constants")
+        self.rounded = d.rounded if constants == "rounded" else None
+        self.constants = constants
         self.d = d
         self.engine = Engine(d)
         self.atm, self.h_range = atmosphere(d.atmosphere, file=d.yaml_file)
@@ -171,9 +179,10 @@ class FlightModel:
         cph, sph, cth, sth = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta)
         cps, sps = np.cos(psi), np.sin(psi)
         u, v, w = V * ca * cb, V * sb, V * sa * cb
-        udot = r * v - q * w - g * sth + (qS * C["CX"] + T) / m
-        vdot = p * w - r * u + g * cth * sph + qS * C["CY"] / m
-        wdot = q * u - p * v + g * cth * cph + qS * C["CZ"] / m
+        rm = 1.0 / m if self.rounded is None else self.rounded["inverse_mass"]
+        udot = r * v - q * w - g * sth + (qS * C["CX"] + T) * rm
+        vdot = p * w - r * u + g * cth * sph + qS * C["CY"] * rm
+        wdot = q * u - p * v + g * cth * cph + qS * C["CZ"] * rm
         Vdot = (u * udot + v * vdot + w * wdot) / V
         uw2 = u * u + w * w
         alphadot = (u * wdot - w * udot) / uw2
@@ -190,9 +199,15 @@ class FlightModel:
         Lp = L - (q * (Iz * r - Ixz * p) - r * Iy * q)
         Mp = M - (r * (Ix * p - Ixz * r + he) - p * (Iz * r - Ixz * p))
         Np = N - (p * Iy * q - q * (Ix * p - Ixz * r + he))
-        pdot = (Iz * Lp + Ixz * Np) / G
-        qdot = Mp / Iy
-        rdot = (Ixz * Lp + Ix * Np) / G
+        if self.rounded is None:
+            pdot = (Iz * Lp + Ixz * Np) / G
+            qdot = Mp / Iy
+            rdot = (Ixz * Lp + Ix * Np) / G
+        else:
+            c = self.rounded
+            pdot = (c["c1"] * r + c["c2"] * p + c["c4"] * he) * q + c["c3"] * L + c["c4"] * N
+            qdot = (c["c5"] * p - c["c7"] * he) * r + c["c6"] * (r * r - p * p) + c["c7"] * M
+            rdot = (c["c8"] * p - c["c2"] * r + c["c9"] * he) * q + c["c4"] * L + c["c9"] * N
         ndot = u * cth * cps + v * (sph * sth * cps - cph * sps) + w * (cph * sth * cps + sph * sps)
         edot = u * cth * sps + v * (sph * sth * sps + cph * cps) + w * (cph * sth * sps - sph * cps)
         hdot = u * sth - v * sph * cth - w * cph * cth
@@ -218,7 +233,7 @@ class FlightModel:
         b = np.sin(phi) * np.sin(beta) + np.cos(phi) * np.sin(alpha) * np.cos(beta)
         sg = np.sin(gamma)
         theta = np.arctan((a * b + sg * np.sqrt(a ** 2 - sg ** 2 + b ** 2)) / (a ** 2 - sg ** 2))
-        p = -turn_rate * np.sin(theta)
+        p = -turn_rate * np.sin(theta) + 0.0
         q = turn_rate * np.sin(phi) * np.cos(theta)
         r = turn_rate * np.cos(phi) * np.cos(theta)
         return phi, theta, p, q, r

@@ -2,6 +2,7 @@
 itself to the group when imported here."""
 
 from f4bif.cli import (  # noqa: F401  (commands)
+                       aircraft,
                        check,
                        continue_,
                        export_auto,
@@ -9,8 +10,10 @@ from f4bif.cli import (  # noqa: F401  (commands)
                        periodic,
                        plot,
                        points,
+                       rhs,
                        simulate,
                        tailor,
+                       trim,
 )
 from f4bif.cli.group import main
 

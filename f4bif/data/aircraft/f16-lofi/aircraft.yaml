@@ -116,3 +116,18 @@ aerodynamics:
       - {table: DNDR, times: [delta_r/30deg]}
       - {table: Cnr, times: [rhat]}
       - {table: Cnp, times: [phat]}
+
+# The rounded constants of the book's code (used only with constants=rounded, e.g. `f4bif rhs --constants
+# rounded`): they differ from the exact inertia values by up to 3e-4 (relative) and reproduce the published
+# check values to more digits. The default model uses the exact inertia and mass above.
+rounded_constants:
+  inverse_mass: 1.57e-3 1/slug
+  c1: -0.770
+  c2: 0.02755
+  c3: 1.055e-4 1/slug/ft^2
+  c4: 1.642e-6 1/slug/ft^2
+  c5: 0.9604
+  c6: 1.759e-2
+  c7: 1.792e-5 1/slug/ft^2
+  c8: -0.7336
+  c9: 1.587e-5 1/slug/ft^2
