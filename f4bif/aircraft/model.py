@@ -31,8 +31,9 @@ def _abs(x):
 
 
 def _sign(x) -> float:
-    r = _re(x)
-    return 1.0 if r > 0 else (-1.0 if r < 0 else 0.0)
+    """+1 for x >= 0, -1 below: sign(x) * T(abs(x)) is the odd extension of T with the right derivative at
+    x = 0 under the complex step (abs keeps the imaginary part there)."""
+    return 1.0 if _re(x) >= 0 else -1.0
 
 
 class TrimError(DataError):
