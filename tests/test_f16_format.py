@@ -5,6 +5,7 @@ system on the continuation engine."""
 from __future__ import annotations
 
 import json
+import re
 import shutil
 from pathlib import Path
 
@@ -157,3 +158,21 @@ def test_reduced_system_continues():
                               directions=(+1,))
     assert len(br.parameter) > 5 and np.ptp(br.parameter) > 0
     assert br.eigenvalues is not None and br.eigenvalues.shape[1] == 9
+
+
+def test_format_doc_example_builds_and_trims(tmp_path):
+    """The 'third aircraft' of docs/aircraft-format.md works as written."""
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "aircraft-format.md").read_text()
+    (yml,) = [b for b in re.findall(r"```yaml\n(.*?)```", doc, re.S) if b.startswith("name: mytrainer")]
+    (csv,) = re.findall(r"```csv\n(.*?)```", doc, re.S)
+    d = tmp_path / "mytrainer"
+    d.mkdir()
+    (d / "aircraft.yaml").write_text(yml)
+    (d / "lift.csv").write_text(csv)
+    res = CliRunner().invoke(main, ["trim", "--aircraft", str(d), "--speed", "120", "--altitude", "1000",
+                                    "--json"])
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.output)
+    assert out["residual_max_si"] < 1e-9 and 0 < out["controls"]["thrust"] < 20000
+    res = CliRunner().invoke(main, ["info", "--aircraft", str(d)])
+    assert res.exit_code == 0 and "lift.csv" in res.output
