@@ -21,6 +21,9 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "tailor": ("tailor", "tailor_cmd"),
     "simulate": ("simulate", "simulate_cmd"),
     "export-auto": ("export_auto", "export_auto"),
+    "aircraft": ("aircraft", "aircraft"),
+    "rhs": ("rhs", "rhs"),
+    "trim": ("trim", "trim"),
 }
 
 
