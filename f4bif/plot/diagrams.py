@@ -83,13 +83,18 @@ def _span(values: list[np.ndarray]) -> float:
     return float(np.ptp(v)) if v.size else 0.0
 
 
-def _no_rounding_noise(ax, ys: list[np.ndarray], name: str) -> None:
-    """A quantity that is zero to rounding along every branch (p, r, beta on a symmetric branch) is drawn
-    on a span of at least one display unit, not as a spike on a 1e-26 axis."""
-    v = np.concatenate([np.ravel(a) for a in ys]) if ys else np.zeros(0)
-    v = v[np.isfinite(v)]
-    if v.size and float(np.ptp(v)) < 1e-6 * max(1.0, float(np.max(np.abs(v)))):
-        mid = float(np.round(np.mean(v), 6))
+def no_rounding_noise(ax) -> None:
+    """A quantity that is zero to rounding along everything drawn (p, r, beta on a symmetric branch) is
+    shown on a span of one display unit either side, not as a spike on a 1e-26 axis."""
+    lim = ax.dataLim
+    if not (np.isfinite(lim.y0) and np.isfinite(lim.y1)):
+        return
+    ax.set_ylim(auto=True)
+    ax.relim()
+    ax.autoscale_view()
+    lim = ax.dataLim
+    if lim.height < 1e-6 * max(1.0, abs(lim.y0), abs(lim.y1)):
+        mid = float(np.round(0.5 * (lim.y0 + lim.y1), 6))
         ax.set_ylim(mid - 1.0, mid + 1.0)
 
 
@@ -157,7 +162,7 @@ def draw(ax, branches: Sequence[Branch], x: str, y: str, periodic: Sequence[Peri
                 ax.plot([units.to_display(x, sp.parameter[x])], [units.to_display(y, s[k])], color=c,
                         linestyle="none", **style.MARKERS[t])
         drawn += 1
-    _no_rounding_noise(ax, ys_all, y)
+    no_rounding_noise(ax)
     style.label_axes(ax, x, y, scale, legend=bool(legend and drawn), outside=True)
     return drawn
 

@@ -9,7 +9,7 @@ import numpy as np
 from f4bif import units
 from f4bif.errors import DataError
 from f4bif.plot import style
-from f4bif.plot.diagrams import draw
+from f4bif.plot.diagrams import draw, no_rounding_noise
 from f4bif.results import Branch, PeriodicBranch
 
 
@@ -52,24 +52,40 @@ def amplitude_figure(branches: Sequence[Branch], periodic: Sequence[PeriodicBran
         raise ValueError("amplitude_figure needs at least one periodic branch")
     plt = style.pyplot()
     x = periodic[0].parameter_name
-    fig, axes = plt.subplots(len(y), 1, figsize=(style.FIGSIZE[0], style.FIGSIZE[1] * (0.6 + 0.4 * len(y))),
+    fig, axes = plt.subplots(len(y), 1, figsize=(style.FIGSIZE[0] + 1.6, style.FIGSIZE[1] * (0.6 + 0.4 * len(y))),
                              sharex=True, squeeze=False)
     for r, (ax, yn) in enumerate(zip(axes[:, 0], y)):
         eq = [b for b in branches if b.parameter_name == x]
         draw(ax, eq, x, yn, legend=False)
         for j, pb in enumerate(periodic):
             draw_cycles(ax, pb, yn, len(eq) + j, minima=minima)
+        no_rounding_noise(ax)
         ax.set_ylabel(style.axis_label(yn))
         if r == 0:
-            ax.legend(fontsize=7, loc="best")
+            ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
         if r < len(y) - 1:
             ax.set_xlabel("")
         else:
             ax.set_xlabel(style.axis_label(x))
+    _zoom_to_families(axes[-1, 0], periodic)
     if title:
         axes[0, 0].set_title(title)
     fig.tight_layout()
     return fig
+
+
+def _zoom_to_families(ax, periodic: Sequence[PeriodicBranch], margin: float = 0.25) -> None:
+    """The parameter axis spans the cycle families (with a margin), so that a family over 0.16 deg is
+    not lost on a 60-deg equilibrium diagram."""
+    x = periodic[0].parameter_name
+    v = np.concatenate([np.asarray(units.to_display(x, np.asarray(pb.parameter, float)), float).ravel()
+                        for pb in periodic])
+    v = v[np.isfinite(v)]
+    if not v.size:
+        return
+    lo, hi = float(v.min()), float(v.max())
+    pad = margin * max(hi - lo, 1e-3 * max(1.0, abs(lo)))
+    ax.set_xlim(lo - pad, hi + pad)
 
 
 def default_orbits(pb: PeriodicBranch, count: int = 6) -> list[int]:
@@ -89,7 +105,7 @@ def portrait_figure(pb: PeriodicBranch, x: str, y: str, orbits: Sequence[int] | 
         if not -pb.n_points <= i < pb.n_points:
             raise DataError(f"orbit index out of range (the branch has {pb.n_points} orbits)", key="orbits", value=i)
     plt = style.pyplot()
-    fig, ax = plt.subplots(figsize=style.FIGSIZE)
+    fig, ax = plt.subplots(figsize=(style.FIGSIZE[0] + 1.8, style.FIGSIZE[1]))
     pn = pb.parameter_name
     for j, i in enumerate(idx):
         prof = np.asarray(pb.profiles[i], float)
@@ -100,7 +116,7 @@ def portrait_figure(pb: PeriodicBranch, x: str, y: str, orbits: Sequence[int] | 
         u = units.display_unit(pn)
         ax.plot(xv, yv, color=style.color(j), label=f"#{i % pb.n_points}: {style.SYMBOLS.get(pn, pn)} = {pv:.2f} {u}",
                 **kw)
-    style.label_axes(ax, x, y, legend=True, legend_fontsize=7)
+    style.label_axes(ax, x, y, legend=True, legend_fontsize=7, outside=True)
     style.finish(fig, ax, title)
     return fig
 
