@@ -39,8 +39,22 @@ class CaseError(Exception):
         if self.key:
             where.append(f"`{self.key}`")
         head = ": ".join(where)
-        val = f" (got {self.value!r})" if self.has_value else ""
+        val = f" (got {_short_repr(self.value)})" if self.has_value else ""
         return f"{head}: {self.message}{val}" if head else f"{self.message}{val}"
+
+
+_REPR_MAX = 200      # characters of an offending value quoted in a message
+
+
+def _short_repr(value: object) -> str:
+    """`repr(value)`, cut to `_REPR_MAX` characters (a hostile input can be megabytes long); a huge
+    container is not even rendered in full."""
+    if isinstance(value, (list, tuple, dict, set)) and len(value) > 50:
+        return f"<{type(value).__name__} of {len(value)} items>"
+    if isinstance(value, (str, bytes)) and len(value) > _REPR_MAX:
+        return repr(value[:_REPR_MAX - 20]) + f"... ({len(value)} characters)"
+    r = repr(value)
+    return r if len(r) <= _REPR_MAX else r[:_REPR_MAX - 3] + "..."
 
 
 class DataError(ValueError):

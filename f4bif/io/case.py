@@ -13,7 +13,8 @@ import yaml
 
 from f4bif import units
 from f4bif.continuation.options import ContinuationOptions
-from f4bif.errors import CaseError
+from f4bif.errors import CaseError, DataError
+from f4bif.files import BoundedLoader, load_yaml, read_text
 from f4bif.facts import (
     CONTROL_DEFAULTS,
     CONTROL_NAMES,
@@ -49,8 +50,9 @@ def register_section(name: str, spec: Spec, convert: Callable | None = None) -> 
     _EXTRA_SECTIONS[name] = (spec, convert)
 
 
-class _Loader(yaml.SafeLoader):
-    """SafeLoader that also reads 1e-6 (no dot) as a float, as YAML 1.2 does."""
+class _Loader(BoundedLoader):
+    """SafeLoader that also reads 1e-6 (no dot) as a float, as YAML 1.2 does, within the limits of
+    `f4bif.files.load_yaml` (size, items per collection, depth, alias expansion)."""
 
 
 _Loader.add_implicit_resolver(
@@ -183,10 +185,12 @@ def _marks(node, path: str, out: dict, ctx_file: str | None) -> None:
 
 
 def parse_yaml(text: str, file: str | None = None) -> tuple[Any, dict]:
-    """YAML text -> (data, key-path marks); syntax errors become a CaseError with line and column."""
+    """YAML text -> (data, key-path marks); syntax errors become a CaseError with line and column, and so do
+    texts past the limits of `f4bif.files.load_yaml`."""
     try:
-        node = yaml.compose(text, Loader=_Loader)
-        data = yaml.load(text, Loader=_Loader)
+        data, node = load_yaml(text, file=file, loader=_Loader)
+    except DataError as err:
+        raise CaseError(err.message, file=file) from None
     except yaml.MarkedYAMLError as err:
         mark = err.problem_mark or err.context_mark
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "unknown position"
@@ -204,11 +208,12 @@ def load_case(path: str | os.PathLike) -> Case:
     """Read and validate a case file; every problem raises `CaseError` naming file, key and value."""
     path = os.fspath(path)
     try:
-        with open(path, encoding="utf-8") as fh:
-            text = fh.read()
+        text = read_text(path, what="case file")
     except FileNotFoundError:
         raise CaseError("case file not found", file=path) from None
-    except (OSError, UnicodeDecodeError) as err:
+    except DataError as err:
+        raise CaseError(err.message, file=path) from None
+    except OSError as err:
         raise CaseError(f"cannot read case file: {err}", file=path) from None
     return load_case_text(text, file=path, base_dir=os.path.dirname(os.path.abspath(path)))
 
