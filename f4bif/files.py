@@ -17,8 +17,10 @@ from __future__ import annotations
 import contextlib
 import os
 import re
+import signal
 import stat
 import tempfile
+import threading
 from collections.abc import Iterator
 from typing import Any
 
@@ -67,11 +69,20 @@ def _lock_owner(lock: str) -> int | None:
         return 0
 
 
+def lock_holder(path: str | os.PathLike) -> int | None:
+    """The id of another live process holding the lock of `path`, or None."""
+    owner = _lock_owner(_lock_name(os.fspath(path)))
+    if owner is None or owner == os.getpid() or not _alive(owner):
+        return None
+    return owner
+
+
 @contextlib.contextmanager
 def output_lock(path: str | os.PathLike) -> Iterator[str]:
     """Hold the lock `.<name>.lock` beside `path` (created with O_EXCL, holding this process id) for the
     `with` body; reentrant within a process. A lock whose process is gone is removed and taken; a live
-    one raises `OutputLocked`. The folder of `path` is created if missing."""
+    one raises `OutputLocked`. Where the folder of `path` does not exist yet, nothing is locked (a run
+    creates no folder before it writes; `atomic_path` creates it, then locks)."""
     path = os.fspath(path)
     lock = _lock_name(path)
     if lock in _held:
@@ -81,7 +92,9 @@ def output_lock(path: str | os.PathLike) -> Iterator[str]:
         finally:
             _held[lock] -= 1
         return
-    os.makedirs(os.path.dirname(lock), exist_ok=True)
+    if not os.path.isdir(os.path.dirname(lock)):
+        yield lock
+        return
     for _ in range(3):
         try:
             fd = os.open(lock, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
@@ -140,6 +153,30 @@ def clean_stale_temporaries(path: str | os.PathLike) -> list[str]:
 
 
 @contextlib.contextmanager
+def _deferred_signals() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM back for the `with` body, then act on one that came (its previous handler
+    is called, so Ctrl-C raises KeyboardInterrupt there). A writer such as h5py swallows a
+    KeyboardInterrupt raised inside its C code ("Exception ignored ..."); with this the interrupt comes
+    between two statements of Python, where the cleanup of `atomic_path` runs."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[int] = []
+    sigs = (signal.SIGINT, signal.SIGTERM)
+    old = {s: signal.signal(s, lambda signum, frame: caught.append(signum)) for s in sigs}
+    try:
+        yield
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+    if caught:
+        prev = old[caught[0]]
+        if callable(prev):
+            prev(caught[0], None)
+        raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
 def atomic_path(path: str | os.PathLike, suffix: str = ".tmp") -> Iterator[str]:
     """A temporary path in the folder of `path` (created if missing) to write to in the `with` body.
 
@@ -156,6 +193,7 @@ def atomic_path(path: str | os.PathLike, suffix: str = ".tmp") -> Iterator[str]:
     if os.path.isdir(path):
         raise IsADirectoryError(21, "Is a directory", path)
     folder = os.path.dirname(os.path.abspath(path))
+    os.makedirs(folder, exist_ok=True)
     with output_lock(path):
         clean_stale_temporaries(path)
         mode = _new_mode(path)
@@ -166,9 +204,10 @@ def atomic_path(path: str | os.PathLike, suffix: str = ".tmp") -> Iterator[str]:
         finally:
             os.close(fd)
         try:
-            yield tmp
-            with open(tmp, "rb+") as fh:
-                os.fsync(fh.fileno())
+            with _deferred_signals():
+                yield tmp
+                with open(tmp, "rb+") as fh:
+                    os.fsync(fh.fileno())
             os.replace(tmp, path)
         except BaseException:
             with contextlib.suppress(FileNotFoundError):

@@ -1,19 +1,52 @@
-"""Shared CLI plumbing: bad input -> one line on stderr and exit status 2; progress bars on stderr."""
+"""Shared CLI plumbing: bad input -> one line on stderr and exit status 2, I/O failures -> one line and
+exit status 3, Ctrl-C and SIGTERM -> a clean stop; the output options; progress bars on stderr.
+
+Exit statuses (README, "Exit status"): 0 done as asked; 1 a simulation that failed numerically; 2 bad
+input (case, table, result file, command-line value, output path); 3 an I/O failure while writing (disk
+full, file-size limit, output locked by another run); 4 finished early on a numerical stop, the partial
+result written; 130 interrupted (Ctrl-C); 143 terminated (SIGTERM).
+"""
 
 from __future__ import annotations
 
+import errno
 import functools
+import gc
 import logging
+import signal
 import sys
+import threading
 from typing import Callable
 
 import click
 
-from f4bif.runs.common import INPUT_ERRORS
+from f4bif.runs.common import INPUT_ERRORS, numerical_stop
 
 log = logging.getLogger("f4bif")
 EXIT_BAD_INPUT = 2
+EXIT_IO = 3
+EXIT_NUMERICAL_STOP = 4
 EXIT_INTERRUPTED = 130
+EXIT_TERMINATED = 143
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised like Ctrl-C so that every cleanup (temporary files, locks) runs."""
+
+
+def _on_sigterm(signum, frame):
+    raise Terminated()
+
+
+def _io_message(err: OSError) -> str:
+    """One line for an OS error while writing: what failed and where."""
+    what = err.strerror or str(err)
+    if err.errno == errno.EFBIG:
+        what = "file too large (file-size limit reached)"
+    where = err.filename or ""
+    if not where:
+        return " ".join(str(err).split())
+    return f"{where}: {what}"
 
 
 def input_errors() -> tuple[type[BaseException], ...]:
@@ -27,18 +60,54 @@ def handle_errors(fn: Callable) -> Callable:
 
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
+        old = None
+        if threading.current_thread() is threading.main_thread():
+            old = signal.signal(signal.SIGTERM, _on_sigterm)
+        code = 0
         try:
             return fn(*args, **kwargs)
         except input_errors() as err:
             log.debug("input error", exc_info=True)
             msg = " ".join(str(err).split("\n"))
             click.echo(f"error: {msg}", err=True)
-            sys.exit(EXIT_BAD_INPUT)
+            code = EXIT_BAD_INPUT
+        except Terminated:
+            click.echo("terminated: no result file was changed", err=True)
+            code = EXIT_TERMINATED
         except KeyboardInterrupt:
             click.echo("interrupted: no result file was changed", err=True)
-            sys.exit(EXIT_INTERRUPTED)
+            code = EXIT_INTERRUPTED
+        except OSError as err:
+            log.debug("I/O error", exc_info=True)
+            click.echo(f"error: {_io_message(err)}", err=True)
+            code = EXIT_IO
+        finally:
+            if old is not None:
+                signal.signal(signal.SIGTERM, old)
+        # Out of the except blocks: the exception, its traceback and every object its frames held
+        # (open h5py files among them) are gone before the interpreter shuts down.
+        gc.collect()
+        sys.exit(code)
 
     return wrapper
+
+
+def output_options(fn: Callable) -> Callable:
+    """--output-dir and --allow-outside for the commands that write results."""
+    fn = click.option("--allow-outside", is_flag=True,
+                      help="Let the case file write outside the working directory and its own folder.")(fn)
+    fn = click.option("--output-dir", type=click.Path(file_okay=False), default=None,
+                      help="Write every output of the case into this directory (overrides output.dir).")(fn)
+    return fn
+
+
+def numerical_exit(reasons) -> None:
+    """Exit status 4 (after the result is written) when a stop reason is a numerical failure."""
+    bad = [r for r in reasons if numerical_stop(r)]
+    if bad:
+        click.echo(f"warning: finished early on a numerical stop ({bad[0]}); the partial result was written",
+                   err=True)
+        sys.exit(EXIT_NUMERICAL_STOP)
 
 
 def quiet(ctx: click.Context | None = None) -> bool:

@@ -7,10 +7,11 @@ import sys
 import click
 
 from f4bif import units
-from f4bif.cli._common import EXIT_BAD_INPUT, handle_errors, input_errors
+from f4bif.cli._common import EXIT_BAD_INPUT, handle_errors, input_errors, output_options
 from f4bif.cli.group import main
 from f4bif.io.case import load_case
 from f4bif.runs.check import run_check
+from f4bif.runs.outputs import check_outputs
 
 
 def describe(case) -> str:
@@ -34,12 +35,14 @@ def describe(case) -> str:
 @main.command("check")
 @click.argument("cases", nargs=-1, required=True, type=click.Path(dir_okay=False))
 @click.option("--no-model", is_flag=True, help="Skip loading the aircraft tables (schema check only).")
+@output_options
 @handle_errors
-def check(cases: tuple[str, ...], no_model: bool) -> None:
+def check(cases: tuple[str, ...], no_model: bool, output_dir: str | None, allow_outside: bool) -> None:
     """Validate CASE files: schema, units, ranges, referenced files, the aircraft tables and schedules.
 
     Prints one line per case ('ok (...)' on stdout, 'error: ...' on stderr); exit status 2 if any case
-    is bad. Nothing is computed or written.
+    is bad. The output paths are checked as the commands that write them check them (same options).
+    Nothing is computed or written.
 
     Example: f4bif check cases/*.yaml
     """
@@ -47,6 +50,7 @@ def check(cases: tuple[str, ...], no_model: bool) -> None:
     for path in cases:
         try:
             case = load_case(path)
+            check_outputs(case, "check", output_dir=output_dir, allow_outside=allow_outside)
             run_check(case, model=not no_model)
         except input_errors() as err:
             click.echo(f"error: {' '.join(str(err).splitlines())}", err=True)

@@ -5,10 +5,12 @@ from __future__ import annotations
 import click
 
 from f4bif import units
-from f4bif.cli._common import Progress, handle_errors
+from f4bif.cli._common import Progress, handle_errors, numerical_exit, output_options
 from f4bif.cli.group import main
 from f4bif.io.case import load_case
 from f4bif.io.points import points_table
+from f4bif.files import output_lock
+from f4bif.runs.outputs import check_outputs
 from f4bif.runs.periodic import run_periodic
 
 
@@ -17,8 +19,10 @@ from f4bif.runs.periodic import run_periodic
 @click.option("-o", "--output", type=click.Path(dir_okay=False), default=None,
               help="Result file (default: output.h5 of the case, else results/<name>.h5).")
 @click.option("--no-plots", is_flag=True, help="Write the HDF5 result only.")
+@output_options
 @handle_errors
-def periodic_cmd(case_file: str, output: str | None, no_plots: bool) -> None:
+def periodic_cmd(case_file: str, output: str | None, no_plots: bool, output_dir: str | None,
+                 allow_outside: bool) -> None:
     """Continue the periodic orbits of CASE from the Hopf point chosen in its `periodic:` section
     (orthogonal collocation, Floquet multipliers, LPC/PD/NS located). Writes the equilibrium branch and
     the cycle family to HDF5, the amplitude diagram and phase portraits, then lists the special points.
@@ -27,8 +31,10 @@ def periodic_cmd(case_file: str, output: str | None, no_plots: bool) -> None:
     """
     case = load_case(case_file)
     case.require("periodic", "periodic")
-    with Progress(6, desc="periodic") as bar:
-        res = run_periodic(case, output=output, plots=not no_plots, progress=bar)
+    outs = check_outputs(case, "periodic", output=output, output_dir=output_dir, allow_outside=allow_outside,
+                         plots=not no_plots)
+    with output_lock(outs.h5), Progress(6, desc="periodic") as bar:
+        res = run_periodic(case, output=outs.h5, plots=not no_plots, progress=bar)
     for pb in res.periodic:
         name = pb.parameter_name
         lo, hi = units.to_display(name, pb.parameter.min()), units.to_display(name, pb.parameter.max())
@@ -42,3 +48,4 @@ def periodic_cmd(case_file: str, output: str | None, no_plots: bool) -> None:
         click.echo(f"  plot {p}")
     states = ("alpha", "beta", "p") if {"alpha", "beta", "p"} <= set(pb.state_names) else None
     click.echo(points_table(res.branches, res.periodic, states=states))
+    numerical_exit([b.stop_reason for b in res.branches + res.periodic])

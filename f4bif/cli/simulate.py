@@ -5,9 +5,11 @@ from __future__ import annotations
 import click
 
 from f4bif import units
-from f4bif.cli._common import Progress, handle_errors
+from f4bif.cli._common import Progress, handle_errors, output_options
 from f4bif.cli.group import main
 from f4bif.io.case import load_case
+from f4bif.files import output_lock
+from f4bif.runs.outputs import check_outputs
 from f4bif.runs.simulate import run_simulate
 
 
@@ -18,9 +20,10 @@ from f4bif.runs.simulate import run_simulate
 @click.option("--no-schedules", is_flag=True, help="Run without the case's schedules.")
 @click.option("--no-feedback", is_flag=True, help="Run without the feedback laws of `simulate.feedback`.")
 @click.option("--no-plots", is_flag=True, help="Write the HDF5 time history only.")
+@output_options
 @handle_errors
 def simulate_cmd(case_file: str, output: str | None, no_schedules: bool, no_feedback: bool,
-                 no_plots: bool) -> None:
+                 no_plots: bool, output_dir: str | None, allow_outside: bool) -> None:
     """Integrate the aircraft of CASE over `simulate.t_end` seconds from the `start` section (trim, explicit
     state, a point of an equilibrium result) or from `simulate.from_periodic` (a point on a periodic orbit),
     with the control programs, feedback laws and actuators of its `simulate` section and the case's
@@ -33,8 +36,10 @@ def simulate_cmd(case_file: str, output: str | None, no_schedules: bool, no_feed
     """
     case = load_case(case_file)
     case.require("simulate", "simulate")
-    with Progress(5, desc="simulate") as bar:
-        out = run_simulate(case, output=output, plots=not no_plots,
+    outs = check_outputs(case, "simulate", output=output, output_dir=output_dir, allow_outside=allow_outside,
+                         plots=not no_plots)
+    with output_lock(outs.h5), Progress(5, desc="simulate") as bar:
+        out = run_simulate(case, output=outs.h5, plots=not no_plots,
                            use_schedules=False if no_schedules else None, use_feedback=not no_feedback,
                            progress=bar)
     r = out.result

@@ -6,10 +6,12 @@ import click
 import numpy as np
 
 from f4bif import units
-from f4bif.cli._common import Progress, handle_errors
+from f4bif.cli._common import Progress, handle_errors, output_options
 from f4bif.cli.group import main
 from f4bif.io.case import load_case
 from f4bif.io.points import points_table
+from f4bif.files import output_lock
+from f4bif.runs.outputs import check_outputs
 from f4bif.runs.tailor import run_curve, run_modal, run_tailor
 
 
@@ -28,9 +30,11 @@ from f4bif.runs.tailor import run_curve, run_modal, run_tailor
 @click.option("--second", default="delta_tv", show_default=True, help="With --curve: the second parameter.")
 @click.option("--second-range", nargs=2, type=float, default=None,
               help="With --curve: range of the second parameter (display units; default its travel).")
+@output_options
 @handle_errors
 def tailor_cmd(case_file: str, output: str | None, no_plots: bool, modal_file: str | None,
-               curve_file: str | None, label: int, second: str, second_range) -> None:
+               curve_file: str | None, label: int, second: str, second_range, output_dir: str | None,
+               allow_outside: bool) -> None:
     """Fix the original free parameter at its `controls` value, make `tailor.state` the free parameter
     and `tailor.control` an unknown, continue over [tailor.min, tailor.max] and write the schedule
     control(state) as HDF5 (group `schedule` of the result) and CSV (display units), checking the
@@ -52,8 +56,11 @@ def tailor_cmd(case_file: str, output: str | None, no_plots: bool, modal_file: s
     if curve_file is not None:
         _echo_curve(run_curve(case, curve_file, label, second, second_range, output=output, plots=not no_plots))
         return
-    with Progress(5, desc="tailor") as bar:
-        res = run_tailor(case, output=output, plots=not no_plots, progress=bar)
+    case.require("tailor", "tailor")
+    outs = check_outputs(case, "tailor", output=output, output_dir=output_dir, allow_outside=allow_outside,
+                         plots=not no_plots)
+    with output_lock(outs.h5), Progress(5, desc="tailor") as bar:
+        res = run_tailor(case, output=outs.h5, schedule_csv=outs.csv, plots=not no_plots, progress=bar)
     s = res.schedule
     su, cu = units.display_unit(s.state), units.display_unit(s.control)
     click.echo(f"schedule {s.control}({s.state}): {s.breakpoints.size} points, {s.state} "

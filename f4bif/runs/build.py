@@ -6,9 +6,11 @@ the key, e.g. ``case.yaml: `model.sas.washout_tau`: must be positive``.
 
 from __future__ import annotations
 
+import os
 from typing import Any
 
 import numpy as np
+import yaml
 
 from f4bif.errors import CaseError, DataError
 from f4bif.facts import CONTROL_NAMES
@@ -29,6 +31,16 @@ def build_aircraft(case: Case) -> Aircraft:
         return Aircraft.from_config(**case.model)
     except DataError as err:
         raise CaseError.wrap(err, file=case.path, prefix="model") from None
+    except UnicodeDecodeError as err:
+        raise CaseError(f"an aircraft data file is not UTF-8 text ({err.reason} at byte {err.start})",
+                        file=case.path, key="model.aero_tables") from None
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        what = getattr(err, "problem", None) or "syntax error"
+        tables = case.model.get("aero_tables")
+        raise CaseError(f"YAML error{where}: {what}", key=None if tables else "model.aero_tables",
+                        file=os.path.join(tables, "aircraft.yaml") if tables else case.path) from None
     except CaseError as err:
         if err.file:
             raise

@@ -16,6 +16,18 @@ Progress = Callable[[str], None]
 INPUT_ERRORS: tuple[type[Exception], ...] = (CaseError, DataError, OutOfTableRange, TrimError, StartPointError)
 
 
+def numerical_stop(reason: str | None) -> bool:
+    """Whether a branch's stop reason is a numerical failure (the step fell below ds_min without a bound
+    being reached, a period turned non-positive) rather than a bound, a special point or max_steps.
+    Reasons of both directions are joined by '; '."""
+    for part in (reason or "").split("; "):
+        if "below ds_min" in part and "at the bound of" not in part:
+            return True
+        if "non-positive" in part:
+            return True
+    return False
+
+
 def say_nothing(stage: str) -> None:
     """The progress callback of a run called without one."""
 
