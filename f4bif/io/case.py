@@ -230,6 +230,13 @@ def load_case_text(text: str, file: str | None = None, base_dir: str = ".") -> C
     return _build(settings, text, file, ctx)
 
 
+def safe_stem(name: str) -> str:
+    """`name` as a file stem: characters other than letters, digits, '_', '-', '+' and '.' become '_',
+    leading dots go (so `name: ../../evil` cannot climb out of `output.dir`); 'case' if nothing is left."""
+    stem = re.sub(r"[^A-Za-z0-9_+.-]", "_", name).lstrip(".")
+    return stem[:120] or "case"
+
+
 def _to_internal_states(d: Mapping[str, float]) -> dict[str, float]:
     return {k: float(units.from_display(k, v)) for k, v in d.items()}
 
@@ -324,10 +331,17 @@ def _build(s: dict, text: str, file: str | None, ctx: Context) -> Case:
     for k, (lo, hi) in c["discovery"].get("bounds", {}).items():
         if not lo < hi:
             raise ctx.error(f"continuation.discovery.bounds.{k}", "needs [lo, hi] with lo < hi", [lo, hi])
+    if free is not None:
+        span = max(abs(free.max - free.min), abs(free.min), abs(free.max))
+        tiny = 64 * np.finfo(float).eps * span
+        for k in ("ds", "ds_min"):
+            if abs(c[k]) < tiny:
+                raise ctx.error(f"continuation.{k}", f"is below the floating-point resolution of the parameter "
+                                f"range ({tiny:.3g} in internal units); a step this small cannot move", c[k])
     cont = _continuation_section(c, free, ctx)
 
     out = s["output"]
-    stem = s.get("name") or (os.path.splitext(os.path.basename(file))[0] if file else "case")
+    stem = safe_stem(s.get("name") or (os.path.splitext(os.path.basename(file))[0] if file else "case"))
     h5 = out.get("h5") or os.path.join(out["dir"], f"{stem}.h5")
     if "plots" in out:
         plots = tuple(dict(p) for p in out["plots"])
@@ -395,9 +409,12 @@ def _load_schedule(sc: dict, key: str, ctx: Context) -> Schedule:
 
 def _schedule_from_csv(path: str, state: str, control: str, key: str, ctx: Context):
     try:
-        with open(path, encoding="utf-8", newline="") as fh:
-            rows = [r for r in csv.reader(line for line in fh if not line.lstrip().startswith("#")) if r]
-    except OSError as err:
+        text = read_text(path, what="schedule table")
+        rows = [r for r in csv.reader(line for line in text.splitlines() if not line.lstrip().startswith("#"))
+                if r]
+    except DataError as err:
+        raise ctx.error(key, f"{path}: {err.message}") from None
+    except (OSError, csv.Error) as err:
         raise ctx.error(key, f"cannot read {path}: {err}") from None
     if not rows:
         raise ctx.error(key, f"{path} is empty")
@@ -429,6 +446,11 @@ def _schedule_from_h5(path: str, state: str, control: str, key: str, ctx: Contex
             for want in (state, control):
                 if want not in g:
                     raise ctx.error(key, f"{path}: `schedule` has no dataset {want!r}")
-            return np.asarray(g[state][()], float), np.asarray(g[control][()], float)
+            x, y = np.asarray(g[state][()], float), np.asarray(g[control][()], float)
+    except (ValueError, TypeError) as err:
+        raise ctx.error(key, f"{path}: `schedule` holds no numeric columns {state!r}, {control!r} ({err})") from None
     except OSError as err:
         raise ctx.error(key, f"cannot read {path}: {err}") from None
+    if x.ndim != 1 or x.shape != y.shape:
+        raise ctx.error(key, f"{path}: `schedule/{state}` and `schedule/{control}` must be 1-D of one length")
+    return x, y

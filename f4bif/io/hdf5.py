@@ -15,7 +15,7 @@ import numpy as np
 from f4bif import __version__, units
 from f4bif.files import atomic_path
 from f4bif.results import Branch, PeriodicBranch, PointStatus, PointType, SpecialPoint
-from f4bif.errors import CaseError
+from f4bif.errors import CaseError, DataError
 from f4bif.io.jsonable import _from_jsonable, _to_jsonable, dumps
 
 FORMAT = "f4bif-results"
@@ -129,25 +129,75 @@ def _read_points(g: h5py.Group, state_names: tuple[str, ...]) -> list[SpecialPoi
     if "special_points" not in g:
         return []
     sp = g["special_points"]
-    k = int(sp.attrs["count"])
+    k = int(_attr(sp, "count"))
     if k == 0:
         return []
-    pnames = [str(x) for x in sp["parameter"].attrs["columns"]]
-    par = sp["parameter"][()]
-    st = _int_cols(state_names, sp["state"][()])
+    if k < 0:
+        raise _Bad(f"{sp.name}", "attribute `count` is negative")
+    pnames = [str(x) for x in _attr(_ds(sp, "parameter"), "columns")]
+    par = _array(sp, "parameter", (k, len(pnames)))
+    st = _int_cols(state_names, _array(sp, "state", (k, len(state_names))))
+    for name in ("type", "index", "status", "tolerance", "data"):
+        _array(sp, name, (k,))
+    _array(sp, "bracket", (k, 2))
     out = []
     for i in range(k):
         br = sp["bracket"][i]
         tol = float(sp["tolerance"][i])
         out.append(SpecialPoint(
-            type=PointType(_s(sp["type"][i])), index=int(sp["index"][i]),
+            type=_point_type(_s(sp["type"][i]), f"{sp.name}/type[{i}]"), index=int(sp["index"][i]),
             parameter={n: float(units.from_display(n, par[i, j])) for j, n in enumerate(pnames)
                        if not np.isnan(par[i, j])},
-            state=st[i], status=PointStatus(_s(sp["status"][i])),
+            state=st[i], status=_point_status(_s(sp["status"][i]), f"{sp.name}/status[{i}]"),
             bracket=None if np.isnan(br).all() else (float(br[0]), float(br[1])),
             tolerance=None if np.isnan(tol) else tol,
-            data=_from_jsonable(json.loads(_s(sp["data"][i])))))
+            data=_json(sp["data"][i], f"{sp.name}/data[{i}]")))
     return out
+
+
+class _Bad(Exception):
+    """A bad item of a result file: (HDF5 path of the item, what is wrong)."""
+
+
+def _ds(g: h5py.Group, name: str) -> h5py.Dataset:
+    if name not in g:
+        raise _Bad(f"{g.name.rstrip('/')}/{name}", "missing dataset")
+    d = g[name]
+    if not isinstance(d, h5py.Dataset):
+        raise _Bad(d.name, "is a group, not a dataset")
+    return d
+
+
+def _group(g: h5py.Group, name: str) -> h5py.Group:
+    if name not in g:
+        raise _Bad(f"{g.name.rstrip('/')}/{name}", "missing group")
+    sub = g[name]
+    if not isinstance(sub, h5py.Group):
+        raise _Bad(sub.name, "is a dataset, not a group")
+    return sub
+
+
+def _attr(obj, name: str):
+    if name not in obj.attrs:
+        raise _Bad(f"{obj.name}@{name}", "missing attribute")
+    return obj.attrs[name]
+
+
+def _array(g: h5py.Group, name: str, shape: tuple) -> np.ndarray:
+    """Dataset `name` of `g`, checked against `shape` (None: any length on that axis)."""
+    a = _ds(g, name)[()]
+    got = np.shape(a)
+    if len(got) != len(shape) or any(w is not None and w != n for w, n in zip(shape, got)):
+        want = "(" + ", ".join("*" if w is None else str(w) for w in shape) + ")"
+        raise _Bad(f"{g.name.rstrip('/')}/{name}", f"has shape {got}, expected {want}")
+    return a
+
+
+def _json(raw, where: str):
+    try:
+        return _from_jsonable(json.loads(_s(raw)))
+    except (ValueError, TypeError) as err:
+        raise _Bad(where, f"bad JSON ({err})") from None
 
 
 def _s(x: Any) -> str:
@@ -186,21 +236,25 @@ def _write_branch(root: h5py.Group, b: Branch) -> None:
 
 
 def _read_branch(g: h5py.Group) -> Branch:
-    names = tuple(str(x) for x in g.attrs["state_names"])
-    pname = str(g.attrs["parameter_name"])
-    opt = lambda k: g[k][()] if k in g else None  # noqa: E731
-    extra = {k: units.from_display(k, g["extra"][k][()]) for k in g["extra"]} if "extra" in g else {}
+    names = tuple(_s(x) for x in _attr(g, "state_names"))
+    pname = _s(_attr(g, "parameter_name"))
+    for a in ("id", "kind", "label", "stop_reason", "options"):
+        _attr(g, a)
+    n = _array(g, "parameter", (None,)).shape[0]
+    opt = lambda k, *shape: _array(g, k, (n,) + shape) if k in g else None  # noqa: E731
+    extra = {k: units.from_display(k, _ds(g["extra"], k)[()]) for k in g["extra"]} if "extra" in g else {}
     sens = g["sensitivities"] if "sensitivities" in g else None
+    m = len(names)
     return Branch(
-        id=str(g.attrs["id"]), parameter_name=pname, state_names=names,
+        id=_s(g.attrs["id"]), parameter_name=pname, state_names=names,
         parameter=np.asarray(units.from_display(pname, g["parameter"][()]), float),
-        states=_int_cols(names, g["states"][()]), arclength=g["arclength"][()],
-        eigenvalues=opt("eigenvalues"), stable=opt("stable"), n_unstable=opt("n_unstable"),
-        eigenvectors=opt("eigenvectors"), sensitivities=None if sens is None else sens[()],
-        sensitivity_names=() if sens is None else tuple(str(x) for x in sens.attrs["parameters"]),
-        extra=extra, special_points=_read_points(g, names), kind=str(g.attrs["kind"]),
-        label=str(g.attrs["label"]) or None, stop_reason=str(g.attrs["stop_reason"]),
-        options=_from_jsonable(json.loads(str(g.attrs["options"]))))
+        states=_int_cols(names, _array(g, "states", (n, m))), arclength=_array(g, "arclength", (n,)),
+        eigenvalues=opt("eigenvalues", None), stable=opt("stable"), n_unstable=opt("n_unstable"),
+        eigenvectors=opt("eigenvectors", None, None), sensitivities=None if sens is None else sens[()],
+        sensitivity_names=() if sens is None else tuple(_s(x) for x in _attr(sens, "parameters")),
+        extra=extra, special_points=_read_points(g, names), kind=_s(g.attrs["kind"]),
+        label=_s(g.attrs["label"]) or None, stop_reason=_s(g.attrs["stop_reason"]),
+        options=_json(g.attrs["options"], f"{g.name}@options"))
 
 
 def _write_periodic(root: h5py.Group, b: PeriodicBranch) -> None:
@@ -226,18 +280,24 @@ def _write_periodic(root: h5py.Group, b: PeriodicBranch) -> None:
 
 
 def _read_periodic(g: h5py.Group) -> PeriodicBranch:
-    names = tuple(str(x) for x in g.attrs["state_names"])
-    pname = str(g.attrs["parameter_name"])
+    names = tuple(_s(x) for x in _attr(g, "state_names"))
+    pname = _s(_attr(g, "parameter_name"))
+    for a in ("id", "label", "stop_reason", "options", "source"):
+        _attr(g, a)
+    n, m = _array(g, "parameter", (None,)).shape[0], len(names)
+    mesh = _array(g, "mesh", (n, None))
+    k = mesh.shape[1]
     return PeriodicBranch(
-        id=str(g.attrs["id"]), parameter_name=pname, state_names=names,
+        id=_s(g.attrs["id"]), parameter_name=pname, state_names=names,
         parameter=np.asarray(units.from_display(pname, g["parameter"][()]), float),
-        period=g["period"][()], arclength=g["arclength"][()], mesh=g["mesh"][()],
-        profiles=_int_cols(names, g["profiles"][()]), state_max=_int_cols(names, g["state_max"][()]),
-        state_min=_int_cols(names, g["state_min"][()]), multipliers=g["multipliers"][()],
-        stable=g["stable"][()], trivial_multiplier_error=g["trivial_multiplier_error"][()],
-        special_points=_read_points(g, names), source=str(g.attrs["source"]),
-        label=str(g.attrs["label"]) or None, stop_reason=str(g.attrs["stop_reason"]),
-        options=_from_jsonable(json.loads(str(g.attrs["options"]))))
+        period=_array(g, "period", (n,)), arclength=_array(g, "arclength", (n,)), mesh=mesh,
+        profiles=_int_cols(names, _array(g, "profiles", (n, k, m))),
+        state_max=_int_cols(names, _array(g, "state_max", (n, m))),
+        state_min=_int_cols(names, _array(g, "state_min", (n, m))), multipliers=_array(g, "multipliers", (n, None)),
+        stable=_array(g, "stable", (n,)), trivial_multiplier_error=_array(g, "trivial_multiplier_error", (n,)),
+        special_points=_read_points(g, names), source=_s(g.attrs["source"]),
+        label=_s(g.attrs["label"]) or None, stop_reason=_s(g.attrs["stop_reason"]),
+        options=_json(g.attrs["options"], f"{g.name}@options"))
 
 
 # ---------------------------------------------------------------- extra groups
@@ -340,15 +400,54 @@ def read_results(path: str | os.PathLike) -> Results:
         f = h5py.File(path, "r")
     except OSError as err:
         raise CaseError(f"not an HDF5 file ({err})", file=path) from None
-    with f:
-        if _s(f.attrs.get("format", "")) != FORMAT:
-            raise CaseError("not an f4bif result file (no format attribute 'f4bif-results')", file=path)
-        meta = {k: (_s(v) if isinstance(v, (bytes, str)) else v) for k, v in f.attrs.items()}
-        order = [str(x) for x in f["branches"].attrs["order"]]
-        branches = [_read_branch(f["branches"][k]) for k in order]
-        porder = [str(x) for x in f["periodic"].attrs["order"]]
-        periodic = [_read_periodic(f["periodic"][k]) for k in porder]
-        extra = {k: _read_extra(f[k]) for k in f if k not in ("branches", "periodic", "case")}
-        text = _s(f["case"]["text"][()])
-        settings = _from_jsonable(json.loads(_s(f["case"]["settings"][()])))
+    try:
+        with f:
+            if _s(f.attrs.get("format", "")) != FORMAT:
+                raise CaseError("not an f4bif result file (no format attribute 'f4bif-results')", file=path)
+            return _read_file(f, path)
+    except _Bad as err:
+        where, what = err.args
+        raise DataError(what, file=path, key=where.lstrip("/")) from None
+    except (KeyError, ValueError, TypeError, IndexError, AttributeError, OSError, RuntimeError) as err:
+        if isinstance(err, DataError):
+            raise
+        raise DataError(f"damaged result file ({type(err).__name__}: {' '.join(str(err).split())})",
+                        file=path) from None
+
+
+def _order(g: h5py.Group) -> list[str]:
+    """The `order` attribute of a group: names of its members, each present as a group."""
+    order = [_s(x) for x in np.atleast_1d(_attr(g, "order"))]
+    for k in order:
+        if k not in g or not isinstance(g[k], h5py.Group):
+            raise _Bad(f"{g.name}@order", f"names {k!r}, which is not a group of {g.name}")
+    return order
+
+
+def _point_status(raw: str, where: str) -> PointStatus:
+    try:
+        return PointStatus(raw)
+    except ValueError:
+        raise _Bad(where, f"unknown point status {raw!r}") from None
+
+
+def _point_type(raw: str, where: str) -> PointType:
+    try:
+        return PointType(raw)
+    except ValueError:
+        raise _Bad(where, f"unknown point type {raw!r}") from None
+
+
+def _read_file(f: h5py.File, path: str) -> Results:
+    meta = {k: (_s(v) if isinstance(v, (bytes, str)) else v) for k, v in f.attrs.items()}
+    bg, pg, cg = _group(f, "branches"), _group(f, "periodic"), _group(f, "case")
+    branches = []
+    for k in _order(bg):
+        branches.append(_read_branch(bg[k]))
+    periodic = [_read_periodic(pg[k]) for k in _order(pg)]
+    extra = {k: _read_extra(f[k]) for k in f if k not in ("branches", "periodic", "case")}
+    text = _s(_ds(cg, "text")[()])
+    settings = _json(_ds(cg, "settings")[()], "/case/settings")
+    if not isinstance(settings, dict):
+        raise _Bad("/case/settings", "is not a JSON object")
     return Results(branches, periodic, text, settings, meta, extra, path)

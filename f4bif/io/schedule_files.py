@@ -16,7 +16,7 @@ import numpy as np
 
 from f4bif import units
 from f4bif.errors import DataError
-from f4bif.files import atomic_path, write_text
+from f4bif.files import atomic_path, read_text, write_text
 from f4bif.tailoring.schedule import Schedule
 
 DEFAULT_GROUP = "schedule"
@@ -81,7 +81,7 @@ def _read_csv(path: Path) -> dict:
     meta: dict[str, str] = {}
     rows: list[list[str]] = []
     header = None
-    for lineno, line in enumerate(path.read_text().splitlines(), start=1):
+    for lineno, line in enumerate(read_text(path, what="schedule file").splitlines(), start=1):
         line = line.strip()
         if not line:
             continue
@@ -149,6 +149,19 @@ def _write_hdf5(schedule: Schedule, path: Path, group: str) -> None:
 
 
 def _read_hdf5(path: Path, group: str) -> dict:
+    try:
+        return _read_hdf5_group(path, group)
+    except DataError:
+        raise
+    except KeyError as err:
+        raise DataError(f"damaged schedule group: missing {' '.join(str(err).split())}", file=str(path),
+                        key=group) from None
+    except (ValueError, TypeError, IndexError, OSError) as err:
+        raise DataError(f"damaged schedule group ({type(err).__name__}: {' '.join(str(err).split())})",
+                        file=str(path), key=group) from None
+
+
+def _read_hdf5_group(path: Path, group: str) -> dict:
     with h5py.File(path, "r") as h5:
         if group not in h5:
             raise DataError(f"no group {group!r} holding a schedule", file=str(path))

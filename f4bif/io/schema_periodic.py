@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from f4bif import units
 from f4bif.facts import STATE_NAMES
 from f4bif.io.schema import List, Mapping, Path, Scalar
+from f4bif.io.sections import plot_suffix
 from f4bif.periodic.options import PeriodicOptions
 
 PERIODIC_TYPES = ("LPC", "PD", "NS")
@@ -43,7 +44,7 @@ PERIODIC = Mapping({
         "x": Scalar(str, choices=STATE_NAMES, required=True),
         "y": Scalar(str, choices=STATE_NAMES, required=True),
         "orbits": List(Scalar(int), doc="indices of the orbits drawn (default: up to 6 spread over the branch)"),
-        "file": Scalar(str),
+        "file": Scalar(str, check=plot_suffix),
     })),
 }, default=None)
 

@@ -13,6 +13,8 @@ from f4bif.io.schema import Context, List, Mapping, Path, Scalar, Spec, suggest
 from f4bif.units import display_unit
 
 INTERPOLATION = ("cubic", "linear", "pchip", "akima")
+SAS_MAX = 1e6      # |SAS gain or time constant|: larger values overflow the model's arithmetic
+PLOT_SUFFIXES = (".png", ".pdf", ".svg")
 DETECTABLE = ("LP", "HB", "BP")
 
 
@@ -51,7 +53,7 @@ MODEL = Mapping({
     "interpolation": Scalar(str, choices=INTERPOLATION, default="cubic"),
     "aero_tables": Path(kind="dir", doc="directory of <NAME>.csv tables in the f4bif table format"),
     "fixed_states": StateMapping(allow_extra=False),
-    "sas": Mapping(values=Scalar(float), keys=SAS_KEYS),
+    "sas": Mapping(values=Scalar(float, min=-SAS_MAX, max=SAS_MAX), keys=SAS_KEYS),
 }, default={})
 
 CONTROLS = Mapping({name: Scalar(float, unit=display_unit(name)) for name in CONTROL_NAMES}, default={})
@@ -113,10 +115,16 @@ CONTINUATION = Mapping({
     "sensitivities": Scalar(bool, default=False),
 }, default={})
 
+def plot_suffix(value, path: str, ctx: Context) -> None:
+    """A plot file must end with a suffix the figure writer knows."""
+    if not value.lower().endswith(PLOT_SUFFIXES) or value.endswith(("/", "\\")):
+        raise ctx.error(path, f"a plot file must end with {', '.join(PLOT_SUFFIXES)}", value)
+
+
 PLOT = Mapping({
     "x": Scalar(str, required=True),
     "y": Scalar(str, required=True),
-    "file": Scalar(str),
+    "file": Scalar(str, check=plot_suffix),
     "title": Scalar(str),
 })
 
