@@ -257,8 +257,19 @@ class BoundedComposer:
     """Mixin for a PyYAML loader: at most `MAX_ITEMS` items in one collection and `MAX_DEPTH` levels."""
 
     _depth = 0
+    _keys: dict | None = None
 
     def compose_node(self, parent, index):  # noqa: D102 (PyYAML hook)
+        # `index` is the item's position in a sequence, None for a mapping key (counted per mapping):
+        # the limit is met while the collection is read, not after.
+        if isinstance(index, int) and not isinstance(index, bool) and index >= MAX_ITEMS:
+            self._too_many(parent)
+        if index is None and isinstance(parent, yaml.MappingNode):
+            if self._keys is None:
+                self._keys = {}
+            n = self._keys[id(parent)] = self._keys.get(id(parent), 0) + 1
+            if n > MAX_ITEMS:
+                self._too_many(parent)
         self._depth += 1
         try:
             if self._depth > MAX_DEPTH:
@@ -281,16 +292,35 @@ class BoundedComposer:
     @staticmethod
     def _count(node) -> None:
         if len(node.value) > MAX_ITEMS:
-            raise _LimitError(f"a YAML collection with more than {MAX_ITEMS:,} items "
-                              f"(line {node.start_mark.line + 1})")
+            BoundedComposer._too_many(node)
+
+    @staticmethod
+    def _too_many(node) -> None:
+        raise _LimitError(f"a YAML collection with more than {MAX_ITEMS:,} items "
+                          f"(line {node.start_mark.line + 1})")
 
 
 class _LimitError(Exception):
     pass
 
 
-class BoundedLoader(BoundedComposer, yaml.SafeLoader):
-    """`yaml.SafeLoader` with the limits of `BoundedComposer`."""
+if getattr(yaml, "__with_libyaml__", False):
+    class BoundedLoader(BoundedComposer, yaml.composer.Composer, yaml.cyaml.CParser, yaml.constructor.SafeConstructor,
+                        yaml.resolver.Resolver):
+        """`yaml.SafeLoader` with the limits of `BoundedComposer`: libyaml's parser (events), composed in
+        Python so that the limits hold while the document is read."""
+
+        def __init__(self, stream):
+            yaml.cyaml.CParser.__init__(self, stream)
+            yaml.composer.Composer.__init__(self)
+            yaml.constructor.SafeConstructor.__init__(self)
+            yaml.resolver.Resolver.__init__(self)
+
+        def get_single_node(self):  # noqa: D102 (the Python composer, not libyaml's)
+            return yaml.composer.Composer.get_single_node(self)
+else:  # pragma: no cover - PyYAML without libyaml
+    class BoundedLoader(BoundedComposer, yaml.SafeLoader):
+        """`yaml.SafeLoader` with the limits of `BoundedComposer`."""
 
 
 def expanded_size(node, limit: int = MAX_NODES) -> int:

@@ -8,7 +8,9 @@ import click
 
 from f4bif.cli._common import handle_errors
 from f4bif.cli.group import main
+from f4bif.errors import CaseError
 from f4bif.io.hdf5 import read_results
+from f4bif.io.sections import PLOT_SUFFIXES
 from f4bif.plot.diagrams import save_diagram
 
 
@@ -30,11 +32,15 @@ def plot(result: str, x: str, y: tuple[str, ...], output: str | None, branch_ids
 
     Example: f4bif plot results/fig1_baseline.h5 --x delta_stab --y alpha --y p
     """
+    path = output or f"{os.path.splitext(result)[0]}_{'_'.join(y)}_vs_{x}.png"
+    if not path.lower().endswith(PLOT_SUFFIXES):
+        raise CaseError(f"an image file must end with {', '.join(PLOT_SUFFIXES)}", key="--output", value=path)
+    if os.path.isdir(path):
+        raise CaseError("is a directory", key="--output", value=path)
     res = read_results(result)
     br, pr = res.branches, [] if no_periodic else res.periodic
     if branch_ids:
         br = [b for b in br if b.id in branch_ids or b.label in branch_ids]
         pr = [b for b in pr if b.id in branch_ids or b.label in branch_ids]
-    path = output or f"{os.path.splitext(result)[0]}_{'_'.join(y)}_vs_{x}.png"
     save_diagram(path, br, x=x, y=list(y), periodic=pr, title=title)
     click.echo(path)

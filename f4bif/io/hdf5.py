@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import datetime as _dt
+import io
 import json
 import os
 import subprocess
@@ -340,9 +341,16 @@ def atomic_write(path: str | os.PathLike, write: Any) -> None:
 
     If `write` raises (or the process dies), `path` keeps its old content and no temporary file remains
     (a hard kill can leave a hidden `.<name>.*.h5.tmp`, never a truncated `path`).
+
+    The file is built in memory and written to disk by Python in one go: a full disk or a file-size
+    limit is then a plain OSError (ENOSPC, EFBIG) with every HDF5 object already closed, never an HDF5
+    write failure that leaves objects open until interpreter shutdown (where h5py can crash).
     """
-    with atomic_path(path, suffix=".h5.tmp") as tmp, h5py.File(tmp, "w") as f:
+    buf = io.BytesIO()
+    with h5py.File(buf, "w") as f:
         write(f)
+    with atomic_path(path, suffix=".h5.tmp") as tmp, open(tmp, "wb") as fh:
+        fh.write(buf.getbuffer())
 
 
 def write_results(path: str | os.PathLike, branches: Iterable[Branch] = (),
