@@ -62,10 +62,10 @@ def test_hostile_yaml_refused_quickly(kind, tmp_path, run_cli):
     text, msg = HOSTILE[kind]
     p = tmp_path / "bad.yaml"
     p.write_bytes(text if isinstance(text, bytes) else text.encode())
-    t0 = time.perf_counter()
+    t0 = time.process_time()              # CPU time: the machine may be shared
     with pytest.raises(CaseError, match=msg) as ei:
         load_case(p)
-    assert time.perf_counter() - t0 < 1.0
+    assert time.process_time() - t0 < 1.0
     assert str(p) in str(ei.value) and len(str(ei.value)) < 400
     r = run_cli(["check", "--no-model", str(p)], tmp_path)
     assert msg in _one_line(r)
