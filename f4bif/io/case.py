@@ -13,6 +13,7 @@ import yaml
 from f4bif import units
 from f4bif.continuation.options import ContinuationOptions
 from f4bif.errors import CaseError, DataError
+from f4bif.files import BoundedLoader, load_yaml, read_text
 from f4bif.facts import (
     CONTROL_DEFAULTS,
     CONTROL_NAMES,
@@ -50,8 +51,9 @@ def register_section(name: str, spec: Spec, convert: Callable | None = None) -> 
     _EXTRA_SECTIONS[name] = (spec, convert)
 
 
-class _Loader(yaml.SafeLoader):
-    """SafeLoader that also reads 1e-6 (no dot) as a float, as YAML 1.2 does."""
+class _Loader(BoundedLoader):
+    """SafeLoader that also reads 1e-6 (no dot) as a float, as YAML 1.2 does, within the limits of
+    `f4bif.files.load_yaml` (size, items per collection, depth, alias expansion)."""
 
 
 _Loader.add_implicit_resolver(
@@ -195,10 +197,12 @@ def _marks(node, path: str, out: dict, ctx_file: str | None) -> None:
 
 
 def parse_yaml(text: str, file: str | None = None) -> tuple[Any, dict]:
-    """YAML text -> (data, key-path marks); syntax errors become a CaseError with line and column."""
+    """YAML text -> (data, key-path marks); syntax errors become a CaseError with line and column, and so do
+    texts past the limits of `f4bif.files.load_yaml`."""
     try:
-        node = yaml.compose(text, Loader=_Loader)
-        data = yaml.load(text, Loader=_Loader)
+        data, node = load_yaml(text, file=file, loader=_Loader)
+    except DataError as err:
+        raise CaseError(err.message, file=file) from None
     except yaml.MarkedYAMLError as err:
         mark = err.problem_mark or err.context_mark
         where = f"line {mark.line + 1}, column {mark.column + 1}" if mark else "unknown position"
@@ -216,11 +220,12 @@ def load_case(path: str | os.PathLike) -> Case:
     """Read and validate a case file; every problem raises `CaseError` naming file, key and value."""
     path = os.fspath(path)
     try:
-        with open(path, encoding="utf-8") as fh:
-            text = fh.read()
+        text = read_text(path, what="case file")
     except FileNotFoundError:
         raise CaseError("case file not found", file=path) from None
-    except (OSError, UnicodeDecodeError) as err:
+    except DataError as err:
+        raise CaseError(err.message, file=path) from None
+    except OSError as err:
         raise CaseError(f"cannot read case file: {err}", file=path) from None
     return load_case_text(text, file=path, base_dir=os.path.dirname(os.path.abspath(path)))
 
@@ -235,6 +240,13 @@ def load_case_text(text: str, file: str | None = None, base_dir: str = ".") -> C
         raise CaseError("case file is empty", file=file)
     settings = MappingSpec(specs).validate(data, "", ctx)
     return _build(settings, text, file, ctx)
+
+
+def safe_stem(name: str) -> str:
+    """`name` as a file stem: characters other than letters, digits, '_', '-', '+' and '.' become '_',
+    leading dots go (so `name: ../../evil` cannot climb out of `output.dir`); 'case' if nothing is left."""
+    stem = re.sub(r"[^A-Za-z0-9_+.-]", "_", name).lstrip(".")
+    return stem[:120] or "case"
 
 
 def _to_internal_states(d: Mapping[str, float]) -> dict[str, float]:
@@ -351,7 +363,7 @@ def _output_section(s: dict, file: str | None, free: FreeParameter | None, order
                     ctx: Context) -> tuple[str, tuple[dict[str, str], ...]]:
     """`output`: the HDF5 path and the plots (every axis a state or a control of this model)."""
     out = s["output"]
-    stem = s.get("name") or (os.path.splitext(os.path.basename(file))[0] if file else "case")
+    stem = safe_stem(s.get("name") or (os.path.splitext(os.path.basename(file))[0] if file else "case"))
     h5 = out.get("h5") or os.path.join(out["dir"], f"{stem}.h5")
     if "plots" in out:
         plots = tuple(dict(p) for p in out["plots"])
@@ -378,6 +390,13 @@ def _continuation_section(c: dict, free: FreeParameter | None, ctx: Context) -> 
     for k, (lo, hi) in c["discovery"].get("bounds", {}).items():
         if not lo < hi:
             raise ctx.error(f"continuation.discovery.bounds.{k}", "needs [lo, hi] with lo < hi", [lo, hi])
+    if free is not None:
+        span = max(abs(free.max - free.min), abs(free.min), abs(free.max))
+        tiny = 64 * np.finfo(float).eps * span
+        for k in ("ds", "ds_min"):
+            if abs(c[k]) < tiny:
+                raise ctx.error(f"continuation.{k}", f"is below the floating-point resolution of the parameter "
+                                f"range ({tiny:.3g} in internal units); a step this small cannot move", c[k])
     d = c["discovery"]
     bounds = {k: (float(units.from_display(k, lo)), float(units.from_display(k, hi)))
               for k, (lo, hi) in d.get("bounds", {}).items()}

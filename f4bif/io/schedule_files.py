@@ -16,7 +16,7 @@ import numpy as np
 
 from f4bif import units
 from f4bif.errors import DataError
-from f4bif.files import atomic_path, write_text
+from f4bif.files import atomic_path, read_text, write_text
 from f4bif.tailoring.schedule import Schedule
 
 DEFAULT_GROUP = "schedule"
@@ -96,10 +96,8 @@ def _read_csv(path: Path) -> dict:
 
 
 def _text(path: Path) -> str:
-    try:
-        return path.read_text(encoding="utf-8")
-    except UnicodeDecodeError as err:
-        raise DataError(f"not a UTF-8 text file ({err.reason} at byte {err.start})", file=str(path)) from None
+    """The file's text, bounded and UTF-8 (`f4bif.files.read_text`; a bad file is one `DataError` line)."""
+    return read_text(path, what="schedule file")
 
 
 def _read_csv_columns(path: Path, state: str, control: str) -> dict:
@@ -181,6 +179,19 @@ def _write_hdf5(schedule: Schedule, path: Path, group: str) -> None:
 
 
 def _read_hdf5(path: Path, group: str) -> dict:
+    try:
+        return _read_hdf5_group(path, group)
+    except DataError:
+        raise
+    except KeyError as err:
+        raise DataError(f"damaged schedule group: missing {' '.join(str(err).split())}", file=str(path),
+                        key=group) from None
+    except (ValueError, TypeError, IndexError, OSError) as err:
+        raise DataError(f"damaged schedule group ({type(err).__name__}: {' '.join(str(err).split())})",
+                        file=str(path), key=group) from None
+
+
+def _read_hdf5_group(path: Path, group: str) -> dict:
     with h5py.File(path, "r") as h5:
         if group not in h5:
             raise DataError(f"no group {group!r} holding a schedule", file=str(path))
