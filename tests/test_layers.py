@@ -6,7 +6,7 @@ The layers, top to bottom (a package may import its own modules and those of low
     6  cli, figures        the command line and the paper's figures: they call the run layer
     5  runs                the only code that turns a case into engine calls
     4  io, plot, auto07p, calibration
-    3  tailoring, simulate aircraft-aware engines
+    3  tailoring, simulate, basins   aircraft-aware engines
     2  model, periodic
     1  continuation        the generic engine
     0  errors, results, facts, units, files, report, the package's own __init__
@@ -25,7 +25,7 @@ LAYER = {
     "cli": 6, "figures": 6,
     "runs": 5,
     "io": 4, "plot": 4, "auto07p": 4, "calibration": 4,
-    "tailoring": 3, "simulate": 3,
+    "tailoring": 3, "simulate": 3, "basins": 3,
     "model": 2, "periodic": 2,
     "continuation": 1,
     "errors": 0, "results": 0, "facts": 0, "units": 0, "files": 0, "report": 0, "__init__": 0,

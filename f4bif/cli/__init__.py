@@ -2,6 +2,7 @@
 itself to the group when imported here."""
 
 from f4bif.cli import (  # noqa: F401  (commands)
+                       basins,
                        check,
                        continue_,
                        export_auto,
@@ -10,6 +11,7 @@ from f4bif.cli import (  # noqa: F401  (commands)
                        plot,
                        points,
                        simulate,
+                       sweep,
                        tailor,
 )
 from f4bif.cli.group import main

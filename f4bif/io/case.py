@@ -22,7 +22,7 @@ from f4bif.facts import (
     SAS_STATE_NAMES,
     STATE_NAMES,
 )
-from f4bif.io import schema_periodic, schema_simulate, schema_tailor
+from f4bif.io import schema_basins, schema_periodic, schema_simulate, schema_tailor
 from f4bif.io.schema import Context, Spec, suggest
 from f4bif.io.schema import Mapping as MappingSpec
 from f4bif.io.sections import CORE_SECTIONS
@@ -34,6 +34,7 @@ _EXTRA_SECTIONS: dict[str, tuple[Spec, Callable | None]] = {
     "periodic": (schema_periodic.PERIODIC, schema_periodic.convert),
     "tailor": (schema_tailor.TAILOR, schema_tailor.convert),
     "simulate": (schema_simulate.SIMULATE, schema_simulate.convert),
+    "basins": (schema_basins.BASINS, schema_basins.convert),
 }
 
 
@@ -154,6 +155,11 @@ class Case:
     def tailor(self):
         """The `tailor` section (`schema_tailor.TailorSection`), or None."""
         return self.sections.get("tailor")
+
+    @property
+    def basins(self):
+        """The `basins` section (`schema_basins.BasinsSection`), or None."""
+        return self.sections.get("basins")
 
     @property
     def simulate(self):
