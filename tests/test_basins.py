@@ -230,7 +230,8 @@ def test_cli_prints_fractions(well_case, run_cli, tmp_path):
 # ------------------------------------------------------------------ Dask
 def test_unreachable_scheduler_is_exit_2(well_case, run_cli, tmp_path):
     pytest.importorskip("distributed")
-    r = run_cli(["basins", str(well_case()), "--scheduler", "tcp://127.0.0.1:9", "--no-plots"], tmp_path)
+    r = run_cli(["basins", str(well_case()), "--scheduler", "tcp://127.0.0.1:9", "--connect-timeout", "1",
+                   "--no-plots"], tmp_path)
     assert r.exit_code == 2 and "scheduler" in r.output and len(r.output.strip().splitlines()) == 1, r.output
     assert not (tmp_path / "well.h5").exists()
 

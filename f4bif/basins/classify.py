@@ -68,6 +68,7 @@ class ChunkMeasures:
     tail_lo: np.ndarray          # (N, n) state range over the tail
     tail_hi: np.ndarray
     half_amp: np.ndarray         # (N, n) amplitude over the first half of the tail
+    last_amp: np.ndarray         # (N, n) amplitude over the second half of the tail
     period: np.ndarray           # (N,) period of the tail's oscillation (nan: none found)
     settle_self: np.ndarray      # (N,) time from which it stays within tol of its own tail's range
 
@@ -142,7 +143,9 @@ def measure_chunk(model, X0, controls, settings: BasinSettings,
         settle[:, k] = _settle_time(t, d <= s.tol)
     lo, hi = xt.min(axis=0), xt.max(axis=0)
     xh = x[half] if half.any() else xt
+    xl = x[tail & ~half] if (tail & ~half).any() else xt
     half_amp = xh.max(axis=0) - xh.min(axis=0)
+    last_amp = xl.max(axis=0) - xl.min(axis=0)
     amp = (hi - lo) / scale
     period = np.full(N, np.nan)
     for i in range(N):
@@ -152,7 +155,7 @@ def measure_chunk(model, X0, controls, settings: BasinSettings,
     inside = np.all((x >= lo[None] - s.tol * scale) & (x <= hi[None] + s.tol * scale), axis=2)
     return ChunkMeasures(x_final=b.x_final, t_final=b.t_final, status=np.asarray(b.status, int),
                          stop_variable=np.asarray(b.stop_variable, dtype=object), dist_final=dist_final,
-                         dist_tail=dist_tail, settle=settle, tail_lo=lo, tail_hi=hi, half_amp=half_amp,
+                         dist_tail=dist_tail, settle=settle, tail_lo=lo, tail_hi=hi, half_amp=half_amp, last_amp=last_amp,
                          period=period, settle_self=_settle_time(t, inside))
 
 
@@ -208,6 +211,8 @@ def assign_labels(m: ChunkMeasures, attractors: Sequence[Attractor], settings: "
             if math.isfinite(a.period):
                 rel = np.abs(m.period - a.period) / a.period
                 good &= ~(rel > s.period_tol)          # an unmeasured period (nan) does not veto
+        if a.kind == "equilibrium":      # settled by the end, still closing in slowly: the same point
+            good |= ok & (m.dist_final[:, k] <= s.tol) & (amp.max(axis=1) <= s.tol)
         match[:, k] = good
     code = np.full(N, -1)
     dist = np.full(N, np.inf) if K == 0 else np.min(m.dist_final, axis=1)
@@ -224,7 +229,7 @@ def assign_labels(m: ChunkMeasures, attractors: Sequence[Attractor], settings: "
     centres = [a.state for a in attractors]
     rest = np.nonzero(ok & (code < 0))[0]
     point = amp[rest].max(axis=1, initial=0.0) <= s.tol if rest.size else np.zeros(0, bool)
-    steady = np.max(np.abs(m.half_amp[rest] / scale - amp[rest]), axis=1, initial=0.0) <= s.tol \
+    steady = np.max(np.abs(m.half_amp[rest] - m.last_amp[rest]) / scale, axis=1, initial=0.0) <= s.tol \
         if rest.size else np.zeros(0, bool)
     cyc = ~point & steady & np.isfinite(m.period[rest])
     for kind, sel, feats in (

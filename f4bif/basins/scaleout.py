@@ -48,7 +48,7 @@ def client(cluster: Cluster) -> Iterator[Any]:
     from dask.distributed import Client, LocalCluster  # deferred: dask only when a cluster is asked for
     if cluster.scheduler:
         try:
-            c = Client(cluster.scheduler, timeout=cluster.timeout_s, set_as_default=False)
+            c = Client(cluster.scheduler, timeout=cluster.timeout_s, set_as_default=True)
         except (OSError, TimeoutError, ValueError) as err:
             raise DataError(f"cannot reach the Dask scheduler ({type(err).__name__}: {err})",
                             key="scheduler", value=cluster.scheduler) from None
@@ -56,7 +56,7 @@ def client(cluster: Cluster) -> Iterator[Any]:
             yield c
         return
     with LocalCluster(n_workers=int(cluster.workers), threads_per_worker=1, processes=cluster.processes,
-                      dashboard_address=None) as lc, Client(lc, set_as_default=False) as c:
+                      dashboard_address=None) as lc, Client(lc, set_as_default=True) as c:
         yield c
 
 

@@ -40,6 +40,8 @@ def cluster_options(fn):
         click.option("--threads", is_flag=True, help="LocalCluster workers as threads of this process."),
         click.option("--chunk", type=click.IntRange(min=1), default=None, help="Work items per chunk."),
         click.option("--resume", is_flag=True, help="Reuse the chunks an interrupted run kept."),
+        click.option("--connect-timeout", type=click.FloatRange(min=0.1), default=10.0, show_default=True,
+                     help="Seconds to wait for the Dask scheduler."),
     ]):
         fn = opt(fn)
     return fn
@@ -53,7 +55,7 @@ def cluster_options(fn):
 @cluster_options
 @handle_errors
 def basins_cmd(case_file: str, output: str | None, no_plots: bool, scheduler: str | None, workers: int | None,
-               threads: bool, chunk: int | None, resume: bool) -> None:
+               threads: bool, chunk: int | None, resume: bool, connect_timeout: float) -> None:
     """Run every initial condition of the `basins` section of CASE (a grid over a slice of one or two
     states, or Sobol points in a box; the other states from a reference equilibrium) with the case's
     controls, schedules and feedback, and name the attractor each ends on: an equilibrium or periodic
@@ -70,7 +72,8 @@ def basins_cmd(case_file: str, output: str | None, no_plots: bool, scheduler: st
     try:
         with Progress(5, desc="basins") as stages:
             out = run_basins(case, output=output, plots=not no_plots, scheduler=scheduler, workers=workers,
-                             processes=not threads, chunk=chunk, resume=resume, progress=stages, count=bar)
+                             processes=not threads, chunk=chunk, resume=resume, progress=stages, count=bar,
+                             timeout_s=connect_timeout)
     except BasinsInterrupted as err:
         bar.close()
         click.echo(f"interrupted: {err}", err=True)

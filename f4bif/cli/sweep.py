@@ -39,7 +39,8 @@ def _params(specs: tuple[str, ...], case_file: str) -> dict[str, list[float]]:
 @cluster_options
 @handle_errors
 def sweep_cmd(case_file: str, params: tuple[str, ...], command: str, output: str | None, no_plots: bool,
-              scheduler: str | None, workers: int | None, threads: bool, chunk: int | None, resume: bool) -> None:
+              scheduler: str | None, workers: int | None, threads: bool, chunk: int | None, resume: bool,
+              connect_timeout: float) -> None:
     """Repeat CASE for every value (every combination) of the --param keys, each run a continuation
     (--run continue), a periodic run or a basin run, and gather them in one HDF5 (group `sweep`: the
     values, each run's file, every special point) with a plot of the special points against the first
@@ -58,7 +59,8 @@ def sweep_cmd(case_file: str, params: tuple[str, ...], command: str, output: str
     try:
         with Progress(4, desc="sweep") as stages:
             out = run_sweep(case, p, command=command, output=output, plots=not no_plots, scheduler=scheduler,
-                            workers=workers, processes=not threads, resume=resume, progress=stages, count=bar)
+                            workers=workers, processes=not threads, resume=resume, progress=stages, count=bar,
+                            timeout_s=connect_timeout)
     except KeyboardInterrupt:
         bar.close()
         click.echo("interrupted: the finished runs are kept; rerun with --resume", err=True)

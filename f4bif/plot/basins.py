@@ -10,6 +10,8 @@ from f4bif.plot.style import COLORS, FIGSIZE, MARKERS, finish, label_axes, pyplo
 
 DEPARTED_COLOR = "#bdbdbd"
 UNSETTLED_COLOR = "#f7f7f7"
+EXTRA_COLORS = ("#f5b041", "#76d7c4", "#f1948a", "#85c1e9", "#c39bd3", "#a9dfbf", "#f9e79f", "#d7bde2",
+                "#aeb6bf", "#edbb99")       # attractors beyond the style's colours (light, unlike COLORS)
 
 
 def basin_colors(names, kinds) -> list[str]:
@@ -21,7 +23,7 @@ def basin_colors(names, kinds) -> list[str]:
         elif kind == "unsettled":
             out.append(UNSETTLED_COLOR)
         else:
-            out.append(COLORS[k % len(COLORS)])
+            out.append(COLORS[k] if k < len(COLORS) else EXTRA_COLORS[(k - len(COLORS)) % len(EXTRA_COLORS)])
             k += 1
     return out
 
@@ -48,7 +50,10 @@ def save_basin_map(path: str, data: dict, title: str | None = None) -> str:
     for mk in data.get("marks", []):
         pts = np.asarray(mk["points"], float)
         c = "k"
-        if mk["kind"] in ("cycle", "new cycle") and pts.shape[0] > 1:
+        if mk["kind"] in ("new point", "new cycle"):      # found here: a small cross, named in the legend
+            ax.plot(pts[:, 0], pts[:, 1], linestyle="none", marker="x", markersize=5, color="0.15")
+            continue
+        if mk["kind"] == "cycle" and pts.shape[0] > 1:
             ax.plot(pts[:, 0], pts[:, 1], "-", color=c, linewidth=1.2)
         else:
             filled = mk.get("stable") is not False

@@ -232,7 +232,7 @@ def _restore(d: dict) -> ChunkMeasures:
 def run_basins(case: Case, *, output: str | None = None, plots: bool = True, scheduler: str | None = None,
                workers: int | None = None, processes: bool = True, chunk: int | None = None,
                resume: bool = False, progress: Progress | None = None,
-               count: Callable[[int], None] | None = None, write: bool = True) -> BasinsResult:
+               count: Callable[[int], None] | None = None, timeout_s: float = 10.0, write: bool = True) -> BasinsResult:
     """Map the basins of the case's `basins` section; `count(k)` is called with the number of trajectories
     of every chunk that finishes (for a progress bar). Chunks are kept in `<output stem>.chunks/` until the
     result file is written; `resume=True` reuses those of the same run."""
@@ -262,7 +262,8 @@ def run_basins(case: Case, *, output: str | None = None, plots: bool = True, sch
     size = int(chunk or sec.chunk)
     if size < 1:
         raise CaseError("must be at least 1", file=case.path, key="basins.chunk", value=size)
-    cluster = Cluster(scheduler=scheduler or sec.scheduler, workers=workers or sec.workers, processes=processes)
+    cluster = Cluster(scheduler=scheduler or sec.scheduler, workers=workers or sec.workers, processes=processes,
+                      timeout_s=timeout_s)
     h5 = output or case.output_h5
     starts = list(range(0, X0.shape[0], size))
     tasks = [(ac, X0[a:a + size], u0, settings, attractors, schedules, feedback, actuators) for a in starts]

@@ -134,7 +134,7 @@ def _done_before(text: str, h5: str) -> bool:
 def run_sweep(case: Case, params: dict[str, Sequence[float]], *, command: str = "continue",
               output: str | None = None, plots: bool = True, scheduler: str | None = None,
               workers: int | None = None, processes: bool = True, resume: bool = False,
-              progress: Progress | None = None, count: Callable[[int], None] | None = None) -> SweepResult:
+              progress: Progress | None = None, count: Callable[[int], None] | None = None, timeout_s: float = 10.0) -> SweepResult:
     """Run `command` for every combination of `params` (case key -> values in the case's units); each run
     writes `<output stem>_runs/run_NNN.h5` (kept: --resume skips runs whose file holds the same case);
     the gathered result goes to `output` (default `<case output stem>_sweep.h5`)."""
@@ -154,7 +154,7 @@ def run_sweep(case: Case, params: dict[str, Sequence[float]], *, command: str = 
     summaries: dict[int, dict] = {i: _summary_of(command, var[i][2]) for i in done}
     if count and done:
         count(len(done))
-    cluster = Cluster(scheduler=scheduler, workers=workers, processes=processes)
+    cluster = Cluster(scheduler=scheduler, workers=workers, processes=processes, timeout_s=timeout_s)
     say(f"runs ({cluster.describe()})")
 
     def keep(i: int, s: dict) -> None:

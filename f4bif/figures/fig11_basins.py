@@ -1,0 +1,32 @@
+"""Figure 11 (beyond the paper): basins of the new high-alpha branch and the steep spin of the scheduled
+F-4 in the alpha-p slice through the high-alpha equilibrium (cases/fig10_basins.yaml). The paper could
+not compute this (§6); the fractions are reported, not judged. 90 trajectories of 25 s: about 8-20 s on
+one core."""
+
+from __future__ import annotations
+
+import pathlib
+import time
+
+from f4bif.figures import case_path
+from f4bif.io.case import load_case
+from f4bif.report import ReportRow
+from f4bif.runs.basins import run_basins
+
+
+def run(results_dir: pathlib.Path) -> list[ReportRow]:
+    t0 = time.perf_counter()
+    case = load_case(case_path("fig10_basins"))
+    out = run_basins(case, output=str(pathlib.Path(results_dir) / "fig10_basins.h5"))
+    dt = time.perf_counter() - t0
+    fr = out.fractions
+    known = {a.label: a for a in out.attractors}
+    rows = []
+    for i, (name, f) in enumerate(fr.items()):
+        a = known.get(name)
+        what = (f"share of the alpha-p slice ending on {name}" + (
+            f" ({'stable' if a.stable else 'unstable'} {a.kind})" if a is not None else ""))
+        rows.append(ReportRow(f"B{i + 1}", what, "not computed in the paper (§6)", f"{f:.1%}", "", None,
+                              dt if i == 0 else None,
+                              f"{out.n} trajectories, {case.basins.t_end:g} s each" if i == 0 else ""))
+    return rows
