@@ -31,7 +31,7 @@ LAYER = {
     "errors": 0, "results": 0, "facts": 0, "units": 0, "files": 0, "report": 0, "__init__": 0,
 }
 # Within a layer, who may use whom (else siblings are independent).
-SIBLINGS = {("calibration", "plot")}
+SIBLINGS = {("calibration", "plot"), ("basins", "simulate")}
 # What the top layer may reach below the run layer: reading and writing files, drawing, the report, and
 # (figures) the naming of branches.
 TOP_MAY_USE = {"runs", "io", "plot", "report", "calibration", "errors", "results", "facts", "units", "files",
