@@ -24,6 +24,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "aircraft": ("aircraft", "aircraft"),
     "rhs": ("rhs", "rhs"),
     "trim": ("trim", "trim"),
+    "basins": ("basins", "basins_cmd"),
+    "sweep": ("sweep", "sweep_cmd"),
 }
 
 
