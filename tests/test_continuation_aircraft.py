@@ -28,7 +28,7 @@ def test_symmetric_branch_hopf_located(aircraft_system):
     ac, s, par0, x0 = aircraft_system
     o = ContinuationOptions(ds=0.01, ds_max=0.5, p_min=-21 * DEG, p_max=-2 * DEG, eigenvectors=True)
     b = continue_equilibrium(s, x0, par0, "delta_stab", o, directions=(-1,))
-    assert b.stop_reason == "-1: p_min (-0.366519) reached"
+    assert b.stop_reason == "-1: p_min (delta_stab = -21 deg) reached"   # display units of the aircraft
     par = par0.copy()
     res = []
     for x, p in zip(b.states, b.parameter):

@@ -30,6 +30,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
 
+# A per-step progress callback: `progress(done, total)` after every stored step (done steps of at most
+# total); the engines call it and know nothing of how it is shown.
+StepProgress = Callable[[float, float], None]
+
 
 @dataclass
 class Accepted:
@@ -161,10 +165,26 @@ class Traced:
     stop_reason: str = ""
 
 
-def trace(tracer: Tracer, first, control: StepControl, max_steps: int) -> Traced:
-    """Continue from the point `first` until a stop, at most `max_steps` stored points after it."""
+def trace(tracer: Tracer, first, control: StepControl, max_steps: int,
+          progress: StepProgress | None = None) -> Traced:
+    """Continue from the point `first` until a stop, at most `max_steps` stored points after it.
+
+    `progress(done, max_steps)`, if given, is called once the first point is stored and after every
+    stored step, and once more when the run ends (done: the points stored after the first)."""
     run = Traced([])
     tracer.store(run.points, first)
+    tell = progress if progress is not None else _silent
+    tell(0, max_steps)
+    run = _loop(tracer, run, control, max_steps, tell)
+    tell(len(run.points) - 1, max_steps)
+    return run
+
+
+def _silent(done: float, total: float) -> None:
+    """The progress callback of a run without one."""
+
+
+def _loop(tracer: Tracer, run: Traced, control: StepControl, max_steps: int, tell: StepProgress) -> Traced:
     while len(run.points) - 1 < max_steps:
         prev, ds = run.points[-1], control.ds
         step = tracer.correct(prev, tracer.predict(prev, ds), ds)
@@ -184,6 +204,7 @@ def trace(tracer: Tracer, first, control: StepControl, max_steps: int) -> Traced
         if end is not None:
             return _ended(tracer, run, end)
         tracer.store(run.points, new)
+        tell(len(run.points) - 1, max_steps)
         reason = tracer.after_step(run.points, ds)
         if reason:
             return _ended(tracer, run, Stop(reason))

@@ -14,7 +14,7 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 from scipy.linalg.lapack import dgesv, dgetrf, dgetrs
 
-from .arclength import Accepted, ParameterBounds, Rejected, StepControl, Stop, Traced, Tracer, trace
+from .arclength import Accepted, ParameterBounds, Rejected, StepControl, StepProgress, Stop, Traced, Tracer, trace
 from .options import ContinuationOptions
 
 Fun = Callable[[np.ndarray], np.ndarray]
@@ -224,7 +224,8 @@ def trace_curve(G: Fun, jac: Fun, y0, options: ContinuationOptions, *, direction
                 monitor: Callable[[np.ndarray, np.ndarray, np.ndarray], Any] | None = None,
                 events: Mapping[str, Callable[[np.ndarray, np.ndarray, np.ndarray], float]] | None = None,
                 correct_start: bool = True, box: tuple | None = None,
-                box_names: Sequence[str] | None = None) -> CurveResult:
+                box_names: Sequence[str] | None = None, describe: Callable[[int, float], str] | None = None,
+                progress: StepProgress | None = None) -> CurveResult:
     """Trace G(y) = 0 from y0 in one direction by pseudo-arclength continuation.
 
     G(y) -> (m,), jac(y) -> (m, m+1) exact. `direction` (+1/-1) orients the first tangent so that
@@ -239,6 +240,9 @@ def trace_curve(G: Fun, jac: Fun, y0, options: ContinuationOptions, *, direction
     a region the curve must stay in (e.g. the range of the tables): when a step would leave it, the end
     point is solved for on the face crossed (Newton on [G(y); y_i - bound] = 0, so G is never evaluated
     outside) and the run stops with reason "state bound: <box_names[i]> = <bound> reached".
+    `describe(i, value)`, if given, words component i at a value in the stop reasons ("alpha = 30 deg";
+    default: "<box_names[i]> = <value>" for a state bound, the plain number for p_min/p_max).
+    `progress(done, max_steps)` is called after every step (see `arclength.trace`).
     The steps are those of `arclength.trace`, with `CurveTracer` as the curve.
     """
     if direction not in (1, -1):
@@ -251,9 +255,9 @@ def trace_curve(G: Fun, jac: Fun, y0, options: ContinuationOptions, *, direction
     if isinstance(first, str):
         return _empty(y, first)
     tracer = CurveTracer(G, jac, options, first, pi, stop=stop, monitor=monitor, events=events, box=box,
-                         box_names=box_names)
+                         box_names=box_names, describe=describe)
     easy = 2 * options.easy_iter if options.chord else options.easy_iter
-    run = trace(tracer, first, StepControl.of(options, easy_iter=easy), options.max_steps)
+    run = trace(tracer, first, StepControl.of(options, easy_iter=easy), options.max_steps, progress)
     return tracer.result(run)
 
 
@@ -302,8 +306,9 @@ class CurveTracer(Tracer):
     """
 
     def __init__(self, G: Fun, jac: Fun, o: ContinuationOptions, first: CurvePoint, pi: int, *, stop=None,
-                 monitor=None, events=None, box=None, box_names=None):
+                 monitor=None, events=None, box=None, box_names=None, describe=None):
         self.G, self.jac, self.o, self.pi = G, jac, o, pi
+        self.describe = describe
         self.stop, self.monitor, self.events = stop, monitor, dict(events or {})
         self.cos_max = math.cos(math.radians(o.max_turn_deg))
         self.y_start, self.t_start = first.y.copy(), first.t.copy()
@@ -352,7 +357,8 @@ class CurveTracer(Tracer):
         if end is not None:
             y_new, t_new, J_new, it = end
             moved = np.linalg.norm(y_new - prev.y) > 1e-14 * (1.0 + np.linalg.norm(prev.y))
-            return Stop(f"state bound: {names[i]} = {b:.6g} reached",
+            said = self.describe(i, b) if self.describe is not None else f"{names[i]} = {b:.6g}"
+            return Stop(f"state bound: {said} reached",
                         CurvePoint(y_new, t_new, J_new, it) if moved else None)
         o = self.o
         return Rejected(f"at the bound of {names[i]}", ds=max(0.5 * s, o.shrink * ds) if s > 0 else o.shrink * ds,
@@ -369,7 +375,8 @@ class CurveTracer(Tracer):
         return None
 
     def _bound_reason(self, bound: float, last) -> str:
-        return f"{'p_max' if bound == self.o.p_max else 'p_min'} ({bound:g}) reached"
+        said = f"{bound:g}" if self.describe is None else self.describe(self.pi, bound)
+        return f"{'p_max' if bound == self.o.p_max else 'p_min'} ({said}) reached"
 
     def _user_stop(self, prev: CurvePoint, new: CurvePoint, ds: float) -> Stop | None:
         why = self.stop(new.y)

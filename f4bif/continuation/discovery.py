@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import re
 import time
 
 import numpy as np
 from scipy.stats import qmc
 
+from .arclength import StepProgress
 from .equilibria import StartPointError, continue_equilibrium
 from .options import ContinuationOptions, as_options
 from .switching import SwitchError, switch_branch
@@ -73,6 +75,40 @@ def covers(new_scaled: np.ndarray, known_scaled: np.ndarray, tol: float, min_poi
     return bool(close.sum() >= min_points and close.mean() > 0.8)
 
 
+def mirrored_reason(reason: str, system: ODESystem, ifree: int) -> str:
+    """The stop reason of a branch's mirror image: every `name = value` of a state or of the free parameter
+    that the symmetry flips has its sign flipped, and p_min/p_max swap when the free parameter flips.
+
+    The values keep their printed digits (and units, see `ODESystem.shown`): "state bound: beta = -30 deg
+    reached" becomes "state bound: beta = 30 deg reached" when beta flips."""
+    Sx, Sp = system.symmetry
+    flips = {name: Sx(np.eye(system.n)[i])[i] < 0 for i, name in enumerate(system.state_names)}
+    pname = system.par_names[ifree]
+    flips[pname] = Sp(np.eye(system.npar)[ifree])[ifree] < 0
+
+    def negated(sign: str, digits: str) -> str:
+        return digits if _is_zero(digits) else ("" if sign == "-" else "-") + digits
+
+    def flip(m: re.Match) -> str:
+        name, sign, digits = m.group(1), m.group(2), m.group(3)
+        return f"{name} = {negated(sign, digits)}" if flips.get(name) else m.group(0)
+
+    out = re.sub(r"\b([A-Za-z_][A-Za-z_0-9]*) = (-?)(\d[\w.+-]*)", flip, reason)
+    if flips[pname]:
+        def bound(m: re.Match) -> str:
+            side = "max" if m.group(1) == "min" else "min"
+            return f"p_{side} ({negated(m.group(2), m.group(3))}" if m.group(3) else f"p_{side} ("
+        out = re.sub(r"\bp_(min|max) \((?:(-?)(\d[\w.+-]*)(?=\)))?", bound, out)
+    return out
+
+
+def _is_zero(digits: str) -> bool:
+    try:
+        return float(digits) == 0.0
+    except ValueError:
+        return False
+
+
 def mirror_branch(system: ODESystem, branch: Branch, ifree: int, branch_id: str) -> Branch:
     """The mirror image of `branch` under `system.symmetry` (assumed linear, e.g. sign flips)."""
     Sx, Sp = system.symmetry
@@ -84,7 +120,8 @@ def mirror_branch(system: ODESystem, branch: Branch, ifree: int, branch_id: str)
                 eigenvalues=None if branch.eigenvalues is None else branch.eigenvalues.copy(),
                 stable=None if branch.stable is None else branch.stable.copy(),
                 n_unstable=None if branch.n_unstable is None else branch.n_unstable.copy(),
-                kind=branch.kind, stop_reason=branch.stop_reason, options=dict(branch.options))
+                kind=branch.kind, stop_reason=mirrored_reason(branch.stop_reason, system, ifree),
+                options=dict(branch.options))
     mb.options["mirror_of"] = branch.id
     if branch.eigenvectors is not None:
         mb.eigenvectors = np.stack([np.column_stack([Sx(v) for v in E.T]) for E in branch.eigenvectors])
@@ -116,7 +153,7 @@ def discover_branches(system: ODESystem, free, par_range, options: ContinuationO
                       n_seeds: int = 64, n_par: int = 5, par0=None, bounds=None, known=(), seed: int = 0,
                       mirrors: bool = True, switch: bool = True, max_branches: int = 40,
                       newton_max_iter: int = 30, dedup_tol: float = 1e-3, id_prefix: str = "",
-                      stats: dict | None = None) -> list[Branch]:
+                      stats: dict | None = None, progress: StepProgress | None = None) -> list[Branch]:
     """Find the equilibrium branches in `par_range` = (lo, hi) of parameter `free`.
 
     Seeds: `n_seeds` states from a scrambled Halton sequence in `bounds` (default system.state_bounds;
@@ -128,7 +165,8 @@ def discover_branches(system: ODESystem, free, par_range, options: ContinuationO
     "On a branch" means within `dedup_tol` of its polyline, states and parameter scaled by the widths of
     bounds and par_range. Ids: id_prefix + '0', '1', ... in order of discovery (deterministic for a given
     `seed`); mirror images get the id of their original plus 'm'. At most `max_branches` are returned.
-    `stats`, if a dict, receives counts and timings (s).
+    `stats`, if a dict, receives counts and timings (s). `progress(done, total)` is called before each
+    seed (total: n_seeds * n_par) and once at the end.
     """
     t0 = time.perf_counter()
     o = as_options(options)
@@ -137,12 +175,15 @@ def discover_branches(system: ODESystem, free, par_range, options: ContinuationO
     oc = o.replace(p_min=max(o.p_min, lo_p), p_max=min(o.p_max, hi_p))
     search = _Search(system, ifree, par0, oc, np.append(bhi - blo, hi_p - lo_p), known, dedup_tol, max_branches,
                      id_prefix)
+    search.progress = progress
     seeds = qmc.Halton(d=system.n, scramble=True, seed=seed).random(n_seeds)
     search.from_seeds(blo + seeds * (bhi - blo), np.linspace(lo_p, hi_p, n_par), o.newton_tol, newton_max_iter,
                       blo, bhi)
     if switch:
         search.from_branch_points()
     out = search.with_mirrors() if mirrors else list(search.branches)
+    if progress is not None:
+        progress(n_seeds * n_par, n_seeds * n_par)
     if stats is not None:
         stats.update(n_seeds=int(n_seeds), n_par=int(n_par), newton_converged=search.n_converged,
                      continued=search.n_new, branches=len(out), time_newton_s=search.t_newton,
@@ -187,6 +228,7 @@ class _Search:
         self.shifts = _angle_shifts(system, scale)
         self.n_converged = self.n_new = 0
         self.t_newton = self.t_cont = 0.0
+        self.progress: StepProgress | None = None     # called before each seed: (seeds done, seeds in all)
 
     def on_known(self, x, p) -> bool:
         """(x, p) or its mirror image lies on a known or found branch (angles compared modulo their period)."""
@@ -211,12 +253,16 @@ class _Search:
     def from_seeds(self, seeds: np.ndarray, par_values, newton_tol: float, newton_max_iter: int, blo, bhi):
         """Solve every seed at every parameter value; continue each new solution off the known branches."""
         solutions: list[np.ndarray] = []      # every distinct Newton solution (x, p) so far
+        total, done = len(par_values) * len(seeds), 0
         for p in par_values:
             par = self.par0.copy()
             par[self.ifree] = p
             for xs in seeds:
                 if len(self.branches) >= self.max_branches:
                     break
+                if self.progress is not None:
+                    self.progress(done, total)
+                done += 1
                 t1 = time.perf_counter()
                 x = damped_newton(self.system, xs, par, newton_tol, newton_max_iter, blo, bhi)
                 self.t_newton += time.perf_counter() - t1

@@ -6,6 +6,7 @@ import time
 
 import numpy as np
 
+from .arclength import StepProgress
 from .curve import CurveResult, correct, null_tangent, trace_curve
 from .detect import find_special_points
 from .eigen import eigen_sensitivities, figure4_indicators, track_eigen
@@ -90,7 +91,8 @@ def _check_inputs(system, x0, par0, free, directions):
 
 
 def continue_equilibrium(system: ODESystem, x0, par0, free, options: ContinuationOptions | None = None,
-                         directions=(+1, -1), branch_id: str = "0", tangent=None) -> Branch:
+                         directions=(+1, -1), branch_id: str = "0", tangent=None,
+                         progress: StepProgress | None = None) -> Branch:
     """Continue the equilibrium branch through (x0, par0) in parameter `free` (name or index).
 
     The start point is corrected first (Newton at fixed parameter, else on the bordered system), each
@@ -98,7 +100,9 @@ def continue_equilibrium(system: ODESystem, x0, par0, free, options: Continuatio
     are merged into one Branch ordered by arclength. Eigenvalues of f_x at every point (ordered by
     continuity), stability, LP/HB/BP (located to options.locate_tol) and, if asked, eigenvectors and
     sensitivities are filled in. `tangent` (n+1,) optionally fixes the first direction (branch switching).
-    Raises StartPointError when no equilibrium is found near the start guess.
+    Raises StartPointError when no equilibrium is found near the start guess. `progress(done, total)` is
+    called after every step (total: max_steps in each direction). Stop reasons give values in the system's
+    display units (`ODESystem.display`) when it has them.
     """
     o = as_options(options)
     x0, par0, ifree, dirs = _check_inputs(system, x0, par0, free, directions)
@@ -114,28 +118,51 @@ def continue_equilibrium(system: ODESystem, x0, par0, free, options: Continuatio
             raise StartPointError(f"no equilibrium near the start guess x0 = {np.asarray(x0).tolist()}, "
                                   f"{system.par_names[ifree]} = {par0[ifree]:g} (residual {res:.3g})")
         y0 = yc
-    br = continue_from_point(system, y0, par0, ifree, o, dirs, branch_id, tangent)
+    br = continue_from_point(system, y0, par0, ifree, o, dirs, branch_id, tangent, progress)
     br.options["time_s"] = time.perf_counter() - t_start
     return br
 
 
 def continue_from_point(system: ODESystem, y0, par0, ifree: int, o: ContinuationOptions, dirs=(1, -1),
-                        branch_id: str = "0", tangent=None) -> Branch:
+                        branch_id: str = "0", tangent=None, progress: StepProgress | None = None) -> Branch:
     """Trace and assemble the branch through the already corrected point y0 = (x, p_free)."""
     G, jac, _ = equilibrium_functions(system, par0, ifree)
     n = system.n
     box = names = None
+    all_names = list(system.state_names) + [system.par_names[ifree]]
     if o.check_state_bounds and system.state_bounds is not None:
         lo, hi = (np.asarray(b, dtype=float) for b in system.state_bounds)
         box = (np.append(lo, -np.inf), np.append(hi, np.inf))
-        names = list(system.state_names) + [system.par_names[ifree]]
+        names = all_names
+    describe = None
+    if system.display is not None:
+        def describe(i: int, value: float) -> str:
+            return system.shown(all_names[i], value)
     runs: dict[int, CurveResult] = {}
+    counted = _Counted(progress, o.max_steps * len(dirs))
     for d in dirs:
         if runs and any(r.stop_reason == "closed loop" for r in runs.values()):
             break
         runs[d] = trace_curve(G, jac, y0, o, direction=d, tangent=tangent, par_index=n, correct_start=False,
-                              box=box, box_names=names)
+                              box=box, box_names=names, describe=describe,
+                              progress=counted.next_run() if progress is not None else None)
     return assemble_branch(system, G, jac, runs, par0, ifree, o, branch_id)
+
+
+class _Counted:
+    """One progress count over several runs: each run's steps counted after those of the runs before."""
+
+    def __init__(self, progress: StepProgress | None, total: float):
+        self.progress, self.total, self.before, self.last = progress, total, 0.0, 0.0
+
+    def next_run(self) -> StepProgress:
+        self.before += self.last
+        self.last = 0.0
+        return self._tell
+
+    def _tell(self, done: float, total: float) -> None:
+        self.last = done
+        self.progress(self.before + done, self.total)
 
 
 def assemble_branch(system: ODESystem, G, jac, runs: dict[int, CurveResult], par0, ifree: int,

@@ -41,6 +41,9 @@ class ODESystem:
     state_bounds: tuple[np.ndarray, np.ndarray] | None = None   # valid region (e.g. table range)
     meta: dict = field(default_factory=dict)
     batched: bool = False   # f accepts complex batches x (k, n), par (k, npar) -> (k, n): fused Jacobians
+    # display(name, value) -> (value, unit): a state or parameter value as people read it (e.g. radians
+    # -> degrees); None: values are shown as they are, without units
+    display: Callable[[str, float], tuple[float, str]] | None = None
 
     def __post_init__(self) -> None:
         if not self.state_names:
@@ -51,6 +54,17 @@ class ODESystem:
             raise ValueError(f"state_names has {len(self.state_names)} names for n = {self.n}")
         if len(self.par_names) != self.npar:
             raise ValueError(f"par_names has {len(self.par_names)} names for npar = {self.npar}")
+
+    def shown(self, name: str, value: float) -> str:
+        """`name = value unit` in the system's display units (see `display`), else `name = value`."""
+        return f"{name} = {self.shown_value(name, value)}"
+
+    def shown_value(self, name: str, value: float) -> str:
+        """`value unit` in the system's display units (see `display`), else the plain number."""
+        if self.display is None:
+            return f"{float(value):.6g}"
+        v, unit = self.display(name, float(value))
+        return f"{v:.6g} {unit}".rstrip()
 
     def rhs(self, x: np.ndarray, par: np.ndarray) -> np.ndarray:
         return np.asarray(self.f(x, par))

@@ -12,7 +12,7 @@ import yaml
 from f4bif.continuation.system import ODESystem
 from f4bif.errors import DataError
 from f4bif.facts import CONTROL_NAMES, HELD_STATES, MIRROR_CONTROLS, MIRROR_STATES, SAS_STATE_NAMES, STATE_NAMES
-from f4bif.units import DEG, INTERNAL_UNITS, display_unit
+from f4bif.units import DEG, INTERNAL_UNITS, display_unit, to_display
 
 from . import trim as _trim
 from .aero import AeroModel
@@ -369,8 +369,12 @@ class Aircraft:
         def jp(x, par):
             return self.jac_u(x, np.asarray(par, dtype=float) * mult) * mult
 
+        def display(name, value):
+            v = value * scale if name == free else value
+            return float(to_display(name, v)), display_unit(name)
+
         system = AircraftSystem(
-            fs, self.n, 5, jac_x=jx, jac_p=jp, state_names=self.state_names, par_names=CONTROL_NAMES,
+            fs, self.n, 5, display=display, jac_x=jx, jac_p=jp, state_names=self.state_names, par_names=CONTROL_NAMES,
             symmetry=(self.mirror_state, self.mirror_controls), state_bounds=self.state_bounds, batched=True,
             meta={"par0": par0, "free": free, "free_index": jf, "scale": scale, "aircraft": self,
                   # attitude angles: x and x + 2 pi are the same flight condition (used to deduplicate)

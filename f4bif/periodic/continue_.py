@@ -9,7 +9,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from f4bif import units
-from f4bif.continuation.arclength import Accepted, Detected, ParameterBounds, Rejected, StepControl, Stop, Tracer, trace
+from f4bif.continuation.arclength import (Accepted, Detected, ParameterBounds, Rejected, StepControl, StepProgress, Stop,
+                                          Tracer, trace)
 from f4bif.continuation.system import ODESystem
 from f4bif.results import PeriodicBranch, PointStatus, PointType, SpecialPoint
 from f4bif.periodic.batched_rhs import BatchedRHS
@@ -145,14 +146,15 @@ def _pd_point(eng: _Engine, start: PDStart, direction: int):
 
 def continue_periodic(system: ODESystem, start, free, options: PeriodicOptions | None = None,
                       par: np.ndarray | None = None, branch_id: str = "P0", source: str = "",
-                      label: str | None = None) -> PeriodicBranch:
+                      label: str | None = None, progress: StepProgress | None = None) -> PeriodicBranch:
     """Continue the periodic orbits of `system` in the parameter `free` (name or index).
 
     `start` is a `HopfStart`, an HB `SpecialPoint` (then `par`, the full parameter vector, is needed
     unless `sp.data['par']` holds it), an `OrbitStart`, or a `PDStart` (`switching.pd_start`: the
     period-doubled family at a PD point; its mesh replaces NTST/NCOL of the options). Returns a
     `PeriodicBranch` (internal units); a numerical failure ends the branch with `stop_reason`, bad input
-    raises ValueError. The steps are those of `f4bif.continuation.arclength.trace` with `OrbitTracer`.
+    raises ValueError. The steps are those of `f4bif.continuation.arclength.trace` with `OrbitTracer`;
+    `progress(done, max_steps)` is called after every orbit.
     """
     opts = PeriodicOptions() if options is None else options
     ifree, start, par0 = _checked_start(system, start, free, par)
@@ -162,7 +164,7 @@ def continue_periodic(system: ODESystem, start, free, options: PeriodicOptions |
     first.psi = test_functions(first.mu, first.t[-1], opts.detect)
     tracer = OrbitTracer(eng, system, opts)
     control = StepControl.of(opts, below_min="step size below ds_min ({ds_min:g}) after: {why}")
-    run = trace(tracer, first, control, opts.max_steps)
+    run = trace(tracer, first, control, opts.max_steps, progress)
     pb = _assemble(run.points, run.found, system, ifree, opts, branch_id, source, label, run.stop_reason,
                    time.perf_counter() - t_start, rhs)
     pb.options["user_point_indices"] = tracer.user_indices

@@ -62,4 +62,5 @@ def scheduled_system(system: ODESystem, schedules: Schedule | Sequence[Schedule]
     meta = {**system.meta, "schedules": [f"{s.control}({s.state})" for s in bound]}
     return ODESystem(f, system.n, system.npar, jac_x=jac_x, jac_p=jac_p,
                      state_names=tuple(system.state_names), par_names=tuple(system.par_names),
-                     symmetry=system.symmetry, state_bounds=system.state_bounds, meta=meta)
+                     symmetry=system.symmetry, state_bounds=system.state_bounds, meta=meta,
+                     display=system.display)

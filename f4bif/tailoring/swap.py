@@ -126,7 +126,7 @@ def swap(system: ODESystem, state, control,
 
     new = ODESystem(f, system.n, system.npar, jac_x=jac_x if analytic else None,
                     jac_p=jac_p if analytic else None, state_names=tuple(state_names),
-                    par_names=tuple(par_names), state_bounds=None,
+                    par_names=tuple(par_names), state_bounds=None, display=system.display,
                     meta={**system.meta, "swap": {"state": system.state_names[i],
                                                   "control": system.par_names[k]}})
     s = Swap(system, i, k, pres, new)
