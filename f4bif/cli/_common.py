@@ -51,25 +51,58 @@ def quiet(ctx: click.Context | None = None) -> bool:
 
 
 class Progress:
-    """A tqdm bar over named stages on stderr; silent with --quiet or when stderr is not a terminal."""
+    """Progress on stderr: a tqdm bar over the named stages of a run (cleared at the end) and, for the
+    stages the engines report step by step (continuation steps, orbits, simulated seconds), one bar each
+    that stays on screen with its final count. Silent with --quiet or when stderr is not a terminal;
+    `file` (default sys.stderr) is where the bars go."""
 
-    def __init__(self, stages: int, desc: str = "", enabled: bool | None = None):
-        on = (not quiet()) and sys.stderr.isatty() if enabled is None else enabled
+    def __init__(self, stages: int, desc: str = "", enabled: bool | None = None, file=None):
+        self._file = file if file is not None else sys.stderr
+        on = (not quiet()) and self._file.isatty() if enabled is None else enabled
         self._bar = None
+        self._on = bool(on)
         if on:
             from tqdm import tqdm  # deferred: the progress bar only under a terminal
-            self._bar = tqdm(total=stages, desc=desc, file=sys.stderr, leave=False, unit="stage")
+            self._bar = tqdm(total=stages, desc=desc, file=self._file, leave=False, unit="stage")
         self._started = False
+        self._step_bar = None
 
     def __call__(self, stage: str) -> None:
         log.info("%s", stage)
+        self._end_steps()
         if self._bar is not None:
             if self._started:
                 self._bar.update(1)
             self._started = True
             self._bar.set_postfix_str(stage)
 
+    def steps(self, stage: str, unit: str = "step") -> Callable[[float, float], None] | None:
+        """The per-step callback `(done, total)` for `stage` (see `f4bif.runs.common.step_progress`):
+        a bar of its own, left on screen with the final count; None when the bars are off."""
+        if not self._on:
+            return None
+        self._end_steps()
+        from tqdm import tqdm  # deferred: the progress bar only under a terminal
+        bar = tqdm(total=None, desc=f"  {stage}", file=self._file, leave=True, unit=unit,
+                   bar_format="{desc}: {n_fmt}/{total_fmt} " + unit + " [{elapsed}]")
+        self._step_bar = bar
+        whole = unit != "s"
+
+        def tell(done: float, total: float) -> None:
+            if bar.total != total:
+                bar.total = int(total) if whole else round(float(total), 1)
+            bar.n = int(done) if whole else round(float(done), 1)
+            bar.refresh() if bar.n >= (bar.total or 0) else bar.update(0)
+        return tell
+
+    def _end_steps(self) -> None:
+        if self._step_bar is not None:
+            self._step_bar.refresh()
+            self._step_bar.close()
+            self._step_bar = None
+
     def close(self) -> None:
+        self._end_steps()
         if self._bar is not None:
             self._bar.update(self._bar.total - self._bar.n)
             self._bar.close()
@@ -78,5 +111,6 @@ class Progress:
         return self
 
     def __exit__(self, *exc) -> None:
+        self._end_steps()
         if self._bar is not None:
             self._bar.close()

@@ -7,7 +7,7 @@ import click
 from f4bif.cli._common import Progress, handle_errors
 from f4bif.io.case import load_case
 from f4bif.io.points import points_table
-from f4bif.runs.continue_ import run_continue
+from f4bif.runs.continue_ import max_steps_notes, run_continue
 
 
 @click.command("continue")
@@ -30,6 +30,8 @@ def continue_cmd(case_file: str, output: str | None, no_plots: bool) -> None:
     for b in res.branches:
         if b.stop_reason:
             click.echo(f"  branch {b.label or b.id}: {b.n_points} points, stopped: {b.stop_reason}")
+    for note in max_steps_notes(res.branches, case):
+        click.echo(note)
     for p in res.plot_paths:
         click.echo(f"  plot {p}")
     click.echo(points_table(res.branches, states=("alpha", "beta", "p")

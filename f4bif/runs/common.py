@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 from typing import Callable
 
+from f4bif.continuation.arclength import StepProgress
 from f4bif.continuation.equilibria import StartPointError
 from f4bif.errors import CaseError, DataError
 from f4bif.model import OutOfTableRange, TrimError
@@ -18,6 +19,14 @@ INPUT_ERRORS: tuple[type[Exception], ...] = (CaseError, DataError, OutOfTableRan
 
 def say_nothing(stage: str) -> None:
     """The progress callback of a run called without one."""
+
+
+def step_progress(progress, stage: str, unit: str = "step") -> StepProgress | None:
+    """The per-step callback `(done, total)` the engines take, for one stage of a run: what
+    `progress.steps(stage, unit)` returns when the run's progress callback has that method (the command
+    line's bars), else None (no per-step reports)."""
+    steps = getattr(progress, "steps", None)
+    return steps(stage, unit) if callable(steps) else None
 
 
 class ShortRepr:

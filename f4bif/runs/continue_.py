@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import re
 import time
 from dataclasses import dataclass, field
 from typing import Any, Callable
@@ -18,7 +19,7 @@ from f4bif.io.hdf5 import write_results
 from f4bif.plot.diagrams import save_diagram
 from f4bif.results import Branch, PointType
 from f4bif.runs import build
-from f4bif.runs.common import Progress, ShortRepr, plot_file, say_nothing
+from f4bif.runs.common import Progress, ShortRepr, plot_file, say_nothing, step_progress
 
 log = logging.getLogger(__name__)
 
@@ -62,13 +63,13 @@ def run_continue(case: Case, *, output: str | None = None, plots: bool = True,
     say("continuation")
     t1 = time.perf_counter()
     main = continue_equilibrium(system, x0, par0, case.free.name, options, directions=build.directions(case),
-                                branch_id="0")
+                                branch_id="0", progress=step_progress(progress, "continuation"))
     branches = [main]
     timings["continuation_s"] = time.perf_counter() - t1
     if case.continuation.discover:
         say("branch discovery")
         t2 = time.perf_counter()
-        branches = discover(system, main, options, case)
+        branches = discover(system, main, options, case, step_progress(progress, "branch discovery", "seed"))
         timings["discovery_s"] = time.perf_counter() - t2
     for b in branches:
         build.label_branch(b, case)
@@ -90,6 +91,33 @@ def run_continue(case: Case, *, output: str | None = None, plots: bool = True,
             path = plot_file(h5, p, f"{p['y']}_vs_{p['x']}")
             plot_paths.append(save_diagram(path, branches, x=p["x"], y=[p["y"]], title=p.get("title")))
     return ContinueResult(branches, h5, plot_paths, time.perf_counter() - t0, timings)
+
+
+_MAX_STEPS = re.compile(r"^([+-]1): max_steps \((\d+)\) reached$")
+
+
+def max_steps_notes(branches: list[Branch], case: Case) -> list[str]:
+    """One plain line for each end of a branch that stopped on max_steps short of its parameter bound:
+    where it stopped and the bound it did not reach (display units), and what to raise."""
+    name, scale = case.free.name, case.free.scale
+    unit = units.display_unit(name)
+
+    def shown(p: float) -> str:
+        return f"{float(units.to_display(name, scale * p)):.4g} {unit}".rstrip()
+
+    notes = []
+    for b in branches:
+        for piece in b.stop_reason.split("; "):
+            m = _MAX_STEPS.match(piece.strip())
+            if not m or b.n_points < 2:
+                continue
+            end, before = (b.parameter[0], b.parameter[1]) if m.group(1) == "-1" else (b.parameter[-1], b.parameter[-2])
+            p_end = float(end)
+            bound = case.free.max if end >= before else case.free.min      # the bound it was heading for
+            notes.append(f"branch {b.label or b.id} stopped after {m.group(2)} steps (max_steps) at "
+                         f"{name} = {shown(p_end)}, short of its bound {shown(bound)}; "
+                         f"raise continuation.max_steps or ds_max")
+    return notes
 
 
 # Seed box of branch discovery where the model leaves a state unbounded (display units: deg/s, deg, m/s).
@@ -141,8 +169,9 @@ def _renumber(branches: list[Branch]) -> list[Branch]:
     return branches
 
 
-def discover(system: Any, main: Branch, options: Any, case: Case) -> list[Branch]:
-    """The main branch ('0'), the branches switched to at its BPs, then all that `discover_branches` finds."""
+def discover(system: Any, main: Branch, options: Any, case: Case, progress=None) -> list[Branch]:
+    """The main branch ('0'), the branches switched to at its BPs, then all that `discover_branches` finds
+    (`progress(done, total)`: its seeds)."""
     d = case.continuation.discovery
     known = [main] + (_switched_at_bps(system, main, options) if d.switch else [])
     par0 = np.array(system.meta["par0"], float)
@@ -151,7 +180,7 @@ def discover(system: Any, main: Branch, options: Any, case: Case) -> list[Branch
                               n_seeds=d.n_seeds, n_par=d.n_par, par0=par0,
                               bounds=discovery_bounds(system, d.bounds), known=known, seed=d.seed,
                               mirrors=d.mirrors, switch=d.switch, max_branches=d.max_branches,
-                              dedup_tol=d.dedup_tol, id_prefix="d", stats=stats)
+                              dedup_tol=d.dedup_tol, id_prefix="d", stats=stats, progress=progress)
     log.info("discovery: %s", stats)
     main.options["discovery_stats"] = stats
     return [main] + _renumber(known[1:] + list(found))

@@ -16,7 +16,7 @@ from f4bif.periodic import continue_periodic, pd_start
 from f4bif.plot.periodic import amplitude_figure, portrait_figure, save
 from f4bif.results import Branch, PeriodicBranch, PointStatus, PointType
 from f4bif.runs import build
-from f4bif.runs.common import Progress, ShortRepr, plot_file, say_nothing
+from f4bif.runs.common import Progress, ShortRepr, plot_file, say_nothing, step_progress
 
 log = logging.getLogger(__name__)
 
@@ -57,13 +57,14 @@ def _stored_branch(case: Case, system) -> Branch:
     return b
 
 
-def equilibrium_branch(case: Case, ac, system) -> Branch:
+def equilibrium_branch(case: Case, ac, system, progress=None) -> Branch:
     """The branch the Hopf point is taken from: read from `periodic.equilibria`, or continued now."""
     if case.periodic.equilibria:
         return _stored_branch(case, system)
     x0, par0 = build.start_point(case, ac, system)
     b = continue_equilibrium(system, x0, par0, case.free.name, case.continuation.options,
-                             directions=build.directions(case), branch_id="0")
+                             directions=build.directions(case), branch_id="0",
+                             progress=step_progress(progress, "equilibria"))
     build.label_branch(b, case)
     return b
 
@@ -81,7 +82,7 @@ def run_periodic(case: Case, *, output: str | None = None, plots: bool = True,
     ac = build.build_aircraft(case)
     system = build.build_system(case, ac)
     say("equilibria")
-    eq = equilibrium_branch(case, ac, system)
+    eq = equilibrium_branch(case, ac, system, progress)
     timings["equilibria_s"] = time.perf_counter() - t0
     hbs = hopf_points(eq)
     if sec.hopf >= len(hbs):
@@ -91,9 +92,9 @@ def run_periodic(case: Case, *, output: str | None = None, plots: bool = True,
     say("periodic orbits")
     t1 = time.perf_counter()
     pb = continue_periodic(system, hbs[sec.hopf], case.free.name, sec.options, par=par, branch_id="P0",
-                           source=f"{eq.id}:HB{sec.hopf}")
+                           source=f"{eq.id}:HB{sec.hopf}", progress=step_progress(progress, "periodic orbits", "orbit"))
     _tag(pb, case)                                   # e.g. labels: {"P0": WR}
-    families = [pb] + (pd_families(system, pb, case, par) if sec.pd_branches else [])
+    families = [pb] + (pd_families(system, pb, case, par, progress) if sec.pd_branches else [])
     timings["periodic_s"] = time.perf_counter() - t1
     runtime = time.perf_counter() - t0
     log.info("%d orbits in %.2f s (%s)", pb.n_points, timings["periodic_s"], pb.stop_reason)
@@ -113,7 +114,7 @@ def _tag(fam: PeriodicBranch, case: Case) -> None:
     fam.label = case.continuation.labels.get(fam.id, fam.label)
 
 
-def pd_families(system, pb: PeriodicBranch, case: Case, par) -> list[PeriodicBranch]:
+def pd_families(system, pb: PeriodicBranch, case: Case, par, progress=None) -> list[PeriodicBranch]:
     """The period-doubled family at every located PD point of `pb` (ids P1, P2, ...)."""
     opts = case.periodic.options
     out = []
@@ -122,7 +123,8 @@ def pd_families(system, pb: PeriodicBranch, case: Case, par) -> list[PeriodicBra
             continue
         bid = f"P{len(out) + 1}"
         fam = continue_periodic(system, pd_start(system, sp, case.free.name, opts.ntst, opts.ncol),
-                                case.free.name, opts, par=par, branch_id=bid, source=f"{pb.id}:PD{sp.index}")
+                                case.free.name, opts, par=par, branch_id=bid, source=f"{pb.id}:PD{sp.index}",
+                                progress=step_progress(progress, f"period-doubled orbits {bid}", "orbit"))
         _tag(fam, case)
         out.append(fam)
     return out

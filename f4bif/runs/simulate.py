@@ -15,7 +15,7 @@ from f4bif.io.hdf5 import read_results, write_results
 from f4bif.model.trim import newton
 from f4bif.plot.time_history import DEFAULT_SERIES, save_projection, save_time_history
 from f4bif.runs import build
-from f4bif.runs.common import Progress, ShortRepr, say_nothing
+from f4bif.runs.common import Progress, ShortRepr, say_nothing, step_progress
 from f4bif.simulate.metrics import departure, transition
 from f4bif.simulate.feedback import actuators_from_data, feedback_from_data
 from f4bif.simulate.integrate import SimulationOptions, SimulationResult, simulate
@@ -126,7 +126,8 @@ def run_simulate(case: Case, *, output: str | None = None, plots: bool = True, u
     say("integrate")
     res = simulate(ac, x0, progs, sec["t_span"], schedules=schedules,
                    feedback=feedback_from_data(sec["feedback"]) if use_feedback else (),
-                   actuators=actuators_from_data(sec["actuators"]), options=SimulationOptions(**sec["options"]))
+                   actuators=actuators_from_data(sec["actuators"]), options=SimulationOptions(**sec["options"]),
+                   progress=step_progress(progress, "integrate", "s"))
     runtime = time.perf_counter() - t_start
     h5 = output or case.output_h5
     if not write:

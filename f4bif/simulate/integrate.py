@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -154,16 +154,19 @@ def _fmt(name, value):
 
 def simulate(model, x0, controls, t_span, *, schedules: Sequence[Any] = (),
              feedback: Sequence[FeedbackLaw] = (), actuators: Sequence[Actuator] = (),
-             options: SimulationOptions | None = None) -> SimulationResult:
+             options: SimulationOptions | None = None,
+             progress: Callable[[float, float], None] | None = None) -> SimulationResult:
     """Integrate model.f(x, u(t, x)) from x0 over t_span = (t0, t1).
 
     `model` needs `f(x, u)` and `state_names` (`Aircraft` or any object alike); `controls` is a
     `ControlPrograms` or a constant control vector. Schedules (`apply(x, u) -> u`), feedback laws and
     actuators act in that order. The run stops at the first state that comes within `range_margin` of its
     table limit, with a message naming the state and value; an `OutOfTableRange` raised by the model is
-    turned into the same kind of stop.
+    turned into the same kind of stop. `progress(done, total)`, if given, is told the simulated time
+    reached (s after t0, of total = t1 - t0) as the integration advances, and at the end.
     """
     run = _SingleRun(model, x0, controls, t_span, schedules, feedback, actuators, options or SimulationOptions())
+    run.progress = progress
     run.integrate()
     return run.result()
 
@@ -235,12 +238,17 @@ class _SingleRun:
         self.segments = []          # (solution, engagement flags, start, end)
         self.events: list[SimEvent] = []
         self.status, self.message = 0, "end time reached"
+        self.progress: Callable[[float, float], None] | None = None
+        self.t_told = -math.inf     # the simulated time last told to `progress`
 
     def rhs(self, t, y, eng, a=-math.inf, b=math.inf):
         # programs jump only at segment ends: seen from inside [a, b) (left limit at b), a step on
         # the next segment never leaks into this one's last stage
         self.nfev += 1
         t = min(max(t, a), np.nextafter(b, -math.inf))
+        if self.progress is not None and t >= self.t_told + 0.002 * (self.t1 - self.t0):
+            self.t_told = t
+            self.progress(t - self.t0, self.t1 - self.t0)
         n, cs = self.n, self.cs
         x, xa = y[:n], y[n:]
         if self.clamp is not None:
@@ -272,6 +280,8 @@ class _SingleRun:
                 stop_i += 1
             # "switched": the same segment again with the new engagement (the actuator state is
             # continuous; a feedback law engaging may jump an algebraic command)
+        if self.progress is not None:
+            self.progress(self.t - self.t0, self.t1 - self.t0)
 
     def _jacobian(self, t_end):
         """The complex-step Jacobian for a stiff method, or None (scipy's finite differences)."""

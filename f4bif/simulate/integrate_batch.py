@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -121,14 +121,18 @@ def _vectorise(schedules):
 
 def simulate_batch(model, X0, controls, t_span, *, schedules: Sequence[Any] = (),
                    feedback: Sequence[FeedbackLaw] = (), actuators: Sequence[Actuator] = (),
-                   options: BatchOptions | None = None) -> BatchResult:
+                   options: BatchOptions | None = None,
+                   progress: Callable[[float, float], None] | None = None) -> BatchResult:
     """Integrate N initial conditions X0 (N, n) together with one batched f(x (N, n), u (N, m)) per stage.
 
     Feedback engagement is decided after each step (to within one step, unlike `simulate`, which locates
     it). A trajectory that comes within `range_margin` of a table limit is frozen with status 1; a stage
     that would evaluate beyond the tables is clamped onto them (counted in `n_clamped`).
+    `progress(done, total)`, if given, is told after every step the simulated time every trajectory still
+    running has reached (s after t0, of total = t1 - t0).
     """
     run = _BatchRun(model, X0, controls, t_span, schedules, feedback, actuators, options or BatchOptions())
+    run.progress = progress
     wall0 = time.perf_counter()
     run.integrate()
     return run.result(time.perf_counter() - wall0)
@@ -197,6 +201,7 @@ class _BatchRun:
         self.stop_var = np.array(["" for _ in range(N)], dtype=object)
         self._name_stops(np.nonzero(~self.active)[0], X0[~self.active])
         self.t_cur = np.full(N, self.t0)
+        self.progress: Callable[[float, float], None] | None = None
         self.t_final = np.full(N, self.t0)
         self.samples = None if opts.sample_rate is None else _Samples(self.t0, self.t1, opts.sample_rate, X0)
         self.h = np.full(N, min(opts.h0, opts.h_max))
@@ -248,7 +253,12 @@ class _BatchRun:
                 step = self._rk4_step if self.opts.method == "rk4" else self._dopri5_step
                 Ynew, hh, accept = step(act, Ya, ta, ea, seg_end)
                 self._accept(act[accept], Ynew[accept], ta[accept] + hh[accept])
+                if self.progress is not None:
+                    running = self.t_cur[self.active]
+                    self.progress((running.min() if running.size else t1) - t0, t1 - t0)
         self.t_final[self.active] = self.t_cur[self.active]
+        if self.progress is not None:
+            self.progress(t1 - t0 if not self.active.any() else self.t_cur[self.active].min() - t0, t1 - t0)
         if self.samples is not None:
             self.samples.freeze(self.Y)
 
