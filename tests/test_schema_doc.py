@@ -27,7 +27,7 @@ def test_every_key_is_documented_and_no_meaning_is_stale():
 
 def test_every_section_and_programme_type_has_a_valid_example(tmp_path):
     (tmp_path / "results").mkdir()
-    for f in ("fig1_baseline.h5", "fig7_tailor_schedule.csv"):
+    for f in ("fig1_baseline.h5", "fig7_tailor_schedule.csv", "fig10_scheduled_all.h5"):
         (tmp_path / "results" / f).write_text("")
     ctx = Context(file="example.yaml", base_dir=str(tmp_path))
     specs = sections()

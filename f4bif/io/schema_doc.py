@@ -35,6 +35,10 @@ EXAMPLES: dict[str, str] = {
     "periodic": ("periodic:\n  hopf: 0\n  equilibria: results/fig1_baseline.h5\n  ntst: 40\n  max_steps: 300\n"
                  "  stop_on: [NS]\n  portraits: [{x: alpha, y: p}]\n"),
     "tailor": "tailor: {state: alpha, control: delta_tv, min: 10, max: 40, travel: 20}\n",
+    "basins": ("basins:\n  results: results/fig10_scheduled_all.h5\n  attractors:\n"
+               "    - {branch: \"0\", near: {alpha: 45}, label: A high alpha}\n"
+               "    - {branch: \"2\", label: C steep spin}\n  reference: {attractor: A high alpha}\n"
+               "  grid: {alpha: [30, 70, 10], p: [-60, 60, 9]}\n  t_end: 25\n"),
     "simulate": ("simulate:\n  t_end: 60\n  method: DOP853\n  programs:\n    - {control: delta_stab, ramp: {t0: 5, t1: 65, to: -14}}\n"
                  "  feedback:\n    - {control: delta_a, state: p, gain: -0.1, when: {state: alpha, value: 20}}\n"
                  "  actuators:\n    - {control: delta_stab, rate: 40}\n  perturb: {beta: 0.5}\n"
@@ -54,6 +58,22 @@ PROGRAM_EXAMPLES: dict[str, str] = {
 # The meaning of the keys whose spec has no doc string (a key's own `doc` wins). tests/test_schema_doc.py
 # checks that every entry names a key of the schema.
 MEANINGS: dict[str, str] = {
+    "basins": "basins of attraction: initial conditions integrated and classified by the attractor they reach",
+    "basins.grid": "a regular grid over one or two states: name -> [lo, hi, n] (display units)",
+    "basins.grid.<name>": "[lo, hi, n] of one state axis",
+    "basins.sobol": "quasi-random (Sobol) samples in a box of states instead of a grid",
+    "basins.sobol.n": "number of samples", "basins.sobol.seed": "seed of the scrambled Sobol sequence",
+    "basins.sobol.box": "the box: state -> [lo, hi] (display units)", "basins.sobol.box.<name>": "[lo, hi] of one state",
+    "basins.reference": "where the states off the slice come from",
+    "basins.attractors": "the attractors trajectories are matched to (equilibria and periodic orbits of result files)",
+    "basins.t_end": "length of each trajectory", "basins.sample_rate": "samples per second kept for the judgement",
+    "basins.method": "batch integrator (dopri5 adaptive, rk4 fixed step)",
+    "basins.rtol": "relative tolerance of dopri5", "basins.atol": "absolute tolerance of dopri5",
+    "basins.range_margin": "a trajectory this close to the table edge counts as having left the tables",
+    "basins.scale": "per-kind scales of the distance to an attractor",
+    "basins.scale.angle": "scale of angles", "basins.scale.rate": "scale of angular rates", "basins.scale.V": "scale of speed",
+    "basins.plot": "the basin map", "basins.plot.file": "file of the map (default <result stem>.png)",
+    "basins.plot.title": "title of the map",
     "name": "names the run; default result file results/<name>.h5",
     "description": "free text, kept in the result file",
     "model": "the aircraft model", "model.aircraft": "data set (the reconstructed F-4J-class model)",
