@@ -80,6 +80,9 @@ class Start:
     file: str | None = None
     branch: str | None = None
     index: int = 0
+    label: int | None = None                   # from_result: LAB of a special point (index then unused)
+    condition: dict[str, float] = field(default_factory=dict)   # trim: V, gamma, theta (internal units)
+    solve_for: tuple[str, ...] = ()            # trim: controls solved for the condition (default: free, thrust)
 
 
 @dataclass(frozen=True)
@@ -317,7 +320,19 @@ def _start_section(st: dict | None, order: int, ctx: Context) -> Start | None:
             if "alpha" in guess:
                 raise ctx.error("start.trim.guess.alpha", "alpha is given twice (also alpha_guess_deg)")
             guess["alpha"] = st["trim"]["alpha_guess_deg"]
-        return Start("trim", _to_internal_states(guess))
+        tr = st["trim"]
+        if "gamma_deg" in tr and "theta_deg" in tr:
+            raise ctx.error("start.trim.theta_deg", "give the flight-path angle (gamma_deg) or theta_deg, not both")
+        if "solve_for" in tr and not any(k in tr for k in ("V", "gamma_deg", "theta_deg")):
+            raise ctx.error("start.trim.solve_for", "needs a flight condition (V, gamma_deg or theta_deg)")
+        cond = {}
+        if "V" in tr:
+            cond["V"] = float(tr["V"])
+        if "gamma_deg" in tr:
+            cond["gamma"] = float(np.radians(tr["gamma_deg"]))
+        if "theta_deg" in tr:
+            cond["theta"] = float(np.radians(tr["theta_deg"]))
+        return Start("trim", _to_internal_states(guess), condition=cond, solve_for=tuple(tr.get("solve_for", ())))
     if "state" in st:
         names = [n for n in STATE_NAMES if n not in HELD_STATES[order]]
         missing = [n for n in names if n not in st["state"]]
@@ -329,7 +344,10 @@ def _start_section(st: dict | None, order: int, ctx: Context) -> Start | None:
                             "set it in model.fixed_states")
         return Start("state", _to_internal_states(st["state"]))
     fr = st["from_result"]
-    return Start("from_result", file=fr["file"], branch=fr.get("branch"), index=fr["index"])
+    if "label" in fr and ("branch" in fr or fr["index"] != 0):
+        raise ctx.error("start.from_result.label", "names the point by itself: give label or branch/index, not both")
+    return Start("from_result", file=fr["file"], branch=fr.get("branch"), index=fr["index"],
+                 label=fr.get("label"))
 
 
 def _schedules_section(entries: list, free: FreeParameter | None, ctx: Context) -> tuple[ScheduleEntry, ...]:

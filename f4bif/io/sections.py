@@ -69,12 +69,18 @@ START = Mapping({
     "trim": Mapping({
         "alpha_guess_deg": Scalar(float, min=-90.0, max=110.0, unit="deg"),
         "guess": StateMapping(),
+        "V": Scalar(float, positive=True, max=1000.0, unit="m/s", doc="speed of the trimmed flight"),
+        "gamma_deg": Scalar(float, min=-90.0, max=90.0, unit="deg", doc="flight-path angle (theta = alpha + gamma)"),
+        "theta_deg": Scalar(float, min=-180.0, max=180.0, unit="deg", doc="pitch attitude held in the trim"),
+        "solve_for": List(Scalar(str, choices=CONTROL_NAMES), min_len=1, max_len=2,
+                          doc="controls the trim solves, in order (default: the free parameter, then thrust)"),
     }),
     "state": StateMapping(),
     "from_result": Mapping({
         "file": Path(suffixes=(".h5", ".hdf5"), required=True),
         "branch": Scalar(str),
-        "index": Scalar(int, default=0),
+        "index": Scalar(int, default=0, doc="point index on the branch"),
+        "label": Scalar(int, min=1, doc="LAB of a special point, as `f4bif points` numbers them (instead of branch and index)"),
     }),
 }, one_of=[("trim", "state", "from_result")])
 

@@ -323,12 +323,18 @@ class Aircraft:
                 raise OutOfTableRange(name, np.ravel(v[bad])[0], lo, hi)
 
     # ----------------------------------------------------------------- trim
-    def trim(self, u, x_guess=None, tol: float = 1e-10, max_iter: int = 50) -> np.ndarray:
-        """Equilibrium f(x, u) = 0 near x_guess by damped Newton on the exact Jacobian; raises `TrimError`."""
+    def trim(self, u, x_guess=None, tol: float = 1e-10, max_iter: int = 50, search: bool = False) -> np.ndarray:
+        """Equilibrium f(x, u) = 0 near x_guess by damped Newton on the exact Jacobian; raises `TrimError`.
+
+        `search=True`: when x_guess fails, also try wings-level starts across the low-alpha range and keep
+        the converged one nearest the guess's alpha (`trim.trim_search`); the error then says what was
+        tried, the closest residual and what is likely infeasible."""
         u = np.asarray(u, dtype=float)
         x0 = self.default_state(u=u) if x_guess is None else np.asarray(x_guess, dtype=float)
         if x0.shape != (self.n,):
             raise ValueError(f"x_guess has shape {x0.shape}; order {self.order} needs ({self.n},)")
+        if search:
+            return _trim.trim_search(self, u, x0, tol=tol, max_iter=max_iter)
         return _trim.newton(lambda z: self.f(z, u), x0, names=self.state_names, tol=tol,
                             max_iter=max_iter, what=f"trim (order {self.order})")
 
@@ -336,6 +342,13 @@ class Aircraft:
         """Symmetric equilibrium at alpha (rad), solving for q, V, theta (as present) and `unknown`; -> (x, u)."""
         return _trim.trim_symmetric(self, alpha, self.controls() if u is None else u, unknown=unknown,
                                     guess=guess)
+
+    def trim_condition(self, u=None, *, V: float | None = None, gamma: float | None = None,
+                       theta: float | None = None, unknowns=("delta_stab", "thrust"), alpha_guess: float | None = None):
+        """Wings-level steady flight at speed V, flight-path angle gamma or attitude theta (internal units),
+        solving as many of `unknowns` as the condition leaves free; -> (x, u, solved controls)."""
+        return _trim.trim_condition(self, self.controls() if u is None else u, V=V, gamma=gamma, theta=theta,
+                                    unknowns=unknowns, alpha_guess=alpha_guess)
 
     def trim_level(self, V: float, u=None, alpha_guess: float = 5.0 * DEG):
         """Level wings-level flight at V (theta = alpha), solving alpha, delta_stab, thrust; -> (x, u)."""

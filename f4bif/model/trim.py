@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from f4bif.errors import DataError
 from f4bif.facts import CONTROL_NAMES
 from f4bif.units import display_unit, to_display
 
@@ -13,7 +14,15 @@ H = 1e-30   # complex step
 
 
 class TrimError(RuntimeError):
-    """Newton did not find an equilibrium; the message says how far it got."""
+    """Newton did not find an equilibrium; the message says how far it got.
+
+    `residual` (max|f| where Newton stopped, None when the start was outside the tables) and `z` (the
+    unknowns there) let a caller that tries several starts compare them."""
+
+    def __init__(self, message: str, residual: float | None = None, z=None):
+        super().__init__(message)
+        self.residual = residual
+        self.z = None if z is None else np.array(z, dtype=float)
 
 
 def batched_jacobian(fun, z: np.ndarray) -> np.ndarray:
@@ -44,7 +53,7 @@ def newton(fun, z0, *, names=None, tol: float = 1e-10, max_iter: int = 50, what:
             step = np.linalg.solve(J, -res)
         except np.linalg.LinAlgError:
             raise TrimError(f"{what}: singular Jacobian at iteration {it} "
-                            f"({_fmt(names, z)}); try another guess") from None
+                            f"({_fmt(names, z)}); try another guess", norm, z) from None
         lam = 1.0
         while lam > 1e-6:
             trial = z + lam * step
@@ -59,12 +68,12 @@ def newton(fun, z0, *, names=None, tol: float = 1e-10, max_iter: int = 50, what:
             lam *= 0.5
         else:
             raise TrimError(f"{what}: Newton stalled at iteration {it}, residual max|f| = {norm:.3e} "
-                            f"({_fmt(names, z)}); try another guess")
+                            f"({_fmt(names, z)}); try another guess", norm, z)
         z, res, norm = trial, r_t, n_t
     if norm <= tol:
         return z
     raise TrimError(f"{what}: no convergence in {max_iter} iterations, residual max|f| = {norm:.3e} "
-                    f"({_fmt(names, z)})")
+                    f"({_fmt(names, z)})", norm, z)
 
 
 def _fmt(names, z) -> str:
@@ -89,23 +98,7 @@ def trim_symmetric(ac, alpha: float, u, *, unknown: str = "delta_stab", guess: d
     names = ac.state_names
     lon = [s for s in LONGITUDINAL if s in names and s != "alpha"]
     rows = [names.index(s) for s in LONGITUDINAL if s in names]
-    x0 = ac.default_state(alpha=alpha, u=u)
-    if "V" in names:  # lift = weight and thrust - drag = W sin(gamma) give the starting V and theta
-        P = ac.params
-        c = P.aero.coefficients(np.asarray(alpha, dtype=float))
-        w = P.mass * P.g
-        V0 = float(np.clip(np.sqrt(2.0 * w / (P.rho * P.S * max(float(c["CL_0"]), 0.1))), 30.0, 400.0))
-        drag = 0.5 * P.rho * V0 ** 2 * P.S * float(c["CD_0"])
-        x0[names.index("V")] = V0
-        x0[names.index("theta")] = alpha + float(np.arcsin(np.clip((u[3] - drag) / w, -0.9, 0.9)))
-    elif "theta" in names:  # V held: the flight-path angle from the normal-force balance at that V
-        P = ac.params
-        c = P.aero.coefficients(np.asarray(alpha, dtype=float))
-        w = P.mass * P.g
-        qs = 0.5 * P.rho * ac.fixed_states["V"] ** 2 * P.S
-        cos_g = (qs * float(c["CL_0"]) + u[3] * np.sin(alpha - u[4])) / w
-        sign = 1.0 if u[3] >= qs * float(c["CD_0"]) else -1.0
-        x0[names.index("theta")] = alpha + sign * float(np.arccos(np.clip(cos_g, -0.999, 0.999)))
+    x0 = symmetric_guess(ac, alpha, u)
     g = dict(guess or {})
     z0 = np.array([g.get(s, x0[names.index(s)]) for s in lon] + [g.get(unknown, u[j])], dtype=float)
     cols = [names.index(s) for s in lon]
@@ -134,6 +127,32 @@ def trim_symmetric(ac, alpha: float, u, *, unknown: str = "delta_stab", guess: d
     if "delta_r_act" in names:
         x[names.index("delta_r_act")] = u[2]
     return x, u
+
+
+def symmetric_guess(ac, alpha: float, u) -> np.ndarray:
+    """A wings-level state at alpha with V and theta from the force balance: lift = weight and
+    thrust - drag = W sin(gamma) where V is a state; the flight-path angle from the normal-force balance
+    at the held V otherwise (|theta - alpha| small when the lift exceeds the weight)."""
+    u = np.asarray(u, dtype=float)
+    names = ac.state_names
+    x0 = ac.default_state(alpha=alpha, u=u)
+    if "V" in names:  # lift = weight and thrust - drag = W sin(gamma) give the starting V and theta
+        P = ac.params
+        c = P.aero.coefficients(np.asarray(alpha, dtype=float))
+        w = P.mass * P.g
+        V0 = float(np.clip(np.sqrt(2.0 * w / (P.rho * P.S * max(float(c["CL_0"]), 0.1))), 30.0, 400.0))
+        drag = 0.5 * P.rho * V0 ** 2 * P.S * float(c["CD_0"])
+        x0[names.index("V")] = V0
+        x0[names.index("theta")] = alpha + float(np.arcsin(np.clip((u[3] - drag) / w, -0.9, 0.9)))
+    elif "theta" in names:  # V held: the flight-path angle from the normal-force balance at that V
+        P = ac.params
+        c = P.aero.coefficients(np.asarray(alpha, dtype=float))
+        w = P.mass * P.g
+        qs = 0.5 * P.rho * ac.fixed_states["V"] ** 2 * P.S
+        cos_g = (qs * float(c["CL_0"]) + u[3] * np.sin(alpha - u[4])) / w
+        sign = 1.0 if u[3] >= qs * float(c["CD_0"]) else -1.0
+        x0[names.index("theta")] = alpha + sign * float(np.arccos(np.clip(cos_g, -0.999, 0.999)))
+    return x0
 
 
 def trim_level(ac, V: float, u, *, alpha_guess: float = np.radians(5.0), tol: float = 1e-10):
@@ -170,3 +189,276 @@ def trim_level(ac, V: float, u, *, alpha_guess: float = np.radians(5.0), tol: fl
     u[js[0]] = z[1]
     u[js[1]] = z[2] * thrust_scale
     return x, u
+
+
+# alpha (deg) of the further starts a trim search tries when the given guess fails: the low-alpha range
+SEARCH_ALPHA_DEG = (2.0, 5.0, 8.0, 12.0, 16.0, 20.0)
+
+
+def _row_name(name: str) -> str:
+    return f"{name}-dot"
+
+
+def trim_search(ac, u, x_guess, *, tol: float = 1e-10, max_iter: int = 50,
+                alphas_deg=SEARCH_ALPHA_DEG) -> np.ndarray:
+    """`newton` on f(x, u) = 0 from x_guess first (the plain trim, unchanged); only when that fails, from
+    a wings-level `symmetric_guess` at each alpha of `alphas_deg`. Of the converged starts the one whose
+    alpha is nearest the guess's is kept. When none converges, the `TrimError` says what was tried, the
+    closest residual and, at a held V, whether the speed can be trimmed at this stabilator at all."""
+    u = np.asarray(u, dtype=float)
+    names = list(ac.state_names)
+    what = f"trim (order {ac.order})"
+
+    def fun(z):
+        return ac.f(z, u)
+
+    try:
+        return newton(fun, x_guess, names=names, tol=tol, max_iter=max_iter, what=what)
+    except TrimError as err:
+        first = err
+    ia = names.index("alpha")
+    a0 = float(np.asarray(x_guess, dtype=float)[ia])
+    found, failed = [], [first]
+    for a in alphas_deg:
+        try:
+            found.append(newton(fun, symmetric_guess(ac, np.radians(a), u), names=names, tol=tol,
+                                max_iter=max_iter, what=what))
+        except TrimError as err:
+            failed.append(err)
+    if found:
+        return min(found, key=lambda x: abs(x[ia] - a0))
+    tried = (f"tried {1 + len(alphas_deg)} starts: the given guess (alpha = {np.degrees(a0):.4g} deg), then "
+             f"alpha = {', '.join(f'{a:g}' for a in alphas_deg)} deg")
+    raise _failure(what, tried, failed, names, fun, hint=held_speed_diagnosis(ac, u))
+
+
+def _failure(what: str, tried: str, failed: list, names, fun, hint: str = "") -> TrimError:
+    """One TrimError for a search none of whose starts converged: the closest residual reached."""
+    best = min((e for e in failed if e.residual is not None and e.z is not None), key=lambda e: e.residual,
+               default=None)
+    msg = f"{what}: no equilibrium found; {tried}"
+    if best is None:
+        msg += f" (every start left the tables: {failed[0]})"
+    else:
+        where = ""
+        if fun is not None:
+            res = np.abs(np.real(fun(best.z[None, :])[0]))
+            where = f" (largest in {_row_name(_rows_of(names, res))})"
+        shown = np.array(best.z, dtype=float)
+        for k, n in enumerate(names):   # attitude angles shown in (-180, 180] deg
+            if n in ("phi", "theta") and k < shown.size:
+                shown[k] = -((-shown[k] + np.pi) % (2.0 * np.pi) - np.pi)
+        msg += f"; the closest residual max|f| = {best.residual:.3e}{where} at {_fmt(names, shown)}"
+    if hint:
+        msg += f". {hint}"
+    return TrimError(msg, None if best is None else best.residual, None if best is None else best.z)
+
+
+def _rows_of(names, res) -> str:
+    return list(names)[int(np.argmax(res))] if len(names) == len(res) else f"equation {int(np.argmax(res))}"
+
+
+def _level(ac, u, alpha: float) -> np.ndarray:
+    """Wings-level state at alpha with q = 0 and theta = alpha (where theta is a state)."""
+    x = ac.default_state(alpha=alpha, u=u)
+    return x
+
+
+def held_speed_diagnosis(ac, u) -> str:
+    """At a held V (order 7): where the pitching moment balances at the given stabilator, the lift there
+    in units of the weight (a steady state needs at most 1), the stabilator level flight at this V needs
+    and the speed this stabilator trims at. '' where V is a state or theta is held."""
+    names = list(ac.state_names)
+    if "V" in names or "theta" not in names:
+        return ""
+    u = np.asarray(u, dtype=float)
+    V = float(ac.fixed_states["V"])
+    iq, ia = names.index("q"), names.index("alpha")
+    js = CONTROL_NAMES.index("delta_stab")
+    g = ac.params.g
+    lo, hi = ac.aero.alpha_range
+    grid = np.radians(np.arange(-10.0, 60.5, 0.5))
+    grid = grid[(grid > lo) & (grid < hi)]
+    xs = np.stack([_level(ac, u, a) for a in grid])
+    fs = np.real(ac.f(xs, np.broadcast_to(u, (grid.size, u.size))))
+    qd = fs[:, iq]
+    ds = f"delta_stab = {to_display('delta_stab', u[js]):.4g} deg"
+    cross = np.nonzero(np.sign(qd[:-1]) != np.sign(qd[1:]))[0]
+    if cross.size == 0:
+        return (f"At {ds} the pitching moment does not balance anywhere in alpha = "
+                f"{np.degrees(grid[0]):.3g} ... {np.degrees(grid[-1]):.3g} deg")
+    k = int(cross[0])
+    am = grid[k] - qd[k] * (grid[k + 1] - grid[k]) / (qd[k + 1] - qd[k])
+
+    def pitch(z):
+        z = np.asarray(z)
+        x = np.broadcast_to(_level(ac, u, am).astype(z.dtype), z.shape[:-1] + (len(names),)).copy()
+        x[..., ia] = z[..., 0]
+        if "theta" in names:
+            x[..., names.index("theta")] = z[..., 0]
+        return ac.f(x, np.broadcast_to(u.astype(z.dtype), z.shape[:-1] + u.shape))[..., [iq]]
+
+    try:
+        am = float(newton(pitch, [am], names=["alpha"], what="pitch balance")[0])
+    except TrimError:
+        pass
+    xm = _level(ac, u, am)
+    n = 1.0 - V * float(np.real(ac.f(xm, u))[ia]) / g      # (lift + thrust normal component) / weight
+    where = (f"the pitching moment balances at alpha = {np.degrees(am):.4g} deg, where the lift is "
+             f"{n:.3g} times the weight")
+    if n <= 1.0:
+        return f"At V = {V:.4g} m/s and {ds} {where} (a climb or dive can carry it; no start found it)"
+    out = f"V = {V:.4g} m/s cannot be trimmed at {ds}: {where} (a steady state needs at most 1)"
+    try:
+        xl, ul = _level_held_speed(ac, u, am)
+        dl = float(to_display("delta_stab", ul[js]))
+        out += (f"; level flight at V = {V:.4g} m/s needs delta_stab = {dl:.4g} deg (alpha = "
+                f"{np.degrees(xl[ia]):.4g} deg)")
+    except TrimError:
+        pass
+    out += (f"; this stabilator trims near V = {V / np.sqrt(n):.4g} m/s: lower speeds need more nose-up "
+            "(more negative) stabilator")
+    return out
+
+
+def _level_held_speed(ac, u, alpha0: float):
+    """Level flight (theta = alpha, q = 0) at the held V: solve alpha and delta_stab on the q-dot and
+    alpha-dot equations. -> (x, u)."""
+    names = list(ac.state_names)
+    iq, ia, it = names.index("q"), names.index("alpha"), names.index("theta")
+    js = CONTROL_NAMES.index("delta_stab")
+    u = np.asarray(u, dtype=float).copy()
+    x0 = _level(ac, u, alpha0)
+
+    def residual(z):
+        z = np.asarray(z)
+        x = np.broadcast_to(x0.astype(z.dtype), z.shape[:-1] + x0.shape).copy()
+        x[..., ia] = z[..., 0]
+        x[..., it] = z[..., 0]
+        uu = np.broadcast_to(u.astype(z.dtype), z.shape[:-1] + u.shape).copy()
+        uu[..., js] = z[..., 1]
+        return ac.f(x, uu)[..., [iq, ia]]
+
+    best = None
+    for a in (alpha0,) + tuple(np.radians(SEARCH_ALPHA_DEG)):
+        try:
+            z = newton(residual, [a, u[js]], names=["alpha", "delta_stab"], what="level trim at the held V")
+        except TrimError as err:
+            best = best or err
+            continue
+        x = x0.copy()
+        x[ia] = x[it] = z[0]
+        u[js] = z[1]
+        return x, u
+    raise best
+
+
+def trim_condition(ac, u, *, V: float | None = None, gamma: float | None = None, theta: float | None = None,
+                   unknowns=("delta_stab", "thrust"), alpha_guess: float | None = None, tol: float = 1e-10,
+                   alphas_deg=SEARCH_ALPHA_DEG):
+    """Wings-level steady flight at the stated speed V (m/s) and flight-path angle gamma (rad, theta =
+    alpha + gamma) or pitch attitude theta (rad); any of them may be None (not imposed).
+
+    p = r = beta = phi = 0. Unknowns: q, alpha, the states not imposed (V, theta) and as many controls
+    of `unknowns`, in order, as the longitudinal equations (q-, alpha-, V-, theta-dot where present)
+    leave free; thrust is solved in units of the weight. At a held V, V must equal it. The starts are
+    alpha_guess (if given) and then each alpha of `alphas_deg`; of the converged ones the one nearest
+    alpha_guess (else the first) is kept. Returns (x, u, solved), solved the names of the controls solved.
+    """
+    names = list(ac.state_names)
+    u = np.asarray(u, dtype=float).copy()
+    if gamma is not None and theta is not None:
+        raise DataError("give the flight-path angle or theta, not both", key="gamma_deg")
+    if V is not None and "V" not in names and abs(V - ac.fixed_states["V"]) > 1e-9 * V:
+        raise DataError(f"order {ac.order} holds V = {ac.fixed_states['V']:.6g} m/s; set model.fixed_states.V "
+                        "instead", key="V", value=V)
+    if theta is not None and "theta" not in names and abs(theta - ac.fixed_states["theta"]) > 1e-12:
+        raise DataError(f"order {ac.order} holds theta; set model.fixed_states.theta instead", key="theta_deg",
+                        value=np.degrees(theta))
+    if gamma is not None and "theta" not in names:
+        raise DataError(f"order {ac.order} holds theta, so the flight-path angle is alpha - theta: give no "
+                        "gamma_deg", key="gamma_deg", value=np.degrees(gamma))
+    rows_names = [s for s in LONGITUDINAL if s in names]
+    free_states = ["q", "alpha"] + [s for s in ("V",) if s in names and V is None] \
+        + [s for s in ("theta",) if s in names and gamma is None and theta is None]
+    n_ctrl = len(rows_names) - len(free_states)
+    unknowns = [c for c in unknowns]
+    for c in unknowns:
+        if c not in CONTROL_NAMES:
+            raise DataError(f"unknown control (known: {', '.join(CONTROL_NAMES)})", key="solve_for", value=c)
+    if n_ctrl > len(unknowns):
+        raise DataError(f"the stated condition needs {n_ctrl} controls solved; name them", key="solve_for",
+                        value=unknowns)
+    solved = unknowns[:n_ctrl]
+    js = [CONTROL_NAMES.index(c) for c in solved]
+    w = ac.params.mass * ac.params.g
+    cscale = np.array([w if c == "thrust" else 1.0 for c in solved])
+    rows = [names.index(s) for s in rows_names]
+    cols = [names.index(s) for s in free_states]
+    lat = [i for i, s in enumerate(names) if s not in LONGITUDINAL]
+    znames = free_states + [c if c != "thrust" else "thrust/W" for c in solved]
+    cond = []
+    if V is not None:
+        cond.append(f"V = {V:.4g} m/s")
+    if gamma is not None:
+        cond.append(f"gamma = {np.degrees(gamma):.4g} deg")
+    if theta is not None:
+        cond.append(f"theta = {np.degrees(theta):.4g} deg")
+    what = "trim at " + ", ".join(cond) if cond else "trim"
+
+    def state_of(z, base):
+        x = np.broadcast_to(base.astype(z.dtype), z.shape[:-1] + base.shape).copy()
+        x[..., cols] = z[..., :len(cols)]
+        if gamma is not None:
+            x[..., names.index("theta")] = x[..., names.index("alpha")] + gamma
+        if "delta_r_act" in names:
+            x[..., names.index("delta_r_act")] = u[2]
+        return x
+
+    def controls_of(z):
+        uu = np.broadcast_to(u.astype(z.dtype), z.shape[:-1] + u.shape).copy()
+        for k, j in enumerate(js):
+            uu[..., j] = z[..., len(cols) + k] * cscale[k]
+        return uu
+
+    starts = ([alpha_guess] if alpha_guess is not None else []) + [np.radians(a) for a in alphas_deg]
+    found, failed = [], []
+    for a in starts:
+        base = symmetric_guess(ac, a, u)
+        if V is not None and "V" in names:
+            base[names.index("V")] = V
+        if theta is not None and "theta" in names:
+            base[names.index("theta")] = theta
+        z0 = np.concatenate([base[cols], u[js] / cscale])
+
+        def residual(z, base=base):
+            z = np.asarray(z)
+            return ac.f(state_of(z, base), controls_of(z))[..., rows]
+
+        try:
+            z = newton(residual, z0, names=znames, tol=tol, what=what)
+        except TrimError as err:
+            failed.append(err)
+            continue
+        x = state_of(z[None, :], base)[0]
+        uu = controls_of(z[None, :])[0]
+        if "V" in names and not x[names.index("V")] > 0:
+            continue
+        found.append((x, uu))
+    if not found:
+        tried = (f"solving {', '.join(znames)} from alpha = "
+                 f"{', '.join(f'{np.degrees(a):.4g}' for a in starts)} deg")
+        raise _failure(what, tried, failed, znames, None,
+                       hint="the condition may lie beyond what these controls can hold")
+    ia = names.index("alpha")
+    ref = alpha_guess if alpha_guess is not None else found[0][0][ia]
+    x, uu = min(found, key=lambda xu: abs(xu[0][ia] - ref))
+    if lat:
+        rl = np.abs(np.real(ac.f(x, uu)))[lat]
+        if np.max(rl) > 1e-8:
+            raise TrimError(f"{what}: the wings-level state is not an equilibrium at these lateral controls "
+                            f"(max lateral residual {np.max(rl):.3e}); set delta_a = delta_r = 0")
+    if "theta" in names:
+        k = names.index("theta")
+        x[k] = -((-x[k] + np.pi) % (2.0 * np.pi) - np.pi)
+    return x, uu, solved
