@@ -247,7 +247,7 @@ def _failure(what: str, tried: str, failed: list, names, fun, hint: str = "") ->
         shown = np.array(best.z, dtype=float)
         for k, n in enumerate(names):   # attitude angles shown in (-180, 180] deg
             if n in ("phi", "theta") and k < shown.size:
-                shown[k] = -((-shown[k] + np.pi) % (2.0 * np.pi) - np.pi)
+                shown[k] = -((-shown[k] + np.pi) % (2.0 * np.pi) - np.pi) + 0.0
         msg += f"; the closest residual max|f| = {best.residual:.3e}{where} at {_fmt(names, shown)}"
     if hint:
         msg += f". {hint}"

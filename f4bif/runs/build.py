@@ -11,11 +11,12 @@ from typing import Any
 import numpy as np
 
 from f4bif.errors import CaseError, DataError
-from f4bif.facts import CONTROL_NAMES
+from f4bif.facts import CONTROL_NAMES, CONTROL_TRAVEL
 from f4bif.io.case import Case
 from f4bif.io.hdf5 import read_results
 from f4bif.model import Aircraft
-from f4bif.results import Branch
+from f4bif.results import Branch, PeriodicBranch, SpecialPoint
+from f4bif.units import to_display
 from f4bif.tailoring.schedule import Schedule
 from f4bif.tailoring.scheduled import scheduled_system
 
@@ -82,6 +83,42 @@ def result_branch(file: str, branch: str | None, index: int, state_names, *, cas
     return b
 
 
+def labelled_points(res) -> list[tuple[Branch | PeriodicBranch, SpecialPoint]]:
+    """Every special point of a result with its branch, in LAB order (LAB = position + 1), as `f4bif
+    points` numbers them: the equilibrium branches first, then the periodic families, in file order."""
+    return [(b, sp) for b in list(res.branches) + list(res.periodic) for sp in b.special_points]
+
+
+def point_by_label(file: str, label: int, *, key: str, case_file: str | None = None,
+                   periodic: bool = False) -> tuple[Branch | PeriodicBranch, SpecialPoint]:
+    """(branch, special point) with LAB `label` of result `file`; a bad label is a `CaseError` at `key`.
+    `periodic=False`: the point must lie on an equilibrium branch."""
+    res = read_results(file)
+    pts = labelled_points(res)
+    if not 1 <= label <= len(pts):
+        raise CaseError(f"the result has special points with LAB 1..{len(pts)} (see `f4bif points {file}`)",
+                        file=case_file, key=key, value=label)
+    b, sp = pts[label - 1]
+    if isinstance(b, PeriodicBranch) and not periodic:
+        raise CaseError(f"LAB {label} is a {sp.type.value} point of the periodic family {b.id}; this needs a point "
+                        "of an equilibrium branch", file=case_file, key=key, value=label)
+    return b, sp
+
+
+def from_result_start(case: Case, state_names, key: str = "start.from_result") -> tuple[np.ndarray, Branch, float]:
+    """(state, branch, parameter value) of the case's `start.from_result` point: the special point with
+    LAB `label`, or point `index` of branch `branch` (internal units; the parameter as stored, unscaled)."""
+    st = case.start
+    if st.label is not None:
+        b, sp = point_by_label(st.file, st.label, key=f"{key}.label", case_file=case.path)
+        if tuple(b.state_names) != tuple(state_names):
+            raise CaseError(f"branch {b.id} has states {', '.join(b.state_names)}; this model has "
+                            f"{', '.join(state_names)}", file=case.path, key=f"{key}.file")
+        return np.array(sp.state, dtype=float), b, float(b.parameter[sp.index])
+    b = result_branch(st.file, st.branch, st.index, state_names, case=case, key=key)
+    return np.array(b.states[st.index], dtype=float), b, float(b.parameter[st.index])
+
+
 def set_states(names, values: dict, x: np.ndarray, key: str, case: Case) -> np.ndarray:
     """x with the named states set from `values`; a name that is not a state is a `CaseError` at key.name."""
     x = np.array(x, dtype=float)
@@ -101,10 +138,9 @@ def start_point(case: Case, ac: Aircraft, system: Any) -> tuple[np.ndarray, np.n
     st = case.start
     names = tuple(system.state_names)
     if st.kind == "from_result":
-        b = result_branch(st.file, st.branch, st.index, names, case=case, key="start.from_result")
-        x0 = np.array(b.states[st.index], dtype=float)
+        x0, b, p = from_result_start(case, names)
         if b.parameter_name == case.free.name:
-            par0[ifree] = float(b.parameter[st.index])
+            par0[ifree] = p
         return x0, par0
     alpha = st.state.get("alpha", 5.0 * np.pi / 180.0)
     u = par0.copy()
@@ -113,9 +149,51 @@ def start_point(case: Case, ac: Aircraft, system: Any) -> tuple[np.ndarray, np.n
     default = ac.default_state(alpha=alpha, u=u) if hasattr(ac, "default_state") else np.zeros(system.n)
     key = "start.trim.guess" if st.kind == "trim" else "start.state"
     x0 = set_states(names, st.state, default, key, case)
+    if st.kind == "trim" and st.condition:
+        return condition_trim(case, ac, system, u, par0, x0)
     if st.kind == "trim" and not case.schedules and hasattr(ac, "trim"):
-        x0 = np.asarray(ac.trim(u, x_guess=x0), dtype=float)
+        # the case's guess first, exactly as a plain trim; other starts only when it fails
+        x0 = np.asarray(ac.trim(u, x_guess=x0, search=True), dtype=float)
     return x0, par0
+
+
+def condition_trim(case: Case, ac: Aircraft, system: Any, u: np.ndarray, par0: np.ndarray,
+                   guess: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The trim at the flight condition of `start.trim` (V, gamma_deg, theta_deg), solving the controls of
+    `start.trim.solve_for` (default: the free parameter, then thrust). A solved control other than the
+    free parameter becomes that control's value for the whole run: it is written into par0 and into
+    system.meta['par0'] (which branch discovery starts from)."""
+    st = case.start
+    if case.schedules:
+        raise CaseError("a trim at a stated flight condition needs a case without schedules", file=case.path,
+                        key="start.trim")
+    free = case.free.name
+    unknowns = st.solve_for or (free,) + tuple(c for c in ("thrust", "delta_stab") if c != free)
+    names = list(system.state_names)
+    a0 = float(guess[names.index("alpha")]) if "alpha" in st.state else None
+    try:
+        x, uu, solved = ac.trim_condition(u, unknowns=unknowns, alpha_guess=a0, **st.condition)
+    except DataError as err:
+        raise CaseError.wrap(err, file=case.path, prefix="start.trim") from None
+    for c in (c for c in solved if c != free):      # the free parameter is checked against min ... max
+        lo, hi = CONTROL_TRAVEL[c]
+        v = float(to_display(c, uu[CONTROL_NAMES.index(c)]))
+        if not lo <= v <= hi:
+            raise CaseError(f"the trim needs {c} = {v:.5g}, outside its travel {lo:g} ... {hi:g}",
+                            file=case.path, key="start.trim")
+    par0 = par0.copy()
+    meta_par0 = system.meta.get("par0")
+    for c in solved:
+        j = system.par_index(c)
+        par0[j] = uu[CONTROL_NAMES.index(c)] / (case.free.scale if c == free else 1.0)
+        if c != free and meta_par0 is not None:
+            meta_par0[j] = par0[j]
+    if free in solved:
+        p = par0[system.par_index(free)]
+        if not case.free.min <= p <= case.free.max:
+            raise CaseError(f"the trim puts {free} at {to_display(free, p * case.free.scale):.5g}, outside "
+                            "free_parameter.min ... max", file=case.path, key="start.trim")
+    return x, par0
 
 
 def label_branch(b, case: Case, scale: float | None = None) -> None:

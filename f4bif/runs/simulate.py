@@ -64,8 +64,8 @@ def _periodic_start(sec: dict, ac, case: Case) -> tuple[np.ndarray, dict]:
 
 
 def _equilibrium_start(st, ac, case: Case) -> tuple[np.ndarray, dict]:
-    b = build.result_branch(st.file, st.branch, st.index, ac.state_names, case=case, key="start.from_result")
-    return np.array(b.states[st.index], float), {b.parameter_name: float(b.parameter[st.index]) * b.scale}
+    x0, b, p = build.from_result_start(case, ac.state_names)
+    return x0, {b.parameter_name: p * b.scale}
 
 
 def _trimmed(ac, schedules, u0: np.ndarray, x0: np.ndarray) -> np.ndarray:
