@@ -9,7 +9,7 @@ import click
 from f4bif.cli._common import handle_errors
 from f4bif.errors import CaseError
 from f4bif.io.hdf5 import read_results
-from f4bif.io.points import points_json, points_table
+from f4bif.io.points import label_map, points_json, points_table
 from f4bif.results import PointType
 
 
@@ -24,10 +24,16 @@ def points(result: str, as_json: bool, branch_ids: tuple[str, ...], types: tuple
            states: str | None) -> None:
     """List the special points (LP, HB, BP, LPC, PD, NS, ...) of RESULT, in display units.
 
+    LAB numbers the special points over the whole file (filters keep them); `tailor --label`, `linearize
+    --label`, `periodic.label` and `start.from_result.label` choose points by it. The end points (EP) of
+    each equilibrium branch are listed around its points, without a LAB.
+
     Example: f4bif points results/fig1_baseline.h5 --json
     """
     res = read_results(result)
     br, pr = res.branches, res.periodic
+    labels = label_map(br, pr)          # LABs of the whole file, kept when rows are filtered out
+    ends = not types or any(t.upper() == "EP" for t in types)
     if branch_ids:
         keep = set(branch_ids)
         known = {b.id for b in br + pr} | {b.label for b in br + pr if b.label}
@@ -58,4 +64,4 @@ def points(result: str, as_json: bool, branch_ids: tuple[str, ...], types: tuple
             if c not in names:
                 raise CaseError(f"unknown state; the result has {', '.join(sorted(names))}", key="--states",
                                 value=c)
-    click.echo(points_table(br, pr, states=cols))
+    click.echo(points_table(br, pr, states=cols, labels=labels, ends=ends, legend=True))

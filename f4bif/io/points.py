@@ -78,15 +78,50 @@ def _fmt(x: Any) -> str:
     return "0" if abs(x) < _TINY else f"{x:.6g}"
 
 
+def _end_record(branch: Branch, i: int) -> dict[str, Any]:
+    """An end point (EP) of an equilibrium branch as a table row (display units; no LAB)."""
+    state = np.asarray(branch.states[i], float).ravel()
+    scale = getattr(branch, "scale", 1.0)
+    return {"type": "EP", "branch": branch.id, "label": branch.label, "index": int(i) % branch.n_points,
+            "status": "end",
+            "parameter": {branch.parameter_name: _num(units.to_display(branch.parameter_name,
+                                                                        float(branch.parameter[i]) * scale))},
+            "state": {n: _num(units.to_display(n, state[k])) for k, n in enumerate(branch.state_names)
+                      if k < state.size}}
+
+
+L1_NOTE = ("l1: first Lyapunov coefficient (< 0: supercritical), internal units (rad, rad/s, m/s, s), "
+           "eigenvectors normalised |q| = 1, p^H q = 1 as in MatCont; only its sign is invariant")
+
+
 def points_table(branches: Iterable[Branch], periodic: Iterable[PeriodicBranch] = (),
-                 states: Iterable[str] | None = None) -> str:
+                 states: Iterable[str] | None = None, *, labels: dict | None = None, ends: bool = False,
+                 legend: bool = False) -> str:
     """Fixed-width table: BR PT TY LAB, the free parameter, the chosen states (display units), extras.
 
-    PT is the branch point index, LAB a running label over the file (as AUTO-07p numbers its labels).
+    PT is the branch point index, LAB a running label over the file (as AUTO-07p numbers its labels):
+    `labels` maps (branch id, point index, type) to the LAB when the rows shown are a selection of the
+    file's points (default: the rows numbered 1, 2, ...). `ends=True` adds the two end points (EP, no LAB)
+    of every equilibrium branch around its special points. `legend=True`: a line stating the units and
+    normalisation of l1 follows when a row has one (`L1_NOTE`).
     """
-    recs = point_records(branches, periodic)
-    if not recs:
+    branches, periodic = list(branches), list(periodic)
+    rows: list[tuple[dict, str]] = []
+    lab = 0
+    for b in branches + periodic:
+        mine = [point_record(b, sp) for sp in b.special_points]
+        with_ends = ends and not isinstance(b, PeriodicBranch) and b.n_points > 0
+        if with_ends:
+            rows.append((_end_record(b, 0), "-"))
+        for r in mine:
+            lab += 1
+            key = (r["branch"], r["index"], r["type"])
+            rows.append((r, str(labels.get(key, "?")) if labels is not None else str(lab)))
+        if with_ends and b.n_points > 1:
+            rows.append((_end_record(b, b.n_points - 1), "-"))
+    if not rows:
         return "no special points"
+    recs = [r for r, _ in rows]
     pnames: list[str] = []
     for r in recs:
         for k in r["parameter"]:
@@ -102,9 +137,10 @@ def points_table(branches: Iterable[Branch], periodic: Iterable[PeriodicBranch] 
         head.append(f"{title:>{widths[n]}}")
     head.append("  notes")
     lines = ["".join(head)]
-    for lab, r in enumerate(recs, start=1):
+    has_l1 = False
+    for r, lab_s in rows:
         br = r["label"] or r["branch"]
-        row = [f"{br:>6}", f"{r['index']:>5}", f"{r['type']:>4}", f"{lab:>4}", f"{r['status']:>10}"]
+        row = [f"{br:>6}", f"{r['index']:>5}", f"{r['type']:>4}", f"{lab_s:>4}", f"{r['status']:>10}"]
         for n in pnames:
             row.append(f"{_fmt(r['parameter'].get(n)):>{widths[n]}}")
         for n in snames:
@@ -114,8 +150,21 @@ def points_table(branches: Iterable[Branch], periodic: Iterable[PeriodicBranch] 
             notes.append(f"omega={_fmt(r['frequency'])} rad/s")
         if "lyapunov" in r:
             notes.append(f"l1={_fmt(r['lyapunov'])}")
+            has_l1 = True
         if "period" in r:
             notes.append(f"T={_fmt(r['period'])} s")
         row.append("  " + " ".join(notes))
         lines.append("".join(row).rstrip())
+    if has_l1 and legend:
+        lines.append(L1_NOTE)
     return "\n".join(lines)
+
+
+def label_map(branches: Iterable[Branch], periodic: Iterable[PeriodicBranch] = ()) -> dict:
+    """(branch id, point index, type) -> LAB for every special point of a result (file order)."""
+    out, lab = {}, 0
+    for b in list(branches) + list(periodic):
+        for sp in b.special_points:
+            lab += 1
+            out.setdefault((b.id, int(sp.index), getattr(sp.type, "value", str(sp.type))), lab)
+    return out

@@ -12,8 +12,10 @@ from f4bif.periodic.options import PeriodicOptions
 PERIODIC_TYPES = ("LPC", "PD", "NS")
 
 PERIODIC = Mapping({
-    "hopf": Scalar(int, min=0, default=0, doc="which HB point of the equilibrium branch (0: the first "
-                                               "along the branch) starts the family"),
+    "label": Scalar(int, min=1, doc="LAB of the HB point that starts the family, as `f4bif points` numbers "
+                                    "the points of `equilibria` (or of this run's equilibrium branch)"),
+    "hopf": Scalar(int, min=0, default=0, doc="older form of `label`: which HB point of the equilibrium "
+                                               "branch (0: the first along the branch) starts the family"),
     "equilibria": Path(suffixes=(".h5", ".hdf5"), doc="result of `f4bif continue` holding the equilibrium "
                                                        "branch (default: continue it now)"),
     "branch": Scalar(str, doc="branch id in `equilibria` (default: the first)"),
@@ -57,12 +59,13 @@ class PeriodicSection:
     that starts the family, and the plots."""
 
     options: PeriodicOptions
-    hopf: int                         # index of the HB point along the equilibrium branch
+    hopf: int                         # index of the HB point along the equilibrium branch (older form)
     equilibria: str | None            # result file holding the equilibrium branch (None: continue it now)
     branch: str | None
     amplitude_plots: tuple[str, ...]
     portraits: tuple[dict, ...]
     pd_branches: bool
+    label: int | None = None          # LAB of the HB point (as `f4bif points` numbers them); wins over hopf
 
 
 def convert(value: dict, settings: dict, ctx) -> PeriodicSection:
@@ -99,4 +102,4 @@ def convert(value: dict, settings: dict, ctx) -> PeriodicSection:
     return PeriodicSection(options=options, hopf=value["hopf"], equilibria=value.get("equilibria"),
                            branch=value.get("branch"), amplitude_plots=tuple(value["amplitude_plots"]),
                            portraits=tuple(dict(p) for p in value.get("portraits", [])),
-                           pd_branches=value["pd_branches"])
+                           pd_branches=value["pd_branches"], label=value.get("label"))

@@ -68,6 +68,28 @@ def equilibrium_branch(case: Case, ac, system) -> Branch:
     return b
 
 
+def labelled_hopf(case: Case, eq: Branch, hbs: list):
+    """(HB point, its position among the branch's HB points) for `periodic.label`: the LAB as `f4bif
+    points` numbers the points of `periodic.equilibria`, or of the branch continued now (the first branch
+    of this run's result)."""
+    sec = case.periodic
+    if sec.equilibria:
+        b, sp = build.point_by_label(sec.equilibria, sec.label, key="periodic.label", case_file=case.path)
+        if b.id != eq.id:
+            raise CaseError(f"LAB {sec.label} lies on branch {b.id}, not on {eq.id} (periodic.branch)",
+                            file=case.path, key="periodic.label", value=sec.label)
+    else:
+        if not 1 <= sec.label <= len(eq.special_points):
+            raise CaseError(f"the equilibrium branch {eq.id} has special points with LAB 1..{len(eq.special_points)}",
+                            file=case.path, key="periodic.label", value=sec.label)
+        sp = eq.special_points[sec.label - 1]
+    if sp.type != PointType.HB:
+        raise CaseError(f"LAB {sec.label} is a {sp.type.value} point, not a Hopf point (HB)", file=case.path,
+                        key="periodic.label", value=sec.label)
+    k = next(i for i, h in enumerate(hbs) if h.index == sp.index)
+    return hbs[k], k
+
+
 def run_periodic(case: Case, *, output: str | None = None, plots: bool = True,
                  progress: Progress | None = None) -> PeriodicResult:
     """Run `f4bif periodic` for a validated case; writes the HDF5 result and the plots."""
@@ -84,14 +106,18 @@ def run_periodic(case: Case, *, output: str | None = None, plots: bool = True,
     eq = equilibrium_branch(case, ac, system)
     timings["equilibria_s"] = time.perf_counter() - t0
     hbs = hopf_points(eq)
-    if sec.hopf >= len(hbs):
-        raise CaseError(f"the equilibrium branch {eq.id} has {len(hbs)} Hopf point(s)", file=case.path,
-                        key="periodic.hopf", value=sec.hopf)
+    if sec.label is not None:
+        hb, k = labelled_hopf(case, eq, hbs)
+    else:
+        if sec.hopf >= len(hbs):
+            raise CaseError(f"the equilibrium branch {eq.id} has {len(hbs)} Hopf point(s)", file=case.path,
+                            key="periodic.hopf", value=sec.hopf)
+        hb, k = hbs[sec.hopf], sec.hopf
     par = np.array(system.meta.get("par0", [case.controls[n] for n in system.par_names]), dtype=float)
     say("periodic orbits")
     t1 = time.perf_counter()
-    pb = continue_periodic(system, hbs[sec.hopf], case.free.name, sec.options, par=par, branch_id="P0",
-                           source=f"{eq.id}:HB{sec.hopf}")
+    pb = continue_periodic(system, hb, case.free.name, sec.options, par=par, branch_id="P0",
+                           source=f"{eq.id}:HB{k}")
     _tag(pb, case)                                   # e.g. labels: {"P0": WR}
     families = [pb] + (pd_families(system, pb, case, par) if sec.pd_branches else [])
     timings["periodic_s"] = time.perf_counter() - t1
