@@ -21,6 +21,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "tailor": ("tailor", "tailor_cmd"),
     "simulate": ("simulate", "simulate_cmd"),
     "export-auto": ("export_auto", "export_auto"),
+    "linearize": ("linearize", "linearize"),
+    "export": ("export", "export_cmd"),
 }
 
 
