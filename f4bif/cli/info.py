@@ -31,5 +31,5 @@ def info(order: str, interpolation: str, tables: str | None) -> None:
         raise CaseError("directory not found", key="--tables", value=tables)
     text = run_info(order=int(order), interpolation=interpolation, tables=tables)
     click.echo(text)
-    if "reconstruction" not in text:
+    if tables is None and "reconstruction" not in text:
         click.echo(RECONSTRUCTION)

@@ -273,9 +273,12 @@ def _model_section(m: dict, ctx: Context) -> dict:
                                 f"(fixed states at this order: {allowed})")
     if "sas" in m and order != 10:
         raise ctx.error("model.sas", f"SAS gains need model.order 10, not {order}")
-    return dict(order=order, interpolation=m["interpolation"], aero_tables=m.get("aero_tables"),
-                sas=dict(m["sas"]) if "sas" in m else None,
-                fixed_states=_to_internal_states(fixed) if fixed is not None else None)
+    out = dict(order=order, interpolation=m["interpolation"], aero_tables=m.get("aero_tables"),
+               sas=dict(m["sas"]) if "sas" in m else None,
+               fixed_states=_to_internal_states(fixed) if fixed is not None else None)
+    if m.get("table_scale"):
+        out["table_scale"] = dict(m["table_scale"])
+    return out
 
 
 def _free_and_controls(s: dict, ctx: Context) -> tuple[FreeParameter | None, dict[str, float]]:

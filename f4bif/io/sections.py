@@ -9,6 +9,7 @@ from f4bif.facts import (
     STATE_NAMES,
     STATE_RANGES,
 )
+from f4bif.model.tables import COEFFICIENTS
 from f4bif.io.schema import Context, List, Mapping, Path, Scalar, Spec, suggest
 from f4bif.units import display_unit
 
@@ -52,6 +53,8 @@ MODEL = Mapping({
     "aero_tables": Path(kind="dir", doc="directory of <NAME>.csv tables in the f4bif table format"),
     "fixed_states": StateMapping(allow_extra=False),
     "sas": Mapping(values=Scalar(float), keys=SAS_KEYS),
+    "table_scale": Mapping(values=Scalar(float), keys=COEFFICIENTS,
+                           doc="coefficient -> factor its table is multiplied by, e.g. {Cn_beta: 1.1}"),
 }, default={})
 
 CONTROLS = Mapping({name: Scalar(float, unit=display_unit(name)) for name in CONTROL_NAMES}, default={})

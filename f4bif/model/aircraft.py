@@ -78,15 +78,18 @@ def read_aircraft_yaml(path: Path) -> dict:
 
 
 @lru_cache(maxsize=16)
-def _cached_aero_model(path: str, kind: str, stamp: tuple) -> AeroModel:
-    return AeroModel(load_tables(path), kind)
+def _cached_aero_model(path: str, kind: str, stamp: tuple, fallback: str | None = None,
+                       scale: tuple = ()) -> AeroModel:
+    return AeroModel(load_tables(path, fallback=fallback, scale=dict(scale)), kind)
 
 
-def _aero_model(path: str, kind: str) -> AeroModel:
-    """Tables made into interpolants once per (directory, kind, file modification times)."""
+def _aero_model(path: str, kind: str, fallback: str | None = None, scale: dict | None = None) -> AeroModel:
+    """Tables made into interpolants once per (directory, kind, file modification times, fallback, scale)."""
     root = Path(path)
     stamp = tuple(sorted((q.name, q.stat().st_mtime_ns) for q in root.glob("*.csv"))) if root.is_dir() else ()
-    return _cached_aero_model(path, kind, stamp)
+    if fallback is None and not scale:
+        return _cached_aero_model(path, kind, stamp)
+    return _cached_aero_model(path, kind, stamp, fallback, tuple(sorted((scale or {}).items())))
 
 
 class Aircraft:
@@ -132,8 +135,11 @@ class Aircraft:
     # ----------------------------------------------------------------- construction
     @classmethod
     def from_config(cls, order: int = 8, interpolation: str = "cubic", aero_tables=None, sas=None,
-                    fixed_states=None, aircraft_data=None, backend: str | None = None) -> "Aircraft":
-        """Build from a case's `model` section (internal units); tables default to the packaged set.
+                    fixed_states=None, aircraft_data=None, backend: str | None = None,
+                    table_scale: dict | None = None) -> "Aircraft":
+        """Build from a case's `model` section (internal units); tables default to the packaged set, and a
+        user's directory missing some coefficients takes those from the packaged set. `table_scale`:
+        coefficient -> factor its table is multiplied by.
 
         `backend`: 'compiled' (default; numba kernels) or 'numpy' (the vectorised reference path); the
         default can be changed with the environment variable F4BIF_MODEL_BACKEND.
@@ -147,7 +153,8 @@ class Aircraft:
             aircraft_data = tables / "aircraft.yaml" if (tables / "aircraft.yaml").is_file() \
                 else DATA_DIR / "aircraft.yaml"
         d = read_aircraft_yaml(Path(aircraft_data))
-        aero = _aero_model(str(tables.resolve()), interpolation)
+        shipped = tables.resolve() == DATA_DIR.resolve()
+        aero = _aero_model(str(tables.resolve()), interpolation, None if shipped else str(DATA_DIR), table_scale)
         altitude = d["condition.altitude_ft"] * FT
         params = ModelParams(
             mass=d["mass"], Ixx=d["inertia.Ixx"], Iyy=d["inertia.Iyy"], Izz=d["inertia.Izz"],
@@ -392,14 +399,31 @@ class Aircraft:
         system._compiled_for = (fs, self, mult)
         return system
 
+    def data_set_lines(self) -> list[str]:
+        """Which data set is loaded: the shipped reconstruction, or the user's directory with the
+        coefficients taken from the shipped set and the scaled tables listed."""
+        t = self.aero.tables
+        shipped = Path(t.source).resolve() == DATA_DIR.resolve()
+        lines = []
+        if shipped:
+            lines.append("data set: the shipped F-4J data, a reconstruction of an F-4J-class data set, calibrated "
+                         "to Lowenberg (1998); they are not the Mitchell, Johnston & Myers (1980) tables.")
+        else:
+            own = len(t.tables) - len(t.fallbacks)
+            lines.append(f"data set: your tables in {t.source} ({own} of {len(t.tables)} coefficients)")
+            if t.fallbacks:
+                lines.append("  taken from the shipped F-4J reconstruction: " + ", ".join(t.fallbacks))
+        if t.scale:
+            lines.append("  scaled: " + ", ".join(f"{n} x {k:g}" for n, k in t.scale.items()))
+        return lines
+
     def summary(self) -> str:
         P = self.params
         held = ", ".join(f"{k} = {v:.6g}" for k, v in self.fixed_states.items()) or "none"
         lines = [
             f"{self.name}: order {self.order}, states {', '.join(self.state_names)} (held: {held})",
             f"aerodynamic tables: {self.tables_source} ({self.aero.kind} interpolation)",
-            "The F-4J data are a reconstruction of an F-4J-class data set, calibrated to Lowenberg (1998); "
-            "they are not the Mitchell, Johnston & Myers (1980) tables.",
+            *self.data_set_lines(),
             f"mass {P.mass:g} kg; Ixx {P.Ixx:g}, Iyy {P.Iyy:g}, Izz {P.Izz:g}, Ixz {P.Ixz:g} kg m^2; "
             f"S {P.S:g} m^2, b {P.b:g} m, c {P.c:g} m",
             f"altitude {self.altitude:.1f} m, ISA density {P.rho:.5f} kg/m^3; default thrust {self.default_thrust:g} N; "

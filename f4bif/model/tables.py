@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import hashlib
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -54,6 +55,13 @@ class AeroTables:
 
     source: str
     tables: dict
+    files: dict = field(default_factory=dict)      # coefficient -> the CSV file it was read from
+    fallbacks: tuple = ()                          # coefficients taken from the fallback directory
+    scale: dict = field(default_factory=dict)      # coefficient -> factor its values were multiplied by
+
+    def sha256(self) -> dict[str, str]:
+        """coefficient -> SHA-256 (hex) of the table file used."""
+        return {n: hashlib.sha256(Path(p).read_bytes()).hexdigest() for n, p in self.files.items()}
 
     def __getitem__(self, name: str):
         return self.tables[name]
@@ -173,17 +181,30 @@ def _load_one(path: Path, name: str):
     return Table1D(name, a, v[:, 0], meta)
 
 
-def load_tables(path) -> AeroTables:
-    """Read and check the 24 `<NAME>.csv` tables in directory `path`; raises `DataError` naming what is wrong."""
+def load_tables(path, fallback=None, scale: dict | None = None) -> AeroTables:
+    """Read and check the 24 `<NAME>.csv` tables in directory `path`; raises `DataError` naming what is wrong.
+
+    `fallback`: a directory the coefficients missing from `path` are read from (listed in `fallbacks`);
+    without it every table must be present. `scale`: coefficient -> factor its table is multiplied by."""
     root = Path(path)
     if not root.is_dir():
         raise DataError("aerodynamic table directory not found", key="aero_tables", value=str(path))
     missing = [n for n in COEFFICIENTS if not (root / f"{n}.csv").is_file()]
-    if missing:
+    if missing and fallback is None:
         raise DataError(f"missing coefficient table(s): {', '.join(m + '.csv' for m in missing)}",
                         file=str(root), key="aero_tables")
-    tables = {n: _load_one(root / f"{n}.csv", n) for n in COEFFICIENTS}
-    return AeroTables(str(root), tables)
+    files = {n: (Path(fallback) if n in missing else root) / f"{n}.csv" for n in COEFFICIENTS}
+    tables = {n: _load_one(files[n], n) for n in COEFFICIENTS}
+    scale = dict(scale or {})
+    for n, k in scale.items():
+        if n not in tables:
+            raise DataError(f"unknown coefficient (known: {', '.join(COEFFICIENTS)})", key=f"table_scale.{n}",
+                            value=k)
+        if not (isinstance(k, (int, float)) and math.isfinite(k)):
+            raise DataError("must be a finite number", key=f"table_scale.{n}", value=k)
+        tables[n] = replace(tables[n], values=tables[n].values * float(k))
+    return AeroTables(str(root), tables, files={n: str(p) for n, p in files.items()}, fallbacks=tuple(missing),
+                      scale=scale)
 
 
 def write_table(path, name: str, alpha_deg, values, *, units: str = "1/rad", provenance: str = "",
