@@ -152,8 +152,10 @@ def start_point(case: Case, ac: Aircraft, system: Any) -> tuple[np.ndarray, np.n
     if st.kind == "trim" and st.condition:
         return condition_trim(case, ac, system, u, par0, x0)
     if st.kind == "trim" and not case.schedules and hasattr(ac, "trim"):
-        # the case's guess first, exactly as a plain trim; other starts only when it fails
-        x0 = np.asarray(ac.trim(u, x_guess=x0, search=True), dtype=float)
+        # the case's guess first, exactly as a plain trim; other starts only when it fails (the F-4 model;
+        # a stand-in model's own trim is called as it is)
+        kw = {"search": True} if isinstance(ac, Aircraft) else {}
+        x0 = np.asarray(ac.trim(u, x_guess=x0, **kw), dtype=float)
     return x0, par0
 
 
