@@ -275,8 +275,10 @@ def test_config_errors(tables):
 
 
 def test_summary_says_reconstruction(ac8):
-    s = ac8.summary()
+    s = Aircraft.from_config(order=8).summary()          # the shipped data set
     assert "reconstruction" in s and "not the Mitchell" in s
+    s = ac8.summary()                                    # a user's (here synthetic) tables: not called the reconstruction
+    assert "your tables" in s and "not the Mitchell" not in s
 
 
 @pytest.mark.parametrize("order", [5, 7, 8, 10])
