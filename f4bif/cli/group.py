@@ -26,6 +26,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "trim": ("trim", "trim"),
     "basins": ("basins", "basins_cmd"),
     "sweep": ("sweep", "sweep_cmd"),
+    "linearize": ("linearize", "linearize"),
+    "export": ("export", "export_cmd"),
 }
 
 
