@@ -1,7 +1,12 @@
 """The errors of bad input: `CaseError` (a case file, a command-line value) and `DataError` (bad data met
-below the case layer). Both carry the file, the key path and the offending value."""
+below the case layer). Both carry the file, the key path and the offending value. `OutOfTableRange`: a
+model's table asked outside its breakpoints (the continuation ends a branch there, a simulation stops)."""
 
 from __future__ import annotations
+
+import numpy as np
+
+from f4bif.units import display_unit, to_display
 
 
 class _Located:
@@ -59,3 +64,17 @@ class DataError(_Located, ValueError):
     def __init__(self, message: str, *, file: str | None = None, key: str | None = None,
                  value: object = None, has_value: bool = False):
         super().__init__(self._locate(message, file, key, value, has_value))
+
+
+class OutOfTableRange(ValueError):
+    """A table was asked for a value outside its breakpoints (internal units in the attributes)."""
+
+    def __init__(self, variable: str, value: float, lo: float, hi: float):
+        self.variable = variable
+        self.value = float(np.real(value))
+        self.lo = float(lo)
+        self.hi = float(hi)
+        unit = display_unit(variable)
+        v, a, b = (to_display(variable, z) for z in (self.value, self.lo, self.hi))
+        sp = f" {unit}" if unit else ""
+        super().__init__(f"{variable} = {v:.6g}{sp} is outside the table range [{a:.6g}, {b:.6g}]{sp}")

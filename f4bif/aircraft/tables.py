@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 from scipy.interpolate import Akima1DInterpolator, CubicSpline, PchipInterpolator
 
-from f4bif.errors import DataError
+from f4bif.errors import DataError, OutOfTableRange
 
 KINDS = ("linear", "cubic", "pchip", "akima")
 EXTRAPOLATION = ("none", "linear", "above", "below")
@@ -132,8 +132,19 @@ def pp_coefficients(x: np.ndarray, y: np.ndarray, kind: str) -> np.ndarray:
     raise ValueError(kind)
 
 
-class OutsideTable(DataError):
-    """A lookup left a table's breakpoints on an axis that does not extrapolate there."""
+class OutsideTable(DataError, OutOfTableRange):
+    """A lookup left a table's breakpoints on an axis that does not extrapolate there.
+
+    A `DataError` (file, key = "TABLE: variable", value in the axis' unit) and an `OutOfTableRange`
+    (`variable`, `lo`, `hi` in SI; `value` stays the axis-unit value of the
+    `DataError`, `si_value` is it in SI), so that a continuation ends a branch at the table edge and a
+    simulation stops there as with the F-4's tables."""
+
+    def __init__(self, message: str, *, file: str | None, key: str, value: float, variable: str,
+                 si: tuple[float, float, float]):
+        ValueError.__init__(self, self._locate(message, file, key, value, True))
+        self.variable = variable
+        self.si_value, self.lo, self.hi = (float(v) for v in si)
 
 
 class Table:
@@ -174,7 +185,8 @@ class Table:
             unit = f" {self.units[k]}" if self.units[k] else ""
             raise OutsideTable(f"{self.variables[k]} = {tr * f:.6g}{unit} is outside the table's breakpoints "
                                f"[{lo * f:.6g}, {hi * f:.6g}]{unit}", file=self.file,
-                               key=f"{self.name}: {self.variables[k]}", value=round(tr * f, 6))
+                               key=f"{self.name}: {self.variables[k]}", value=round(tr * f, 6),
+                               variable=self.variables[k], si=(tr, lo, hi))
         i = int(np.searchsorted(x, tr, side="right")) - 1
         i = min(max(i, 0), x.size - 2)
         return i, t - x[i]

@@ -11,6 +11,8 @@ import numpy as np
 import yaml
 
 from f4bif import units
+from f4bif.aircraft import FlightModel
+from f4bif.aircraft import load as load_definition
 from f4bif.continuation.options import ContinuationOptions
 from f4bif.errors import CaseError, DataError
 from f4bif.facts import (
@@ -21,7 +23,7 @@ from f4bif.facts import (
     SAS_STATE_NAMES,
     STATE_NAMES,
 )
-from f4bif.io import schema_periodic, schema_simulate, schema_tailor
+from f4bif.io import schema_aircraft, schema_periodic, schema_simulate, schema_tailor
 from f4bif.io.schedule_files import read_schedule
 from f4bif.io.schema import Context, Spec, suggest
 from f4bif.io.schema import Mapping as MappingSpec
@@ -80,6 +82,7 @@ class Start:
     file: str | None = None
     branch: str | None = None
     index: int = 0
+    trim: dict[str, float] = field(default_factory=dict)    # declarative aircraft: speed, gamma (SI, rad)
 
 
 @dataclass(frozen=True)
@@ -137,8 +140,10 @@ class Case:
     path: str | None
     text: str
     settings: dict[str, Any]
-    model: dict[str, Any]                 # kwargs for Aircraft.from_config (internal units)
-    controls: dict[str, float]            # all five controls
+    model: dict[str, Any]                 # kwargs for Aircraft.from_config (internal units); for a
+                                          # declarative aircraft: aircraft, definition, altitude, params,
+                                          # order, constants (SI)
+    controls: dict[str, float]            # all five controls (a declarative aircraft: all of its own)
     free: FreeParameter | None
     start: Start | None
     schedules: tuple[ScheduleEntry, ...]
@@ -156,6 +161,11 @@ class Case:
         """Raise a CaseError when `command` needs a section the case lacks."""
         if section not in self.settings:
             raise CaseError(f"is required by `f4bif {command}`", file=self.path, key=section)
+
+    @property
+    def declarative(self) -> bool:
+        """True when `model.aircraft` names a declarative definition (f4bif/aircraft), not the F-4."""
+        return "definition" in self.model
 
     @property
     def periodic(self):
@@ -233,8 +243,33 @@ def load_case_text(text: str, file: str | None = None, base_dir: str = ".") -> C
     specs.update({k: v[0] for k, v in _EXTRA_SECTIONS.items()})
     if data is None:
         raise CaseError("case file is empty", file=file)
+    definition = _definition(data, ctx)
+    if definition is not None:
+        specs.update(schema_aircraft.specs(definition))
+        settings = MappingSpec(specs).validate(data, "", ctx)
+        return _build_declarative(settings, definition, text, file, ctx)
     settings = MappingSpec(specs).validate(data, "", ctx)
     return _build(settings, text, file, ctx)
+
+
+def _definition(data: Any, ctx: Context):
+    """The declarative aircraft definition `model.aircraft` names (None for the F-4, `f4j`), read now so
+    that the rest of the case validates against its controls and parameters."""
+    model = data.get("model") if isinstance(data, dict) else None
+    name = model.get("aircraft") if isinstance(model, dict) else None
+    if name is None or name == "f4j" or not isinstance(name, str):
+        return None
+    where = name if os.path.isabs(name) or not os.path.exists(os.path.join(ctx.base_dir, name)) \
+        else os.path.join(ctx.base_dir, name)
+    interp = model.get("interpolation")
+    try:
+        d = load_definition(where, interpolation=interp if interp in schema_aircraft.KINDS else None)
+    except DataError as err:
+        if err.file:
+            raise CaseError.wrap(err) from None
+        raise ctx.error("model.aircraft", f"{err.message} (or f4j, the built-in F-4)", name) from None
+    schema_aircraft.declare_units(d)
+    return d
 
 
 def _to_internal_states(d: Mapping[str, float]) -> dict[str, float]:
@@ -256,6 +291,105 @@ def _build(s: dict, text: str, file: str | None, ctx: Context) -> Case:
             sections[name] = convert(s[name], s, ctx) if convert is not None else s[name]
     return Case(path=file, text=text, settings=s, model=model, controls=controls, free=free, start=start,
                 schedules=schedules, continuation=cont, output_h5=h5, plots=plots, sections=sections)
+
+
+def _build_declarative(s: dict, d, text: str, file: str | None, ctx: Context) -> Case:
+    """The validated settings of a case on a declarative aircraft as a `Case` (SI units)."""
+    m = s["model"]
+    fm = FlightModel(d, constants=m["constants"])
+    order = 13 if m["power"] == "lag" and 13 in fm.orders() else 12
+    h = m.get("altitude", d.condition["h"])
+    lo, hi = fm.h_range
+    if (lo is not None and h < lo) or (hi is not None and h > hi):
+        raise ctx.error("model.altitude", f"is outside the atmosphere {d.atmosphere!r} [{lo}, {hi}] m", h)
+    params = fm.params(m.get("params", {}))
+    free, controls = _declarative_controls(s, d, params, ctx)
+    model = {"aircraft": m["aircraft"], "definition": d, "altitude": float(h), "params": params,
+             "order": order, "constants": m["constants"]}
+    names = schema_aircraft.state_names(order)
+    st = s.get("start")
+    start = None
+    if st is not None and "trim" in st:
+        start = Start("trim", trim={"speed": st["trim"]["speed"], "gamma": np.radians(st["trim"]["gamma"])})
+    elif st is not None and "state" in st:
+        missing = [n for n in names if n not in st["state"]]
+        if missing:
+            raise ctx.error("start.state", f"needs every state of the model; missing {', '.join(missing)}")
+        start = Start("state", _to_internal_states(st["state"]))
+    elif st is not None:
+        fr = st["from_result"]
+        start = Start("from_result", file=fr["file"], branch=fr.get("branch"), index=fr["index"])
+    if s["schedules"]:
+        raise ctx.error("schedules", "schedules work with the built-in F-4 only (model.aircraft: f4j)")
+    cont = _continuation_section(s["continuation"], free, ctx)
+    known = set(names) | set(d.controls) | set(d.parameters)
+    h5, plots = _output_section(s, file, free, order, ctx, known=known)
+    sections = {}
+    for name, (spec, convert) in _EXTRA_SECTIONS.items():
+        if name not in s:
+            continue
+        if name == "simulate":
+            sections[name] = _declarative_simulate(s[name], s, ctx)
+        elif name == "tailor":
+            raise ctx.error("tailor", "tailoring works with the built-in F-4 only (model.aircraft: f4j)")
+        else:
+            sections[name] = convert(s[name], s, ctx) if convert is not None else s[name]
+    return Case(path=file, text=text, settings=s, model=model, controls=controls, free=free, start=start,
+                schedules=(), continuation=cont, output_h5=h5, plots=plots, sections=sections)
+
+
+def _declarative_controls(s: dict, d, params: dict, ctx: Context) -> tuple[FreeParameter | None, dict]:
+    """The free parameter and every control of the definition (SI), controls checked against their travel."""
+    free_s = s.get("free_parameter")
+    controls = {n: c.default for n, c in d.controls.items()}
+    for name, v in s["controls"].items():
+        c = d.controls[name]
+        controls[name] = v * c.to_si
+        if free_s is not None and free_s["name"] == name and free_s["beyond_travel"]:
+            continue
+        lo, hi = (t / c.to_si for t in c.travel)
+        if not lo <= v <= hi:
+            raise ctx.error(f"controls.{name}", f"is outside its travel {lo:g} ... {hi:g} {c.unit}", v)
+    if free_s is None:
+        return None, controls
+    name, lo, hi = free_s["name"], free_s["min"], free_s["max"]
+    if lo >= hi:
+        raise ctx.error("free_parameter.max", f"must be > `free_parameter.min` ({lo:g})", hi)
+    if name in d.controls:
+        c = d.controls[name]
+        f = c.to_si
+        if not free_s["beyond_travel"]:
+            tlo, thi = (t / f for t in c.travel)
+            for key, v in (("min", lo), ("max", hi)):
+                if not tlo <= v <= thi:
+                    raise ctx.error(f"free_parameter.{key}", f"is outside the travel of {name} ({tlo:g} ... "
+                                    f"{thi:g} {c.unit}; set beyond_travel: true to go past it)", v)
+        start = free_s.get("start", controls[name] / f)
+    else:
+        f = 1.0
+        start = free_s.get("start", params[name])
+    if not lo <= start <= hi:
+        raise ctx.error("free_parameter.start", f"must lie in [min, max] = [{lo:g}, {hi:g}]", start)
+    if name in d.controls:
+        controls[name] = start * f
+    else:
+        params[name] = start
+    return FreeParameter(name, lo * f, hi * f, start * f, 1.0), controls
+
+
+def _declarative_simulate(v: dict, s: dict, ctx: Context) -> dict:
+    """The `simulate` section of a declarative aircraft as the plain data `f4bif.runs.simulate` takes."""
+    t0, t1 = v["t_start"], v["t_end"]
+    if not t1 > t0:
+        raise ctx.error("simulate.t_end", f"must be > simulate.t_start ({t0:g} s)", t1)
+    if "start" not in s:
+        raise ctx.error("simulate", "needs an initial condition: a `start` section (trim, state, from_result)")
+    opts = dict(method=v["method"], rtol=v["rtol"], atol=v["atol"], sample_rate=v["sample_rate"])
+    if "max_step" in v:
+        opts["max_step"] = v["max_step"]
+    return {"t_span": (t0, t1), "options": opts, "programs": {}, "feedback": [], "actuators": [],
+            "use_schedules": False, "from_periodic": None,
+            "perturb": _to_internal_states(v.get("perturb") or {}), "plots": dict(v.get("plots") or {})}
 
 
 def _model_section(m: dict, ctx: Context) -> dict:
@@ -348,7 +482,7 @@ def _schedules_section(entries: list, free: FreeParameter | None, ctx: Context) 
 
 
 def _output_section(s: dict, file: str | None, free: FreeParameter | None, order: int,
-                    ctx: Context) -> tuple[str, tuple[dict[str, str], ...]]:
+                    ctx: Context, known: set | None = None) -> tuple[str, tuple[dict[str, str], ...]]:
     """`output`: the HDF5 path and the plots (every axis a state or a control of this model)."""
     out = s["output"]
     stem = s.get("name") or (os.path.splitext(os.path.basename(file))[0] if file else "case")
@@ -359,7 +493,8 @@ def _output_section(s: dict, file: str | None, free: FreeParameter | None, order
         plots = ({"x": free.name, "y": "alpha"},)
     else:
         plots = ()
-    known = set(STATE_NAMES) | set(CONTROL_NAMES) | (set(SAS_STATE_NAMES) if order == 10 else set())
+    if known is None:
+        known = set(STATE_NAMES) | set(CONTROL_NAMES) | (set(SAS_STATE_NAMES) if order == 10 else set())
     for i, p in enumerate(plots):
         for axis in ("x", "y"):
             if p[axis] not in known:

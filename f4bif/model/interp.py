@@ -5,23 +5,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.interpolate import Akima1DInterpolator, CubicSpline, PchipInterpolator
 
-from f4bif.units import display_unit, to_display
+from f4bif.errors import OutOfTableRange
 
 KINDS = ("cubic", "linear", "pchip", "akima")
-
-
-class OutOfTableRange(ValueError):
-    """A table was asked for a value outside its breakpoints (internal units in the attributes)."""
-
-    def __init__(self, variable: str, value: float, lo: float, hi: float):
-        self.variable = variable
-        self.value = float(np.real(value))
-        self.lo = float(lo)
-        self.hi = float(hi)
-        unit = display_unit(variable)
-        v, a, b = (to_display(variable, z) for z in (self.value, self.lo, self.hi))
-        sp = f" {unit}" if unit else ""
-        super().__init__(f"{variable} = {v:.6g}{sp} is outside the table range [{a:.6g}, {b:.6g}]{sp}")
 
 
 def _check_breakpoints(x: np.ndarray, name: str) -> None:

@@ -10,20 +10,26 @@ from typing import Any
 
 import numpy as np
 
+from f4bif.aircraft import FlightModel
 from f4bif.errors import CaseError, DataError
 from f4bif.facts import CONTROL_NAMES
 from f4bif.io.case import Case
 from f4bif.io.hdf5 import read_results
 from f4bif.model import Aircraft
 from f4bif.results import Branch
+from f4bif.runs.declarative import DeclarativeAircraft
 from f4bif.tailoring.schedule import Schedule
 from f4bif.tailoring.scheduled import scheduled_system
 
 DIRECTIONS = {"both": (+1, -1), "forward": (+1,), "backward": (-1,)}
 
 
-def build_aircraft(case: Case) -> Aircraft:
-    """`Aircraft.from_config` from the case's `model` section."""
+def build_aircraft(case: Case) -> Aircraft | DeclarativeAircraft:
+    """`Aircraft.from_config` from the case's `model` section; for a declarative aircraft
+    (`model.aircraft` a definition) its `FlightModel` with the case's altitude, parameters, controls and,
+    for a trim start, the trim (`DeclarativeAircraft`)."""
+    if case.declarative:
+        return _declarative(case)
     try:
         return Aircraft.from_config(**case.model)
     except DataError as err:
@@ -33,6 +39,27 @@ def build_aircraft(case: Case) -> Aircraft:
             raise
         raise CaseError(err.message, file=case.path, key=err.key, value=err.value,
                         has_value=err.has_value) from None
+
+
+def _declarative(case: Case) -> DeclarativeAircraft:
+    m = case.model
+    try:
+        fm = FlightModel(m["definition"], constants=m["constants"])
+        ac = DeclarativeAircraft(fm, h=m["altitude"], order=m["order"], params=dict(m["params"]),
+                                 controls=dict(case.controls), free=case.free.name if case.free else None)
+    except DataError as err:
+        raise CaseError.wrap(err, file=case.path, prefix="model") from None
+    if case.start is not None and case.start.kind == "trim":
+        try:
+            ac.trim(case.start.trim["speed"], case.start.trim["gamma"])
+        except DataError as err:
+            raise CaseError(err.message, file=case.path, key="start.trim", value=err.value,
+                            has_value=err.has_value) from None
+        if case.free is not None and not case.free.min <= ac.par0 <= case.free.max:
+            raise CaseError(f"the trim puts {case.free.name} at {ac.display(case.free.name, ac.par0):.6g}, "
+                            f"outside [free_parameter.min, free_parameter.max]", file=case.path,
+                            key="start.trim", value=ac.display(case.free.name, ac.par0))
+    return ac
 
 
 def build_schedules(case: Case) -> list[Schedule]:
@@ -48,6 +75,11 @@ def build_system(case: Case, ac: Aircraft, *, free: str | None = None, scale: fl
     if free is None:
         case.require("free_parameter", "continue")
         free = case.free.name
+    if isinstance(ac, DeclarativeAircraft):
+        try:
+            return ac.system(free)
+        except DataError as err:
+            raise CaseError.wrap(err, file=case.path, prefix="free_parameter") from None
     if scale is None:
         scale = case.free.scale if case.free is not None and case.free.name == free else 1.0
     system = ac.as_system(free=free, controls=case.controls, scale=scale)
@@ -58,6 +90,8 @@ def build_system(case: Case, ac: Aircraft, *, free: str | None = None, scale: fl
 def system_for_branch(case: Case, branch: Branch) -> Any:
     """The case's aircraft system with the branch's parameter free (its scale kept), schedules applied."""
     ac = build_aircraft(case)
+    if isinstance(ac, DeclarativeAircraft):
+        return build_system(case, ac, free=branch.parameter_name)
     free = branch.parameter_name if branch.parameter_name in CONTROL_NAMES else "delta_stab"
     return build_system(case, ac, free=free, scale=branch.scale)
 
@@ -96,6 +130,8 @@ def set_states(names, values: dict, x: np.ndarray, key: str, case: Case) -> np.n
 def start_point(case: Case, ac: Aircraft, system: Any) -> tuple[np.ndarray, np.ndarray]:
     """(x0, par0) in internal units. A trim request is solved here (raises TrimError with its message)."""
     case.require("start", "continue")
+    if isinstance(ac, DeclarativeAircraft):
+        return _declarative_start(case, ac, system)
     par0 = np.array(system.meta.get("par0", [case.controls[n] for n in system.par_names]), dtype=float)
     ifree = system.par_index(case.free.name)
     st = case.start
@@ -116,6 +152,21 @@ def start_point(case: Case, ac: Aircraft, system: Any) -> tuple[np.ndarray, np.n
     if st.kind == "trim" and not case.schedules and hasattr(ac, "trim"):
         x0 = np.asarray(ac.trim(u, x_guess=x0), dtype=float)
     return x0, par0
+
+
+def _declarative_start(case: Case, ac: DeclarativeAircraft, system: Any) -> tuple[np.ndarray, np.ndarray]:
+    """(x0, par0) of a declarative aircraft: its trim, an explicit state or a result point."""
+    st = case.start
+    names = tuple(system.state_names)
+    par0 = np.array(system.meta["par0"], dtype=float)
+    if st.kind == "from_result":
+        b = result_branch(st.file, st.branch, st.index, names, case=case, key="start.from_result")
+        if b.parameter_name == case.free.name:
+            par0[0] = float(b.parameter[st.index])
+        return np.array(b.states[st.index], dtype=float), par0
+    if st.kind == "trim":
+        return ac.x_trim.copy(), par0
+    return np.array([st.state[n] for n in names], dtype=float), par0
 
 
 def label_branch(b, case: Case, scale: float | None = None) -> None:
