@@ -7,7 +7,7 @@ SYSSTAMP := $(VENV)/.system-packages
 FIGS    := fig1 fig2 fig3 fig4 fig5 fig6 fig7 fig8 fig9 fig10
 PYTEST_ARGS ?=
 
-.PHONY: all venv system-packages test figures bench clean $(FIGS)
+.PHONY: all venv system-packages test figures f16 bench clean $(FIGS)
 
 all: test
 
@@ -46,6 +46,10 @@ bench: $(STAMP) $(SYSSTAMP)
 
 figures: $(STAMP)
 	OMP_NUM_THREADS=1 MPLBACKEND=Agg $(VPY) -m f4bif.figures
+
+# The F-16 low-fidelity bifurcation study: results/f16_*.h5, results/f16_*.png, results/F16_REPORT.md.
+f16: $(STAMP)
+	OMP_NUM_THREADS=1 MPLBACKEND=Agg $(VPY) -m f4bif.figures.f16_study
 
 # One figure: `make fig3` runs f4bif/figures/fig3_*.py and updates results/REPORT.md.
 $(FIGS): $(STAMP)

@@ -12,10 +12,15 @@ start:
   trim: {speed: 500 ft/s, gamma: 0}
 free_parameter: {name: delta_e, min: -25, max: 25}
 continuation:
-  ds: 0.02
-  ds_max: 0.05
-  max_steps: 3000
-  discover: false
+  ds: 0.05
+  ds_max: 0.5
+  max_steps: 1500
+  discover: true
+  discovery:
+    n_seeds: 24
+    n_par: 3
+    max_branches: 6
+    bounds: {alpha: [-10, 45], beta: [-20, 20], V: [60, 300], p: [-120, 120], q: [-60, 60], r: [-90, 90]}
 output:
   dir: results
   plots:

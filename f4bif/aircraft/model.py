@@ -360,3 +360,29 @@ class FlightModel:
 
         return ODESystem(f=f, n=len(names), npar=1, state_names=names, par_names=(free,),
                          meta={"aircraft": self.d.name, "h": h, "order": order})
+
+    def trim_system(self, h: float, gamma: float = 0.0, params: dict | None = None,
+                    controls: dict | None = None) -> ODESystem:
+        """The wings-level trim equations as an `ODESystem` for continuation in the airspeed: unknowns
+        z = (engine control, alpha, beta, pitch, roll and yaw controls), par = [V] (m/s), f(z, V) = the
+        derivatives of V, alpha, beta, p, q, r at the trim state of `trim` (power at its commanded value).
+        Its equilibria are trims; their stability is that of `as_system` at the trimmed controls."""
+        params = self.params(params)
+        fixed = self.controls(controls)
+        names = (self.engine.control, "alpha", "beta", self.roles["pitch"], self.roles["roll"], self.roles["yaw"])
+
+        def f(z, par):
+            V = par[0]
+            x = self._trim_state(z, V, h, gamma, 0.0)
+            xd = self.rhs(x, self._trim_controls(z, fixed), params)
+            return np.array([xd[0], xd[1], xd[2], xd[6], xd[7], xd[8]])
+
+        return ODESystem(f=f, n=6, npar=1, state_names=names, par_names=("V",),
+                         meta={"aircraft": self.d.name, "h": h, "gamma": gamma})
+
+    def trim_point(self, z, V: float, h: float, gamma: float = 0.0, controls: dict | None = None):
+        """(13 states, controls) of a point z of `trim_system` at airspeed V (SI)."""
+        c = self._trim_controls(z, self.controls(controls))
+        x = self._trim_state(z, V, h, gamma, 0.0)
+        power = self.engine.commanded_power(c[self.engine.control]) if self.engine.has_lag else 0.0
+        return np.array([float(np.real(v)) for v in x] + [float(power)]), c

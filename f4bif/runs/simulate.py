@@ -9,13 +9,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from f4bif.errors import CaseError
-from f4bif.facts import CONTROL_NAMES
 from f4bif.io.case import Case
 from f4bif.io.hdf5 import read_results, write_results
 from f4bif.model.trim import newton
 from f4bif.plot.time_history import DEFAULT_SERIES, save_projection, save_time_history
 from f4bif.runs import build
 from f4bif.runs.common import Progress, ShortRepr, say_nothing
+from f4bif.runs.declarative import DeclarativeAircraft
 from f4bif.simulate.metrics import departure, transition
 from f4bif.simulate.feedback import actuators_from_data, feedback_from_data
 from f4bif.simulate.integrate import SimulationOptions, SimulationResult, simulate
@@ -86,6 +86,10 @@ def initial_state(case: Case, ac, schedules, u0: np.ndarray, sec: dict) -> tuple
         x0, par = _periodic_start(sec, ac, case)
     elif case.start.kind == "from_result":
         x0, par = _equilibrium_start(case.start, ac, case)
+    elif isinstance(ac, DeclarativeAircraft):
+        x0 = ac.x_trim.copy() if case.start.kind == "trim" else \
+            np.array([case.start.state[n] for n in names], dtype=float)
+        par = {}
     else:
         st = case.start
         x0 = build.set_states(names, st.state, ac.default_state(alpha=st.state.get("alpha", 5.0 * np.pi / 180),
@@ -94,8 +98,8 @@ def initial_state(case: Case, ac, schedules, u0: np.ndarray, sec: dict) -> tuple
         if st.kind == "trim":
             x0 = _trimmed(ac, schedules, u0, x0)
     for k, v in par.items():
-        if k in CONTROL_NAMES:
-            u0[list(CONTROL_NAMES).index(k)] = v
+        if k in ac.control_names:
+            u0[list(ac.control_names).index(k)] = v
     for k, v in sec.get("perturb", {}).items():
         if k not in names:
             raise CaseError(f"is not a state of this model (states: {', '.join(names)})", file=case.path,
@@ -119,7 +123,8 @@ def run_simulate(case: Case, *, output: str | None = None, plots: bool = True, u
     ac = build.build_aircraft(case)
     on = sec["use_schedules"] if use_schedules is None else use_schedules
     schedules = [s.bind(ac.state_names, ac.control_names) for s in build.build_schedules(case)] if on else []
-    u0 = np.array([case.controls[c] for c in ac.control_names], float)
+    controls = ac.controls_si if isinstance(ac, DeclarativeAircraft) else case.controls
+    u0 = np.array([controls[c] for c in ac.control_names], float)
     say("initial state")
     x0, u0 = initial_state(case, ac, schedules, u0, sec)
     progs = ControlPrograms(tuple(ac.control_names), tuple(u0), programs_from_data(sec["programs"]))
