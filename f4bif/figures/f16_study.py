@@ -129,6 +129,7 @@ def _sp_lines(branches) -> list[str]:
         for sp in sorted(b.special_points, key=lambda s: s.index):
             x = sp.state
             v = {n: float(units.to_display(n, x[names.index(n)])) for n in ("alpha", "V", "beta", "p", "r")}
+            v = {n: (0.0 if abs(val) < 1e-9 else val) for n, val in v.items()}
             note = ""
             if sp.type == PointType.HB:
                 om, l1 = sp.data.get("frequency"), sp.data.get("lyapunov")
@@ -184,11 +185,11 @@ def periodic(results: pathlib.Path, eq_h5: pathlib.Path) -> list[str]:
         names = list(fam.state_names)
         de = np.degrees(fam.parameter)
         amp = np.degrees(fam.state_max[:, names.index("alpha")] - fam.state_min[:, names.index("alpha")])
-        stab = [bool(np.all(np.sort(np.abs(m))[:-1] < 1.0 + 1e-3)) for m in fam.multipliers]
+        stab = [bool(np.all(np.abs(np.delete(m, np.argmin(np.abs(m - 1.0)))) < 1.0)) for m in fam.multipliers]
         out.append(f"* {fam.id}: {fam.n_points} orbits, delta_e {de.min():.4g} ... {de.max():.4g} deg, period "
                    f"{fam.period.min():.3f} ... {fam.period.max():.3f} s, alpha amplitude (max - min) up to "
-                   f"{amp.max():.2f} deg, {sum(stab)} orbits with all non-trivial multipliers inside the unit "
-                   f"circle; stopped: {fam.stop_reason}")
+                   f"{amp.max():.2f} deg, {sum(stab)} orbits stable (every Floquet multiplier but the "
+                   f"one nearest 1 inside the unit circle); stopped: {fam.stop_reason}")
         for sp in fam.special_points:
             out.append(f"  * {sp.type.value} at delta_e {np.degrees(sp.parameter[fam.parameter_name]):.4g} deg")
     out += ["", "Plots: " + ", ".join(f"`{pathlib.Path(q).name}`" for q in res.plot_paths), ""]
