@@ -15,7 +15,6 @@ from f4bif.io.case import _EXTRA_SECTIONS
 from f4bif.io.schema import List, Mapping, Path, Scalar, Spec
 from f4bif.io.sections import CORE_SECTIONS, StateMapping
 from f4bif.io.schema_simulate import PROGRAM_KINDS
-from f4bif.units import display_unit
 
 _TYPE = {float: "number", int: "integer", bool: "true/false", str: "string"}
 
