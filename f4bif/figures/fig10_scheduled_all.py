@@ -9,12 +9,14 @@ import time
 import numpy as np
 
 from f4bif import units
-from f4bif.calibration.branches import label_branches
+from f4bif.calibration.branches import ORDER, label_branches
 from f4bif.figures import case_path
-from f4bif.figures.fig8_scheduled import run_scheduled_case
+from f4bif.figures.fig8_scheduled import run_scheduled_case, scheduled_case
 from f4bif.io.case import load_case_text
+from f4bif.plot.diagrams import save_diagram
 from f4bif.plot.schedule import save_scheduled_diagram
 from f4bif.report import ReportRow
+from f4bif.runs.common import plot_file
 from f4bif.runs.continue_ import run_continue
 
 SPIN_RATE = 5.0 * np.pi / 180      # |p| or |r| above this (rad/s) on a branch at alpha > 0: a spin branch
@@ -47,6 +49,20 @@ def describe(b) -> dict:
     return out
 
 
+def _in_letter_order(branches):
+    """Branches in the order of their letters (A, C, D, E, I), so that each letter keeps its colour."""
+    return sorted(branches, key=lambda b: (ORDER.index(b.label) if b.label in ORDER else len(ORDER), b.id))
+
+
+def _redraw_case_plots(res, results_dir: pathlib.Path) -> None:
+    """The case's own diagrams again, now with the branch letters (the result file keeps its ids)."""
+    case = scheduled_case("fig10_scheduled_all", results_dir)
+    branches = _in_letter_order(res.branches)
+    for p in case.plots:
+        save_diagram(plot_file(res.h5_path, p, f"{p['y']}_vs_{p['x']}"), branches, x=p["x"], y=[p["y"]],
+                     title=p.get("title"))
+
+
 def original_spins(results_dir: pathlib.Path) -> list[dict]:
     """The same discovery on the original system (schedule off), for comparison; written to
     <results_dir>/fig10_original_all.h5."""
@@ -65,12 +81,13 @@ def run(results_dir: pathlib.Path) -> list[ReportRow]:
     study = run_scheduled_case("fig10_scheduled_all", results_dir)
     res, sched = study.run, study.schedule
     label_branches(res.branches)              # A trim, C steep spin, D flat spin, E autorotation, I inverted
+    _redraw_case_plots(res, results_dir)
     spins = [describe(b) for b in spin_branches(res.branches)]
     try:
         t = study.transition(units.from_display("delta_stab", -8.0))
         for yname in ("alpha", "p"):
             save_scheduled_diagram(str(pathlib.Path(results_dir) / f"fig10_scheduled_all_{yname}.png"),
-                                   res.branches, t, sched, y=yname,
+                                   res.branches[:1] + _in_letter_order(res.branches[1:]), t, sched, y=yname,
                                    title="scheduled system, all branches (paper fig. 10)")
     except ValueError:       # the main branch has no transition: the case's own plots remain
         pass

@@ -44,6 +44,13 @@ def save_figure(path: str, branch, lam_r, re_c) -> str:
     a2.plot(d_stab, lam_r, ".", ms=2.5, color="C1", label="smallest real eigenvalue")
     a2.plot(d_stab, re_c, ".", ms=2.5, color="C2", label="real part of least-damped complex pair")
     a2.axhline(0.0, color="k", lw=0.6)
+    real_ends = np.nonzero(np.isfinite(lam_r))[0]
+    if real_ends.size and real_ends.size < lam_r.size:       # say where the real eigenvalue is gone
+        gone = d_stab[~np.isfinite(lam_r)]
+        a2.text(0.01, 0.03, f"no real eigenvalue on branch A for delta_stab {np.nanmin(gone):.1f} ... "
+                f"{np.nanmax(gone):.1f} deg\n(every eigenvalue there is one of a complex pair)",
+                transform=a2.transAxes, fontsize=7, va="bottom",
+                bbox=dict(facecolor="white", edgecolor="0.7", alpha=0.9))
     a2.set_ylabel("eigenvalue [1/s]")
     a2.set_xlabel(style.axis_label("delta_stab"))
     a2.set_ylim(-0.6, 0.4)

@@ -43,17 +43,18 @@ def save_figure(path: str, d_stab_deg, sens, lam, others: dict[str, np.ndarray] 
     a1.set_ylabel("second-smallest real\neigenvalue [1/s]")
     a1.grid(True, alpha=0.3)
     a2.plot(d_stab_deg, sens, ".", ms=2.5, color="C3")
-    a2.set_ylabel("d lambda / d delta_r\n[1/s per deg]")
+    a2.set_ylabel(r"$\partial\lambda / \partial\delta_r$" + "\n[1/s per deg]")
     a2.grid(True, alpha=0.3)
     if others:
         a3 = axes[2]
         for i, (name, v) in enumerate(others.items()):
-            a3.plot(d_stab_deg, v, ".", ms=2.5, color=f"C{i + 4}", label=f"d lambda / d {name}")
+            a3.plot(d_stab_deg, v, ".", ms=2.5, color=f"C{i + 4}",
+                    label=r"$\partial\lambda / \partial$" + style.SYMBOLS.get(name, name))
         a3.set_ylabel("sensitivity to the symmetric\ncontrols [1/s per deg]")
         a3.legend(fontsize=8)
         a3.grid(True, alpha=0.3)
-    axes[-1].set_xlabel("delta_stab [deg]")
-    a1.set_title("Fig. 6: sensitivity of the second-smallest real eigenvalue to delta_r (branch A, exact)",
+    axes[-1].set_xlabel(style.axis_label("delta_stab"))
+    a1.set_title(r"Fig. 6: sensitivity of the second-smallest real eigenvalue to $\delta_r$ (branch A, exact)",
                  fontsize=9)
     fig.tight_layout()
     return style.save_figure(fig, path)

@@ -17,8 +17,8 @@ def draw_schedule(ax, schedule, branch=None, travel: float | None = None) -> Non
     s, c = schedule.state, schedule.control
     grid = np.linspace(schedule.start, schedule.end, 400)
     vals = np.array([float(np.real(schedule.value(g))) for g in grid])
-    ax.plot(units.to_display(s, grid), units.to_display(c, vals), color=style.color(0), linewidth=0.8,
-            alpha=0.5, label=f"schedule ({schedule.kind})")
+    ax.plot(units.to_display(s, grid), units.to_display(c, vals), color="k", linewidth=0.9, linestyle=":",
+            zorder=4, label=f"schedule ({schedule.kind} interpolant)")
     if branch is not None and branch.n_points:
         xs = units.to_display(s, branch.parameter)
         ys = units.to_display(c, branch.states[:, list(branch.state_names).index(c)])
@@ -31,9 +31,11 @@ def draw_schedule(ax, schedule, branch=None, travel: float | None = None) -> Non
                 st = bool(stable[i0])
                 lab = ("original system stable" if st else "original system unstable") if first[st] else None
                 first[st] = False
-                ax.plot(xs[i0:j + 1], ys[i0:j + 1], color=style.color(1),
-                        **(style.STABLE if st else style.UNSTABLE), label=lab)
+                kw = dict(style.STABLE if st else style.UNSTABLE)
+                kw["linewidth"] = kw["linewidth"] * 2.0                  # under the schedule's dotted line
+                ax.plot(xs[i0:j + 1], ys[i0:j + 1], color=style.color(1), alpha=0.75, label=lab, **kw)
                 i0 = i
+        _mark_points(ax, branch, s, c)
     if travel is not None:
         t = float(units.to_display(c, travel))
         for v in (t, -t):
@@ -42,13 +44,28 @@ def draw_schedule(ax, schedule, branch=None, travel: float | None = None) -> Non
     style.label_axes(ax, s, c, legend=True)
 
 
+def _mark_points(ax, branch, s: str, c: str) -> None:
+    """The special points of the swap continuation (Hopf circles, fold squares) at (state, control)."""
+    ic = list(branch.state_names).index(c)
+    seen = set()
+    for sp in branch.special_points:
+        t = getattr(sp.type, "value", str(sp.type))
+        if t not in style.MARKERS or s not in sp.parameter:
+            continue
+        ax.plot([units.to_display(s, sp.parameter[s])], [units.to_display(c, np.asarray(sp.state)[ic])],
+                color=style.color(1), linestyle="none", zorder=5, label=None if t in seen else t,
+                **style.MARKERS[t])
+        seen.add(t)
+
+
 def save_schedule_plot(path: str, schedule, branch=None, travel: float | None = None,
                        title: str | None = None) -> str:
     """Write the schedule figure (atomically, format from the suffix); returns the path."""
     plt = style.pyplot()
     fig, ax = plt.subplots(figsize=style.FIGSIZE)
     draw_schedule(ax, schedule, branch, travel)
-    ax.set_title(title or f"{schedule.control} schedule against {schedule.state}")
+    ax.set_title(title or f"schedule {style.SYMBOLS.get(schedule.control, schedule.control)} "
+                          f"({schedule.control}) against {style.SYMBOLS.get(schedule.state, schedule.state)}")
     fig.tight_layout()
     return style.save_figure(fig, path)
 
@@ -71,11 +88,13 @@ def save_transition_eigenvalues(path: str, branch, schedule, original, par0, sum
                                                                     bound.apply(branch.states[k], par)))))
     ev_o = np.array(ev_o)
     ev_s = np.array([np.sort_complex(w) for w in branch.eigenvalues[idx]])
-    fig, axes = plt.subplots(2, 1, figsize=(style.FIGSIZE[0], style.FIGSIZE[1] * 1.4), sharex=True)
+    fig, axes = plt.subplots(2, 1, figsize=(style.FIGSIZE[0] + 1.8, style.FIGSIZE[1] * 1.4), sharex=True)
     for ax, ev, title in ((axes[0], ev_s, "scheduled system"), (axes[1], ev_o, "original system, control frozen")):
         for j in range(ev.shape[1]):
-            ax.plot(s[order], ev[order, j].real, ".", markersize=2.5, color=style.color(j))
-        ax.axhline(0.0, color="0.3", linewidth=0.8)
+            ax.plot(s[order], ev[order, j].real, ".", markersize=2.5, color=style.color(j),
+                    label="Re $\\lambda$ (one colour per eigenvalue, sorted)" if j == 0 else None)
+        ax.axhline(0.0, color="0.3", linewidth=0.8, label="stability boundary")
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
         ax.set_ylabel(r"Re $\lambda$ [1/s]")
         ax.set_title(title, fontsize=9)
         ax.grid(True, alpha=0.3)
@@ -101,13 +120,13 @@ def save_scheduled_diagram(path: str, branches, summary, schedule, x: str = "del
 
     shown = [dataclasses.replace(main, special_points=[sp for sp in main.special_points if not on_transition(sp)])]
     shown += list(branches[1:])
-    fig, ax = plt.subplots(figsize=style.FIGSIZE)
+    fig, ax = plt.subplots(figsize=(style.FIGSIZE[0] + 1.6, style.FIGSIZE[1]))
     draw(ax, shown, x, y)
     if summary.n_lp_on_transition:
         xt = float(units.to_display(x, summary.p_fixed))
-        yt = float(units.to_display(y, 0.5 * (lo + hi)))
-        ax.annotate(f"{summary.n_lp_on_transition} LPs within {units.to_display(x, summary.p_spread):.1g}°\n"
-                    f"of {xt:g}° (schedule wiggles)", (xt, yt), textcoords="offset points", xytext=(8, 0),
-                    fontsize=7, va="center")
+        ax.text(0.99, 0.02, f"transition at {xt:g}°: {summary.n_lp_on_transition} LPs within "
+                f"{units.to_display(x, summary.p_spread):.1g}° (schedule wiggles), not drawn",
+                transform=ax.transAxes, ha="right", va="bottom", fontsize=7,
+                bbox=dict(facecolor="white", edgecolor="0.7", alpha=0.9))
     style.finish(fig, ax, title)
     return style.save_figure(fig, path)

@@ -12,7 +12,9 @@ from f4bif.plot import style
 from f4bif.plot.diagrams import draw
 from f4bif.results import Branch
 
-DEFAULT_SERIES = ("alpha", "beta", "p", "q", "V", "phi", "delta_stab", "delta_tv", "delta_a")
+DEFAULT_SERIES = ("alpha", "beta", "p", "q", "r", "V", "phi", "delta_stab", "delta_tv", "delta_a")
+# Trajectories over a diagram: black and magenta, colours no branch of `style.COLORS` has.
+TRAJECTORY_COLORS = ("#000000", "#c2185b", "#00838f")
 _DERIVED_LABELS = {"n_z": r"$n_z$", "n_y": r"$n_y$", "n_x": r"$n_x$", "gamma": r"$\gamma$ [deg]",
                    "h_dot": r"$\dot h$ [m/s]"}
 
@@ -46,15 +48,19 @@ def time_history_figure(runs: Sequence[tuple[str, object]], series: Sequence[str
                 ax.plot([res.t[-1]], [_series(res, name)[-1]], color=style.color(j), marker="x", linestyle="none")
         ax.set_ylabel(_label(name), fontsize=9)
         ax.grid(True, alpha=0.3)
-    for ax in axes[-1, :]:
-        ax.set_xlabel("time [s]")
     for k in range(len(series), nrow * ncol):
         axes[k % nrow, k // nrow].set_visible(False)
-    if any(lab for lab, _ in runs):
-        axes[0, 0].legend(fontsize=8, loc="best")
+    for col in range(ncol):                                   # every column's lowest panel says time
+        last = max(k % nrow for k in range(len(series)) if k // nrow == col)
+        axes[last, col].set_xlabel("time [s]")
+        axes[last, col].tick_params(labelbottom=True)
+    if any(lab for lab, _ in runs):                      # one legend above the panels, over no trace
+        handles, labels = axes[0, 0].get_legend_handles_labels()
+        fig.legend(handles, labels, fontsize=8, loc="upper center", ncol=max(1, len(labels)),
+                   bbox_to_anchor=(0.5, 1.0), frameon=False)
     if title:
-        fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
+        fig.suptitle(title, fontsize=10, y=1.04 if any(lab for lab, _ in runs) else 0.98)
+    fig.tight_layout(rect=(0, 0, 1, 0.95) if any(lab for lab, _ in runs) else None)
     return fig
 
 
@@ -62,17 +68,19 @@ def projection_figure(runs: Sequence[tuple[str, object]], branches: Sequence[Bra
                       y: str = "alpha", title: str | None = None):
     """The equilibrium branches (solid stable, dashed unstable) with the trajectories y(t) against x(t)."""
     plt = style.pyplot()
-    fig, ax = plt.subplots(figsize=style.FIGSIZE)
+    fig, ax = plt.subplots(figsize=(style.FIGSIZE[0] + 1.8, style.FIGSIZE[1]))
     draw(ax, branches, x, y, legend=False)
     for j, (label, res) in enumerate(runs):
         xs, ys = _series(res, x), _series(res, y)
-        c = style.COLORS[(j + 3) % len(style.COLORS)]
+        c = TRAJECTORY_COLORS[j % len(TRAJECTORY_COLORS)]      # never a branch's colour
         ax.plot(xs, ys, color=c, linewidth=0.9, alpha=0.9, label=f"time history{': ' + label if label else ''}")
-        ax.plot([xs[0]], [ys[0]], color=c, marker="o", markersize=4, linestyle="none")
-        ax.plot([xs[-1]], [ys[-1]], color=c, marker="x" if res.status == 1 else "s", markersize=6, linestyle="none")
+        ax.plot([xs[0]], [ys[0]], color=c, marker=">", markersize=6, linestyle="none",
+                label="start" if j == 0 else None)
+        ax.plot([xs[-1]], [ys[-1]], color=c, marker="X" if res.status == 1 else "*", markersize=8,
+                linestyle="none", label=("end (left the tables)" if res.status == 1 else "end") if j == 0 else None)
     ax.set_xlabel(style.axis_label(x))
     ax.set_ylabel(style.axis_label(y))
-    ax.legend(fontsize=8, loc="best")
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
     if title:
         ax.set_title(title, fontsize=10)
     fig.tight_layout()
