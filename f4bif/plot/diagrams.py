@@ -98,12 +98,43 @@ def no_rounding_noise(ax) -> None:
         ax.set_ylim(mid - 1.0, mid + 1.0)
 
 
+# Measures of periodic orbits that `--y` accepts besides a state (whose cycle maximum is drawn):
+# period, l2 (AUTO's L2 norm of the orbit, internal units), amplitude:<state> (max - min),
+# max:<state>, min:<state>.
+CYCLE_MEASURES = ("period", "l2", "amplitude:", "max:", "min:")
+
+
+def cycle_measure(pb: PeriodicBranch, name: str) -> tuple[np.ndarray, str] | None:
+    """(values per orbit, axis label) of a cycle measure, or None when `name` is none for this branch."""
+    if name == "period":
+        return np.asarray(pb.period, float), "period [s]"
+    if name == "l2":
+        prof = np.asarray(pb.profiles, float)                  # (N, M, n)
+        mesh = np.asarray(pb.mesh, float)                      # (N, M), normalised time in [0, 1]
+        sq = np.sum(prof * prof, axis=2)
+        dt = np.diff(mesh, axis=1)
+        return np.sqrt(np.sum(0.5 * (sq[:, 1:] + sq[:, :-1]) * dt, axis=1)), "L2 norm of the orbit (internal units)"
+    kind, _, state = name.partition(":")
+    if kind in ("amplitude", "max", "min") and state in pb.state_names:
+        k = list(pb.state_names).index(state)
+        hi = units.to_display(state, np.asarray(pb.state_max, float)[:, k])
+        lo = units.to_display(state, np.asarray(pb.state_min, float)[:, k])
+        v = {"amplitude": hi - lo, "max": hi, "min": lo}[kind]
+        u = units.display_unit(state)
+        word = {"amplitude": "amplitude (max - min) of", "max": "maximum of", "min": "minimum of"}[kind]
+        return np.asarray(v, float), f"{word} {style.SYMBOLS.get(state, state)}" + (f" [{u}]" if u else "")
+    return None
+
+
 def known_names(branches: Iterable[Branch], periodic: Iterable[PeriodicBranch] = ()) -> list[str]:
     names: list[str] = []
     for b in list(branches) + list(periodic):
         for n in (b.parameter_name, *b.state_names, *getattr(b, "extra", {}).keys()):
             if n not in names:
                 names.append(n)
+    if list(periodic):
+        pb = list(periodic)[0]
+        names += ["period", "l2"] + [f"{k}:{s}" for k in ("amplitude", "max", "min") for s in pb.state_names]
     return names
 
 
@@ -144,6 +175,19 @@ def draw(ax, branches: Sequence[Branch], x: str, y: str, periodic: Sequence[Peri
             placed[t].append((px, py))
             ax.plot([px], [py], color=c, linestyle="none", **style.MARKERS[t])
     for j, pb in enumerate(periodic):
+        measure = cycle_measure(pb, y) if x == pb.parameter_name else None
+        if measure is not None and y not in pb.state_names:
+            xs = units.to_display(x, np.asarray(pb.parameter, float))
+            st = np.asarray(pb.stable, bool)
+            c = style.color(len({v[0] for v in groups.values()}) + j)
+            lab = pb.label or pb.id
+            ax.plot(xs[st], measure[0][st], color=c, label=f"{lab}, stable" if st.any() else None,
+                    **style.CYCLE_STABLE)
+            ax.plot(xs[~st], measure[0][~st], color=c, label=f"{lab}, unstable" if (~st).any() else None,
+                    **style.CYCLE_UNSTABLE)
+            ax.set_ylabel(measure[1])
+            drawn += 1
+            continue
         if x != pb.parameter_name or y not in pb.state_names:
             continue
         k = list(pb.state_names).index(y)
@@ -163,8 +207,43 @@ def draw(ax, branches: Sequence[Branch], x: str, y: str, periodic: Sequence[Peri
                         linestyle="none", **style.MARKERS[t])
         drawn += 1
     no_rounding_noise(ax)
-    style.label_axes(ax, x, y, scale, legend=bool(legend and drawn), outside=True)
+    measured = any(cycle_measure(pb, y) is not None and y not in pb.state_names for pb in periodic)
+    style.label_axes(ax, x, None if measured else y, scale, legend=bool(legend and drawn), outside=True)
     return drawn
+
+
+def eigenvalue_figure(branches: Sequence[Branch], x: str, locus: bool = False, title: str | None = None):
+    """The eigenvalues along every branch that stores them: real parts against x (one colour per branch,
+    filled where the point is stable), or the root locus (imaginary against real part, coloured by x)."""
+    plt = style.pyplot()
+    fig, ax = plt.subplots(figsize=(style.FIGSIZE[0] + 1.6, style.FIGSIZE[1]))
+    have = [b for b in branches if b.eigenvalues is not None and b.n_points and _values(b, x) is not None]
+    if not have:
+        raise DataError("no branch of the result stores eigenvalues against this variable", key="--x", value=x)
+    groups = _mirror_groups(have)
+    sc = None
+    for b in have:
+        ev = np.asarray(b.eigenvalues)
+        xs = _values(b, x)
+        gi, gname = groups[b.id]
+        if locus:
+            sc = ax.scatter(ev.real.ravel(), ev.imag.ravel(), c=np.repeat(xs, ev.shape[1]), s=3, cmap="viridis")
+        else:
+            ax.plot(np.repeat(xs, ev.shape[1]), ev.real.ravel(), ".", markersize=2, color=style.color(gi),
+                    label=gname)
+    if locus:
+        ax.axvline(0.0, color="0.3", linewidth=0.8)
+        ax.set_xlabel(r"Re $\lambda$ [1/s]")
+        ax.set_ylabel(r"Im $\lambda$ [rad/s]")
+        fig.colorbar(sc, ax=ax, label=style.axis_label(x))
+    else:
+        ax.axhline(0.0, color="0.3", linewidth=0.8, label="stability boundary")
+        ax.set_xlabel(style.axis_label(x))
+        ax.set_ylabel(r"Re $\lambda$ [1/s]")
+        ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
+    ax.grid(True, alpha=0.3)
+    style.finish(fig, ax, title)
+    return fig
 
 
 def figure(branches: Sequence[Branch], x: str, y: Sequence[str], periodic: Sequence[PeriodicBranch] = (),
