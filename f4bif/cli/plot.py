@@ -35,9 +35,9 @@ def plot(results: tuple[str, ...], x: str, y: tuple[str, ...], eigenvalues: str 
     at branch points; cycles as filled (stable) or open (unstable) circles. Angles in degrees, rates in
     deg/s.
 
-    Examples: f4bif plot results/fig1_baseline.h5 --x delta_stab --y alpha --y p;
-    f4bif plot results/fig2_wing_rock.h5 --x delta_stab --y period --y amplitude:phi;
-    f4bif plot a.h5 b.h5 --x delta_stab --y alpha;  f4bif plot results/fig1_baseline.h5 --x delta_stab --eigenvalues real
+    Also: --y period --y amplitude:phi for cycle families, two result files overlaid, --eigenvalues real.
+
+    Example: f4bif plot results/fig1_baseline.h5 --x delta_stab --y alpha --y p
     """
     if not y and eigenvalues is None:
         raise CaseError("give at least one --y (or --eigenvalues)", key="--y")
