@@ -270,3 +270,13 @@ def label_branch(b, case: Case, scale: float | None = None) -> None:
 def trim(case: Case, u: np.ndarray, x_guess: np.ndarray) -> np.ndarray:
     """The trim of the case's aircraft at controls `u` (internal units) from `x_guess`."""
     return np.asarray(build_aircraft(case).trim(u, x_guess=x_guess), dtype=float)
+
+
+def table_meta(ac) -> dict:
+    """/meta attributes naming the aerodynamic tables used: coefficient -> SHA-256 of its file, the
+    coefficients taken from the shipped set and the scaled ones (empty for a stand-in model)."""
+    t = getattr(getattr(ac, "aero", None), "tables", None)
+    if t is None or not getattr(t, "files", None):
+        return {}
+    return {"table_sha256": t.sha256(), "table_source": t.source, "table_fallbacks": list(t.fallbacks),
+            "table_scale": dict(t.scale)}

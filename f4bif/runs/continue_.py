@@ -39,16 +39,6 @@ class ContinueResult(ShortRepr):
         return f"{len(self.branches)} branch(es), {n} points, h5={self.h5_path!r}, {self.runtime_s:.2f} s"
 
 
-def table_meta(ac) -> dict:
-    """/meta attributes naming the aerodynamic tables used: coefficient -> SHA-256 of its file, the
-    coefficients taken from the shipped set and the scaled ones (empty for a stand-in model)."""
-    t = getattr(getattr(ac, "aero", None), "tables", None)
-    if t is None or not getattr(t, "files", None):
-        return {}
-    return {"table_sha256": t.sha256(), "table_source": t.source, "table_fallbacks": list(t.fallbacks),
-            "table_scale": dict(t.scale)}
-
-
 def run_continue(case: Case, *, output: str | None = None, plots: bool = True,
                  progress: Progress | None = None,
                  labeller: Callable[[list[Branch]], object] | None = None) -> ContinueResult:
@@ -93,7 +83,7 @@ def run_continue(case: Case, *, output: str | None = None, plots: bool = True,
     say("writing results")
     h5 = output or case.output_h5
     write_results(h5, branches=branches, case_text=case.text, settings=case.settings,
-                  meta={**meta, "runtime_s": runtime, "timings": timings, **table_meta(ac)})
+                  meta={**meta, "runtime_s": runtime, "timings": timings, **build.table_meta(ac)})
     plot_paths = []
     if plots and case.plots:
         say("plots")

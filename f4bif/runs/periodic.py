@@ -127,7 +127,8 @@ def run_periodic(case: Case, *, output: str | None = None, plots: bool = True,
     say("writing results")
     h5 = output or case.output_h5
     write_results(h5, branches=[eq], periodic=families, case_text=case.text, settings=case.settings,
-                  meta={"case_name": case.name, "command": "periodic", "runtime_s": runtime, "timings": timings})
+                  meta={"case_name": case.name, "command": "periodic", "runtime_s": runtime, "timings": timings,
+                        **build.table_meta(ac)})
     paths = []
     if plots:
         say("plots")

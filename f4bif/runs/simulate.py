@@ -142,7 +142,8 @@ def run_simulate(case: Case, *, output: str | None = None, plots: bool = True, u
     extra[group]["@attrs"]["schedules"] = bool(schedules)
     extra[group]["@attrs"]["feedback"] = bool(use_feedback and sec["feedback"])
     write_results(h5, extra_groups=extra, case_text=case.text, settings=case.settings,
-                  meta={"case_name": case.name, "command": "simulate", "runtime_s": runtime})
+                  meta={"case_name": case.name, "command": "simulate", "runtime_s": runtime,
+                        **build.table_meta(ac)})
     paths = []
     if plots:
         say("plots")
@@ -172,7 +173,8 @@ def run_simulate_pair(case: Case, *, output: str, name: str | None = None) -> tu
     g2["@attrs"].update(schedules=False, feedback=False)
     write_results(output, extra_groups={"simulation": g1, "simulation_baseline": g2}, case_text=case.text,
                   settings=case.settings, meta={"case_name": name or case.name, "command": "simulate",
-                                                "runtime_s": sched.runtime_s + base.runtime_s})
+                                                "runtime_s": sched.runtime_s + base.runtime_s,
+                                                **build.table_meta(build.build_aircraft(case))})
     sched.h5_path = base.h5_path = output
     return sched, base
 

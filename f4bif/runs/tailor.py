@@ -159,7 +159,7 @@ def run_tailor(case: Case, *, output: str | None = None, schedule_csv: str | Non
                                                           f"{os.path.splitext(os.path.basename(h5))[0]}_schedule.csv")
     br.label = "schedule"
     write_results(h5, branches=[br], case_text=case.text, settings=case.settings,
-                  meta={"case_name": case.name, "command": "tailor", "runtime_s": runtime})
+                  meta={"case_name": case.name, "command": "tailor", "runtime_s": runtime, **build.table_meta(ac)})
     write_schedule(sched, h5, group="schedule")
     write_schedule(sched, csv)
     paths = []
