@@ -43,28 +43,28 @@ def _case(write_case, tmp_path, text=CASE):
 def test_section_converts_to_internal_units(write_case, tmp_path):
     c = load_case(_case(write_case, tmp_path))
     sec = c.sections["simulate"]
-    assert sec["t_span"] == (0.0, 3.0)
+    assert sec.t_span == (0.0, 3.0)
     # plain data (no engine objects), built into programs, laws and actuators by f4bif.simulate
-    assert sec["programs"]["delta_stab"] == [{"kind": "ramp", "t0": 0.5, "t1": 2.5, "start": pytest.approx(np.radians(-2)),
+    assert sec.programs["delta_stab"] == [{"kind": "ramp", "t0": 0.5, "t1": 2.5, "start": pytest.approx(np.radians(-2)),
                                               "end": pytest.approx(np.radians(-4))}]
-    progs = programs_from_data(sec["programs"])
+    progs = programs_from_data(sec.programs)
     ramp = progs["delta_stab"]
     assert isinstance(ramp, Ramp) and ramp.start == pytest.approx(np.radians(-2)) and ramp.end == pytest.approx(np.radians(-4))
     dbl = progs["delta_a"]
     assert isinstance(dbl, Sum) and isinstance(dbl.parts[0], Constant) and isinstance(dbl.parts[1], Doublet)
     assert dbl.value(0.75) == pytest.approx(np.radians(2))
-    (law,) = feedback_from_data(sec["feedback"])
+    (law,) = feedback_from_data(sec.feedback)
     assert law.gain == pytest.approx(-0.5) and law.when.threshold == pytest.approx(np.radians(0.5))
-    (act,) = actuators_from_data(sec["actuators"])
+    (act,) = actuators_from_data(sec.actuators)
     assert act.hi == pytest.approx(np.radians(22)) and act.rate == pytest.approx(np.radians(60))
-    assert SimulationOptions(**sec["options"]).rtol == 1e-7
+    assert SimulationOptions(**sec.options).rtol == 1e-7
 
 
 def test_a_lone_pulse_rides_on_the_controls_value(write_case, tmp_path):
     text = CASE.replace("{control: delta_a, doublet: {t: 0.5, half_width: 0.5, amplitude: 2}}",
                         "{control: delta_stab, pulse: {t: 0.5, duration: 1, amplitude: 2}}")
     text = text.replace("    - {control: delta_stab, ramp: {t0: 0.5, t1: 2.5, to: -4}}\n", "")
-    p = programs_from_data(load_case(_case(write_case, tmp_path, text)).sections["simulate"]["programs"])
+    p = programs_from_data(load_case(_case(write_case, tmp_path, text)).sections["simulate"].programs)
     s = p["delta_stab"]
     assert isinstance(s, Sum) and isinstance(s.parts[1], Pulse)
     assert float(s.value(0.0)) == pytest.approx(np.radians(-2)) and float(s.value(1.0)) == pytest.approx(0.0)

@@ -398,7 +398,7 @@ def _declarative_controls(s: dict, d, params: dict, ctx: Context) -> tuple[FreeP
     return FreeParameter(name, lo * f, hi * f, start * f, 1.0), controls
 
 
-def _declarative_simulate(v: dict, s: dict, ctx: Context) -> dict:
+def _declarative_simulate(v: dict, s: dict, ctx: Context) -> schema_simulate.SimulateSection:
     """The `simulate` section of a declarative aircraft as the plain data `f4bif.runs.simulate` takes."""
     t0, t1 = v["t_start"], v["t_end"]
     if not t1 > t0:
@@ -408,9 +408,10 @@ def _declarative_simulate(v: dict, s: dict, ctx: Context) -> dict:
     opts = dict(method=v["method"], rtol=v["rtol"], atol=v["atol"], sample_rate=v["sample_rate"])
     if "max_step" in v:
         opts["max_step"] = v["max_step"]
-    return {"t_span": (t0, t1), "options": opts, "programs": {}, "feedback": [], "actuators": [],
-            "use_schedules": False, "from_periodic": None,
-            "perturb": _to_internal_states(v.get("perturb") or {}), "plots": dict(v.get("plots") or {})}
+    return schema_simulate.SimulateSection(t_span=(t0, t1), options=opts, programs={}, feedback=[], actuators=[],
+                                           use_schedules=False, from_periodic=None,
+                                           perturb=_to_internal_states(v.get("perturb") or {}),
+                                           plots=dict(v.get("plots") or {}))
 
 
 def _model_section(m: dict, ctx: Context) -> dict:

@@ -9,6 +9,7 @@ tests/test_simulate_cli.py checks that they match what the integrator accepts.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 from f4bif import units
 from f4bif.facts import CONTROL_DEFAULTS, CONTROL_NAMES, CONTROL_TRAVEL, STATE_NAMES
@@ -180,7 +181,24 @@ def _actuators(value: dict, ctx) -> list[dict]:
     return out
 
 
-def convert(value: dict, settings: dict, ctx) -> dict:
+@dataclass(frozen=True)
+class SimulateSection:
+    """`simulate`: a time history's span, integrator options, control programmes, feedback laws and
+    actuators (plain data in internal units, which `f4bif.simulate` turns into its engine objects), the
+    initial condition's variants and the plots."""
+
+    t_span: tuple[float, float]
+    options: dict                       # keyword arguments of SimulationOptions
+    programs: dict                      # control -> [programme as a mapping]
+    feedback: list                      # feedback laws as mappings
+    actuators: list                     # actuators as mappings
+    use_schedules: bool
+    from_periodic: dict | None          # {file, branch, index, phase}
+    perturb: dict                       # state -> offset added to the initial state
+    plots: dict                         # {states, equilibria, x, y}
+
+
+def convert(value: dict, settings: dict, ctx) -> SimulateSection:
     """Plain data in internal units: time span, options, programs per control, feedback laws, actuators."""
     t0, t1 = value["t_start"], value["t_end"]
     if not t1 > t0:
@@ -200,8 +218,7 @@ def convert(value: dict, settings: dict, ctx) -> dict:
     plots = dict(value.get("plots") or {})
     plots.setdefault("x", "delta_stab")
     plots.setdefault("y", "alpha")
-    return {"t_span": (t0, t1), "options": opts, "programs": programs, "feedback": feedback,
-            "actuators": actuators, "use_schedules": value["schedules"],
-            "from_periodic": dict(value["from_periodic"]) if "from_periodic" in value else None,
-            "perturb": {k: _cv(k, v) for k, v in (value.get("perturb") or {}).items()},
-            "plots": plots}
+    return SimulateSection(t_span=(t0, t1), options=opts, programs=programs, feedback=feedback,
+                           actuators=actuators, use_schedules=value["schedules"],
+                           from_periodic=dict(value["from_periodic"]) if "from_periodic" in value else None,
+                           perturb={k: _cv(k, v) for k, v in (value.get("perturb") or {}).items()}, plots=plots)

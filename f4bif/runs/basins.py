@@ -251,8 +251,8 @@ def run_basins(case: Case, *, output: str | None = None, plots: bool = True, sch
     names = tuple(ac.state_names)
     schedules = [s.bind(ac.state_names, ac.control_names) for s in build.build_schedules(case)]
     u0 = np.array([case.controls[c] for c in ac.control_names], float)
-    feedback, actuators = ((feedback_from_data(case.simulate["feedback"]),
-                            actuators_from_data(case.simulate["actuators"]))
+    feedback, actuators = ((feedback_from_data(case.simulate.feedback),
+                            actuators_from_data(case.simulate.actuators))
                            if sec.feedback and case.simulate else ((), ()))
     say("attractors")
     g = _vector_field(ac, schedules, u0)

@@ -11,14 +11,15 @@ import numpy as np
 from f4bif.errors import CaseError
 from f4bif.io.case import Case
 from f4bif.io.hdf5 import read_results, write_results
+from f4bif.io.schema_simulate import SimulateSection
 from f4bif.model.trim import newton
 from f4bif.plot.time_history import DEFAULT_SERIES, save_projection, save_time_history
 from f4bif.runs import build
 from f4bif.runs.common import Progress, ShortRepr, say_nothing, step_progress
 from f4bif.runs.declarative import DeclarativeAircraft
-from f4bif.simulate.metrics import departure, transition
 from f4bif.simulate.feedback import actuators_from_data, feedback_from_data
 from f4bif.simulate.integrate import SimulationOptions, SimulationResult, simulate
+from f4bif.simulate.metrics import departure, transition
 from f4bif.simulate.programs import ControlPrograms, programs_from_data
 from f4bif.simulate.store import simulation_group
 
@@ -37,9 +38,9 @@ class SimulateResult(ShortRepr):
                 f"h5={self.h5_path!r}, {self.runtime_s:.2f} s")
 
 
-def _periodic_start(sec: dict, ac, case: Case) -> tuple[np.ndarray, dict]:
+def _periodic_start(sec: SimulateSection, ac, case: Case) -> tuple[np.ndarray, dict]:
     """State on a periodic orbit of a result file at the given phase; the orbit's parameter as a control."""
-    fp = sec["from_periodic"]
+    fp = sec.from_periodic
     res = read_results(fp["file"])
     if not res.periodic:
         raise CaseError("the result file holds no periodic branch", file=case.path, key="simulate.from_periodic.file")
@@ -78,11 +79,11 @@ def _trimmed(ac, schedules, u0: np.ndarray, x0: np.ndarray) -> np.ndarray:
     return newton(g, x0, names=tuple(ac.state_names), what="simulate start trim (schedules applied)")
 
 
-def initial_state(case: Case, ac, schedules, u0: np.ndarray, sec: dict) -> tuple[np.ndarray, np.ndarray]:
+def initial_state(case: Case, ac, schedules, u0: np.ndarray, sec: SimulateSection) -> tuple[np.ndarray, np.ndarray]:
     """(x0, u0) with u0 updated by a result point's parameter; a trim is solved with the schedules on."""
     u0 = np.array(u0, float)
     names = tuple(ac.state_names)
-    if sec.get("from_periodic"):
+    if sec.from_periodic:
         x0, par = _periodic_start(sec, ac, case)
     elif case.start.kind == "from_result":
         x0, par = _equilibrium_start(case.start, ac, case)
@@ -100,7 +101,7 @@ def initial_state(case: Case, ac, schedules, u0: np.ndarray, sec: dict) -> tuple
     for k, v in par.items():
         if k in ac.control_names:
             u0[list(ac.control_names).index(k)] = v
-    for k, v in sec.get("perturb", {}).items():
+    for k, v in sec.perturb.items():
         if k not in names:
             raise CaseError(f"is not a state of this model (states: {', '.join(names)})", file=case.path,
                             key=f"simulate.perturb.{k}")
@@ -121,17 +122,17 @@ def run_simulate(case: Case, *, output: str | None = None, plots: bool = True, u
     t_start = time.perf_counter()
     say("aircraft")
     ac = build.build_aircraft(case)
-    on = sec["use_schedules"] if use_schedules is None else use_schedules
+    on = sec.use_schedules if use_schedules is None else use_schedules
     schedules = [s.bind(ac.state_names, ac.control_names) for s in build.build_schedules(case)] if on else []
     controls = ac.controls_si if isinstance(ac, DeclarativeAircraft) else case.controls
     u0 = np.array([controls[c] for c in ac.control_names], float)
     say("initial state")
     x0, u0 = initial_state(case, ac, schedules, u0, sec)
-    progs = ControlPrograms(tuple(ac.control_names), tuple(u0), programs_from_data(sec["programs"]))
+    progs = ControlPrograms(tuple(ac.control_names), tuple(u0), programs_from_data(sec.programs))
     say("integrate")
-    res = simulate(ac, x0, progs, sec["t_span"], schedules=schedules,
-                   feedback=feedback_from_data(sec["feedback"]) if use_feedback else (),
-                   actuators=actuators_from_data(sec["actuators"]), options=SimulationOptions(**sec["options"]),
+    res = simulate(ac, x0, progs, sec.t_span, schedules=schedules,
+                   feedback=feedback_from_data(sec.feedback) if use_feedback else (),
+                   actuators=actuators_from_data(sec.actuators), options=SimulationOptions(**sec.options),
                    progress=step_progress(progress, "integrate", "s"))
     runtime = time.perf_counter() - t_start
     h5 = output or case.output_h5
@@ -140,14 +141,14 @@ def run_simulate(case: Case, *, output: str | None = None, plots: bool = True, u
     say("write")
     extra = {group: simulation_group(res)}
     extra[group]["@attrs"]["schedules"] = bool(schedules)
-    extra[group]["@attrs"]["feedback"] = bool(use_feedback and sec["feedback"])
+    extra[group]["@attrs"]["feedback"] = bool(use_feedback and sec.feedback)
     write_results(h5, extra_groups=extra, case_text=case.text, settings=case.settings,
                   meta={"case_name": case.name, "command": "simulate", "runtime_s": runtime,
                         **build.table_meta(ac)})
     paths = []
     if plots:
         say("plots")
-        paths = save_plots(h5, res, sec["plots"], label=case.name)
+        paths = save_plots(h5, res, sec.plots, label=case.name)
     return SimulateResult(res, x0, h5, paths, runtime)
 
 
