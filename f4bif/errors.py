@@ -1,8 +1,15 @@
 """The errors of bad input: `CaseError` (a case file, a command-line value) and `DataError` (bad data met
-below the case layer). Both carry the file, the key path and the offending value."""
+below the case layer). Both carry the file, the key path and the offending value.
+
+Also the engines' input errors the command line catches (`OutOfTableRange`, `TrimError`,
+`StartPointError`), defined here so that catching them loads none of the engines; their own modules
+(`model.interp`, `model.trim`, `continuation.equilibria`) re-export them."""
 
 from __future__ import annotations
 
+import numpy as np
+
+from f4bif.units import display_unit, to_display
 
 _REPR_MAX = 200      # characters of an offending value quoted in a message
 
@@ -73,3 +80,33 @@ class DataError(_Located, ValueError):
     def __init__(self, message: str, *, file: str | None = None, key: str | None = None,
                  value: object = None, has_value: bool = False):
         super().__init__(self._locate(message, file, key, value, has_value))
+
+
+class OutOfTableRange(ValueError):
+    """A table was asked for a value outside its breakpoints (internal units in the attributes)."""
+
+    def __init__(self, variable: str, value: float, lo: float, hi: float):
+        self.variable = variable
+        self.value = float(np.real(value))
+        self.lo = float(lo)
+        self.hi = float(hi)
+        unit = display_unit(variable)
+        v, a, b = (to_display(variable, z) for z in (self.value, self.lo, self.hi))
+        sp = f" {unit}" if unit else ""
+        super().__init__(f"{variable} = {v:.6g}{sp} is outside the table range [{a:.6g}, {b:.6g}]{sp}")
+
+
+class TrimError(RuntimeError):
+    """Newton did not find an equilibrium; the message says how far it got.
+
+    `residual` (max|f| where Newton stopped, None when the start was outside the tables) and `z` (the
+    unknowns there) let a caller that tries several starts compare them."""
+
+    def __init__(self, message: str, residual: float | None = None, z=None):
+        super().__init__(message)
+        self.residual = residual
+        self.z = None if z is None else np.array(z, dtype=float)
+
+
+class StartPointError(ValueError):
+    """The start guess of a branch could not be corrected onto an equilibrium."""

@@ -6,7 +6,6 @@ import re
 import time
 
 import numpy as np
-from scipy.stats import qmc
 
 from .arclength import StepProgress
 from .equilibria import StartPointError, continue_equilibrium
@@ -176,6 +175,8 @@ def discover_branches(system: ODESystem, free, par_range, options: ContinuationO
     search = _Search(system, ifree, par0, oc, np.append(bhi - blo, hi_p - lo_p), known, dedup_tol, max_branches,
                      id_prefix)
     search.progress = progress
+    from scipy.stats import qmc  # deferred: scipy.stats is a 0.5 s import
+
     seeds = qmc.Halton(d=system.n, scramble=True, seed=seed).random(n_seeds)
     search.from_seeds(blo + seeds * (bhi - blo), np.linspace(lo_p, hi_p, n_par), o.newton_tol, newton_max_iter,
                       blo, bhi)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from .system import ODESystem
 
@@ -32,6 +31,8 @@ def match_order(w_prev: np.ndarray, V_prev: np.ndarray, w: np.ndarray, V: np.nda
     """
     ov = np.abs(V_prev.conj().T @ V)
     dl = np.abs(w_prev[:, None] - w[None, :]) / (1.0 + np.abs(w_prev[:, None]))
+    from scipy.optimize import linear_sum_assignment  # deferred: scipy.optimize is a 0.2 s import
+
     _, col = linear_sum_assignment(dl + (1.0 - ov))
     w, V = w[col], V[:, col]
     d = np.sum(V_prev.conj() * V, axis=0)
@@ -54,6 +55,8 @@ def _assignment(cost: np.ndarray) -> np.ndarray:
     col = np.argmin(cost, axis=1)
     if len(set(col.tolist())) == col.size:
         return col
+    from scipy.optimize import linear_sum_assignment  # deferred: scipy.optimize is a 0.2 s import
+
     return linear_sum_assignment(cost)[1]
 
 

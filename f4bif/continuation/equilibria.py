@@ -12,11 +12,8 @@ from .detect import find_special_points
 from .eigen import eigen_sensitivities, figure4_indicators, track_eigen
 from .options import ContinuationOptions, as_options
 from .system import ODESystem
+from f4bif.errors import StartPointError  # noqa: F401  (re-exported)
 from f4bif.results import Branch, PointType
-
-
-class StartPointError(ValueError):
-    """The start guess of a branch could not be corrected onto an equilibrium."""
 
 
 def equilibrium_functions(system: ODESystem, par0, ifree: int):

@@ -11,7 +11,6 @@ import os
 import shutil
 from pathlib import Path
 
-import h5py
 import numpy as np
 
 from f4bif import units
@@ -161,6 +160,8 @@ def _write_hdf5(schedule: Schedule, path: Path, group: str) -> None:
             shutil.copyfile(path, tmp)
         else:
             os.unlink(tmp)                     # h5py creates the file
+        import h5py  # deferred: h5py is a 0.05 s import that checking a case does not need
+
         with h5py.File(tmp, "a") as h5:
             if group in h5:
                 del h5[group]
@@ -192,6 +193,8 @@ def _read_hdf5(path: Path, group: str) -> dict:
 
 
 def _read_hdf5_group(path: Path, group: str) -> dict:
+    import h5py  # deferred: h5py is a 0.05 s import that checking a case does not need
+
     with h5py.File(path, "r") as h5:
         if group not in h5:
             raise DataError(f"no group {group!r} holding a schedule", file=str(path))

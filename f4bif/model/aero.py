@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from functools import cached_property
+
 import numpy as np
 
 from .interp import Interpolant1D, horner, locate, make_interpolant, make_interpolant_2d, pp_coefficients
@@ -11,12 +13,20 @@ ONE_D = tuple(n for n in COEFFICIENTS if n != TABLE_2D)
 
 
 class _Group:
-    """Several 1-D tables on one alpha grid, evaluated with one interval search and one Horner pass."""
+    """Several 1-D tables on one alpha grid, evaluated with one interval search and one Horner pass.
+
+    The polynomial pieces are computed on first use (loading a model to check it needs none)."""
 
     def __init__(self, alpha: np.ndarray, names: list[str], values: np.ndarray, kind: str):
         self.alpha = alpha
         self.names = names
-        self.c = pp_coefficients(alpha, values, kind)       # (K, m, len(names))
+        self._values = values
+        self._kind = kind
+
+    @cached_property
+    def c(self) -> np.ndarray:
+        """The piecewise-polynomial coefficients (K, m, len(names))."""
+        return pp_coefficients(self.alpha, self._values, self._kind)
 
     def __call__(self, a):
         idx, off = locate(self.alpha, a, "alpha")

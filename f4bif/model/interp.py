@@ -2,26 +2,13 @@
 
 from __future__ import annotations
 
-import numpy as np
-from scipy.interpolate import Akima1DInterpolator, CubicSpline, PchipInterpolator
+from functools import cached_property
 
-from f4bif.units import display_unit, to_display
+import numpy as np
+
+from f4bif.errors import OutOfTableRange  # noqa: F401  (re-exported)
 
 KINDS = ("cubic", "linear", "pchip", "akima")
-
-
-class OutOfTableRange(ValueError):
-    """A table was asked for a value outside its breakpoints (internal units in the attributes)."""
-
-    def __init__(self, variable: str, value: float, lo: float, hi: float):
-        self.variable = variable
-        self.value = float(np.real(value))
-        self.lo = float(lo)
-        self.hi = float(hi)
-        unit = display_unit(variable)
-        v, a, b = (to_display(variable, z) for z in (self.value, self.lo, self.hi))
-        sp = f" {unit}" if unit else ""
-        super().__init__(f"{variable} = {v:.6g}{sp} is outside the table range [{a:.6g}, {b:.6g}]{sp}")
 
 
 def _check_breakpoints(x: np.ndarray, name: str) -> None:
@@ -41,6 +28,8 @@ def pp_coefficients(x: np.ndarray, y: np.ndarray, kind: str) -> np.ndarray:
     On interval i the value is sum_k c[k, i] (t - x_i)^(K-1-k), as scipy's `PPoly`. `y` may carry
     trailing dimensions (several tables on one grid).
     """
+    from scipy.interpolate import Akima1DInterpolator, CubicSpline, PchipInterpolator  # deferred: 0.5 s import
+
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
     if kind == "cubic":
@@ -158,11 +147,16 @@ class Interpolant2D:
             raise ValueError("table values must be finite")
         self.kind = kind
         self.names = names
-        ct = pp_coefficients(self.xt, z.T, kind)            # (Kt, mt, ns)
+        self._z = z
+
+    @cached_property
+    def c(self) -> np.ndarray:
+        """The coefficients (Ks, ms, Kt, mt), computed on first use (loading a model to check it needs none)."""
+        ct = pp_coefficients(self.xt, self._z.T, self.kind)  # (Kt, mt, ns)
         kt, mt = ct.shape[:2]
         flat = np.moveaxis(ct, -1, 0).reshape(self.xs.size, kt * mt)
-        cs = pp_coefficients(self.xs, flat, kind)            # (Ks, ms, Kt*mt)
-        self.c = cs.reshape(cs.shape[0], cs.shape[1], kt, mt)  # (Ks, ms, Kt, mt)
+        cs = pp_coefficients(self.xs, flat, self.kind)       # (Ks, ms, Kt*mt)
+        return cs.reshape(cs.shape[0], cs.shape[1], kt, mt)  # (Ks, ms, Kt, mt)
 
     def __call__(self, s, t):
         s, t = np.broadcast_arrays(np.asarray(s), np.asarray(t))

@@ -4,25 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from f4bif.errors import DataError
+from f4bif.errors import DataError, TrimError  # noqa: F401  (TrimError re-exported)
 from f4bif.facts import CONTROL_NAMES
 from f4bif.units import display_unit, to_display
 
 from .interp import OutOfTableRange
 
 H = 1e-30   # complex step
-
-
-class TrimError(RuntimeError):
-    """Newton did not find an equilibrium; the message says how far it got.
-
-    `residual` (max|f| where Newton stopped, None when the start was outside the tables) and `z` (the
-    unknowns there) let a caller that tries several starts compare them."""
-
-    def __init__(self, message: str, residual: float | None = None, z=None):
-        super().__init__(message)
-        self.residual = residual
-        self.z = None if z is None else np.array(z, dtype=float)
 
 
 def batched_jacobian(fun, z: np.ndarray) -> np.ndarray:

@@ -15,7 +15,6 @@ import yaml
 from f4bif.errors import CaseError, DataError
 from f4bif.facts import CONTROL_NAMES, CONTROL_TRAVEL
 from f4bif.io.case import Case
-from f4bif.io.hdf5 import read_results
 from f4bif.model import Aircraft
 from f4bif.results import Branch, PeriodicBranch, SpecialPoint
 from f4bif.units import to_display
@@ -83,6 +82,8 @@ def directions(case: Case) -> tuple[int, ...]:
 def result_branch(file: str, branch: str | None, index: int, state_names, *, case: Case, key: str) -> Branch:
     """Branch `branch` (default the first) of a result file, checked to hold point `index` and the states
     of this model; bad references are `CaseError`s at `key` (e.g. ``start.from_result``)."""
+    from f4bif.io.hdf5 import read_results  # deferred: h5py, which checking a case does not need
+
     res = read_results(file)
     b = res.branch(branch) if branch is not None else (res.branches[0] if res.branches else None)
     if b is None:
@@ -105,6 +106,8 @@ def point_by_label(file: str, label: int, *, key: str, case_file: str | None = N
                    periodic: bool = False) -> tuple[Branch | PeriodicBranch, SpecialPoint]:
     """(branch, special point) with LAB `label` of result `file`; a bad label is a `CaseError` at `key`.
     `periodic=False`: the point must lie on an equilibrium branch."""
+    from f4bif.io.hdf5 import read_results  # deferred: h5py, which checking a case does not need
+
     res = read_results(file)
     pts = labelled_points(res)
     if not 1 <= label <= len(pts):

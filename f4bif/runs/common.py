@@ -6,9 +6,7 @@ import os
 from typing import Callable
 
 from f4bif.continuation.arclength import StepProgress
-from f4bif.continuation.equilibria import StartPointError
-from f4bif.errors import CaseError, DataError
-from f4bif.model import OutOfTableRange, TrimError
+from f4bif.errors import CaseError, DataError, OutOfTableRange, StartPointError, TrimError
 
 Progress = Callable[[str], None]
 
