@@ -11,6 +11,7 @@ import numpy as np
 
 from f4bif.units import display_unit, to_display
 
+
 _REPR_MAX = 200      # characters of an offending value quoted in a message
 
 
