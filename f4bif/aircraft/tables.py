@@ -14,7 +14,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import Akima1DInterpolator, CubicSpline, PchipInterpolator
 
 from f4bif.errors import DataError, OutOfTableRange
 
@@ -116,6 +115,8 @@ def grid_from_rows(data: CsvData, naxes: int, column: str | None) -> tuple[list[
 
 def pp_coefficients(x: np.ndarray, y: np.ndarray, kind: str) -> np.ndarray:
     """Piecewise-polynomial coefficients c[k, i, ...] (highest power first) on [x_i, x_{i+1}], along axis 0."""
+    from scipy.interpolate import Akima1DInterpolator, CubicSpline, PchipInterpolator  # deferred: 0.5 s import
+
     if kind in ("cubic", "akima", "pchip") and x.size < 3:
         kind = "linear"
     if kind == "cubic":
