@@ -312,7 +312,20 @@ if AVAILABLE:
             dr_cmd = u[U_RUD] + fv[P_KR] * rw
             out[X10_RUDDER] = (dr_cmd - x[X10_RUDDER]) / fv[P_TAUA]
 
-    @njit(cache=True)
+    # One compiled signature per entry point: x, u, iv, fv read-only (a writeable array converts to a
+    # read-only one at the call), C-contiguous, so that read-only input (a broadcast view, say) and
+    # writeable input share the compiled (and cached) code instead of each compiling its own.
+    def _arr(dtype, ndim, readonly):
+        return types.Array(dtype, ndim, "C", readonly=readonly)
+
+    _IV_T, _FV_T = _arr(types.int64, 1, True), _arr(types.float64, 1, True)
+    F_BATCH_SIGNATURES = [types.int64(_arr(d, 2, True), _arr(d, 2, True), _arr(d, 2, False), _IV_T, _FV_T)
+                          for d in (types.float64, types.complex128)]
+    JAC_BATCH_SIGNATURE = types.int64(_arr(types.float64, 2, True), _arr(types.float64, 2, True),
+                                      _arr(types.int64, 1, True), _arr(types.float64, 1, True),
+                                      _arr(types.float64, 3, False), _arr(types.float64, 2, False), _IV_T, _FV_T)
+
+    @njit(F_BATCH_SIGNATURES, cache=True)
     def f_batch(x, u, out, iv, fv):
         """out[b] = f(x[b], u[b]) for every row; returns 0, or 1/2 (alpha/beta out of range: nothing done)."""
         code = _in_range(x, iv, fv)
@@ -323,7 +336,7 @@ if AVAILABLE:
             _point(x[b], u[b], out[b], work, iv, fv)
         return 0
 
-    @njit(cache=True)
+    @njit([JAC_BATCH_SIGNATURE], cache=True)
     def jac_batch(x, u, cols, uscale, out, fout, iv, fv):
         """out[b] (n, len(cols)): complex-step columns; cols[c] < n is d f/d x[cols[c]], cols[c] = n + k is
         uscale[c] * d f/d u[k]. If fout has as many rows as x, fout[b] = f(x[b], u[b]) too (real
