@@ -471,7 +471,7 @@ class CompiledModel:
         if rows is None:
             return None
         shape, X, U = rows
-        cols = np.asarray(cols, dtype=np.int64)
+        cols = np.ascontiguousarray(cols, dtype=np.int64)
         uscale = self._ones[:cols.size] if uscale is None else np.ascontiguousarray(uscale, float)
         out = np.empty((X.shape[0], self.n, cols.size))
         if jac_batch(X, U, cols, uscale, out, self._nof, self.iv, self.fv):
