@@ -19,8 +19,8 @@ _EXPORTS = {
     "scheduled_system": "scheduled",
     "Swap": "swap",
     "compute_schedule": "swap",
-    "swap": "swap",
 }
+# The swap function itself is `f4bif.tailoring.swap.swap`: `swap` here is the module of that name.
 __all__ = sorted(_EXPORTS)
 
 
