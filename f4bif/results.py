@@ -24,6 +24,7 @@ class PointType(str, enum.Enum):
     ZH = "ZH"    # zero-Hopf / fold-Hopf (codim 2)
     GH = "GH"    # generalised Hopf / Bautin (codim 2)
     HH = "HH"    # double Hopf (codim 2)
+    UZ = "UZ"    # user point: a user-given parameter value or a zero of a user function (AUTO-07p's UZR)
 
 
 class PointStatus(str, enum.Enum):

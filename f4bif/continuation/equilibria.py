@@ -106,6 +106,8 @@ def continue_equilibrium(system: ODESystem, x0, par0, free, options: Continuatio
     """
     o = as_options(options)
     x0, par0, ifree, dirs = _check_inputs(system, x0, par0, free, directions)
+    if o.check_jacobian:
+        system.check_jacobians(x0, par0, [ifree])
     t_start = time.perf_counter()
     G, jac, par_of = equilibrium_functions(system, par0, ifree)
     ok, xs = newton_fixed_par(system, x0, par0, o.newton_tol, 4 * o.newton_max_iter)

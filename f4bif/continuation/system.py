@@ -2,12 +2,25 @@
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
 import numpy as np
 
 _H = 1e-30  # complex-step size: derivatives exact to rounding, no subtractive cancellation
+
+# The check of the exact Jacobians against central differences (`ODESystem.check_jacobians`): an entry
+# fails when it differs from the central, forward and backward differences all by more than
+# JAC_RTOL * (|difference| + |entry|) + JAC_ATOL * (the column's largest difference + the largest |f|
+# divided by the step); agreeing with one of them is enough (a table's kink has two one-sided slopes).
+JAC_RTOL = 1e-4
+JAC_ATOL = 1e-6
+
+_CAUSES = ("the right-hand side loses the imaginary part of a complex argument: math.* functions (math.exp, "
+           "math.sin, math.sqrt, ...; use numpy's np.exp, np.sin, np.sqrt), abs() (use a smooth expression "
+           "or give jac_x/jac_p), real-valued casts (float(), int(), np.real, .astype(float), assignment "
+           "into a float array)")
 
 
 def complex_step_jacobian(fun: Callable[[np.ndarray], np.ndarray], z: np.ndarray) -> np.ndarray:
@@ -65,6 +78,80 @@ class ODESystem:
             return f"{float(value):.6g}"
         v, unit = self.display(name, float(value))
         return f"{v:.6g} {unit}".rstrip()
+
+    def check_jacobians(self, x, par, cols=None) -> None:
+        """Compare f_x and f_par (columns `cols`, default all) at (x, par) with central finite differences.
+
+        Raises ValueError naming the entries that disagree and the likely cause (for the complex step:
+        math.* functions, abs(), real-valued casts; for a given jac_x/jac_p: the function itself), or
+        when f cannot be evaluated on complex input. A table's kink (one-sided slopes) is not a mismatch.
+        """
+        x = np.asarray(x, dtype=float)
+        par = np.asarray(par, dtype=float)
+        cols = list(range(self.npar)) if cols is None else [int(c) for c in cols]
+        own = {"state": self.jac_x is not None, "parameter": self.jac_p is not None}
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                Jx = self.dfdx(x, par)
+                Jp = self.dfdp(x, par)[:, cols] if cols else np.zeros((self.n, 0))
+            except TypeError as exc:
+                raise ValueError(f"the Jacobian of the system cannot be computed by the complex step "
+                                 f"(f(x, par) with complex x raised TypeError: {exc}); write f with numpy "
+                                 f"functions that accept complex numbers (np.exp, not math.exp), or give "
+                                 f"jac_x and jac_p") from None
+        lost = any(issubclass(w.category, np.exceptions.ComplexWarning if hasattr(np, "exceptions")
+                              else np.ComplexWarning) for w in caught)
+        f0 = np.asarray(self.rhs(x, par), dtype=float)
+        bad = []
+        for kind, J, z, fun in (("state", Jx, x, lambda z: self.rhs(z, par)),
+                                ("parameter", Jp, par[cols], None)):
+            names = self.state_names if kind == "state" else [self.par_names[c] for c in cols]
+            for j in range(J.shape[1]):
+                if fun is None:
+                    def g(v, c=cols[j]):
+                        p = par.copy()
+                        p[c] = v
+                        return np.asarray(self.rhs(x, p), dtype=float)
+                    zj = par[cols[j]]
+                else:
+                    def g(v, j=j):
+                        zz = x.copy()
+                        zz[j] = v
+                        return np.asarray(self.rhs(zz, par), dtype=float)
+                    zj = x[j]
+                h = 6e-6 * (1.0 + abs(zj))
+                try:
+                    fp, fm = g(zj + h), g(zj - h)
+                except (ValueError, ArithmeticError):
+                    continue                   # outside the region where f can be evaluated: not checked
+                diffs = ((fp - fm) / (2 * h), (fp - f0) / h, (f0 - fm) / h)
+                if not all(np.all(np.isfinite(d)) for d in diffs):
+                    continue
+                col = J[:, j]
+                scale = float(np.max(np.abs(diffs[0]))) + float(np.max(np.abs(f0))) / h * 1e-10
+                ok = np.zeros(col.size, dtype=bool)
+                for d in diffs:
+                    ok |= np.abs(col - d) <= JAC_RTOL * (np.abs(d) + np.abs(col)) + JAC_ATOL * (scale + 1e-12)
+                for i in np.nonzero(~ok)[0]:
+                    bad.append((kind, int(i), names[j], float(col[i]), float(diffs[0][i])))
+        if not bad and not lost:
+            return
+        if not bad:
+            return                             # a ComplexWarning without effect on the derivatives here
+        shown = "; ".join(f"d f[{self.state_names[i]}] / d {nm}: {v:.6g} (central difference {d:.6g})"
+                          for _, i, nm, v, d in bad[:4])
+        more = f" and {len(bad) - 4} more" if len(bad) > 4 else ""
+        kinds = {k for k, *_ in bad}
+        if all(own[k] for k in kinds):
+            cause = ("the given " + " and ".join(("jac_x" if k == "state" else "jac_p") for k in sorted(kinds))
+                     + " does not match f")
+        else:
+            cause = "likely cause: " + _CAUSES
+            if lost:
+                cause += " (NumPy warned: ComplexWarning, casting complex values to real discards the imaginary part)"
+        raise ValueError(f"the exact Jacobian of the system disagrees with finite differences at the start "
+                         f"point: {shown}{more}; {cause}")
 
     def rhs(self, x: np.ndarray, par: np.ndarray) -> np.ndarray:
         return np.asarray(self.f(x, par))

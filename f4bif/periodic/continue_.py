@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import logging
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from f4bif import units
 from f4bif.continuation.arclength import (Accepted, Detected, ParameterBounds, Rejected, StepControl, StepProgress, Stop,
                                           Tracer, trace)
 from f4bif.continuation.system import ODESystem
@@ -24,6 +24,13 @@ from f4bif.periodic.options import PeriodicOptions
 from f4bif.periodic.switching import PDStart
 
 log = logging.getLogger(__name__)
+
+
+class LongPeriodWarning(UserWarning):
+    """The period of a family grows steadily past `PeriodicOptions.period_growth` times its first one."""
+
+
+GROWTH_STEPS = 5    # steps of steady period growth before `LongPeriodWarning`
 
 # What a corrector step on the collocation system raises when it fails: ValueError (the model asked
 # outside its tables, i.e. DataError; numpy's LinAlgError from a singular interval block or eigenvalue
@@ -60,7 +67,8 @@ class _Engine:
         self.mesh = mesh
         self.col = Collocation(self.rhs, mesh, self.free)
         n = self.rhs.n
-        self.W = np.concatenate([np.repeat(mesh.node_weights(), n), [1.0, 1.0]])
+        wT, wp = self.opts.weights
+        self.W = np.concatenate([np.repeat(mesh.node_weights(), n), [wT * wT, wp * wp]])
 
     def norm(self, v: np.ndarray) -> float:
         return float(np.sqrt(np.sum(self.W * v * v)))
@@ -158,6 +166,15 @@ def continue_periodic(system: ODESystem, start, free, options: PeriodicOptions |
     """
     opts = PeriodicOptions() if options is None else options
     ifree, start, par0 = _checked_start(system, start, free, par)
+    p_start = float(par0[ifree])
+    if not opts.p_min <= p_start <= opts.p_max:
+        name = system.par_names[ifree]
+        raise ValueError(f"the start ({system.shown(name, p_start)}) lies outside [p_min, p_max] = "
+                         f"[{system.shown_value(name, opts.p_min)}, {system.shown_value(name, opts.p_max)}]")
+    if opts.check_jacobian:
+        x_start = start.x if isinstance(start, HopfStart) else (
+            np.asarray(start.states, float)[0] if isinstance(start, OrbitStart) else np.asarray(start.U)[0])
+        system.check_jacobians(x_start, par0, [ifree])
     t_start = time.perf_counter()
     rhs = BatchedRHS(system)
     eng, first = _first_orbit(system, rhs, start, ifree, par0, opts)
@@ -168,6 +185,8 @@ def continue_periodic(system: ODESystem, start, free, options: PeriodicOptions |
     pb = _assemble(run.points, run.found, system, ifree, opts, branch_id, source, label, run.stop_reason,
                    time.perf_counter() - t_start, rhs)
     pb.options["user_point_indices"] = tracer.user_indices
+    if tracer.growth_note:
+        pb.options["warnings"] = [tracer.growth_note]
     return pb
 
 
@@ -222,6 +241,7 @@ class OrbitTracer(Tracer):
         self.pname = system.par_names[eng.free]
         self.user_indices: list[int] = []
         self.since_mesh = 0
+        self.growth_note = ""
         self.limits = (ParameterBounds(opts.p_min, opts.p_max, lambda pt: pt.y[-1], self._on_bound,
                                        self._left_range, keep_outside=True),
                        self._period_stop)
@@ -264,31 +284,70 @@ class OrbitTracer(Tracer):
 
     def _stopped_at(self, sp: SpecialPoint) -> str:
         name = self.pname
-        pv = units.to_display(name, sp.parameter[name])
-        return f"stopped at {sp.type.value} ({name} = {pv:.6g} {units.display_unit(name)})".replace(" )", ")")
+        return f"stopped at {sp.type.value} ({self.system.shown(name, sp.parameter[name])})"
 
     def _on_bound(self, prev: _Point, new: _Point, ds: float, bound: float):
         return _end_at_bound(self.eng, prev, new, ds, new.uref, bound, self.opts)
 
     def _left_range(self, bound: float, last: _Point) -> str:
-        name, o = self.pname, self.opts
-        lo, hi, pv = (units.to_display(name, v) for v in (o.p_min, o.p_max, last.y[-1]))
-        return f"parameter left [{lo:g}, {hi:g}] {units.display_unit(name)} (ends at {pv:.6g})".replace("  ", " ")
+        name, o, sysm = self.pname, self.opts, self.system
+        if sysm.display is None:
+            return f"parameter left [{o.p_min:g}, {o.p_max:g}] (ends at {float(last.y[-1]):.6g})"
+        (lo, unit), (hi, _), (pv, _) = (sysm.display(name, float(v)) for v in (o.p_min, o.p_max, last.y[-1]))
+        return f"parameter left [{lo:g}, {hi:g}] {unit} (ends at {pv:.6g})".replace("  ", " ")
 
     def _period_stop(self, prev: _Point, new: _Point, ds: float) -> Stop | None:
         T_new = new.y[-2]
         if T_new > self.opts.period_max:
-            return Stop(f"period {T_new:.6g} exceeds period_max ({self.opts.period_max:g})", new)
+            end = _end_at_period(self.eng, prev, new, ds, new.uref, self.opts.period_max, self.opts)
+            why = f"; {self.growth_note}" if self.growth_note else ""
+            if end is not None:
+                return Stop(f"period_max ({self.opts.period_max:g}) reached{why}", end)
+            return Stop(f"period {T_new:.6g} exceeds period_max ({self.opts.period_max:g}){why}", new)
         if T_new <= 0:
             return Stop(f"period became non-positive ({T_new:.3g})", new)
         return None
 
     def after_step(self, points: list, ds: float) -> None:
+        self._watch_period(points)
         self.since_mesh += 1
         if self.opts.adapt_mesh and self.since_mesh >= self.opts.adapt_mesh:
             self.since_mesh = 0
             _adapt(self.eng, points[-1])
         return None
+
+
+    def _watch_period(self, points: list) -> None:
+        """Warn once when the period has grown on each of the last GROWTH_STEPS steps past period_growth
+        times the first orbit's."""
+        if self.growth_note or len(points) <= GROWTH_STEPS:
+            return
+        T = [pt.y[-2] for pt in points[-GROWTH_STEPS - 1:]]
+        T0 = points[0].y[-2]
+        if T0 > 0 and T[-1] > self.opts.period_growth * T0 and all(b > a for a, b in zip(T, T[1:])):
+            name = self.pname
+            self.growth_note = (f"the period grew steadily from {T0:.6g} to {T[-1]:.6g} (more than "
+                                f"{self.opts.period_growth:g} times) at {self.system.shown(name, points[-1].y[-1])}: "
+                                f"the family may be heading for a homoclinic orbit (set period_max to stop there)")
+            warnings.warn(self.growth_note, LongPeriodWarning, stacklevel=4)
+
+
+def _end_at_period(eng, prev: _Point, new: _Point, ds, Uref, period: float, opts):
+    """The orbit of period `period` between prev and new (None if not found)."""
+    def fun(s):
+        try:
+            y, lu, it = eng.correct(prev.y + s * prev.t, prev.y, prev.t, s, Uref)
+            pt = eng.point(y, lu, prev.s + s, it)
+        except STEP_ERRORS:
+            return np.nan, None
+        pt.psi = test_functions(pt.mu, pt.t[-1], opts.detect)
+        return pt.y[-2] - period, pt
+    f0, f1 = prev.y[-2] - period, new.y[-2] - period
+    if not f0 * f1 < 0:
+        return None
+    s, pt, ok, _ = locate_root(fun, 0.0, ds, f0, f1, lambda q: q.y[-2], opts.locate_tol, opts.locate_max_iter,
+                               pa=prev, pb=new)
+    return pt if ok and pt is not None and abs(pt.y[-2] - period) <= 1e-6 * (1.0 + abs(period)) else None
 
 
 def _end_at_bound(eng, prev: _Point, new: _Point, ds, Uref, bound: float, opts):

@@ -35,6 +35,13 @@ class PeriodicOptions(OptionsMixin):
     (AUTO-07p's UZR); their indices are listed in the branch's options['user_point_indices'].
     grow, shrink, easy_iter: step factors after an easy step (<= easy_iter iterations) and a failure.
     max_turn_deg: a step whose tangent turns more than this is rejected and shrunk (guards branch jumping).
+    weights: (period, parameter) weights of the period and the free parameter in the arclength norm
+        (AUTO-07p's THL): sqrt(int_0^1 |u|^2 dt + (w_T T)^2 + (w_p p)^2); (1, 1): as they are.
+    period_growth: warn (`LongPeriodWarning`) when the period has grown on every one of the last 5 steps
+        to more than this factor times the first orbit's (a family heading for a homoclinic orbit); the
+        stop reason at period_max then says so.
+    check_jacobian: before the run, compare the system's exact Jacobian with central differences at the
+        start state (`ODESystem.check_jacobians`); a mismatch raises ValueError.
     """
 
     ntst: int = 50
@@ -60,6 +67,9 @@ class PeriodicOptions(OptionsMixin):
     shrink: float = 0.5
     easy_iter: int = 3
     max_turn_deg: float = 45.0
+    weights: tuple = (1.0, 1.0)
+    period_growth: float = 5.0
+    check_jacobian: bool = True
 
     _where = "periodic"    # key-path prefix of from_dict's messages
 
@@ -74,11 +84,20 @@ class PeriodicOptions(OptionsMixin):
         if not all(math.isfinite(v) for v in ups):
             raise ValueError(f"`user_points` ({list(ups)}) must be finite")
         s(self, "user_points", ups)
+        try:
+            w = tuple(float(v) for v in self.weights)
+        except (TypeError, ValueError):
+            w = ()
+        if len(w) != 2 or not all(math.isfinite(v) and v > 0 for v in w):
+            raise ValueError(f"`weights` ({self.weights!r}) must be two finite numbers > 0 (period, parameter)")
+        s(self, "weights", w)
+        if not isinstance(self.check_jacobian, bool):
+            raise ValueError(f"`check_jacobian` ({self.check_jacobian!r}) must be true or false")
         if not self.stop_on <= self.detect:
             raise ValueError(f"`stop_on` ({sorted(t.value for t in self.stop_on)}) must be among `detect` "
                              f"({sorted(t.value for t in self.detect)})")
         set_positive_floats(self, ("ds", "ds_min", "ds_max", "newton_tol", "residual_tol", "locate_tol", "grow",
-                                   "shrink", "max_turn_deg"))
+                                   "shrink", "max_turn_deg", "period_growth"))
         check_integers(self, (("ntst", 2), ("ncol", 2), ("max_steps", 1), ("newton_max_iter", 1),
                               ("adapt_mesh", 0), ("locate_max_iter", 1), ("easy_iter", 1)))
         if self.ncol > 7:
@@ -97,4 +116,5 @@ class PeriodicOptions(OptionsMixin):
         d["detect"] = sorted(t.value for t in self.detect)
         d["stop_on"] = sorted(t.value for t in self.stop_on)
         d["user_points"] = list(self.user_points)
+        d["weights"] = list(self.weights)
         return d

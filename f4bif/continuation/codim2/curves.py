@@ -55,6 +55,8 @@ def _continue(prob, options, directions, p2_range, tests, branch_id) -> Branch:
     lo, hi = float(p2_range[0]), float(p2_range[1])
     if not lo < hi:
         raise ValueError(f"`p2_range` ({lo}, {hi}) must have lo < hi")
+    if options.check_jacobian:
+        prob.system.check_jacobians(prob.x(prob.y0), prob.par(prob.y0), [prob.ia, prob.ib])
     borders = _save(prob)
     funs = {k: v for k, v in prob.tests().items() if k in tests}
     events = {k: (lambda f: (lambda y, t, J: f(y)))(f) for k, f in funs.items()}
