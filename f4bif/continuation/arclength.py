@@ -69,6 +69,7 @@ class Detected:
     found: Sequence = ()
     inserted: Sequence = ()
     stop: str | None = None
+    keep_new: bool = True     # on a stop: store the new point last (False: the run ends at the inserted ones)
 
 
 @dataclass
@@ -200,7 +201,8 @@ def _loop(tracer: Tracer, run: Traced, control: StepControl, max_steps: int, tel
         run.found.extend(events.found)
         for point in events.inserted:
             tracer.store(run.points, point)
-        end = Stop(events.stop, new) if events.stop else _first_limit(tracer.limits, prev, new, ds)
+        end = Stop(events.stop, new if events.keep_new else None) if events.stop \
+            else _first_limit(tracer.limits, prev, new, ds)
         if end is not None:
             return _ended(tracer, run, end)
         tracer.store(run.points, new)

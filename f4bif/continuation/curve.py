@@ -14,7 +14,7 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 from scipy.linalg.lapack import dgesv, dgetrf, dgetrs
 
-from .arclength import Accepted, ParameterBounds, Rejected, StepControl, StepProgress, Stop, Traced, Tracer, trace
+from .arclength import Accepted, Detected, ParameterBounds, Rejected, StepControl, StepProgress, Stop, Traced, Tracer, trace
 from .options import ContinuationOptions
 
 Fun = Callable[[np.ndarray], np.ndarray]
@@ -42,6 +42,7 @@ class CurveResult:
     event_values: dict[str, np.ndarray] = field(default_factory=dict)
     events: list[CurveEvent] = field(default_factory=list)
     stop_reason: str = ""
+    user_points: list = field(default_factory=list)       # (index, label) of the located user points
 
     @property
     def n_points(self) -> int:
@@ -225,7 +226,8 @@ def trace_curve(G: Fun, jac: Fun, y0, options: ContinuationOptions, *, direction
                 events: Mapping[str, Callable[[np.ndarray, np.ndarray, np.ndarray], float]] | None = None,
                 correct_start: bool = True, box: tuple | None = None,
                 box_names: Sequence[str] | None = None, describe: Callable[[int, float], str] | None = None,
-                progress: StepProgress | None = None) -> CurveResult:
+                progress: StepProgress | None = None, user_events: Sequence = (), stop_at_user: bool = False,
+                bounds: Sequence = ()) -> CurveResult:
     """Trace G(y) = 0 from y0 in one direction by pseudo-arclength continuation.
 
     G(y) -> (m,), jac(y) -> (m, m+1) exact. `direction` (+1/-1) orients the first tangent so that
@@ -243,6 +245,11 @@ def trace_curve(G: Fun, jac: Fun, y0, options: ContinuationOptions, *, direction
     `describe(i, value)`, if given, words component i at a value in the stop reasons ("alpha = 30 deg";
     default: "<box_names[i]> = <value>" for a state bound, the plain number for p_min/p_max).
     `progress(done, max_steps)` is called after every step (see `arclength.trace`).
+    `user_events` (label, g(y) -> float) pairs: where g changes sign between two points the curve point
+    with g = 0 is located (to locate_tol) and stored between them, its index and label listed in the
+    result's `user_points`; with `stop_at_user` the run ends on the first one. `bounds`: further
+    (component, lo, hi) ranges, each ended exactly on its bound as p_min/p_max are (reason
+    "<box_names[i]> bound (<value>) reached").
     The steps are those of `arclength.trace`, with `CurveTracer` as the curve.
     """
     if direction not in (1, -1):
@@ -255,7 +262,8 @@ def trace_curve(G: Fun, jac: Fun, y0, options: ContinuationOptions, *, direction
     if isinstance(first, str):
         return _empty(y, first)
     tracer = CurveTracer(G, jac, options, first, pi, stop=stop, monitor=monitor, events=events, box=box,
-                         box_names=box_names, describe=describe)
+                         box_names=box_names, describe=describe, user_events=user_events,
+                         stop_at_user=stop_at_user, bounds=bounds)
     easy = 2 * options.easy_iter if options.chord else options.easy_iter
     run = trace(tracer, first, StepControl.of(options, easy_iter=easy), options.max_steps, progress)
     return tracer.result(run)
@@ -291,6 +299,7 @@ class CurvePoint:
     J: np.ndarray
     niter: int = 0
     s: float = 0.0
+    label: str | None = None      # a located user point: its label
 
 
 class CurveTracer(Tracer):
@@ -306,8 +315,11 @@ class CurveTracer(Tracer):
     """
 
     def __init__(self, G: Fun, jac: Fun, o: ContinuationOptions, first: CurvePoint, pi: int, *, stop=None,
-                 monitor=None, events=None, box=None, box_names=None, describe=None):
+                 monitor=None, events=None, box=None, box_names=None, describe=None, user_events=(),
+                 stop_at_user=False, bounds=()):
         self.G, self.jac, self.o, self.pi = G, jac, o, pi
+        self.user_events, self.stop_at_user = list(user_events), stop_at_user
+        self.names = list(box_names) if box_names is not None else [f"y[{i}]" for i in range(first.y.size)]
         self.describe = describe
         self.stop, self.monitor, self.events = stop, monitor, dict(events or {})
         self.cos_max = math.cos(math.radians(o.max_turn_deg))
@@ -317,8 +329,13 @@ class CurveTracer(Tracer):
             lo, hi = (np.broadcast_to(np.asarray(b, dtype=float), first.y.shape) for b in box)
             names = list(box_names) if box_names is not None else [f"y[{i}]" for i in range(first.y.size)]
             self.box = (lo, hi, names)
-        bounds = ParameterBounds(o.p_min, o.p_max, lambda pt: pt.y[pi], self._on_bound, self._bound_reason)
-        self.limits = (bounds, self._user_stop) if stop is not None else (bounds,)
+        limits = [ParameterBounds(o.p_min, o.p_max, lambda pt: pt.y[pi], self._on_bound, self._bound_reason)]
+        for i, lo, hi in bounds:
+            i = int(i) % first.y.size
+            limits.append(ParameterBounds(float(lo), float(hi), lambda pt, i=i: pt.y[i],
+                                          lambda a, b, ds, v, i=i: self._on_bound(a, b, ds, v, i),
+                                          lambda v, last, i=i: self._other_bound_reason(i, v)))
+        self.limits = tuple(limits) + ((self._user_stop,) if stop is not None else ())
         self.monitored: list = []
         self.event_values: dict[str, list] = {k: [] for k in self.events}
         self.sign_changes: list[CurveEvent] = []
@@ -365,9 +382,10 @@ class CurveTracer(Tracer):
                         stop=f"step below ds_min ({o.ds_min:g}) at the bound of {names[i]}")
 
     # ---- limits -----------------------------------------------------------------------------------
-    def _on_bound(self, prev: CurvePoint, new: CurvePoint, ds: float, bound: float):
+    def _on_bound(self, prev: CurvePoint, new: CurvePoint, ds: float, bound: float, pi: int | None = None):
         """The curve point where component pi equals `bound` (None if not located or `stop` refuses it)."""
-        o, pi = self.o, self.pi
+        o = self.o
+        pi = self.pi if pi is None else pi
         loc = locate_on_curve(self.G, self.jac, prev.y, prev.t, new.y, lambda yy, tt, JJ: yy[pi] - bound,
                               prev.y[pi] - bound, new.y[pi] - bound, o.locate_tol, o.newton_tol, o.newton_max_iter)
         if loc["located"] and (self.stop is None or self.stop(loc["y"]) is None):
@@ -377,6 +395,35 @@ class CurveTracer(Tracer):
     def _bound_reason(self, bound: float, last) -> str:
         said = f"{bound:g}" if self.describe is None else self.describe(self.pi, bound)
         return f"{'p_max' if bound == self.o.p_max else 'p_min'} ({said}) reached"
+
+    def _other_bound_reason(self, i: int, bound: float) -> str:
+        said = f"{self.names[i]} = {bound:g}" if self.describe is None else self.describe(i, bound)
+        return f"bound {said} reached"
+
+    # ---- user points --------------------------------------------------------------------------------
+    def detect(self, prev: CurvePoint, new: CurvePoint, ds: float, index: int) -> Detected:
+        if not self.user_events:
+            return Detected()
+        o, hits = self.o, []
+        for label, g in self.user_events:
+            g0, g1 = float(g(prev.y)), float(g(new.y))
+            if not g0 * g1 < 0:
+                continue
+            loc = locate_on_curve(self.G, self.jac, prev.y, prev.t, new.y, lambda y, t, J, g=g: g(y), g0, g1,
+                                  o.locate_tol, o.newton_tol, o.newton_max_iter)
+            if loc["located"] and self._inside(loc["y"]):
+                hits.append((loc["s"], CurvePoint(loc["y"], loc["t"], loc["J"], new.niter, label=label)))
+        hits.sort(key=lambda h: h[0])
+        points = [pt for _, pt in hits]
+        if self.stop_at_user and points:
+            said = points[0].label
+            return Detected(inserted=points[:1], stop=f"user point {said} reached", keep_new=False)
+        return Detected(inserted=points)
+
+    def _inside(self, y: np.ndarray) -> bool:
+        """y within every ParameterBounds limit (a user point beyond a bound is not the run's)."""
+        return all(not isinstance(lim, ParameterBounds) or lim.lo <= lim.value(CurvePoint(y, y, y)) <= lim.hi
+                   for lim in self.limits)
 
     def _user_stop(self, prev: CurvePoint, new: CurvePoint, ds: float) -> Stop | None:
         why = self.stop(new.y)
@@ -407,7 +454,49 @@ class CurveTracer(Tracer):
                            arclength=np.array([p.s for p in pts]), jac=np.array([p.J for p in pts]),
                            newton_iter=np.array([p.niter for p in pts]), monitor=self.monitored,
                            event_values={k: np.array(v) for k, v in self.event_values.items()},
-                           events=self.sign_changes, stop_reason=run.stop_reason)
+                           events=self.sign_changes, stop_reason=run.stop_reason,
+                           user_points=[(k, p.label) for k, p in enumerate(pts) if p.label is not None])
+
+
+class Scaled:
+    """A curve G(y) = 0 traced in y / c (component i divided by c[i], `scales` = {i: c}): the step scale of
+    a parameter in the arclength norm. `G`, `jac` act on the traced coordinates; `up`/`down` convert a
+    point; `carry_back(result)` turns a traced `CurveResult` into one of the original curve."""
+
+    def __init__(self, G: Fun, jac: Fun, scales: Mapping[int, float]):
+        self.G0, self.jac0 = G, jac
+        self.scales = {int(i): float(c) for i, c in scales.items() if float(c) != 1.0}
+
+    def up(self, y) -> np.ndarray:
+        z = np.array(y, dtype=float)
+        for i, c in self.scales.items():
+            z[i] *= c
+        return z
+
+    def down(self, y) -> np.ndarray:
+        z = np.array(y, dtype=float)
+        for i, c in self.scales.items():
+            z[i] /= c
+        return z
+
+    def G(self, y) -> np.ndarray:
+        return self.G0(self.up(y))
+
+    def jac(self, y) -> np.ndarray:
+        J = np.array(self.jac0(self.up(y)), dtype=float)
+        for i, c in self.scales.items():
+            J[:, i] *= c
+        return J
+
+    def carry_back(self, r: "CurveResult") -> "CurveResult":
+        if not r.n_points or not self.scales:
+            return r
+        for i, c in self.scales.items():
+            r.y[:, i] *= c
+            r.tangent[:, i] *= c
+            r.jac[:, :, i] /= c
+        r.tangent /= np.linalg.norm(r.tangent, axis=1)[:, None]
+        return r
 
 
 def _norm(v: np.ndarray) -> float:

@@ -7,12 +7,12 @@ import time
 import numpy as np
 
 from .arclength import StepProgress
-from .curve import CurveResult, correct, null_tangent, trace_curve
+from .curve import CurveResult, Scaled, correct, null_tangent, trace_curve
 from .detect import find_special_points
 from .eigen import eigen_sensitivities, figure4_indicators, track_eigen
-from .options import ContinuationOptions, as_options
+from .options import ContinuationOptions, as_options, par_scale_of, user_point_values
 from .system import ODESystem
-from f4bif.results import Branch, PointType
+from f4bif.results import Branch, PointStatus, PointType, SpecialPoint
 
 
 class StartPointError(ValueError):
@@ -127,28 +127,72 @@ def continue_equilibrium(system: ODESystem, x0, par0, free, options: Continuatio
 
 def continue_from_point(system: ODESystem, y0, par0, ifree: int, o: ContinuationOptions, dirs=(1, -1),
                         branch_id: str = "0", tangent=None, progress: StepProgress | None = None) -> Branch:
-    """Trace and assemble the branch through the already corrected point y0 = (x, p_free)."""
-    G, jac, _ = equilibrium_functions(system, par0, ifree)
+    """Trace and assemble the branch through the already corrected point y0 = (x, p_free).
+
+    With a step scale c (`options.par_scale`) the curve is traced in (x, p_free / c) and carried back."""
+    G, jac, par_of = equilibrium_functions(system, par0, ifree)
     n = system.n
+    name = system.par_names[ifree]
+    c = par_scale_of(o, name, True)
+    Gt, jact, yt, ot, tt = G, jac, np.array(y0, dtype=float), o, tangent
+    sc = Scaled(G, jac, {n: c})
+    if c != 1.0:
+        Gt, jact, yt = sc.G, sc.jac, sc.down(y0)
+        ot = o.replace(p_min=o.p_min / c, p_max=o.p_max / c)
+        tt = None if tangent is None else sc.down(tangent)
     box = names = None
-    all_names = list(system.state_names) + [system.par_names[ifree]]
+    all_names = list(system.state_names) + [name]
     if o.check_state_bounds and system.state_bounds is not None:
         lo, hi = (np.asarray(b, dtype=float) for b in system.state_bounds)
         box = (np.append(lo, -np.inf), np.append(hi, np.inf))
         names = all_names
     describe = None
-    if system.display is not None:
+    if system.display is not None or c != 1.0:
         def describe(i: int, value: float) -> str:
-            return system.shown(all_names[i], value)
+            v = value * c if i == n else value
+            return system.shown(all_names[i], v) if system.display is not None else f"{v:g}"
+    users = _user_events(system, o, ifree, par_of, n, c)
     runs: dict[int, CurveResult] = {}
     counted = _Counted(progress, o.max_steps * len(dirs))
     for d in dirs:
         if runs and any(r.stop_reason == "closed loop" for r in runs.values()):
             break
-        runs[d] = trace_curve(G, jac, y0, o, direction=d, tangent=tangent, par_index=n, correct_start=False,
+        runs[d] = trace_curve(Gt, jact, yt, ot, direction=d, tangent=tt, par_index=n, correct_start=False,
                               box=box, box_names=names, describe=describe,
-                              progress=counted.next_run() if progress is not None else None)
+                              progress=counted.next_run() if progress is not None else None,
+                              user_events=users, stop_at_user=o.stop_at_user_points)
+        sc.carry_back(runs[d])
     return assemble_branch(system, G, jac, runs, par0, ifree, o, branch_id)
+
+
+def _user_events(system: ODESystem, o: ContinuationOptions, ifree: int, par_of, n: int, c: float) -> list:
+    """(label, g(y)) for the user points of the free parameter and the user functions (traced coordinates)."""
+    name = system.par_names[ifree]
+    others = sorted({u[0] for u in o.user_points if isinstance(u, tuple) and u[0] != name})
+    if others:
+        raise ValueError(f"`user_points`: {others} are not the free parameter {name!r} of this run")
+    out = [(system.shown(name, v), lambda y, v=v: y[n] * c - v) for v in user_point_values(o, name, True)]
+
+    def at(y):
+        z = np.array(y, dtype=float)
+        z[n] *= c
+        return z[:n], par_of(z)
+    out += [(label, lambda y, g=g: float(g(*at(y)))) for label, g in o.user_functions.items()]
+    return out
+
+
+def user_special_points(system: ODESystem, runs: dict, ys: np.ndarray, eigvals, ifree: int) -> list:
+    """UZ special points of the runs' located user points, indexed on the merged branch."""
+    n = system.n
+    out = []
+    n_back = runs[-1].n_points if -1 in runs else 0
+    for d, r in runs.items():
+        for k, label in r.user_points:
+            i = n_back - 1 - k if d == -1 else (k + n_back - 1 if n_back else k)
+            out.append(SpecialPoint(type=PointType.UZ, index=int(i), parameter={system.par_names[ifree]: float(ys[i, n])},
+                                    state=ys[i, :n].copy(), status=PointStatus.LOCATED, tolerance=None,
+                                    data={"label": label, "eigenvalues": eigvals[i]}))
+    return out
 
 
 class _Counted:
@@ -187,6 +231,9 @@ def assemble_branch(system: ODESystem, G, jac, runs: dict[int, CurveResult], par
     n_unst = np.sum(eigvals.real > 0, axis=1).astype(int)
     sps = find_special_points(system, G, jac, ys, ts, Js, s, eigvals, par0, ifree, o)
     sps = _drop_lp_at_bp(sps)
+    uz = user_special_points(system, runs, ys, eigvals, ifree)
+    if uz:
+        sps = sorted(sps + uz, key=lambda sp: sp.index)
     reasons = []
     if -1 in runs:
         reasons.append(f"-1: {runs[-1].stop_reason}")

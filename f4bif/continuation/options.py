@@ -108,7 +108,7 @@ class ContinuationOptions(OptionsMixin):
     def to_dict(self) -> dict:
         """Plain, serialisable mapping (enums as strings, detect as a sorted list)."""
         d = asdict(self)
-        d["user_functions"] = sorted(self.user_functions)
+        d["user_functions"] = sorted(self.user_functions) if self.user_functions else {}   # names only
         d["user_points"] = [list(u) if isinstance(u, tuple) else u for u in self.user_points]
         d["detect"] = sorted(t.value for t in self.detect)
         d["detection"] = self.detection.value

@@ -12,8 +12,7 @@ _H = 1e-30  # complex-step size: derivatives exact to rounding, no subtractive c
 
 # The check of the exact Jacobians against central differences (`ODESystem.check_jacobians`): an entry
 # fails when it differs from the central, forward and backward differences all by more than
-# JAC_RTOL * (|difference| + |entry|) + JAC_ATOL * (the column's largest difference + the largest |f|
-# divided by the step); agreeing with one of them is enough (a table's kink has two one-sided slopes).
+# JAC_RTOL * (|difference| + |entry|) + JAC_ATOL * (the largest entry of the Jacobian); agreeing with one of them is enough (a table's kink has two one-sided slopes).
 JAC_RTOL = 1e-4
 JAC_ATOL = 1e-6
 
@@ -103,42 +102,33 @@ class ODESystem:
         lost = any(issubclass(w.category, np.exceptions.ComplexWarning if hasattr(np, "exceptions")
                               else np.ComplexWarning) for w in caught)
         f0 = np.asarray(self.rhs(x, par), dtype=float)
-        bad = []
-        for kind, J, z, fun in (("state", Jx, x, lambda z: self.rhs(z, par)),
-                                ("parameter", Jp, par[cols], None)):
-            names = self.state_names if kind == "state" else [self.par_names[c] for c in cols]
+        checked = []                  # (kind, name, exact column, (central, forward, backward))
+        for kind, J, names in (("state", Jx, self.state_names), ("parameter", Jp, [self.par_names[c] for c in cols])):
             for j in range(J.shape[1]):
-                if fun is None:
-                    def g(v, c=cols[j]):
-                        p = par.copy()
-                        p[c] = v
-                        return np.asarray(self.rhs(x, p), dtype=float)
-                    zj = par[cols[j]]
-                else:
-                    def g(v, j=j):
-                        zz = x.copy()
-                        zz[j] = v
-                        return np.asarray(self.rhs(zz, par), dtype=float)
-                    zj = x[j]
-                h = 6e-6 * (1.0 + abs(zj))
+                xx, pp = x.copy(), par.copy()
+                z = xx if kind == "state" else pp
+                k = j if kind == "state" else cols[j]
+                h = 6e-6 * (1.0 + abs(z[k]))
                 try:
-                    fp, fm = g(zj + h), g(zj - h)
+                    z[k] += h
+                    fp = np.asarray(self.rhs(xx, pp), dtype=float)
+                    z[k] -= 2 * h
+                    fm = np.asarray(self.rhs(xx, pp), dtype=float)
                 except (ValueError, ArithmeticError):
                     continue                   # outside the region where f can be evaluated: not checked
                 diffs = ((fp - fm) / (2 * h), (fp - f0) / h, (f0 - fm) / h)
-                if not all(np.all(np.isfinite(d)) for d in diffs):
-                    continue
-                col = J[:, j]
-                scale = float(np.max(np.abs(diffs[0]))) + float(np.max(np.abs(f0))) / h * 1e-10
-                ok = np.zeros(col.size, dtype=bool)
-                for d in diffs:
-                    ok |= np.abs(col - d) <= JAC_RTOL * (np.abs(d) + np.abs(col)) + JAC_ATOL * (scale + 1e-12)
-                for i in np.nonzero(~ok)[0]:
-                    bad.append((kind, int(i), names[j], float(col[i]), float(diffs[0][i])))
-        if not bad and not lost:
-            return
+                if all(np.all(np.isfinite(d)) for d in diffs):
+                    checked.append((kind, names[j], J[:, j], diffs))
+        scale = max([float(np.max(np.abs(d[0]))) for *_, d in checked] + [float(np.max(np.abs(Jx), initial=0.0)),
+                                                                          1e-300])
+        bad = []
+        for kind, name, col, diffs in checked:
+            ok = np.zeros(col.size, dtype=bool)
+            for d in diffs:
+                ok |= np.abs(col - d) <= JAC_RTOL * (np.abs(d) + np.abs(col)) + JAC_ATOL * scale
+            bad += [(kind, int(i), name, float(col[i]), float(diffs[0][i])) for i in np.nonzero(~ok)[0]]
         if not bad:
-            return                             # a ComplexWarning without effect on the derivatives here
+            return                             # (a ComplexWarning without effect on the derivatives here)
         shown = "; ".join(f"d f[{self.state_names[i]}] / d {nm}: {v:.6g} (central difference {d:.6g})"
                           for _, i, nm, v, d in bad[:4])
         more = f" and {len(bad) - 4} more" if len(bad) > 4 else ""

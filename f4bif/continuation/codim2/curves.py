@@ -6,9 +6,9 @@ import math
 
 import numpy as np
 
-from ..curve import locate_on_curve, trace_curve
+from ..curve import Scaled, locate_on_curve, trace_curve
 from ..eigen import track_eigen
-from ..options import ContinuationOptions
+from ..options import ContinuationOptions, par_scale_of, user_point_values
 from ..system import ODESystem
 from f4bif.results import Branch, PointStatus, PointType, SpecialPoint
 from .common import has_imaginary_pair
@@ -59,28 +59,68 @@ def _continue(prob, options, directions, p2_range, tests, branch_id) -> Branch:
         prob.system.check_jacobians(prob.x(prob.y0), prob.par(prob.y0), [prob.ia, prob.ib])
     borders = _save(prob)
     funs = {k: v for k, v in prob.tests().items() if k in tests}
-    events = {k: (lambda f: (lambda y, t, J: f(y)))(f) for k, f in funs.items()}
+    sc = Scaled(prob.G, prob.jac, {-2 % prob.y0.size: par_scale_of(options, prob.names[0], True),
+                                   -1 % prob.y0.size: par_scale_of(options, prob.names[1], False)})
+    ca, cb = (sc.scales.get(i % prob.y0.size, 1.0) for i in (-2, -1))
+    traced = options if not sc.scales else options.replace(p_min=options.p_min / ca, p_max=options.p_max / ca)
+    events = {k: (lambda f: (lambda y, t, J: f(sc.up(y))))(f) for k, f in funs.items()}
+    users = _user_events(prob, options, sc)
+    names = _component_names(prob)
+    box = _state_box(prob, options)
+    describe = (lambda i, v: f"{names[i]} = {v * sc.scales.get(i, 1.0):g}") if sc.scales else None
     parts = []
     for d in directions:
         _restore(prob, borders)
         last = {"y": None}
 
         def monitor(y, t, J, _last=last):
+            y = sc.up(y)
             prob.refresh(y)
             _last["y"] = y
             return None
 
         def stop(y, _last=last):
-            if not lo <= y[-1] <= hi:
-                return f"second parameter {prob.names[1]} left [{lo:g}, {hi:g}]"
             if prob.kind == "HB curve" and _last["y"] is not None and prob.q(_last["y"])[2] < 0:
                 return "Bogdanov-Takens point passed (omega < 0)"
             return None
 
-        res = trace_curve(prob.G, prob.jac, prob.y0, options, direction=d, par_index=-2, stop=stop,
-                          monitor=monitor, events=events)
-        parts.append((d, res))
+        res = trace_curve(sc.G, sc.jac, sc.down(prob.y0), traced, direction=d, par_index=-2, stop=stop,
+                          monitor=monitor, events=events, bounds=[(-1, lo / cb, hi / cb)], box=box,
+                          box_names=names, describe=describe, user_events=users,
+                          stop_at_user=options.stop_at_user_points)
+        parts.append((d, sc.carry_back(res)))
     return _merge(prob, parts, funs, options, branch_id)
+
+
+def _component_names(prob) -> list[str]:
+    """Names of the unknowns of a fold or Hopf curve (for stop reasons)."""
+    extra = ([f"Re q{i}" for i in range(prob.n)] + [f"Im q{i}" for i in range(prob.n)] + ["omega"]
+             if prob.kind == "HB curve" else [])
+    return list(prob.system.state_names) + extra + list(prob.names)
+
+
+def _state_box(prob, o: ContinuationOptions):
+    """The system's state bounds on the state part of the unknowns (None without them)."""
+    if not o.check_state_bounds or prob.system.state_bounds is None:
+        return None
+    lo, hi = (np.asarray(b, dtype=float) for b in prob.system.state_bounds)
+    rest = np.full(prob.y0.size - prob.n, np.inf)
+    return np.concatenate([lo, -rest]), np.concatenate([hi, rest])
+
+
+def _user_events(prob, o: ContinuationOptions, sc: Scaled) -> list:
+    """(label, g(y)) in the traced coordinates: user points of either parameter, user functions of (x, par)."""
+    a, b = prob.names
+    others = sorted({u[0] for u in o.user_points if isinstance(u, tuple) and u[0] not in (a, b)})
+    if others:
+        raise ValueError(f"`user_points`: {others} are not among the free parameters {[a, b]} of this run")
+    out = []
+    for k, name in ((-2, a), (-1, b)):
+        out += [(f"{name} = {v:g}", lambda y, k=k, v=v: sc.up(y)[k] - v)
+                for v in user_point_values(o, name, k == -2)]
+    out += [(label, lambda y, g=g: float(g(prob.x(sc.up(y)), prob.par(sc.up(y)))))
+            for label, g in o.user_functions.items()]
+    return out
 
 
 def _save(prob):
@@ -107,6 +147,7 @@ def _merge(prob, parts, funs, o: ContinuationOptions, branch_id: str) -> Branch:
             N = res.n_points
             for ev in res.events:
                 sps += _locate(prob, res, ev, funs, o, index=N - 2 - ev.index)
+            sps += [_user_point(prob, res.y[k], N - 1 - k, label) for k, label in res.user_points]
             offset = N - 1
         else:
             skip = 1 if ys else 0
@@ -114,6 +155,7 @@ def _merge(prob, parts, funs, o: ContinuationOptions, branch_id: str) -> Branch:
             ss.append(res.arclength[skip:])
             for ev in res.events:
                 sps += _locate(prob, res, ev, funs, o, index=offset + ev.index)
+            sps += [_user_point(prob, res.y[k], offset + k, label) for k, label in res.user_points]
     if not ys:
         raise CurveStartError(f"{prob.kind}: the start point did not converge ({'; '.join(reasons)})")
     Y = np.vstack(ys)
@@ -133,6 +175,14 @@ def _merge(prob, parts, funs, o: ContinuationOptions, branch_id: str) -> Branch:
                   parameter=Y[:, -2].copy(), states=Y[:, :n].copy(), arclength=S, eigenvalues=W,
                   stable=n_unst == 0, n_unstable=n_unst, extra=extra, special_points=sps,
                   kind=prob.kind, stop_reason="; ".join(reasons), options=o.to_dict())
+
+
+def _user_point(prob, y, index: int, label: str) -> SpecialPoint:
+    """A located user point (UZ) of a fold or Hopf curve."""
+    w = np.linalg.eigvals(prob.system.dfdx(prob.x(y), prob.par(y)))
+    return SpecialPoint(type=PointType.UZ, index=int(index),
+                        parameter={prob.names[0]: float(y[-2]), prob.names[1]: float(y[-1])},
+                        state=prob.x(y).copy(), status=PointStatus.LOCATED, data={"label": label, "eigenvalues": w})
 
 
 def _locate(prob, res, ev, funs, o, index) -> list[SpecialPoint]:
