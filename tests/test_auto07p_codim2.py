@@ -58,15 +58,14 @@ def test_codim2_points_match_auto():
             assert hits, f"{kind}: f4bif has no {typ} near AUTO-07p's (D, beta) = ({d:.9g}, {b:.9g}): {ours[kind]}"
             o = min(hits, key=lambda o: np.hypot(o[1] - d, o[2] - b))
             gap = max(abs(o[1] - d) / abs(d), abs(o[2] - b) / abs(b))
-            if kind == "HB curve" and typ == "BT":
-                # the Hopf curve ends at the BT (omega -> 0); f4bif brackets it there and locates it on the
-                # fold curve (checked above to 1e-5)
-                assert gap <= 1e-3, (kind, typ, o, (d, b))
-                continue
+            # the Hopf curve ends at the BT (omega -> 0, where the Hopf system is singular): f4bif solves the
+            # fold curve's BT system from the bracket, so both curves give the same BT
             assert o[3] == "located", (kind, typ, o)
             # GH: AUTO-07p locates it from a finite-difference Lyapunov coefficient (about 1e-5 here)
             tol = 1e-4 if typ == "GH" else 1e-5
             assert gap <= tol, f"{kind} {typ}: f4bif ({o[1]:.10g}, {o[2]:.10g}), AUTO-07p ({d:.10g}, {b:.10g})"
+    bts = [min((o for o in ours[kind] if o[0] == "BT"), key=lambda o: o[1]) for kind in ("LP curve", "HB curve")]
+    assert abs(bts[0][1] - bts[1][1]) <= 1e-10 and abs(bts[0][2] - bts[1][2]) <= 1e-10 * bts[0][2], bts
     # the cusp of 'ab' is known exactly: D = exp(-2), beta = 5/2
     cp = [o for o in ours["LP curve"] if o[0] == "CP"]
     assert cp and cp[0][1] == pytest.approx(np.exp(-2.0), rel=1e-8) and cp[0][2] == pytest.approx(2.5, rel=1e-8)

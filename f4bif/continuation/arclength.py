@@ -14,6 +14,7 @@ accepted step is examined and the stop reason. What the curve is comes from the 
                                    answer ends the run: parameter bounds (`ParameterBounds`), other stops
     store(points, point)           add a point to the run with its per-point outputs
     after_step(points, ds)         a check once the step is stored: a stop reason or None
+    short_of(points)               words added to the stop reason "max_steps (N) reached" (default none)
 
 as BifurcationKit.jl's continuation iterator splits its problem (tangent, corrector, events) from the loop
 (step control, bounds, stopping). One step of `trace`:
@@ -156,6 +157,10 @@ class Tracer:
     def after_step(self, points: list, ds: float) -> str | None:
         return None
 
+    def short_of(self, points: list) -> str:
+        """What to add to the max_steps stop reason (e.g. the bound not reached); default nothing."""
+        return ""
+
 
 @dataclass
 class Traced:
@@ -211,7 +216,7 @@ def _loop(tracer: Tracer, run: Traced, control: StepControl, max_steps: int, tel
         if reason:
             return _ended(tracer, run, Stop(reason))
         control.accepted(step.niter)
-    run.stop_reason = f"max_steps ({max_steps}) reached"
+    run.stop_reason = f"max_steps ({max_steps}) reached" + tracer.short_of(run.points)
     return run
 
 

@@ -227,7 +227,7 @@ def trace_curve(G: Fun, jac: Fun, y0, options: ContinuationOptions, *, direction
                 correct_start: bool = True, box: tuple | None = None,
                 box_names: Sequence[str] | None = None, describe: Callable[[int, float], str] | None = None,
                 progress: StepProgress | None = None, user_events: Sequence = (), stop_at_user: bool = False,
-                bounds: Sequence = ()) -> CurveResult:
+                bounds: Sequence = (), say_short_of: bool = False) -> CurveResult:
     """Trace G(y) = 0 from y0 in one direction by pseudo-arclength continuation.
 
     G(y) -> (m,), jac(y) -> (m, m+1) exact. `direction` (+1/-1) orients the first tangent so that
@@ -249,7 +249,9 @@ def trace_curve(G: Fun, jac: Fun, y0, options: ContinuationOptions, *, direction
     with g = 0 is located (to locate_tol) and stored between them, its index and label listed in the
     result's `user_points`; with `stop_at_user` the run ends on the first one. `bounds`: further
     (component, lo, hi) ranges, each ended exactly on its bound as p_min/p_max are (reason
-    "<box_names[i]> bound (<value>) reached").
+    "bound <box_names[i]> = <value> reached"). `say_short_of`: a run ending on max_steps with a finite
+    p_min/p_max ahead says where it ended and which bound it did not reach ("max_steps (N) reached: ends
+    at <value>, short of p_max (<value>)").
     The steps are those of `arclength.trace`, with `CurveTracer` as the curve.
     """
     if direction not in (1, -1):
@@ -264,6 +266,7 @@ def trace_curve(G: Fun, jac: Fun, y0, options: ContinuationOptions, *, direction
     tracer = CurveTracer(G, jac, options, first, pi, stop=stop, monitor=monitor, events=events, box=box,
                          box_names=box_names, describe=describe, user_events=user_events,
                          stop_at_user=stop_at_user, bounds=bounds)
+    tracer.say_short_of = say_short_of
     easy = 2 * options.easy_iter if options.chord else options.easy_iter
     run = trace(tracer, first, StepControl.of(options, easy_iter=easy), options.max_steps, progress)
     return tracer.result(run)
@@ -442,6 +445,19 @@ class CurveTracer(Tracer):
             if values and v * values[-1] < 0:
                 self.sign_changes.append(CurveEvent(k, len(points) - 2, (values[-1], v)))
             values.append(v)
+
+    say_short_of = False
+
+    def short_of(self, points: list) -> str:
+        if not self.say_short_of or not points:
+            return ""
+        last = points[-1]
+        up = last.t[self.pi] > 0
+        bound = self.o.p_max if up else self.o.p_min
+        if not math.isfinite(bound):
+            return ""
+        said = (lambda v: f"{v:g}") if self.describe is None else (lambda v: self.describe(self.pi, v))
+        return f": ends at {said(float(last.y[self.pi]))}, short of {'p_max' if up else 'p_min'} ({said(bound)})"
 
     def after_step(self, points: list, ds: float) -> str | None:
         if len(points) > 3 and _closes(self.y_start, self.t_start, points[-2].y, points[-1].y, ds):

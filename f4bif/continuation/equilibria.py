@@ -160,7 +160,7 @@ def continue_from_point(system: ODESystem, y0, par0, ifree: int, o: Continuation
         runs[d] = trace_curve(Gt, jact, yt, ot, direction=d, tangent=tt, par_index=n, correct_start=False,
                               box=box, box_names=names, describe=describe,
                               progress=counted.next_run() if progress is not None else None,
-                              user_events=users, stop_at_user=o.stop_at_user_points)
+                              user_events=users, stop_at_user=o.stop_at_user_points, say_short_of=True)
         sc.carry_back(runs[d])
     return assemble_branch(system, G, jac, runs, par0, ifree, o, branch_id)
 

@@ -48,6 +48,9 @@ class ContinuationOptions(OptionsMixin):
         the branch: a number (the free parameter; the first one of a two-parameter run) or a pair
         (parameter name, value). stop_at_user_points: the run ends at the first one it reaches.
     user_functions: mapping name -> g(x, par) -> float; a UZ point is located where g changes sign.
+    exact_ends: two-parameter runs end exactly on the second parameter's bound (`p2_range`) and on the
+        system's state bounds, as they do on p_min/p_max (False: at the last point inside the range, with
+        no state bounds: the behaviour of earlier versions).
     par_scale: the step's scale of a parameter (its unit in the arclength norm: a step ds changes it by at
         most ds * scale): a number (the free parameter; the first of a two-parameter run) or a mapping
         parameter name -> scale. 1: the parameter as it is.
@@ -77,6 +80,7 @@ class ContinuationOptions(OptionsMixin):
     stop_at_user_points: bool = False
     user_functions: dict = field(default_factory=dict)
     par_scale: float | dict = 1.0
+    exact_ends: bool = False
 
     _where = "continuation"    # key-path prefix of from_dict's messages
 
@@ -99,7 +103,7 @@ class ContinuationOptions(OptionsMixin):
             raise ValueError("`user_functions` must map names to functions g(x, par) -> float")
         s(self, "par_scale", _as_par_scale(self.par_scale))
         for name in ("eigenvectors", "sensitivities", "check_state_bounds", "chord", "check_jacobian",
-                     "stop_at_user_points"):
+                     "stop_at_user_points", "exact_ends"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"`{name}` ({getattr(self, name)!r}) must be true or false")
         check_steps(self)

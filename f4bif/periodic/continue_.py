@@ -317,6 +317,16 @@ class OrbitTracer(Tracer):
         return None
 
 
+    def short_of(self, points: list) -> str:
+        """Where a run ending on max_steps ended, and the parameter bound ahead that it did not reach."""
+        last = points[-1]
+        up = last.t[-1] > 0
+        bound = self.opts.p_max if up else self.opts.p_min
+        if not np.isfinite(bound):
+            return ""
+        return (f": ends at {self.system.shown(self.pname, last.y[-1])}, short of {'p_max' if up else 'p_min'} "
+                f"({self.system.shown_value(self.pname, bound)})")
+
     def _watch_period(self, points: list) -> None:
         """Warn once when the period has grown on each of the last GROWTH_STEPS steps past period_growth
         times the first orbit's."""

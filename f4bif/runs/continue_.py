@@ -103,7 +103,7 @@ def run_continue(case: Case, *, output: str | None = None, plots: bool = True,
     return ContinueResult(branches, h5, plot_paths, time.perf_counter() - t0, timings)
 
 
-_MAX_STEPS = re.compile(r"^([+-]1): max_steps \((\d+)\) reached$")
+_MAX_STEPS = re.compile(r"^([+-]1): max_steps \((\d+)\) reached(?:: .*)?$")
 
 
 def max_steps_notes(branches: list[Branch], case: Case) -> list[str]:

@@ -66,7 +66,8 @@ def _continue(prob, options, directions, p2_range, tests, branch_id) -> Branch:
     events = {k: (lambda f: (lambda y, t, J: f(sc.up(y))))(f) for k, f in funs.items()}
     users = _user_events(prob, options, sc)
     names = _component_names(prob)
-    box = _state_box(prob, options)
+    exact = options.exact_ends
+    box = _state_box(prob, options) if exact else None
     describe = (lambda i, v: f"{names[i]} = {v * sc.scales.get(i, 1.0):g}") if sc.scales else None
     parts = []
     for d in directions:
@@ -80,14 +81,16 @@ def _continue(prob, options, directions, p2_range, tests, branch_id) -> Branch:
             return None
 
         def stop(y, _last=last):
+            if not exact and not lo <= y[-1] * cb <= hi:
+                return f"second parameter {prob.names[1]} left [{lo:g}, {hi:g}]"
             if prob.kind == "HB curve" and _last["y"] is not None and prob.q(_last["y"])[2] < 0:
                 return "Bogdanov-Takens point passed (omega < 0)"
             return None
 
         res = trace_curve(sc.G, sc.jac, sc.down(prob.y0), traced, direction=d, par_index=-2, stop=stop,
-                          monitor=monitor, events=events, bounds=[(-1, lo / cb, hi / cb)], box=box,
+                          monitor=monitor, events=events, bounds=[(-1, lo / cb, hi / cb)] if exact else (), box=box,
                           box_names=names, describe=describe, user_events=users,
-                          stop_at_user=options.stop_at_user_points)
+                          stop_at_user=options.stop_at_user_points, say_short_of=True)
         parts.append((d, sc.carry_back(res)))
     return _merge(prob, parts, funs, options, branch_id)
 
@@ -185,12 +188,68 @@ def _user_point(prob, y, index: int, label: str) -> SpecialPoint:
                         state=prob.x(y).copy(), status=PointStatus.LOCATED, data={"label": label, "eigenvalues": w})
 
 
+def locate_bt(system: ODESystem, x0, par0, free: tuple, tol: float, max_iter: int = 30):
+    """The Bogdanov-Takens point near (x0, par0): Newton on f = 0, g = 0 (the fold curve's bordered test)
+    and w^T v = 0 (its BT test) in (x, p_a, p_b), the last row's derivative by central differences.
+    Returns (ok, y = (x, p_a, p_b), last step max-norm)."""
+    fp = FoldProblem(system, x0, par0, free)
+    y = fp.y0.copy()
+    step = math.inf
+    for _ in range(max_iter):
+        try:
+            r = np.append(fp.G(y), fp.bt_test(y))
+            J = np.empty((y.size, y.size))
+            J[:-1] = fp.jac(y)
+            for j in range(y.size):
+                h = 1e-6 * (1.0 + abs(y[j]))
+                e = np.zeros(y.size)
+                e[j] = h
+                J[-1, j] = (fp.bt_test(y + e) - fp.bt_test(y - e)) / (2 * h)
+            dy = np.linalg.solve(J, r)
+        except (ValueError, ArithmeticError):       # LinAlgError is a ValueError
+            return False, y, step
+        if not np.all(np.isfinite(dy)):
+            return False, y, step
+        y = y - dy
+        step = float(np.max(np.abs(dy)))
+        if step <= tol * (1.0 + float(np.max(np.abs(y)))):
+            return True, y, step
+    return False, y, step
+
+
+def _bt_on_hopf_curve(prob, y_near, span: float, o: ContinuationOptions):
+    """The BT point at which a Hopf curve ends, solved from a nearby point of it (None if not found within
+    a few bracket widths): the Hopf system is singular there, the fold curve's BT system is not."""
+    x, par = prob.x(y_near), prob.par(y_near)
+    ok, yb, step = locate_bt(prob.system, x, par, (prob.ia, prob.ib), max(o.newton_tol, 1e-3 * o.locate_tol))
+    if not ok:
+        return None
+    moved = float(np.linalg.norm(np.concatenate([yb[:-2] - x, yb[-2:] - y_near[-2:]])))
+    return (yb, step) if moved <= 10.0 * span + 1e-6 else None
+
+
 def _locate(prob, res, ev, funs, o, index) -> list[SpecialPoint]:
     k = ev.index
     fun = funs[ev.name]
     loc = locate_on_curve(prob.G, prob.jac, res.y[k], res.tangent[k], res.y[k + 1],
                           lambda y, t, J: fun(y), ev.values[0], ev.values[1], o.locate_tol,
                           o.newton_tol, o.newton_max_iter)
+    bt = None
+    if ev.name == "BT" and prob.kind == "HB curve":
+        near = res.y[k] if abs(ev.values[0]) <= abs(ev.values[1]) else res.y[k + 1]
+        bt = _bt_on_hopf_curve(prob, loc["y"] if loc["located"] else near,
+                               float(np.linalg.norm(res.y[k + 1] - res.y[k])), o)
+    if bt is not None:
+        yb, step = bt
+        sb = float(res.arclength[k])
+        par = prob.par(yb)                     # (x, p_a, p_b): the parameters are its last two entries
+        w = np.linalg.eigvals(prob.system.dfdx(yb[:-2], par))
+        return [SpecialPoint(type=PointType.BT, index=int(index),
+                             parameter={prob.names[0]: float(yb[-2]), prob.names[1]: float(yb[-1])},
+                             state=yb[:-2].copy(), status=PointStatus.LOCATED,
+                             bracket=(sb, float(res.arclength[k + 1])), tolerance=step,
+                             data={"eigenvalues": w, "test": 0.0, "frequency": 0.0,
+                                   "par": par, "solved_on": "fold curve's BT system"})]
     if loc["located"]:
         y, status, tol = loc["y"], PointStatus.LOCATED, float(loc["tolerance"])
         bracket = (float(res.arclength[k] + loc["bracket"][0]), float(res.arclength[k] + loc["bracket"][1]))
