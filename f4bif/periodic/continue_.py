@@ -339,7 +339,7 @@ class OrbitTracer(Tracer):
             self.growth_note = (f"the period grew steadily from {T0:.6g} to {T[-1]:.6g} (more than "
                                 f"{self.opts.period_growth:g} times) at {self.system.shown(name, points[-1].y[-1])}: "
                                 f"the family may be heading for a homoclinic orbit (set period_max to stop there)")
-            warnings.warn(self.growth_note, LongPeriodWarning, stacklevel=4)
+            warnings.warn(self.growth_note, LongPeriodWarning, stacklevel=6)
 
 
 def _end_at_period(eng, prev: _Point, new: _Point, ds, Uref, period: float, opts):
