@@ -186,3 +186,23 @@ def test_bt_located_on_the_hopf_curve_of_the_normal_form():
     assert abs(bt[0].parameter["b1"]) < 1e-10 and abs(bt[0].parameter["b2"]) < 1e-10
     assert np.max(np.abs(bt[0].state)) < 1e-10
     np.testing.assert_allclose(br.extra["omega"] ** 2, -br.parameter, atol=1e-9)
+
+
+@pytest.mark.auto07p
+def test_user_points_match_auto07p_uzr_on_ab():
+    from f4bif.auto07p.constants import TIGHT
+    from f4bif.auto07p.runner import AutoSession, auto_available
+    from support.auto_problems import AB
+    if not auto_available():
+        pytest.skip("AUTO-07p not installed")
+    with AutoSession("ab", AB.source()) as s:
+        r = s.run(AB.auto_constants(**TIGHT, UZR={1: [0.05, 0.1]}), run_name="eq")
+        ref = [(p["parameter"], p["solution"].u.ravel()) for p in r.special_points
+               if p["type"] == "UZ" and p["parameter"] in (0.05, 0.1)]
+    br = continue_equilibrium(AB.system(), AB.x0, AB.par0, 0, ContinuationOptions(
+        ds=0.01, ds_max=0.05, max_steps=2000, p_min=-0.01, p_max=0.15, newton_tol=1e-11, user_points=(0.05, 0.1)))
+    ours = [sp for sp in br.special_points if sp.type == PointType.UZ]
+    assert len(ours) == len(ref) == 4
+    for (p, u), sp in zip(ref, ours):
+        assert sp.parameter["D"] == pytest.approx(p, abs=1e-12)
+        np.testing.assert_allclose(sp.state, u, rtol=1e-7)
