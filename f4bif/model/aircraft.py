@@ -357,6 +357,14 @@ class Aircraft:
         return _trim.trim_condition(self, self.controls() if u is None else u, V=V, gamma=gamma, theta=theta,
                                     unknowns=unknowns, alpha_guess=alpha_guess)
 
+    def trim_turn(self, u=None, *, V: float | None = None, gamma: float | None = 0.0, turn_rate: float = 0.0,
+                  unknowns=_trim.TURN_CONTROLS, coordination: str = "beta", alpha_guess: float | None = None):
+        """Steady coordinated turn at speed V, flight-path angle gamma and turn rate psi-dot (internal units;
+        turn_rate 0: wings-level), solving alpha, beta, phi, theta and as many of `unknowns` as the condition
+        leaves free; coordination 'beta' (beta = 0) or 'ay' (zero lateral specific force); -> (x, u, solved)."""
+        return _trim.trim_turn(self, self.controls() if u is None else u, V=V, gamma=gamma, turn_rate=turn_rate,
+                               unknowns=unknowns, coordination=coordination, alpha_guess=alpha_guess)
+
     def trim_level(self, V: float, u=None, alpha_guess: float = 5.0 * DEG):
         """Level wings-level flight at V (theta = alpha), solving alpha, delta_stab, thrust; -> (x, u)."""
         return _trim.trim_level(self, V, self.controls() if u is None else u, alpha_guess=alpha_guess)

@@ -450,3 +450,154 @@ def trim_condition(ac, u, *, V: float | None = None, gamma: float | None = None,
         k = names.index("theta")
         x[k] = -((-x[k] + np.pi) % (2.0 * np.pi) - np.pi)
     return x, uu, solved
+
+
+# The equations of a steady turn: the dynamic rows (phi-dot and theta-dot vanish identically once p, q, r
+# follow the turn kinematics), then the flight-path constraint and the coordination condition.
+TURN_ROWS = ("p", "q", "r", "alpha", "beta", "V")
+COORDINATIONS = ("beta", "ay")
+TURN_CONTROLS = ("delta_stab", "delta_a", "delta_r", "thrust")
+
+
+def turn_rates(phi, theta, turn_rate):
+    """(p, q, r) of a steady turn at the rate turn_rate (psi-dot) from the Euler kinematics."""
+    return (-turn_rate * np.sin(theta), turn_rate * np.sin(phi) * np.cos(theta),
+            turn_rate * np.cos(phi) * np.cos(theta))
+
+
+def flight_path_sine(alpha, beta, phi, theta):
+    """sin(gamma) of the velocity vector at body attitude (phi, theta) and incidence (alpha, beta)."""
+    return (np.cos(alpha) * np.cos(beta) * np.sin(theta)
+            - (np.sin(phi) * np.sin(beta) + np.cos(phi) * np.sin(alpha) * np.cos(beta)) * np.cos(theta))
+
+
+def lateral_specific_force(x8, g: float):
+    """Specific force along the body y axis (m/s^2) at a steady state x8 = [p, q, r, alpha, beta, V, phi,
+    theta] (v-dot = 0): a_y = r u - p w - g sin(phi) cos(theta), u = V cos(alpha) cos(beta), w = V sin(alpha)
+    cos(beta). Zero is a centred slip ball."""
+    p, r, alpha, beta, V, phi, theta = (x8[..., k] for k in (0, 2, 3, 4, 5, 6, 7))
+    return (r * V * np.cos(alpha) * np.cos(beta) - p * V * np.sin(alpha) * np.cos(beta)
+            - g * np.sin(phi) * np.cos(theta))
+
+
+def trim_turn(ac, u, *, V: float | None = None, gamma: float | None = 0.0, turn_rate: float = 0.0,
+              unknowns=TURN_CONTROLS, coordination: str = "beta", alpha_guess: float | None = None,
+              tol: float = 1e-10, alphas_deg=SEARCH_ALPHA_DEG):
+    """Steady coordinated turn at speed V (m/s), flight-path angle gamma (rad) and turn rate psi-dot (rad/s;
+    0 is wings-level flight) for an order with phi and theta as states (7, 8, 10).
+
+    p, q, r follow the Euler kinematics of the turn (`turn_rates`), so phi-dot = theta-dot = 0 identically.
+    Equations: p-, q-, r-, alpha-, beta-dot and V-dot (where V is a state), the flight-path constraint
+    sin(gamma) = `flight_path_sine` (unless gamma is None) and the coordination: `coordination='beta'`
+    (default) beta = 0, or 'ay' zero lateral specific force (`lateral_specific_force`). Unknowns: alpha,
+    beta, phi, theta, V (if None and a state) and as many controls of `unknowns`, in order, as these leave
+    free; thrust is solved in units of the weight; the other controls (delta_tv by default) are held at u.
+    At order 10 the SAS states sit at their rest values w = r and delta_r_act = delta_r.
+
+    Newton with the complex-step Jacobian from alpha_guess (if given) and each alpha of `alphas_deg`, phi
+    started at atan(V turn_rate / g); of the converged starts the one nearest alpha_guess (else the first)
+    is kept. Returns (x, u, solved), solved the names of the controls solved."""
+    names = list(ac.state_names)
+    u = np.asarray(u, dtype=float).copy()
+    if "phi" not in names or "theta" not in names:
+        raise DataError(f"a turn trim needs phi and theta as states; order {ac.order} holds them (use order 8 "
+                        "or 10)", key="order", value=ac.order)
+    if coordination not in COORDINATIONS:
+        raise DataError(f"must be one of {', '.join(COORDINATIONS)}", key="coordination", value=coordination)
+    if V is not None and "V" not in names and abs(V - ac.fixed_states["V"]) > 1e-9 * V:
+        raise DataError(f"order {ac.order} holds V = {ac.fixed_states['V']:.6g} m/s; set model.fixed_states.V "
+                        "instead", key="V", value=V)
+    for c in unknowns:
+        if c not in CONTROL_NAMES:
+            raise DataError(f"unknown control (known: {', '.join(CONTROL_NAMES)})", key="solve_for", value=c)
+    rows = [names.index(s) for s in TURN_ROWS if s in names]
+    free_states = ["alpha", "beta", "phi", "theta"] + (["V"] if "V" in names and V is None else [])
+    n_eq = len(rows) + (gamma is not None) + 1
+    n_ctrl = n_eq - len(free_states)
+    unknowns = list(dict.fromkeys(unknowns))
+    if n_ctrl > len(unknowns):
+        raise DataError(f"the stated turn needs {n_ctrl} controls solved (have {', '.join(unknowns) or 'none'}); "
+                        "name them or free the flight-path angle", key="solve_for", value=unknowns)
+    solved = unknowns[:max(n_ctrl, 0)]
+    if n_ctrl < 0:
+        raise DataError("the stated turn leaves too few unknowns: state fewer conditions", key="solve_for")
+    js = [CONTROL_NAMES.index(c) for c in solved]
+    w = ac.params.mass * ac.params.g
+    g = ac.params.g
+    cscale = np.array([w if c == "thrust" else 1.0 for c in solved])
+    cols = [names.index(s) for s in free_states]
+    i_a, i_b, i_ph, i_th = (names.index(s) for s in ("alpha", "beta", "phi", "theta"))
+    i_p, i_q, i_r = (names.index(s) for s in ("p", "q", "r"))
+    znames = free_states + [c if c != "thrust" else "thrust/W" for c in solved]
+    Vc = V if V is not None else (None if "V" in names else ac.fixed_states["V"])
+    cond = ([f"V = {V:.4g} m/s"] if V is not None else []) \
+        + ([f"gamma = {np.degrees(gamma):.4g} deg"] if gamma is not None else []) \
+        + [f"turn rate = {np.degrees(turn_rate):.4g} deg/s"]
+    what = "turn trim at " + ", ".join(cond)
+
+    def state_of(z, base):
+        x = np.broadcast_to(base.astype(z.dtype), z.shape[:-1] + base.shape).copy()
+        x[..., cols] = z[..., :len(cols)]
+        p, q, r = turn_rates(x[..., i_ph], x[..., i_th], turn_rate)
+        x[..., i_p], x[..., i_q], x[..., i_r] = p, q, r
+        if "r_washout" in names:
+            x[..., names.index("r_washout")] = r
+        return x
+
+    def controls_of(z):
+        uu = np.broadcast_to(u.astype(z.dtype), z.shape[:-1] + u.shape).copy()
+        for k, j in enumerate(js):
+            uu[..., j] = z[..., len(cols) + k] * cscale[k]
+        return uu
+
+    def full(z, base):
+        x, uu = state_of(z, base), controls_of(z)
+        if "delta_r_act" in names:
+            x[..., names.index("delta_r_act")] = uu[..., 2]
+        return x, uu
+
+    def residual(z, base):
+        z = np.asarray(z)
+        x, uu = full(z, base)
+        out = [ac.f(x, uu)[..., rows]]
+        if gamma is not None:
+            out.append((flight_path_sine(x[..., i_a], x[..., i_b], x[..., i_ph], x[..., i_th])
+                        - np.sin(gamma))[..., None])
+        if coordination == "beta":
+            out.append(x[..., i_b][..., None])
+        else:
+            x8 = ac.expand(x)
+            out.append((lateral_specific_force(x8, g) / g)[..., None])
+        return np.concatenate(out, axis=-1)
+
+    starts = ([alpha_guess] if alpha_guess is not None else []) + [np.radians(a) for a in alphas_deg]
+    found, failed = [], []
+    for a in starts:
+        base = symmetric_guess(ac, a, u)
+        if V is not None and "V" in names:
+            base[names.index("V")] = V
+        Vs = Vc if Vc is not None else base[names.index("V")]
+        base[i_ph] = np.arctan(Vs * turn_rate / g)
+        if gamma is not None:
+            base[i_th] = a + gamma
+        z0 = np.concatenate([base[cols], u[js] / cscale])
+        try:
+            z = newton(lambda zz, base=base: residual(zz, base), z0, names=znames, tol=tol, what=what)
+        except TrimError as err:
+            failed.append(err)
+            continue
+        x, uu = full(z[None, :], base)
+        x, uu = x[0], uu[0]
+        if "V" in names and not x[names.index("V")] > 0:
+            continue
+        found.append((x, uu))
+    if not found:
+        tried = (f"solving {', '.join(znames)} from alpha = "
+                 f"{', '.join(f'{np.degrees(a):.4g}' for a in starts)} deg, phi = atan(V turn_rate / g)")
+        raise _failure(what, tried, failed, znames, None,
+                       hint="the turn may lie beyond what these controls can hold (or beyond the tables)")
+    ref = alpha_guess if alpha_guess is not None else found[0][0][i_a]
+    x, uu = min(found, key=lambda xu: abs(xu[0][i_a] - ref))
+    for k in (i_ph, i_th):   # attitude angles reported in (-180, 180] deg
+        x[k] = -((-x[k] + np.pi) % (2.0 * np.pi) - np.pi)
+    return x, uu, solved

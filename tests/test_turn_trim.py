@@ -1,0 +1,84 @@
+"""Coordinated-turn trim of the F-4 model (`Aircraft.trim_turn`), `f4bif trim --aircraft f4` and
+`start.trim.turn_rate_deg_s` in case files."""
+
+import json
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from f4bif.cli import main
+from f4bif.model import Aircraft, TrimError
+from f4bif.model.trim import flight_path_sine, lateral_specific_force, trim_turn, turn_rates
+
+DEG = np.pi / 180.0
+
+
+@pytest.fixture(scope="module")
+def ac8():
+    return Aircraft.from_config(order=8)
+
+
+@pytest.fixture(scope="module")
+def ac10():
+    return Aircraft.from_config(order=10)
+
+
+@pytest.mark.parametrize("gamma", [0.0, 3 * DEG])
+def test_zero_turn_rate_is_the_wings_level_trim(ac8, gamma):
+    u = ac8.controls()
+    x0, u0, _ = ac8.trim_condition(u, V=150.0, gamma=gamma)
+    x1, u1, solved = ac8.trim_turn(u, V=150.0, gamma=gamma, turn_rate=0.0)
+    assert solved == ["delta_stab", "delta_a", "delta_r", "thrust"]
+    assert np.max(np.abs(x1 - x0)) < 1e-10
+    assert np.max(np.abs(u1 - u0) / np.maximum(1.0, np.abs(u0))) < 1e-10
+
+
+@pytest.mark.parametrize("order", [8, 10])
+@pytest.mark.parametrize("coordination", ["beta", "ay"])
+def test_turn_is_an_equilibrium_with_the_turn_kinematics(ac8, ac10, order, coordination):
+    ac = ac8 if order == 8 else ac10
+    V, gamma, om = 150.0, 2 * DEG, 5 * DEG
+    x, u, _ = ac.trim_turn(ac.controls(), V=V, gamma=gamma, turn_rate=om, coordination=coordination)
+    assert np.max(np.abs(ac.f(x, u))) < 1e-9
+    s = dict(zip(ac.state_names, x))
+    p, q, r = turn_rates(s["phi"], s["theta"], om)
+    assert abs(s["p"] - p) < 1e-12 and abs(s["q"] - q) < 1e-12 and abs(s["r"] - r) < 1e-12
+    assert abs(flight_path_sine(s["alpha"], s["beta"], s["phi"], s["theta"]) - np.sin(gamma)) < 1e-10
+    assert abs(s["V"] - V) < 1e-12 and u[4] == 0.0          # delta_tv held
+    if coordination == "beta":
+        assert abs(s["beta"]) < 1e-12
+    else:
+        assert abs(lateral_specific_force(ac.expand(x), ac.params.g)) < 1e-8
+        assert 0 < abs(s["beta"]) < 1 * DEG
+    if order == 10:
+        assert abs(s["r_washout"] - r) < 1e-12 and abs(s["delta_r_act"] - u[2]) < 1e-12
+
+
+def test_level_turn_bank_angle_follows_the_load_factor(ac8):
+    """tan(phi) = V Omega / g holds for the wind-axis bank mu of a level turn at beta = 0 up to the side force
+    of the aileron and rudder (sin(mu) = sin(phi) cos(theta) at beta = gamma = 0); the body bank phi exceeds
+    mu through the pitch attitude, tan(theta) = cos(phi) tan(alpha) in a level turn at beta = 0: tan(phi) exceeds
+    V Omega / g by a few percent at alpha ~ 10 deg (1/cos(theta) at the same mu)."""
+    g = ac8.params.g
+    for V, om in ((150.0, 5 * DEG), (200.0, 3 * DEG), (130.0, 2 * DEG)):
+        x, u, _ = ac8.trim_turn(ac8.controls(), V=V, gamma=0.0, turn_rate=om)
+        s = dict(zip(ac8.state_names, x))
+        mu = np.arcsin(np.sin(s["phi"]) * np.cos(s["theta"]))
+        assert np.tan(mu) == pytest.approx(V * om / g, rel=2e-3)
+        assert np.tan(s["phi"]) == pytest.approx(V * om / g, rel=0.05)
+        assert np.tan(s["theta"]) == pytest.approx(np.cos(s["phi"]) * np.tan(s["alpha"]), rel=1e-10)
+
+
+def test_turn_trim_failure_says_what_was_tried(ac8):
+    # a tolerance below rounding: every start stalls, and the error names the starts and the closest residual
+    with pytest.raises(TrimError) as e:
+        trim_turn(ac8, ac8.controls(), V=150.0, gamma=0.0, turn_rate=5 * DEG, tol=1e-300)
+    msg = str(e.value)
+    assert "turn trim at V = 150 m/s" in msg and "from alpha = " in msg and "closest residual" in msg
+
+
+def test_turn_trim_needs_phi_and_theta():
+    ac7 = Aircraft.from_config(order=5)
+    with pytest.raises(ValueError, match="order 8"):
+        ac7.trim_turn(V=150.0, turn_rate=5 * DEG)
