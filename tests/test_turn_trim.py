@@ -82,3 +82,35 @@ def test_turn_trim_needs_phi_and_theta():
     ac7 = Aircraft.from_config(order=5)
     with pytest.raises(ValueError, match="order 8"):
         ac7.trim_turn(V=150.0, turn_rate=5 * DEG)
+
+
+def _cli(*args):
+    return CliRunner().invoke(main, ["trim", "--aircraft", "f4", "--speed", "150", "--altitude", "15000ft", *args])
+
+
+def test_cli_f4_turn_trim():
+    r = _cli("--turn-rate", "5", "--json")
+    assert r.exit_code == 0, r.output
+    out = json.loads(r.output)
+    assert out["aircraft"] == "f4" and out["order"] == 8 and out["coordination"] == "beta = 0"
+    assert out["residual_max_si"] < 1e-9
+    assert out["states"]["phi"] == pytest.approx(53.717, abs=1e-3)
+    assert out["solved"] == ["delta_stab", "delta_a", "delta_r", "thrust"]
+    text = _cli("--turn-rate", "5", "--order", "10", "--gamma", "2").output
+    assert "f4, order 10 trim at V = 150 m/s, h = 4572 m, gamma = 2 deg, turn rate = 5 deg/s" in text
+    assert "r_washout = " in text and "residual: max" in text
+    r = _cli("--turn-rate", "3", "--control", "thrust=60000", "--json")   # thrust held: gamma follows
+    out = json.loads(r.output)
+    assert out["controls"]["thrust"] == 60000.0 and out["condition"]["gamma"] is None
+    assert out["residual_max_si"] < 1e-9 and "flight-path angle follows" in out["notes"][0]
+
+
+def test_cli_f4_refuses_other_altitudes_and_orders():
+    r = CliRunner().invoke(main, ["trim", "--aircraft", "f4", "--speed", "150", "--altitude", "0"])
+    assert r.exit_code == 2 and r.output.count("\n") == 1
+    assert "15,000 ft (4572 m)" in r.output
+    r = _cli("--param", "xcg=0.3")
+    assert r.exit_code == 2 and "--param" in r.output
+    r = CliRunner().invoke(main, ["trim", "--aircraft", "f16-lofi", "--speed", "502ft/s", "--altitude", "0",
+                                  "--order", "8"])
+    assert r.exit_code == 2 and "--order" in r.output
