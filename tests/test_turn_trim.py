@@ -8,8 +8,10 @@ import pytest
 from click.testing import CliRunner
 
 from f4bif.cli import main
+from f4bif.io.case import load_case
 from f4bif.model import Aircraft, TrimError
 from f4bif.model.trim import flight_path_sine, lateral_specific_force, trim_turn, turn_rates
+from f4bif.runs.build import build_aircraft, build_system, start_point
 
 DEG = np.pi / 180.0
 
@@ -114,3 +116,26 @@ def test_cli_f4_refuses_other_altitudes_and_orders():
     r = CliRunner().invoke(main, ["trim", "--aircraft", "f16-lofi", "--speed", "502ft/s", "--altitude", "0",
                                   "--order", "8"])
     assert r.exit_code == 2 and "--order" in r.output
+
+
+def test_case_file_turn_trim(tmp_path, ac8):
+    """`start.trim.turn_rate_deg_s` beside V and gamma_deg: the start point is the turn of `trim_turn`, and the
+    solved controls other than the free parameter hold for the run."""
+    p = tmp_path / "c.yaml"
+    p.write_text(f"""model: {{order: 8}}
+free_parameter: {{name: delta_stab, min: -21, max: 9}}
+start: {{trim: {{V: 150, gamma_deg: 0, turn_rate_deg_s: 5}}}}
+continuation: {{max_steps: 5}}
+output: {{h5: {tmp_path}/c.h5}}
+""")
+    case = load_case(str(p))
+    assert case.start.condition["turn_rate"] == pytest.approx(5 * DEG)
+    ac = build_aircraft(case)
+    system = build_system(case, ac)
+    x0, par0 = start_point(case, ac, system)
+    x, u, _ = ac8.trim_turn(ac8.controls(), V=150.0, gamma=0.0, turn_rate=5 * DEG)
+    assert np.max(np.abs(x0 - x)) < 1e-12
+    assert np.max(np.abs(par0[:4] - u[:4]) / np.maximum(1.0, np.abs(u[:4]))) < 1e-12
+    assert np.max(np.abs(system.f(x0, par0))) < 1e-9
+    r = CliRunner().invoke(main, ["continue", str(p), "--no-plots"])
+    assert r.exit_code == 0, r.output

@@ -86,7 +86,7 @@ class Start:
     branch: str | None = None
     index: int = 0
     label: int | None = None                   # from_result: LAB of a special point (index then unused)
-    condition: dict[str, float] = field(default_factory=dict)   # trim: V, gamma, theta (internal units)
+    condition: dict[str, float] = field(default_factory=dict)   # trim: V, gamma, theta, turn_rate (internal units)
     solve_for: tuple[str, ...] = ()            # trim: controls solved for the condition (default: free, thrust)
     trim: dict[str, float] = field(default_factory=dict)    # declarative aircraft: speed, gamma (SI, rad)
 
@@ -479,8 +479,12 @@ def _start_section(st: dict | None, order: int, ctx: Context) -> Start | None:
         tr = st["trim"]
         if "gamma_deg" in tr and "theta_deg" in tr:
             raise ctx.error("start.trim.theta_deg", "give the flight-path angle (gamma_deg) or theta_deg, not both")
-        if "solve_for" in tr and not any(k in tr for k in ("V", "gamma_deg", "theta_deg")):
-            raise ctx.error("start.trim.solve_for", "needs a flight condition (V, gamma_deg or theta_deg)")
+        if "solve_for" in tr and not any(k in tr for k in ("V", "gamma_deg", "theta_deg", "turn_rate_deg_s")):
+            raise ctx.error("start.trim.solve_for", "needs a flight condition (V, gamma_deg, theta_deg or "
+                            "turn_rate_deg_s)")
+        if "turn_rate_deg_s" in tr and "theta_deg" in tr:
+            raise ctx.error("start.trim.theta_deg", "a turn trim takes the flight-path angle (gamma_deg), not "
+                            "theta_deg")
         cond = {}
         if "V" in tr:
             cond["V"] = float(tr["V"])
@@ -488,6 +492,8 @@ def _start_section(st: dict | None, order: int, ctx: Context) -> Start | None:
             cond["gamma"] = float(np.radians(tr["gamma_deg"]))
         if "theta_deg" in tr:
             cond["theta"] = float(np.radians(tr["theta_deg"]))
+        if "turn_rate_deg_s" in tr:
+            cond["turn_rate"] = float(np.radians(tr["turn_rate_deg_s"]))
         return Start("trim", _to_internal_states(guess), condition=cond, solve_for=tuple(tr.get("solve_for", ())))
     if "state" in st:
         names = [n for n in STATE_NAMES if n not in HELD_STATES[order]]

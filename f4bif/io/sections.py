@@ -77,8 +77,11 @@ START = Mapping({
         "V": Scalar(float, positive=True, max=1000.0, unit="m/s", doc="speed of the trimmed flight"),
         "gamma_deg": Scalar(float, min=-90.0, max=90.0, unit="deg", doc="flight-path angle (theta = alpha + gamma)"),
         "theta_deg": Scalar(float, min=-180.0, max=180.0, unit="deg", doc="pitch attitude held in the trim"),
-        "solve_for": List(Scalar(str, choices=CONTROL_NAMES), min_len=1, max_len=2,
-                          doc="controls the trim solves, in order (default: the free parameter, then thrust)"),
+        "turn_rate_deg_s": Scalar(float, min=-90.0, max=90.0, unit="deg/s",
+                                  doc="turn rate psi-dot of a coordinated turn (beta = 0; positive turns right)"),
+        "solve_for": List(Scalar(str, choices=CONTROL_NAMES), min_len=1, max_len=4,
+                          doc="controls the trim solves, in order (default: the free parameter, then thrust; in "
+                              "a turn delta_a and delta_r first)"),
     }),
     "state": StateMapping(),
     "from_result": Mapping({

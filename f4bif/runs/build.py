@@ -212,8 +212,9 @@ def start_point(case: Case, ac: Aircraft, system: Any) -> tuple[np.ndarray, np.n
 
 def condition_trim(case: Case, ac: Aircraft, system: Any, u: np.ndarray, par0: np.ndarray,
                    guess: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The trim at the flight condition of `start.trim` (V, gamma_deg, theta_deg), solving the controls of
-    `start.trim.solve_for` (default: the free parameter, then thrust). A solved control other than the
+    """The trim at the flight condition of `start.trim` (V, gamma_deg, theta_deg; with turn_rate_deg_s a
+    coordinated turn, `Aircraft.trim_turn`), solving the controls of `start.trim.solve_for` (default: the
+    free parameter, then thrust; in a turn delta_a and delta_r first). A solved control other than the
     free parameter becomes that control's value for the whole run: it is written into par0 and into
     system.meta['par0'] (which branch discovery starts from)."""
     st = case.start
@@ -221,11 +222,18 @@ def condition_trim(case: Case, ac: Aircraft, system: Any, u: np.ndarray, par0: n
         raise CaseError("a trim at a stated flight condition needs a case without schedules", file=case.path,
                         key="start.trim")
     free = case.free.name
-    unknowns = st.solve_for or (free,) + tuple(c for c in ("thrust", "delta_stab") if c != free)
+    turn = "turn_rate" in st.condition
+    lateral = ("delta_a", "delta_r") if turn else ()
+    unknowns = st.solve_for or tuple(dict.fromkeys(lateral + (free, "thrust", "delta_stab")))
     names = list(system.state_names)
     a0 = float(guess[names.index("alpha")]) if "alpha" in st.state else None
     try:
-        x, uu, solved = ac.trim_condition(u, unknowns=unknowns, alpha_guess=a0, **st.condition)
+        if turn:
+            cond = st.condition
+            x, uu, solved = ac.trim_turn(u, V=cond.get("V"), gamma=cond.get("gamma"), turn_rate=cond["turn_rate"],
+                                         unknowns=unknowns, alpha_guess=a0)
+        else:
+            x, uu, solved = ac.trim_condition(u, unknowns=unknowns, alpha_guess=a0, **st.condition)
     except DataError as err:
         raise CaseError.wrap(err, file=case.path, prefix="start.trim") from None
     for c in (c for c in solved if c != free):      # the free parameter is checked against min ... max
