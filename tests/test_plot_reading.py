@@ -88,3 +88,16 @@ def test_plot_needs_a_y_or_eigenvalues(tmp_path, run_cli, args):
     write_results(a, branches=[_branch("0", "A")])
     r = run_cli(["plot", str(a), *args], tmp_path)
     assert r.exit_code == 2 and "--y" in r.output
+
+
+def test_crowded_folds_are_drawn_once_with_their_count():
+    from f4bif.results import PointStatus, PointType, SpecialPoint
+    b = _branch("0", "A")
+    b.special_points = [SpecialPoint(type=PointType.LP, index=k, parameter={"mu": 0.5}, state=np.array([0.0, 0.1 * k]),
+                                     status=PointStatus.LOCATED) for k in range(10)]
+    plt = style.pyplot()
+    fig, ax = plt.subplots()
+    draw(ax, [b], "mu", "y")
+    squares = [ln for ln in ax.lines if ln.get_marker() == "s"]
+    assert len(squares) == 1 and any(t.get_text() == "10 LP" for t in ax.texts)
+    plt.close(fig)

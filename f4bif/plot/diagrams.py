@@ -77,6 +77,41 @@ def _thin(points: list[tuple[float, float]], px: float, py: float, spans: tuple[
     return any(abs(px - qx) <= frac * sx and abs(py - qy) <= frac * sy for qx, qy in points)
 
 
+def _draw_points(ax, b: Branch, x: str, y: str, c: str, spans: tuple[float, float], crowd: int = 4) -> None:
+    """The special points of a branch. Points of one type that crowd one parameter value (a run of `crowd`
+    or more within 0.5 % of the x span, such as the folds a schedule's interpolation leaves on a vertical
+    transition) are drawn once, at the middle of the run, with their count; the rest one by one, without
+    markers piled on markers."""
+    pts: dict[str, list[tuple[float, float]]] = {}
+    for sp in b.special_points:
+        px, py = _point_value(b, sp, x), _point_value(b, sp, y)
+        t = getattr(sp.type, "value", str(sp.type))
+        if px is not None and py is not None and t in style.MARKERS:
+            pts.setdefault(t, []).append((px, py))
+    width = 0.005 * max(spans[0], 1e-300)
+    for t, ps in pts.items():
+        ps.sort()
+        groups: list[list[tuple[float, float]]] = []
+        for p in ps:
+            if groups and abs(p[0] - groups[-1][0][0]) <= width:
+                groups[-1].append(p)
+            else:
+                groups.append([p])
+        placed: list[tuple[float, float]] = []
+        for g in groups:
+            if len(g) >= crowd:
+                ys = sorted(q[1] for q in g)
+                mx, my = float(np.mean([q[0] for q in g])), ys[len(ys) // 2]
+                ax.plot([mx], [my], color=c, linestyle="none", **style.MARKERS[t])
+                ax.annotate(f"{len(g)} {t}", (mx, my), textcoords="offset points", xytext=(6, 0), fontsize=7,
+                            va="center", color=c)
+                continue
+            for px, py in g:
+                if not _thin(placed, px, py, spans):
+                    placed.append((px, py))
+                    ax.plot([px], [py], color=c, linestyle="none", **style.MARKERS[t])
+
+
 def _span(values: list[np.ndarray]) -> float:
     v = np.concatenate([np.ravel(a) for a in values]) if values else np.zeros(1)
     v = v[np.isfinite(v)]
@@ -164,16 +199,7 @@ def draw(ax, branches: Sequence[Branch], x: str, y: str, periodic: Sequence[Peri
             kw = style.STABLE if st else style.UNSTABLE
             ax.plot(xs[i0:i1 + 1], ys[i0:i1 + 1], color=c, **kw)
         drawn += 1
-        placed: dict[str, list[tuple[float, float]]] = {}
-        for sp in b.special_points:
-            px, py = _point_value(b, sp, x), _point_value(b, sp, y)
-            t = getattr(sp.type, "value", str(sp.type))
-            if px is None or py is None or t not in style.MARKERS:
-                continue
-            if _thin(placed.setdefault(t, []), px, py, spans):
-                continue                                           # a cluster of folds: one marker
-            placed[t].append((px, py))
-            ax.plot([px], [py], color=c, linestyle="none", **style.MARKERS[t])
+        _draw_points(ax, b, x, y, c, spans)
     for j, pb in enumerate(periodic):
         measure = cycle_measure(pb, y) if x == pb.parameter_name else None
         if measure is not None and y not in pb.state_names:
