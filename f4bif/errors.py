@@ -111,3 +111,13 @@ class TrimError(RuntimeError):
 
 class StartPointError(ValueError):
     """The start guess of a branch could not be corrected onto an equilibrium."""
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised like Ctrl-C (the command line's handler raises it) so that every cleanup runs."""
+
+
+def stop_words(err: BaseException) -> str:
+    """How a run was stopped, for an incomplete result's `incomplete_reason`: "interrupted by Ctrl-C"
+    or "terminated (SIGTERM)"."""
+    return "terminated (SIGTERM)" if isinstance(err, Terminated) else "interrupted by Ctrl-C"

@@ -20,6 +20,7 @@ from typing import Callable
 
 import click
 
+from f4bif.errors import Terminated
 from f4bif.runs.common import INPUT_ERRORS, numerical_stop
 
 log = logging.getLogger("f4bif")
@@ -28,10 +29,6 @@ EXIT_IO = 3
 EXIT_NUMERICAL_STOP = 4
 EXIT_INTERRUPTED = 130
 EXIT_TERMINATED = 143
-
-
-class Terminated(KeyboardInterrupt):
-    """SIGTERM, raised like Ctrl-C so that every cleanup (temporary files, locks) runs."""
 
 
 def _on_sigterm(signum, frame):
@@ -71,12 +68,11 @@ def handle_errors(fn: Callable) -> Callable:
             msg = " ".join(str(err).split("\n"))
             click.echo(f"error: {msg}", err=True)
             code = EXIT_BAD_INPUT
-        except Terminated:
-            click.echo("terminated: no result file was changed", err=True)
-            code = EXIT_TERMINATED
-        except KeyboardInterrupt:
-            click.echo("interrupted: no result file was changed", err=True)
-            code = EXIT_INTERRUPTED
+        except KeyboardInterrupt as err:
+            # `kept`: what the run layer wrote before it let the interrupt through (an incomplete result)
+            what = "terminated" if isinstance(err, Terminated) else "interrupted"
+            click.echo(f"{what}: {getattr(err, 'kept', None) or 'no result file was changed'}", err=True)
+            code = EXIT_TERMINATED if isinstance(err, Terminated) else EXIT_INTERRUPTED
         except OSError as err:
             log.debug("I/O error", exc_info=True)
             click.echo(f"error: {_io_message(err)}", err=True)

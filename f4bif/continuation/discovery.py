@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import re
 import time
+from typing import Callable
 
 import numpy as np
 
@@ -152,7 +153,8 @@ def discover_branches(system: ODESystem, free, par_range, options: ContinuationO
                       n_seeds: int = 64, n_par: int = 5, par0=None, bounds=None, known=(), seed: int = 0,
                       mirrors: bool = True, switch: bool = True, max_branches: int = 40,
                       newton_max_iter: int = 30, dedup_tol: float = 1e-3, id_prefix: str = "",
-                      stats: dict | None = None, progress: StepProgress | None = None) -> list[Branch]:
+                      stats: dict | None = None, progress: StepProgress | None = None,
+                      on_branch: Callable[[list[Branch]], None] | None = None) -> list[Branch]:
     """Find the equilibrium branches in `par_range` = (lo, hi) of parameter `free`.
 
     Seeds: `n_seeds` states from a scrambled Halton sequence in `bounds` (default system.state_bounds;
@@ -165,7 +167,11 @@ def discover_branches(system: ODESystem, free, par_range, options: ContinuationO
     bounds and par_range. Ids: id_prefix + '0', '1', ... in order of discovery (deterministic for a given
     `seed`); mirror images get the id of their original plus 'm'. At most `max_branches` are returned.
     `stats`, if a dict, receives counts and timings (s). `progress(done, total)` is called before each
-    seed (total: n_seeds * n_par) and once at the end.
+    seed (total: n_seeds * n_par) and once at the end. `on_branch(found)`, if given, is called with the
+    branches found so far (a new list, mirror images not yet added) each time one is added.
+
+    A KeyboardInterrupt (Ctrl-C, or SIGTERM raised as one) propagates with the attribute `partial`: the
+    branches found before it (as `on_branch` sees them), for the caller to keep.
     """
     t0 = time.perf_counter()
     o = as_options(options)
@@ -174,14 +180,18 @@ def discover_branches(system: ODESystem, free, par_range, options: ContinuationO
     oc = o.replace(p_min=max(o.p_min, lo_p), p_max=min(o.p_max, hi_p))
     search = _Search(system, ifree, par0, oc, np.append(bhi - blo, hi_p - lo_p), known, dedup_tol, max_branches,
                      id_prefix)
-    search.progress = progress
+    search.progress, search.on_branch = progress, on_branch
     from scipy.stats import qmc  # deferred: scipy.stats is a 0.5 s import
 
     seeds = qmc.Halton(d=system.n, scramble=True, seed=seed).random(n_seeds)
-    search.from_seeds(blo + seeds * (bhi - blo), np.linspace(lo_p, hi_p, n_par), o.newton_tol, newton_max_iter,
-                      blo, bhi)
-    if switch:
-        search.from_branch_points()
+    try:
+        search.from_seeds(blo + seeds * (bhi - blo), np.linspace(lo_p, hi_p, n_par), o.newton_tol,
+                          newton_max_iter, blo, bhi)
+        if switch:
+            search.from_branch_points()
+    except KeyboardInterrupt as err:
+        err.partial = list(search.branches)
+        raise
     out = search.with_mirrors() if mirrors else list(search.branches)
     if progress is not None:
         progress(n_seeds * n_par, n_seeds * n_par)
@@ -230,6 +240,7 @@ class _Search:
         self.n_converged = self.n_new = 0
         self.t_newton = self.t_cont = 0.0
         self.progress: StepProgress | None = None     # called before each seed: (seeds done, seeds in all)
+        self.on_branch: Callable[[list[Branch]], None] | None = None   # called after each branch added
 
     def on_known(self, x, p) -> bool:
         """(x, p) or its mirror image lies on a known or found branch (angles compared modulo their period)."""
@@ -250,6 +261,8 @@ class _Search:
     def add(self, br: Branch) -> None:
         self.branches.append(br)
         self.scaled.append(_scaled(br, self.scale))
+        if self.on_branch is not None:
+            self.on_branch(list(self.branches))
 
     def from_seeds(self, seeds: np.ndarray, par_values, newton_tol: float, newton_max_iter: int, blo, bhi):
         """Solve every seed at every parameter value; continue each new solution off the known branches."""

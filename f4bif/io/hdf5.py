@@ -44,6 +44,16 @@ class Results:
         raise CaseError(f"no branch {key!r}; branches: {', '.join(b.id for b in self.branches)}",
                         file=self.path)
 
+    @property
+    def complete(self) -> bool:
+        """False for a run that stopped early (Ctrl-C, SIGTERM, a numerical stop) or a checkpoint written
+        while it ran; `incomplete_reason` says why. Files without the attribute are complete."""
+        return bool(self.meta.get("complete", True))
+
+    @property
+    def incomplete_reason(self) -> str:
+        return "" if self.complete else str(self.meta.get("incomplete_reason", ""))
+
 
 # ---------------------------------------------------------------- provenance
 def git_commit() -> str | None:
@@ -357,7 +367,10 @@ def write_results(path: str | os.PathLike, branches: Iterable[Branch] = (),
                   periodic: Iterable[PeriodicBranch] = (), extra_groups: Mapping[str, Mapping] | None = None,
                   case_text: str = "", settings: Mapping[str, Any] | None = None,
                   meta: Mapping[str, Any] | None = None) -> str:
-    """Write one result file atomically; returns its path. See docs/results-format.md for the layout."""
+    """Write one result file atomically; returns its path. See docs/results-format.md for the layout.
+
+    The root attribute `complete` is True unless `meta` says otherwise (a checkpoint or an interrupted
+    run: `meta={"complete": False, "incomplete_reason": "..."}`)."""
     branches, periodic = list(branches), list(periodic)
     for kind, items in (("branch", branches), ("periodic branch", periodic)):
         ids = [b.id for b in items]
@@ -379,6 +392,7 @@ def write_results(path: str | os.PathLike, branches: Iterable[Branch] = (),
         f.attrs["git_commit"] = git_commit() or ""
         f.attrs["created"] = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
         f.attrs["units"] = "display: deg, deg/s, m/s, N, s (see the units attribute of each dataset)"
+        f.attrs["complete"] = True
         for k, v in (meta or {}).items():
             f.attrs[k] = v if isinstance(v, (str, int, float, bool, np.number)) else json.dumps(_to_jsonable(v))
         c = f.create_group("case")

@@ -27,6 +27,12 @@ def numerical_stop(reason: str | None) -> bool:
     return False
 
 
+def incomplete_meta(reason: str) -> dict:
+    """The result attributes of a file that holds a run's points so far (a checkpoint, an interrupted run,
+    a numerical stop): `complete = False` and the reason (docs/results-format.md)."""
+    return {"complete": False, "incomplete_reason": reason}
+
+
 def say_nothing(stage: str) -> None:
     """The progress callback of a run called without one."""
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import logging
 import re
 import time
@@ -14,14 +15,20 @@ from f4bif import units
 from f4bif.continuation.discovery import discover_branches
 from f4bif.continuation.equilibria import continue_equilibrium
 from f4bif.continuation.switching import SwitchError, switch_branch
+from f4bif.errors import stop_words
 from f4bif.io.case import Case
 from f4bif.io.hdf5 import write_results
 from f4bif.plot.diagrams import save_diagram
 from f4bif.results import Branch, PointType
 from f4bif.runs import build
-from f4bif.runs.common import Progress, ShortRepr, plot_file, say_nothing, step_progress
+from f4bif.runs.common import (Progress, ShortRepr, incomplete_meta, numerical_stop, plot_file, say_nothing,
+                               step_progress)
 
 log = logging.getLogger(__name__)
+
+# Branch discovery rewrites the result file (marked incomplete) with the branches found so far at most
+# this often (seconds), at a seed once a branch was found since the last checkpoint.
+CHECKPOINT_EVERY_S = 5.0
 
 
 @dataclass(repr=False)
@@ -60,6 +67,13 @@ def run_continue(case: Case, *, output: str | None = None, plots: bool = True,
     timings["setup_s"] = time.perf_counter() - t0
     options = case.continuation.options
 
+    h5 = output or case.output_h5
+    meta = {"case_name": case.name, "command": "continue", **build.table_meta(ac)}
+
+    def write(branches: list[Branch], extra: dict) -> None:
+        write_results(h5, branches=branches, case_text=case.text, settings=case.settings,
+                      meta={**meta, "runtime_s": time.perf_counter() - t0, "timings": timings, **extra})
+
     say("continuation")
     t1 = time.perf_counter()
     main = continue_equilibrium(system, x0, par0, case.free.name, options, directions=build.directions(case),
@@ -69,11 +83,21 @@ def run_continue(case: Case, *, output: str | None = None, plots: bool = True,
     if case.continuation.discover:
         say("branch discovery")
         t2 = time.perf_counter()
-        branches = discover(system, main, options, case, step_progress(progress, "branch discovery", "seed"))
+        kept = Kept(main, case, lambda bs, why: write(bs, incomplete_meta(f"checkpoint: {why}")))
+        try:
+            branches = discover(system, main, options, case, step_progress(progress, "branch discovery", "seed"),
+                                kept=kept)
+        except KeyboardInterrupt as err:
+            kept.found = getattr(err, "partial", kept.found)
+            so_far = kept.branches()
+            reason = f"{stop_words(err)} {kept.where()}"
+            write(so_far, incomplete_meta(reason))
+            err.kept = (f"{len(so_far)} branch(es) found so far written to {h5}, marked incomplete "
+                        f"({reason})")
+            raise
         timings["discovery_s"] = time.perf_counter() - t2
     for b in branches:
         build.label_branch(b, case)
-    meta = {"case_name": case.name, "command": "continue"}
     if labeller is not None:
         labeller(branches)
         meta["labels"] = f"{labeller.__module__}.{labeller.__qualname__}"
@@ -81,9 +105,7 @@ def run_continue(case: Case, *, output: str | None = None, plots: bool = True,
     log.info("%d branch(es), %d points in %.2f s", len(branches), sum(b.n_points for b in branches), runtime)
 
     say("writing results")
-    h5 = output or case.output_h5
-    write_results(h5, branches=branches, case_text=case.text, settings=case.settings,
-                  meta={**meta, "runtime_s": runtime, "timings": timings, **build.table_meta(ac)})
+    write(branches, numerical_meta(branches))
     plot_paths = []
     if plots and case.plots:
         say("plots")
@@ -169,18 +191,80 @@ def _renumber(branches: list[Branch]) -> list[Branch]:
     return branches
 
 
-def discover(system: Any, main: Branch, options: Any, case: Case, progress=None) -> list[Branch]:
+def numerical_meta(branches: list[Branch]) -> dict:
+    """The result attributes of a run whose branches are all done: complete, or (a branch stopped on a
+    numerical failure) incomplete with that stop as the reason."""
+    for b in branches:
+        if numerical_stop(b.stop_reason):
+            return incomplete_meta(f"numerical stop on branch {b.label or b.id}: {b.stop_reason}")
+    return {}
+
+
+class Kept:
+    """What a branch discovery has found so far, for checkpoints and for the file an interrupt leaves:
+    `seeds(done, total)` and `found(branches)` are its engine's callbacks; `write(branches, why)` is
+    called (at most every CHECKPOINT_EVERY_S seconds, and only when a branch was found since the last
+    time) with the branches as the final file would number and label them."""
+
+    def __init__(self, main: Branch, case: Case, write: Callable[[list[Branch], str], None]):
+        self.main, self.case, self.write = main, case, write
+        self.known: list[Branch] = []          # switched at the main branch's BPs
+        self.found: list[Branch] = []          # found by discover_branches so far
+        self.done = self.total = 0
+        self.t_last = time.monotonic()
+        self.n_written = -1
+
+    def where(self) -> str:
+        return f"after {self.done} of {self.total} seeds of branch discovery" if self.total else \
+            "before the seeds of branch discovery"
+
+    def branches(self) -> list[Branch]:
+        """Copies of the branches so far, renumbered and labelled (the originals are left as they are)."""
+        out = []
+        for b in [self.main] + self.known + self.found:
+            c = copy.copy(b)
+            c.options = dict(b.options)
+            out.append(c)
+        out = [out[0]] + _renumber(out[1:])
+        for b in out:
+            build.label_branch(b, self.case)
+        return out
+
+    def seeds(self, done: float, total: float) -> None:
+        self.done, self.total = int(done), int(total)
+        n = len(self.known) + len(self.found)
+        if n != self.n_written and time.monotonic() - self.t_last >= CHECKPOINT_EVERY_S:
+            self.write(self.branches(), self.where())
+            self.n_written, self.t_last = n, time.monotonic()
+
+    def on_branch(self, found: list[Branch]) -> None:
+        self.found = found
+
+
+def discover(system: Any, main: Branch, options: Any, case: Case, progress=None,
+             kept: Kept | None = None) -> list[Branch]:
     """The main branch ('0'), the branches switched to at its BPs, then all that `discover_branches` finds
-    (`progress(done, total)`: its seeds)."""
+    (`progress(done, total)`: its seeds). `kept`, if given, follows the discovery (checkpoints; what an
+    interrupt leaves)."""
     d = case.continuation.discovery
     known = [main] + (_switched_at_bps(system, main, options) if d.switch else [])
+    tell, on_branch = progress, None
+    if kept is not None:
+        kept.known = known[1:]
+
+        def tell(done: float, total: float) -> None:
+            kept.seeds(done, total)
+            if progress is not None:
+                progress(done, total)
+        on_branch = kept.on_branch
     par0 = np.array(system.meta["par0"], float)
     stats: dict = {}
     found = discover_branches(system, case.free.name, (case.free.min, case.free.max), options,
                               n_seeds=d.n_seeds, n_par=d.n_par, par0=par0,
                               bounds=discovery_bounds(system, d.bounds), known=known, seed=d.seed,
                               mirrors=d.mirrors, switch=d.switch, max_branches=d.max_branches,
-                              dedup_tol=d.dedup_tol, id_prefix="d", stats=stats, progress=progress)
+                              dedup_tol=d.dedup_tol, id_prefix="d", stats=stats, progress=tell,
+                              on_branch=on_branch)
     log.info("discovery: %s", stats)
     main.options["discovery_stats"] = stats
     return [main] + _renumber(known[1:] + list(found))
