@@ -176,12 +176,20 @@ def trace(tracer: Tracer, first, control: StepControl, max_steps: int,
     """Continue from the point `first` until a stop, at most `max_steps` stored points after it.
 
     `progress(done, max_steps)`, if given, is called once the first point is stored and after every
-    stored step, and once more when the run ends (done: the points stored after the first)."""
+    stored step, and once more when the run ends (done: the points stored after the first).
+
+    A KeyboardInterrupt (Ctrl-C; SIGTERM raised as one), from the tracer or from `progress`, propagates
+    with the attribute `partial`: the `Traced` points so far, stop reason "interrupted"."""
     run = Traced([])
     tracer.store(run.points, first)
     tell = progress if progress is not None else _silent
-    tell(0, max_steps)
-    run = _loop(tracer, run, control, max_steps, tell)
+    try:
+        tell(0, max_steps)
+        run = _loop(tracer, run, control, max_steps, tell)
+    except KeyboardInterrupt as err:
+        run.stop_reason = "interrupted"
+        err.partial = run
+        raise
     tell(len(run.points) - 1, max_steps)
     return run
 

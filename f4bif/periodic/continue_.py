@@ -162,7 +162,8 @@ def continue_periodic(system: ODESystem, start, free, options: PeriodicOptions |
     period-doubled family at a PD point; its mesh replaces NTST/NCOL of the options). Returns a
     `PeriodicBranch` (internal units); a numerical failure ends the branch with `stop_reason`, bad input
     raises ValueError. The steps are those of `f4bif.continuation.arclength.trace` with `OrbitTracer`;
-    `progress(done, max_steps)` is called after every orbit.
+    `progress(done, max_steps)` is called after every orbit. A KeyboardInterrupt propagates with the
+    attribute `partial`: the family of the orbits so far (stop reason "interrupted"), or None.
     """
     opts = PeriodicOptions() if options is None else options
     ifree, start, par0 = _checked_start(system, start, free, par)
@@ -181,13 +182,31 @@ def continue_periodic(system: ODESystem, start, free, options: PeriodicOptions |
     first.psi = test_functions(first.mu, first.t[-1], opts.detect)
     tracer = OrbitTracer(eng, system, opts)
     control = StepControl.of(opts, below_min="step size below ds_min ({ds_min:g}) after: {why}")
-    run = trace(tracer, first, control, opts.max_steps, progress)
+    try:
+        run = trace(tracer, first, control, opts.max_steps, progress)
+    except KeyboardInterrupt as err:
+        err.partial = _partial_family(getattr(err, "partial", None), system, ifree, opts, branch_id, source,
+                                      label, time.perf_counter() - t_start, rhs)
+        raise
     pb = _assemble(run.points, run.found, system, ifree, opts, branch_id, source, label, run.stop_reason,
                    time.perf_counter() - t_start, rhs)
     pb.options["user_point_indices"] = tracer.user_indices
     if tracer.growth_note:
         pb.options["warnings"] = [tracer.growth_note]
     return pb
+
+
+def _partial_family(run, system, ifree, opts, branch_id, source, label, runtime, rhs) -> PeriodicBranch | None:
+    """The family of an interrupted `trace` (its points so far), or None where there is none to build."""
+    if run is None or not run.points:
+        return None
+    n = len(run.points)
+    found = [sp for sp in run.found if getattr(sp, "index", 0) < n]
+    try:
+        return _assemble(run.points, found, system, ifree, opts, branch_id, source, label, run.stop_reason,
+                         runtime, rhs)
+    except (ValueError, IndexError, TypeError):
+        return None
 
 
 def _checked_start(system: ODESystem, start, free, par):

@@ -9,14 +9,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from f4bif.continuation.equilibria import continue_equilibrium
-from f4bif.errors import CaseError
+from f4bif.errors import CaseError, stop_words
 from f4bif.io.case import Case
 from f4bif.io.hdf5 import read_results, write_results
 from f4bif.periodic import continue_periodic, pd_start
 from f4bif.plot.periodic import amplitude_figure, portrait_figure, save
 from f4bif.results import Branch, PeriodicBranch, PointStatus, PointType
 from f4bif.runs import build
-from f4bif.runs.common import Progress, ShortRepr, plot_file, say_nothing, step_progress
+from f4bif.runs.common import (Progress, ShortRepr, incomplete_meta, numerical_stop, plot_file, say_nothing,
+                               step_progress)
 
 log = logging.getLogger(__name__)
 
@@ -115,20 +116,48 @@ def run_periodic(case: Case, *, output: str | None = None, plots: bool = True,
                             key="periodic.hopf", value=sec.hopf)
         hb, k = hbs[sec.hopf], sec.hopf
     par = np.array(system.meta.get("par0", [case.controls[n] for n in system.par_names]), dtype=float)
+    h5 = output or case.output_h5
+    meta = {"case_name": case.name, "command": "periodic", **build.table_meta(ac)}
+
+    def write(families: list[PeriodicBranch], extra: dict) -> None:
+        write_results(h5, branches=[eq], periodic=families, case_text=case.text, settings=case.settings,
+                      meta={**meta, "runtime_s": time.perf_counter() - t0, "timings": timings, **extra})
+
     say("periodic orbits")
     t1 = time.perf_counter()
-    pb = continue_periodic(system, hb, case.free.name, sec.options, par=par, branch_id="P0",
-                           source=f"{eq.id}:HB{k}", progress=step_progress(progress, "periodic orbits", "orbit"))
-    _tag(pb, case)                                   # e.g. labels: {"P0": WR}
-    families = [pb] + (pd_families(system, pb, case, par, progress) if sec.pd_branches else [])
+    families: list[PeriodicBranch] = []
+
+    def finished(fam: PeriodicBranch) -> None:
+        """A family done: kept, and written as a checkpoint when more families follow."""
+        families.append(fam)
+        if sec.pd_branches and _located_pds(fam):
+            write(families, incomplete_meta(f"checkpoint: {_families(len(families))} done, "
+                                            f"period-doubled families to follow"))
+
+    try:
+        pb = continue_periodic(system, hb, case.free.name, sec.options, par=par, branch_id="P0",
+                               source=f"{eq.id}:HB{k}",
+                               progress=step_progress(progress, "periodic orbits", "orbit"))
+        _tag(pb, case)                                   # e.g. labels: {"P0": WR}
+        finished(pb)
+        if sec.pd_branches:
+            pd_families(system, pb, case, par, progress, on_family=finished)
+    except KeyboardInterrupt as err:
+        kept = list(families)
+        now = getattr(err, "partial", None)
+        if isinstance(now, PeriodicBranch):
+            _tag(now, case)
+            kept.append(now)
+        reason = (f"{stop_words(err)} after {_families(len(families))}"
+                  + (f" and {now.n_points} orbits of family {now.id}" if isinstance(now, PeriodicBranch) else ""))
+        write(kept, incomplete_meta(reason))
+        err.kept = f"the equilibrium branch and {_families(len(kept))} written to {h5}, marked incomplete ({reason})"
+        raise
+    pb = families[0]
     timings["periodic_s"] = time.perf_counter() - t1
-    runtime = time.perf_counter() - t0
     log.info("%d orbits in %.2f s (%s)", pb.n_points, timings["periodic_s"], pb.stop_reason)
     say("writing results")
-    h5 = output or case.output_h5
-    write_results(h5, branches=[eq], periodic=families, case_text=case.text, settings=case.settings,
-                  meta={"case_name": case.name, "command": "periodic", "runtime_s": runtime, "timings": timings,
-                        **build.table_meta(ac)})
+    write(families, _numerical_meta(families))
     paths = []
     if plots:
         say("plots")
@@ -141,19 +170,37 @@ def _tag(fam: PeriodicBranch, case: Case) -> None:
     fam.label = case.continuation.labels.get(fam.id, fam.label)
 
 
-def pd_families(system, pb: PeriodicBranch, case: Case, par, progress=None) -> list[PeriodicBranch]:
-    """The period-doubled family at every located PD point of `pb` (ids P1, P2, ...)."""
+def _families(n: int) -> str:
+    return f"{n} periodic famil{'y' if n == 1 else 'ies'}"
+
+
+def _located_pds(pb: PeriodicBranch) -> list:
+    return [sp for sp in pb.special_points if sp.type == PointType.PD and sp.status == PointStatus.LOCATED]
+
+
+def _numerical_meta(families: list[PeriodicBranch]) -> dict:
+    """Incomplete (the reason) where a family ended on a numerical failure, else nothing to add."""
+    for f in families:
+        if numerical_stop(f.stop_reason):
+            return incomplete_meta(f"numerical stop on family {f.label or f.id}: {f.stop_reason}")
+    return {}
+
+
+def pd_families(system, pb: PeriodicBranch, case: Case, par, progress=None,
+                on_family=None) -> list[PeriodicBranch]:
+    """The period-doubled family at every located PD point of `pb` (ids P1, P2, ...); `on_family(fam)`,
+    if given, is called with each as soon as it is done."""
     opts = case.periodic.options
     out = []
-    for sp in pb.special_points:
-        if sp.type != PointType.PD or sp.status != PointStatus.LOCATED:
-            continue
+    for sp in _located_pds(pb):
         bid = f"P{len(out) + 1}"
         fam = continue_periodic(system, pd_start(system, sp, case.free.name, opts.ntst, opts.ncol),
                                 case.free.name, opts, par=par, branch_id=bid, source=f"{pb.id}:PD{sp.index}",
                                 progress=step_progress(progress, f"period-doubled orbits {bid}", "orbit"))
         _tag(fam, case)
         out.append(fam)
+        if on_family is not None:
+            on_family(fam)
     return out
 
 

@@ -8,14 +8,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from f4bif.errors import CaseError
+from f4bif.errors import CaseError, stop_words
 from f4bif.io.case import Case
 from f4bif.io.hdf5 import read_results, write_results
 from f4bif.io.schema_simulate import SimulateSection
 from f4bif.model.trim import newton
 from f4bif.plot.time_history import DEFAULT_SERIES, save_projection, save_time_history
 from f4bif.runs import build
-from f4bif.runs.common import Progress, ShortRepr, say_nothing, step_progress
+from f4bif.runs.common import Progress, ShortRepr, incomplete_meta, say_nothing, step_progress
 from f4bif.runs.declarative import DeclarativeAircraft
 from f4bif.simulate.feedback import actuators_from_data, feedback_from_data
 from f4bif.simulate.integrate import SimulationOptions, SimulationResult, simulate
@@ -129,22 +129,34 @@ def run_simulate(case: Case, *, output: str | None = None, plots: bool = True, u
     say("initial state")
     x0, u0 = initial_state(case, ac, schedules, u0, sec)
     progs = ControlPrograms(tuple(ac.control_names), tuple(u0), programs_from_data(sec.programs))
-    say("integrate")
-    res = simulate(ac, x0, progs, sec.t_span, schedules=schedules,
-                   feedback=feedback_from_data(sec.feedback) if use_feedback else (),
-                   actuators=actuators_from_data(sec.actuators), options=SimulationOptions(**sec.options),
-                   progress=step_progress(progress, "integrate", "s"))
-    runtime = time.perf_counter() - t_start
     h5 = output or case.output_h5
+
+    def save(res: SimulationResult, more: dict) -> None:
+        extra = {group: simulation_group(res)}
+        extra[group]["@attrs"]["schedules"] = bool(schedules)
+        extra[group]["@attrs"]["feedback"] = bool(use_feedback and sec.feedback)
+        write_results(h5, extra_groups=extra, case_text=case.text, settings=case.settings,
+                      meta={"case_name": case.name, "command": "simulate",
+                            "runtime_s": time.perf_counter() - t_start, **build.table_meta(ac), **more})
+
+    say("integrate")
+    try:
+        res = simulate(ac, x0, progs, sec.t_span, schedules=schedules,
+                       feedback=feedback_from_data(sec.feedback) if use_feedback else (),
+                       actuators=actuators_from_data(sec.actuators), options=SimulationOptions(**sec.options),
+                       progress=step_progress(progress, "integrate", "s"))
+    except KeyboardInterrupt as err:
+        part = getattr(err, "partial", None)
+        if write and part is not None:
+            reason = f"{stop_words(err)} at t = {part.t[-1]:.4g} s of {sec.t_span[0]:g} .. {sec.t_span[1]:g} s"
+            save(part, incomplete_meta(reason))
+            err.kept = f"the time history so far written to {h5}, marked incomplete ({reason})"
+        raise
+    runtime = time.perf_counter() - t_start
     if not write:
         return SimulateResult(res, x0, None, [], runtime)
     say("write")
-    extra = {group: simulation_group(res)}
-    extra[group]["@attrs"]["schedules"] = bool(schedules)
-    extra[group]["@attrs"]["feedback"] = bool(use_feedback and sec.feedback)
-    write_results(h5, extra_groups=extra, case_text=case.text, settings=case.settings,
-                  meta={"case_name": case.name, "command": "simulate", "runtime_s": runtime,
-                        **build.table_meta(ac)})
+    save(res, {} if res.success else incomplete_meta(f"numerical stop: {res.message}"))
     paths = []
     if plots:
         say("plots")

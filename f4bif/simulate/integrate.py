@@ -77,7 +77,7 @@ class SimulationResult:
     engaged: np.ndarray | None = None       # (M, n_laws) feedback engagement flags
     events: list[SimEvent] = field(default_factory=list)
     success: bool = True
-    status: int = 0                          # 0 end reached, 1 stopped by a range event, -1 failed
+    status: int = 0                          # 0 end reached, 1 stopped by a range event, -1 failed, -3 interrupted
     message: str = ""
     nfev: int = 0
     options: dict[str, Any] = field(default_factory=dict)
@@ -164,10 +164,18 @@ def simulate(model, x0, controls, t_span, *, schedules: Sequence[Any] = (),
     table limit, with a message naming the state and value; an `OutOfTableRange` raised by the model is
     turned into the same kind of stop. `progress(done, total)`, if given, is told the simulated time
     reached (s after t0, of total = t1 - t0) as the integration advances, and at the end.
+
+    A KeyboardInterrupt (Ctrl-C; SIGTERM raised as one) propagates with the attribute `partial`: the
+    result up to the end of the last finished segment (status -3, message "interrupted at t = ..."),
+    or None.
     """
     run = _SingleRun(model, x0, controls, t_span, schedules, feedback, actuators, options or SimulationOptions())
     run.progress = progress
-    run.integrate()
+    try:
+        run.integrate()
+    except KeyboardInterrupt as err:
+        err.partial = run.interrupted()
+        raise
     return run.result()
 
 
@@ -388,6 +396,14 @@ class _SingleRun:
         es.append(np.asarray(self.eng)[None, :])
         T = np.concatenate(ts)
         return T, np.concatenate(ys), np.concatenate(es).reshape(T.size, len(self.cs.feedback))
+
+    def interrupted(self) -> SimulationResult | None:
+        """The result of the finished segments after an interrupt (None if it cannot be put together)."""
+        self.status, self.message = -3, f"interrupted at t = {self.t:.4g} s"
+        try:
+            return self.result()
+        except (ValueError, IndexError, TypeError, ArithmeticError):
+            return None
 
     def result(self) -> SimulationResult:
         """The samples with the applied controls and the derived quantities recomputed on them."""
