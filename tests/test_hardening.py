@@ -322,7 +322,11 @@ def test_numerical_stop_exit_4_result_written(toy, write_case, tmp_path, run_cli
     monkeypatch.setattr(continue_, "continue_equilibrium", stalls)
     r = run_cli(["--quiet", "continue", str(case), "--no-plots"], tmp_path)
     assert r.exit_code == 4 and "numerical stop" in r.stderr, r.output
-    assert (tmp_path / "results" / "toy.h5").is_file()
+    from f4bif.io.hdf5 import read_results
+    res = read_results(tmp_path / "results" / "toy.h5")
+    assert not res.complete
+    assert res.incomplete_reason == ("numerical stop on branch A: -1: p_min (-0.366519) reached; "
+                                     "+1: step below ds_min (1e-06): Newton did not converge")
 
 
 @pytest.mark.parametrize("reason, numerical", [
