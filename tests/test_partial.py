@@ -50,14 +50,16 @@ def slow(*a, **k):
     time.sleep({sleep})
     return real(*a, **k)
 discovery.damped_newton = slow
+{pre}
 from f4bif.cli import main
 main(["--quiet", "continue", {case!r}, "--no-plots"])
 """
 
 
-def _start(tmp_path, case, *, every=0.0, sleep=0.03, mark_at=10**9) -> tuple[subprocess.Popen, str]:
+def _start(tmp_path, case, *, every=0.0, sleep=0.03, mark_at=10**9, pre="") -> tuple[subprocess.Popen, str]:
     marker = str(tmp_path / "marker")
-    code = SCRIPT.format(tests=TESTS, every=every, sleep=sleep, mark_at=mark_at, marker=marker, case=str(case))
+    code = SCRIPT.format(tests=TESTS, every=every, sleep=sleep, mark_at=mark_at, marker=marker, case=str(case),
+                         pre=pre)
     env = dict(os.environ, PYTHONPATH=ROOT + os.pathsep + os.environ.get("PYTHONPATH", ""),
                OMP_NUM_THREADS="1", MPLBACKEND="Agg")
     p = subprocess.Popen([sys.executable, "-c", code], cwd=tmp_path, env=env, stdout=subprocess.PIPE,
@@ -137,6 +139,22 @@ def test_checkpoints_during_discovery_then_a_complete_file(use_aircraft, write_c
     assert points_json(final.branches, final.periodic) == points_json(plain.branches, plain.periodic)
     for a, b in zip(final.branches, plain.branches):
         np.testing.assert_array_equal(a.states, b.states)
+
+
+def test_file_size_limit_during_a_checkpoint_one_line_exit_3_old_file_kept(write_case, tmp_path):
+    case = write_case(DISCOVER)
+    p, _ = _start(tmp_path, case, sleep=0.0)
+    assert p.wait(timeout=300) == 0
+    h5 = tmp_path / "results" / "toy.h5"
+    before = h5.read_bytes()
+    p, _ = _start(tmp_path, case, sleep=0.0,
+                  pre="import resource; resource.setrlimit(resource.RLIMIT_FSIZE, (4096, 4096))")
+    _, err = p.communicate(timeout=300)
+    assert p.returncode == 3, (p.returncode, err[-3000:])
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1 and err.startswith("error: "), err
+    assert "file-size limit" in err
+    assert h5.read_bytes() == before
+    assert sorted(os.listdir(h5.parent)) == ["toy.h5"]
 
 
 # ---------------------------------------------------------------- kill -9 at random moments

@@ -359,8 +359,13 @@ def atomic_write(path: str | os.PathLike, write: Any) -> None:
     buf = io.BytesIO()
     with h5py.File(buf, "w") as f:
         write(f)
-    with atomic_path(path, suffix=".h5.tmp") as tmp, open(tmp, "wb") as fh:
-        fh.write(buf.getbuffer())
+    try:
+        with atomic_path(path, suffix=".h5.tmp") as tmp, open(tmp, "wb") as fh:
+            fh.write(buf.getbuffer())
+    except OSError as err:
+        if err.filename is not None or err.errno is None:
+            raise
+        raise type(err)(err.errno, err.strerror, os.fspath(path)) from None    # say which file
 
 
 def write_results(path: str | os.PathLike, branches: Iterable[Branch] = (),
