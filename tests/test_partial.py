@@ -260,3 +260,32 @@ def test_ctrl_c_during_a_simulation_keeps_the_finished_segments(write_case, tmp_
     back = read_simulation(res)
     assert back.status == -3 and back.message.startswith("interrupted at t = ")
     assert 0 < back.t[-1] < 3 and back.t.size > 2
+
+
+def test_ctrl_c_during_the_main_continuation_keeps_its_points(toy_two, write_case, tmp_path, monkeypatch):
+    from f4bif.continuation import curve
+
+    case = write_case(CASE)
+    real, calls = curve.CurveTracer.after_step, [0]
+
+    def interrupted(self, points, ds):
+        calls[0] += 1
+        if calls[0] == 30:
+            raise KeyboardInterrupt
+        return real(self, points, ds)
+
+    monkeypatch.setattr(curve.CurveTracer, "after_step", interrupted)
+    monkeypatch.chdir(tmp_path)
+    r = CliRunner().invoke(main, ["--quiet", "continue", str(case), "--no-plots"])
+    assert r.exit_code == 130, r.output
+    assert "interrupted: the 32 points of branch 0 so far written to" in r.stderr, r.stderr
+    res = read_results(tmp_path / "results" / "toy.h5")
+    assert not res.complete
+    assert res.incomplete_reason == "interrupted by Ctrl-C during the continuation of branch 0 (32 points)"
+    b = res.branches[0]
+    assert b.n_points == 32 and b.label == "A" and "-1: interrupted" in b.stop_reason
+
+
+@pytest.fixture
+def toy_two(use_aircraft):
+    use_aircraft(ToyTwoBranches)

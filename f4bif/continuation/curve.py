@@ -268,7 +268,17 @@ def trace_curve(G: Fun, jac: Fun, y0, options: ContinuationOptions, *, direction
                          stop_at_user=stop_at_user, bounds=bounds)
     tracer.say_short_of = say_short_of
     easy = 2 * options.easy_iter if options.chord else options.easy_iter
-    run = trace(tracer, first, StepControl.of(options, easy_iter=easy), options.max_steps, progress)
+    try:
+        run = trace(tracer, first, StepControl.of(options, easy_iter=easy), options.max_steps, progress)
+    except KeyboardInterrupt as err:       # hand back the points so far (`trace` attached them)
+        part = getattr(err, "partial", None)
+        err.partial = None
+        if isinstance(part, Traced) and part.points:
+            try:
+                err.partial = tracer.result(part)
+            except (ValueError, IndexError, TypeError):
+                pass
+        raise
     return tracer.result(run)
 
 

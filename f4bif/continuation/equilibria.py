@@ -97,7 +97,8 @@ def continue_equilibrium(system: ODESystem, x0, par0, free, options: Continuatio
     are merged into one Branch ordered by arclength. Eigenvalues of f_x at every point (ordered by
     continuity), stability, LP/HB/BP (located to options.locate_tol) and, if asked, eigenvectors and
     sensitivities are filled in. `tangent` (n+1,) optionally fixes the first direction (branch switching).
-    Raises StartPointError when no equilibrium is found near the start guess. `progress(done, total)` is
+    A KeyboardInterrupt propagates with the attribute `partial`: the branch of the points traced so far
+    (stop reason "... interrupted"), or None. Raises StartPointError when no equilibrium is found near the start guess. `progress(done, total)` is
     called after every step (total: max_steps in each direction). Stop reasons give values in the system's
     display units (`ODESystem.display`) when it has them.
     """
@@ -154,12 +155,31 @@ def continue_from_point(system: ODESystem, y0, par0, ifree: int, o: Continuation
     for d in dirs:
         if runs and any(r.stop_reason == "closed loop" for r in runs.values()):
             break
-        runs[d] = trace_curve(Gt, jact, yt, ot, direction=d, tangent=tt, par_index=n, correct_start=False,
-                              box=box, box_names=names, describe=describe,
-                              progress=counted.next_run() if progress is not None else None,
-                              user_events=users, stop_at_user=o.stop_at_user_points, say_short_of=True)
+        try:
+            runs[d] = trace_curve(Gt, jact, yt, ot, direction=d, tangent=tt, par_index=n, correct_start=False,
+                                  box=box, box_names=names, describe=describe,
+                                  progress=counted.next_run() if progress is not None else None,
+                                  user_events=users, stop_at_user=o.stop_at_user_points, say_short_of=True)
+        except KeyboardInterrupt as err:
+            part = getattr(err, "partial", None)
+            if isinstance(part, CurveResult) and part.n_points:
+                sc.carry_back(part)
+                runs[d] = part
+            err.partial = _partial_branch(system, G, jac, runs, par0, ifree, o, branch_id)
+            raise
         sc.carry_back(runs[d])
     return assemble_branch(system, G, jac, runs, par0, ifree, o, branch_id)
+
+
+def _partial_branch(system, G, jac, runs, par0, ifree, o, branch_id) -> Branch | None:
+    """The branch of the directions traced before an interrupt (the last one's stop reason
+    "interrupted"), or None where there is none to build."""
+    if not any(r.n_points for r in runs.values()):
+        return None
+    try:
+        return assemble_branch(system, G, jac, runs, par0, ifree, o, branch_id)
+    except (ValueError, IndexError, TypeError, ArithmeticError, np.linalg.LinAlgError):
+        return None
 
 
 def _user_events(system: ODESystem, o: ContinuationOptions, ifree: int, par_of, n: int, c: float) -> list:

@@ -76,8 +76,18 @@ def run_continue(case: Case, *, output: str | None = None, plots: bool = True,
 
     say("continuation")
     t1 = time.perf_counter()
-    main = continue_equilibrium(system, x0, par0, case.free.name, options, directions=build.directions(case),
-                                branch_id="0", progress=step_progress(progress, "continuation"))
+    try:
+        main = continue_equilibrium(system, x0, par0, case.free.name, options,
+                                    directions=build.directions(case), branch_id="0",
+                                    progress=step_progress(progress, "continuation"))
+    except KeyboardInterrupt as err:
+        part = getattr(err, "partial", None)
+        if isinstance(part, Branch):
+            build.label_branch(part, case)
+            reason = f"{stop_words(err)} during the continuation of branch 0 ({part.n_points} points)"
+            write([part], incomplete_meta(reason))
+            err.kept = f"the {part.n_points} points of branch 0 so far written to {h5}, marked incomplete ({reason})"
+        raise
     branches = [main]
     timings["continuation_s"] = time.perf_counter() - t1
     if case.continuation.discover:
