@@ -1,4 +1,5 @@
-"""Atmospheres an aircraft definition can name: density and speed of sound at an altitude (SI, complex-safe)."""
+"""Atmospheres an aircraft definition can name: density, speed of sound and static pressure at an altitude
+(SI, complex-safe)."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ from f4bif.errors import DataError
 
 FT = 0.3048
 SLUG_FT3 = 14.593902937206364 / FT ** 3     # slug/ft^3 -> kg/m^3
+LBF_FT2 = 4.4482216152605 / FT ** 2          # lbf/ft^2 -> Pa
 
 
 def _real(x) -> float:
@@ -16,18 +18,20 @@ def _real(x) -> float:
 
 def stevens_lewis_f16(h):
     """The F-16 source's formula (h in ft inside): tfac = 1 - 0.703e-5 h; T = 519 tfac degR below
-    35,000 ft and 390 degR above; rho = 2.377e-3 tfac^4.14 slug/ft^3; a = sqrt(1.4 * 1716.3 T) ft/s.
-    Returns (rho kg/m^3, a m/s)."""
+    35,000 ft and 390 degR above; rho = 2.377e-3 tfac^4.14 slug/ft^3; a = sqrt(1.4 * 1716.3 T) ft/s;
+    static pressure ps = 1715 rho T lbf/ft^2 (the UMN F-16 plant's, used by its leading-edge-flap schedule).
+    Returns (rho kg/m^3, a m/s, ps Pa)."""
     hf = h / FT
     tfac = 1.0 - 0.703e-5 * hf
     temp = 390.0 + 0.0 * hf if _real(hf) >= 35000.0 else 519.0 * tfac
     rho = 2.377e-3 * tfac ** 4.14 * SLUG_FT3
     a = np.sqrt(1.4 * 1716.3 * temp) * FT
-    return rho, a
+    ps = 1715.0 * 2.377e-3 * tfac ** 4.14 * temp * LBF_FT2
+    return rho, a, ps
 
 
 def isa(h):
-    """International Standard Atmosphere, troposphere and lower stratosphere (0 ... 20 km)."""
+    """International Standard Atmosphere, troposphere and lower stratosphere (0 ... 20 km): (rho, a, p)."""
     g0, R, T0, p0, L = 9.80665, 287.05287, 288.15, 101325.0, 0.0065
     if _real(h) <= 11000.0:
         T = T0 - L * h
@@ -37,7 +41,7 @@ def isa(h):
         p11 = p0 * (T11 / T0) ** (g0 / (R * L))
         T = T11 + 0.0 * h
         p = p11 * np.exp(-g0 * (h - 11000.0) / (R * T11))
-    return p / (R * T), np.sqrt(1.4 * R * T)
+    return p / (R * T), np.sqrt(1.4 * R * T), p
 
 
 ATMOSPHERES = {"stevens-lewis-f16": (stevens_lewis_f16, (None, 60000 * FT)),
@@ -45,7 +49,7 @@ ATMOSPHERES = {"stevens-lewis-f16": (stevens_lewis_f16, (None, 60000 * FT)),
 
 
 def atmosphere(name: str, *, file: str | None = None):
-    """The atmosphere function of a name and its valid altitude range (m)."""
+    """The atmosphere function of a name (h -> (rho, a, ps)) and its valid altitude range (m)."""
     if name not in ATMOSPHERES:
         raise DataError(f"unknown atmosphere (known: {', '.join(ATMOSPHERES)})", file=file, key="atmosphere",
                         value=name)

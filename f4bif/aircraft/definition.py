@@ -24,7 +24,8 @@ STATE_DIMS = {"V": qty.SPEED, "alpha": qty.ANGLE, "beta": qty.ANGLE, "phi": qty.
               "psi": qty.ANGLE, "p": qty.RATE, "q": qty.RATE, "r": qty.RATE, "north": qty.LENGTH,
               "east": qty.LENGTH, "h": qty.LENGTH, "power": qty.DIMENSIONLESS}
 # Variables a build-up may name besides the states, the controls and the parameters.
-DERIVED_DIMS = {"mach": qty.DIMENSIONLESS, "qbar": (-1, 1, -2, 0, 0), "phat": qty.DIMENSIONLESS,
+DERIVED_DIMS = {"mach": qty.DIMENSIONLESS, "qbar": (-1, 1, -2, 0, 0), "ps": (-1, 1, -2, 0, 0),
+                "phat": qty.DIMENSIONLESS,
                 "qhat": qty.DIMENSIONLESS, "rhat": qty.DIMENSIONLESS}
 BODY = ("CX", "CY", "CZ", "Cl", "Cm", "Cn")
 STABILITY = ("CD", "CY", "CL", "Cl", "Cm", "Cn")
@@ -53,7 +54,8 @@ class Multiplier:
     text: str
     var: str
     scale: float = 1.0
-    func: str | None = None       # 'sign', 'abs', 'table'
+    func: str | None = None       # 'sign', 'abs', 'table', 'ratio' (var / den)
+    den: str | None = None        # the divisor variable of a ratio
 
 
 @dataclass
@@ -63,6 +65,18 @@ class Term:
     times: list[Multiplier]
     at: dict[str, float]
     key: str
+
+
+@dataclass
+class DerivedSpec:
+    """A declared variable: the sum of its terms, in `unit`, optionally limited to [lo, hi] (SI)."""
+
+    name: str
+    unit: str
+    to_si: float
+    dim: tuple
+    terms: list                   # [Term]
+    limit: tuple                  # (lo, hi) SI, either None
 
 
 @dataclass
@@ -115,6 +129,7 @@ class Definition:
     condition: dict               # default flight condition {h, V} (SI)
     rounded: dict | None = None   # optional published rounded constants c1..c9, inverse_mass (SI)
     notes: list = field(default_factory=list)
+    derived: dict = field(default_factory=dict)   # name -> DerivedSpec, in evaluation order
 
     @property
     def yaml_file(self) -> str:
@@ -125,6 +140,7 @@ class Definition:
         dims.update(DERIVED_DIMS)
         dims.update({c.name: c.dim for c in self.controls.values()})
         dims.update({p: qty.DIMENSIONLESS for p in self.parameters})
+        dims.update({n: v.dim for n, v in self.derived.items()})
         return dims
 
 
@@ -199,7 +215,7 @@ class _Reader:
             raise self.err(f"unknown format (this f4bif reads {FORMAT})", "format", fmt)
         known = {"format", "name", "title", "provenance", "mass", "weight", "inertia", "geometry", "gravity",
                  "atmosphere", "cg", "parameters", "controls", "engine", "tables", "aerodynamics", "condition",
-                 "notes", "rounded_constants"}
+                 "notes", "rounded_constants", "derived"}
         for k in d:
             if k not in known:
                 raise self.err(f"unknown key (known: {', '.join(sorted(known))})", str(k))
@@ -237,7 +253,52 @@ class _Reader:
         dims.update(DERIVED_DIMS)
         dims.update({c.name: c.dim for c in controls.values()})
         dims.update({p: qty.DIMENSIONLESS for p in params})
+        derived_in = d.get("derived") or {}
+        if not isinstance(derived_in, dict):
+            raise self.err("must map variable names to {unit, terms, limit}", "derived", derived_in, True)
+        taken = set(STATES) | set(DERIVED_DIMS) | set(controls) | set(params)
+        pending = {}
+        for name, v in derived_in.items():
+            if str(name) in taken:
+                raise self.err("a derived variable cannot take the name of a state, control or parameter",
+                               f"derived.{name}", name)
+            unit = str(self.need(v, "unit", f"derived.{name}"))
+            try:
+                f, dim = qty.parse_unit(unit)
+            except ValueError as err:
+                raise self.err(str(err), f"derived.{name}.unit", unit) from None
+            dims[str(name)] = dim
+            pending[str(name)] = (v, unit, f, dim)
         tables = {name: self.build_table(s, dims) for name, s in specs.items()}
+        derived = {}
+        for name, (v, unit, f, dim) in pending.items():
+            key = f"derived.{name}"
+            for k in v:
+                if k not in ("unit", "terms", "limit"):
+                    raise self.err("unknown key (unit, terms, limit)", f"{key}.{k}")
+            terms_in = self.need(v, "terms", key)
+            if not isinstance(terms_in, list) or not terms_in:
+                raise self.err("must be a list of terms", f"{key}.terms", terms_in, True)
+            # a derived variable may use the variables declared before it, never itself or later ones
+            later = set(list(pending)[list(pending).index(name):])
+            known = {k: dd for k, dd in dims.items() if k not in later}
+            terms = [self.term(t, f"{key}.terms[{i}]", tables, known) for i, t in enumerate(terms_in)]
+            for t in terms:
+                if t.table is not None and any(a.replace("abs(", "").rstrip(")") in later
+                                               for a in tables[t.table].variables):
+                    raise self.err("a table of this term depends on this or a later derived variable",
+                                   f"{key}.terms", t.table)
+            lim = v.get("limit")
+            if lim is None:
+                limit = (None, None)
+            elif isinstance(lim, list) and len(lim) == 2:
+                limit = tuple(None if x is None else self.num(x, f"{key}.limit") * f for x in lim)
+                if None not in limit and not limit[0] < limit[1]:
+                    raise self.err("min must be below max", f"{key}.limit", lim)
+            else:
+                raise self.err("must be [min, max] in the variable's unit (null for no bound)", f"{key}.limit",
+                               lim, True)
+            derived[name] = DerivedSpec(name, unit, f, dim, terms, limit)
         engine = self.engine(self.need(d, "engine", ""), controls, tables)
         aero = self.need(d, "aerodynamics", "")
         axes = str(aero.get("axes", "body"))
@@ -265,7 +326,7 @@ class _Reader:
             g=g, atmosphere=atm, cg_reference=cg_ref, cg_parameter=cg_par, parameters=params,
             controls=controls, engine=engine, force_axes=axes, coefficients=coeffs, table_specs=specs,
             tables=tables, condition=condition, notes=list(d.get("notes") or []),
-            rounded=self.rounded(d.get("rounded_constants")))
+            rounded=self.rounded(d.get("rounded_constants")), derived=derived)
 
     def rounded(self, rc) -> dict | None:
         if rc is None:
@@ -385,7 +446,8 @@ class _Reader:
     def multiplier(self, text, key: str, tables: dict, dims: dict) -> Multiplier:
         m = _MULT.match(str(text))
         if not m:
-            raise self.err("not a multiplier (NAME, NAME/QUANTITY, sign(NAME), abs(NAME), table:NAME)", key, text)
+            raise self.err("not a multiplier (NAME, NAME/QUANTITY, NAME/NAME, sign(NAME), abs(NAME), table:NAME)",
+                           key, text)
         func, fvar, is_table, var, denom = m.groups()
         if func:
             if fvar not in dims:
@@ -400,6 +462,12 @@ class _Reader:
         if var not in dims:
             hint = f"; for a table write table:{var}" if var in tables else ""
             raise self.err(f"unknown variable (known: {', '.join(sorted(dims))}){hint}", key, text)
+        if denom is not None and denom.strip() in dims:
+            den = denom.strip()
+            if tuple(dims[den]) != tuple(dims[var]):
+                raise self.err(f"{var} is {qty.dimension_name(dims[var])}, {den} is "
+                               f"{qty.dimension_name(dims[den])}; a ratio needs the same dimension", key, text)
+            return Multiplier(str(text), var, 1.0, "ratio", den)
         if denom is None:
             if tuple(dims[var]) not in (qty.DIMENSIONLESS, qty.ANGLE):
                 raise self.err(f"{var} is {qty.dimension_name(dims[var])}; normalise it, e.g. {var}/{qty._example(dims[var]).replace(' ', '')}",

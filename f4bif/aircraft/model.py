@@ -105,25 +105,31 @@ class FlightModel:
             args.append(_abs(v) if absolute else v)
         return self.d.tables[name](*args)
 
+    def _term(self, t, env: dict):
+        """constant x table x multipliers of one term of the build-up (or of a derived variable)."""
+        val = t.constant
+        if t.table is not None:
+            val = val * self._lookup(t.table, env, t.at)
+        for m in t.times:
+            if m.func is None:
+                val = val * (env[m.var] * m.scale)
+            elif m.func == "ratio":
+                val = val * (env[m.var] / env[m.den])
+            elif m.func == "sign":
+                val = val * _sign(env[m.var])
+            elif m.func == "abs":
+                val = val * _abs(env[m.var])
+            else:
+                val = val * self._lookup(m.var, env, t.at)
+        return val
+
     def coefficients(self, env: dict) -> dict:
         """The six body-axis coefficients about the c.g. (after the moment transfer)."""
         out = {}
         for cname, terms in self.d.coefficients.items():
             total = 0.0
             for t in terms:
-                val = t.constant
-                if t.table is not None:
-                    val = val * self._lookup(t.table, env, t.at)
-                for m in t.times:
-                    if m.func is None:
-                        val = val * (env[m.var] * m.scale)
-                    elif m.func == "sign":
-                        val = val * _sign(env[m.var])
-                    elif m.func == "abs":
-                        val = val * _abs(env[m.var])
-                    else:
-                        val = val * self._lookup(m.var, env, t.at)
-                total = total + val
+                total = total + self._term(t, env)
             out[cname] = total
         if self.d.force_axes == "stability":
             ca, sa = np.cos(env["alpha"]), np.sin(env["alpha"])
@@ -151,12 +157,21 @@ class FlightModel:
                             f"[{lo}, {hi}] m", file=d.yaml_file, key="atmosphere", value=_re(h))
         if _re(V) <= 0:
             raise DataError("airspeed must be positive", key="V", value=_re(V))
-        rho, a = self.atm(h)
+        rho, a, ps = self.atm(h)
         env["mach"] = V / a
         env["qbar"] = 0.5 * rho * V * V
+        env["ps"] = ps
         env["phat"] = env["p"] * d.b / (2 * V)
         env["qhat"] = env["q"] * d.cbar / (2 * V)
         env["rhat"] = env["r"] * d.b / (2 * V)
+        for dv in d.derived.values():
+            total = sum(self._term(t, env) for t in dv.terms) * dv.to_si
+            lo, hi = dv.limit
+            if lo is not None and _re(total) < lo:
+                total = lo + 0.0 * total
+            elif hi is not None and _re(total) > hi:
+                total = hi + 0.0 * total
+            env[dv.name] = total
         return env
 
     # ---------------------------------------------------------------- equations of motion
