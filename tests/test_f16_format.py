@@ -139,7 +139,8 @@ def test_list_and_info():
     res = CliRunner().invoke(main, ["aircraft", "list", "--json"])
     assert res.exit_code == 0
     items = json.loads(res.output)
-    assert [i["name"] for i in items] == ["f16-lofi"] and "TP-1538" in items[0]["provenance"]
+    assert [i["name"] for i in items] == ["f16-hifi", "f16-lofi"]
+    assert all("TP-1538" in i["provenance"] for i in items)
     res = CliRunner().invoke(main, ["info", "--aircraft", "f16-lofi"])
     assert res.exit_code == 0 and "DLDR" in res.output and "provenance" in res.output
     res = CliRunner().invoke(main, ["info"])
@@ -176,3 +177,48 @@ def test_format_doc_example_builds_and_trims(tmp_path):
     assert out["residual_max_si"] < 1e-9 and 0 < out["controls"]["thrust"] < 20000
     res = CliRunner().invoke(main, ["info", "--aircraft", str(d)])
     assert res.exit_code == 0 and "lift.csv" in res.output
+
+
+_DERIVED = '''
+derived:
+  w1:
+    unit: deg
+    terms: [{constant: 2, times: [alpha/1deg]}, {constant: -1, times: [qbar/ps]}]
+    limit: [-5, 5]
+  w2:
+    unit: "1"
+    terms: [{constant: 1, times: [w1/10deg]}]
+'''
+
+
+def test_derived_variables(copy):
+    """`derived`: declared sums of terms (with `NAME/NAME` ratios) in their unit, limited, usable by later
+    derived variables and by the build-up."""
+    _edit(copy / "aircraft.yaml", "\ntables:\n", _DERIVED + "\ntables:\n")
+    _edit(copy / "aircraft.yaml", "    CX:\n      - CX\n", "    CX:\n      - CX\n      - {constant: 0.01, times: [w2]}\n")
+    m = FlightModel(load(str(copy)))
+    base = FlightModel(load("f16-lofi"))
+    x = [150.0, np.radians(1.0), 0, 0, np.radians(1.0), 0, 0, 0, 0, 0, 0, 0]
+    ctl = m.controls({"throttle": 0.3})
+    env = m.environment(x, ctl, m.params())
+    w1 = 2.0 - env["qbar"] / env["ps"]
+    assert np.degrees(env["w1"]) == pytest.approx(w1, rel=1e-12)
+    assert env["w2"] == pytest.approx(w1 / 10, rel=1e-12)
+    assert m.coefficients(env)["CX"] - base.coefficients(base.environment(x, ctl, base.params()))["CX"] == \
+        pytest.approx(0.01 * w1 / 10, rel=1e-12)
+    hi = m.environment([150.0, np.radians(30.0)] + x[2:], ctl, m.params())
+    assert np.degrees(hi["w1"]) == pytest.approx(5.0) and hi["w2"] == pytest.approx(0.5)
+
+
+@pytest.mark.parametrize("old,new,key", [
+    ("terms: [{constant: 1, times: [w1/10deg]}]", "terms: [{constant: 1, times: [w2/10deg]}]",
+     "derived.w2.terms[0].times[0]"),                       # itself: not yet defined
+    ("times: [qbar/ps]", "times: [qbar/V]", "derived.w1.terms[1].times[0]"),   # ratio of unlike dimensions
+    ("limit: [-5, 5]", "limit: [5, -5]", "derived.w1.limit"),
+    ("  w2:\n", "  alpha:\n", "derived.alpha"),
+])
+def test_derived_variable_errors(copy, old, new, key):
+    _edit(copy / "aircraft.yaml", "\ntables:\n", _DERIVED + "\ntables:\n")
+    _edit(copy / "aircraft.yaml", old, new)
+    code, out = _rhs(copy)
+    assert code == 2 and key in out, out
