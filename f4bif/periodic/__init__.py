@@ -1,4 +1,4 @@
-"""Periodic orbits: orthogonal collocation, continuation from Hopf points, Floquet multipliers, LPC/PD/NS.
+"""Periodic orbits: orthogonal collocation, continuation from Hopf points, Floquet multipliers, LPC/PD/NS/BP.
 
 The names below are imported from their modules on first use, so that importing one module of the
 package (its options, say) does not load the whole engine."""
@@ -15,6 +15,8 @@ _EXPORTS = {
     "PeriodicOptions": "options",
     "PDStart": "switching",
     "pd_start": "switching",
+    "BPStart": "switching",
+    "bp_start": "switching",
 }
 __all__ = sorted(_EXPORTS)
 

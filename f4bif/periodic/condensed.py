@@ -79,6 +79,28 @@ class CondensedLU:
                           shape=(size, size))
         self.lu = splu(M, permc_spec="NATURAL", diag_pivot_thresh=0.1)
 
+    def slogdet(self) -> tuple[float, float]:
+        """(sign, log|det|) of the full square system, up to a sign fixed by NTST, NCOL and n: the interval
+        blocks' determinants times that of the condensed system (its LU: the row pivoting's parity and U's
+        diagonal). Its sign changes where the system is singular (a branch point of the family)."""
+        sa, la = np.linalg.slogdet(self.A)
+        d = self.lu.U.diagonal()
+        perm = self.lu.perm_r
+        seen = np.zeros(perm.size, dtype=bool)
+        swaps = 0
+        for i in range(perm.size):                    # parity of the row permutation by its cycles
+            if not seen[i]:
+                j, length = i, 0
+                while not seen[j]:
+                    seen[j] = True
+                    j = perm[j]
+                    length += 1
+                swaps += length - 1
+        sign = float(np.prod(sa)) * float(np.prod(np.sign(d))) * (-1.0 if swaps % 2 else 1.0)
+        with np.errstate(divide="ignore"):
+            logdet = float(np.sum(la) + np.sum(np.log(np.abs(d))))
+        return sign, logdet
+
     def _block_solve(self, rc: np.ndarray) -> np.ndarray:
         """A_i^-1 rc_i for every interval (E, Kn): cached for the rc given at construction, zero for 0."""
         if not np.any(rc):

@@ -16,12 +16,12 @@ from f4bif.results import PeriodicBranch, PointStatus, PointType, SpecialPoint
 from f4bif.periodic.batched_rhs import BatchedRHS
 from f4bif.periodic.collocation import Collocation, Mesh
 from f4bif.periodic.condensed import CondensedLU
-from f4bif.periodic.detect import is_ns, is_pd, locate_root, ns_angle, test_functions
+from f4bif.periodic.detect import is_bp, is_ns, is_pd, locate_root, ns_angle, psi_bp, test_functions
 from f4bif.periodic.floquet import floquet_multipliers, is_stable
 from f4bif.periodic.hopf_start import HopfStart, OrbitStart, hopf_from_special_point, hopf_profile
 from f4bif.periodic.mesh import adapted_mesh, remesh
 from f4bif.periodic.options import PeriodicOptions
-from f4bif.periodic.switching import PDStart
+from f4bif.periodic.switching import BPStart, PDStart
 
 log = logging.getLogger(__name__)
 
@@ -54,6 +54,11 @@ class _Point:
     niter: int = 0
     zero_amplitude: bool = False      # a start at a bifurcation (Hopf, PD): no detection on the first step
     uref: np.ndarray | None = None    # the phase reference of the step that reached this orbit
+    det: tuple | None = None          # (sign, log|det|) of the extended Jacobian (only when BP is detected)
+
+    def tests(self, detect) -> dict:
+        """The test functions of the types in `detect` at this orbit."""
+        return test_functions(self.mu, self.t[-1], detect, self.det)
 
 
 class _Engine:
@@ -106,7 +111,8 @@ class _Engine:
         t = lu.solve(np.append(np.zeros(self.col.size - 1), 1.0))
         t = t / self.norm(t)
         mu, err = floquet_multipliers(phis=lu.transfer)
-        return _Point(y, t, self.mesh, mu, err, {}, s, niter, zero)
+        det = lu.slogdet() if PointType.BP in self.opts.detect else None
+        return _Point(y, t, self.mesh, mu, err, {}, s, niter, zero, det=det)
 
 
 def _orbit_start(eng: _Engine, start: OrbitStart, direction: int):
@@ -141,11 +147,13 @@ def _start_point(eng: _Engine, system, start: HopfStart, direction: int):
     return _Point(y0, t0, eng.mesh, mu, err, {}, 0.0, 0, True)
 
 
-def _pd_point(eng: _Engine, start: PDStart, direction: int):
-    """The doubled period-1 orbit and the tangent of the period-doubled family (Floquet function)."""
+def _pd_point(eng: _Engine, start: PDStart | BPStart, direction: int):
+    """The doubled period-1 orbit and the tangent of the period-doubled family (Floquet function); or the
+    orbit at a branch point and the direction of the other family (null vector of the extended Jacobian)."""
     col = eng.col
     y0 = col.join(start.U, start.period, float(start.par[eng.free]))
-    t0 = np.concatenate([direction * start.direction.ravel(), [0.0, 0.0]])
+    d_end = [start.d_period, start.d_par] if isinstance(start, BPStart) else [0.0, 0.0]
+    t0 = direction * np.concatenate([start.direction.ravel(), d_end])
     t0 = t0 / eng.norm(t0)
     _, _, blk = col.jacobian(y0, eng.par0, start.U)
     mu, err = floquet_multipliers(blk)
@@ -158,8 +166,10 @@ def continue_periodic(system: ODESystem, start, free, options: PeriodicOptions |
     """Continue the periodic orbits of `system` in the parameter `free` (name or index).
 
     `start` is a `HopfStart`, an HB `SpecialPoint` (then `par`, the full parameter vector, is needed
-    unless `sp.data['par']` holds it), an `OrbitStart`, or a `PDStart` (`switching.pd_start`: the
-    period-doubled family at a PD point; its mesh replaces NTST/NCOL of the options). Returns a
+    unless `sp.data['par']` holds it), an `OrbitStart`, a `PDStart` (`switching.pd_start`: the
+    period-doubled family at a PD point; its mesh replaces NTST/NCOL of the options) or a `BPStart`
+    (`switching.bp_start`: the other family through a BP of cycles, `direction` choosing its side; its
+    mesh likewise). Returns a
     `PeriodicBranch` (internal units); a numerical failure ends the branch with `stop_reason`, bad input
     raises ValueError. The steps are those of `f4bif.continuation.arclength.trace` with `OrbitTracer`;
     `progress(done, max_steps)` is called after every orbit.
@@ -178,7 +188,7 @@ def continue_periodic(system: ODESystem, start, free, options: PeriodicOptions |
     t_start = time.perf_counter()
     rhs = BatchedRHS(system)
     eng, first = _first_orbit(system, rhs, start, ifree, par0, opts)
-    first.psi = test_functions(first.mu, first.t[-1], opts.detect)
+    first.psi = first.tests(opts.detect)
     tracer = OrbitTracer(eng, system, opts)
     control = StepControl.of(opts, below_min="step size below ds_min ({ds_min:g}) after: {why}")
     run = trace(tracer, first, control, opts.max_steps, progress)
@@ -191,7 +201,7 @@ def continue_periodic(system: ODESystem, start, free, options: PeriodicOptions |
 
 
 def _checked_start(system: ODESystem, start, free, par):
-    """(free index, start as HopfStart / OrbitStart / PDStart, its parameter vector); ValueError or
+    """(free index, start as HopfStart / OrbitStart / PDStart / BPStart, its parameter vector); ValueError or
     TypeError on bad input."""
     ifree = system.par_index(free)
     if not 0 <= ifree < system.npar:
@@ -200,8 +210,8 @@ def _checked_start(system: ODESystem, start, free, par):
         if start.type != PointType.HB:
             raise ValueError(f"periodic orbits start at an HB point, not {start.type.value}")
         start = hopf_from_special_point(start, system, par)
-    if not isinstance(start, (HopfStart, OrbitStart, PDStart)):
-        raise TypeError(f"start must be HopfStart, OrbitStart, PDStart or an HB SpecialPoint, "
+    if not isinstance(start, (HopfStart, OrbitStart, PDStart, BPStart)):
+        raise TypeError(f"start must be HopfStart, OrbitStart, PDStart, BPStart or an HB SpecialPoint, "
                         f"not {type(start).__name__}")
     par0 = np.array(start.par, dtype=float, copy=True)
     if par0.shape != (system.npar,):
@@ -214,8 +224,9 @@ def _checked_start(system: ODESystem, start, free, par):
 
 
 def _first_orbit(system, rhs: BatchedRHS, start, ifree: int, par0: np.ndarray, opts: PeriodicOptions):
-    """The engine on the start's mesh (a PDStart's own, else uniform NTST x NCOL) and the first orbit."""
-    if isinstance(start, PDStart):
+    """The engine on the start's mesh (a PDStart's or BPStart's own, else uniform NTST x NCOL) and the
+    first orbit."""
+    if isinstance(start, (PDStart, BPStart)):
         eng = _Engine(rhs, start.mesh, ifree, par0, opts)
         return eng, _pd_point(eng, start, opts.direction)
     eng = _Engine(rhs, Mesh(np.linspace(0.0, 1.0, opts.ntst + 1), opts.ncol), ifree, par0, opts)
@@ -262,7 +273,7 @@ class OrbitTracer(Tracer):
         except STEP_ERRORS as exc:
             return Rejected(f"{type(exc).__name__}: {exc}")
         new.uref = Uref
-        new.psi = test_functions(new.mu, new.t[-1], opts.detect)
+        new.psi = new.tests(opts.detect)
         return Accepted(new, it)
 
     def detect(self, prev: _Point, new: _Point, ds: float, index: int) -> Detected:
@@ -350,7 +361,7 @@ def _end_at_period(eng, prev: _Point, new: _Point, ds, Uref, period: float, opts
             pt = eng.point(y, lu, prev.s + s, it)
         except STEP_ERRORS:
             return np.nan, None
-        pt.psi = test_functions(pt.mu, pt.t[-1], opts.detect)
+        pt.psi = pt.tests(opts.detect)
         return pt.y[-2] - period, pt
     f0, f1 = prev.y[-2] - period, new.y[-2] - period
     if not f0 * f1 < 0:
@@ -368,7 +379,7 @@ def _end_at_bound(eng, prev: _Point, new: _Point, ds, Uref, bound: float, opts):
             pt = eng.point(y, lu, prev.s + s, it)
         except STEP_ERRORS:
             return np.nan, None
-        pt.psi = test_functions(pt.mu, pt.t[-1], opts.detect)
+        pt.psi = pt.tests(opts.detect)
         return pt.y[-1] - bound, pt
     f0, f1 = prev.y[-1] - bound, new.y[-1] - bound
     if not f0 * f1 < 0:
@@ -400,14 +411,18 @@ def _detect(eng, prev: _Point, new: _Point, ds, Uref, index, system, opts) -> li
         f0 = prev.psi.get(typ)
         if f0 is None or not (np.isfinite(f0) and np.isfinite(f1)) or f0 * f1 >= 0:
             continue
+        # the BP determinant is scaled by the previous orbit's (its magnitude spans hundreds of decades)
+        ref = prev.det[1] if typ == PointType.BP else None
+        if typ == PointType.BP:
+            f1 = psi_bp(new.det, ref)
 
-        def fun(s, typ=typ):
+        def fun(s, typ=typ, ref=ref):
             try:
                 y, lu, it = eng.correct(prev.y + s * prev.t, prev.y, prev.t, s, Uref)
                 pt = eng.point(y, lu, prev.s + s, it)
             except STEP_ERRORS:
                 return np.nan, None
-            return test_functions(pt.mu, pt.t[-1], {typ})[typ], pt
+            return (psi_bp(pt.det, ref) if typ == PointType.BP else pt.tests({typ})[typ]), pt
 
         s, pt, ok, width = locate_root(fun, 0.0, ds, f0, f1, lambda q: q.y[-1], opts.locate_tol,
                                        opts.locate_max_iter, pa=prev, pb=new)
@@ -419,7 +434,16 @@ def _detect(eng, prev: _Point, new: _Point, ds, Uref, index, system, opts) -> li
         if ok and typ == PointType.NS and not is_ns(pt.mu, 1e-2):
             log.info("sign change of the NS test function at a neutral saddle: not a torus point")
             continue
-        out.append(_special(eng, typ, pt, index, system, ok, width, s, prev.s))
+        if ok and typ == PointType.BP and not is_bp(pt.mu, 1e-2):
+            log.info("sign change of the BP determinant without a second multiplier at +1: not a branch point")
+            continue
+        sp = _special(eng, typ, pt, index, system, ok, width, s, prev.s)
+        if typ == PointType.BP:
+            # the tangent of the family just before the BP (at the BP the extended system is singular and
+            # its solution for the tangent points along the other family)
+            sp.data["tangent"] = prev.t.copy()
+            sp.data["arclength_row"] = eng.W * prev.t
+        out.append(sp)
     return out
 
 
@@ -435,7 +459,7 @@ def _special(eng, typ, pt: _Point, index, system, ok, width, s, s_prev) -> Speci
     U, smax, smin = _orbit_summary(pt.mesh, pt.y, n)
     data = {"period": float(pt.y[-2]), "multipliers": pt.mu.copy(), "state_max": smax, "state_min": smin,
             "profile": U.copy(), "mesh": pt.mesh.node_times(), "trivial_multiplier_error": pt.mu_err,
-            "test_function": float(test_functions(pt.mu, pt.t[-1], {typ})[typ]),
+            "test_function": float(pt.tests({typ})[typ]),
             "par": eng.par0.copy(), "ncol": pt.mesh.ncol}
     data["par"][eng.free] = pt.y[-1]
     if typ == PointType.NS:

@@ -1,4 +1,4 @@
-"""Test functions of LPC, PD and NS bifurcations of cycles and their location by a safeguarded secant."""
+"""Test functions of LPC, PD, NS and BP bifurcations of cycles and their location by a safeguarded secant."""
 
 from __future__ import annotations
 
@@ -40,6 +40,24 @@ def psi_ns(mu: np.ndarray) -> float:
     return _bounded_product(m[i] * m[j] - 1.0)
 
 
+def psi_bp(det: tuple[float, float] | None, ref: float | None = None) -> float:
+    """Branch point of cycles: the determinant of the extended Jacobian (collocation, periodicity, phase and
+    arclength rows) changes sign. `det` is its (sign, log|det|); the value is the sign times
+    exp(log|det| - ref) (exponent clipped to +-700), the plain sign without `ref`; nan without `det`."""
+    if det is None:
+        return float("nan")
+    sign, logdet = det
+    if ref is None:
+        return float(sign)
+    return float(sign * np.exp(np.clip(logdet - ref, -700.0, 700.0)))
+
+
+def is_bp(mu: np.ndarray, tol: float = 1e-3) -> bool:
+    """A non-trivial real multiplier within `tol` of +1 (the second one at +1 of a branch point)."""
+    m = mu[1:]
+    return bool(np.any((np.abs(m.imag) < tol) & (np.abs(m.real - 1.0) < tol)))
+
+
 def is_pd(mu: np.ndarray, tol: float = 1e-3) -> bool:
     """A real multiplier within `tol` of -1."""
     m = mu[1:]
@@ -61,8 +79,9 @@ def ns_angle(mu: np.ndarray) -> float | None:
     return float(np.angle(cand[np.argmin(np.abs(np.abs(cand) - 1.0))]))
 
 
-def test_functions(mu: np.ndarray, tangent_p: float, detect) -> dict:
-    """Values of the enabled test functions at one orbit."""
+def test_functions(mu: np.ndarray, tangent_p: float, detect, det: tuple[float, float] | None = None) -> dict:
+    """Values of the enabled test functions at one orbit (`det`: (sign, log|det|) of the extended
+    Jacobian, needed for BP; its value here is the sign)."""
     out = {}
     if PointType.LPC in detect:
         out[PointType.LPC] = psi_lpc(tangent_p)
@@ -70,6 +89,8 @@ def test_functions(mu: np.ndarray, tangent_p: float, detect) -> dict:
         out[PointType.PD] = psi_pd(mu)
     if PointType.NS in detect:
         out[PointType.NS] = psi_ns(mu)
+    if PointType.BP in detect:
+        out[PointType.BP] = psi_bp(det)
     return out
 
 

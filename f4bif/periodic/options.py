@@ -9,7 +9,8 @@ from f4bif.continuation.options_base import (OptionsMixin, as_point_types, check
                                              check_steps, set_numbers, set_positive_floats)
 from f4bif.results import PointType
 
-_DETECTABLE = frozenset({PointType.LPC, PointType.PD, PointType.NS})
+_DETECTABLE = frozenset({PointType.LPC, PointType.PD, PointType.NS, PointType.BP})
+_DEFAULT_DETECT = frozenset({PointType.LPC, PointType.PD, PointType.NS})   # BP only when asked for
 
 
 def _as_point_types(values) -> frozenset:
@@ -28,7 +29,8 @@ class PeriodicOptions(OptionsMixin):
     newton_tol: corrector tolerance on the max-norm of the Newton step; residual_tol: on the residual.
     newton_max_iter: corrector iterations before a step is rejected and shrunk.
     adapt_mesh: re-distribute the mesh every k accepted steps (0: never).
-    detect: special points to look for (LPC, PD, NS); locate_tol: arclength width to which they are
+    detect: special points to look for (LPC, PD, NS by default; BP, a branch point of cycles where the
+    extended Jacobian of the collocation system is singular, only when named); locate_tol: arclength width to which they are
     located; locate_max_iter: secant/bisection iterations.
     stop_on: special-point types after whose first location the branch ends (e.g. {NS}: Hopf to torus).
     user_points: values of the free parameter at which an orbit is located and inserted into the branch
@@ -58,7 +60,7 @@ class PeriodicOptions(OptionsMixin):
     residual_tol: float = 1e-8
     newton_max_iter: int = 10
     adapt_mesh: int = 3
-    detect: frozenset = field(default_factory=lambda: frozenset(_DETECTABLE))
+    detect: frozenset = field(default_factory=lambda: _DEFAULT_DETECT)
     locate_tol: float = 1e-7
     locate_max_iter: int = 40
     stop_on: frozenset = frozenset()
