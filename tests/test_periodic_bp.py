@@ -15,8 +15,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from f4bif.periodic import BPStart, PeriodicOptions, bp_start, continue_periodic
+from f4bif.periodic import BPStart, HopfStart, PeriodicOptions, bp_start, continue_periodic
 from f4bif.results import PointStatus, PointType
+from support.periodic_problems import quintic_hopf
 from support.pitchfork_cycles import HOPF, MU0, SYSTEM
 
 
@@ -80,3 +81,13 @@ def test_switched_family_matches_closed_form(family, direction):
     np.testing.assert_allclose(b.period[far], 2 * np.pi / (1 + mu - MU0), rtol=1e-6)
     # on the bifurcating family the z multiplier is exp(-2 (mu - MU0) T): the orbits are stable
     assert np.all(b.stable[far])
+
+
+def test_no_bp_at_a_fold_of_cycles():
+    # at the fold of quintic_hopf (mu = -1/4) a second multiplier reaches +1 too, but the extended
+    # Jacobian stays regular: an LPC, no BP
+    opts = PeriodicOptions(ntst=20, ncol=4, ds=0.05, ds_max=0.1, max_steps=40,
+                           p_max=0.5, detect={"LPC", "BP"})
+    b = continue_periodic(quintic_hopf(), HopfStart(np.zeros(2), np.array([0.0])), "mu", opts)
+    types = [sp.type for sp in b.special_points]
+    assert types == [PointType.LPC], b.special_points
