@@ -52,7 +52,7 @@ class _Point:
     psi: dict = field(default_factory=dict)
     s: float = 0.0
     niter: int = 0
-    zero_amplitude: bool = False      # a start at a bifurcation (Hopf, PD): no detection on the first step
+    zero_amplitude: bool = False      # a start at a bifurcation (Hopf, PD, BP): no detection on the first step
     uref: np.ndarray | None = None    # the phase reference of the step that reached this orbit
     det: tuple | None = None          # (sign, log|det|) of the extended Jacobian (only when BP is detected)
 
@@ -241,7 +241,7 @@ class OrbitTracer(Tracer):
     predict: the tangent step; the phase condition refers to the last orbit (to the predicted one after a
     zero-amplitude start). correct: Newton on the condensed collocation system, the tangent and the
     Floquet multipliers; refused when Newton fails or the model or a factorisation raises (STEP_ERRORS),
-    or the tangent turns more than max_turn_deg. detect: LPC / PD / NS located between the orbits,
+    or the tangent turns more than max_turn_deg. detect: LPC / PD / NS / BP located between the orbits,
     orbits at `user_points` inserted, the stop at a type of `stop_on`. limits: [p_min, p_max] (the end
     orbit located on the bound), period_max, a non-positive period. after_step: the mesh adapted every
     `adapt_mesh` steps.
