@@ -10,7 +10,8 @@ from f4bif.io.schema import List, Mapping, Path, Scalar
 from f4bif.io.sections import plot_suffix
 from f4bif.periodic.options import PeriodicOptions
 
-PERIODIC_TYPES = ("LPC", "PD", "NS")
+PERIODIC_TYPES = ("LPC", "PD", "NS", "BP")
+DEFAULT_DETECT = ("LPC", "PD", "NS")      # BP of cycles on request (it costs a determinant per step)
 
 PERIODIC = Mapping({
     "label": Scalar(int, min=1, doc="LAB of the HB point that starts the family, as `f4bif points` numbers "
@@ -34,7 +35,7 @@ PERIODIC = Mapping({
     "residual_tol": Scalar(float, positive=True, max=1.0, default=1e-8),
     "newton_max_iter": Scalar(int, min=1, max=100, default=10),
     "adapt_mesh": Scalar(int, min=0, default=3, doc="re-distribute the mesh every k steps (0: never)"),
-    "detect": List(Scalar(str, choices=PERIODIC_TYPES), default=lambda: list(PERIODIC_TYPES)),
+    "detect": List(Scalar(str, choices=PERIODIC_TYPES), default=lambda: list(DEFAULT_DETECT)),
     "stop_on": List(Scalar(str, choices=PERIODIC_TYPES), default=list),
     "locate_tol": Scalar(float, positive=True, max=1.0, default=1e-7),
     "user_points": List(Scalar(float), default=list, doc="free-parameter values (display units) at which "
