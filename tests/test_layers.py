@@ -9,7 +9,7 @@ The layers, top to bottom (a package may import its own modules and those of low
     3  tailoring, simulate, basins   aircraft-aware engines
     2  model, periodic, aircraft
     1  continuation        the generic engine
-    0  errors, results, facts, units, files, report, the package's own __init__
+    0  errors, results, facts, units, files, report, lazy, the package's own __init__
 """
 
 from __future__ import annotations
@@ -28,14 +28,14 @@ LAYER = {
     "tailoring": 3, "simulate": 3, "basins": 3,
     "model": 2, "periodic": 2, "aircraft": 2,
     "continuation": 1,
-    "errors": 0, "results": 0, "facts": 0, "units": 0, "files": 0, "report": 0, "__init__": 0,
+    "errors": 0, "results": 0, "facts": 0, "units": 0, "files": 0, "report": 0, "lazy": 0, "__init__": 0,
 }
 # Within a layer, who may use whom (else siblings are independent).
 SIBLINGS = {("calibration", "plot"), ("basins", "simulate")}
 # What the top layer may reach below the run layer: reading and writing files, drawing, the report, and
 # (figures) the naming of branches.
 TOP_MAY_USE = {"runs", "io", "plot", "report", "calibration", "errors", "results", "facts", "units", "files",
-               "__init__"}
+               "lazy", "__init__"}
 
 
 def _modules() -> dict[str, pathlib.Path]:

@@ -9,19 +9,41 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from f4bif.continuation.arclength import (Accepted, Detected, ParameterBounds, Rejected, StepControl, StepProgress, Stop,
-                                          Tracer, trace)
+from f4bif.continuation.arclength import (
+    Accepted,
+    Detected,
+    ParameterBounds,
+    Rejected,
+    StepControl,
+    StepProgress,
+    Stop,
+    Tracer,
+    trace,
+)
 from f4bif.continuation.system import ODESystem
-from f4bif.results import PeriodicBranch, PointStatus, PointType, SpecialPoint
 from f4bif.periodic.batched_rhs import BatchedRHS
 from f4bif.periodic.collocation import Collocation, Mesh
 from f4bif.periodic.condensed import CondensedLU
-from f4bif.periodic.detect import is_bp, is_ns, is_pd, locate_root, ns_angle, psi_bp, test_functions
+from f4bif.periodic.detect import (
+    is_bp,
+    is_ns,
+    is_pd,
+    locate_root,
+    ns_angle,
+    psi_bp,
+    test_functions,
+)
 from f4bif.periodic.floquet import floquet_multipliers, is_stable
-from f4bif.periodic.hopf_start import HopfStart, OrbitStart, hopf_from_special_point, hopf_profile
+from f4bif.periodic.hopf_start import (
+    HopfStart,
+    OrbitStart,
+    hopf_from_special_point,
+    hopf_profile,
+)
 from f4bif.periodic.mesh import adapted_mesh, remesh
 from f4bif.periodic.options import PeriodicOptions
 from f4bif.periodic.switching import BPStart, PDStart
+from f4bif.results import PeriodicBranch, PointStatus, PointType, SpecialPoint
 
 log = logging.getLogger(__name__)
 
@@ -372,8 +394,9 @@ class OrbitTracer(Tracer):
             warnings.warn(self.growth_note, LongPeriodWarning, stacklevel=6)
 
 
-def _end_at_period(eng, prev: _Point, new: _Point, ds, Uref, period: float, opts):
-    """The orbit of period `period` between prev and new (None if not found)."""
+def _end_at(eng, prev: _Point, new: _Point, ds, Uref, target: float, opts, k: int):
+    """The orbit between prev and new whose unknown y[k] equals `target` (k = -2: the period, k = -1: the
+    free parameter), or None if not found."""
     def fun(s):
         try:
             y, lu, it = eng.correct(prev.y + s * prev.t, prev.y, prev.t, s, Uref)
@@ -381,31 +404,23 @@ def _end_at_period(eng, prev: _Point, new: _Point, ds, Uref, period: float, opts
         except STEP_ERRORS:
             return np.nan, None
         pt.psi = pt.tests(opts.detect)
-        return pt.y[-2] - period, pt
-    f0, f1 = prev.y[-2] - period, new.y[-2] - period
+        return pt.y[k] - target, pt
+    f0, f1 = prev.y[k] - target, new.y[k] - target
     if not f0 * f1 < 0:
         return None
-    s, pt, ok, _ = locate_root(fun, 0.0, ds, f0, f1, lambda q: q.y[-2], opts.locate_tol, opts.locate_max_iter,
+    s, pt, ok, _ = locate_root(fun, 0.0, ds, f0, f1, lambda q: q.y[k], opts.locate_tol, opts.locate_max_iter,
                                pa=prev, pb=new)
-    return pt if ok and pt is not None and abs(pt.y[-2] - period) <= 1e-6 * (1.0 + abs(period)) else None
+    return pt if ok and pt is not None and abs(pt.y[k] - target) <= 1e-6 * (1.0 + abs(target)) else None
+
+
+def _end_at_period(eng, prev: _Point, new: _Point, ds, Uref, period: float, opts):
+    """The orbit of period `period` between prev and new (None if not found)."""
+    return _end_at(eng, prev, new, ds, Uref, period, opts, -2)
 
 
 def _end_at_bound(eng, prev: _Point, new: _Point, ds, Uref, bound: float, opts):
     """The orbit where the free parameter equals `bound` between prev and new (None if not found)."""
-    def fun(s):
-        try:
-            y, lu, it = eng.correct(prev.y + s * prev.t, prev.y, prev.t, s, Uref)
-            pt = eng.point(y, lu, prev.s + s, it)
-        except STEP_ERRORS:
-            return np.nan, None
-        pt.psi = pt.tests(opts.detect)
-        return pt.y[-1] - bound, pt
-    f0, f1 = prev.y[-1] - bound, new.y[-1] - bound
-    if not f0 * f1 < 0:
-        return None
-    s, pt, ok, _ = locate_root(fun, 0.0, ds, f0, f1, lambda q: q.y[-1], opts.locate_tol, opts.locate_max_iter,
-                               pa=prev, pb=new)
-    return pt if ok and pt is not None and abs(pt.y[-1] - bound) <= 1e-6 * (1.0 + abs(bound)) else None
+    return _end_at(eng, prev, new, ds, Uref, bound, opts, -1)
 
 
 def _adapt(eng: _Engine, pt: _Point) -> None:

@@ -11,7 +11,7 @@ its names is first asked for, so that importing one command does not load every 
 
 from __future__ import annotations
 
-import importlib
+from f4bif.lazy import lazy_names
 
 _WHERE = {
     "ContinueResult": "continue_", "run_continue": "continue_",
@@ -26,11 +26,4 @@ _WHERE = {
 __all__ = sorted(_WHERE)
 
 
-def __getattr__(name: str):
-    if name not in _WHERE:
-        raise AttributeError(f"module 'f4bif.runs' has no attribute {name!r}")
-    return getattr(importlib.import_module(f"f4bif.runs.{_WHERE[name]}"), name)
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_WHERE))
+__getattr__, __dir__ = lazy_names(__name__, _WHERE, globals())
