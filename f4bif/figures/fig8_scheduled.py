@@ -51,7 +51,7 @@ def run_scheduled_case(name: str, results_dir: pathlib.Path, plots: bool = True,
 def run(results_dir: pathlib.Path) -> list[ReportRow]:
     t0 = time.perf_counter()
     study = run_scheduled_case("fig8_scheduled", results_dir)
-    res, sched, original, par0 = study.run, study.schedule, study.original, study.par0
+    res, sched = study.run, study.schedule
     main = res.branches[0]
     p_fixed = units.from_display("delta_stab", P_FIXED_DEG)
     global LAST_SUMMARY
@@ -59,8 +59,8 @@ def run(results_dir: pathlib.Path) -> list[ReportRow]:
     LAST_SUMMARY = t
     save_scheduled_diagram(str(pathlib.Path(results_dir) / "fig8_scheduled.png"), [main], t, sched,
                            title="scheduled system, delta_stab free (paper fig. 8)")
-    save_transition_eigenvalues(str(pathlib.Path(results_dir) / "fig8_scheduled_eigenvalues.png"), main, sched,
-                                original, par0, t)
+    save_transition_eigenvalues(str(pathlib.Path(results_dir) / "fig8_scheduled_eigenvalues.png"), sched.state,
+                                *study.transition_eigenvalues(t))
     dt = time.perf_counter() - t0
     deg = lambda v: float(units.to_display("alpha", v))
     lo, hi = deg(t.state_range[0]), deg(t.state_range[1])

@@ -70,24 +70,13 @@ def save_schedule_plot(path: str, schedule, branch=None, travel: float | None = 
     return style.save_figure(fig, path)
 
 
-def save_transition_eigenvalues(path: str, branch, schedule, original, par0, summary) -> str:
-    """Real parts of the eigenvalues along the transition against the scheduled state: the scheduled
-    system's (from the branch) and the original system's with the control frozen at S(state)."""
+def save_transition_eigenvalues(path: str, state: str, values: np.ndarray, ev_s: np.ndarray, ev_o: np.ndarray) -> str:
+    """Real parts of the eigenvalues along the transition against the scheduled state (`values`, internal
+    units): the scheduled system's (`ev_s`, one row per point) and the original system's with the control
+    frozen at S(state) (`ev_o`), as the run layer computed them (`ScheduledResult.transition_eigenvalues`)."""
     plt = style.pyplot()
-    idx = summary.indices
-    i = list(branch.state_names).index(schedule.state)
-    s = units.to_display(schedule.state, branch.states[idx, i])
+    s = units.to_display(state, np.asarray(values, float))
     order = np.argsort(s)
-    ifree = original.par_index(branch.parameter_name)
-    bound = schedule.bind(original.state_names, original.par_names)
-    ev_o = []
-    for k in idx:
-        par = np.array(par0, dtype=float)
-        par[ifree] = branch.parameter[k]
-        ev_o.append(np.sort_complex(np.linalg.eigvals(original.dfdx(branch.states[k],
-                                                                    bound.apply(branch.states[k], par)))))
-    ev_o = np.array(ev_o)
-    ev_s = np.array([np.sort_complex(w) for w in branch.eigenvalues[idx]])
     fig, axes = plt.subplots(2, 1, figsize=(style.FIGSIZE[0] + 1.8, style.FIGSIZE[1] * 1.4), sharex=True)
     for ax, ev, title in ((axes[0], ev_s, "scheduled system"), (axes[1], ev_o, "original system, control frozen")):
         for j in range(ev.shape[1]):
@@ -98,7 +87,7 @@ def save_transition_eigenvalues(path: str, branch, schedule, original, par0, sum
         ax.set_ylabel(r"Re $\lambda$ [1/s]")
         ax.set_title(title, fontsize=9)
         ax.grid(True, alpha=0.3)
-    axes[1].set_xlabel(style.axis_label(schedule.state))
+    axes[1].set_xlabel(style.axis_label(state))
     fig.tight_layout()
     return style.save_figure(fig, path)
 

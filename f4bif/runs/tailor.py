@@ -254,6 +254,24 @@ class ScheduledResult(ShortRepr):
         """The scheduled system (the original with the schedule applied)."""
         return scheduled_system(self.original, self.schedule)
 
+    def transition_eigenvalues(self, summary: TransitionSummary, branch: Branch | None = None):
+        """Along the transition of `summary`: the scheduled state's values, the scheduled system's
+        eigenvalues (from the branch) and the original system's with the control frozen at S(state),
+        each row sorted. -> (values, ev_scheduled, ev_original)."""
+        b = self.run.branches[0] if branch is None else branch
+        idx = summary.indices
+        i = list(b.state_names).index(self.schedule.state)
+        ifree = self.original.par_index(b.parameter_name)
+        bound = self.schedule.bind(self.original.state_names, self.original.par_names)
+        ev_o = []
+        for k in idx:
+            par = np.array(self.par0, dtype=float)
+            par[ifree] = b.parameter[k]
+            ev_o.append(np.sort_complex(np.linalg.eigvals(self.original.dfdx(b.states[k],
+                                                                              bound.apply(b.states[k], par)))))
+        ev_s = np.array([np.sort_complex(w) for w in b.eigenvalues[idx]])
+        return b.states[idx, i], ev_s, np.array(ev_o)
+
     def transition(self, p_fixed: float, branch: Branch | None = None, scheduled: bool = False) -> TransitionSummary:
         """The transition of `branch` (default the main one) at the fixed parameter value `p_fixed`."""
         b = self.run.branches[0] if branch is None else branch
