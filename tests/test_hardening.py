@@ -364,3 +364,21 @@ def test_second_writer_refused_while_the_first_holds_the_lock(toy, write_case, t
     lock.write_text(f"{_dead_pid()}\n")                    # stale: its writer died
     assert run_cli(["--quiet", "continue", str(case), "--no-plots"], tmp_path).exit_code == 0
     assert sorted(os.listdir(tmp_path / "results")) == ["toy.h5"]
+
+
+def test_tailor_curve_and_modal_outputs_checked_before_work(tmp_path, run_cli):
+    """`tailor --curve` and `--modal` refuse an output path that is a directory before computing anything."""
+    from f4bif.io.hdf5 import write_results
+    from f4bif.results import Branch
+    import numpy as np
+    res = tmp_path / "r.h5"
+    write_results(res, branches=[Branch(id="0", parameter_name="delta_stab", state_names=("p",),
+                                        parameter=np.zeros(2), states=np.zeros((2, 1)), arclength=np.zeros(2))])
+    case = tmp_path / "c.yaml"
+    case.write_text("name: c\ncontrols: {delta_stab: -2}\n")
+    (tmp_path / "r_curve1.h5").mkdir()
+    r = run_cli(["tailor", str(case), "--curve", str(res), "--label", "1"], tmp_path)
+    assert r.exit_code == 2 and "directory" in r.output
+    (tmp_path / "r_mode1.png").mkdir()
+    r = run_cli(["tailor", str(case), "--modal", str(res), "--label", "1"], tmp_path)
+    assert r.exit_code == 2 and "directory" in r.output

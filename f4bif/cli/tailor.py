@@ -2,16 +2,18 @@
 
 from __future__ import annotations
 
+import os
+
 import click
 import numpy as np
 
 from f4bif import units
 from f4bif.cli._common import Progress, handle_errors, output_options
+from f4bif.files import output_lock
 from f4bif.io.case import load_case
 from f4bif.io.points import points_table
-from f4bif.files import output_lock
-from f4bif.runs.outputs import check_outputs
-from f4bif.runs.tailor import run_curve, run_modal, run_tailor
+from f4bif.runs.outputs import check_outputs, check_paths
+from f4bif.runs.tailor import curve_output, modal_plot, run_curve, run_modal, run_tailor
 
 
 @click.command("tailor")
@@ -50,9 +52,15 @@ def tailor_cmd(case_file: str, output: str | None, no_plots: bool, modal_file: s
     """
     case = load_case(case_file)
     if modal_file is not None:
+        if not no_plots:
+            plot_path = modal_plot(modal_file, label)
+            check_paths(case, {plot_path: plot_path})
         _echo_modal(run_modal(case, modal_file, label, plots=not no_plots), label)
         return
     if curve_file is not None:
+        out = curve_output(curve_file, label, output)
+        paths = [out] + ([os.path.splitext(out)[0] + ".png"] if not no_plots else [])
+        check_paths(case, {p: p for p in paths})
         _echo_curve(run_curve(case, curve_file, label, second, second_range, output=output, plots=not no_plots))
         return
     case.require("tailor", "tailor")

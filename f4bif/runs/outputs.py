@@ -124,3 +124,10 @@ def check_outputs(case: Case, command: str, *, output: str | None = None, output
         untrusted(csv, "tailor.schedule_csv")
         _writable(csv, "tailor.schedule_csv", case, what="schedule file")
     return Outputs(h5, csv, tuple(others))
+
+
+def check_paths(case: Case, paths: dict[str, str]) -> None:
+    """Each of `paths` (key -> path; the key is what the error names) can be written: not a directory,
+    its folder writable, not locked by another run. Checked before any computation."""
+    for key, path in paths.items():
+        _writable(path, key, case, what="output")

@@ -191,6 +191,16 @@ class CurveResult(ShortRepr):
                 f"point(s), h5={self.h5_path!r}")
 
 
+def curve_output(result: str, label: int, output: str | None = None) -> str:
+    """Where `run_curve` writes the curve through special point `label` of `result` (its plot beside it)."""
+    return output or os.path.splitext(result)[0] + f"_curve{label}.h5"
+
+
+def modal_plot(result: str, label: int) -> str:
+    """Where `run_modal` draws the mode at special point `label` of `result`."""
+    return os.path.splitext(result)[0] + f"_mode{label}.png"
+
+
 def run_curve(case: Case, result: str, label: int, second: str, second_range=None, *,
               output: str | None = None, plots: bool = True) -> CurveResult:
     """The fold (LP) or Hopf (HB) curve through special point `label` of `result`, in the branch's
@@ -207,7 +217,7 @@ def run_curve(case: Case, result: str, label: int, second: str, second_range=Non
                                  p2_range=(units.from_display(second, lo), units.from_display(second, hi)))
     except ValueError as err:
         raise CaseError(str(err), key="--label", value=label) from None
-    out = output or os.path.splitext(result)[0] + f"_curve{label}.h5"
+    out = curve_output(result, label, output)
     write_results(out, branches=[curve], case_text=case.text, settings=case.settings,
                   meta={"case_name": case.name, "command": "tailor --curve"})
     paths = [save_two_parameter(os.path.splitext(out)[0] + ".png", [curve])] if plots else []
@@ -234,7 +244,7 @@ def run_modal(case: Case, result: str, label: int, *, plots: bool = True) -> Mod
     b, sp = special_point(result, label)
     system = build.system_for_branch(case, b)
     rep, ranking = modal_at_point(system, system.meta["par0"], b, sp)
-    paths = [save_modal_plot(os.path.splitext(result)[0] + f"_mode{label}.png", rep)] if plots else []
+    paths = [save_modal_plot(modal_plot(result, label), rep)] if plots else []
     return ModalResult(b, sp, rep, ranking, paths)
 
 
