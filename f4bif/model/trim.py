@@ -410,37 +410,26 @@ def trim_condition(ac, u, *, V: float | None = None, gamma: float | None = None,
         return uu
 
     starts = ([alpha_guess] if alpha_guess is not None else []) + [np.radians(a) for a in alphas_deg]
-    found, failed = [], []
-    for a in starts:
+
+    def prepare(a):
         base = symmetric_guess(ac, a, u)
         if V is not None and "V" in names:
             base[names.index("V")] = V
         if theta is not None and "theta" in names:
             base[names.index("theta")] = theta
-        z0 = np.concatenate([base[cols], u[js] / cscale])
 
-        def residual(z, base=base):
+        def residual(z):
             z = np.asarray(z)
             return ac.f(state_of(z, base), controls_of(z))[..., rows]
 
-        try:
-            z = newton(residual, z0, names=znames, tol=tol, what=what)
-        except TrimError as err:
-            failed.append(err)
-            continue
-        x = state_of(z[None, :], base)[0]
-        uu = controls_of(z[None, :])[0]
-        if "V" in names and not x[names.index("V")] > 0:
-            continue
-        found.append((x, uu))
-    if not found:
-        tried = (f"solving {', '.join(znames)} from alpha = "
-                 f"{', '.join(f'{np.degrees(a):.4g}' for a in starts)} deg")
-        raise _failure(what, tried, failed, znames, None,
-                       hint="the condition may lie beyond what these controls can hold")
+        return (np.concatenate([base[cols], u[js] / cscale]), residual,
+                lambda z: (state_of(z[None, :], base)[0], controls_of(z[None, :])[0]))
+
     ia = names.index("alpha")
-    ref = alpha_guess if alpha_guess is not None else found[0][0][ia]
-    x, uu = min(found, key=lambda xu: abs(xu[0][ia] - ref))
+    x, uu = _nearest_converged(starts, prepare, names, znames, tol, what, ia, alpha_guess,
+                               tried=f"solving {', '.join(znames)} from alpha = "
+                                     f"{', '.join(f'{np.degrees(a):.4g}' for a in starts)} deg",
+                               hint="the condition may lie beyond what these controls can hold")
     if lat:
         rl = np.abs(np.real(ac.f(x, uu)))[lat]
         if np.max(rl) > 1e-8:
@@ -571,8 +560,8 @@ def trim_turn(ac, u, *, V: float | None = None, gamma: float | None = 0.0, turn_
         return np.concatenate(out, axis=-1)
 
     starts = ([alpha_guess] if alpha_guess is not None else []) + [np.radians(a) for a in alphas_deg]
-    found, failed = [], []
-    for a in starts:
+
+    def prepare(a):
         base = symmetric_guess(ac, a, u)
         if V is not None and "V" in names:
             base[names.index("V")] = V
@@ -580,24 +569,40 @@ def trim_turn(ac, u, *, V: float | None = None, gamma: float | None = 0.0, turn_
         base[i_ph] = np.arctan(Vs * turn_rate / g)
         if gamma is not None:
             base[i_th] = a + gamma
-        z0 = np.concatenate([base[cols], u[js] / cscale])
+
+        def to_xu(z):
+            x, uu = full(z[None, :], base)
+            return x[0], uu[0]
+
+        return np.concatenate([base[cols], u[js] / cscale]), (lambda zz: residual(zz, base)), to_xu
+
+    x, uu = _nearest_converged(starts, prepare, names, znames, tol, what, i_a, alpha_guess,
+                               tried=f"solving {', '.join(znames)} from alpha = "
+                                     f"{', '.join(f'{np.degrees(a):.4g}' for a in starts)} deg, "
+                                     "phi = atan(V turn_rate / g)",
+                               hint="the turn may lie beyond what these controls can hold (or beyond the tables)")
+    for k in (i_ph, i_th):   # attitude angles reported in (-180, 180] deg
+        x[k] = -((-x[k] + np.pi) % (2.0 * np.pi) - np.pi)
+    return x, uu, solved
+
+
+def _nearest_converged(starts, prepare, names, znames, tol, what, i_alpha, alpha_guess, *, tried, hint):
+    """Newton from every start (`prepare(alpha) -> (z0, residual, z -> (x, u))`); of the converged
+    equilibria with V > 0, the one nearest the guessed alpha (else the first found). None converged: a
+    TrimError listing what was tried and the closest residual."""
+    found, failed = [], []
+    for a in starts:
+        z0, residual, to_xu = prepare(a)
         try:
-            z = newton(lambda zz, base=base: residual(zz, base), z0, names=znames, tol=tol, what=what)
+            z = newton(residual, z0, names=znames, tol=tol, what=what)
         except TrimError as err:
             failed.append(err)
             continue
-        x, uu = full(z[None, :], base)
-        x, uu = x[0], uu[0]
+        x, uu = to_xu(z)
         if "V" in names and not x[names.index("V")] > 0:
             continue
         found.append((x, uu))
     if not found:
-        tried = (f"solving {', '.join(znames)} from alpha = "
-                 f"{', '.join(f'{np.degrees(a):.4g}' for a in starts)} deg, phi = atan(V turn_rate / g)")
-        raise _failure(what, tried, failed, znames, None,
-                       hint="the turn may lie beyond what these controls can hold (or beyond the tables)")
-    ref = alpha_guess if alpha_guess is not None else found[0][0][i_a]
-    x, uu = min(found, key=lambda xu: abs(xu[0][i_a] - ref))
-    for k in (i_ph, i_th):   # attitude angles reported in (-180, 180] deg
-        x[k] = -((-x[k] + np.pi) % (2.0 * np.pi) - np.pi)
-    return x, uu, solved
+        raise _failure(what, tried, failed, znames, None, hint=hint)
+    ref = alpha_guess if alpha_guess is not None else found[0][0][i_alpha]
+    return min(found, key=lambda xu: abs(xu[0][i_alpha] - ref))
