@@ -30,8 +30,9 @@ LAYER = {
     "continuation": 1,
     "errors": 0, "results": 0, "facts": 0, "units": 0, "files": 0, "report": 0, "lazy": 0, "__init__": 0,
 }
-# Within a layer, who may use whom (else siblings are independent).
-SIBLINGS = {("calibration", "plot"), ("basins", "simulate")}
+# Within a layer, who may use whom (else siblings are independent): the declarative aircraft takes the
+# model's interpolation kernel; basins run the batch integrator.
+SIBLINGS = {("calibration", "plot"), ("aircraft", "model"), ("basins", "simulate")}
 # What the top layer may reach below the run layer: reading and writing files, drawing, the report, and
 # (figures) the naming of branches.
 TOP_MAY_USE = {"runs", "io", "plot", "report", "calibration", "errors", "results", "facts", "units", "files",

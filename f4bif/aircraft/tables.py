@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from f4bif.errors import DataError, OutOfTableRange
+from f4bif.model.interp import pp_coefficients
 
 KINDS = ("linear", "cubic", "pchip", "akima")
 EXTRAPOLATION = ("none", "linear", "above", "below")
@@ -111,26 +112,6 @@ def grid_from_rows(data: CsvData, naxes: int, column: str | None) -> tuple[list[
             raise DataError(f"rows are not in grid order (first column slowest) at data row {bad + 1}",
                             file=data.path, key=data.header[k], value=float(data.rows[bad, k]))
     return axes, data.rows[:, j].reshape(shape), col
-
-
-def pp_coefficients(x: np.ndarray, y: np.ndarray, kind: str) -> np.ndarray:
-    """Piecewise-polynomial coefficients c[k, i, ...] (highest power first) on [x_i, x_{i+1}], along axis 0."""
-    from scipy.interpolate import Akima1DInterpolator, CubicSpline, PchipInterpolator  # deferred: 0.5 s import
-
-    if kind in ("cubic", "akima", "pchip") and x.size < 3:
-        kind = "linear"
-    if kind == "cubic":
-        return np.asarray(CubicSpline(x, y, axis=0, bc_type="natural").c)
-    if kind == "linear":
-        slope = np.diff(y, axis=0) / np.diff(x).reshape((-1,) + (1,) * (y.ndim - 1))
-        return np.stack([slope, y[:-1]])
-    if kind == "pchip":
-        return np.asarray(PchipInterpolator(x, y, axis=0).c)
-    if kind == "akima":
-        if x.size < 5:
-            return np.asarray(CubicSpline(x, y, axis=0, bc_type="natural").c)
-        return np.asarray(Akima1DInterpolator(x, y, axis=0).c)
-    raise ValueError(kind)
 
 
 class OutsideTable(DataError, OutOfTableRange):

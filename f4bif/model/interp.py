@@ -32,11 +32,12 @@ def pp_coefficients(x: np.ndarray, y: np.ndarray, kind: str) -> np.ndarray:
 
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
+    if kind in ("cubic", "pchip", "akima") and x.size < 3:   # through two points: the straight line
+        kind = "linear"
+    if kind == "akima" and x.size < 5:      # Akima's slopes need five points: the natural spline instead
+        kind = "cubic"
     if kind == "cubic":
-        if x.size < 3:  # a natural spline through two points is the straight line
-            kind = "linear"
-        else:
-            return np.asarray(CubicSpline(x, y, axis=0, bc_type="natural").c)
+        return np.asarray(CubicSpline(x, y, axis=0, bc_type="natural").c)
     if kind == "linear":
         slope = np.diff(y, axis=0) / np.diff(x).reshape((-1,) + (1,) * (y.ndim - 1))
         return np.stack([slope, y[:-1]])
