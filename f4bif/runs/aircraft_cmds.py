@@ -37,37 +37,31 @@ def model_for(aircraft: str, constants: str = "exact", interpolation: str | None
         raise CaseError.wrap(err) from None
 
 
-def parse_states(m: FlightModel, items) -> dict:
+def _parse(items, flag: str, known, what: str, to_si) -> dict:
+    """`K=V` items of one option as {K: value in SI}; an unknown K is a CaseError listing the known ones."""
     out = {}
     for item in items:
-        k, v = _split(item, "--state")
-        if k not in STATES:
-            raise CaseError(f"unknown state (states: {', '.join(STATES)})", key=f"--state {k}", value=v)
-        out[k] = _to_si(v, STATE_DIMS[k], STATE_UNITS[k] if k != "power" else "", f"--state {k}")
+        k, v = _split(item, flag)
+        if k not in known:
+            raise CaseError(f"unknown {what} ({what}s: {', '.join(known)})", key=f"{flag} {k}", value=v)
+        out[k] = to_si(k, v, f"{flag} {k}")
     return out
+
+
+def parse_states(m: FlightModel, items) -> dict:
+    return _parse(items, "--state", STATES, "state",
+                  lambda k, v, key: _to_si(v, STATE_DIMS[k], STATE_UNITS[k] if k != "power" else "", key))
 
 
 def parse_controls(m: FlightModel, items) -> dict:
-    out = {}
-    for item in items:
-        k, v = _split(item, "--control")
-        if k not in m.d.controls:
-            raise CaseError(f"unknown control (controls: {', '.join(m.d.controls)})", key=f"--control {k}",
-                            value=v)
-        c = m.d.controls[k]
-        out[k] = _to_si(v, c.dim, c.unit if c.unit != "1" else "", f"--control {k}")
-    return out
+    cs = m.d.controls
+    return _parse(items, "--control", cs, "control",
+                  lambda k, v, key: _to_si(v, cs[k].dim, cs[k].unit if cs[k].unit != "1" else "", key))
 
 
 def parse_params(m: FlightModel, items) -> dict:
-    out = {}
-    for item in items:
-        k, v = _split(item, "--param")
-        if k not in m.d.parameters:
-            raise CaseError(f"unknown parameter (parameters: {', '.join(m.d.parameters)})", key=f"--param {k}",
-                            value=v)
-        out[k] = _to_si(v, qty.DIMENSIONLESS, "", f"--param {k}")
-    return out
+    return _parse(items, "--param", m.d.parameters, "parameter",
+                  lambda k, v, key: _to_si(v, qty.DIMENSIONLESS, "", key))
 
 
 def _to_si(text: str, dim, default_unit: str, key: str) -> float:
