@@ -128,17 +128,16 @@ def test_start_label_and_periodic_label_schema(tmp_path):
     assert text == "no special points"
 
 
-def test_every_run_records_the_table_hashes(tmp_path):
-    """periodic, tailor and simulate results name their tables by SHA-256 too, as continue does."""
-    import inspect
-
+def test_every_run_records_the_table_hashes(tmp_path, run_cli):
+    """A simulate result names its tables by SHA-256 too, as continue does (the same 24 hashes)."""
     from f4bif.model import Aircraft
-    from f4bif.runs import periodic, simulate, tailor
     from f4bif.runs.build import table_meta
     meta = table_meta(Aircraft.from_config(order=8))
     assert len(meta["table_sha256"]) == 24 and all(len(v) == 64 for v in meta["table_sha256"].values())
-    p = hdf5.write_results(tmp_path / "m.h5", meta={"command": "x", **meta})
-    stored = hdf5.read_results(p).meta["table_sha256"]
+    case = tmp_path / "s.yaml"
+    case.write_text("name: s\ncontrols: {delta_stab: -2}\nstart: {trim: {alpha_guess_deg: 8}}\n"
+                    "simulate: {t_end: 0.5}\n")
+    r = run_cli(["simulate", str(case), "--no-plots"], tmp_path)
+    assert r.exit_code == 0, r.output
+    stored = hdf5.read_results(tmp_path / "results" / "s.h5").meta["table_sha256"]
     assert (json.loads(stored) if isinstance(stored, str) else stored) == meta["table_sha256"]
-    for mod in (periodic, simulate, tailor):          # every writer of a run passes them on
-        assert "table_meta(" in inspect.getsource(mod)

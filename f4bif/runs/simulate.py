@@ -31,6 +31,7 @@ class SimulateResult(ShortRepr):
     h5_path: str | None
     plot_paths: list[str] = field(default_factory=list)
     runtime_s: float = 0.0
+    tables: dict = field(default_factory=dict)     # the /meta entries naming the tables (build.table_meta)
 
     def _summary(self) -> str:
         r = self.result
@@ -130,6 +131,7 @@ def run_simulate(case: Case, *, output: str | None = None, plots: bool = True, u
     x0, u0 = initial_state(case, ac, schedules, u0, sec)
     progs = ControlPrograms(tuple(ac.control_names), tuple(u0), programs_from_data(sec.programs))
     h5 = output or case.output_h5
+    tables = build.table_meta(ac)       # hashes of the table files: read once, written with every save
 
     def save(res: SimulationResult, more: dict) -> None:
         extra = {group: simulation_group(res)}
@@ -137,7 +139,7 @@ def run_simulate(case: Case, *, output: str | None = None, plots: bool = True, u
         extra[group]["@attrs"]["feedback"] = bool(use_feedback and sec.feedback)
         write_results(h5, extra_groups=extra, case_text=case.text, settings=case.settings,
                       meta={"case_name": case.name, "command": "simulate",
-                            "runtime_s": time.perf_counter() - t_start, **build.table_meta(ac), **more})
+                            "runtime_s": time.perf_counter() - t_start, **tables, **more})
 
     say("integrate")
     try:
@@ -154,14 +156,14 @@ def run_simulate(case: Case, *, output: str | None = None, plots: bool = True, u
         raise
     runtime = time.perf_counter() - t_start
     if not write:
-        return SimulateResult(res, x0, None, [], runtime)
+        return SimulateResult(res, x0, None, [], runtime, tables)
     say("write")
     save(res, {} if res.success else incomplete_meta(f"numerical stop: {res.message}"))
     paths = []
     if plots:
         say("plots")
         paths = save_plots(h5, res, sec.plots, label=case.name)
-    return SimulateResult(res, x0, h5, paths, runtime)
+    return SimulateResult(res, x0, h5, paths, runtime, tables)
 
 
 def save_plots(h5: str, res: SimulationResult, plot: dict, label: str = "") -> list[str]:
@@ -187,7 +189,7 @@ def run_simulate_pair(case: Case, *, output: str, name: str | None = None) -> tu
     write_results(output, extra_groups={"simulation": g1, "simulation_baseline": g2}, case_text=case.text,
                   settings=case.settings, meta={"case_name": name or case.name, "command": "simulate",
                                                 "runtime_s": sched.runtime_s + base.runtime_s,
-                                                **build.table_meta(build.build_aircraft(case))})
+                                                **sched.tables})
     sched.h5_path = base.h5_path = output
     return sched, base
 
