@@ -5,7 +5,9 @@ Run: OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_startup.py [--repeat 9]
 Each measurement is a fresh interpreter (wall time of the whole process), run in turns with the others so
 that the machine's load falls on all of them alike; min and median of the repeats. Also lists the heavy
 packages `f4bif check` loads (none of scipy, numba, h5py, matplotlib should be among them). Prints a
-Markdown section.
+Markdown section. Byte-code is cached (in a private folder under the temporary directory) as for any installed
+package, whatever PYTHONDONTWRITEBYTECODE says; one further row shows `check` with the cache off, where
+every start also compiles f4bif's modules from source.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import os
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -24,14 +27,27 @@ HEAVY = ("scipy", "numba", "h5py", "matplotlib", "llvmlite", "dask")
 GOALS = {"--version": 0.15, "check": 0.4}
 
 
-def _env() -> dict:
-    return dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""),
-                OMP_NUM_THREADS="1", MPLBACKEND="Agg")
+PYCACHE = Path(tempfile.gettempdir()) / "f4bif-bench-pycache"
 
 
-def wall(args: list[str]) -> float:
+def _env(bytecode: bool = True) -> dict:
+    """The environment of every measured process. With `bytecode` (the default) Python may write and read
+    compiled byte-code (in a private cache folder), as any installed package has it; an environment that sets
+    PYTHONDONTWRITEBYTECODE would otherwise make each start compile every module of f4bif from source."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""),
+               OMP_NUM_THREADS="1", MPLBACKEND="Agg")
+    if bytecode:
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
+        env["PYTHONPYCACHEPREFIX"] = str(PYCACHE)
+    else:
+        env["PYTHONDONTWRITEBYTECODE"] = "1"
+        env.pop("PYTHONPYCACHEPREFIX", None)
+    return env
+
+
+def wall(args: list[str], bytecode: bool = True) -> float:
     t0 = time.perf_counter()
-    proc = subprocess.run([sys.executable, *args], cwd=ROOT, env=_env(), capture_output=True, text=True)
+    proc = subprocess.run([sys.executable, *args], cwd=ROOT, env=_env(bytecode), capture_output=True, text=True)
     dt = time.perf_counter() - t0
     if proc.returncode != 0:
         raise SystemExit(f"{' '.join(args)} failed ({proc.returncode}): {proc.stderr[-2000:]}")
@@ -57,19 +73,21 @@ def main() -> None:
         "f4bif --version": ["-c", CLI, "--version"],
         f"f4bif check {a.case}": ["-c", CLI, "check", a.case],
     }
-    times: dict[str, list[float]] = {k: [] for k in runs}
+    no_cache = f"f4bif check {a.case}, no byte-code cache (every module compiled from source)"
+    times: dict[str, list[float]] = {k: [] for k in [*runs, no_cache]}
     for k, args in runs.items():        # warm the file cache and the byte-code once
         wall(args)
     for _ in range(a.repeat):
         for k, args in runs.items():
             times[k].append(wall(args))
+        times[no_cache].append(wall(runs[f"f4bif check {a.case}"], bytecode=False))
     load = ", ".join(f"{v:.2f}" for v in os.getloadavg())
     print("## Start-up (fresh interpreter per run)\n")
     print(f"{a.repeat} runs each, taken in turns; load average {load}.\n")
     print("| command | min s | median s | goal s |")
     print("|---|---:|---:|---:|")
     for k, ts in times.items():
-        goal = next((f"{g:g}" for key, g in GOALS.items() if key in k), "")
+        goal = "" if k == no_cache else next((f"{g:g}" for key, g in GOALS.items() if key in k), "")
         print(f"| `{k}` | {min(ts):.3f} | {statistics.median(ts):.3f} | {goal} |")
     heavy = heavy_modules(a.case)
     print(f"\nHeavy packages loaded by `f4bif check`: {', '.join(heavy) if heavy else 'none'}.")

@@ -6,9 +6,13 @@ and the flat-earth rigid-body model built from them (13 states, trims, an `ODESy
     xdot = m.rhs(x13, m.controls({"throttle": 0.9}), m.params({"xcg": 0.4}))
 """
 
-from f4bif.aircraft.definition import STATES, Definition, installed, load, resolve
-from f4bif.aircraft.model import REDUCED, FlightModel, TrimError, TrimResult
-from f4bif.aircraft.tables import OutsideTable, Table
+from f4bif.lazy import lazy_names
+
+_EXPORTS = {"STATES": "definition", "Definition": "definition", "installed": "definition", "load": "definition",
+            "resolve": "definition", "REDUCED": "model", "FlightModel": "model", "TrimError": "model",
+            "TrimResult": "model", "OutsideTable": "tables", "Table": "tables"}
+# a case file of the built-in F-4 loads none of this package's modules: names are imported on first use
+__getattr__, __dir__ = lazy_names(__name__, _EXPORTS, globals())
 
 __all__ = ["REDUCED", "STATES", "Definition", "FlightModel", "OutsideTable", "Table", "TrimError", "TrimResult",
            "installed", "load", "resolve"]

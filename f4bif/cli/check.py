@@ -14,7 +14,11 @@ from f4bif.runs.outputs import check_outputs
 
 
 def describe(case) -> str:
-    parts = [f"order {case.model['order']}", f"{case.model['interpolation']} tables"]
+    m = case.model
+    if case.declarative:
+        parts = [f"aircraft {m['aircraft']}", f"order {m['order']}", f"altitude {m['altitude']:g} m"]
+    else:
+        parts = [f"order {m['order']}", f"{m['interpolation']} tables"]
     if case.free is not None:
         f = case.free
         lo, hi = units.to_display(f.name, f.min), units.to_display(f.name, f.max)

@@ -11,8 +11,7 @@ import numpy as np
 import yaml
 
 from f4bif import units
-from f4bif.aircraft import FlightModel
-from f4bif.aircraft import load as load_definition
+from f4bif import aircraft
 from f4bif.continuation.options import ContinuationOptions
 from f4bif.errors import CaseError, DataError
 from f4bif.files import BoundedLoader, load_yaml, read_text
@@ -284,7 +283,7 @@ def _definition(data: Any, ctx: Context):
         else os.path.join(ctx.base_dir, name)
     interp = model.get("interpolation")
     try:
-        d = load_definition(where, interpolation=interp if interp in schema_aircraft.KINDS else None)
+        d = aircraft.load(where, interpolation=interp if interp in schema_aircraft.KINDS else None)
     except DataError as err:
         if err.file:
             raise CaseError.wrap(err) from None
@@ -317,7 +316,7 @@ def _build(s: dict, text: str, file: str | None, ctx: Context) -> Case:
 def _build_declarative(s: dict, d, text: str, file: str | None, ctx: Context) -> Case:
     """The validated settings of a case on a declarative aircraft as a `Case` (SI units)."""
     m = s["model"]
-    fm = FlightModel(d, constants=m["constants"])
+    fm = aircraft.FlightModel(d, constants=m["constants"])
     order = 13 if m["power"] == "lag" and 13 in fm.orders() else 12
     h = m.get("altitude", d.condition["h"])
     lo, hi = fm.h_range

@@ -9,15 +9,17 @@ its own `unit`, a parameter dimensionless; altitude and trim speed may carry a u
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from f4bif import units
-from f4bif.aircraft import REDUCED, Definition
+from f4bif import aircraft, units
 from f4bif.aircraft import quantity as qty
 from f4bif.aircraft.tables import KINDS
 from f4bif.errors import DataError
 from f4bif.io.schema import Context, List, Mapping, Path, Scalar, Spec, suggest
 from f4bif.io.schema_simulate import METHODS
+
+if TYPE_CHECKING:
+    from f4bif.aircraft import Definition
 
 POWER = ("lag", "held")           # the engine's power state: a state (order 13) or held at its command (12)
 # Display unit and factor (internal -> display) of the states of the reduced system.
@@ -46,7 +48,7 @@ class Quantity(Spec):
 
 def state_names(order: int) -> tuple[str, ...]:
     """States of the reduced system of a definition at `order` (13: with the engine's power state)."""
-    return REDUCED + (("power",) if order == 13 else ())
+    return aircraft.REDUCED + (("power",) if order == 13 else ())
 
 
 def declare_units(d: Definition) -> None:

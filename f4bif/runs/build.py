@@ -7,21 +7,24 @@ the key, e.g. ``case.yaml: `model.sas.washout_tau`: must be positive``.
 from __future__ import annotations
 
 import os
-from typing import Any
+import sys
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import yaml
 
-from f4bif.aircraft import FlightModel
+from f4bif import aircraft
 from f4bif.errors import CaseError, DataError
 from f4bif.facts import CONTROL_NAMES, CONTROL_TRAVEL
 from f4bif.io.case import Case
 from f4bif.model import Aircraft
 from f4bif.results import Branch, PeriodicBranch, SpecialPoint
-from f4bif.runs.declarative import DeclarativeAircraft
 from f4bif.units import to_display
 from f4bif.tailoring.schedule import Schedule
 from f4bif.tailoring.scheduled import scheduled_system
+
+if TYPE_CHECKING:
+    from f4bif.runs.declarative import DeclarativeAircraft
 
 DIRECTIONS = {"both": (+1, -1), "forward": (+1,), "backward": (-1,)}
 
@@ -53,10 +56,17 @@ def build_aircraft(case: Case) -> Aircraft | DeclarativeAircraft:
                         has_value=err.has_value) from None
 
 
+def _is_declarative(ac) -> bool:
+    """Whether `ac` is a declarative aircraft (its module is loaded by `_declarative`, which made it)."""
+    mod = sys.modules.get("f4bif.runs.declarative")
+    return mod is not None and isinstance(ac, mod.DeclarativeAircraft)
+
+
 def _declarative(case: Case) -> DeclarativeAircraft:
+    from f4bif.runs.declarative import DeclarativeAircraft  # deferred: the F-4's runs need no declarative model
     m = case.model
     try:
-        fm = FlightModel(m["definition"], constants=m["constants"])
+        fm = aircraft.FlightModel(m["definition"], constants=m["constants"])
         ac = DeclarativeAircraft(fm, h=m["altitude"], order=m["order"], params=dict(m["params"]),
                                  controls=dict(case.controls), free=case.free.name if case.free else None)
     except DataError as err:
@@ -87,7 +97,7 @@ def build_system(case: Case, ac: Aircraft, *, free: str | None = None, scale: fl
     if free is None:
         case.require("free_parameter", "continue")
         free = case.free.name
-    if isinstance(ac, DeclarativeAircraft):
+    if _is_declarative(ac):
         try:
             return ac.system(free)
         except DataError as err:
@@ -102,7 +112,7 @@ def build_system(case: Case, ac: Aircraft, *, free: str | None = None, scale: fl
 def system_for_branch(case: Case, branch: Branch) -> Any:
     """The case's aircraft system with the branch's parameter free (its scale kept), schedules applied."""
     ac = build_aircraft(case)
-    if isinstance(ac, DeclarativeAircraft):
+    if _is_declarative(ac):
         return build_system(case, ac, free=branch.parameter_name)
     free = branch.parameter_name if branch.parameter_name in CONTROL_NAMES else "delta_stab"
     return build_system(case, ac, free=free, scale=branch.scale)
@@ -182,7 +192,7 @@ def set_states(names, values: dict, x: np.ndarray, key: str, case: Case) -> np.n
 def start_point(case: Case, ac: Aircraft, system: Any) -> tuple[np.ndarray, np.ndarray]:
     """(x0, par0) in internal units. A trim request is solved here (raises TrimError with its message)."""
     case.require("start", "continue")
-    if isinstance(ac, DeclarativeAircraft):
+    if _is_declarative(ac):
         return _declarative_start(case, ac, system)
     par0 = np.array(system.meta.get("par0", [case.controls[n] for n in system.par_names]), dtype=float)
     ifree = system.par_index(case.free.name)
