@@ -139,8 +139,8 @@ def test_list_and_info():
     res = CliRunner().invoke(main, ["aircraft", "list", "--json"])
     assert res.exit_code == 0
     items = json.loads(res.output)
-    assert [i["name"] for i in items] == ["f16-hifi", "f16-lofi"]
-    assert all("TP-1538" in i["provenance"] for i in items)
+    assert [i["name"] for i in items] == ["f16-hifi", "f16-lofi", "f4"]
+    assert all("TP-1538" in i["provenance"] for i in items if i["name"].startswith("f16"))
     res = CliRunner().invoke(main, ["info", "--aircraft", "f16-lofi"])
     assert res.exit_code == 0 and "DLDR" in res.output and "provenance" in res.output
     res = CliRunner().invoke(main, ["info"])

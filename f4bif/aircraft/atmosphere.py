@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from f4bif.errors import DataError
+from f4bif.model.atmosphere import G0, LAPSE, P0, R_AIR, R_EARTH, T0, TROPOPAUSE
 
 FT = 0.3048
 SLUG_FT3 = 14.593902937206364 / FT ** 3     # slug/ft^3 -> kg/m^3
@@ -31,17 +32,19 @@ def stevens_lewis_f16(h):
 
 
 def isa(h):
-    """International Standard Atmosphere, troposphere and lower stratosphere (0 ... 20 km): (rho, a, p)."""
-    g0, R, T0, p0, L = 9.80665, 287.05287, 288.15, 101325.0, 0.0065
-    if _real(h) <= 11000.0:
-        T = T0 - L * h
-        p = p0 * (T / T0) ** (g0 / (R * L))
+    """International Standard Atmosphere (1976 US Standard constants), troposphere and lower stratosphere, at
+    the geometric altitude h (m; the layers are in geopotential height H = r0 h/(r0 + h), as the F-4 model's
+    density): (rho, a, p). The same formula, operation for operation, as `f4bif.model.atmosphere.isa`."""
+    H = R_EARTH * h / (R_EARTH + h)
+    if _real(H) <= TROPOPAUSE:
+        T = T0 - LAPSE * H
+        p = P0 * (T / T0) ** (G0 / (R_AIR * LAPSE))
     else:
-        T11 = T0 - L * 11000.0
-        p11 = p0 * (T11 / T0) ** (g0 / (R * L))
-        T = T11 + 0.0 * h
-        p = p11 * np.exp(-g0 * (h - 11000.0) / (R * T11))
-    return p / (R * T), np.sqrt(1.4 * R * T), p
+        T11 = T0 - LAPSE * TROPOPAUSE
+        p11 = P0 * (T11 / T0) ** (G0 / (R_AIR * LAPSE))
+        T = T11 + 0.0 * H
+        p = p11 * np.exp(-G0 * (H - TROPOPAUSE) / (R_AIR * T11))
+    return p / (R_AIR * T), np.sqrt(1.4 * R_AIR * T), p
 
 
 ATMOSPHERES = {"stevens-lewis-f16": (stevens_lewis_f16, (None, 60000 * FT)),

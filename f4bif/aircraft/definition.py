@@ -15,7 +15,7 @@ import yaml
 
 from f4bif.aircraft import quantity as qty
 from f4bif.aircraft.atmosphere import atmosphere
-from f4bif.aircraft.tables import EXTRAPOLATION, KINDS, Table, grid_from_rows, read_csv
+from f4bif.aircraft.tables import EXTRAPOLATION, KINDS, Table, grid_from_rows, grid_from_wide, read_csv
 from f4bif.errors import DataError
 
 FORMAT = "f4bif-aircraft/1"
@@ -26,9 +26,20 @@ STATE_DIMS = {"V": qty.SPEED, "alpha": qty.ANGLE, "beta": qty.ANGLE, "phi": qty.
 # Variables a build-up may name besides the states, the controls and the parameters.
 DERIVED_DIMS = {"mach": qty.DIMENSIONLESS, "qbar": (-1, 1, -2, 0, 0), "ps": (-1, 1, -2, 0, 0),
                 "phat": qty.DIMENSIONLESS,
-                "qhat": qty.DIMENSIONLESS, "rhat": qty.DIMENSIONLESS}
+                "qhat": qty.DIMENSIONLESS, "rhat": qty.DIMENSIONLESS,
+                "alphadot": qty.RATE, "alphadot_hat": qty.DIMENSIONLESS}
+# alpha-dot (rad/s) and alphadot_hat = alphadot*cbar/(2V): from the alpha equation itself, so usable only
+# as multipliers of the build-up (linearly in the force coefficients), never as a table axis, in `at`, in a
+# derived variable or in a state's input.
+ALPHADOT = ("alphadot", "alphadot_hat")
 BODY = ("CX", "CY", "CZ", "Cl", "Cm", "Cn")
 STABILITY = ("CD", "CY", "CL", "Cl", "Cm", "Cn")
+FORCES = ("CX", "CY", "CZ", "CD", "CL")
+AXES = ("body", "stability", "wind")
+# States a declared order must carry or hold (psi, north, east and h are held by default).
+RIGID = ("V", "alpha", "beta", "phi", "theta", "p", "q", "r")
+# States whose sign flips under the mirror image in the plane of symmetry.
+MIRROR = ("beta", "phi", "psi", "p", "r", "east")
 ENGINES = ("thrust", "stevens-lewis")
 ROLES = ("pitch", "roll", "yaw")
 _MULT = re.compile(r"^\s*(?:(sign|abs)\(\s*(\w+)\s*\)|(table:)?(\w+)(?:\s*/\s*(.+))?)\s*$")
@@ -65,6 +76,7 @@ class Term:
     times: list[Multiplier]
     at: dict[str, float]
     key: str
+    when: str | None = None       # a parameter: the term counts only where it is non-zero
 
 
 @dataclass
@@ -87,6 +99,35 @@ class EngineSpec:
     gearing: dict = field(default_factory=dict)
     lag: dict = field(default_factory=dict)
     angular_momentum: float = 0.0                    # kg m^2/s along +x body
+    nozzle_x: float = 0.0                            # m, body x of the thrust's point of action from the c.g.
+    nozzle_z: float = 0.0                            # m, body z (positive down)
+    deflection: str | None = None                    # the control turning the thrust line in the x-z plane
+
+
+@dataclass
+class StateSpec:
+    """A declared extra dynamic state: a first-order lag x' = (input - x)/tau, input a sum of terms in `unit`;
+    with `replaces`, the build-up sees the state in place of that control."""
+
+    name: str
+    unit: str
+    to_si: float
+    dim: tuple
+    input: list                   # [Term]
+    tau: float | None             # s, or None when tau_param names a parameter
+    tau_param: str | None
+    replaces: str | None
+    mirror: bool
+    initial: float = 0.0          # SI; None: the replaced control's value
+
+
+@dataclass
+class OrderSpec:
+    """A declared model order: its state vector, and the values (SI) of the states it holds."""
+
+    order: int
+    states: tuple
+    held: dict
 
 
 @dataclass
@@ -100,6 +141,8 @@ class TableSpec:
     interpolation: list[str]
     extrapolate: list[str]
     provenance: str
+    layout: str = "long"          # long (one row per node) or wide (2-D, axis-1 breakpoints in the header)
+    optional: bool = False        # a missing file leaves the table out (terms with it need `when`)
 
 
 @dataclass
@@ -122,7 +165,7 @@ class Definition:
     parameters: dict              # name -> default
     controls: dict                # name -> Control
     engine: EngineSpec
-    force_axes: str
+    force_axes: str               # body, stability or wind
     coefficients: dict            # coefficient -> [Term]
     table_specs: dict             # name -> TableSpec
     tables: dict                  # name -> Table
@@ -130,6 +173,9 @@ class Definition:
     rounded: dict | None = None   # optional published rounded constants c1..c9, inverse_mass (SI)
     notes: list = field(default_factory=list)
     derived: dict = field(default_factory=dict)   # name -> DerivedSpec, in evaluation order
+    states: dict = field(default_factory=dict)    # name -> StateSpec: declared extra dynamic states
+    orders: dict = field(default_factory=dict)    # int -> OrderSpec: declared state vectors
+    switches: dict = field(default_factory=dict)  # table name -> missing optional table's file (None: present)
 
     @property
     def yaml_file(self) -> str:
@@ -215,7 +261,7 @@ class _Reader:
             raise self.err(f"unknown format (this f4bif reads {FORMAT})", "format", fmt)
         known = {"format", "name", "title", "provenance", "mass", "weight", "inertia", "geometry", "gravity",
                  "atmosphere", "cg", "parameters", "controls", "engine", "tables", "aerodynamics", "condition",
-                 "notes", "rounded_constants", "derived"}
+                 "notes", "rounded_constants", "derived", "states", "orders"}
         for k in d:
             if k not in known:
                 raise self.err(f"unknown key (known: {', '.join(sorted(known))})", str(k))
@@ -245,6 +291,7 @@ class _Reader:
         for k, v in (d.get("parameters") or {}).items():
             params[str(k)] = self.num(v, f"parameters.{k}")
         controls = self.controls(self.need(d, "controls", ""))
+        self.params_known = params
         tables_in = self.need(d, "tables", "")
         if not isinstance(tables_in, dict) or not tables_in:
             raise self.err("must map table names to table entries", "tables")
@@ -269,7 +316,14 @@ class _Reader:
                 raise self.err(str(err), f"derived.{name}.unit", unit) from None
             dims[str(name)] = dim
             pending[str(name)] = (v, unit, f, dim)
-        tables = {name: self.build_table(s, dims) for name, s in specs.items()}
+        tables = {}
+        switches = {}
+        for name, s in specs.items():
+            if s.optional and not (self.path / s.file).is_file():
+                switches[name] = str(self.path / s.file)
+                continue
+            tables[name] = self.build_table(s, dims)
+        self.missing = switches
         derived = {}
         for name, (v, unit, f, dim) in pending.items():
             key = f"derived.{name}"
@@ -302,8 +356,8 @@ class _Reader:
         engine = self.engine(self.need(d, "engine", ""), controls, tables)
         aero = self.need(d, "aerodynamics", "")
         axes = str(aero.get("axes", "body"))
-        if axes not in ("body", "stability"):
-            raise self.err("must be body (CX, CY, CZ) or stability (CL, CD, CY)", "aerodynamics.axes", axes)
+        if axes not in AXES:
+            raise self.err("must be body (CX, CY, CZ), stability or wind (CL, CD, CY)", "aerodynamics.axes", axes)
         names = BODY if axes == "body" else STABILITY
         coeffs_in = self.need(aero, "coefficients", "aerodynamics")
         for k in coeffs_in:
@@ -315,8 +369,12 @@ class _Reader:
             terms = coeffs_in.get(cname) or []
             if not isinstance(terms, list):
                 raise self.err("must be a list of terms", f"aerodynamics.coefficients.{cname}")
-            coeffs[cname] = [self.term(t, f"aerodynamics.coefficients.{cname}[{i}]", tables, dims)
+            coeffs[cname] = [self.term(t, f"aerodynamics.coefficients.{cname}[{i}]", tables, dims,
+                                       alphadot="linear" if cname in FORCES else "yes")
                              for i, t in enumerate(terms)]
+        states = self.states(d.get("states"), {k: v for k, v in dims.items() if k not in derived}, tables,
+                             controls, params)
+        orders = self.orders(d.get("orders"), states)
         cond_in = d.get("condition") or {}
         condition = {"h": self.q(cond_in.get("altitude", "0 m"), qty.LENGTH, "condition.altitude"),
                      "V": self.q(cond_in.get("speed", "150 m/s"), qty.SPEED, "condition.speed")}
@@ -326,7 +384,118 @@ class _Reader:
             g=g, atmosphere=atm, cg_reference=cg_ref, cg_parameter=cg_par, parameters=params,
             controls=controls, engine=engine, force_axes=axes, coefficients=coeffs, table_specs=specs,
             tables=tables, condition=condition, notes=list(d.get("notes") or []),
-            rounded=self.rounded(d.get("rounded_constants")), derived=derived)
+            rounded=self.rounded(d.get("rounded_constants")), derived=derived, states=states, orders=orders,
+            switches=switches)
+
+    def states(self, sin, dims: dict, tables: dict, controls: dict, params: dict) -> dict:
+        """The declared extra dynamic states (first-order lags)."""
+        if sin is None:
+            return {}
+        if not isinstance(sin, dict):
+            raise self.err("must map state names to {unit, lag, replaces, mirror}", "states", sin, True)
+        out = {}
+        known = dict(dims)
+        for name, v in sin.items():
+            name = str(name)
+            key = f"states.{name}"
+            if name in known:
+                raise self.err("a state cannot take the name of a state, control, parameter or variable", key, name)
+            if not isinstance(v, dict):
+                raise self.err("must be a mapping {unit, lag: {tau, input}, replaces, mirror}", key, v, True)
+            for k in v:
+                if k not in ("unit", "lag", "replaces", "mirror", "initial"):
+                    raise self.err("unknown key (unit, lag, replaces, mirror, initial)", f"{key}.{k}")
+            unit = str(self.need(v, "unit", key))
+            try:
+                f, dim = qty.parse_unit(unit)
+            except ValueError as err:
+                raise self.err(str(err), f"{key}.unit", unit) from None
+            known[name] = dim
+        for name, v in sin.items():
+            name = str(name)
+            key = f"states.{name}"
+            unit = str(v["unit"])
+            f, dim = qty.parse_unit(unit)
+            lag = self.need(v, "lag", key)
+            for k in lag if isinstance(lag, dict) else ():
+                if k not in ("tau", "input"):
+                    raise self.err("unknown key (tau, input)", f"{key}.lag.{k}")
+            tau_in = self.need(lag, "tau", f"{key}.lag")
+            tau, tau_param = None, None
+            if isinstance(tau_in, str) and tau_in in params:
+                tau_param = tau_in
+            else:
+                tau = self.q(tau_in, (0, 0, 1, 0, 0), f"{key}.lag.tau")
+                if not tau > 0:
+                    raise self.err("must be a positive time", f"{key}.lag.tau", tau_in)
+            terms_in = self.need(lag, "input", f"{key}.lag")
+            if not isinstance(terms_in, list) or not terms_in:
+                raise self.err("must be a list of terms (in the state's unit)", f"{key}.lag.input", terms_in, True)
+            terms = [self.term(t, f"{key}.lag.input[{i}]", tables, known, alphadot="no")
+                     for i, t in enumerate(terms_in)]
+            for t in terms:
+                if t.table is not None and any(a.replace("abs(", "").rstrip(")") not in known
+                                               for a in tables[t.table].variables):
+                    raise self.err("a state's input cannot use a table of a derived variable", f"{key}.lag.input",
+                                   t.table)
+            rep_ = v.get("replaces")
+            if rep_ is not None:
+                rep_ = str(rep_)
+                if rep_ not in controls:
+                    raise self.err("not a control of this aircraft", f"{key}.replaces", rep_)
+                if tuple(controls[rep_].dim) != tuple(dim):
+                    raise self.err(f"the state is {qty.dimension_name(dim)}, {rep_} is "
+                                   f"{qty.dimension_name(controls[rep_].dim)}", f"{key}.replaces", rep_)
+                if rep_ in [o.replaces for o in out.values()]:
+                    raise self.err("two states replace the same control", f"{key}.replaces", rep_)
+            mirror = v.get("mirror", False)
+            if not isinstance(mirror, bool):
+                raise self.err("must be true or false", f"{key}.mirror", mirror)
+            init = v.get("initial")
+            initial = None if init is None and rep_ is not None else self.q(init if init is not None else 0.0, dim,
+                                                                            f"{key}.initial", default_unit=unit)
+            out[name] = StateSpec(name, unit, f, dim, terms, tau, tau_param, rep_, mirror, initial)
+        return out
+
+    def orders(self, oin, states: dict) -> dict:
+        """The declared model orders: state vectors and held values."""
+        if oin is None:
+            return {}
+        if not isinstance(oin, dict) or not oin:
+            raise self.err("must map order numbers to {states, held}", "orders", oin, True)
+        out = {}
+        for k, v in oin.items():
+            key = f"orders.{k}"
+            if isinstance(k, bool) or not isinstance(k, int) or k < 1 or k in (12, 13):
+                raise self.err("an order is a whole number other than 12 and 13 (the full state vectors)", key, k)
+            if not isinstance(v, dict):
+                raise self.err("must be a mapping {states, held}", key, v, True)
+            for kk in v:
+                if kk not in ("states", "held"):
+                    raise self.err("unknown key (states, held)", f"{key}.{kk}")
+            names = self.need(v, "states", key)
+            if not isinstance(names, list) or not names:
+                raise self.err("must be a list of state names", f"{key}.states", names, True)
+            names = tuple(str(n) for n in names)
+            for n in names:
+                if n not in STATES and n not in states:
+                    raise self.err(f"unknown state (states: {', '.join(STATES + tuple(states))})", f"{key}.states", n)
+            if len(set(names)) != len(names):
+                raise self.err("a state is listed twice", f"{key}.states", list(names))
+            held = {}
+            for n, val in (v.get("held") or {}).items():
+                n = str(n)
+                if n not in STATES:
+                    raise self.err(f"only the rigid-body states can be held ({', '.join(STATES)})",
+                                   f"{key}.held.{n}", val)
+                if n in names:
+                    raise self.err("a state cannot be both carried and held", f"{key}.held.{n}", val)
+                held[n] = self.q(val, STATE_DIMS[n], f"{key}.held.{n}")
+            for n in RIGID:
+                if n not in names and n not in held:
+                    raise self.err(f"{n} must be carried (states) or held (held: {{{n}: VALUE}})", key)
+            out[int(k)] = OrderSpec(int(k), names, held)
+        return out
 
     def rounded(self, rc) -> dict | None:
         if rc is None:
@@ -395,8 +564,22 @@ class _Reader:
         if self.override:
             interp_l = [self.override] * len(names)
         extra_l = self.per_axis(extra, names, EXTRAPOLATION, f"{key}.extrapolate")
+        for k in t:
+            if k not in ("file", "column", "axes", "unit", "interpolation", "extrapolate", "provenance", "layout",
+                         "optional"):
+                raise self.err("unknown key (file, column, axes, unit, interpolation, extrapolate, provenance, "
+                               "layout, optional)", f"{key}.{k}")
+        layout = str(t.get("layout", "long"))
+        if layout not in ("long", "wide"):
+            raise self.err("must be long (one row per grid node) or wide (2-D: one row per first-axis "
+                           "breakpoint, a column per second-axis breakpoint)", f"{key}.layout", layout)
+        if layout == "wide" and (len(names) != 2 or t.get("column") is not None):
+            raise self.err("a wide table has exactly two axes and no column", f"{key}.layout", layout)
+        optional = t.get("optional", False)
+        if not isinstance(optional, bool):
+            raise self.err("must be true or false", f"{key}.optional", optional)
         return TableSpec(name, file, t.get("column"), names, units, unit, interp_l, extra_l,
-                         str(t.get("provenance", "")).strip())
+                         str(t.get("provenance", "")).strip(), layout, optional)
 
     def per_axis(self, v, names, allowed, key) -> list[str]:
         if isinstance(v, str):
@@ -419,6 +602,8 @@ class _Reader:
         for a, u in zip(s.axes, s.axis_units):
             m = re.fullmatch(r"\s*(?:abs\(\s*(\w+)\s*\)|(\w+))\s*", a)
             var = (m.group(1) or m.group(2)) if m else None
+            if var in ALPHADOT:
+                raise self.err("alphadot comes from the alpha equation; it cannot be a table axis", f"{key}.axes", a)
             if var is None or var not in dims:
                 raise self.err(f"unknown variable (known: {', '.join(sorted(dims))}; abs(NAME) allowed)",
                                f"{key}.axes", a)
@@ -438,7 +623,10 @@ class _Reader:
             raise self.err(str(err), f"{key}.unit", s.unit) from None
         csv = self.path / s.file
         data = read_csv(csv)
-        axes, values, _ = grid_from_rows(data, len(s.axes), s.column)
+        if s.layout == "wide":
+            axes, values = grid_from_wide(data)
+        else:
+            axes, values, _ = grid_from_rows(data, len(s.axes), s.column)
         axes_si = [a * f for a, f in zip(axes, factors)]
         return Table(s.name, axes_si, values * vf, s.interpolation, s.extrapolate, variables=variables,
                      file=str(csv), units=disp, to_display=[1.0 / f for f in factors])
@@ -479,31 +667,55 @@ class _Reader:
             raise self.err("division by zero", key, text)
         return Multiplier(str(text), var, 1.0 / scale)
 
-    def term(self, t, key: str, tables: dict, dims: dict) -> Term:
+    def term(self, t, key: str, tables: dict, dims: dict, alphadot: str = "no") -> Term:
+        """One term; `alphadot`: 'no' (alphadot, alphadot_hat not allowed), 'yes', or 'linear' (at most one
+        alphadot factor, as the force coefficients need so that the alpha equation can be solved)."""
         if isinstance(t, str):
             t = {"table": t}
         if not isinstance(t, dict):
-            raise self.err("a term is a table name or a mapping {table, constant, times, at}", key, t, True)
+            raise self.err("a term is a table name or a mapping {table, constant, times, at, when}", key, t, True)
         for k in t:
-            if k not in ("table", "constant", "times", "at"):
-                raise self.err("unknown key (table, constant, times, at)", f"{key}.{k}")
+            if k not in ("table", "constant", "times", "at", "when"):
+                raise self.err("unknown key (table, constant, times, at, when)", f"{key}.{k}")
+        when = t.get("when")
+        if when is not None and str(when) not in self.params_known:
+            raise self.err(f"must name a parameter ({', '.join(self.params_known)})", f"{key}.when", when)
         table = t.get("table")
-        if table is not None and str(table) not in tables:
+        missing = getattr(self, "missing", {})
+        if table is not None and str(table) in missing and when is None:
+            raise self.err("an optional table (its file may be missing) needs a switch: when: PARAMETER",
+                           f"{key}.when", table)
+        if table is not None and str(table) not in tables and str(table) not in missing:
             raise self.err(f"unknown table (tables: {', '.join(sorted(tables))})", f"{key}.table", table)
-        if table is None and "constant" not in t:
-            raise self.err("a term needs a table or a constant", key)
+        if table is None and "constant" not in t and not t.get("times"):
+            raise self.err("a term needs a table, a constant or multipliers", key)
         const = self.num(t.get("constant", 1.0), f"{key}.constant")
         times = t.get("times") or []
         if not isinstance(times, list):
             times = [times]
         mults = [self.multiplier(x, f"{key}.times[{i}]", tables, dims) for i, x in enumerate(times)]
+        nad = 0
+        for i, m in enumerate(mults):
+            if m.var in ALPHADOT or m.den in ALPHADOT:
+                if alphadot == "no" or m.func in ("table", "ratio") or (m.func is not None and alphadot == "linear"):
+                    raise self.err("alphadot and alphadot_hat are multipliers of the build-up only (a factor "
+                                   "NAME or NAME/QUANTITY)", f"{key}.times[{i}]", m.text)
+                nad += 1
+        if alphadot == "linear" and nad > 1:
+            raise self.err("a force coefficient may hold alphadot only linearly (one factor per term), so that "
+                           "the alpha equation is solved exactly", f"{key}.times", times)
+        if table is not None and str(table) in tables and any(v.replace("abs(", "").rstrip(")") in ALPHADOT
+                                     for v in tables[str(table)].variables):
+            raise self.err("a table of alphadot cannot be looked up (alphadot comes from the alpha equation)",
+                           f"{key}.table", table)
         at = {}
         for k, v in (t.get("at") or {}).items():
-            if k not in dims:
+            if k not in dims or k in ALPHADOT:
                 raise self.err("unknown variable", f"{key}.at.{k}")
             at[str(k)] = qty.to_si(v, dims[k], file=self.file, key=f"{key}.at.{k}",
                                    default_unit="" if tuple(dims[k]) == qty.DIMENSIONLESS else None)
-        return Term(None if table is None else str(table), const, mults, at, key)
+        return Term(None if table is None else str(table), const, mults, at, key,
+                    None if when is None else str(when))
 
     def engine(self, e, controls: dict, tables: dict) -> EngineSpec:
         if not isinstance(e, dict):
@@ -516,6 +728,23 @@ class _Reader:
             raise self.err("not a control of this aircraft", "engine.control", ctl)
         hx = self.q(e.get("angular_momentum", "0 kg*m^2/s"), qty.ANG_MOMENTUM, "engine.angular_momentum")
         spec = EngineSpec(model, ctl, angular_momentum=hx)
+        noz = e.get("nozzle")
+        if noz is not None:
+            if not isinstance(noz, dict):
+                raise self.err("must be a mapping {x, z, deflection}", "engine.nozzle", noz, True)
+            for k in noz:
+                if k not in ("x", "z", "deflection"):
+                    raise self.err("unknown key (x, z, deflection)", f"engine.nozzle.{k}")
+            spec.nozzle_x = self.q(noz.get("x", "0 m"), qty.LENGTH, "engine.nozzle.x")
+            spec.nozzle_z = self.q(noz.get("z", "0 m"), qty.LENGTH, "engine.nozzle.z")
+            dfl = noz.get("deflection")
+            if dfl is not None:
+                dfl = str(dfl)
+                if dfl not in controls:
+                    raise self.err("not a control of this aircraft", "engine.nozzle.deflection", dfl)
+                if tuple(controls[dfl].dim) != qty.ANGLE:
+                    raise self.err("the nozzle deflection must be an angle control", "engine.nozzle.deflection", dfl)
+                spec.deflection = dfl
         if model == "thrust":
             if tuple(controls[ctl].dim) != qty.FORCE:
                 raise self.err("the thrust control must have a force unit (N, lbf)", f"controls.{ctl}.unit",

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from f4bif.aircraft.atmosphere import atmosphere
-from f4bif.aircraft.definition import STATES, Definition
+from f4bif.aircraft.definition import ALPHADOT, FORCES, MIRROR, STATES, Definition
 from f4bif.aircraft.engine import Engine
 from f4bif.continuation.system import ODESystem, complex_step_jacobian
 from f4bif.errors import DataError
@@ -72,13 +72,64 @@ class FlightModel:
         self._axes = {}
         for name, t in d.tables.items():
             self._axes[name] = [(v[4:-1], True) if v.startswith("abs(") else (v, False) for v in t.variables]
+        # The build-up as data: force coefficients split into the terms free of alpha-dot and those linear in
+        # it (evaluated per rad/s of alpha-dot), then the moment coefficients (alpha-dot known by then).
+        def has_ad(t):
+            return any(m.var in ALPHADOT for m in t.times)
+        self.force_terms = {c: ([t for t in ts if not has_ad(t)], [t for t in ts if has_ad(t)])
+                            for c, ts in d.coefficients.items() if c in FORCES}
+        self.moment_terms = {c: ts for c, ts in d.coefficients.items() if c not in FORCES}
+        self.alphadot_forces = any(b for _, b in self.force_terms.values())
+        e = d.engine
+        self.vectored = e.deflection is not None
+        self.thrust_moment = e.deflection is not None or e.nozzle_x != 0.0 or e.nozzle_z != 0.0
 
     # ---------------------------------------------------------------- inputs
     def orders(self) -> tuple[int, ...]:
-        return ORDERS if self.engine.has_lag else (12,)
+        """The declared orders (`orders:` of the definition), then 12 (and 13 with a power lag)."""
+        return tuple(sorted(self.d.orders)) + (ORDERS if self.engine.has_lag else (12,))
 
     def state_names(self, order: int = 13) -> tuple[str, ...]:
+        if order in self.d.orders:
+            return self.d.orders[order].states
         return STATES if order == 13 else STATES[:12]
+
+    def held_values(self, order: int, h: float | None = None, held: dict | None = None) -> dict:
+        """Values (SI) of the states a declared order does not carry: psi, north, east = 0, h the definition's
+        altitude (or `h`), the order's `held` values, overridden by `held`."""
+        out = {"psi": 0.0, "north": 0.0, "east": 0.0, "h": self.d.condition["h"] if h is None else h}
+        if order in self.d.orders:
+            out.update(self.d.orders[order].held)
+        for k, v in (held or {}).items():
+            if k not in out:
+                raise DataError(f"not a held state of order {order} (held: {', '.join(out)})", key=k, value=v)
+            out[k] = v
+        return out
+
+    def initial_extra(self, name: str, controls: dict):
+        """Starting value (SI) of a declared extra state: its `initial`, or the control it replaces."""
+        s = self.d.states[name]
+        return controls[s.replaces] if s.initial is None else s.initial
+
+    def mirror_names(self) -> frozenset:
+        """States and controls whose sign flips under the mirror image: beta, phi, psi, p, r, east, the extra
+        states declared `mirror: true`, and the roll and yaw controls."""
+        return frozenset(MIRROR) | {n for n, s in self.d.states.items() if s.mirror} | \
+            {c.name for c in self.d.controls.values() if c.role in ("roll", "yaw")}
+
+    def table_range(self, variable: str) -> tuple[float, float]:
+        """The range of `variable` (SI) common to every table with it (or abs() of it) as an axis."""
+        lo, hi = -np.inf, np.inf
+        for t in self.d.tables.values():
+            for var, ax, ext in zip(t.variables, t.axes, t.extrapolate):
+                if var == variable:
+                    if ext not in ("linear", "below"):
+                        lo = max(lo, ax[0])
+                    if ext not in ("linear", "above"):
+                        hi = min(hi, ax[-1])
+                elif var == f"abs({variable})" and ext not in ("linear", "above"):
+                    lo, hi = max(lo, -ax[-1]), min(hi, ax[-1])
+        return lo, hi
 
     def controls(self, values: dict | None = None) -> dict:
         """All controls (SI): defaults, overridden by `values`; unknown names raise `DataError`."""
@@ -107,6 +158,12 @@ class FlightModel:
 
     def _term(self, t, env: dict):
         """constant x table x multipliers of one term of the build-up (or of a derived variable)."""
+        if t.when is not None:
+            if _re(env[t.when]) == 0:
+                return 0.0
+            if t.table in self.d.switches:
+                raise DataError(f"switched on by {t.when} = {_re(env[t.when]):g}, but the table file is missing",
+                                file=self.d.switches[t.table], key=t.key, value=t.table)
         val = t.constant
         if t.table is not None:
             val = val * self._lookup(t.table, env, t.at)
@@ -123,29 +180,69 @@ class FlightModel:
                 val = val * self._lookup(m.var, env, t.at)
         return val
 
-    def coefficients(self, env: dict) -> dict:
-        """The six body-axis coefficients about the c.g. (after the moment transfer)."""
-        out = {}
-        for cname, terms in self.d.coefficients.items():
-            total = 0.0
-            for t in terms:
-                total = total + self._term(t, env)
-            out[cname] = total
-        if self.d.force_axes == "stability":
-            ca, sa = np.cos(env["alpha"]), np.sin(env["alpha"])
-            CL, CD = out.pop("CL"), out.pop("CD")
+    def _sum(self, terms, env: dict):
+        total = 0.0
+        for t in terms:
+            if t.when is not None and _re(env[t.when]) == 0:
+                continue
+            total = total + self._term(t, env)
+        return total
+
+    def _body(self, out: dict, env: dict) -> dict:
+        """Force coefficients of the definition's axes as body-axis CX, CY, CZ."""
+        axes = self.d.force_axes
+        if axes == "body":
+            return out
+        ca, sa = np.cos(env["alpha"]), np.sin(env["alpha"])
+        CL, CD = out.pop("CL"), out.pop("CD")
+        if axes == "stability":
             out["CX"] = -CD * ca + CL * sa
             out["CZ"] = -CD * sa - CL * ca
-        dx = self.d.cg_reference - env[self.d.cg_parameter]
-        out["Cm"] = out["Cm"] + out["CZ"] * dx
-        out["Cn"] = out["Cn"] - out["CY"] * dx * self.d.cbar / self.d.b
+        else:   # wind: drag along -x wind (the airspeed), lift along -z wind, CY along body y
+            cb, sb = np.cos(env["beta"]), np.sin(env["beta"])
+            out["CX"] = -CD * ca * cb + CL * sa
+            out["CY"] = out["CY"] - CD * sb
+            out["CZ"] = -CD * sa * cb - CL * ca
         return out
 
-    def environment(self, x, controls: dict, params: dict) -> dict:
-        """Every variable a build-up may name, at state `x` (12 or 13 states, SI)."""
+    def force_coefficients(self, env: dict) -> tuple[dict, dict | None]:
+        """Body-axis CX, CY, CZ without their alpha-dot terms, and (or None) the alpha-dot terms per rad/s
+        of alpha-dot (force coefficients are linear in alpha-dot)."""
+        a = self._body({c: self._sum(ts[0], env) for c, ts in self.force_terms.items()}, env)
+        if not self.alphadot_forces:
+            return a, None
+        e1 = dict(env, alphadot=1.0, alphadot_hat=self.d.cbar / (2 * env["V"]))
+        return a, self._body({c: self._sum(ts[1], e1) for c, ts in self.force_terms.items()}, env)
+
+    def moment_coefficients(self, env: dict, forces: dict) -> dict:
+        """Cl, Cm, Cn about the c.g. parameter (moment transfer with the complete CZ and CY)."""
+        out = {c: self._sum(ts, env) for c, ts in self.moment_terms.items()}
+        dx = self.d.cg_reference - env[self.d.cg_parameter]
+        out["Cm"] = out["Cm"] + forces["CZ"] * dx
+        out["Cn"] = out["Cn"] - forces["CY"] * dx * self.d.cbar / self.d.b
+        return out
+
+    def coefficients(self, env: dict, alphadot=0.0) -> dict:
+        """The six body-axis coefficients about the c.g. (after the moment transfer) at the given alpha-dot
+        (rad/s; the equations of motion use the alpha-dot of the alpha equation)."""
+        env = dict(env, alphadot=alphadot, alphadot_hat=alphadot * self.d.cbar / (2 * env["V"]))
+        a, b = self.force_coefficients(env)
+        if b is not None:
+            a = {k: a[k] + b[k] * alphadot for k in a}
+        out = dict(a)
+        out.update(self.moment_coefficients(env, a))
+        return out
+
+    def environment(self, x, controls: dict, params: dict, extras=()) -> dict:
+        """Every variable a build-up may name (alpha-dot aside), at state `x` (12 or 13 states, or a mapping
+        state name -> value that may hold the declared extra states `extras`; SI)."""
+        return self._environment(x, controls, params, extras)[0]
+
+    def _environment(self, x, controls: dict, params: dict, extras=()) -> tuple[dict, dict]:
+        """(variables, inputs of the extra states `extras`)."""
         d = self.d
-        env = dict(zip(STATES, x))
-        if len(x) == 12:
+        env = dict(x) if isinstance(x, dict) else dict(zip(STATES, x))
+        if "power" not in env:
             env["power"] = (self.engine.commanded_power(controls[self.engine.control])
                             if self.engine.has_lag else 0.0)
         env.update(controls)
@@ -164,6 +261,11 @@ class FlightModel:
         env["phat"] = env["p"] * d.b / (2 * V)
         env["qhat"] = env["q"] * d.cbar / (2 * V)
         env["rhat"] = env["r"] * d.b / (2 * V)
+        # the extra states' inputs see the pilot's controls; afterwards the states replace them
+        inputs = {s: sum(self._term(t, env) for t in d.states[s].input) * d.states[s].to_si for s in extras}
+        for s in extras:
+            if d.states[s].replaces is not None:
+                env[d.states[s].replaces] = env[s]
         for dv in d.derived.values():
             total = sum(self._term(t, env) for t in dv.terms) * dv.to_si
             lo, hi = dv.limit
@@ -172,43 +274,92 @@ class FlightModel:
             elif hi is not None and _re(total) > hi:
                 total = hi + 0.0 * total
             env[dv.name] = total
-        return env
+        return env, inputs
 
     # ---------------------------------------------------------------- equations of motion
-    def rhs(self, x, controls: dict, params: dict | None = None):
-        """State derivative (same length as `x`: 13, or 12 with the power held at its commanded value)."""
+    def rhs(self, x, controls: dict, params: dict | None = None, order: int | None = None):
+        """State derivative (same length as `x`): order 13, or 12 with the power held at its commanded value
+        (told apart by the length when `order` is None), or a declared order (`state_names(order)`, the
+        states it does not carry at `held_values(order)`)."""
         d = self.d
         params = self.params(params) if params is None or set(params) != set(d.parameters) else params
         x = list(x)
-        order = len(x)
-        if order not in (12, 13):
-            raise ValueError("a state vector has 12 or 13 entries")
-        env = self.environment(x, controls, params)
-        C = self.coefficients(env)
+        if order is None:
+            order = len(x)
+            if order not in (12, 13):
+                raise ValueError("a state vector has 12 or 13 entries (or give a declared order)")
+        names = self.state_names(order)
+        if order not in self.d.orders and order not in (12, 13):
+            raise DataError(f"order must be one of {self.orders()}", key="order", value=order)
+        if len(x) != len(names):
+            raise ValueError(f"order {order} has {len(names)} states ({', '.join(names)}), not {len(x)}")
+        if order in (12, 13):
+            xd = self.derivatives(x, controls, params)
+            return np.array(xd[:order])
+        vals = self.held_values(order)
+        vals.update(zip(names, x))
+        extras = self._extras(names)
+        return self._select(self.derivatives(vals, controls, params, extras), names, extras)
+
+    def _extras(self, names) -> tuple:
+        return tuple(n for n in names if n in self.d.states)
+
+    @staticmethod
+    def _select(xd: list, names, extras=()) -> np.ndarray:
+        """The derivatives of `names` from `derivatives`' list (the 13 states, then `extras` in order)."""
+        idx = {n: i for i, n in enumerate(STATES)}
+        idx.update({n: 13 + k for k, n in enumerate(extras)})
+        return np.array([xd[idx[n]] for n in names])
+
+    def derivatives(self, x, controls: dict, params: dict, extras=()):
+        """Derivatives (list) of the 13 states (power 0 without a lag), then of the declared extra states
+        `extras` (their values in the mapping `x`): x' = (input - x)/tau."""
+        d = self.d
+        env, inputs = self._environment(x, controls, params, extras)
         V, alpha, beta = env["V"], env["alpha"], env["beta"]
         phi, theta, psi = env["phi"], env["theta"], env["psi"]
         p, q, r = env["p"], env["q"], env["r"]
         qS = env["qbar"] * d.S
-        T = self.engine.thrust(env["power"], env["h"], env["mach"], controls)
+        T = self.engine.thrust(env["power"], env["h"], env["mach"], env)
         m, g = d.mass, d.g
         ca, sa, cb, sb = np.cos(alpha), np.sin(alpha), np.cos(beta), np.sin(beta)
         cph, sph, cth, sth = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta)
         cps, sps = np.cos(psi), np.sin(psi)
         u, v, w = V * ca * cb, V * sb, V * sa * cb
         rm = 1.0 / m if self.rounded is None else self.rounded["inverse_mass"]
-        udot = r * v - q * w - g * sth + (qS * C["CX"] + T) * rm
-        vdot = p * w - r * u + g * cth * sph + qS * C["CY"] * rm
-        wdot = q * u - p * v + g * cth * cph + qS * C["CZ"] * rm
-        Vdot = (u * udot + v * vdot + w * wdot) / V
+        F, Fad = self.force_coefficients(env)
+        if self.vectored:
+            dtv = env[d.engine.deflection]
+            Tx, Tz = T * np.cos(dtv), T * np.sin(dtv)
+            udot = r * v - q * w - g * sth + (qS * F["CX"] + Tx) * rm
+            wdot = q * u - p * v + g * cth * cph + (qS * F["CZ"] + Tz) * rm
+        else:
+            Tx, Tz = T, 0.0
+            udot = r * v - q * w - g * sth + (qS * F["CX"] + T) * rm
+            wdot = q * u - p * v + g * cth * cph + qS * F["CZ"] * rm
+        vdot = p * w - r * u + g * cth * sph + qS * F["CY"] * rm
         uw2 = u * u + w * w
         alphadot = (u * wdot - w * udot) / uw2
+        if Fad is not None:
+            # the alpha equation with the alpha-dot force terms: alphadot = alphadot0 + k alphadot, solved
+            du, dv, dw = qS * Fad["CX"] * rm, qS * Fad["CY"] * rm, qS * Fad["CZ"] * rm
+            alphadot = alphadot / (1.0 - (u * dw - w * du) / uw2)
+            udot, vdot, wdot = udot + du * alphadot, vdot + dv * alphadot, wdot + dw * alphadot
+            F = {k: F[k] + Fad[k] * alphadot for k in F}
+        Vdot = (u * udot + v * vdot + w * wdot) / V
         betadot = (V * vdot - v * Vdot) * cb / uw2
         phidot = p + (sth / cth) * (q * sph + r * cph)
         thetadot = q * cph - r * sph
         psidot = (q * sph + r * cph) / cth
+        env["alphadot"] = alphadot
+        env["alphadot_hat"] = alphadot * d.cbar / (2 * V)
+        C = self.moment_coefficients(env, F)
         L = qS * d.b * C["Cl"]
         M = qS * d.cbar * C["Cm"]
         N = qS * d.b * C["Cn"]
+        if self.thrust_moment:
+            # thrust (Tx, 0, Tz) acting at (x, 0, z) from the c.g.: pitching moment z Tx - x Tz
+            M = M + d.engine.nozzle_z * Tx - d.engine.nozzle_x * Tz
         he = d.engine.angular_momentum
         Ix, Iy, Iz, Ixz, G = self.Ixx, self.Iyy, self.Izz, self.Ixz, self.gam
         # J w' = M - w x (J w + h_e), J = [[Ix, 0, -Ixz], [0, Iy, 0], [-Ixz, 0, Iz]], h_e = (he, 0, 0)
@@ -227,11 +378,16 @@ class FlightModel:
         ndot = u * cth * cps + v * (sph * sth * cps - cph * sps) + w * (cph * sth * cps + sph * sps)
         edot = u * cth * sps + v * (sph * sth * sps + cph * cps) + w * (cph * sth * sps - sph * cps)
         hdot = u * sth - v * sph * cth - w * cph * cth
-        out = [Vdot, alphadot, betadot, phidot, thetadot, psidot, pdot, qdot, rdot, ndot, edot, hdot]
-        if order == 13:
-            out.append(self.engine.power_rate(env["power"], controls[self.engine.control])
-                       if self.engine.has_lag else 0.0 * V)
-        return np.array(out)
+        power_dot = (self.engine.power_rate(env["power"], controls[self.engine.control])
+                     if self.engine.has_lag else 0.0 * V)
+        out = [Vdot, alphadot, betadot, phidot, thetadot, psidot, pdot, qdot, rdot, ndot, edot, hdot, power_dot]
+        if not extras:
+            return out
+        for s in extras:
+            st = d.states[s]
+            tau = params[st.tau_param] if st.tau_param is not None else st.tau
+            out.append((inputs[s] - env[s]) / tau)
+        return out
 
     # ---------------------------------------------------------------- trim
     def _turn_attitude(self, V, alpha, beta, gamma, turn_rate):
@@ -347,10 +503,12 @@ class FlightModel:
 
     # ---------------------------------------------------------------- continuation
     def as_system(self, free: str, controls: dict | None = None, params: dict | None = None,
-                  h: float | None = None, order: int | None = None) -> ODESystem:
+                  h: float | None = None, order: int | None = None, held: dict | None = None) -> ODESystem:
         """`ODESystem` over the reduced states (V, alpha, beta, phi, theta, p, q, r, and power when the
         engine has a lag and `order` is 13) with par = [free] (a control or a parameter, SI); psi, north and
-        east drop out and the altitude is held at `h`. f accepts complex x and par (exact Jacobians)."""
+        east drop out and the altitude is held at `h`. f accepts complex x and par (exact Jacobians).
+        A declared order gives its own state vector, the states it holds at `held_values(order, h, held)`,
+        with the mirror symmetry and the tables' alpha and beta range as state bounds."""
         order = order or max(self.orders())
         if order not in self.orders():
             raise DataError(f"order must be one of {self.orders()}", key="order", value=order)
@@ -360,6 +518,8 @@ class FlightModel:
             raise DataError(f"free parameter must be a control or a parameter "
                             f"({', '.join(list(base_c) + list(base_p))})", key="free", value=free)
         h = self.d.condition["h"] if h is None else h
+        if order in self.d.orders:
+            return self._declared_system(order, free, base_c, base_p, h, held)
         names = REDUCED + (("power",) if order == 13 else ())
         idx = [STATES.index(n) for n in names]
 
@@ -375,6 +535,37 @@ class FlightModel:
 
         return ODESystem(f=f, n=len(names), npar=1, state_names=names, par_names=(free,),
                          meta={"aircraft": self.d.name, "h": h, "order": order})
+
+    def _declared_system(self, order: int, free: str, base_c: dict, base_p: dict, h: float,
+                         held: dict | None) -> ODESystem:
+        names = self.state_names(order)
+        extras = self._extras(names)
+        vals0 = self.held_values(order, h, held)
+
+        def f(x, par):
+            c, pr = dict(base_c), dict(base_p)
+            (c if free in c else pr)[free] = par[0]
+            vals = dict(vals0)
+            vals.update(zip(names, x))
+            return self._select(self.derivatives(vals, c, pr, extras), names, extras)
+
+        mirror = self.mirror_names()
+        flips = np.array([-1.0 if n in mirror else 1.0 for n in names])
+        pflip = -1.0 if free in mirror else 1.0
+        lo = np.full(len(names), -np.inf)
+        hi = np.full(len(names), np.inf)
+        for v in ("alpha", "beta"):
+            if v in names:
+                lo[names.index(v)], hi[names.index(v)] = self.table_range(v)
+        if "V" in names:
+            lo[names.index("V")] = 0.0
+        return ODESystem(f=f, n=len(names), npar=1, state_names=names, par_names=(free,),
+                         symmetry=(lambda x: np.asarray(x) * flips, lambda p: np.asarray(p) * pflip),
+                         state_bounds=(lo, hi),
+                         meta={"aircraft": self.d.name, "h": h, "order": order, "held": vals0,
+                               "par0": [base_c[free] if free in base_c else base_p[free]],
+                               "periodic_states": {names.index(a): 2 * np.pi for a in ("phi", "theta")
+                                                   if a in names}})
 
     def trim_system(self, h: float, gamma: float = 0.0, params: dict | None = None,
                     controls: dict | None = None) -> ODESystem:

@@ -114,6 +114,36 @@ def grid_from_rows(data: CsvData, naxes: int, column: str | None) -> tuple[list[
     return axes, data.rows[:, j].reshape(shape), col
 
 
+def grid_from_wide(data: CsvData) -> tuple[list[np.ndarray], np.ndarray]:
+    """A 2-D table in wide layout: the first column holds the first axis' breakpoints, every further column
+    one breakpoint of the second axis, its header `NAME=VALUE` (e.g. `beta_deg=-5`)."""
+    cols = data.header[1:]
+    if len(cols) < 2:
+        raise DataError("a wide table needs at least two columns after the first (NAME=VALUE headers)",
+                        file=data.path, key="header", value=",".join(data.header))
+    bp = []
+    for c in cols:
+        name, eq, val = c.partition("=")
+        try:
+            if not eq:
+                raise ValueError
+            bp.append(float(val))
+        except ValueError:
+            raise DataError("a wide table's column headers after the first are NAME=VALUE", file=data.path,
+                            key="header", value=c) from None
+    axes = [data.rows[:, 0].copy(), np.asarray(bp)]
+    for k, a in enumerate(axes):
+        if a.size < 2:
+            raise DataError("an axis needs at least two breakpoints", file=data.path, key=data.header[0] if k == 0
+                            else "header", value=float(a[0]))
+        bad = np.nonzero(np.diff(a) <= 0)[0]
+        if bad.size:
+            i = bad[0]
+            raise DataError(f"breakpoints must increase ({a[i]:g} is followed by {a[i + 1]:g})", file=data.path,
+                            key=data.header[0] if k == 0 else "header", value=float(a[i + 1]))
+    return axes, data.rows[:, 1:].copy()
+
+
 class OutsideTable(DataError, OutOfTableRange):
     """A lookup left a table's breakpoints on an axis that does not extrapolate there.
 

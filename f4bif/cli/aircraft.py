@@ -27,6 +27,7 @@ def list_(as_json: bool) -> None:
     if as_json:
         click.echo(json.dumps(items, indent=2))
         return
-    click.echo("f4 (default of the case-file commands): the built-in F-4J-class model, see f4bif info")
+    click.echo("built-in (default of the case-file commands): the compiled F-4J-class model, see f4bif info; "
+               "f4 below is the same model as a definition")
     for it in items:
         click.echo(f"{it['name']}: {it['title']}\n  {it['directory']}\n  provenance: {it['provenance']}")

@@ -71,6 +71,11 @@ def _to_si(text: str, dim, default_unit: str, key: str) -> float:
         raise CaseError.wrap(err) from None
 
 
+def _state_unit(m: FlightModel, k: str) -> str:
+    """Display unit of a state: the case-file unit, or a declared extra state's own unit."""
+    return STATE_UNITS[k] if k in STATE_UNITS else m.d.states[k].unit
+
+
 def _display_states(x: dict) -> dict:
     return {k: x[k] / _factor(STATE_UNITS[k]) if k != "power" else x[k] for k in STATES if k in x}
 
@@ -101,24 +106,33 @@ def run_rhs(aircraft: str, *, states=(), controls=(), params=(), altitude: str |
     x["V"] = m.d.condition["V"]
     x["h"] = m.d.condition["h"]
     x["power"] = m.engine.commanded_power(c[m.engine.control]) if m.engine.has_lag else 0.0
+    names = m.state_names(order)
+    if order in m.d.orders:     # a declared order: its held states, its extra states from their start values
+        x.update(m.held_values(order))
+        x.update({k: m.initial_extra(k, c) for k in names if k in m.d.states})
+        held = [k for k in xs if k not in names and k in m.d.orders[order].held]
+        if held:
+            raise CaseError(f"order {order} holds {held[0]} at {m.d.orders[order].held[held[0]]:g} (SI)",
+                            key=f"--state {held[0]}", value=xs[held[0]])
     x.update(xs)
     if order == 12 and "power" in xs:
         raise CaseError("order 12 holds the power at its commanded value", key="--state power", value=xs["power"])
-    names = m.state_names(order)
     try:
-        xd = m.rhs([x[k] for k in names], c, p)
+        xd = m.rhs([x[k] for k in names], c, p, order=order)
     except DataError as err:
         raise CaseError.wrap(err) from None
     if order == 12:
         x.pop("power")
     xd = {k: float(np.real(v)) for k, v in zip(names, xd)}
+    shown = _display_states(x)
+    shown.update({k: x[k] / m.d.states[k].to_si for k in names if k in m.d.states})
     return {
         "aircraft": m.d.name, "order": order, "constants": m.constants,
-        "states": _display_states(x), "state_units": {k: STATE_UNITS[k] for k in names},
+        "states": shown, "state_units": {k: _state_unit(m, k) for k in names},
         "controls": _display_controls(m, c), "control_units": _units_controls(m),
         "params": dict(p),
-        "derivative": {k: v / _factor(STATE_UNITS[k]) if k != "power" else v for k, v in xd.items()},
-        "derivative_units": {k: RATE_UNITS[k] for k in names},
+        "derivative": {k: v / _factor(_state_unit(m, k)) if k != "power" else v for k, v in xd.items()},
+        "derivative_units": {k: RATE_UNITS.get(k, f"{_state_unit(m, k)}/s") for k in names},
         "derivative_si": xd,
     }
 
