@@ -1,0 +1,182 @@
+"""The F-4 reconstruction as a declarative aircraft (f4bif/data/aircraft/f4) against the built-in compiled
+model (f4bif/model): the same tables (read from the same files), the same constants, the same f and
+Jacobian at every order (5, 7, 8, 10), and the same special points on a continued branch.
+
+Agreement is measured after scaling each state by a typical size (1 rad, 1 rad/s, 100 m/s), as a normwise
+relative error: |scaled difference|_inf / |scaled compiled value|_inf per state vector, and per row for
+the Jacobian. The two models reach the same numbers by different sums (wind-axis equations against body
+axes, splines built axis by axis in another order), so the differences are rounding.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from f4bif.aircraft import FlightModel, load
+from f4bif.cli import main
+from f4bif.continuation.equilibria import continue_equilibrium
+from f4bif.continuation.system import complex_step_jacobian
+from f4bif.facts import CONTROL_NAMES
+from f4bif.io.case import load_case
+from f4bif.model.aircraft import DATA_DIR, Aircraft, read_aircraft_yaml
+from f4bif.runs import build
+
+ROOT = Path(__file__).resolve().parents[1]
+D = np.pi / 180
+ORDERS = (5, 7, 8, 10)
+SCALE = {"p": 1.0, "q": 1.0, "r": 1.0, "alpha": 1.0, "beta": 1.0, "V": 100.0, "phi": 1.0, "theta": 1.0,
+         "r_washout": 1.0, "delta_r_act": 1.0}
+N_STATES = 48
+
+
+@pytest.fixture(scope="module")
+def model():
+    return FlightModel(load("f4"))
+
+
+def _random_points(n: int, seed: int):
+    """States over the tables' range (alpha -90 ... 110 deg, beta -30 ... 30 deg) and controls over their
+    travel: (dict of state values, control vector)."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        x = {"p": rng.uniform(-2, 2), "q": rng.uniform(-1, 1), "r": rng.uniform(-1, 1),
+             "alpha": rng.uniform(-89, 109) * D, "beta": rng.uniform(-29.5, 29.5) * D, "V": rng.uniform(40, 300),
+             "phi": rng.uniform(-3, 3), "theta": rng.uniform(-1.4, 1.4), "r_washout": rng.uniform(-1, 1),
+             "delta_r_act": rng.uniform(-0.5, 0.5)}
+        u = np.array([rng.uniform(-21, 9) * D, rng.uniform(-30, 30) * D, rng.uniform(-30, 30) * D,
+                      rng.uniform(0, 160000), rng.uniform(-22, 22) * D])
+        out.append((x, u))
+    return out
+
+
+def test_tables_are_the_compiled_models_files(model):
+    """One copy of the data: every table of the definition is a file the compiled model reads, none lives in
+    the definition's directory, and each is in per-radian (or dimensionless) units as the definition reads it."""
+    ac = Aircraft.from_config(order=8)
+    compiled_files = {n: Path(p).resolve() for n, p in ac.aero.tables.files.items()}
+    assert set(model.d.tables) == set(compiled_files)
+    for name, t in model.d.tables.items():
+        assert Path(t.file).resolve() == compiled_files[name]
+        assert Path(t.file).resolve().parent == DATA_DIR.resolve()
+        assert ac.aero.tables[name].meta["units"] in ("1/rad", "1")
+    assert [p.name for p in model.d.path.iterdir()] == ["aircraft.yaml"]
+
+
+def test_constants_are_the_compiled_models(model):
+    d = model.d
+    y = read_aircraft_yaml(DATA_DIR / "aircraft.yaml")
+    ac = Aircraft.from_config(order=10)
+    P = ac.params
+    assert d.mass == P.mass and d.g == P.g
+    assert (d.inertia["Ixx"], d.inertia["Iyy"], d.inertia["Izz"], d.inertia["Ixz"]) == (P.Ixx, P.Iyy, P.Izz, P.Ixz)
+    assert (d.S, d.b, d.cbar) == (P.S, P.b, P.c)
+    assert (d.engine.nozzle_x, d.engine.nozzle_z, d.engine.deflection) == (P.nozzle_x, P.nozzle_z, "delta_tv")
+    assert d.condition["h"] == ac.altitude
+    assert model.atm(d.condition["h"])[0] == P.rho
+    assert {k: d.parameters[k] for k in ("yaw_rate_gain", "washout_tau", "actuator_tau")} == {
+        "yaw_rate_gain": ac.sas.yaw_rate_gain, "washout_tau": ac.sas.washout_tau,
+        "actuator_tau": ac.sas.actuator_tau}
+    for order in (5, 7):
+        held = d.orders[order].held
+        assert {k: held[k] for k in ("V", "phi", "theta") if k in held} == \
+            Aircraft.from_config(order=order).fixed_states
+    assert d.controls["thrust"].default == y["condition.thrust"]
+    assert np.allclose(d.controls["delta_stab"].travel, ac.stabilator_travel, rtol=0, atol=1e-15)
+    assert np.isclose(d.controls["delta_tv"].travel[1], ac.nozzle_travel, rtol=0, atol=1e-15)
+    for order in ORDERS:
+        assert model.state_names(order) == Aircraft.from_config(order=order).state_names
+
+
+def _normwise(diff, ref, axis=-1):
+    return np.max(np.abs(diff), axis=axis) / np.max(np.abs(ref), axis=axis)
+
+
+@pytest.mark.parametrize("order", ORDERS)
+def test_f_and_jacobian_equal_the_compiled_model(model, order):
+    ac = Aircraft.from_config(order=order)
+    names = model.state_names(order)
+    s = np.array([SCALE[n] for n in names])
+    f_err, j_err, f_comp = [], [], []
+    for x8, u in _random_points(N_STATES, seed=order):
+        x = np.array([x8[n] for n in names])
+        c = model.controls(dict(zip(CONTROL_NAMES, u)))
+        f0 = ac.f(x, u)
+        f1 = model.rhs(x, c, None, order=order)
+        f_err.append(_normwise((f1 - f0) / s, f0 / s))
+        f_comp.append(np.max(np.abs(f1 - f0) / np.maximum(np.abs(f0), 1e-3 * np.max(np.abs(f0 / s)) * s)))
+        J0 = ac.jac_x(x, u) * s[None, :] / s[:, None]
+        J1 = complex_step_jacobian(lambda z: model.rhs(z, c, None, order=order), x) * s[None, :] / s[:, None]
+        j_err.append(np.max(_normwise(J1 - J0, J0)))
+    print(f"order {order}: f normwise max {max(f_err):.2e}, per component (floor 1e-3 of the largest) "
+          f"{max(f_comp):.2e}; Jacobian per row max {max(j_err):.2e}")
+    assert max(f_err) <= 1e-12
+    assert max(j_err) <= 1e-12
+
+
+def test_order_ten_sas_equilibrium_and_mirror(model):
+    """At an equilibrium of the order-10 system the washout state equals r and the actuator the rudder; the
+    declared mirror symmetry maps the system onto itself."""
+    sysd = model.as_system("delta_r", controls={"delta_r": 2 * D}, order=10)
+    x = np.array([0.1, -0.05, 0.2, 0.3, 0.05, 120.0, 0.2, 0.1, 0.2, 2 * D])
+    xd = sysd.f(x, [2 * D])
+    assert xd[8] == 0.0 and abs(xd[9]) < 1e-15
+    Sx, Sp = sysd.symmetry
+    np.testing.assert_allclose(sysd.f(Sx(x), Sp([2 * D])), Sx(xd), rtol=1e-13, atol=1e-13)
+
+
+def _shown(v: float) -> str:
+    return f"{v if abs(v) > 1e-12 else 0.0:.6g}"
+
+
+def test_symmetric_branch_special_points_equal_the_compiled_model(model):
+    """Branch A of cases/fig1_baseline.yaml (delta_stab free, order 8) continued with the compiled model (the
+    case's system) and with the declarative system from the same start: the same points and special points."""
+    case = load_case(ROOT / "cases" / "fig1_baseline.yaml")
+    ac = build.build_aircraft(case)
+    system = build.build_system(case, ac)
+    x0, par0 = build.start_point(case, ac, system)
+    options = case.continuation.options
+    b0 = continue_equilibrium(system, x0, par0, "delta_stab", options)
+    ifree = list(system.par_names).index("delta_stab")
+    sysd = model.as_system("delta_stab", controls=dict(zip(system.par_names, par0)), order=8)
+    b1 = continue_equilibrium(sysd, x0, [par0[ifree]], "delta_stab", options)
+    assert b1.n_points == b0.n_points
+    assert [sp.type for sp in b1.special_points] == [sp.type for sp in b0.special_points]
+    assert b0.special_points
+    for a, b in zip(b0.special_points, b1.special_points):
+        pa, pb = a.parameter["delta_stab"], b.parameter["delta_stab"]
+        assert f"{pa / D:.6g}" == f"{pb / D:.6g}"
+        assert abs(pa - pb) <= 1e-12
+        assert np.max(np.abs(a.state - b.state)) <= 1e-10
+        for sa, sb in zip(a.state, b.state):      # printed to 6 digits (states that are zero but for rounding: 0)
+            assert f"{_shown(sa)}" == f"{_shown(sb)}"
+    assert np.max(np.abs(b1.parameter - b0.parameter)) <= 1e-10
+    assert np.max(np.abs(b1.states - b0.states)) <= 1e-8
+
+
+def test_rhs_and_info_commands():
+    runner = CliRunner()
+    res = runner.invoke(main, ["rhs", "--aircraft", "f4", "--order", "8", "--state", "alpha=10", "--state", "V=150",
+                               "--state", "theta=10", "--control", "delta_stab=-5", "--json"])
+    assert res.exit_code == 0, res.output
+    out = json.loads(res.output)
+    ac = Aircraft.from_config(order=8)
+    x = np.array([0, 0, 0, 10 * D, 0, 150.0, 0, 10 * D])
+    f0 = ac.f(x, ac.controls({"delta_stab": -5 * D}))
+    f1 = np.array([out["derivative_si"][k] for k in ac.state_names])
+    assert np.max(np.abs(f1 - f0) / np.array([1, 1, 1, 1, 1, 100, 1, 1])) <= 1e-12 * np.max(np.abs(f0))
+    res = runner.invoke(main, ["rhs", "--aircraft", "f4", "--order", "10", "--state", "r=5"])
+    assert res.exit_code == 0 and "r_washout" in res.output and "delta_r_act" in res.output
+    res = runner.invoke(main, ["rhs", "--aircraft", "f4", "--order", "7", "--state", "V=120"])
+    assert res.exit_code == 2 and "holds V" in res.output
+    res = runner.invoke(main, ["info", "--aircraft", "f4"])
+    assert res.exit_code == 0, res.output
+    assert "Cl_beta" in res.output and "orders 5, 7, 8, 10, 12" in res.output and "reconstruction" in res.output
+    res = runner.invoke(main, ["aircraft", "list", "--json"])
+    assert "f4" in [i["name"] for i in json.loads(res.output)]
