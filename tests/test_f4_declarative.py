@@ -21,6 +21,7 @@ from f4bif.aircraft import FlightModel, load
 from f4bif.cli import main
 from f4bif.continuation.equilibria import continue_equilibrium
 from f4bif.continuation.system import complex_step_jacobian
+from f4bif.errors import DataError
 from f4bif.facts import CONTROL_NAMES
 from f4bif.io.case import load_case
 from f4bif.model.aircraft import DATA_DIR, Aircraft, read_aircraft_yaml
@@ -180,3 +181,68 @@ def test_rhs_and_info_commands():
     assert "Cl_beta" in res.output and "orders 5, 7, 8, 10, 12" in res.output and "reconstruction" in res.output
     res = runner.invoke(main, ["aircraft", "list", "--json"])
     assert "f4" in [i["name"] for i in json.loads(res.output)]
+
+
+def test_trim_equals_the_compiled_models(model):
+    x, u = Aircraft.from_config(order=8).trim_level(150.0)
+    r = model.trim(150.0, model.d.condition["h"])
+    assert abs(r.states["alpha"] - x[3]) <= 1e-12 and abs(r.states["theta"] - x[7]) <= 1e-12
+    # thrust to the trims' tolerances (a residual of 1e-11 m/s^2 in V-dot is 2e-7 N)
+    assert abs(r.controls["delta_stab"] - u[0]) <= 1e-12 and abs(r.controls["thrust"] - u[3]) <= 1e-10 * u[3]
+
+
+def _copy_f4(tmp_path, edit) -> Path:
+    """The f4 definition in a directory of its own (table paths made absolute), its text passed through edit."""
+    src = load("f4").path
+    text = (src / "aircraft.yaml").read_text(encoding="utf-8").replace("../../f4j/", f"{DATA_DIR}/")
+    dst = tmp_path / "f4copy"
+    dst.mkdir()
+    (dst / "aircraft.yaml").write_text(edit(text), encoding="utf-8")
+    return dst
+
+
+def test_alphadot_in_a_force_coefficient_is_solved_from_the_alpha_equation(tmp_path):
+    """A force term linear in alphadot makes the alpha equation implicit; f solves it exactly: the alpha-dot
+    returned reproduces itself through the alpha equation evaluated with that alpha-dot's coefficients."""
+    path = _copy_f4(tmp_path, lambda t: t.replace(
+        "CL: [CL_0,", "CL: [{constant: 3.0, times: [alphadot_hat]}, {constant: 0.02, times: [alphadot/1rad/s]}, CL_0,"))
+    m = FlightModel(load(str(path)))
+    d = m.d
+    for x8, u in _random_points(12, seed=11):
+        c = m.controls(dict(zip(CONTROL_NAMES, u)))
+        x = [x8[n] for n in m.state_names(8)]
+        ad = m.rhs(x, c, None, order=8)[3]
+        vals = m.held_values(8)
+        vals.update(zip(m.state_names(8), x))
+        env = m.environment(vals, c, m.params())
+        C = m.coefficients(env, alphadot=ad)
+        V, al, be = env["V"], env["alpha"], env["beta"]
+        p, q, r, ph, th = env["p"], env["q"], env["r"], env["phi"], env["theta"]
+        uu, vv, ww = V * np.cos(al) * np.cos(be), V * np.sin(be), V * np.sin(al) * np.cos(be)
+        T, dtv = c["thrust"], c["delta_tv"]
+        qS = env["qbar"] * d.S
+        udot = r * vv - q * ww - d.g * np.sin(th) + (qS * C["CX"] + T * np.cos(dtv)) / d.mass
+        wdot = q * uu - p * vv + d.g * np.cos(th) * np.cos(ph) + (qS * C["CZ"] + T * np.sin(dtv)) / d.mass
+        again = (uu * wdot - ww * udot) / (uu * uu + ww * ww)
+        assert abs(again - ad) <= 1e-12 * max(1.0, abs(ad))
+        assert abs(ad - FlightModel(load("f4")).rhs(x, c, None, order=8)[3]) > 1e-9   # the term does act
+
+
+@pytest.mark.parametrize("edit, key", [
+    (lambda t: t.replace("CL: [CL_0,", "CL: [{constant: 1, times: [alphadot_hat, alphadot_hat]}, CL_0,"),
+     "aerodynamics.coefficients.CL[0].times"),
+    (lambda t: t.replace("{times: [r/1rad/s]}", "{times: [alphadot_hat]}"), "states.r_washout.lag.input[0].times[0]"),
+    (lambda t: t.replace("replaces: delta_r", "replaces: delta_x"), "states.delta_r_act.replaces"),
+    (lambda t: t.replace("held: {V: 150 m/s}}", "held: {}}"), "orders.7"),
+    (lambda t: t.replace("7: {states: [p, q, r, alpha, beta, phi, theta]", "7: {states: [p, q, r, alpha, beta, phi, zeta]"),
+     "orders.7.states"),
+    (lambda t: t.replace("deflection: delta_tv", "deflection: thrust"), "engine.nozzle.deflection"),
+    (lambda t: t.replace("layout: wide, ", ""), "beta_deg=-30"),     # read as long layout: a clear error
+    (lambda t: t.replace("axes: wind", "axes: sideways"), "aerodynamics.axes"),
+    (lambda t: t.replace("tau: washout_tau", "tau: -1 s"), "states.r_washout.lag.tau"),
+])
+def test_bad_new_keys_name_file_key_and_value(tmp_path, edit, key):
+    path = _copy_f4(tmp_path, edit)
+    with pytest.raises(DataError) as info:
+        load(str(path))
+    assert f"`{key}`" in str(info.value) and "aircraft.yaml" in str(info.value) or "Cl_beta.csv" in str(info.value)
