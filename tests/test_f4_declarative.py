@@ -135,19 +135,33 @@ def _shown(v: float) -> str:
     return f"{v if abs(v) > 1e-12 else 0.0:.6g}"
 
 
-def test_symmetric_branch_special_points_equal_the_compiled_model(model):
-    """Branch A of cases/fig1_baseline.yaml (delta_stab free, order 8) continued with the compiled model (the
-    case's system) and with the declarative system from the same start: the same points and special points."""
+# A point of the rotating branch of cases/fig1_baseline.yaml with a fold (branch 4 of its discovery; p, q, r,
+# alpha, beta, V, phi, theta in rad, rad/s, m/s, rounded to 8 decimals: Newton corrects it) and its delta_stab.
+ROTATING = ([-3.75632313, 0.40414444, 1.2180956, -0.30634772, -0.13893403, 188.92847632, -2.82123729, -1.2415695],
+            -2.198079)
+
+
+@pytest.mark.parametrize("start", ["trim", "rotating"])
+def test_branch_special_points_equal_the_compiled_model(model, start):
+    """Branches of cases/fig1_baseline.yaml (delta_stab free, order 8) continued with the compiled model (the
+    case's system) and with the declarative system from the same start: the same points, the same stop
+    reasons, the same special points to the printed digit. `trim`: branch A from the case's trim (a Hopf
+    point); `rotating`: a rotating branch with a fold, to the table edge in beta."""
     case = load_case(ROOT / "cases" / "fig1_baseline.yaml")
     ac = build.build_aircraft(case)
     system = build.build_system(case, ac)
     x0, par0 = build.start_point(case, ac, system)
+    ifree = list(system.par_names).index("delta_stab")
+    if start == "rotating":
+        x0 = np.array(ROTATING[0])
+        par0 = np.array(par0, dtype=float)
+        par0[ifree] = ROTATING[1] * D
     options = case.continuation.options
     b0 = continue_equilibrium(system, x0, par0, "delta_stab", options)
-    ifree = list(system.par_names).index("delta_stab")
     sysd = model.as_system("delta_stab", controls=dict(zip(system.par_names, par0)), order=8)
     b1 = continue_equilibrium(sysd, x0, [par0[ifree]], "delta_stab", options)
     assert b1.n_points == b0.n_points
+    assert b1.stop_reason == b0.stop_reason
     assert [sp.type for sp in b1.special_points] == [sp.type for sp in b0.special_points]
     assert b0.special_points
     for a, b in zip(b0.special_points, b1.special_points):
@@ -159,6 +173,7 @@ def test_symmetric_branch_special_points_equal_the_compiled_model(model):
             assert f"{_shown(sa)}" == f"{_shown(sb)}"
     assert np.max(np.abs(b1.parameter - b0.parameter)) <= 1e-10
     assert np.max(np.abs(b1.states - b0.states)) <= 1e-8
+    assert np.array_equal(b1.stable, b0.stable)
 
 
 def test_rhs_and_info_commands():

@@ -13,12 +13,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from f4bif.aircraft.atmosphere import atmosphere
-from f4bif.aircraft.definition import ALPHADOT, FORCES, MIRROR, STATES, Definition
+from f4bif.aircraft import quantity as qty
+from f4bif.aircraft.definition import ALPHADOT, FORCES, MIRROR, STATE_DIMS, STATES, Definition
 from f4bif.aircraft.engine import Engine
 from f4bif.continuation.system import ODESystem, complex_step_jacobian
 from f4bif.errors import DataError
 
 REDUCED = ("V", "alpha", "beta", "phi", "theta", "p", "q", "r")
+DEG = np.pi / 180.0
 ORDERS = (12, 13)
 
 
@@ -116,6 +118,22 @@ class FlightModel:
         states declared `mirror: true`, and the roll and yaw controls."""
         return frozenset(MIRROR) | {n for n, s in self.d.states.items() if s.mirror} | \
             {c.name for c in self.d.controls.values() if c.role in ("roll", "yaw")}
+
+    def display(self, name: str, value: float) -> tuple[float, str]:
+        """A state, control or parameter value (SI) as people read it: angles in deg, angular rates in deg/s,
+        a control in its own unit, an extra state in its declared unit, others in SI."""
+        d = self.d
+        if name in d.controls:
+            c = d.controls[name]
+            return value / c.to_si, "" if c.unit == "1" else c.unit
+        if name in d.states:
+            return value / d.states[name].to_si, d.states[name].unit
+        dim = STATE_DIMS.get(name)
+        if dim == qty.ANGLE:
+            return value / DEG, "deg"
+        if dim == qty.RATE:
+            return value / DEG, "deg/s"
+        return value, {qty.SPEED: "m/s", qty.LENGTH: "m"}.get(dim, "")
 
     def table_range(self, variable: str) -> tuple[float, float]:
         """The range of `variable` (SI) common to every table with it (or abs() of it) as an axis."""
@@ -561,7 +579,7 @@ class FlightModel:
             lo[names.index("V")] = 0.0
         return ODESystem(f=f, n=len(names), npar=1, state_names=names, par_names=(free,),
                          symmetry=(lambda x: np.asarray(x) * flips, lambda p: np.asarray(p) * pflip),
-                         state_bounds=(lo, hi),
+                         state_bounds=(lo, hi), display=self.display,
                          meta={"aircraft": self.d.name, "h": h, "order": order, "held": vals0,
                                "par0": [base_c[free] if free in base_c else base_p[free]],
                                "periodic_states": {names.index(a): 2 * np.pi for a in ("phi", "theta")
