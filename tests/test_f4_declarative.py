@@ -112,7 +112,7 @@ def test_f_and_jacobian_equal_the_compiled_model(model, order):
         f_err.append(_normwise((f1 - f0) / s, f0 / s))
         f_comp.append(np.max(np.abs(f1 - f0) / np.maximum(np.abs(f0), 1e-3 * np.max(np.abs(f0 / s)) * s)))
         J0 = ac.jac_x(x, u) * s[None, :] / s[:, None]
-        J1 = complex_step_jacobian(lambda z: model.rhs(z, c, None, order=order), x) * s[None, :] / s[:, None]
+        J1 = complex_step_jacobian(lambda z, c=c: model.rhs(z, c, None, order=order), x) * s[None, :] / s[:, None]
         j_err.append(np.max(_normwise(J1 - J0, J0)))
     print(f"order {order}: f normwise max {max(f_err):.2e}, per component (floor 1e-3 of the largest) "
           f"{max(f_comp):.2e}; Jacobian per row max {max(j_err):.2e}")

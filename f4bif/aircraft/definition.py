@@ -15,7 +15,14 @@ import yaml
 
 from f4bif.aircraft import quantity as qty
 from f4bif.aircraft.atmosphere import atmosphere
-from f4bif.aircraft.tables import EXTRAPOLATION, KINDS, Table, grid_from_rows, grid_from_wide, read_csv
+from f4bif.aircraft.tables import (
+    EXTRAPOLATION,
+    KINDS,
+    Table,
+    grid_from_rows,
+    grid_from_wide,
+    read_csv,
+)
 from f4bif.errors import DataError
 
 FORMAT = "f4bif-aircraft/1"

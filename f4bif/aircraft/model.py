@@ -12,9 +12,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from f4bif.aircraft.atmosphere import atmosphere
 from f4bif.aircraft import quantity as qty
-from f4bif.aircraft.definition import ALPHADOT, FORCES, MIRROR, STATE_DIMS, STATES, Definition
+from f4bif.aircraft.atmosphere import atmosphere
+from f4bif.aircraft.definition import (
+    ALPHADOT,
+    FORCES,
+    MIRROR,
+    STATE_DIMS,
+    STATES,
+    Definition,
+)
 from f4bif.aircraft.engine import Engine
 from f4bif.continuation.system import ODESystem, complex_step_jacobian
 from f4bif.errors import DataError

@@ -123,7 +123,7 @@ def grid_from_wide(data: CsvData) -> tuple[list[np.ndarray], np.ndarray]:
                         file=data.path, key="header", value=",".join(data.header))
     bp = []
     for c in cols:
-        name, eq, val = c.partition("=")
+        _, eq, val = c.partition("=")
         try:
             if not eq:
                 raise ValueError

@@ -204,7 +204,17 @@ def run_aircraft_info(aircraft: str, interpolation: str | None = None) -> str:
     e = d.engine
     eng = (f"{e.model}, control {e.control}" + (f", thrust tables {', '.join(e.tables.values())}" if e.tables else "")
            + f", angular momentum {e.angular_momentum:.6g} kg*m^2/s")
+    if e.deflection is not None or e.nozzle_x or e.nozzle_z:
+        eng += (f", nozzle at x = {e.nozzle_x:.6g} m, z = {e.nozzle_z:.6g} m"
+                + (f", deflected by {e.deflection}" if e.deflection else ""))
     lb.append(f"  engine      {eng}")
+    for o, spec in sorted(d.orders.items()):
+        held = ", ".join(f"{k} = {v / _factor(STATE_UNITS[k]):g} {STATE_UNITS[k]}" for k, v in spec.held.items())
+        lb.append(f"  order {o:<5d} {', '.join(spec.states)}" + (f" (held: {held})" if held else ""))
+    for name, st in d.states.items():
+        tau = st.tau_param if st.tau_param else f"{st.tau:g} s"
+        lb.append(f"  state       {name} ({st.unit}): first-order lag, tau {tau}"
+                  + (f", replaces {st.replaces} in the build-up" if st.replaces else ""))
     lb.append("  controls")
     for c in d.controls.values():
         f = c.to_si
