@@ -25,6 +25,15 @@ class PointType(str, enum.Enum):
     GH = "GH"    # generalised Hopf / Bautin (codim 2)
     HH = "HH"    # double Hopf (codim 2)
     UZ = "UZ"    # user point: a user-given parameter value or a zero of a user function (AUTO-07p's UZR)
+    # codimension-2 points on curves of cycle bifurcations (MatCont's names)
+    R1 = "R1"      # 1:1 resonance (NS angle 0; on an LPC curve: a third multiplier at +1)
+    R2 = "R2"      # 1:2 resonance (NS angle pi; on a PD curve: a second multiplier at -1)
+    R3 = "R3"      # 1:3 resonance (NS angle 2 pi / 3)
+    R4 = "R4"      # 1:4 resonance (NS angle pi / 2)
+    LPPD = "LPPD"  # fold-flip
+    LPNS = "LPNS"  # fold-Neimark-Sacker
+    PDNS = "PDNS"  # flip-Neimark-Sacker
+    NSNS = "NSNS"  # double Neimark-Sacker
 
 
 class PointStatus(str, enum.Enum):

@@ -1,4 +1,5 @@
-"""Periodic orbits: orthogonal collocation, continuation from Hopf points, Floquet multipliers, LPC/PD/NS/BP.
+"""Periodic orbits: orthogonal collocation, continuation from Hopf points, Floquet multipliers, LPC/PD/NS/BP,
+and two-parameter LPC, PD, NS and fixed-period curves.
 
 The names below are imported from their modules on first use, so that importing one module of the
 package (its options, say) does not load the whole engine."""
@@ -17,6 +18,11 @@ _EXPORTS = {
     "pd_start": "switching",
     "BPStart": "switching",
     "bp_start": "switching",
+    "CycleCurve": "cycle_curves",
+    "continue_lpc": "cycle_curves",
+    "continue_pd": "cycle_curves",
+    "continue_ns": "cycle_curves",
+    "continue_fixed_period": "cycle_curves",
 }
 __all__ = sorted(_EXPORTS)
 

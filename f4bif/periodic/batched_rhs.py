@@ -127,6 +127,19 @@ class BatchedRHS:
                 B[m] = np.imag(s.f(x.astype(complex), parc)) / _H
         return fx, np.asarray(A, dtype=float), np.asarray(B, dtype=float)
 
+    def f_par(self, X: np.ndarray, par: np.ndarray, free: int) -> np.ndarray:
+        """df/dp_free (M, n) at the states X (M, n) alone: one complex-step call on f where it takes complex
+        batches, else the system's own `jac_p` (or the route of `f_jac`)."""
+        X = np.asarray(X, dtype=float)
+        par = np.asarray(par, dtype=float)
+        self._ensure(X, par)
+        if self._batch_fc:
+            parc = par.astype(complex)
+            parc[free] += 1j * _H
+            self.n_calls += 1
+            return np.asarray(np.imag(self.system.f(X.astype(complex), parc)) / _H, dtype=float)
+        return self.f_jac(X, par, free)[2]
+
     def jac_x(self, X: np.ndarray, par: np.ndarray) -> np.ndarray:
         """df/dx only (M, n, n)."""
         return self.f_jac(X, par, 0)[1]

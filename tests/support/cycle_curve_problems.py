@@ -1,0 +1,62 @@
+"""Systems whose curves of cycle bifurcations are known in closed form (tests of f4bif/periodic/cycle_curves.py).
+
+- `bautin`: x' = b1 x - y + b2 x r^2 - x r^4, y' = x + b1 y + b2 y r^2 - y r^4 (r^2 = x^2 + y^2). Cycles
+  r^2 = rho with b1 + b2 rho - rho^2 = 0, period 2 pi; the fold of cycles (LPC) lies on b1 = -b2^2 / 4,
+  at rho = b2 / 2.
+- `twisted(kind)`: the circle X^2 + Y^2 = 1, Z = 0, traversed with angular speed 1 (period 2 pi), with the
+  transverse coordinates u = (r - 1, Z) obeying u' = L(phi) u - |u|^2 u. For kind 'PD' the frame turns by
+  half a revolution per period (L = Rot(phi/2) diag(l1, -1) Rot(-phi/2) + J / 2, l1 = p0 + p1^2): the
+  multipliers are -exp(2 pi l1) and -exp(-2 pi), a PD curve p0 = -p1^2. For kind 'NS' L = l I + p1 J with
+  l = p0 + (p1 - 0.3)^2: multipliers exp(2 pi l) e^{+-2 pi i p1}, an NS curve p0 = -(p1 - 0.3)^2 with the
+  angle theta = 2 pi p1 (R4 at p1 = 1/4, R3 at p1 = 1/3).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from f4bif.continuation.system import ODESystem
+from f4bif.periodic import OrbitStart
+
+
+def _bautin(x, p):
+    x = np.asarray(x)
+    r2 = x[..., 0] ** 2 + x[..., 1] ** 2
+    a = p[0] + p[1] * r2 - r2 * r2
+    return np.stack([a * x[..., 0] - x[..., 1], x[..., 0] + a * x[..., 1]], axis=-1)
+
+
+def bautin() -> ODESystem:
+    return ODESystem(_bautin, 2, 2, state_names=("x", "y"), par_names=("b1", "b2"))
+
+
+def _twisted(kind):
+    def f(x, p):
+        x = np.asarray(x)
+        X, Y, Z = x[..., 0], x[..., 1], x[..., 2]
+        r = np.sqrt(X * X + Y * Y)
+        c, s = X / r, Y / r
+        u1, u2 = r - 1.0, Z
+        q = u1 * u1 + u2 * u2
+        if kind == "PD":
+            l1, l2 = p[0] + p[1] ** 2, -1.0
+            a, b = 0.5 * (l1 + l2), 0.5 * (l1 - l2)
+            d1 = (a + b * c) * u1 + b * s * u2 - 0.5 * u2
+            d2 = b * s * u1 + (a - b * c) * u2 + 0.5 * u1
+        else:
+            lam = p[0] + (p[1] - 0.3) ** 2
+            d1 = lam * u1 - p[1] * u2
+            d2 = p[1] * u1 + lam * u2
+        d1, d2 = d1 - q * u1, d2 - q * u2
+        return np.stack([c * d1 - Y, s * d1 + X, d2], axis=-1)
+    return f
+
+
+def twisted(kind: str) -> ODESystem:
+    return ODESystem(_twisted(kind), 3, 2, state_names=("X", "Y", "Z"), par_names=("p0", "p1"))
+
+
+def circle_start(par) -> OrbitStart:
+    t = np.linspace(0.0, 1.0, 41)[:-1]
+    return OrbitStart(t, np.stack([np.cos(2 * np.pi * t), np.sin(2 * np.pi * t), 0 * t], axis=1), 2 * np.pi,
+                      np.asarray(par, float))

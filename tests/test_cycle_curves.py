@@ -1,0 +1,100 @@
+"""Two-parameter curves of cycle bifurcations (f4bif/periodic/cycle_curves.py) against closed forms."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from f4bif.periodic import HopfStart, PeriodicOptions, continue_lpc, continue_ns, continue_pd, continue_periodic
+from f4bif.periodic.batched_rhs import BatchedRHS
+from f4bif.periodic.bordered import CurveSystem
+from f4bif.periodic.switching import _located_orbit
+from support.cycle_curve_problems import bautin, circle_start, twisted
+
+START = {"PD": [-0.5, 0.5], "NS": [-0.5, 0.2]}
+
+
+def _family_point(kind):
+    sysm = twisted(kind)
+    fam = continue_periodic(sysm, circle_start(START[kind]), "p0",
+                            PeriodicOptions(ntst=20, ds=0.05, ds_max=0.1, max_steps=30, p_max=0.2))
+    (sp,) = [s for s in fam.special_points if s.type.value == kind]
+    return sysm, sp
+
+
+@pytest.fixture(scope="module")
+def ns_point():
+    return _family_point("NS")
+
+
+@pytest.fixture(scope="module")
+def pd_point():
+    return _family_point("PD")
+
+
+@pytest.mark.parametrize("kind", ["PD", "NS"])
+def test_defining_jacobian_matches_differences(kind, request):
+    sysm, sp = request.getfixturevalue(f"{kind.lower()}_point")
+    mesh, U, T, full = _located_orbit(sp, ("profile", "mesh", "period", "par"))
+    cs = CurveSystem(BatchedRHS(sysm), mesh, 0, 1, full, kind)
+    th = sp.data.get("ns_angle")
+    z = cs.join(U + 0.01 * np.sin(np.arange(U.size)).reshape(U.shape), 1.01 * T, full[0] + 0.01, full[1],
+                None if th is None else th + 0.02)
+    cs.init_borders(z)
+    r, J, _, _ = cs.linearise(z, U)
+    J = J.toarray()
+    fd = np.empty_like(J)
+    for j in range(z.size):                 # central differences: the test oracle only
+        e = np.zeros(z.size)
+        e[j] = 1e-6
+        fd[:, j] = (cs.linearise(z + e, U)[0] - cs.linearise(z - e, U)[0]) / 2e-6
+    assert np.max(np.abs(J - fd)) < 1e-6
+    k = 2 if kind == "NS" else 1
+    assert np.max(np.abs(J[-k:] - fd[-k:])) < 1e-8 * (1 + np.max(np.abs(J[-k:])))
+
+
+def test_pd_curve_closed_form(pd_point):
+    sysm, pd = pd_point
+    assert abs(pd.parameter["p0"] + 0.25) < 1e-9
+    cur = continue_pd(sysm, pd, ("p0", "p1"), PeriodicOptions(ds=0.05, ds_max=0.1, max_steps=20), p2_range=(-0.8, 0.9))
+    assert cur.kind == "PD curve" and cur.n_points > 10
+    assert "p1 = 0.9 reached" in cur.stop_reason and "p1 = -0.8 reached" in cur.stop_reason
+    assert cur.pb.min() == pytest.approx(-0.8, abs=1e-9) and cur.pb.max() == pytest.approx(0.9, abs=1e-9)
+    assert np.max(np.abs(cur.pa + cur.pb ** 2)) < 1e-8          # p0 = -p1^2
+    assert np.allclose(cur.period, 2 * np.pi, atol=1e-8)
+    assert np.all(np.abs(np.abs(cur.multipliers[:, 1:]).min(axis=1) - np.exp(-2 * np.pi)) < 1e-5)
+
+
+def test_ns_curve_closed_form_angle_and_resonances(ns_point):
+    sysm, ns = ns_point
+    cur = continue_ns(sysm, ns, ("p0", "p1"), PeriodicOptions(ds=0.02, ds_max=0.05, max_steps=40),
+                      p2_range=(0.15, 0.45))
+    assert np.max(np.abs(cur.pa + (cur.pb - 0.3) ** 2)) < 1e-10
+    assert np.max(np.abs(cur.theta - 2 * np.pi * cur.pb)) < 1e-8   # multipliers e^{+-2 pi i p1}
+    found = {s.type.value: s for s in cur.special_points}
+    assert set(found) == {"R3", "R4"}
+    assert found["R4"].status.value == "located" and abs(found["R4"].parameter["p1"] - 0.25) < 1e-8
+    assert found["R3"].status.value == "located" and abs(found["R3"].parameter["p1"] - 1 / 3) < 1e-8
+    assert abs(found["R3"].data["ns_angle"] - 2 * np.pi / 3) < 1e-8
+
+
+def test_lpc_curve_closed_form():
+    sysm = bautin()
+    fam = continue_periodic(sysm, HopfStart(np.zeros(2), np.array([0.0, 1.0])), "b1",
+                            PeriodicOptions(ntst=20, ds=0.02, ds_max=0.05, max_steps=60, p_min=-1, p_max=0.5))
+    (lpc,) = [s for s in fam.special_points if s.type.value == "LPC"]
+    cur = continue_lpc(sysm, lpc, ("b1", "b2"), PeriodicOptions(ds=0.05, ds_max=0.1, max_steps=40),
+                       p2_range=(0.5, 2.0))
+    assert np.max(np.abs(cur.pa + cur.pb ** 2 / 4)) < 1e-10                 # b1 = -b2^2 / 4
+    assert np.max(np.abs(cur.state_max[:, 0] ** 2 - cur.pb / 2)) < 1e-8     # at r^2 = b2 / 2
+    assert cur.special_points == []
+
+
+def test_curve_start_checks(pd_point):
+    sysm, pd = pd_point
+    with pytest.raises(ValueError, match="starts at a located NS point"):
+        continue_ns(sysm, pd, ("p0", "p1"))
+    with pytest.raises(ValueError, match="not detected on a PD curve"):
+        continue_pd(sysm, pd, ("p0", "p1"), tests=("R3",))
+    with pytest.raises(ValueError, match="must differ"):
+        continue_pd(sysm, pd, ("p0", "p0"))
