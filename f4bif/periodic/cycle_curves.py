@@ -523,40 +523,41 @@ def _merge(system, kind, names, parts, opts, branch_id, elapsed) -> CycleCurve:
 
 def continue_lpc(system: ODESystem, start: SpecialPoint, free: tuple, options: PeriodicOptions | None = None, *,
                  directions=(+1, -1), p2_range=(-math.inf, math.inf), tests=TESTS["LPC"],
-                 branch_id: str = "LPC0") -> CycleCurve:
+                 branch_id: str = "LPC0", user_points=()) -> CycleCurve:
     """The LPC curve (fold of cycles) through a located LPC point of `continue_periodic` in free = (a, b).
 
     `options.p_min/p_max` bound a, `p2_range` bounds b, `options.period_max` the period (internal units);
     the step settings, tolerances, weights, adapt_mesh and user_points (values of a) are those of
-    `PeriodicOptions`. Codim-2 points R1, LPPD, LPNS as special points (located or bracketed)."""
+    `PeriodicOptions`; `user_points` are values of b (UZ points, located). Codim-2 points R1, LPPD, LPNS
+    as special points (located or bracketed)."""
     return _continue(system, start, free, "LPC", options, directions=directions, p2_range=p2_range,
-                     tests=tests, branch_id=branch_id)
+                     tests=tests, branch_id=branch_id, user_points=user_points)
 
 
 def continue_pd(system: ODESystem, start: SpecialPoint, free: tuple, options: PeriodicOptions | None = None, *,
                 directions=(+1, -1), p2_range=(-math.inf, math.inf), tests=TESTS["PD"],
-                branch_id: str = "PD0") -> CycleCurve:
+                branch_id: str = "PD0", user_points=()) -> CycleCurve:
     """The PD curve (period doubling) through a located PD point; codim-2 points R2, LPPD, PDNS."""
     return _continue(system, start, free, "PD", options, directions=directions, p2_range=p2_range,
-                     tests=tests, branch_id=branch_id)
+                     tests=tests, branch_id=branch_id, user_points=user_points)
 
 
 def continue_ns(system: ODESystem, start: SpecialPoint, free: tuple, options: PeriodicOptions | None = None, *,
                 directions=(+1, -1), p2_range=(-math.inf, math.inf), tests=TESTS["NS"],
-                branch_id: str = "NS0", theta_weight: float = 1.0) -> CycleCurve:
+                branch_id: str = "NS0", theta_weight: float = 1.0, user_points=()) -> CycleCurve:
     """The NS (torus) curve through a located NS point; the angle theta (multipliers e^{+-i theta}) is an
     unknown, stored per point (`theta`), weighted by `theta_weight` in the arclength norm. Codim-2 points
     R1, R2 (where the curve ends), R3, R4, LPNS, PDNS, NSNS."""
     return _continue(system, start, free, "NS", options, directions=directions, p2_range=p2_range,
-                     tests=tests, branch_id=branch_id, theta_weight=theta_weight)
+                     tests=tests, branch_id=branch_id, theta_weight=theta_weight, user_points=user_points)
 
 
 def continue_fixed_period(system: ODESystem, start, free: tuple, options: PeriodicOptions | None = None, *,
                           par=None, directions=(+1, -1), p2_range=(-math.inf, math.inf),
-                          branch_id: str = "T0") -> CycleCurve:
+                          branch_id: str = "T0", user_points=()) -> CycleCurve:
     """Orbits of the start orbit's period continued in free = (a, b): with a large period, an approximation
     of the homoclinic curve (as MatCont's first approximation of a homoclinic orbit). `start`: a special
     point of `continue_periodic`, or (PeriodicBranch, index) with `par` the full parameter vector (e.g. the
     last orbit of a family stopped at `period_max`)."""
     return _continue(system, start, free, "T", options, par=par, directions=directions, p2_range=p2_range,
-                     tests=(), branch_id=branch_id)
+                     tests=(), branch_id=branch_id, user_points=user_points)
