@@ -98,3 +98,31 @@ def test_curve_start_checks(pd_point):
         continue_pd(sysm, pd, ("p0", "p1"), tests=("R3",))
     with pytest.raises(ValueError, match="must differ"):
         continue_pd(sysm, pd, ("p0", "p0"))
+
+
+def _bt(x, p):        # Bogdanov-Takens normal form x' = y, y' = b1 + b2 x + x^2 - x y
+    x = np.asarray(x)
+    return np.stack([x[..., 1], p[0] + p[1] * x[..., 0] + x[..., 0] ** 2 - x[..., 0] * x[..., 1]], axis=-1)
+
+
+def test_fixed_period_curve_approximates_the_bt_homoclinic_curve():
+    from f4bif.continuation.system import ODESystem
+    from f4bif.periodic import continue_fixed_period
+    sysm = ODESystem(_bt, 2, 2, par_names=("b1", "b2"))
+    par = np.array([0.0, -0.5])
+    with pytest.warns(UserWarning, match="homoclinic"):
+        fam = continue_periodic(sysm, HopfStart(np.zeros(2), par), "b1",
+                                PeriodicOptions(ntst=80, ds=0.01, ds_max=0.5, max_steps=400, period_max=400.0,
+                                                weights=(0.01, 1.0)))
+    assert fam.stop_reason.startswith("period_max (400) reached")
+    values = (-0.4, -0.2, -0.1, -0.05, -0.02)
+    cur = continue_fixed_period(sysm, (fam, -1), ("b1", "b2"), PeriodicOptions(ds=0.01, ds_max=0.05, max_steps=200),
+                                par=par, p2_range=(-0.6, -0.02), user_points=values)
+    assert cur.kind == "fixed-period curve" and np.allclose(cur.period, 400.0, atol=1e-8)
+    uz = sorted((sp.parameter["b2"], sp.parameter["b1"]) for sp in cur.special_points if sp.type.value == "UZ")
+    assert np.allclose([b2 for b2, _ in uz], sorted(values), atol=1e-9)
+    # the homoclinic curve b1 = -(6/25) b2^2 + O(|b2|^3): the ratio's gap closes linearly in b2 (measured
+    # 0.0111, 0.0057, 0.0029, 0.0014, 0.0006)
+    gaps = [abs(b1 / b2 ** 2 + 6 / 25) for b2, b1 in uz]
+    assert all(g <= 0.03 * abs(b2) + 2e-4 for g, (b2, _) in zip(gaps, uz)), gaps
+    assert gaps == sorted(gaps, reverse=True)
