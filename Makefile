@@ -4,7 +4,7 @@ VENV    := .venv
 VPY     := $(VENV)/bin/python
 STAMP   := $(VENV)/.installed
 SYSSTAMP := $(VENV)/.system-packages
-FIGS    := fig1 fig2 fig3 fig4 fig5 fig6 fig7 fig8 fig9 fig10 fig11
+FIGS    := fig1 fig2 fig3 fig4 fig5 fig6 fig7 fig8 fig9 fig10 fig11 fig12
 PYTEST_ARGS ?=
 
 .PHONY: all venv system-packages test figures f16 bench clean $(FIGS)

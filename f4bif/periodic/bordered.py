@@ -4,7 +4,7 @@ Unknowns z = (U, T, p_a, p_b) (and the NS angle theta), with U the NTST*NCOL+1 n
 `Collocation`. Equations: the collocation residuals, periodicity u(0) = u(1), the integral phase condition
 and one defining condition (two real ones, Re g and Im g, for NS):
 
-- LPC, PD, NS: g = 0, the last component of the solution of the bordered system
+- LPC, PD, NS: g = 0 (for NS: Re g = 0 and Im g / sin(theta) = 0), the last component of the solution of the bordered system
 
       [ J(theta)  b ] [ v ]   [ 0 ]
       [ c^T       0 ] [ g ] = [ 1 ],
@@ -14,7 +14,7 @@ and one defining condition (two real ones, Re g and Im g, for NS):
   and the phase row. J(theta) is singular exactly when e^{i theta} is a Floquet multiplier (for
   theta = 0: when the trivial multiplier is double, a fold of cycles; the T column and the phase row
   remove the trivial multiplier from the count). LPC: theta = 0; PD: theta = pi; NS: theta an unknown
-  and b, c, v, g complex (minimally augmented systems, as MatCont's LPC, PD and NS curves of cycles).
+  and v, g complex (minimally augmented systems, as MatCont's LPC, PD and NS curves of cycles).
   For PD and NS the phase row of J(theta) is <v(0), q> with q the vector field at u(0) of the last
   accepted orbit (a fixed row, as the borders).
   The borders b, c are refreshed to the left and right null vectors at every accepted point.
@@ -37,6 +37,14 @@ from f4bif.periodic.collocation import Collocation, Mesh
 # Central-difference step on the exact Jacobians along a unit direction, relative to 1 + max|x|
 H2 = 1e-5
 NULL_ITERATIONS = 3     # inverse iterations for the initial borders
+SIN_MIN = 1e-10         # |sin(theta)| used at theta within 1e-10 of 0 or pi
+
+
+def _real_part(v: np.ndarray) -> np.ndarray:
+    """Re(v e^{i phi}) / |.|, phi maximising the norm of the real part (v itself when real)."""
+    if np.iscomplexobj(v):
+        v = np.real(v * np.exp(-0.5j * np.angle(np.sum(v * v))))
+    return np.asarray(v, dtype=float) / np.linalg.norm(v)
 
 
 class CurveSystem:
@@ -198,9 +206,11 @@ class CurveSystem:
         self.q = f0 / max(float(np.linalg.norm(f0)), 1e-300)
 
     def set_borders(self, v, w) -> None:
-        """b = conj(w) / |w|, c = conj(v) / |v| (so that w^T b and c^T v are real and positive)."""
-        self.c = np.conj(v) / np.linalg.norm(v)
-        self.b = np.conj(w) / np.linalg.norm(w)
+        """Real borders c, b: the real parts of v and w, each turned in the complex plane so that its real
+        part is largest, normalised (real v, w: c = v / |v|, b = w / |w|). Real borders make the NS test
+        g(e^{-i theta}) the conjugate of g(e^{i theta}), so that Im g / sin(theta) is smooth."""
+        self.c = _real_part(v)
+        self.b = _real_part(w)
 
     def bordered(self, lin, gph, theta):
         """(g, v, w) of the bordered system at the linearisation `lin` and angle theta."""
@@ -271,8 +281,15 @@ class CurveSystem:
         g, v, w = self.bordered(lin, gph, theta)
         dg = self.test_gradient(lin, v, w, theta)
         if self.kind == "NS":
-            res = np.concatenate([lin["r"], [g.real, g.imag]])
-            rows = [dg.real, dg.imag]
+            # Im g is odd in theta about 0 and pi: H = Im g / sin(theta) keeps the curve regular where the
+            # pair e^{+-i theta} meets at +1 or -1 (R1, R2), where Im g = 0 has a second branch theta = 0, pi
+            sn = np.sin(theta)
+            sn = sn if abs(sn) > SIN_MIN else (SIN_MIN if sn >= 0 else -SIN_MIN)
+            H = g.imag / sn
+            dH = dg.imag / sn
+            dH[self.nU + 3] = (dg.imag[self.nU + 3] - H * np.cos(theta)) / sn
+            res = np.concatenate([lin["r"], [g.real, H]])
+            rows = [dg.real, dH]
         else:
             res = np.append(lin["r"], float(np.real(g)))
             rows = [np.real(dg)]

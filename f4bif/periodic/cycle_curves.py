@@ -42,6 +42,9 @@ KINDS = {"LPC": "LPC curve", "PD": "PD curve", "NS": "NS curve", "T": "fixed-per
 TESTS = {"LPC": ("R1", "LPPD", "LPNS"), "PD": ("R2", "LPPD", "PDNS"),
          "NS": ("R1", "R2", "R3", "R4", "LPNS", "PDNS", "NSNS"), "T": ()}
 ENDS_NS = ("R1", "R2")          # an NS curve ends there
+# the points a curve may start from: its own bifurcation of a cycle family, or a codim-2 point on another
+# curve that lies on it (R1 of an NS curve lies on an LPC curve, R2 on a PD curve)
+STARTS = {"LPC": ("LPC", "R1", "LPPD", "LPNS"), "PD": ("PD", "R2", "LPPD", "PDNS"), "NS": ("NS",)}
 
 
 @dataclass
@@ -376,9 +379,9 @@ def _start(system, start, par, free: tuple, kind: str):
     """(mesh, U, T, full par, theta) of the start orbit: a located special point of `continue_periodic`
     (LPC, PD, NS; any for a fixed-period curve) or a (PeriodicBranch, index) pair with `par`."""
     if isinstance(start, SpecialPoint):
-        need = {"LPC": PointType.LPC, "PD": PointType.PD, "NS": PointType.NS}.get(kind)
-        if need is not None and start.type != need:
-            raise ValueError(f"a {KINDS[kind]} starts at a located {need.value} point, not {start.type.value}")
+        need = STARTS.get(kind)
+        if need is not None and start.type.value not in need:
+            raise ValueError(f"a {KINDS[kind]} starts at a located {' or '.join(need)} point, not {start.type.value}")
         mesh, U, T, full = _located_orbit(start, ("profile", "mesh", "period", "par"))
         theta = start.data.get("ns_angle") if kind == "NS" else None
         if kind == "NS" and theta is None:
@@ -402,7 +405,7 @@ def _start(system, start, par, free: tuple, kind: str):
 
 def _continue(system: ODESystem, start, free, kind: str, options, *, par=None, directions=(+1, -1),
               p2_range=(-math.inf, math.inf), tests=None, branch_id=None, theta_weight=1.0,
-              user_points=()) -> CycleCurve:
+              user_points=(), ntst=None) -> CycleCurve:
     opts = PeriodicOptions() if options is None else options
     if len(free) != 2:
         raise ValueError(f"a two-parameter curve needs two free parameters, got {free!r}")
@@ -418,6 +421,9 @@ def _continue(system: ODESystem, start, free, kind: str, options, *, par=None, d
     if not lo < hi:
         raise ValueError(f"`p2_range` ({lo}, {hi}) must have lo < hi")
     mesh, U, T, full, theta = _start(system, start, par, free, kind)
+    if ntst is not None and int(ntst) != mesh.ntst:
+        new = adapted_mesh(mesh, U, int(ntst))
+        U, mesh = remesh(mesh, U, new), new
     if opts.check_jacobian:
         system.check_jacobians(U[0], full, [ia, ib])
     t0 = time.perf_counter()
@@ -516,6 +522,7 @@ def _merge(system, kind, names, parts, opts, branch_id, elapsed) -> CycleCurve:
     sps.sort(key=lambda p: p.index)
     o = opts.to_dict()
     o["elapsed_s"] = elapsed
+    o["par_names"] = list(system.par_names)
     return CycleCurve(branch_id, KINDS[kind], names, tuple(system.state_names), out["pa"], out["pb"],
                       out["period"], out["theta"], out["s"], mu, smax, smin, mesh, prof, sps,
                       "; ".join(reasons), o)
@@ -523,7 +530,7 @@ def _merge(system, kind, names, parts, opts, branch_id, elapsed) -> CycleCurve:
 
 def continue_lpc(system: ODESystem, start: SpecialPoint, free: tuple, options: PeriodicOptions | None = None, *,
                  directions=(+1, -1), p2_range=(-math.inf, math.inf), tests=TESTS["LPC"],
-                 branch_id: str = "LPC0", user_points=()) -> CycleCurve:
+                 branch_id: str = "LPC0", user_points=(), ntst: int | None = None) -> CycleCurve:
     """The LPC curve (fold of cycles) through a located LPC point of `continue_periodic` in free = (a, b).
 
     `options.p_min/p_max` bound a, `p2_range` bounds b, `options.period_max` the period (internal units);
@@ -531,33 +538,33 @@ def continue_lpc(system: ODESystem, start: SpecialPoint, free: tuple, options: P
     `PeriodicOptions`; `user_points` are values of b (UZ points, located). Codim-2 points R1, LPPD, LPNS
     as special points (located or bracketed)."""
     return _continue(system, start, free, "LPC", options, directions=directions, p2_range=p2_range,
-                     tests=tests, branch_id=branch_id, user_points=user_points)
+                     tests=tests, branch_id=branch_id, user_points=user_points, ntst=ntst)
 
 
 def continue_pd(system: ODESystem, start: SpecialPoint, free: tuple, options: PeriodicOptions | None = None, *,
                 directions=(+1, -1), p2_range=(-math.inf, math.inf), tests=TESTS["PD"],
-                branch_id: str = "PD0", user_points=()) -> CycleCurve:
+                branch_id: str = "PD0", user_points=(), ntst: int | None = None) -> CycleCurve:
     """The PD curve (period doubling) through a located PD point; codim-2 points R2, LPPD, PDNS."""
     return _continue(system, start, free, "PD", options, directions=directions, p2_range=p2_range,
-                     tests=tests, branch_id=branch_id, user_points=user_points)
+                     tests=tests, branch_id=branch_id, user_points=user_points, ntst=ntst)
 
 
 def continue_ns(system: ODESystem, start: SpecialPoint, free: tuple, options: PeriodicOptions | None = None, *,
                 directions=(+1, -1), p2_range=(-math.inf, math.inf), tests=TESTS["NS"],
-                branch_id: str = "NS0", theta_weight: float = 1.0, user_points=()) -> CycleCurve:
+                branch_id: str = "NS0", theta_weight: float = 1.0, user_points=(), ntst: int | None = None) -> CycleCurve:
     """The NS (torus) curve through a located NS point; the angle theta (multipliers e^{+-i theta}) is an
     unknown, stored per point (`theta`), weighted by `theta_weight` in the arclength norm. Codim-2 points
     R1, R2 (where the curve ends), R3, R4, LPNS, PDNS, NSNS."""
     return _continue(system, start, free, "NS", options, directions=directions, p2_range=p2_range,
-                     tests=tests, branch_id=branch_id, theta_weight=theta_weight, user_points=user_points)
+                     tests=tests, branch_id=branch_id, theta_weight=theta_weight, user_points=user_points, ntst=ntst)
 
 
 def continue_fixed_period(system: ODESystem, start, free: tuple, options: PeriodicOptions | None = None, *,
                           par=None, directions=(+1, -1), p2_range=(-math.inf, math.inf),
-                          branch_id: str = "T0", user_points=()) -> CycleCurve:
+                          branch_id: str = "T0", user_points=(), ntst: int | None = None) -> CycleCurve:
     """Orbits of the start orbit's period continued in free = (a, b): with a large period, an approximation
     of the homoclinic curve (as MatCont's first approximation of a homoclinic orbit). `start`: a special
     point of `continue_periodic`, or (PeriodicBranch, index) with `par` the full parameter vector (e.g. the
     last orbit of a family stopped at `period_max`)."""
     return _continue(system, start, free, "T", options, par=par, directions=directions, p2_range=p2_range,
-                     tests=(), branch_id=branch_id, user_points=user_points)
+                     tests=(), branch_id=branch_id, user_points=user_points, ntst=ntst)
