@@ -126,3 +126,27 @@ def test_fixed_period_curve_approximates_the_bt_homoclinic_curve():
     gaps = [abs(b1 / b2 ** 2 + 6 / 25) for b2, b1 in uz]
     assert all(g <= 0.03 * abs(b2) + 2e-4 for g, (b2, _) in zip(gaps, uz)), gaps
     assert gaps == sorted(gaps, reverse=True)
+
+
+def test_codim2_points_on_pd_and_ns_curves():
+    # PD curve p0 = -p1^2: a second multiplier at -1 at p1 = 0.7 (R2), one at +1 at p1 = 0.6 (LPPD)
+    sysm = twisted("PD", lam2_at=0.7, w_at=0.6)
+    fam = continue_periodic(sysm, circle_start([-0.5, 0.5], 4), "p0",
+                            PeriodicOptions(ntst=20, ds=0.05, ds_max=0.1, max_steps=30, p_max=0.2))
+    pd = next(s for s in fam.special_points if s.type.value == "PD")
+    cur = continue_pd(sysm, pd, ("p0", "p1"), PeriodicOptions(ds=0.05, ds_max=0.1, max_steps=20), p2_range=(0.3, 0.8))
+    found = {s.type.value: s for s in cur.special_points}
+    assert set(found) == {"R2", "LPPD"}, cur.special_points
+    assert all(s.status.value == "located" for s in found.values())
+    assert abs(found["R2"].parameter["p1"] - 0.7) < 1e-7 and abs(found["LPPD"].parameter["p1"] - 0.6) < 1e-7
+    # NS curve: a multiplier at +1 at p1 = 0.4 (LPNS) besides R3 and R4
+    sysm = twisted("NS", w_at=0.4)
+    fam = continue_periodic(sysm, circle_start([-0.5, 0.2], 4), "p0",
+                            PeriodicOptions(ntst=20, ds=0.05, ds_max=0.1, max_steps=30, p_max=0.2))
+    ns = next(s for s in fam.special_points if s.type.value == "NS")
+    cur = continue_ns(sysm, ns, ("p0", "p1"), PeriodicOptions(ds=0.02, ds_max=0.05, max_steps=40),
+                      p2_range=(0.15, 0.45), directions=(1,))
+    found = {s.type.value: s for s in cur.special_points}
+    assert set(found) == {"R4", "R3", "LPNS"}, cur.special_points
+    assert found["LPNS"].status.value == "located" and abs(found["LPNS"].parameter["p1"] - 0.4) < 1e-7
+    assert abs(found["LPNS"].data["ns_angle"] - 0.8 * np.pi) < 1e-6

@@ -30,7 +30,7 @@ def bautin() -> ODESystem:
     return ODESystem(_bautin, 2, 2, state_names=("x", "y"), par_names=("b1", "b2"))
 
 
-def _twisted(kind):
+def _twisted(kind, lam2_at=None, w_at=None):
     def f(x, p):
         x = np.asarray(x)
         X, Y, Z = x[..., 0], x[..., 1], x[..., 2]
@@ -39,7 +39,7 @@ def _twisted(kind):
         u1, u2 = r - 1.0, Z
         q = u1 * u1 + u2 * u2
         if kind == "PD":
-            l1, l2 = p[0] + p[1] ** 2, -1.0
+            l1, l2 = p[0] + p[1] ** 2, (-1.0 if lam2_at is None else p[1] - lam2_at)
             a, b = 0.5 * (l1 + l2), 0.5 * (l1 - l2)
             d1 = (a + b * c) * u1 + b * s * u2 - 0.5 * u2
             d2 = b * s * u1 + (a - b * c) * u2 + 0.5 * u1
@@ -48,15 +48,23 @@ def _twisted(kind):
             d1 = lam * u1 - p[1] * u2
             d2 = p[1] * u1 + lam * u2
         d1, d2 = d1 - q * u1, d2 - q * u2
-        return np.stack([c * d1 - Y, s * d1 + X, d2], axis=-1)
+        out = [c * d1 - Y, s * d1 + X, d2]
+        if w_at is not None:
+            W = x[..., 3]
+            out.append((p[1] - w_at) * W - W ** 3)
+        return np.stack(out, axis=-1)
     return f
 
 
-def twisted(kind: str) -> ODESystem:
-    return ODESystem(_twisted(kind), 3, 2, state_names=("X", "Y", "Z"), par_names=("p0", "p1"))
+def twisted(kind: str, lam2_at: float | None = None, w_at: float | None = None) -> ODESystem:
+    """`lam2_at` (PD): the second transverse rate is p1 - lam2_at (a second multiplier at -1 where p1 =
+    lam2_at, R2 on the PD curve); `w_at`: a fourth state w' = (p1 - w_at) w - w^3, a multiplier
+    exp(2 pi (p1 - w_at)) that reaches +1 at p1 = w_at (LPPD on the PD curve, LPNS on the NS curve)."""
+    names = ("X", "Y", "Z") + (("W",) if w_at is not None else ())
+    return ODESystem(_twisted(kind, lam2_at, w_at), len(names), 2, state_names=names, par_names=("p0", "p1"))
 
 
-def circle_start(par) -> OrbitStart:
+def circle_start(par, n: int = 3) -> OrbitStart:
     t = np.linspace(0.0, 1.0, 41)[:-1]
-    return OrbitStart(t, np.stack([np.cos(2 * np.pi * t), np.sin(2 * np.pi * t), 0 * t], axis=1), 2 * np.pi,
-                      np.asarray(par, float))
+    cols = [np.cos(2 * np.pi * t), np.sin(2 * np.pi * t)] + [0 * t] * (n - 2)
+    return OrbitStart(t, np.stack(cols, axis=1), 2 * np.pi, np.asarray(par, float))
