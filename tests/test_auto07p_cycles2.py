@@ -1,6 +1,7 @@
-"""Two-parameter curves of cycle bifurcations against AUTO-07p (ISW=2 from its TR and PD labels): the torus
-curve of Langford's system in (alpha, beta) with its angle, and the period-doubling curve of Roessler's in
-(a, b); the torus curve's 1:2 resonance where AUTO-07p's curve turns back (theta passing pi)."""
+"""Two-parameter curves of cycle bifurcations against AUTO-07p (ISW=2 from its TR, PD and LP labels): the
+torus curve of Langford's system in (alpha, beta) with its angle, the period-doubling curve of Roessler's in
+(a, b), the torus curve's 1:2 resonance where AUTO-07p's curve turns back (theta passing pi), and the fold
+of cycles of the Bautin normal form (closed form b1 = -b2^2 / 4) against both."""
 
 from __future__ import annotations
 
@@ -102,3 +103,59 @@ def test_cycle_curve_matches_auto(typ):
         assert r2.status.value == "located" and abs(r2.data["ns_angle"] - np.pi) < 1e-8
         assert abs(r2.parameter["beta"] - bmax) <= 1e-3 * bmax, (r2.parameter, bmax)
         assert bmax <= r2.parameter["beta"] + 1e-9          # AUTO's points lie on the curve below the turn
+
+
+BAUTIN_BODY = """  DOUBLE PRECISION R2, A
+  R2=U(1)**2+U(2)**2
+  A=PAR(1)+PAR(2)*R2-R2**2
+  F(1)=A*U(1)-U(2)
+  F(2)=U(1)+A*U(2)
+"""
+
+
+def _bautin(x, p):
+    x = np.asarray(x)
+    r2 = x[..., 0] ** 2 + x[..., 1] ** 2
+    a = p[0] + p[1] * r2 - r2 * r2
+    return np.stack([a * x[..., 0] - x[..., 1], x[..., 0] + a * x[..., 1]], axis=-1)
+
+
+@needs_auto
+def test_lpc_curve_matches_auto_and_the_closed_form():
+    from f4bif.auto07p.runner import AutoSession
+    from f4bif.periodic import HopfStart, continue_lpc
+    from support.auto_problems import fortran_source
+    values = (0.8, 1.5, 2.0)
+    par0 = np.array([-0.5, 1.0])
+    with AutoSession("bautin", fortran_source(BAUTIN_BODY, np.zeros(2), par0)) as s:
+        s.run(dict(NDIM=2, IPS=1, ICP=[1], ILP=1, ISP=1, ISW=1, NMX=100, NPR=1000, DS=0.01, DSMIN=1e-5,
+                   DSMAX=0.05, UZSTOP={1: [-0.5, 0.5]}, **TIGHT), run_name="eq")
+        c = dict(NDIM=2, IPS=2, ICP=[1, 11], NTST=20, NCOL=4, ILP=1, ISP=2, ISW=1, NMX=200, NPR=1000, DS=0.01,
+                 DSMIN=1e-6, DSMAX=0.05, UZSTOP={1: [-1.0, 0.5]}, **TIGHT)
+        r = s.run(c, run_name="po", restart=("eq", "HB"))
+        c2 = dict(c, **CODIM2, UZR={2: list(values)})
+        c2["UZSTOP"] = {1: [-2.0, 0.5], 2: [0.5, 2.5]}
+        start = s.run(dict(c2, DS=0.01), run_name="st", restart=("po", r.output.of_type("LPC")[0]["label"]))
+        ref = {}
+        for ds in (0.01, -0.01):
+            run = s.run(dict(c2, DS=ds), run_name="fw" if ds > 0 else "bw",
+                        restart=("st", start.output.solutions[-1].label))
+            for p in run.output.of_type("UZ"):
+                b2 = float(p["solution"].par[1])
+                key = min(values, key=lambda v: abs(v - b2))
+                if abs(key - b2) < 1e-5:
+                    ref[key] = float(p["solution"].par[0])
+    assert sorted(ref) == sorted(values), ref
+    sysm = ODESystem(_bautin, 2, 2, par_names=("b1", "b2"))
+    fam = continue_periodic(sysm, HopfStart(np.zeros(2), np.array([0.0, 1.0])), "b1",
+                            PeriodicOptions(ntst=20, ds=0.02, ds_max=0.05, max_steps=60, p_min=-1, p_max=0.5))
+    lpc = next(sp for sp in fam.special_points if sp.type.value == "LPC")
+    cur = continue_lpc(sysm, lpc, ("b1", "b2"), PeriodicOptions(ds=0.05, ds_max=0.1, max_steps=40),
+                       p2_range=(0.5, 2.5), user_points=values)
+    ours = {round(sp.parameter["b2"], 9): sp.parameter["b1"] for sp in cur.special_points if sp.type.value == "UZ"}
+    for b2, b1_auto in ref.items():
+        exact = -b2 ** 2 / 4
+        assert abs(ours[round(b2, 9)] - exact) <= 1e-10, (b2, ours[round(b2, 9)])
+        # measured: AUTO-07p's b1 within 1.5e-8 (relative) of the closed form, f4bif's within 2e-14
+        assert abs(b1_auto - exact) <= 1e-7 * abs(exact), (b2, b1_auto, exact)
+        assert abs(ours[round(b2, 9)] - b1_auto) <= 1e-7 * abs(exact)
