@@ -54,17 +54,16 @@ def run(results_dir: pathlib.Path) -> list[ReportRow]:
         f"through delta_stab = {PAPER_TORUS_DEG} deg at delta_a = 0",
         f"{ns.n_points} points, delta_stab {_deg(a, ns.pa.min()):.2f} to {_deg(a, ns.pa.max()):.2f} deg, delta_a "
         f"{_deg(b, ns.pb.min()):.2f} to {_deg(b, ns.pb.max()):.2f} deg; delta_stab = {_deg(a, at0):.3f} deg at "
-        f"delta_a = 0; angle {ns.theta.min():.3f}-{ns.theta.max():.3f} rad",
+        f"delta_a = 0; angle {max(ns.theta.min(), 0.0):.3f} to {ns.theta.max():.3f} rad",
         f"±{TOL_TORUS_DEG} deg", abs(_deg(a, at0) - PAPER_TORUS_DEG) <= TOL_TORUS_DEG, dt,
         f"ends: {ns.stop_reason}; R1: " + ("; ".join(f"{_where(sp, ns.parameter_names)} {sp.status.value}"
                                            for sp in r1) or "none") + f"; figure {path}"))
-    lpc = next((c for c in res.curves if c.kind == "LPC curve"), None)
-    if lpc is not None:
-        pts = [sp for sp in lpc.special_points]
+    timings = ", ".join(f"{k} {v:.1f}" for k, v in res.timings.items())
+    for k, lpc in enumerate(c for c in res.curves if c.kind == "LPC curve"):
+        pts = ("; ".join(f"{sp.type.value} {_where(sp, lpc.parameter_names)} {sp.status.value}"
+                         for sp in lpc.special_points) or "no codim-2 point")
         rows.append(ReportRow(
-            "C2b", "fold of cycles (LPC) curve through the R1 where the NS curve ends", "not in the paper",
-            f"{lpc.n_points} points, delta_stab {_deg(a, lpc.pa.min()):.2f} to {_deg(a, lpc.pa.max()):.2f} deg; "
-            + ("; ".join(f"{sp.type.value} {_where(sp, lpc.parameter_names)} {sp.status.value}" for sp in pts)
-               or "no codim-2 point"),
-            "", None, None, f"ends: {lpc.stop_reason}; timings {', '.join(f'{k} {v:.1f}' for k, v in res.timings.items())}"))
+            f"C2{'bcd'[k]}", "fold of cycles (LPC) curve through an R1 where the NS curve ends", "not in the paper",
+            f"{lpc.n_points} points, delta_stab {_deg(a, lpc.pa.min()):.2f} to {_deg(a, lpc.pa.max()):.2f} deg; {pts}",
+            "", None, None, f"ends: {lpc.stop_reason}; timings (s) {timings}"))
     return rows

@@ -249,7 +249,7 @@ class CurveTracer(Tracer):
     def detect(self, prev: _Pt, new: _Pt, ds: float, index: int) -> Detected:
         cs = self.eng.cs
         Uref = cs.split(prev.z)[0]
-        found, stop = [], None
+        found, stop, end = [], None, None
         for name, f1 in new.psi.items():
             f0 = prev.psi.get(name)
             if f0 is None or not (np.isfinite(f0) and np.isfinite(f1)) or f0 * f1 >= 0:
@@ -273,7 +273,10 @@ class CurveTracer(Tracer):
             found.append(self._special(PointType(name), pt, index, ok, width, s, prev.s))
             if cs.kind == "NS" and name in ENDS_NS and stop is None:
                 stop = f"{name} reached (the NS curve ends; theta = {cs.theta(pt.z):.6g})"
+                end = pt if ok else None
         found += self._users(prev, new, ds, index, Uref)
+        if end is not None:                   # the curve ends on the located point, not beyond it
+            return Detected(found=found, inserted=[end], stop=stop, keep_new=False)
         return Detected(found=found, stop=stop)
 
     def _users(self, prev, new, ds, index, Uref) -> list:

@@ -1,5 +1,5 @@
 """Two-parameter curves of cycle bifurcations of a case's cycle family: the NS (torus) curve through the
-family's first torus point and the LPC curve through the 1:1 resonance (R1) where that NS curve ends."""
+family's first torus point and the LPC curves through the 1:1 resonances (R1) where that NS curve ends."""
 
 from __future__ import annotations
 
@@ -19,13 +19,15 @@ from f4bif.runs.periodic import equilibrium_branch, hopf_points
 # Settings of the curves (internal units; the arclength norm of `PeriodicOptions`)
 CURVE_OPTIONS = PeriodicOptions(ds=0.02, ds_min=1e-4, ds_max=0.5, max_steps=40, newton_tol=1e-8,
                                 locate_tol=1e-6)
-LPC_STEPS = 15          # steps each way of the LPC curve from R1
+LPC_STEPS = 15          # steps each way of the LPC curves from the R1 points
+THETA_WEIGHT = 5.0      # weight of the NS angle in the arclength norm: shorter steps where it turns fast,
+                        # near the 1:1 resonances where the wing-rock torus curve ends
 
 
 @dataclass(repr=False)
 class CycleCurvesResult(ShortRepr):
     """The equilibrium branch, the cycle family (continued to its first torus point) and the curves
-    (`f4bif.periodic.CycleCurve`: the NS curve, then the LPC curve through its R1 if there is one)."""
+    (`f4bif.periodic.CycleCurve`: the NS curve, then the LPC curves through its located R1 points)."""
 
     equilibria: Branch
     family: PeriodicBranch
@@ -39,10 +41,11 @@ class CycleCurvesResult(ShortRepr):
 
 def run_cycle_curves(case: Case, second: str, p2_range: tuple[float, float], *,
                      options: PeriodicOptions = CURVE_OPTIONS, lpc_steps: int = LPC_STEPS,
-                     progress: Progress | None = None) -> CycleCurvesResult:
+                     theta_weight: float = THETA_WEIGHT, max_lpc: int = 1, progress: Progress | None = None) -> CycleCurvesResult:
     """For a validated case with a `periodic` section: the family from its Hopf point to the first NS
     point, the NS curve in (free parameter, `second`) with `second` in `p2_range` (internal units), and
-    the LPC curve through the first located R1 of the NS curve."""
+    the LPC curves through the first `max_lpc` located R1 points where the NS curve ends (the NS curve of
+    a laterally symmetric aircraft in (delta_stab, delta_a) is symmetric: its two R1 are mirror images)."""
     say = progress or say_nothing
     case.require("periodic", "cycle curves")
     case.require("free_parameter", "cycle curves")
@@ -72,16 +75,18 @@ def run_cycle_curves(case: Case, second: str, p2_range: tuple[float, float], *,
         say("NS curve")
         t1 = time.perf_counter()
         bounded = options.replace(p_min=case.free.min, p_max=case.free.max)
-        cur = continue_ns(system, ns[0], free, bounded, p2_range=(lo, hi), branch_id="NS0")
+        cur = continue_ns(system, ns[0], free, bounded, p2_range=(lo, hi), branch_id="NS0",
+                          theta_weight=theta_weight)
         timings["ns_curve_s"] = time.perf_counter() - t1
         out.curves.append(cur)
         r1 = [sp for sp in cur.special_points if sp.type == PointType.R1 and sp.status == PointStatus.LOCATED]
-        if r1:
+        t1 = time.perf_counter()
+        for k, sp in enumerate(r1[:max_lpc]):
             say("LPC curve")
-            t1 = time.perf_counter()
-            out.curves.append(continue_lpc(system, r1[0], free, bounded.replace(max_steps=lpc_steps),
-                                           p2_range=(lo, hi), branch_id="LPC0"))
-            timings["lpc_curve_s"] = time.perf_counter() - t1
+            out.curves.append(continue_lpc(system, sp, free, bounded.replace(max_steps=lpc_steps),
+                                           p2_range=(lo, hi), branch_id=f"LPC{k}"))
+        if r1:
+            timings["lpc_curves_s"] = time.perf_counter() - t1
     out.runtime_s = time.perf_counter() - t0
     out.timings = timings
     return out
