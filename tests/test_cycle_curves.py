@@ -150,3 +150,12 @@ def test_codim2_points_on_pd_and_ns_curves():
     assert set(found) == {"R4", "R3", "LPNS"}, cur.special_points
     assert found["LPNS"].status.value == "located" and abs(found["LPNS"].parameter["p1"] - 0.4) < 1e-7
     assert abs(found["LPNS"].data["ns_angle"] - 0.8 * np.pi) < 1e-6
+
+
+def test_cycle_curve_figure(ns_point, tmp_path):
+    from f4bif.plot.cycles2 import save_cycle_curves
+    sysm, ns = ns_point
+    cur = continue_ns(sysm, ns, ("p0", "p1"), PeriodicOptions(ds=0.02, ds_max=0.05, max_steps=15),
+                      p2_range=(0.15, 0.3))
+    path = save_cycle_curves(str(tmp_path / "ns.png"), [cur], starts=[ns], title="NS curve")
+    assert (tmp_path / "ns.png").stat().st_size > 5000 and path.endswith("ns.png")
