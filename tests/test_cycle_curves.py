@@ -98,6 +98,8 @@ def test_curve_start_checks(pd_point):
         continue_pd(sysm, pd, ("p0", "p1"), tests=("R3",))
     with pytest.raises(ValueError, match="must differ"):
         continue_pd(sysm, pd, ("p0", "p0"))
+    with pytest.raises(ValueError, match=r"the start \(p1 = 0.5\) lies outside its range \[0.6, 0.9\]"):
+        continue_pd(sysm, pd, ("p0", "p1"), p2_range=(0.6, 0.9))
 
 
 def _bt(x, p):        # Bogdanov-Takens normal form x' = y, y' = b1 + b2 x + x^2 - x y

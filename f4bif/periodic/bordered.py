@@ -2,9 +2,10 @@
 
 Unknowns z = (U, T, p_a, p_b) (and the NS angle theta), with U the NTST*NCOL+1 node values as in
 `Collocation`. Equations: the collocation residuals, periodicity u(0) = u(1), the integral phase condition
-and one defining condition (two real ones, Re g and Im g, for NS):
+and the defining condition (two real equations for NS):
 
-- LPC, PD, NS: g = 0 (for NS: Re g = 0 and Im g / sin(theta) = 0), the last component of the solution of the bordered system
+- LPC, PD, NS: g = 0 (for NS: Re g = 0 and Im g / sin(theta) = 0), g the last component of the solution
+  of the bordered system
 
       [ J(theta)  b ] [ v ]   [ 0 ]
       [ c^T       0 ] [ g ] = [ 1 ],
@@ -246,7 +247,7 @@ class CurveSystem:
         V = vcol.reshape(-1, n)
         Wc = w[:nc].reshape(-1, n)
         X, par, T = lin["X"], lin["par"], lin["T"]
-        A, f, Ba, Bb = lin["A"], lin["f"], lin["Ba"], lin["Bb"]
+        A, Ba, Bb = lin["A"], lin["Ba"], lin["Bb"]
         Q, Pa, Pb = self._second(X, par, V.real)
         if self.complex and np.any(V.imag):
             Qi, Pai, Pbi = self._second(X, par, V.imag)

@@ -427,6 +427,11 @@ def _continue(system: ODESystem, start, free, kind: str, options, *, par=None, d
     if ntst is not None and int(ntst) != mesh.ntst:
         new = adapted_mesh(mesh, U, int(ntst))
         U, mesh = remesh(mesh, U, new), new
+    for i, (a, b) in ((ia, (opts.p_min, opts.p_max)), (ib, (lo, hi))):
+        if not a <= full[i] <= b:
+            name = system.par_names[i]
+            raise ValueError(f"the start ({system.shown(name, full[i])}) lies outside its range "
+                             f"[{system.shown_value(name, a)}, {system.shown_value(name, b)}]")
     if opts.check_jacobian:
         system.check_jacobians(U[0], full, [ia, ib])
     t0 = time.perf_counter()
@@ -554,7 +559,8 @@ def continue_pd(system: ODESystem, start: SpecialPoint, free: tuple, options: Pe
 
 def continue_ns(system: ODESystem, start: SpecialPoint, free: tuple, options: PeriodicOptions | None = None, *,
                 directions=(+1, -1), p2_range=(-math.inf, math.inf), tests=TESTS["NS"],
-                branch_id: str = "NS0", theta_weight: float = 1.0, user_points=(), ntst: int | None = None) -> CycleCurve:
+                branch_id: str = "NS0", theta_weight: float = 1.0, user_points=(),
+                ntst: int | None = None) -> CycleCurve:
     """The NS (torus) curve through a located NS point; the angle theta (multipliers e^{+-i theta}) is an
     unknown, stored per point (`theta`), weighted by `theta_weight` in the arclength norm. Codim-2 points
     R1, R2 (where the curve ends), R3, R4, LPNS, PDNS, NSNS."""

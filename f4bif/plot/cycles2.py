@@ -10,7 +10,8 @@ from f4bif import units
 from f4bif.plot import style
 
 CURVE_STYLE = {"NS curve": dict(linestyle="-", linewidth=1.6), "LPC curve": dict(linestyle="-.", linewidth=1.4),
-               "PD curve": dict(linestyle="--", linewidth=1.4), "fixed-period curve": dict(linestyle=":", linewidth=1.4)}
+               "PD curve": dict(linestyle="--", linewidth=1.4),
+               "fixed-period curve": dict(linestyle=":", linewidth=1.4)}
 POINT_MARKERS = {
     "R1": dict(marker="s", markersize=7, markerfacecolor="none", markeredgewidth=1.4),
     "R2": dict(marker="D", markersize=6, markerfacecolor="none", markeredgewidth=1.4),

@@ -41,7 +41,8 @@ class CycleCurvesResult(ShortRepr):
 
 def run_cycle_curves(case: Case, second: str, p2_range: tuple[float, float], *,
                      options: PeriodicOptions = CURVE_OPTIONS, lpc_steps: int = LPC_STEPS,
-                     theta_weight: float = THETA_WEIGHT, max_lpc: int = 1, progress: Progress | None = None) -> CycleCurvesResult:
+                     theta_weight: float = THETA_WEIGHT, max_lpc: int = 1,
+                     progress: Progress | None = None) -> CycleCurvesResult:
     """For a validated case with a `periodic` section: the family from its Hopf point to the first NS
     point, the NS curve in (free parameter, `second`) with `second` in `p2_range` (internal units), and
     the LPC curves through the first `max_lpc` located R1 points where the NS curve ends (the NS curve of
