@@ -161,3 +161,24 @@ def test_cycle_curve_figure(ns_point, tmp_path):
                       p2_range=(0.15, 0.3))
     path = save_cycle_curves(str(tmp_path / "ns.png"), [cur], starts=[ns], title="NS curve")
     assert (tmp_path / "ns.png").stat().st_size > 5000 and path.endswith("ns.png")
+
+
+def test_codim2_points_on_an_lpc_curve():
+    from support.cycle_curve_problems import bautin_plus
+    sysm = bautin_plus()
+    t = np.linspace(0.0, 1.0, 41)[:-1]
+    rho = 0.5 * (1.0 + np.sqrt(1.0 - 4 * 0.2))             # b1 = -0.2, b2 = 1: the outer cycle r^2 = rho
+    orbit = np.zeros((t.size, 6))
+    orbit[:, 0], orbit[:, 1] = np.sqrt(rho) * np.cos(2 * np.pi * t), np.sqrt(rho) * np.sin(2 * np.pi * t)
+    from f4bif.periodic import OrbitStart
+    fam = continue_periodic(sysm, OrbitStart(t, orbit, 2 * np.pi, np.array([-0.2, 1.0])), "b1",
+                            PeriodicOptions(ntst=20, ds=0.02, ds_max=0.05, max_steps=40, direction=-1,
+                                            p_min=-0.5, p_max=0.0))
+    lpc = next(s for s in fam.special_points if s.type.value == "LPC")
+    cur = continue_lpc(sysm, lpc, ("b1", "b2"), PeriodicOptions(ds=0.05, ds_max=0.1, max_steps=30),
+                       p2_range=(0.9, 1.7), directions=(1,))
+    assert np.max(np.abs(cur.pa + cur.pb ** 2 / 4)) < 1e-9
+    found = {s.type.value: s for s in cur.special_points}
+    assert set(found) == {"LPPD", "LPNS"}, cur.special_points
+    assert all(s.status.value == "located" for s in found.values())
+    assert abs(found["LPPD"].parameter["b2"] - 1.5) < 1e-7 and abs(found["LPNS"].parameter["b2"] - 1.2) < 1e-7

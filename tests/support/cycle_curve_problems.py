@@ -68,3 +68,29 @@ def circle_start(par, n: int = 3) -> OrbitStart:
     t = np.linspace(0.0, 1.0, 41)[:-1]
     cols = [np.cos(2 * np.pi * t), np.sin(2 * np.pi * t)] + [0 * t] * (n - 2)
     return OrbitStart(t, np.stack(cols, axis=1), 2 * np.pi, np.asarray(par, float))
+
+
+def _bautin_plus(x, p):
+    """`bautin` with two transverse pairs driven by its cycle's angle phi: (z1, z2) turned by half a
+    revolution per period with rates (b2 - 1.5, -1) (multipliers -exp(2 pi (b2 - 1.5)), -exp(-2 pi)) and
+    (w1, w2) turning by 0.3 revolution with rate b2 - 1.2 (multipliers exp(2 pi (b2 - 1.2)) e^{+-0.6 pi i})."""
+    x = np.asarray(x)
+    X, Y = x[..., 0], x[..., 1]
+    r2 = X * X + Y * Y
+    a = p[0] + p[1] * r2 - r2 * r2
+    r = np.sqrt(r2)
+    c, s = X / r, Y / r
+    z1, z2, w1, w2 = x[..., 2], x[..., 3], x[..., 4], x[..., 5]
+    l1, l2 = p[1] - 1.5, -1.0
+    m, d = 0.5 * (l1 + l2), 0.5 * (l1 - l2)
+    dz1 = (m + d * c) * z1 + d * s * z2 - 0.5 * z2 - (z1 * z1 + z2 * z2) * z1
+    dz2 = d * s * z1 + (m - d * c) * z2 + 0.5 * z1 - (z1 * z1 + z2 * z2) * z2
+    lam, nu = p[1] - 1.2, 0.3
+    q = w1 * w1 + w2 * w2
+    return np.stack([a * X - Y, X + a * Y, dz1, dz2, lam * w1 - nu * w2 - q * w1, nu * w1 + lam * w2 - q * w2],
+                    axis=-1)
+
+
+def bautin_plus() -> ODESystem:
+    """On the LPC curve b1 = -b2^2 / 4: LPPD at b2 = 1.5 and LPNS at b2 = 1.2 (with the angle 0.6 pi)."""
+    return ODESystem(_bautin_plus, 6, 2, state_names=("x", "y", "z1", "z2", "w1", "w2"), par_names=("b1", "b2"))
