@@ -218,7 +218,6 @@ class CurveTracer(Tracer):
         self.bounds = ((self.ka, opts.p_min, opts.p_max, self.names[0]),
                        (self.kb, float(p2_range[0]), float(p2_range[1]), self.names[1]))
         self.user_points = user_points
-        self.user_found: list = []
         self.since_mesh = 0
         self.limits = (self._bounds_stop,)
 
@@ -233,7 +232,7 @@ class CurveTracer(Tracer):
         return pt
 
     def correct(self, prev: _Pt, prediction, ds: float):
-        z_pred, Uref = prediction
+        _, Uref = prediction
         try:
             new = self._solve_at(prev, ds, Uref)
         except STEP_ERRORS as err:
@@ -333,9 +332,6 @@ class CurveTracer(Tracer):
             self.since_mesh = 0
             _adapt(self.eng, points[-1])
         return None
-
-    def short_of(self, points: list) -> str:
-        return ""
 
     def _special(self, typ, pt: _Pt, index, ok, width, s, s_prev) -> SpecialPoint:
         cs = self.eng.cs
