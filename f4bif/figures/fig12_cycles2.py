@@ -43,14 +43,14 @@ def run(results_dir: pathlib.Path) -> list[ReportRow]:
     rows = []
     ns = next((c for c in res.curves if c.kind == "NS curve"), None)
     if ns is None:
-        return [ReportRow("C2a", "NS curve of the wing-rock torus in (delta_stab, delta_a)",
+        return [ReportRow("T12a", "NS curve of the wing-rock torus in (delta_stab, delta_a)",
                           f"through delta_stab = {PAPER_TORUS_DEG} deg at delta_a = 0", "no torus point on the family",
                           "", False, dt, res.family.stop_reason)]
     a, b = ns.parameter_names
     at0 = ns.pa[abs(ns.pb).argmin()]
     r1 = [sp for sp in ns.special_points if sp.type == PointType.R1]
     rows.append(ReportRow(
-        "C2a", "NS curve of the wing-rock torus in (delta_stab, delta_a)",
+        "T12a", "NS curve of the wing-rock torus in (delta_stab, delta_a)",
         f"through delta_stab = {PAPER_TORUS_DEG} deg at delta_a = 0",
         f"{ns.n_points} points, delta_stab {_deg(a, ns.pa.min()):.2f} to {_deg(a, ns.pa.max()):.2f} deg, delta_a "
         f"{_deg(b, ns.pb.min()):.2f} to {_deg(b, ns.pb.max()):.2f} deg; delta_stab = {_deg(a, at0):.3f} deg at "
@@ -63,7 +63,7 @@ def run(results_dir: pathlib.Path) -> list[ReportRow]:
         pts = ("; ".join(f"{sp.type.value} {_where(sp, lpc.parameter_names)} {sp.status.value}"
                          for sp in lpc.special_points) or "no codim-2 point")
         rows.append(ReportRow(
-            f"C2{'bcd'[k]}", "fold of cycles (LPC) curve through an R1 where the NS curve ends", "not in the paper",
+            f"T12{'bcd'[k]}", "fold of cycles (LPC) curve through an R1 where the NS curve ends", "not in the paper",
             f"{lpc.n_points} points, delta_stab {_deg(a, lpc.pa.min()):.2f} to {_deg(a, lpc.pa.max()):.2f} deg; {pts}",
             "", None, None, f"ends: {lpc.stop_reason}; timings (s) {timings}"))
     return rows
