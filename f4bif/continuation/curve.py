@@ -101,6 +101,17 @@ def correct(G: Fun, jac: Fun, y_pred: np.ndarray, normal: np.ndarray, tol: float
 
 CHORD_RATE = 0.25   # a chord step must be at most this fraction of the previous one
 
+# A compiled corrector step (`CompiledStep`) says how it ended by one of these codes.
+STEP_ACCEPTED, STEP_NO_CONVERGENCE, STEP_SINGULAR, STEP_NONFINITE_TANGENT, STEP_TURNED, STEP_JUMPED = range(6)
+STEP_GENERAL = -1      # the step cannot be done by the compiled code (e.g. outside a table): G and jac do it
+
+# step(prev_y, prev_t, prev_J, ds, newton_tol, newton_max_iter, chord, cos_max) ->
+#     (code, y, t, J, iterations, residual): the corrector step of `CurveTracer.correct` from an accepted
+# point (Newton on the bordered system, chord iterations on prev_J when `chord`, the new unit tangent,
+# refused when the tangent's cosine to prev_t is below cos_max or the correction is longer than ds), in
+# one call, with the same arithmetic as G and jac; a system with compiled kernels offers it.
+CompiledStep = Callable[..., tuple]
+
 
 def _correct(G, jac, y_pred, normal, tol, max_iter, chord=None):
     y = np.array(y_pred, dtype=float)
@@ -227,7 +238,7 @@ def trace_curve(G: Fun, jac: Fun, y0, options: ContinuationOptions, *, direction
                 correct_start: bool = True, box: tuple | None = None,
                 box_names: Sequence[str] | None = None, describe: Callable[[int, float], str] | None = None,
                 progress: StepProgress | None = None, user_events: Sequence = (), stop_at_user: bool = False,
-                bounds: Sequence = (), say_short_of: bool = False) -> CurveResult:
+                bounds: Sequence = (), say_short_of: bool = False, step: CompiledStep | None = None) -> CurveResult:
     """Trace G(y) = 0 from y0 in one direction by pseudo-arclength continuation.
 
     G(y) -> (m,), jac(y) -> (m, m+1) exact. `direction` (+1/-1) orients the first tangent so that
@@ -251,7 +262,8 @@ def trace_curve(G: Fun, jac: Fun, y0, options: ContinuationOptions, *, direction
     (component, lo, hi) ranges, each ended exactly on its bound as p_min/p_max are (reason
     "bound <box_names[i]> = <value> reached"). `say_short_of`: a run ending on max_steps with a finite
     p_min/p_max ahead says where it ended and which bound it did not reach ("max_steps (N) reached: ends
-    at <value>, short of p_max (<value>)").
+    at <value>, short of p_max (<value>)"). `step`: the same corrector step as one compiled call
+    (`CompiledStep`), used where it applies.
     The steps are those of `arclength.trace`, with `CurveTracer` as the curve.
     """
     if direction not in (1, -1):
@@ -265,7 +277,7 @@ def trace_curve(G: Fun, jac: Fun, y0, options: ContinuationOptions, *, direction
         return _empty(y, first)
     tracer = CurveTracer(G, jac, options, first, pi, stop=stop, monitor=monitor, events=events, box=box,
                          box_names=box_names, describe=describe, user_events=user_events,
-                         stop_at_user=stop_at_user, bounds=bounds)
+                         stop_at_user=stop_at_user, bounds=bounds, step=step)
     tracer.say_short_of = say_short_of
     easy = 2 * options.easy_iter if options.chord else options.easy_iter
     try:
@@ -329,8 +341,9 @@ class CurveTracer(Tracer):
 
     def __init__(self, G: Fun, jac: Fun, o: ContinuationOptions, first: CurvePoint, pi: int, *, stop=None,
                  monitor=None, events=None, box=None, box_names=None, describe=None, user_events=(),
-                 stop_at_user=False, bounds=()):
+                 stop_at_user=False, bounds=(), step: CompiledStep | None = None):
         self.G, self.jac, self.o, self.pi = G, jac, o, pi
+        self.step = step
         self.user_events, self.stop_at_user = list(user_events), stop_at_user
         self.names = list(box_names) if box_names is not None else [f"y[{i}]" for i in range(first.y.size)]
         self.describe = describe
@@ -363,6 +376,11 @@ class CurveTracer(Tracer):
             if hit is not None:
                 return self._on_face(prev, hit, ds)
         o = self.o
+        if self.step is not None:
+            code, y_new, t_new, J_new, it, res = self.step(prev.y, prev.t, prev.J, ds, o.newton_tol,
+                                                           o.newton_max_iter, o.chord, self.cos_max)
+            if code != STEP_GENERAL:
+                return self._judged(code, y_new, t_new, J_new, it, res)
         errs: list = []
         ok, y_new, it, res = correct(self.G, self.jac, y_pred, prev.t, o.newton_tol, o.newton_max_iter, errs,
                                      chord=prev.J if o.chord else None)
@@ -378,6 +396,19 @@ class CurveTracer(Tracer):
         if _norm(y_new - prev.y - ds * prev.t) > ds:
             return Rejected("corrector moved farther than the step (jump to another curve)")
         return Accepted(CurvePoint(y_new, t_new, J_new, it), it)
+
+    def _judged(self, code: int, y_new, t_new, J_new, it: int, res: float):
+        """The step a `CompiledStep` ended with `code`, worded as the Python corrector words it."""
+        if code == STEP_ACCEPTED:
+            return Accepted(CurvePoint(y_new, t_new, J_new, it), it)
+        if code == STEP_NO_CONVERGENCE:
+            return Rejected(f"Newton did not converge (residual {res:.3g})")
+        if code in (STEP_SINGULAR, STEP_NONFINITE_TANGENT):
+            why = "Singular matrix" if code == STEP_SINGULAR else "non-finite tangent"
+            return Rejected(f"singular bordered Jacobian ({why})")
+        if code == STEP_TURNED:
+            return Rejected(f"tangent turned more than {self.o.max_turn_deg} deg")
+        return Rejected("corrector moved farther than the step (jump to another curve)")
 
     def _on_face(self, prev: CurvePoint, hit, ds: float):
         """The end of the run on the face of the box the step crosses, or a shorter step towards it."""

@@ -34,11 +34,10 @@ def equilibrium_functions(system: ODESystem, par0, ifree: int):
 
     # a system may offer the same two functions as single compiled calls (the aircraft does); they
     # return None where the general path must take over (e.g. to raise on input outside the tables)
-    hook = getattr(system, "point_functions", None)
-    fast = hook(base, ifree) if hook is not None else None
+    fast = _point_hook(system, base, ifree)
     if fast is None:
         return G_general, jac_general, par_of
-    fast_G, fast_jac = fast
+    fast_G, fast_jac = fast[:2]
 
     def G(y):
         r = fast_G(y)
@@ -49,6 +48,25 @@ def equilibrium_functions(system: ODESystem, par0, ifree: int):
         return jac_general(y) if J is None else J
 
     return G, jac, par_of
+
+
+def _point_hook(system: ODESystem, base: np.ndarray, ifree: int):
+    """What the system's `point_functions(par0, ifree)` offers: None, (G, jac) or (G, jac, step)."""
+    hook = getattr(system, "point_functions", None)
+    return hook(base, ifree) if hook is not None else None
+
+
+def compiled_step(system: ODESystem, par0, ifree: int, c: float = 1.0):
+    """The system's compiled corrector step (`curve.CompiledStep`) for y = (x, par[ifree] / c), or None
+    where it offers none (G and jac of `equilibrium_functions` then do every step)."""
+    fast = _point_hook(system, np.array(par0, dtype=float), ifree)
+    if fast is None or len(fast) < 3 or fast[2] is None:
+        return None
+    step = fast[2]
+
+    def scaled(y, t, J, ds, tol, max_iter, chord, cos_max):
+        return step(y, t, np.ascontiguousarray(J, dtype=float), ds, tol, max_iter, chord, cos_max, c)
+    return scaled
 
 
 def newton_fixed_par(system: ODESystem, x0, par, tol: float, max_iter: int) -> tuple[bool, np.ndarray]:
@@ -150,6 +168,7 @@ def continue_from_point(system: ODESystem, y0, par0, ifree: int, o: Continuation
             v = value * c if i == n else value
             return system.shown(all_names[i], v) if system.display is not None else f"{v:g}"
     users = _user_events(system, o, ifree, par_of, n, c)
+    step = compiled_step(system, par0, ifree, c)
     runs: dict[int, CurveResult] = {}
     counted = _Counted(progress, o.max_steps * len(dirs))
     for d in dirs:
@@ -159,7 +178,8 @@ def continue_from_point(system: ODESystem, y0, par0, ifree: int, o: Continuation
             runs[d] = trace_curve(Gt, jact, yt, ot, direction=d, tangent=tt, par_index=n, correct_start=False,
                                   box=box, box_names=names, describe=describe,
                                   progress=counted.next_run() if progress is not None else None,
-                                  user_events=users, stop_at_user=o.stop_at_user_points, say_short_of=True)
+                                  user_events=users, stop_at_user=o.stop_at_user_points, say_short_of=True,
+                                  step=step)
         except KeyboardInterrupt as err:
             part = getattr(err, "partial", None)
             if isinstance(part, CurveResult) and part.n_points:

@@ -17,12 +17,16 @@ import math
 import numpy as np
 
 try:
+    from llvmlite import ir
     from numba import njit, types
-    from numba.extending import overload
+    from numba.extending import get_cython_function_address, intrinsic, overload
 except ImportError:          # pragma: no cover - numba is a dependency; the numpy path still works
     njit = None
 
 from f4bif.facts import CONTROL_NAMES, SAS_STATE_NAMES, STATE_NAMES
+
+from f4bif.continuation.curve import (CHORD_RATE, STEP_ACCEPTED, STEP_GENERAL, STEP_JUMPED, STEP_NO_CONVERGENCE,
+                                      STEP_NONFINITE_TANGENT, STEP_SINGULAR, STEP_TURNED)
 
 from .tables import COEFFICIENTS, TABLE_2D
 
@@ -479,10 +483,11 @@ class CompiledModel:
         return out.reshape(shape + out.shape[1:]) if shape != () else out[0]
 
     def point_functions(self, u0, ifree: int, mult):
-        """(G, jac) of y = (x, p) for one state: G(y) = f(x, u), jac(y) = [f_x, mult[ifree] d f/d u_ifree]
-        with u = par * mult, par = u0 except par[ifree] = p: one compiled call each, no broadcasting. Each
-        returns None when alpha/beta is outside the tables (the caller then takes the general path, which
-        raises)."""
+        """(G, jac, step) of y = (x, p) for one state: G(y) = f(x, u), jac(y) = [f_x, mult[ifree] d f/d u_ifree]
+        with u = par * mult, par = u0 except par[ifree] = p: one compiled call each, no broadcasting. G and
+        jac return None when alpha/beta is outside the tables (the caller then takes the general path, which
+        raises). `step` is the whole corrector step of `curve.CurveTracer` as one compiled call (see
+        `curve.CompiledStep`)."""
         n = self.n
         mult = np.asarray(mult, float)
         base = np.asarray(u0, float) * mult
@@ -506,7 +511,27 @@ class CompiledModel:
             out = np.empty((1, n, n + 1))
             return None if jac_batch(X, U, cols, scale, out, nof, iv, fv) else out[0]
 
-        return G, jac
+        return G, jac, self._corrector(base, ifree, mf)
+
+    def _corrector(self, base, ifree: int, mf: float):
+        """The compiled corrector step of `point_functions` (see `corrector_step`):
+        step(prev_y, prev_t, prev_J, ds, tol, max_iter, chord, cos_max, c) -> (code, y, t, J, it, res),
+        c the step scale of the parameter (y[n] = p / c)."""
+        la = _LAPACK.get("addresses")
+        if la is None:
+            la = _LAPACK["addresses"] = _lapack_addresses()
+        iv, fv = self.iv, self.fv
+        ub = np.ascontiguousarray(base, dtype=float)
+        n = self.n
+
+        def step(y, t, J, ds, tol, max_iter, chord, cos_max, c):
+            y_out, t_out = np.empty(n + 1), np.empty(n + 1)
+            J_out = np.empty((n, n + 1))
+            code, it, res = corrector_step(y, t, J, ds, tol, max_iter, chord, cos_max, c, ub, ifree, mf, iv, fv,
+                                           la, y_out, t_out, J_out)
+            return code, y_out, t_out, J_out, it, res
+
+        return step
 
     def cols_xp(self, cols) -> np.ndarray:
         """Column indices for [f_x, f_u[:, cols]] (cached per cols)."""
@@ -527,3 +552,253 @@ class CompiledModel:
 
     def jac_u(self, x, u):
         return self.jac(x, u, self._cols_u)
+
+
+# ----------------------------------------------------------------------------------------------------
+# The corrector step of an equilibrium branch in one compiled call: `curve.CurveTracer.correct` (Keller's
+# bordered Newton with chord iterations, the new tangent, the turn and jump tests) for y = (x, p / c),
+# with G(y) = f(x, u) and G_y = [f_x, c mult[ifree] d f/d u_ifree] from `_point`. The linear algebra is
+# LAPACK's (dgesv, dgetrf, dgetrs) and BLAS's ddot, the same routines the Python corrector calls (so the
+# points are the same to the last bit), called through their addresses given as an argument (so that
+# the compiled code can be cached).
+
+_LAPACK: dict = {}          # "addresses": `_lapack_addresses()`, found on first use
+
+
+def _lapack_addresses() -> np.ndarray:
+    """The addresses of SciPy's LAPACK dgesv, dgetrf, dgetrs and BLAS ddot (`LA_*` order)."""
+    lapack = "scipy.linalg.cython_lapack"
+    return np.array([get_cython_function_address(lapack, "dgesv"), get_cython_function_address(lapack, "dgetrf"),
+                     get_cython_function_address(lapack, "dgetrs"),
+                     get_cython_function_address("scipy.linalg.cython_blas", "ddot")], dtype=np.int64)
+
+
+LA_GESV, LA_GETRF, LA_GETRS, LA_DOT = range(4)
+
+if AVAILABLE:
+    def _pointer_call(nargs: int, returns_double: bool):
+        """An intrinsic call(address, (p1, ..., p_nargs)) of the C function at `address` taking nargs
+        pointers (integer addresses), returning a double or nothing: the address is a run-time value, so
+        the code calling it can be cached."""
+        @intrinsic
+        def call(typingctx, address, pointers):
+            res = types.float64 if returns_double else types.void
+
+            def codegen(context, builder, signature, args):
+                addr, tup = args
+                vp = ir.IntType(8).as_pointer()
+                fnty = ir.FunctionType(ir.DoubleType() if returns_double else ir.VoidType(), [vp] * nargs)
+                fn = builder.inttoptr(addr, fnty.as_pointer())
+                out = builder.call(fn, [builder.inttoptr(builder.extract_value(tup, i), vp) for i in range(nargs)])
+                return out if returns_double else context.get_dummy_value()
+            return res(address, pointers), codegen
+        return call
+
+    _call5d = _pointer_call(5, True)
+    _call6 = _pointer_call(6, False)
+    _call8 = _pointer_call(8, False)
+    _call9 = _pointer_call(9, False)
+
+
+if AVAILABLE:
+    @njit(cache=True)
+    def _y_point(y, c, ub, ifree, mf, x, u, out, work, iv, fv):
+        """f at y = (x, p / c) into out; False when alpha/beta are outside the tables."""
+        n = x.shape[0]
+        for k in range(n):
+            x[k] = y[k]
+        for k in range(N_U):
+            u[k] = ub[k]
+        u[ifree] = (y[n] * c) * mf
+        ia, ib = iv[I_IA], iv[I_IB]
+        if not (fv[F_ALPHA_LO] <= x[ia] <= fv[F_ALPHA_HI]) or not (fv[F_BETA_LO] <= x[ib] <= fv[F_BETA_HI]):
+            return False
+        _point(x, u, out, work, iv, fv)
+        return True
+
+    @njit(cache=True)
+    def _y_jac(y, c, ub, ifree, mf, x, u, J, iv, fv):
+        """G_y at y = (x, p / c) into the first n rows of J (n + 1 columns), as `jac_batch` computes it with
+        the parameter column scaled by c afterwards; False when alpha/beta are outside the tables."""
+        n = x.shape[0]
+        for k in range(n):
+            x[k] = y[k]
+        for k in range(N_U):
+            u[k] = ub[k]
+        u[ifree] = (y[n] * c) * mf
+        ia, ib = iv[I_IA], iv[I_IB]
+        if not (fv[F_ALPHA_LO] <= x[ia] <= fv[F_ALPHA_HI]) or not (fv[F_BETA_LO] <= x[ib] <= fv[F_BETA_HI]):
+            return False
+        xc = np.empty(n, np.complex128)
+        uc = np.empty(N_U, np.complex128)
+        fc = np.empty(n, np.complex128)
+        work = np.empty(N_WORK, np.complex128)
+        for col in range(n + 1):
+            for k in range(n):
+                xc[k] = x[k]
+            for k in range(N_U):
+                uc[k] = u[k]
+            if col < n:
+                xc[col] += 1j * H
+            else:
+                uc[ifree] += 1j * (H * mf)
+            _point(xc, uc, fc, work, iv, fv)
+            for k in range(n):
+                J[k, col] = fc[k].imag / H
+        if c != 1.0:
+            for k in range(n):
+                J[k, n] *= c
+        return True
+
+    @njit(cache=True)
+    def _maxabs(v):
+        """max |v[k]| as numpy's np.abs(v).max() (NaN if any entry is NaN)."""
+        s = 0.0
+        for k in range(v.shape[0]):
+            a = abs(v[k])
+            if a != a:
+                return a
+            if a > s:
+                s = a
+        return s
+
+    @njit(cache=True)
+    def _dot(a, b, la, ints):
+        """BLAS ddot of two contiguous vectors of the same size (ints: scratch int32 (4,))."""
+        ints[0] = a.shape[0]
+        ints[1] = 1
+        return _call5d(la[LA_DOT], (ints.ctypes.data, a.ctypes.data, ints[1:].ctypes.data, b.ctypes.data,
+                                    ints[1:].ctypes.data))
+
+    @njit(cache=True)
+    def _gesv(F, rhs, piv, ints, la):
+        """Solve F x = rhs in place (F: Fortran-ordered copy, overwritten); the LAPACK info."""
+        ints[0] = F.shape[0]
+        ints[1] = 1
+        ints[2] = 0
+        _call8(la[LA_GESV], (ints.ctypes.data, ints[1:].ctypes.data, F.ctypes.data, ints.ctypes.data,
+                             piv.ctypes.data, rhs.ctypes.data, ints.ctypes.data, ints[2:].ctypes.data))
+        return ints[2]
+
+    @njit(cache=True)
+    def corrector_step(yprev, tprev, Jprev, ds, tol, max_iter, chord, cos_max, c, ub, ifree, mf, iv, fv,
+                       la, y_out, t_out, J_out):
+        """One corrector step from the accepted point (yprev, tprev, Jprev) with arclength step ds.
+
+        Returns (code, iterations, residual): STEP_ACCEPTED with the new point, tangent and G_y in y_out,
+        t_out, J_out; a STEP_* code saying why the step is refused; STEP_GENERAL when alpha/beta left the
+        tables (the step is then done again on the Python path)."""
+        m1 = yprev.shape[0]
+        m = m1 - 1
+        x = np.empty(m)
+        u = np.empty(N_U)
+        r = np.empty(m)
+        work = np.empty(N_WORK)
+        ints = np.zeros(4, np.int32)
+        piv = np.empty(m1, np.int32)
+        lpiv = np.empty(m1, np.int32)
+        ypred = np.empty(m1)
+        for k in range(m1):
+            ypred[k] = yprev[k] + ds * tprev[k]
+        y = ypred.copy()
+        A = np.empty((m1, m1))               # [G_y; normal] in C order: rows are written
+        for k in range(m1):
+            A[m, k] = tprev[k]
+        F = np.empty((m1, m1)).T             # Fortran-ordered copies handed to LAPACK
+        LU = np.empty((m1, m1)).T
+        have_lu = False
+        if chord:
+            for i in range(m):
+                for k in range(m1):
+                    A[i, k] = Jprev[i, k]
+            LU[:, :] = A
+            ints[0] = m1
+            ints[2] = 0
+            _call6(la[LA_GETRF], (ints.ctypes.data, ints.ctypes.data, LU.ctypes.data, ints.ctypes.data,
+                                  lpiv.ctypes.data, ints[2:].ctypes.data))
+            have_lu = True
+        trans = np.array([78], np.uint8)          # 'N': dgetrs solves with LU itself
+        rhs = np.empty(m1)
+        dy = np.empty(m1)
+        diff = np.empty(m1)
+        step = np.inf
+        res = np.inf
+        n_newton = 0
+        it = 0
+        converged = False
+        while True:
+            if not _y_point(y, c, ub, ifree, mf, x, u, r, work, iv, fv):
+                return STEP_GENERAL, it, res
+            res = _maxabs(r) if m else 0.0
+            if not math.isfinite(res):
+                return STEP_NO_CONVERGENCE, it, res
+            if res <= tol and (it == 0 or step <= tol * (1.0 + _maxabs(y))):
+                converged = True
+                break
+            if n_newton >= max_iter or it >= 3 * max_iter:
+                break
+            for k in range(m):
+                rhs[k] = r[k]
+            for k in range(m1):
+                diff[k] = y[k] - ypred[k]
+            rhs[m] = _dot(tprev, diff, la, ints)
+            use_dy = False
+            size = 0.0
+            if have_lu:
+                for k in range(m1):
+                    dy[k] = rhs[k]
+                ints[0] = m1
+                ints[1] = 1
+                ints[2] = 0
+                _call9(la[LA_GETRS], (trans.ctypes.data, ints.ctypes.data, ints[1:].ctypes.data, LU.ctypes.data,
+                                      ints.ctypes.data, lpiv.ctypes.data, dy.ctypes.data, ints.ctypes.data,
+                                      ints[2:].ctypes.data))
+                size = _maxabs(dy)
+                use_dy = True
+                if not math.isfinite(size) or (step < np.inf and size > CHORD_RATE * step):
+                    have_lu = False
+                    use_dy = not (not math.isfinite(size) or size > step)
+            if not use_dy:
+                if not _y_jac(y, c, ub, ifree, mf, x, u, A, iv, fv):
+                    return STEP_GENERAL, it, res
+                F[:, :] = A
+                for k in range(m1):
+                    dy[k] = rhs[k]
+                if _gesv(F, dy, piv, ints, la) > 0:
+                    return STEP_NO_CONVERGENCE, it, res
+                n_newton += 1
+                size = _maxabs(dy)
+            if not math.isfinite(size):
+                return STEP_NO_CONVERGENCE, it, res
+            for k in range(m1):
+                y[k] = y[k] - dy[k]
+            step = size
+            it += 1
+        if not converged:
+            return STEP_NO_CONVERGENCE, it, res
+        # the tangent at the new point: [G_y; tprev] t = e_m, normalised (`curve.null_tangent`)
+        if not _y_jac(y, c, ub, ifree, mf, x, u, J_out, iv, fv):
+            return STEP_GENERAL, it, res
+        for i in range(m):
+            for k in range(m1):
+                F[i, k] = J_out[i, k]
+        for k in range(m1):
+            F[m, k] = tprev[k]
+            t_out[k] = 0.0
+        t_out[m] = 1.0
+        if _gesv(F, t_out, piv, ints, la) > 0:
+            return STEP_SINGULAR, it, res
+        for k in range(m1):
+            if not math.isfinite(t_out[k]):
+                return STEP_NONFINITE_TANGENT, it, res
+        nt = math.sqrt(_dot(t_out, t_out, la, ints))
+        for k in range(m1):
+            t_out[k] = t_out[k] / nt
+            y_out[k] = y[k]
+        if _dot(t_out, tprev, la, ints) < cos_max:
+            return STEP_TURNED, it, res
+        for k in range(m1):
+            diff[k] = y[k] - yprev[k] - ds * tprev[k]
+        if math.sqrt(_dot(diff, diff, la, ints)) > ds:
+            return STEP_JUMPED, it, res
+        return STEP_ACCEPTED, it, res
