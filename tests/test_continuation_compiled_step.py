@@ -1,0 +1,34 @@
+"""The compiled corrector step of the aircraft (`fast.CompiledModel.point_functions`) gives the same branch,
+to the last bit, as the Python corrector on the same compiled G and jac."""
+
+import numpy as np
+import pytest
+
+import f4bif.continuation.equilibria as equilibria
+from f4bif.continuation.options import ContinuationOptions
+from f4bif.model import Aircraft
+from f4bif.model import fast
+from f4bif.units import DEG
+
+pytestmark = pytest.mark.skipif(not fast.AVAILABLE, reason="numba not installed")
+
+
+@pytest.mark.parametrize("order, chord, par_scale", [(8, True, 1.0), (8, False, 0.3), (10, True, 0.3)])
+def test_compiled_step_same_branch(monkeypatch, order, chord, par_scale):
+    ac = Aircraft.from_config(order=order)
+    system = ac.as_system(free="delta_stab", controls={"delta_stab": -2.0 * DEG})
+    x0 = ac.trim(ac.controls({"delta_stab": -2.0 * DEG}), ac.default_state(alpha=8 * DEG))
+    par0 = system.meta["par0"]
+    opts = ContinuationOptions(ds=0.01, ds_max=0.1, max_steps=150, p_min=-21 * DEG, p_max=9 * DEG, chord=chord,
+                               par_scale=par_scale)
+    assert equilibria.compiled_step(system, par0, 0) is not None
+    compiled = equilibria.continue_equilibrium(system, x0, par0, "delta_stab", opts)
+    monkeypatch.setattr(equilibria, "compiled_step", lambda *a, **k: None)
+    python = equilibria.continue_equilibrium(system, x0, par0, "delta_stab", opts)
+    assert compiled.n_points == python.n_points
+    assert np.array_equal(compiled.states, python.states)
+    assert np.array_equal(compiled.parameter, python.parameter)
+    assert np.array_equal(compiled.extra["tangent"], python.extra["tangent"])
+    assert compiled.stop_reason == python.stop_reason
+    assert [(sp.type, sp.parameter) for sp in compiled.special_points] == \
+        [(sp.type, sp.parameter) for sp in python.special_points]
