@@ -81,9 +81,14 @@ def track_eigen(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         D = np.matmul(np.swapaxes(V[:-1], 1, 2).conj(), V[1:])          # (N-1, n, n), raw orders
         cost = (np.abs(w[:-1, :, None] - w[1:, None, :]) / (1.0 + np.abs(w[:-1, :, None]))
                 + (1.0 - np.abs(D)))
+        # the row minima of every cost matrix at once: on the rows permuted to the previous order they
+        # are these minima permuted, and they form a permutation there exactly when they do here
+        mins = np.argmin(cost, axis=2)
+        srt = np.sort(mins, axis=1)
+        perm = np.all(srt[:, 1:] != srt[:, :-1], axis=1) if n > 1 else np.ones(N - 1, bool)
         prev = order[0]
         for k in range(1, N):
-            prev = order[k] = _assignment(cost[k - 1, prev])
+            prev = order[k] = mins[k - 1][prev] if perm[k - 1] else _assignment(cost[k - 1, prev])
         # phases: v(k) turned so that v(k-1)^H v(k) is real > 0, i.e. phase(k) = phase(k-1) |d| / d with
         # d the raw overlap; the chain restarts at 1 where |d| <= 1e-14 (as in match_order)
         d = D[np.arange(N - 1)[:, None], order[:-1], order[1:]]
