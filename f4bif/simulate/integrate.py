@@ -148,6 +148,14 @@ def bound_arrays(bounds: Mapping[str, tuple[float, float]], state_names) -> tupl
     return lo, hi
 
 
+def compiled_loop(model, cs: ControlSystem, clamp=None):
+    """`compiled.closed_loop` for a model on its compiled backend, else None (the Python chain)."""
+    if getattr(model, "backend", None) != "compiled":
+        return None
+    from f4bif.simulate.compiled import closed_loop  # deferred: numba, only for a model with compiled kernels
+    return closed_loop(model, cs, clamp)
+
+
 def _fmt(name, value):
     return f"{float(units.to_display(name, value)):.4g} {units.display_unit(name)}".rstrip()
 
@@ -236,6 +244,8 @@ class _SingleRun:
                 raise ValueError(f"x0: {k} = {_fmt(k, v)} is outside the table range "
                                  f"[{_fmt(k, lo)}, {_fmt(k, hi)}]")
         self.clamp = bound_arrays(bounds, names) if bounds else None
+        # the same right-hand side as one compiled call where the model and the control chain have one
+        self.loop = compiled_loop(model, self.cs, self.clamp)
         self.range_events = _range_events(names, bounds, opts.range_margin)
         self.nfev = self.n_clamped = 0
         self.jac_note = "complex step" if opts.method in STIFF_METHODS else "not used"
@@ -257,6 +267,12 @@ class _SingleRun:
         if self.progress is not None and t >= self.t_told + 0.002 * (self.t1 - self.t0):
             self.t_told = t
             self.progress(t - self.t0, self.t1 - self.t0)
+        if self.loop is not None and y.dtype == np.float64:
+            out = np.empty(y.shape[0])
+            code = self.loop.rhs(t, np.ascontiguousarray(y), eng, out)
+            if code != self.loop.GENERAL:
+                self.n_clamped += code == self.loop.CLAMPED
+                return out
         n, cs = self.n, self.cs
         x, xa = y[:n], y[n:]
         if self.clamp is not None:

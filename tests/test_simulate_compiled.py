@@ -1,0 +1,71 @@
+"""The compiled closed-loop right-hand side (`f4bif.simulate.compiled`) gives the Python chain's numbers to
+the last bit: programs of every kind, a blended schedule, feedback, position- and rate-limited actuators,
+clamping onto the table range; and a whole simulation is the same."""
+
+import numpy as np
+import pytest
+
+from f4bif.model import Aircraft
+from f4bif.model import fast
+from f4bif.simulate import integrate as I
+from f4bif.simulate import programs as P
+from f4bif.simulate.feedback import Actuator, Condition, ControlSystem, FeedbackLaw
+from f4bif.tailoring.schedule import Schedule
+from f4bif.units import DEG
+
+pytestmark = pytest.mark.skipif(not fast.AVAILABLE, reason="numba not installed")
+
+
+def _parts():
+    ac = Aircraft.from_config(order=8)
+    u0 = ac.controls({"delta_stab": -2 * DEG, "thrust": 60000.0})
+    progs = P.ControlPrograms(tuple(ac.control_names), tuple(u0), {
+        "delta_stab": P.Ramp(1.0, 21.0, -2 * DEG, -18 * DEG),
+        "delta_a": P.Sum((P.Pulse(3.0, 1.0, 2 * DEG), P.Doublet(6.0, 0.5, 1 * DEG))),
+        "delta_r": P.Step(2.0, 0.0, 1 * DEG),
+        "thrust": P.Constant(60000.0)})
+    sched = Schedule("delta_tv", "alpha", np.linspace(15, 60, 10) * DEG, np.linspace(0, 10, 10) ** 0.5 * DEG,
+                     kind="cubic", start=18 * DEG, blend=2 * DEG, state_names=tuple(ac.state_names),
+                     control_names=tuple(ac.control_names))
+    fb = (FeedbackLaw("delta_tv", "q", -16.0, when=Condition("alpha", ">=", 19 * DEG, latch=True)),
+          FeedbackLaw("delta_a", "p", 0.1))
+    acts = (Actuator("delta_tv", -22 * DEG, 22 * DEG, rate=60 * DEG, tau=0.05), Actuator("delta_stab", -21 * DEG, 9 * DEG))
+    return ac, progs, [sched], fb, acts
+
+
+def test_rhs_same_bits():
+    ac, progs, sched, fb, acts = _parts()
+    cs = ControlSystem(progs, tuple(ac.state_names), sched, fb, acts)
+    lo, hi = I.bound_arrays(I.model_bounds(ac, ac.state_names), ac.state_names)
+    run = I._SingleRun(ac, ac.trim(ac.controls({"delta_stab": -2 * DEG})), progs, (0.0, 30.0), sched, fb, acts,
+                       I.SimulationOptions())
+    assert run.loop is not None
+    loop, run.loop = run.loop, None
+    rng = np.random.default_rng(1)
+    x_trim = ac.trim(ac.controls({"delta_stab": -2 * DEG}))
+    clamped = 0
+    for k in range(300):
+        y = np.append(x_trim + rng.normal(0, 0.2, x_trim.size) * (1 + 10 * (k % 7 == 0)), rng.normal(0, 0.1))
+        y[ac.state_names.index("alpha")] = rng.uniform(lo[3] - 0.1, 70 * DEG)
+        t = rng.uniform(0, 30)
+        eng = rng.random(2) < 0.5
+        out = np.empty(y.size)
+        code = loop.rhs(t, y, eng, out)
+        before = run.n_clamped
+        ref = run.rhs(t, y, eng)
+        assert code in (loop.OK, loop.CLAMPED)
+        assert (code == loop.CLAMPED) == (run.n_clamped > before)
+        clamped += code == loop.CLAMPED
+        assert np.array_equal(out, ref), (k, out - ref)
+    assert clamped > 0
+
+
+def test_simulation_same_bits(monkeypatch):
+    ac, progs, sched, fb, acts = _parts()
+    x0 = ac.trim(ac.controls({"delta_stab": -2 * DEG}))
+    opts = I.SimulationOptions(rtol=1e-8, atol=1e-10, sample_rate=10.0)
+    a = I.simulate(ac, x0, progs, (0.0, 25.0), schedules=sched, feedback=fb, actuators=acts, options=opts)
+    monkeypatch.setattr(I, "compiled_loop", lambda *args, **kw: None)
+    b = I.simulate(ac, x0, progs, (0.0, 25.0), schedules=sched, feedback=fb, actuators=acts, options=opts)
+    assert a.nfev == b.nfev and a.message == b.message
+    assert np.array_equal(a.x, b.x) and np.array_equal(a.u, b.u) and np.array_equal(a.t, b.t)
