@@ -11,7 +11,7 @@ import numpy as np
 
 from f4bif.model.interp import make_interpolant
 from f4bif.simulate.feedback import Actuator, ControlSystem, FeedbackLaw
-from f4bif.simulate.integrate import bound_arrays, model_bounds, span_and_programs
+from f4bif.simulate.integrate import bound_arrays, compiled_loop, model_bounds, span_and_programs
 
 BATCH_METHODS = ("rk4", "dopri5")
 
@@ -189,6 +189,7 @@ class _BatchRun:
         N = self.N = X0.shape[0]
         self.t0, self.t1, _, controls = span_and_programs(model, t_span, controls)
         cs = self.cs = ControlSystem(controls, names, _vectorise(schedules), feedback, actuators)
+        self.chain = (controls, names, tuple(schedules), tuple(feedback), tuple(actuators))
         self.lo, self.hi = bound_arrays(model_bounds(model, names, None), names)
         self.stop_lo, self.stop_hi = self.lo + opts.range_margin, self.hi - opts.range_margin
         self.bounded = np.nonzero(np.isfinite(self.lo) | np.isfinite(self.hi))[0]
@@ -236,9 +237,13 @@ class _BatchRun:
                                cs.actuator_rhs(t, Xc, XA, eng, ucmd).reshape(Y.shape[0], cs.n_act)], axis=1)
 
     def integrate(self) -> None:
-        """Segment by segment between program corners, one batched step of every active row at a time."""
+        """Segment by segment between program corners, one batched step of every active row at a time
+        (Dormand-Prince on a compiled model and control chain: each row on its own in compiled code,
+        `compiled.dopri5_batch`)."""
         t0, t1 = self.t0, self.t1
         cuts = sorted({b for b in self.cs.breakpoints() if t0 < b < t1} | {t1})
+        if self.opts.method == "dopri5" and self._compiled(cuts):
+            return
         for seg_end in cuts:
             self.k1_valid[:] = False
             while True:
@@ -261,6 +266,38 @@ class _BatchRun:
             self.progress(t1 - t0 if not self.active.any() else self.t_cur[self.active].min() - t0, t1 - t0)
         if self.samples is not None:
             self.samples.freeze(self.Y)
+
+    def _compiled(self, cuts) -> bool:
+        """The whole run by `compiled.run_dopri5_batch`; False (nothing changed) where it does not apply."""
+        loop = compiled_loop(self.model, ControlSystem(*self.chain), (self.lo, self.hi))
+        if loop is None:
+            return False
+        from f4bif.simulate.compiled import N_CLAMPED, N_RHS, N_STEPS, run_dopri5_batch  # deferred: numba
+
+        Y, eng, t_cur = self.Y.copy(), np.ascontiguousarray(self.eng, bool).copy(), self.t_cur.copy()
+        s = self.samples
+        got = run_dopri5_batch(loop, Y, eng, self.active.copy(), t_cur, cuts, self.opts,
+                               np.ascontiguousarray(self.stop_lo[:self.n]), np.ascontiguousarray(self.stop_hi[:self.n]),
+                               None if s is None else s.t, None if s is None else s.x, self.progress,
+                               (self.t0, self.t1))
+        if got is None:
+            if s is not None:
+                s.x[1:] = 0.0
+            return False
+        status, stop_var, counts = got
+        left = np.nonzero(status == 1)[0]
+        self.Y, self.eng, self.t_cur = Y, eng, t_cur
+        self.active[left] = False
+        self.status[left] = 1
+        for r in left:
+            self.stop_var[r] = self.names[int(stop_var[r])]
+        self.t_final = t_cur.copy()
+        self.steps = int(counts[:, N_STEPS].max(initial=0))
+        self.n_rhs = int(counts[:, N_RHS].max(initial=0))
+        self.n_clamped = int(counts[:, N_CLAMPED].sum())
+        if s is not None:
+            s.next[:] = s.t.size
+        return True
 
     def _rk4_step(self, act, Ya, ta, ea, seg_end):
         """A fixed step `dt` (shortened at the segment end): (new states, step sizes, all accepted)."""
