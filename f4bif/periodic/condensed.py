@@ -9,9 +9,35 @@ AUTO-07p condenses its collocation system.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
+
+
+@lru_cache(maxsize=32)
+def _csc_pattern(E: int, n: int):
+    """(order, indices, indptr) of the condensed matrix for NTST = E and n states: its entries listed as
+    `CondensedLU` lists their values (no position twice), `order` taking that list to CSC order."""
+    nm = (E + 1) * n
+    size = nm + 2
+    e = np.arange(E)[:, None, None]
+    r = np.arange(n)[None, :, None]
+    c = np.arange(n)[None, None, :]
+    rows_blk = np.broadcast_to(e * n + r, (E, n, n)).ravel()
+    cols_A = np.broadcast_to(e * n + c, (E, n, n)).ravel()
+    rr = np.arange(E * n)
+    ci = np.arange(n)
+    # periodicity first, so that the identity blocks of u_{i+1} sit on the diagonal (pivots)
+    rows = [rows_blk + n, rr + n, rr + n, rr + n, ci, ci, np.full(size, nm), np.full(size, nm + 1)]
+    cols = [cols_A, rr + n, np.full(E * n, nm), np.full(E * n, nm + 1), ci, E * n + ci,
+            np.arange(size), np.arange(size)]
+    rows, cols = np.concatenate(rows), np.concatenate(cols)
+    M = sp.csc_matrix((np.arange(rows.size, dtype=float), (rows, cols)), shape=(size, size))
+    if M.nnz != rows.size:
+        raise AssertionError("condensed pattern lists a position twice")
+    return M.data.astype(np.int64), M.indices, M.indptr
 
 
 class CondensedLU:
@@ -58,25 +84,11 @@ class CondensedLU:
         Zmesh[:, :-1, :] -= np.transpose(HX[:, :, :n], (1, 0, 2))
         ZT = Z[:, self.nU] - HX[:, :, n].sum(axis=0)
         Zp = Z[:, self.nU + 1] - HX[:, :, n + 1].sum(axis=0)
-        nm = (E + 1) * n
-        size = nm + 2
-        e = np.arange(E)[:, None, None]
-        r = np.arange(n)[None, :, None]
-        c = np.arange(n)[None, None, :]
-        rows_blk = np.broadcast_to(e * n + r, (E, n, n)).ravel()
-        cols_A = np.broadcast_to(e * n + c, (E, n, n)).ravel()
-        rr = np.arange(E * n)
-        ci = np.arange(n)
-        # periodicity first, so that the identity blocks of u_{i+1} sit on the diagonal (pivots)
-        rows = [rows_blk + n, rr + n, rr + n, rr + n, ci, ci,
-                np.full(size, nm), np.full(size, nm + 1)]
-        cols = [cols_A, rr + n, np.full(E * n, nm), np.full(E * n, nm + 1), ci, E * n + ci,
-                np.arange(size), np.arange(size)]
+        size = (E + 1) * n + 2
         vals = [G.ravel(), np.ones(E * n), gT.ravel(), gp.ravel(), np.ones(n), -np.ones(n),
-                np.concatenate([Zmesh[0].ravel(), [ZT[0], Zp[0]]]),
-                np.concatenate([Zmesh[1].ravel(), [ZT[1], Zp[1]]])]
-        M = sp.csc_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                          shape=(size, size))
+                Zmesh[0].ravel(), ZT[:1], Zp[:1], Zmesh[1].ravel(), ZT[1:], Zp[1:]]
+        order, indices, indptr = _csc_pattern(E, n)
+        M = sp.csc_matrix((np.concatenate(vals)[order], indices.copy(), indptr.copy()), shape=(size, size))
         self.lu = splu(M, permc_spec="NATURAL", diag_pivot_thresh=0.1)
 
     def slogdet(self) -> tuple[float, float]:
