@@ -13,6 +13,10 @@ accepted step is examined and the stop reason. What the curve is comes from the 
     limits                         callables (prev, new, ds) -> Stop | None, asked in order, the first
                                    answer ends the run: parameter bounds (`ParameterBounds`), other stops
     store(points, point)           add a point to the run with its per-point outputs
+    ahead(points, control, budget) optional: up to `budget` (point, niter) steps computed at once (default
+                                   none), each one that the step below would accept, with nothing
+                                   detected, no limit reached and no stop after it; they are stored as
+                                   such steps are, then the loop goes on
     after_step(points, ds)         a check once the step is stored: a stop reason or None
     short_of(points)               words added to the stop reason "max_steps (N) reached" (default none)
 
@@ -154,6 +158,9 @@ class Tracer:
     def store(self, points: list, point) -> None:
         points.append(point)
 
+    def ahead(self, points: list, control: "StepControl", budget: int) -> Sequence:
+        return ()
+
     def after_step(self, points: list, ds: float) -> str | None:
         return None
 
@@ -200,6 +207,13 @@ def _silent(done: float, total: float) -> None:
 
 def _loop(tracer: Tracer, run: Traced, control: StepControl, max_steps: int, tell: StepProgress) -> Traced:
     while len(run.points) - 1 < max_steps:
+        plain = tracer.ahead(run.points, control, max_steps - (len(run.points) - 1))
+        for point, niter in plain:
+            tracer.store(run.points, point)
+            tell(len(run.points) - 1, max_steps)
+            control.accepted(niter)
+        if plain:
+            continue
         prev, ds = run.points[-1], control.ds
         step = tracer.correct(prev, tracer.predict(prev, ds), ds)
         if isinstance(step, Rejected):

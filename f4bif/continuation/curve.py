@@ -109,7 +109,12 @@ STEP_GENERAL = -1      # the step cannot be done by the compiled code (e.g. outs
 #     (code, y, t, J, iterations, residual): the corrector step of `CurveTracer.correct` from an accepted
 # point (Newton on the bordered system, chord iterations on prev_J when `chord`, the new unit tangent,
 # refused when the tangent's cosine to prev_t is below cos_max or the correction is longer than ds), in
-# one call, with the same arithmetic as G and jac; a system with compiled kernels offers it.
+# one call, with the same arithmetic as G and jac; a system with compiled kernels offers it. It may also
+# have `run(prev_y, prev_t, prev_J, ds, ds_max, grow, easy_iter, k_max, newton_tol, newton_max_iter,
+# chord, cos_max, box, pi, p_min, p_max, y_start, t_start, n_stored) -> (k, Y, T, J, niter)`: up to k_max
+# such steps, each grown as `StepControl.accepted` grows it, stopping before the first one that is
+# refused, whose prediction leaves `box` ((lo, hi) or None), whose point has y[pi] outside [p_min,
+# p_max] or after which the curve closes on itself (`_closes`): the steps `CurveTracer.ahead` hands on.
 CompiledStep = Callable[..., tuple]
 
 
@@ -424,6 +429,20 @@ class CurveTracer(Tracer):
         o = self.o
         return Rejected(f"at the bound of {names[i]}", ds=max(0.5 * s, o.shrink * ds) if s > 0 else o.shrink * ds,
                         stop=f"step below ds_min ({o.ds_min:g}) at the bound of {names[i]}")
+
+    def ahead(self, points: list, control: StepControl, budget: int) -> list:
+        """Plain steps by the compiled `step.run` where nothing but the parameter bounds can end a step
+        (no user points, `stop` or other bounds): each one the loop would accept, find nothing between,
+        store and continue after."""
+        run = getattr(self.step, "run", None)
+        if run is None or budget < 1 or self.user_events or len(self.limits) != 1:
+            return []
+        o, prev = self.o, points[-1]
+        box = None if self.box is None else self.box[:2]
+        k, Y, T, J, nit = run(prev.y, prev.t, prev.J, control.ds, control.ds_max, control.grow, control.easy_iter,
+                              budget, o.newton_tol, o.newton_max_iter, o.chord, self.cos_max, box, self.pi,
+                              o.p_min, o.p_max, self.y_start, self.t_start, len(points))
+        return [(CurvePoint(Y[i], T[i], J[i], int(nit[i])), int(nit[i])) for i in range(k)]
 
     # ---- limits -----------------------------------------------------------------------------------
     def _on_bound(self, prev: CurvePoint, new: CurvePoint, ds: float, bound: float, pi: int | None = None):

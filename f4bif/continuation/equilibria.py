@@ -66,6 +66,11 @@ def compiled_step(system: ODESystem, par0, ifree: int, c: float = 1.0):
 
     def scaled(y, t, J, ds, tol, max_iter, chord, cos_max):
         return step(y, t, np.ascontiguousarray(J, dtype=float), ds, tol, max_iter, chord, cos_max, c)
+    run = getattr(step, "run", None)
+    if run is not None:
+        def scaled_run(y, t, J, *args):
+            return run(y, t, np.ascontiguousarray(J, dtype=float), *args, c)
+        scaled.run = scaled_run
     return scaled
 
 

@@ -516,7 +516,8 @@ class CompiledModel:
     def _corrector(self, base, ifree: int, mf: float):
         """The compiled corrector step of `point_functions` (see `corrector_step`):
         step(prev_y, prev_t, prev_J, ds, tol, max_iter, chord, cos_max, c) -> (code, y, t, J, it, res),
-        c the step scale of the parameter (y[n] = p / c)."""
+        c the step scale of the parameter (y[n] = p / c); and `step.run(...)`, several such steps in one
+        call (`corrector_run`; `curve.CompiledStep`)."""
         la = _LAPACK.get("addresses")
         if la is None:
             la = _LAPACK["addresses"] = _lapack_addresses()
@@ -531,6 +532,21 @@ class CompiledModel:
                                            la, y_out, t_out, J_out)
             return code, y_out, t_out, J_out, it, res
 
+        inf = np.full(n + 1, np.inf)
+
+        def run(y, t, J, ds, ds_max, grow, easy_iter, k_max, tol, max_iter, chord, cos_max, box, pi, p_lo, p_hi,
+                y_start, t_start, n_before, c):
+            k_max = int(min(k_max, RUN_STEPS))
+            Y, T = np.empty((k_max, n + 1)), np.empty((k_max, n + 1))
+            JJ, NIT = np.empty((k_max, n, n + 1)), np.empty(k_max, np.int64)
+            lo, hi = (-inf, inf) if box is None else (np.ascontiguousarray(box[0], float),
+                                                      np.ascontiguousarray(box[1], float))
+            k = corrector_run(y, t, J, ds, ds_max, grow, easy_iter, k_max, tol, max_iter, chord, cos_max, c, ub,
+                              ifree, mf, iv, fv, la, lo, hi, pi, p_lo, p_hi, y_start, t_start, n_before, Y, T, JJ,
+                              NIT)
+            return k, Y, T, JJ, NIT
+
+        step.run = run
         return step
 
     def cols_xp(self, cols) -> np.ndarray:
@@ -563,6 +579,7 @@ class CompiledModel:
 # the compiled code can be cached).
 
 _LAPACK: dict = {}          # "addresses": `_lapack_addresses()`, found on first use
+RUN_STEPS = 500             # most steps of one `corrector_run` call (progress and Ctrl-C between calls)
 
 
 def _lapack_addresses() -> np.ndarray:
@@ -802,3 +819,60 @@ if AVAILABLE:
         if math.sqrt(_dot(diff, diff, la, ints)) > ds:
             return STEP_JUMPED, it, res
         return STEP_ACCEPTED, it, res
+
+
+if AVAILABLE:
+    @njit(cache=True)
+    def _closes(y0, t0, ya, yb, ds, la, ints):
+        """`curve._closes` (the chord ya -> yb crosses the start hyperplane close to the start point)."""
+        m1 = y0.shape[0]
+        a = np.empty(m1)
+        b = np.empty(m1)
+        for k in range(m1):
+            a[k] = ya[k] - y0[k]
+            b[k] = yb[k] - y0[k]
+        if not (_dot(a, t0, la, ints) < 0 <= _dot(b, t0, la, ints)):
+            return False
+        d = np.empty(m1)
+        for k in range(m1):
+            d[k] = yb[k] - ya[k]
+            a[k] = y0[k] - ya[k]
+        lam = min(max(_dot(a, d, la, ints) / max(_dot(d, d, la, ints), 1e-300), 0.0), 1.0)
+        for k in range(m1):
+            b[k] = ya[k] + lam * d[k] - y0[k]
+        return math.sqrt(_dot(b, b, la, ints)) < 0.1 * abs(ds) + 1e-9
+
+    @njit(cache=True)
+    def corrector_run(y0, t0, J0, ds, ds_max, grow, easy_iter, k_max, tol, max_iter, chord, cos_max, c, ub, ifree,
+                      mf, iv, fv, la, box_lo, box_hi, pi, p_lo, p_hi, y_start, t_start, n_before, Y, T, JJ, NIT):
+        """Up to k_max steps of `corrector_step` from (y0, t0, J0), each as `arclength.trace` would take it
+        with nothing else to do: the step grown after an easy correction (times grow, at most ds_max, after
+        at most easy_iter iterations). It stops before the first step that is refused, whose prediction
+        leaves the box [box_lo, box_hi], whose point has component pi outside [p_lo, p_hi], or after which
+        the curve closes on itself (`curve._closes` against y_start, t_start; n_before points stored
+        before). Returns the number of steps taken, their points, tangents, G_y and iterations in Y, T,
+        JJ, NIT."""
+        m1 = y0.shape[0]
+        ints = np.zeros(4, np.int32)
+        k = 0
+        yp, tp, Jp = y0, t0, J0
+        while k < k_max:
+            for i in range(m1):
+                v = yp[i] + ds * tp[i]
+                if v < box_lo[i] or v > box_hi[i]:
+                    return k
+            code, it, res = corrector_step(yp, tp, Jp, ds, tol, max_iter, chord, cos_max, c, ub, ifree, mf, iv,
+                                           fv, la, Y[k], T[k], JJ[k])
+            if code != STEP_ACCEPTED:
+                return k
+            v = Y[k, pi]
+            if v > p_hi or v < p_lo:
+                return k
+            if n_before + k + 1 > 3 and _closes(y_start, t_start, yp, Y[k], ds, la, ints):
+                return k
+            NIT[k] = it
+            if it <= easy_iter:
+                ds = min(ds * grow, ds_max)
+            yp, tp, Jp = Y[k], T[k], JJ[k]
+            k += 1
+        return k
