@@ -189,8 +189,12 @@ class Collocation:
         fc, A, B = self.rhs.f_jac(X, par, self.free)       # (M, n), (M, n, n), (M, n)
         A = A.reshape(m.ntst, m.ncol, n, n)
         # block (i, k, j): D[k, j]/h_i I - T L[k, j] A_ik
-        blk = (self.D[None, :, :, None, None] / m.h[:, None, None, None, None]) * self._eye_n \
-            - T * self.L[None, :, :, None, None] * A[:, :, None, :, :]
+        from f4bif.periodic.kernels import blocks  # deferred: numba, imported when an orbit is first corrected
+
+        blk = blocks(self.D, self.L, m.h, T, A)
+        if blk is None:
+            blk = (self.D[None, :, :, None, None] / m.h[:, None, None, None, None]) * self._eye_n \
+                - T * self.L[None, :, :, None, None] * A[:, :, None, :, :]
         fc = fc.reshape(dcol.shape)
         g = self.phase_gradient(Uref) if gphase is None else gphase
         r = np.concatenate([(dcol - T * fc).ravel(), U[0] - U[-1], [np.sum(g * (U - Uref))]])
