@@ -43,3 +43,21 @@ def test_compiled_step_same_branch(monkeypatch, order, chord, par_scale, users):
     assert compiled.stop_reason == python.stop_reason
     assert [(sp.type, sp.parameter) for sp in compiled.special_points] == \
         [(sp.type, sp.parameter) for sp in python.special_points]
+
+
+def test_compiled_damped_newton_same_solutions(monkeypatch):
+    import f4bif.continuation.discovery as discovery
+    ac = Aircraft.from_config(order=8)
+    system = ac.as_system(free="delta_stab", controls={"delta_stab": -2.0 * DEG})
+    par = np.array(system.meta["par0"], float)
+    xt = ac.trim(par, ac.default_state(alpha=8 * DEG))
+    rng = np.random.default_rng(1)
+    seeds = xt + rng.normal(0, 0.05, (24, xt.size)) * np.maximum(1, np.abs(xt))
+    lo, hi = xt - 2 * np.maximum(1, np.abs(xt)), xt + 2 * np.maximum(1, np.abs(xt))
+    args = [(x, (lo, hi) if k % 2 else (None, None)) for k, x in enumerate(seeds)]
+    compiled = [discovery.damped_newton(system, x, par, 1e-10, 30, *b) for x, b in args]
+    monkeypatch.setattr(discovery, "compiled_step", lambda *a, **k: None)
+    python = [discovery.damped_newton(system, x, par, 1e-10, 30, *b) for x, b in args]
+    assert sum(x is not None for x in python) >= 6
+    for a, b in zip(compiled, python):
+        assert (a is None and b is None) or np.array_equal(a, b)

@@ -9,7 +9,7 @@ from typing import Callable
 import numpy as np
 
 from .arclength import StepProgress
-from .equilibria import StartPointError, continue_equilibrium
+from .equilibria import StartPointError, compiled_step, continue_equilibrium
 from .options import ContinuationOptions, as_options
 from .switching import SwitchError, switch_branch
 from .system import ODESystem
@@ -17,7 +17,16 @@ from f4bif.results import Branch, PointType, SpecialPoint
 
 
 def damped_newton(system: ODESystem, x0, par, tol: float, max_iter: int, lo=None, hi=None):
-    """Newton with step halving on |f|; None if it fails, leaves [lo, hi] or the model raises."""
+    """Newton with step halving on |f|; None if it fails, leaves [lo, hi] or the model raises.
+
+    Where the system offers a compiled corrector (`equilibria.compiled_step`) with a `newton`, that does
+    the same iterations in one call (and hands back to these where the model would raise)."""
+    step = compiled_step(system, par, 0)
+    newton = getattr(step, "newton", None)
+    if newton is not None:
+        code, x = newton(x0, tol, max_iter, lo, hi, float(np.asarray(par, dtype=float)[0]))
+        if code >= 0:
+            return x if code == 1 else None
     x = np.array(x0, dtype=float)
     try:
         r = np.asarray(system.rhs(x, par), float)

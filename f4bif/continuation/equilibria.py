@@ -71,6 +71,8 @@ def compiled_step(system: ODESystem, par0, ifree: int, c: float = 1.0):
         def scaled_run(y, t, J, *args):
             return run(y, t, np.ascontiguousarray(J, dtype=float), *args, c)
         scaled.run = scaled_run
+    if getattr(step, "newton", None) is not None:
+        scaled.newton = step.newton
     return scaled
 
 

@@ -546,7 +546,19 @@ class CompiledModel:
                               NIT)
             return k, Y, T, JJ, NIT
 
+        def newton(x0, tol, max_iter, lo, hi, p):
+            u = ub.copy()
+            u[ifree] = (p * 1.0) * mf
+            x_out = np.empty(n)
+            bounded = lo is not None
+            lo_a = np.ascontiguousarray(lo, float) if bounded else inf
+            hi_a = np.ascontiguousarray(hi, float) if bounded else inf
+            code = damped_newton(np.ascontiguousarray(x0, float), u, tol, max_iter, lo_a, hi_a, bounded, iv, fv, la,
+                                 x_out)
+            return code, x_out
+
         step.run = run
+        step.newton = newton
         return step
 
     def cols_xp(self, cols) -> np.ndarray:
@@ -876,3 +888,96 @@ if AVAILABLE:
             yp, tp, Jp = Y[k], T[k], JJ[k]
             k += 1
         return k
+
+
+if AVAILABLE:
+    @njit(cache=True)
+    def _fx(x, u, J, iv, fv):
+        """f_x at (x, u) into J (n, n) by the complex step, as `jac_batch` with the n state columns."""
+        n = x.shape[0]
+        xc = np.empty(n, np.complex128)
+        uc = np.empty(N_U, np.complex128)
+        fc = np.empty(n, np.complex128)
+        work = np.empty(N_WORK, np.complex128)
+        for col in range(n):
+            for k in range(n):
+                xc[k] = x[k]
+            for k in range(N_U):
+                uc[k] = u[k]
+            xc[col] += 1j * H
+            _point(xc, uc, fc, work, iv, fv)
+            for k in range(n):
+                J[k, col] = fc[k].imag / H
+
+    @njit(cache=True)
+    def _inside(x, iv, fv):
+        ia, ib = iv[I_IA], iv[I_IB]
+        return (fv[F_ALPHA_LO] <= x[ia] <= fv[F_ALPHA_HI]) and (fv[F_BETA_LO] <= x[ib] <= fv[F_BETA_HI])
+
+    @njit(cache=True)
+    def damped_newton(x0, u, tol, max_iter, lo, hi, bounded, iv, fv, la, x_out):
+        """`discovery.damped_newton` at the controls u: 1 (solution in x_out), 0 (none) or -1 (alpha/beta
+        left the tables: the Python path decides)."""
+        n = x0.shape[0]
+        x = x0.copy()
+        xn = np.empty(n)
+        r = np.empty(n)
+        rn = np.empty(n)
+        dx = np.empty(n)
+        J = np.empty((n, n))
+        F = np.empty((n, n)).T
+        piv = np.empty(n, np.int32)
+        ints = np.zeros(4, np.int32)
+        work = np.empty(N_WORK)
+        if not _inside(x, iv, fv):
+            return -1
+        _point(x, u, r, work, iv, fv)
+        nr = _maxabs(r)
+        for _ in range(max_iter):
+            if not _inside(x, iv, fv):
+                return -1
+            _fx(x, u, J, iv, fv)
+            F[:, :] = J
+            for k in range(n):
+                dx[k] = r[k]
+            if _gesv(F, dx, piv, ints, la) > 0:
+                return 0
+            lam = 1.0
+            found = False
+            for _h in range(12):
+                for k in range(n):
+                    xn[k] = x[k] - lam * dx[k]
+                if bounded:
+                    out = False
+                    for k in range(n):
+                        if xn[k] < lo[k] or xn[k] > hi[k]:
+                            out = True
+                    if out:
+                        lam *= 0.5
+                        continue
+                if not _inside(xn, iv, fv):
+                    return -1
+                _point(xn, u, rn, work, iv, fv)
+                finite = True
+                for k in range(n):
+                    if not math.isfinite(rn[k]):
+                        finite = False
+                if finite and _maxabs(rn) < nr * (1 - 1e-4 * lam) + tol:
+                    found = True
+                    break
+                lam *= 0.5
+            if not found:
+                return 0
+            for k in range(n):
+                x[k] = xn[k]
+                r[k] = rn[k]
+            nr = _maxabs(r)
+            if nr <= tol:
+                for k in range(n):
+                    x_out[k] = x[k]
+                return 1
+        if _maxabs(r) <= tol:
+            for k in range(n):
+                x_out[k] = x[k]
+            return 1
+        return 0
