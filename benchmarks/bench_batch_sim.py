@@ -3,7 +3,8 @@
 Run: OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_batch_sim.py [--n 10000] [--t-end 60] [--dt 0.02]
      [--method dopri5|rk4] [--rtol 1e-6]
 Initial conditions scatter around the trim at delta_stab = -6 deg (p, q, r, alpha, beta perturbed); the
-controls are held. A few trajectories are re-run one by one with DOP853 (rtol 1e-9) to give the batch's
+controls are held. On the compiled aircraft Dormand-Prince runs each trajectory in compiled code
+(`f4bif.simulate.compiled.dopri5_batch`). A few trajectories are re-run one by one with DOP853 (rtol 1e-9) to give the batch's
 error. Prints a Markdown section.
 """
 
@@ -77,6 +78,11 @@ def main() -> None:
         print(f"| max state error vs DOP853 (rtol 1e-9), {len(errs)} trajectories | {max(errs):.2e} |")
         print(f"| one DOP853 run of the same trajectory | {np.mean(single):.2f} s "
               f"({1 / np.mean(single):.2f} trajectories per second) |")
+    load = ", ".join(f"{v:.2f}" for v in os.getloadavg())
+    print(f"\nLoad average at the end {load} (the machine is shared).\n")
+    print(f"| goal: batch simulation, 60 s F-4 flights at rtol 1e-6, one core | {a.n / wall:.0f} trajectories/s "
+          f"(max state error {max(errs) if errs else float('nan'):.1e} vs DOP853 rtol 1e-9) | >= 1000 | "
+          f"{'met' if a.n / wall >= 1000 and a.t_end >= 60 and a.rtol >= 1e-6 else 'MISSED'} |")
 
 
 if __name__ == "__main__":

@@ -1,8 +1,8 @@
 """`make figures` cold and warm: every figure module in a fresh interpreter, into a scratch results folder.
 
 Run: OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_figures.py [--warm 1] [--keep-cache]
-Cold: numba's on-disk cache of the compiled model (f4bif/model/__pycache__/*.nbi, *.nbc) cleared first, so
-the kernels are compiled again; warm: the same run again with that cache filled (and the byte-code and file
+Cold: numba's on-disk cache (*.nbi, *.nbc under f4bif/ and in NUMBA_CACHE_DIR) cleared first, so the
+kernels are compiled again; warm: the same run again with that cache filled (and the byte-code and file
 cache warm). Prints the wall time of each run, the seconds of each figure module (its own report line)
 and the load average before and after. Prints a Markdown section.
 """
@@ -20,17 +20,19 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-CACHE = ROOT / "f4bif" / "model" / "__pycache__"
 GOALS = {"cold": 40.0, "warm": 20.0}
 _LINE = re.compile(r"^\s+(fig\w+): .* ([0-9.]+) s$")
 
 
 def clear_numba_cache() -> int:
+    """Remove numba's cache files of the package (every __pycache__ under f4bif, and NUMBA_CACHE_DIR)."""
     n = 0
-    for pattern in ("*.nbi", "*.nbc"):
-        for p in CACHE.glob(pattern):
-            p.unlink()
-            n += 1
+    places = [ROOT / "f4bif"] + ([Path(os.environ["NUMBA_CACHE_DIR"])] if os.environ.get("NUMBA_CACHE_DIR") else [])
+    for place in places:
+        for pattern in ("*.nbi", "*.nbc"):
+            for p in place.rglob(pattern):
+                p.unlink()
+                n += 1
     return n
 
 
@@ -76,6 +78,13 @@ def main() -> None:
     warm = [dt for kind, dt, _, _ in rows if kind == "warm"]
     if len(warm) > 1:
         print(f"\nWarm runs: min {min(warm):.1f} s, median {statistics.median(warm):.1f} s.")
+    print()
+    for kind in ("cold", "warm"):
+        ts = [dt for k, dt, _, _ in rows if k == kind]
+        if ts:
+            best = min(ts)
+            print(f"| goal: `make figures`, {kind} | {best:.1f} s | <= {GOALS[kind]:g} s | "
+                  f"{'met' if best <= GOALS[kind] else 'MISSED'} |")
 
 
 if __name__ == "__main__":

@@ -71,6 +71,13 @@ def main() -> None:
     for k, ts in times.items():
         goal = next((f"{g:g}" for key, g in GOALS.items() if key in k), "")
         print(f"| `{k}` | {min(ts):.3f} | {statistics.median(ts):.3f} | {goal} |")
+    print()
+    for k, ts in times.items():
+        goal = next((g for key, g in GOALS.items() if key in k), None)
+        if goal is not None:
+            med = statistics.median(ts)
+            print(f"| goal: start-up, `{k}` | {min(ts):.3f} / {med:.3f} s (min / median) | <= {goal:g} s | "
+                  f"{'met' if med <= goal else 'MISSED'} |")
     heavy = heavy_modules(a.case)
     print(f"\nHeavy packages loaded by `f4bif check`: {', '.join(heavy) if heavy else 'none'}.")
 

@@ -1,7 +1,9 @@
 """f4bif against AUTO-07p side by side on the exported F-4 model: the symmetric branch and the wing-rock family.
 
-Run: OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_vs_auto.py [--ntst 60] [--repeat 3]
-AUTO-07p's model compile is timed apart and excluded from its figures. Prints a Markdown section.
+Run: OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_vs_auto.py [--ntst 60] [--repeat 5]
+AUTO-07p's model compile is timed apart and excluded from its figures. Each code runs `repeat` times in
+side-by-side pairs (an AUTO-07p run, then the f4bif run); the ratios are those of each pair, given as min /
+median. Prints a Markdown section.
 """
 
 from __future__ import annotations
@@ -47,26 +49,36 @@ def _best_auto(fn, repeat: int):
 
 
 def equilibria(exp, session, repeat: int) -> dict:
-    """Both directions of the symmetric branch (free delta_stab, delta_a = delta_r = 0) in both codes."""
+    """Both directions of the symmetric branch (free delta_stab, delta_a = delta_r = 0) in both codes:
+    `repeat` side-by-side pairs (one AUTO-07p run, then one f4bif run), the ratio of CPU time per point of
+    each pair in "pairs"; the best times of either code."""
     from f4bif.continuation.equilibria import continue_equilibrium
 
     def run_auto():
         return [session.run(exp.constants[s], run_name=f"eq{s}") for s in ("", "m")]
 
-    t_auto, c_auto, runs = _best_auto(run_auto, repeat)
-    n_auto = sum(len(r.output.branches[0].pt) for r in runs)
     sysm = exp.system()
     opts = ContinuationOptions(ds=EQ["ds"], ds_max=EQ["ds_max"], max_steps=EQ["max_steps"], p_min=P_RANGE[0],
                                p_max=P_RANGE[1])
-    t_f4, c_f4, br = _best_f4bif(lambda: continue_equilibrium(sysm, exp.x0, exp.par0, "delta_stab", opts),
-                                 max(1, repeat // 2))
+    continue_equilibrium(sysm, exp.x0, exp.par0, "delta_stab", opts)       # compiled code loaded once
+    pairs, autos, mine = [], [], []
+    for _ in range(repeat):
+        a = _best_auto(run_auto, 1)
+        f = _best_f4bif(lambda: continue_equilibrium(sysm, exp.x0, exp.par0, "delta_stab", opts), 1)
+        runs, br = a[2], f[2]
+        n_auto = sum(len(r.output.branches[0].pt) for r in runs)
+        pairs.append((f[1] / br.n_points) / (a[1] / n_auto))
+        autos.append(a)
+        mine.append(f)
+    t_auto, c_auto = min(a[0] for a in autos), min(a[1] for a in autos)
+    t_f4, c_f4 = min(f[0] for f in mine), min(f[1] for f in mine)
     sp_auto = sorted((p["type"], round(float(to_display("delta_stab", p["parameter"])), 6))
                      for r in runs for p in r.special_points if p["type"] in ("LP", "HB", "BP"))
     sp_f4 = sorted((sp.type.value, round(float(to_display("delta_stab", sp.parameter["delta_stab"])), 6))
                    for sp in br.special_points)
     return {"auto_s": t_auto, "auto_cpu_s": c_auto, "auto_points": n_auto,
             "f4bif_s": t_f4, "f4bif_cpu_s": c_f4, "f4bif_points": br.n_points,
-            "auto_special": sp_auto, "f4bif_special": sp_f4}
+            "auto_special": sp_auto, "f4bif_special": sp_f4, "pairs": pairs}
 
 
 def _critical_modulus(mu) -> float:
@@ -88,7 +100,7 @@ def wing_rock(exp, session, ntst: int, ncol: int, repeat: int) -> dict:
     c = dict(exp.constants["m"])
     c.update(IPS=2, ICP=[1, 11, 6, 7], NTST=ntst, NCOL=ncol, ISP=2, ILP=1, NMX=2000, NPR=15, DS=0.002,
              DSMIN=1e-6, DSMAX=0.05, EPSS=1e-6, ITMX=40, STOP=["TR1"], UZSTOP={1: list(P_RANGE)})
-    t_auto, c_auto, runs = _best_auto(lambda: [session.run(c, run_name="po", restart=("eqhb", "HB"))], repeat)
+    runs = [session.run(c, run_name="po", restart=("eqhb", "HB"))]
     r = runs[0]
     tr = r.output.of_type("NS")
     ns_auto = [float(to_display("delta_stab", p["parameter"])) for p in tr]
@@ -111,14 +123,23 @@ def wing_rock(exp, session, ntst: int, ncol: int, repeat: int) -> dict:
     lo = p_ns - 0.02 * abs(p_ns - p_hb) if p_ns < p_hb else P_RANGE[0]
     hi = P_RANGE[1] if p_ns < p_hb else p_ns + 0.02 * abs(p_ns - p_hb)
     opts = PeriodicOptions(ntst=ntst, ncol=ncol, ds=0.002, ds_max=0.05, max_steps=2000, p_min=lo, p_max=hi)
-    t_f4, c_f4, fam = _best_f4bif(lambda: continue_periodic(sysm, hb, "delta_stab", opts, par=exp.par0),
-                                  max(1, repeat // 2))
+    continue_periodic(sysm, hb, "delta_stab", opts, par=exp.par0)          # compiled code loaded once
+    pairs, autos, mine = [], [], []
+    for _ in range(repeat):                # side-by-side pairs: AUTO-07p, then f4bif; CPU time per orbit
+        a = _best_auto(lambda: [session.run(c, run_name="po", restart=("eqhb", "HB"))], 1)
+        f = _best_f4bif(lambda: continue_periodic(sysm, hb, "delta_stab", opts, par=exp.par0), 1)
+        pairs.append((f[1] / f[2].n_points) / (a[1] / len(a[2][0].output.branches[0].pt)))
+        autos.append(a)
+        mine.append(f)
+    fam = mine[-1][2]
+    t_auto, c_auto = min(a[0] for a in autos), min(a[1] for a in autos)
+    t_f4, c_f4 = min(f[0] for f in mine), min(f[1] for f in mine)
     ns_f4 = [float(to_display("delta_stab", sp.parameter["delta_stab"])) for sp in fam.special_points
              if sp.type.value == "NS"]
     return {"auto_s": t_auto, "auto_cpu_s": c_auto, "auto_points": len(r.output.branches[0].pt),
             "f4bif_s": t_f4, "f4bif_cpu_s": c_f4, "f4bif_points": fam.n_points, "ns_auto_deg": ns_auto,
             "ns_auto_modulus": mod_auto, "ns_ref_deg": ns_ref, "ns_ref_modulus": mod_ref,
-            "ns_f4bif_deg": ns_f4, "ntst": ntst, "ncol": ncol}
+            "ns_f4bif_deg": ns_f4, "ntst": ntst, "ncol": ncol, "pairs": pairs}
 
 
 def ratios(d: dict) -> dict:
@@ -128,6 +149,19 @@ def ratios(d: dict) -> dict:
             "cpu_total": d["f4bif_cpu_s"] / d["auto_cpu_s"],
             "wall_per_point": (d["f4bif_s"] / pf) / (d["auto_s"] / pa),
             "wall_total": d["f4bif_s"] / d["auto_s"]}
+
+
+def _minmed(v) -> str:
+    v = sorted(v)
+    return f"{v[0]:.2f} / {v[len(v) // 2]:.2f}"
+
+
+def goal_line(what: str, ratios, goal: float) -> str:
+    """A `| goal: ... |` row (collected into the goals table of results/BENCH.md by run_all.py): judged on
+    the median of the pairs."""
+    v = sorted(ratios)
+    met = v[len(v) // 2] <= goal
+    return f"| goal: {what} | {_minmed(v)} (min / median, {len(v)} pairs) | <= {goal:g} | {'met' if met else 'MISSED'} |"
 
 
 def report(eq: dict, wr: dict, compile_s: float) -> str:
@@ -153,9 +187,14 @@ def report(eq: dict, wr: dict, compile_s: float) -> str:
         row(f"wing rock, Hopf -> past torus (NTST={wr['ntst']}, NCOL={wr['ncol']})"
             + ("" if wr["ns_auto_deg"] else "; AUTO-07p found no torus point: to the end of the range"), wr),
         "",
-        f"Targets, f4bif / AUTO-07p <= 3: equilibria, time per point "
-        f"{qe['cpu_per_point']:.1f}: {'met' if qe['cpu_per_point'] <= 3 else 'MISSED'}; wing rock, total time "
-        f"to the torus {qw['cpu_total']:.1f}: {'met' if qw['cpu_total'] <= 3 else 'MISSED'}.",
+        f"Side-by-side pairs (AUTO-07p run, then f4bif run, CPU time; the machine is shared, load average "
+        f"{', '.join(f'{v:.2f}' for v in os.getloadavg())}): ratio per point on the symmetric branch "
+        f"{_minmed(eq['pairs'])} (min / median of {len(eq['pairs'])}), per orbit of the wing-rock family "
+        f"{_minmed(wr['pairs'])} (of {len(wr['pairs'])}).",
+        "",
+        goal_line("equilibria, time per point vs AUTO-07p (F-4 symmetric branch)", eq["pairs"], 0.5),
+        goal_line(f"periodic orbits, time per orbit vs AUTO-07p (F-4 wing rock, NTST {wr['ntst']})", wr["pairs"],
+                  1.0),
         "",
         f"Points per second (CPU) along the symmetric branch: AUTO-07p {eq['auto_points'] / eq['auto_cpu_s']:.0f}, "
         f"f4bif {eq['f4bif_points'] / eq['f4bif_cpu_s']:.0f}.",
@@ -172,7 +211,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--ntst", type=int, default=60)
     ap.add_argument("--ncol", type=int, default=4)
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=5, help="side-by-side pairs of runs")
     args = ap.parse_args(argv)
     if not auto_available():
         print("## f4bif vs AUTO-07p\n\nskipped: AUTO-07p is not installed (`make bench` installs it).")

@@ -1,7 +1,8 @@
 """`make bench`: run every benchmarks/bench_*.py in turn, print their figures and write results/BENCH.md with the machine.
 
 Each benchmark is a script that prints a Markdown section on stdout (and exits 0); it runs in its own
-process with OMP_NUM_THREADS=1. Usage: python benchmarks/run_all.py [--only NAME ...] [--timeout S]
+process with OMP_NUM_THREADS=1. Rows `| goal: <what> | <measured> | <target> | met/MISSED |` of any
+benchmark are gathered into the goals table at the top of BENCH.md. Usage: python benchmarks/run_all.py [--only NAME ...] [--timeout S]
 """
 
 from __future__ import annotations
@@ -95,14 +96,19 @@ def main(argv=None) -> int:
                              f"{[b.stem.removeprefix('bench_') for b in benches]}")
         benches = [b for b in benches if b.stem.removeprefix("bench_") in wanted]
     doc = ["# f4bif benchmarks", "", "Machine:", "", *machine(), ""]
+    body, goals = [], []
     status = 0
     for b in benches:
         print(f"== {b.name}", flush=True)
         out, rc, dt = run_one(b, args.timeout)
         print(out, flush=True)
         print(f"({b.name}: {dt:.1f} s, exit {rc})\n", flush=True)
-        doc += [out, "", f"*{b.name}: {dt:.1f} s wall, exit status {rc}.*", ""]
+        body += [out, "", f"*{b.name}: {dt:.1f} s wall, exit status {rc}.*", ""]
+        goals += [ln.replace("| goal: ", "| ", 1) for ln in out.splitlines() if ln.startswith("| goal: ")]
         status = status or rc
+    if goals:      # each benchmark's `| goal: ... |` rows, gathered at the top
+        doc += ["## Goals", "", "| goal | measured | target | status |", "| --- | --- | --- | --- |", *goals, ""]
+    doc += body
     out_path = Path(args.out)
     out_path.parent.mkdir(parents=True, exist_ok=True)
     tmp = out_path.with_suffix(".md.tmp")
