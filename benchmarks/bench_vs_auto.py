@@ -172,9 +172,8 @@ def report(eq: dict, wr: dict, compile_s: float) -> str:
                 f"{1e3 * d['auto_cpu_s'] / pa:.3f} | {pf} | {d['f4bif_cpu_s']:.3f} ({d['f4bif_s']:.3f}) | "
                 f"{1e3 * d['f4bif_cpu_s'] / pf:.3f} | {q['cpu_per_point']:.1f} ({q['wall_per_point']:.1f}) | "
                 f"{q['cpu_total']:.1f} ({q['wall_total']:.1f}) |")
-    qe, qw = ratios(eq), ratios(wr)
     lines = [
-        "## f4bif vs AUTO-07p (exported F-4 model, same machine, one run)",
+        "## f4bif vs AUTO-07p (exported F-4 model, same machine, side-by-side pairs)",
         "",
         f"AUTO-07p model compile (gcc + link, excluded below): {compile_s:.2f} s. Times: CPU seconds "
         "(wall clock in brackets), best of the repeats, OMP_NUM_THREADS=1; AUTO-07p's are its executable's "

@@ -9,7 +9,7 @@ from f4bif.model import Aircraft
 from f4bif.model import fast
 from f4bif.simulate import integrate as I
 from f4bif.simulate import programs as P
-from f4bif.simulate.feedback import Actuator, Condition, ControlSystem, FeedbackLaw
+from f4bif.simulate.feedback import Actuator, Condition, FeedbackLaw
 from f4bif.tailoring.schedule import Schedule
 from f4bif.units import DEG
 
@@ -35,7 +35,6 @@ def _parts():
 
 def test_rhs_same_bits():
     ac, progs, sched, fb, acts = _parts()
-    cs = ControlSystem(progs, tuple(ac.state_names), sched, fb, acts)
     lo, hi = I.bound_arrays(I.model_bounds(ac, ac.state_names), ac.state_names)
     run = I._SingleRun(ac, ac.trim(ac.controls({"delta_stab": -2 * DEG})), progs, (0.0, 30.0), sched, fb, acts,
                        I.SimulationOptions())
