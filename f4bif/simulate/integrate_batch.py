@@ -272,7 +272,7 @@ class _BatchRun:
         loop = compiled_loop(self.model, ControlSystem(*self.chain), (self.lo, self.hi))
         if loop is None:
             return False
-        from f4bif.simulate.compiled import N_CLAMPED, N_RHS, N_STEPS, run_dopri5_batch  # deferred: numba
+        from f4bif.simulate.compiled import run_dopri5_batch  # deferred: numba
 
         Y, eng, t_cur = self.Y.copy(), np.ascontiguousarray(self.eng, bool).copy(), self.t_cur.copy()
         s = self.samples
@@ -284,7 +284,7 @@ class _BatchRun:
             if s is not None:
                 s.x[1:] = 0.0
             return False
-        status, stop_var, counts = got
+        status, stop_var, self.steps, self.n_rhs, self.n_clamped = got
         left = np.nonzero(status == 1)[0]
         self.Y, self.eng, self.t_cur = Y, eng, t_cur
         self.active[left] = False
@@ -292,9 +292,6 @@ class _BatchRun:
         for r in left:
             self.stop_var[r] = self.names[int(stop_var[r])]
         self.t_final = t_cur.copy()
-        self.steps = int(counts[:, N_STEPS].max(initial=0))
-        self.n_rhs = int(counts[:, N_RHS].max(initial=0))
-        self.n_clamped = int(counts[:, N_CLAMPED].sum())
         if s is not None:
             s.next[:] = s.t.size
         return True
