@@ -30,8 +30,7 @@ except ImportError:          # pragma: no cover - numba is a dependency; the num
 
 from f4bif.facts import CONTROL_NAMES, SAS_STATE_NAMES, STATE_NAMES
 
-from f4bif.continuation.curve import (CHORD_RATE, STEP_ACCEPTED, STEP_GENERAL, STEP_JUMPED, STEP_NO_CONVERGENCE,
-                                      STEP_NONFINITE_TANGENT, STEP_SINGULAR, STEP_TURNED)
+from f4bif.continuation import curve
 
 from .tables import COEFFICIENTS, TABLE_2D
 
@@ -533,8 +532,8 @@ class CompiledModel:
         def step(y, t, J, ds, tol, max_iter, chord, cos_max, c):
             y_out, t_out = np.empty(n + 1), np.empty(n + 1)
             J_out = np.empty((n, n + 1))
-            code, it, res = corrector_step(y, t, J, ds, tol, max_iter, chord, cos_max, c, ub, ifree, mf, iv, fv,
-                                           la, y_out, t_out, J_out)
+            code, it, res = corrector_step(y, t, J, ds, tol, max_iter, chord, curve.CHORD_RATE, cos_max, c, ub,
+                                           ifree, mf, iv, fv, la, y_out, t_out, J_out)
             return code, y_out, t_out, J_out, it, res
 
         inf = np.full(n + 1, np.inf)
@@ -546,9 +545,9 @@ class CompiledModel:
             JJ, NIT = np.empty((k_max, n, n + 1)), np.empty(k_max, np.int64)
             lo, hi = (-inf, inf) if box is None else (np.ascontiguousarray(box[0], float),
                                                       np.ascontiguousarray(box[1], float))
-            k = corrector_run(y, t, J, ds, ds_max, grow, easy_iter, k_max, tol, max_iter, chord, cos_max, c, ub,
-                              ifree, mf, iv, fv, la, lo, hi, pi, p_lo, p_hi, y_start, t_start, n_before, Y, T, JJ,
-                              NIT)
+            k = corrector_run(y, t, J, ds, ds_max, grow, easy_iter, k_max, tol, max_iter, chord, curve.CHORD_RATE,
+                              cos_max, c, ub, ifree, mf, iv, fv, la, lo, hi, pi, p_lo, p_hi, y_start, t_start,
+                              n_before, Y, T, JJ, NIT)
             return k, Y, T, JJ, NIT
 
         def newton(x0, tol, max_iter, lo, hi, p):
@@ -595,6 +594,15 @@ class CompiledModel:
 # points are the same to the last bit), called through their addresses given as an argument (so that
 # the compiled code can be cached).
 
+# The codes of `curve.CompiledStep`, written out here: numba keeps a global's value in its cache of this
+# file, so the codes are compared with curve's at import instead of read from there (and the chord rate
+# is an argument of the compiled corrector).
+STEP_ACCEPTED, STEP_NO_CONVERGENCE, STEP_SINGULAR, STEP_NONFINITE_TANGENT, STEP_TURNED, STEP_JUMPED = range(6)
+STEP_GENERAL = -1
+if (STEP_ACCEPTED, STEP_NO_CONVERGENCE, STEP_SINGULAR, STEP_NONFINITE_TANGENT, STEP_TURNED, STEP_JUMPED,
+        STEP_GENERAL) != (curve.STEP_ACCEPTED, curve.STEP_NO_CONVERGENCE, curve.STEP_SINGULAR,
+                          curve.STEP_NONFINITE_TANGENT, curve.STEP_TURNED, curve.STEP_JUMPED, curve.STEP_GENERAL):
+    raise ImportError("f4bif.model.fast: the STEP_* codes differ from f4bif.continuation.curve's")
 _LAPACK: dict = {}          # "addresses": `_lapack_addresses()`, found on first use
 RUN_STEPS = 500             # most steps of one `corrector_run` call (progress and Ctrl-C between calls)
 
@@ -715,8 +723,8 @@ if AVAILABLE:
         return ints[2]
 
     @njit(cache=True)
-    def corrector_step(yprev, tprev, Jprev, ds, tol, max_iter, chord, cos_max, c, ub, ifree, mf, iv, fv,
-                       la, y_out, t_out, J_out):
+    def corrector_step(yprev, tprev, Jprev, ds, tol, max_iter, chord, chord_rate, cos_max, c, ub, ifree, mf, iv,
+                       fv, la, y_out, t_out, J_out):
         """One corrector step from the accepted point (yprev, tprev, Jprev) with arclength step ds.
 
         Returns (code, iterations, residual): STEP_ACCEPTED with the new point, tangent and G_y in y_out,
@@ -789,7 +797,7 @@ if AVAILABLE:
                                       ints[2:].ctypes.data))
                 size = _maxabs(dy)
                 use_dy = True
-                if not math.isfinite(size) or (step < np.inf and size > CHORD_RATE * step):
+                if not math.isfinite(size) or (step < np.inf and size > chord_rate * step):
                     have_lu = False
                     use_dy = not (not math.isfinite(size) or size > step)
             if not use_dy:
@@ -860,8 +868,9 @@ if AVAILABLE:
         return math.sqrt(_dot(b, b, la, ints)) < 0.1 * abs(ds) + 1e-9
 
     @njit(cache=True)
-    def corrector_run(y0, t0, J0, ds, ds_max, grow, easy_iter, k_max, tol, max_iter, chord, cos_max, c, ub, ifree,
-                      mf, iv, fv, la, box_lo, box_hi, pi, p_lo, p_hi, y_start, t_start, n_before, Y, T, JJ, NIT):
+    def corrector_run(y0, t0, J0, ds, ds_max, grow, easy_iter, k_max, tol, max_iter, chord, chord_rate, cos_max, c,
+                      ub, ifree, mf, iv, fv, la, box_lo, box_hi, pi, p_lo, p_hi, y_start, t_start, n_before, Y, T,
+                      JJ, NIT):
         """Up to k_max steps of `corrector_step` from (y0, t0, J0), each as `arclength.trace` would take it
         with nothing else to do: the step grown after an easy correction (times grow, at most ds_max, after
         at most easy_iter iterations). It stops before the first step that is refused, whose prediction
@@ -878,8 +887,8 @@ if AVAILABLE:
                 v = yp[i] + ds * tp[i]
                 if v < box_lo[i] or v > box_hi[i]:
                     return k
-            code, it, res = corrector_step(yp, tp, Jp, ds, tol, max_iter, chord, cos_max, c, ub, ifree, mf, iv,
-                                           fv, la, Y[k], T[k], JJ[k])
+            code, it, res = corrector_step(yp, tp, Jp, ds, tol, max_iter, chord, chord_rate, cos_max, c, ub, ifree,
+                                           mf, iv, fv, la, Y[k], T[k], JJ[k])
             if code != STEP_ACCEPTED:
                 return k
             v = Y[k, pi]
