@@ -46,7 +46,7 @@ def run_figures(results: str) -> tuple[float, dict[str, float]]:
     if proc.returncode != 0:
         raise SystemExit(f"f4bif.figures failed ({proc.returncode}): {proc.stderr[-2000:]}")
     per = {}
-    for ln in proc.stdout.splitlines():
+    for ln in (proc.stdout + proc.stderr).splitlines():      # the per-module lines go to stderr
         m = _LINE.match(ln)
         if m:
             per[m.group(1)] = float(m.group(2))
