@@ -8,6 +8,11 @@ the n (+ chosen control) complex-step columns of the Jacobian at every state of 
 Out-of-range input is only flagged by the kernels (nothing is computed then); `CompiledModel` hands such
 input to the numpy reference path, which raises `OutOfTableRange` with the variable and the value exactly
 as that path does.
+
+Built on the same point evaluation: the corrector step of an equilibrium branch (`corrector_step`,
+`corrector_run`), the damped Newton of branch discovery (`damped_newton`), and the closed loop of a
+simulation with its batch integrator (`closed_loop_rhs`, `dopri5_batch`; packed by
+`f4bif.simulate.compiled`). They are all in this file so that numba's cache of them is renewed with it.
 """
 
 from __future__ import annotations
@@ -17,12 +22,15 @@ import math
 import numpy as np
 
 try:
+    from llvmlite import ir
     from numba import njit, types
-    from numba.extending import overload
+    from numba.extending import get_cython_function_address, intrinsic, overload
 except ImportError:          # pragma: no cover - numba is a dependency; the numpy path still works
     njit = None
 
 from f4bif.facts import CONTROL_NAMES, SAS_STATE_NAMES, STATE_NAMES
+
+from f4bif.continuation import curve
 
 from .tables import COEFFICIENTS, TABLE_2D
 
@@ -479,10 +487,11 @@ class CompiledModel:
         return out.reshape(shape + out.shape[1:]) if shape != () else out[0]
 
     def point_functions(self, u0, ifree: int, mult):
-        """(G, jac) of y = (x, p) for one state: G(y) = f(x, u), jac(y) = [f_x, mult[ifree] d f/d u_ifree]
-        with u = par * mult, par = u0 except par[ifree] = p: one compiled call each, no broadcasting. Each
-        returns None when alpha/beta is outside the tables (the caller then takes the general path, which
-        raises)."""
+        """(G, jac, step) of y = (x, p) for one state: G(y) = f(x, u), jac(y) = [f_x, mult[ifree] d f/d u_ifree]
+        with u = par * mult, par = u0 except par[ifree] = p: one compiled call each, no broadcasting. G and
+        jac return None when alpha/beta is outside the tables (the caller then takes the general path, which
+        raises). `step` is the whole corrector step of `curve.CurveTracer` as one compiled call (see
+        `curve.CompiledStep`)."""
         n = self.n
         mult = np.asarray(mult, float)
         base = np.asarray(u0, float) * mult
@@ -506,7 +515,55 @@ class CompiledModel:
             out = np.empty((1, n, n + 1))
             return None if jac_batch(X, U, cols, scale, out, nof, iv, fv) else out[0]
 
-        return G, jac
+        return G, jac, self._corrector(base, ifree, mf)
+
+    def _corrector(self, base, ifree: int, mf: float):
+        """The compiled corrector step of `point_functions` (see `corrector_step`):
+        step(prev_y, prev_t, prev_J, ds, tol, max_iter, chord, cos_max, c) -> (code, y, t, J, it, res),
+        c the step scale of the parameter (y[n] = p / c); and `step.run(...)`, several such steps in one
+        call (`corrector_run`; `curve.CompiledStep`)."""
+        la = _LAPACK.get("addresses")
+        if la is None:
+            la = _LAPACK["addresses"] = _lapack_addresses()
+        iv, fv = self.iv, self.fv
+        ub = np.ascontiguousarray(base, dtype=float)
+        n = self.n
+
+        def step(y, t, J, ds, tol, max_iter, chord, cos_max, c):
+            y_out, t_out = np.empty(n + 1), np.empty(n + 1)
+            J_out = np.empty((n, n + 1))
+            code, it, res = corrector_step(y, t, J, ds, tol, max_iter, chord, curve.CHORD_RATE, cos_max, c, ub,
+                                           ifree, mf, iv, fv, la, y_out, t_out, J_out)
+            return code, y_out, t_out, J_out, it, res
+
+        inf = np.full(n + 1, np.inf)
+
+        def run(y, t, J, ds, ds_max, grow, easy_iter, k_max, tol, max_iter, chord, cos_max, box, pi, p_lo, p_hi,
+                y_start, t_start, n_before, c):
+            k_max = int(min(k_max, RUN_STEPS))
+            Y, T = np.empty((k_max, n + 1)), np.empty((k_max, n + 1))
+            JJ, NIT = np.empty((k_max, n, n + 1)), np.empty(k_max, np.int64)
+            lo, hi = (-inf, inf) if box is None else (np.ascontiguousarray(box[0], float),
+                                                      np.ascontiguousarray(box[1], float))
+            k = corrector_run(y, t, J, ds, ds_max, grow, easy_iter, k_max, tol, max_iter, chord, curve.CHORD_RATE,
+                              cos_max, c, ub, ifree, mf, iv, fv, la, lo, hi, pi, p_lo, p_hi, y_start, t_start,
+                              n_before, Y, T, JJ, NIT)
+            return k, Y, T, JJ, NIT
+
+        def newton(x0, tol, max_iter, lo, hi, p):
+            u = ub.copy()
+            u[ifree] = (p * 1.0) * mf
+            x_out = np.empty(n)
+            bounded = lo is not None
+            lo_a = np.ascontiguousarray(lo, float) if bounded else inf
+            hi_a = np.ascontiguousarray(hi, float) if bounded else inf
+            code = damped_newton(np.ascontiguousarray(x0, float), u, tol, max_iter, lo_a, hi_a, bounded, iv, fv, la,
+                                 x_out)
+            return code, x_out
+
+        step.run = run
+        step.newton = newton
+        return step
 
     def cols_xp(self, cols) -> np.ndarray:
         """Column indices for [f_x, f_u[:, cols]] (cached per cols)."""
@@ -527,3 +584,725 @@ class CompiledModel:
 
     def jac_u(self, x, u):
         return self.jac(x, u, self._cols_u)
+
+
+# ----------------------------------------------------------------------------------------------------
+# The corrector step of an equilibrium branch in one compiled call: `curve.CurveTracer.correct` (Keller's
+# bordered Newton with chord iterations, the new tangent, the turn and jump tests) for y = (x, p / c),
+# with G(y) = f(x, u) and G_y = [f_x, c mult[ifree] d f/d u_ifree] from `_point`. The linear algebra is
+# LAPACK's (dgesv, dgetrf, dgetrs) and BLAS's ddot, the same routines the Python corrector calls (so the
+# points are the same to the last bit), called through their addresses given as an argument (so that
+# the compiled code can be cached).
+
+# The codes of `curve.CompiledStep`, written out here: numba keeps a global's value in its cache of this
+# file, so the codes are compared with curve's at import instead of read from there (and the chord rate
+# is an argument of the compiled corrector).
+STEP_ACCEPTED, STEP_NO_CONVERGENCE, STEP_SINGULAR, STEP_NONFINITE_TANGENT, STEP_TURNED, STEP_JUMPED = range(6)
+STEP_GENERAL = -1
+if (STEP_ACCEPTED, STEP_NO_CONVERGENCE, STEP_SINGULAR, STEP_NONFINITE_TANGENT, STEP_TURNED, STEP_JUMPED,
+        STEP_GENERAL) != (curve.STEP_ACCEPTED, curve.STEP_NO_CONVERGENCE, curve.STEP_SINGULAR,
+                          curve.STEP_NONFINITE_TANGENT, curve.STEP_TURNED, curve.STEP_JUMPED, curve.STEP_GENERAL):
+    raise ImportError("f4bif.model.fast: the STEP_* codes differ from f4bif.continuation.curve's")
+_LAPACK: dict = {}          # "addresses": `_lapack_addresses()`, found on first use
+RUN_STEPS = 500             # most steps of one `corrector_run` call (progress and Ctrl-C between calls)
+
+
+def _lapack_addresses() -> np.ndarray:
+    """The addresses of SciPy's LAPACK dgesv, dgetrf, dgetrs and BLAS ddot (`LA_*` order)."""
+    lapack = "scipy.linalg.cython_lapack"
+    return np.array([get_cython_function_address(lapack, "dgesv"), get_cython_function_address(lapack, "dgetrf"),
+                     get_cython_function_address(lapack, "dgetrs"),
+                     get_cython_function_address("scipy.linalg.cython_blas", "ddot")], dtype=np.int64)
+
+
+LA_GESV, LA_GETRF, LA_GETRS, LA_DOT = range(4)
+
+if AVAILABLE:
+    def _pointer_call(nargs: int, returns_double: bool):
+        """An intrinsic call(address, (p1, ..., p_nargs)) of the C function at `address` taking nargs
+        pointers (integer addresses), returning a double or nothing: the address is a run-time value, so
+        the code calling it can be cached."""
+        @intrinsic
+        def call(typingctx, address, pointers):
+            res = types.float64 if returns_double else types.void
+
+            def codegen(context, builder, signature, args):
+                addr, tup = args
+                vp = ir.IntType(8).as_pointer()
+                fnty = ir.FunctionType(ir.DoubleType() if returns_double else ir.VoidType(), [vp] * nargs)
+                fn = builder.inttoptr(addr, fnty.as_pointer())
+                out = builder.call(fn, [builder.inttoptr(builder.extract_value(tup, i), vp) for i in range(nargs)])
+                return out if returns_double else context.get_dummy_value()
+            return res(address, pointers), codegen
+        return call
+
+    _call5d = _pointer_call(5, True)
+    _call6 = _pointer_call(6, False)
+    _call8 = _pointer_call(8, False)
+    _call9 = _pointer_call(9, False)
+
+
+if AVAILABLE:
+    @njit(cache=True)
+    def _y_point(y, c, ub, ifree, mf, x, u, out, work, iv, fv):
+        """f at y = (x, p / c) into out; False when alpha/beta are outside the tables."""
+        n = x.shape[0]
+        for k in range(n):
+            x[k] = y[k]
+        for k in range(N_U):
+            u[k] = ub[k]
+        u[ifree] = (y[n] * c) * mf
+        ia, ib = iv[I_IA], iv[I_IB]
+        if not (fv[F_ALPHA_LO] <= x[ia] <= fv[F_ALPHA_HI]) or not (fv[F_BETA_LO] <= x[ib] <= fv[F_BETA_HI]):
+            return False
+        _point(x, u, out, work, iv, fv)
+        return True
+
+    @njit(cache=True)
+    def _y_jac(y, c, ub, ifree, mf, x, u, J, iv, fv):
+        """G_y at y = (x, p / c) into the first n rows of J (n + 1 columns), as `jac_batch` computes it with
+        the parameter column scaled by c afterwards; False when alpha/beta are outside the tables."""
+        n = x.shape[0]
+        for k in range(n):
+            x[k] = y[k]
+        for k in range(N_U):
+            u[k] = ub[k]
+        u[ifree] = (y[n] * c) * mf
+        ia, ib = iv[I_IA], iv[I_IB]
+        if not (fv[F_ALPHA_LO] <= x[ia] <= fv[F_ALPHA_HI]) or not (fv[F_BETA_LO] <= x[ib] <= fv[F_BETA_HI]):
+            return False
+        xc = np.empty(n, np.complex128)
+        uc = np.empty(N_U, np.complex128)
+        fc = np.empty(n, np.complex128)
+        work = np.empty(N_WORK, np.complex128)
+        for col in range(n + 1):
+            for k in range(n):
+                xc[k] = x[k]
+            for k in range(N_U):
+                uc[k] = u[k]
+            if col < n:
+                xc[col] += 1j * H
+            else:
+                uc[ifree] += 1j * (H * mf)
+            _point(xc, uc, fc, work, iv, fv)
+            for k in range(n):
+                J[k, col] = fc[k].imag / H
+        if c != 1.0:
+            for k in range(n):
+                J[k, n] *= c
+        return True
+
+    @njit(cache=True)
+    def _maxabs(v):
+        """max |v[k]| as numpy's np.abs(v).max() (NaN if any entry is NaN)."""
+        s = 0.0
+        for k in range(v.shape[0]):
+            a = abs(v[k])
+            if a != a:
+                return a
+            if a > s:
+                s = a
+        return s
+
+    @njit(cache=True)
+    def _dot(a, b, la, ints):
+        """BLAS ddot of two contiguous vectors of the same size (ints: scratch int32 (4,))."""
+        ints[0] = a.shape[0]
+        ints[1] = 1
+        return _call5d(la[LA_DOT], (ints.ctypes.data, a.ctypes.data, ints[1:].ctypes.data, b.ctypes.data,
+                                    ints[1:].ctypes.data))
+
+    @njit(cache=True)
+    def _gesv(F, rhs, piv, ints, la):
+        """Solve F x = rhs in place (F: Fortran-ordered copy, overwritten); the LAPACK info."""
+        ints[0] = F.shape[0]
+        ints[1] = 1
+        ints[2] = 0
+        _call8(la[LA_GESV], (ints.ctypes.data, ints[1:].ctypes.data, F.ctypes.data, ints.ctypes.data,
+                             piv.ctypes.data, rhs.ctypes.data, ints.ctypes.data, ints[2:].ctypes.data))
+        return ints[2]
+
+    @njit(cache=True)
+    def corrector_step(yprev, tprev, Jprev, ds, tol, max_iter, chord, chord_rate, cos_max, c, ub, ifree, mf, iv,
+                       fv, la, y_out, t_out, J_out):
+        """One corrector step from the accepted point (yprev, tprev, Jprev) with arclength step ds.
+
+        Returns (code, iterations, residual): STEP_ACCEPTED with the new point, tangent and G_y in y_out,
+        t_out, J_out; a STEP_* code saying why the step is refused; STEP_GENERAL when alpha/beta left the
+        tables (the step is then done again on the Python path)."""
+        m1 = yprev.shape[0]
+        m = m1 - 1
+        x = np.empty(m)
+        u = np.empty(N_U)
+        r = np.empty(m)
+        work = np.empty(N_WORK)
+        ints = np.zeros(4, np.int32)
+        piv = np.empty(m1, np.int32)
+        lpiv = np.empty(m1, np.int32)
+        ypred = np.empty(m1)
+        for k in range(m1):
+            ypred[k] = yprev[k] + ds * tprev[k]
+        y = ypred.copy()
+        A = np.empty((m1, m1))               # [G_y; normal] in C order: rows are written
+        for k in range(m1):
+            A[m, k] = tprev[k]
+        F = np.empty((m1, m1)).T             # Fortran-ordered copies handed to LAPACK
+        LU = np.empty((m1, m1)).T
+        have_lu = False
+        if chord:
+            for i in range(m):
+                for k in range(m1):
+                    A[i, k] = Jprev[i, k]
+            LU[:, :] = A
+            ints[0] = m1
+            ints[2] = 0
+            _call6(la[LA_GETRF], (ints.ctypes.data, ints.ctypes.data, LU.ctypes.data, ints.ctypes.data,
+                                  lpiv.ctypes.data, ints[2:].ctypes.data))
+            have_lu = True
+        trans = np.array([78], np.uint8)          # 'N': dgetrs solves with LU itself
+        rhs = np.empty(m1)
+        dy = np.empty(m1)
+        diff = np.empty(m1)
+        step = np.inf
+        res = np.inf
+        n_newton = 0
+        it = 0
+        converged = False
+        while True:
+            if not _y_point(y, c, ub, ifree, mf, x, u, r, work, iv, fv):
+                return STEP_GENERAL, it, res
+            res = _maxabs(r) if m else 0.0
+            if not math.isfinite(res):
+                return STEP_NO_CONVERGENCE, it, res
+            if res <= tol and (it == 0 or step <= tol * (1.0 + _maxabs(y))):
+                converged = True
+                break
+            if n_newton >= max_iter or it >= 3 * max_iter:
+                break
+            for k in range(m):
+                rhs[k] = r[k]
+            for k in range(m1):
+                diff[k] = y[k] - ypred[k]
+            rhs[m] = _dot(tprev, diff, la, ints)
+            use_dy = False
+            size = 0.0
+            if have_lu:
+                for k in range(m1):
+                    dy[k] = rhs[k]
+                ints[0] = m1
+                ints[1] = 1
+                ints[2] = 0
+                _call9(la[LA_GETRS], (trans.ctypes.data, ints.ctypes.data, ints[1:].ctypes.data, LU.ctypes.data,
+                                      ints.ctypes.data, lpiv.ctypes.data, dy.ctypes.data, ints.ctypes.data,
+                                      ints[2:].ctypes.data))
+                size = _maxabs(dy)
+                use_dy = True
+                if not math.isfinite(size) or (step < np.inf and size > chord_rate * step):
+                    have_lu = False
+                    use_dy = not (not math.isfinite(size) or size > step)
+            if not use_dy:
+                if not _y_jac(y, c, ub, ifree, mf, x, u, A, iv, fv):
+                    return STEP_GENERAL, it, res
+                F[:, :] = A
+                for k in range(m1):
+                    dy[k] = rhs[k]
+                if _gesv(F, dy, piv, ints, la) > 0:
+                    return STEP_NO_CONVERGENCE, it, res
+                n_newton += 1
+                size = _maxabs(dy)
+            if not math.isfinite(size):
+                return STEP_NO_CONVERGENCE, it, res
+            for k in range(m1):
+                y[k] = y[k] - dy[k]
+            step = size
+            it += 1
+        if not converged:
+            return STEP_NO_CONVERGENCE, it, res
+        # the tangent at the new point: [G_y; tprev] t = e_m, normalised (`curve.null_tangent`)
+        if not _y_jac(y, c, ub, ifree, mf, x, u, J_out, iv, fv):
+            return STEP_GENERAL, it, res
+        for i in range(m):
+            for k in range(m1):
+                F[i, k] = J_out[i, k]
+        for k in range(m1):
+            F[m, k] = tprev[k]
+            t_out[k] = 0.0
+        t_out[m] = 1.0
+        if _gesv(F, t_out, piv, ints, la) > 0:
+            return STEP_SINGULAR, it, res
+        for k in range(m1):
+            if not math.isfinite(t_out[k]):
+                return STEP_NONFINITE_TANGENT, it, res
+        nt = math.sqrt(_dot(t_out, t_out, la, ints))
+        for k in range(m1):
+            t_out[k] = t_out[k] / nt
+            y_out[k] = y[k]
+        if _dot(t_out, tprev, la, ints) < cos_max:
+            return STEP_TURNED, it, res
+        for k in range(m1):
+            diff[k] = y[k] - yprev[k] - ds * tprev[k]
+        if math.sqrt(_dot(diff, diff, la, ints)) > ds:
+            return STEP_JUMPED, it, res
+        return STEP_ACCEPTED, it, res
+
+
+if AVAILABLE:
+    @njit(cache=True)
+    def _closes(y0, t0, ya, yb, ds, la, ints):
+        """`curve._closes` (the chord ya -> yb crosses the start hyperplane close to the start point)."""
+        m1 = y0.shape[0]
+        a = np.empty(m1)
+        b = np.empty(m1)
+        for k in range(m1):
+            a[k] = ya[k] - y0[k]
+            b[k] = yb[k] - y0[k]
+        if not (_dot(a, t0, la, ints) < 0 <= _dot(b, t0, la, ints)):
+            return False
+        d = np.empty(m1)
+        for k in range(m1):
+            d[k] = yb[k] - ya[k]
+            a[k] = y0[k] - ya[k]
+        lam = min(max(_dot(a, d, la, ints) / max(_dot(d, d, la, ints), 1e-300), 0.0), 1.0)
+        for k in range(m1):
+            b[k] = ya[k] + lam * d[k] - y0[k]
+        return math.sqrt(_dot(b, b, la, ints)) < 0.1 * abs(ds) + 1e-9
+
+    @njit(cache=True)
+    def corrector_run(y0, t0, J0, ds, ds_max, grow, easy_iter, k_max, tol, max_iter, chord, chord_rate, cos_max, c,
+                      ub, ifree, mf, iv, fv, la, box_lo, box_hi, pi, p_lo, p_hi, y_start, t_start, n_before, Y, T,
+                      JJ, NIT):
+        """Up to k_max steps of `corrector_step` from (y0, t0, J0), each as `arclength.trace` would take it
+        with nothing else to do: the step grown after an easy correction (times grow, at most ds_max, after
+        at most easy_iter iterations). It stops before the first step that is refused, whose prediction
+        leaves the box [box_lo, box_hi], whose point has component pi outside [p_lo, p_hi], or after which
+        the curve closes on itself (`curve._closes` against y_start, t_start; n_before points stored
+        before). Returns the number of steps taken, their points, tangents, G_y and iterations in Y, T,
+        JJ, NIT."""
+        m1 = y0.shape[0]
+        ints = np.zeros(4, np.int32)
+        k = 0
+        yp, tp, Jp = y0, t0, J0
+        while k < k_max:
+            for i in range(m1):
+                v = yp[i] + ds * tp[i]
+                if v < box_lo[i] or v > box_hi[i]:
+                    return k
+            code, it, res = corrector_step(yp, tp, Jp, ds, tol, max_iter, chord, chord_rate, cos_max, c, ub, ifree,
+                                           mf, iv, fv, la, Y[k], T[k], JJ[k])
+            if code != STEP_ACCEPTED:
+                return k
+            v = Y[k, pi]
+            if v > p_hi or v < p_lo:
+                return k
+            if n_before + k + 1 > 3 and _closes(y_start, t_start, yp, Y[k], ds, la, ints):
+                return k
+            NIT[k] = it
+            if it <= easy_iter:
+                ds = min(ds * grow, ds_max)
+            yp, tp, Jp = Y[k], T[k], JJ[k]
+            k += 1
+        return k
+
+
+if AVAILABLE:
+    @njit(cache=True)
+    def _fx(x, u, J, iv, fv):
+        """f_x at (x, u) into J (n, n) by the complex step, as `jac_batch` with the n state columns."""
+        n = x.shape[0]
+        xc = np.empty(n, np.complex128)
+        uc = np.empty(N_U, np.complex128)
+        fc = np.empty(n, np.complex128)
+        work = np.empty(N_WORK, np.complex128)
+        for col in range(n):
+            for k in range(n):
+                xc[k] = x[k]
+            for k in range(N_U):
+                uc[k] = u[k]
+            xc[col] += 1j * H
+            _point(xc, uc, fc, work, iv, fv)
+            for k in range(n):
+                J[k, col] = fc[k].imag / H
+
+    @njit(cache=True)
+    def _inside(x, iv, fv):
+        ia, ib = iv[I_IA], iv[I_IB]
+        return (fv[F_ALPHA_LO] <= x[ia] <= fv[F_ALPHA_HI]) and (fv[F_BETA_LO] <= x[ib] <= fv[F_BETA_HI])
+
+    @njit(cache=True)
+    def damped_newton(x0, u, tol, max_iter, lo, hi, bounded, iv, fv, la, x_out):
+        """`discovery.damped_newton` at the controls u: 1 (solution in x_out), 0 (none) or -1 (alpha/beta
+        left the tables: the Python path decides)."""
+        n = x0.shape[0]
+        x = x0.copy()
+        xn = np.empty(n)
+        r = np.empty(n)
+        rn = np.empty(n)
+        dx = np.empty(n)
+        J = np.empty((n, n))
+        F = np.empty((n, n)).T
+        piv = np.empty(n, np.int32)
+        ints = np.zeros(4, np.int32)
+        work = np.empty(N_WORK)
+        if not _inside(x, iv, fv):
+            return -1
+        _point(x, u, r, work, iv, fv)
+        nr = _maxabs(r)
+        for _ in range(max_iter):
+            if not _inside(x, iv, fv):
+                return -1
+            _fx(x, u, J, iv, fv)
+            F[:, :] = J
+            for k in range(n):
+                dx[k] = r[k]
+            if _gesv(F, dx, piv, ints, la) > 0:
+                return 0
+            lam = 1.0
+            found = False
+            for _h in range(12):
+                for k in range(n):
+                    xn[k] = x[k] - lam * dx[k]
+                if bounded:
+                    out = False
+                    for k in range(n):
+                        if xn[k] < lo[k] or xn[k] > hi[k]:
+                            out = True
+                    if out:
+                        lam *= 0.5
+                        continue
+                if not _inside(xn, iv, fv):
+                    return -1
+                _point(xn, u, rn, work, iv, fv)
+                finite = True
+                for k in range(n):
+                    if not math.isfinite(rn[k]):
+                        finite = False
+                if finite and _maxabs(rn) < nr * (1 - 1e-4 * lam) + tol:
+                    found = True
+                    break
+                lam *= 0.5
+            if not found:
+                return 0
+            for k in range(n):
+                x[k] = xn[k]
+                r[k] = rn[k]
+            nr = _maxabs(r)
+            if nr <= tol:
+                for k in range(n):
+                    x_out[k] = x[k]
+                return 1
+        if _maxabs(r) <= tol:
+            for k in range(n):
+                x_out[k] = x[k]
+            return 1
+        return 0
+
+
+# ----------------------------------------------------------------------------------------------------
+# The closed loop of a simulation (`f4bif.simulate.compiled` packs the control chain into the arrays ci,
+# cf these read): programs, schedules, feedback, actuators and `_point` in one call; and the batch
+# integrator over it. They live here, beside `_point`, so that numba's cache of them is renewed whenever
+# this file (and so the model) changes.
+
+RHS_OK, RHS_CLAMPED, RHS_GENERAL = 0, 1, -1
+
+# program part kinds (the 4 parameters of each part in `cf`)
+K_CONSTANT, K_STEP, K_RAMP, K_PULSE, K_DOUBLET = range(5)
+
+# the header of the integer array `ci`: counts, then offsets of each block in ci and in cf
+(C_N, C_M, C_NPART, C_NSCHED, C_NFB, C_NSTATIC, C_NDYN,
+ C_IPART, C_ISCHED, C_IFB, C_ISTATIC, C_IDYN,
+ C_FU0, C_FPART, C_FSCHED, C_FFB, C_FSTATIC, C_FDYN, C_FCLAMP) = range(19)
+C_HEAD = 19
+FB_I, FB_F = 6, 3             # ints and floats of one feedback law
+
+
+
+if AVAILABLE:
+    @njit(cache=True)
+    def _clip(v, lo, hi):
+        """np.clip of one float: min(max(v, lo), hi)."""
+        return min(max(v, lo), hi)
+
+    @njit(cache=True)
+    def _part_value(kind, t, a, b, c, d):
+        """The value of one program part at t, with the operations of `programs.<kind>.value`."""
+        if kind == K_CONSTANT:
+            return 0.0 + a
+        if kind == K_STEP:
+            return b if t < a else c
+        if kind == K_RAMP:
+            s = _clip((t - a) / (b - a), 0.0, 1.0)
+            return c + s * (d - c)
+        if kind == K_PULSE:
+            on = (t >= a) and (t < a + b)
+            return d + c if on else d
+        first = 1.0 if (t >= a) and (t < a + b) else 0.0
+        second = 1.0 if (t >= a + b) and (t < a + 2 * b) else 0.0
+        return d + c * (first - second)
+
+    @njit(cache=True)
+    def _schedule_value(xi, uk, ci, cf, j):
+        """`Schedule.control_value(xi, uk)` of schedule j (beyond='hold')."""
+        hb = ci[C_ISCHED] + 6 * j
+        nbp, K, obp, oc = ci[hb + 2], ci[hb + 3], ci[hb + 4], ci[hb + 5]
+        fb = ci[C_FSCHED] + 4 * j
+        start, end, blend, last = cf[fb], cf[fb + 1], cf[fb + 2], cf[fb + 3]
+        if xi < start:
+            return uk
+        if xi > end:
+            s = last + 0.0 * xi
+        else:
+            # `interp.locate` (searchsorted right, minus one, at most the last interval) and `horner`
+            lo, hi = 0, nbp
+            while lo < hi:
+                mid = (lo + hi) >> 1
+                if cf[obp + mid] <= xi:
+                    lo = mid + 1
+                else:
+                    hi = mid
+            i = min(lo - 1, nbp - 2)
+            dt = xi - cf[obp + i]
+            base = oc + i * K
+            s = cf[base] * 1.0
+            for k in range(1, K):
+                s = s * dt + cf[base + k]
+        if blend > 0 and xi < start + blend:
+            w = (xi - start) / blend
+            w = w * w * (3.0 - 2.0 * w)
+            return uk + w * (s - uk)
+        return s
+
+    @njit(cache=True)
+    def closed_loop_rhs(t, y, eng, ci, cf, iv, fv, out, u, ucmd, xc, work):
+        """out = (f(x, u), actuator rates) at time t (already inside its segment) for y = (x, actuator
+        states) and engagement flags eng; u, ucmd (m,), xc (n,), work (N_WORK,) scratch. Returns
+        RHS_OK, RHS_CLAMPED or RHS_GENERAL (nothing done)."""
+        n, m = ci[C_N], ci[C_M]
+        code = RHS_OK
+        fcl = ci[C_FCLAMP]
+        for k in range(n):
+            v = y[k]
+            c = _clip(v, cf[fcl + k], cf[fcl + n + k])
+            if c != v:
+                code = RHS_CLAMPED
+            xc[k] = c
+        if code == RHS_CLAMPED:              # `integrate._SingleRun.rhs`: x = clip(x) + (x - x)
+            for k in range(n):
+                xc[k] = xc[k] + 0.0
+        # programs (`ControlPrograms.__call__`)
+        fu = ci[C_FU0]
+        for k in range(m):
+            ucmd[k] = cf[fu + k]
+        for p in range(ci[C_NPART]):
+            h = ci[C_IPART] + 4 * p
+            f0 = ci[C_FPART] + 4 * p
+            v = _part_value(ci[h], t, cf[f0], cf[f0 + 1], cf[f0 + 2], cf[f0 + 3])
+            k = ci[h + 1]
+            if ci[h + 3] == 0:
+                ucmd[k] = v
+            elif ci[h + 2] == 1:
+                ucmd[k] = 0.0 + v
+            else:
+                ucmd[k] = ucmd[k] + v
+        # schedules, then feedback (`ControlSystem.command`)
+        for j in range(ci[C_NSCHED]):
+            hb = ci[C_ISCHED] + 6 * j
+            i, k = ci[hb], ci[hb + 1]
+            ucmd[k] = _schedule_value(xc[i], ucmd[k], ci, cf, j)
+        for j in range(ci[C_NFB]):
+            h = ci[C_IFB] + FB_I * j
+            f0 = ci[C_FFB] + FB_F * j
+            k = ci[h]
+            if eng[j]:
+                ucmd[k] = ucmd[k] + cf[f0] * (xc[ci[h + 1]] - cf[f0 + 1])
+            else:
+                ucmd[k] = ucmd[k] + 0.0
+        # limits (`ControlSystem.applied`) and the actuator rates (`ControlSystem.actuator_rhs`)
+        for k in range(m):
+            u[k] = ucmd[k]
+        for j in range(ci[C_NSTATIC]):
+            k = ci[ci[C_ISTATIC] + j]
+            f0 = ci[C_FSTATIC] + 2 * j
+            u[k] = _clip(u[k], cf[f0], cf[f0 + 1])
+        for j in range(ci[C_NDYN]):
+            u[ci[ci[C_IDYN] + j]] = y[n + j]
+        ia, ib = iv[I_IA], iv[I_IB]
+        if not (fv[F_ALPHA_LO] <= xc[ia] <= fv[F_ALPHA_HI]) or \
+                not (fv[F_BETA_LO] <= xc[ib] <= fv[F_BETA_HI]):
+            return RHS_GENERAL
+        _point(xc, u, out[:n], work, iv, fv)
+        for j in range(ci[C_NDYN]):
+            k = ci[ci[C_IDYN] + j]
+            f0 = ci[C_FDYN] + 4 * j
+            c = _clip(ucmd[k], cf[f0], cf[f0 + 1])
+            out[n + j] = _clip((c - y[n + j]) / cf[f0 + 2], -cf[f0 + 3], cf[f0 + 3])
+        return code
+
+
+
+# ----------------------------------------------------------------------------------------------------
+# Batches: every trajectory integrated on its own by Dormand-Prince 5(4) with its own step, as
+# `integrate_batch._BatchRun` steps each row (the same tableau, error norm, step-size rule, first stage
+# carried over, segment ends, range stops, clamping, feedback engagement after each step and samples
+# interpolated linearly inside a step), in one compiled loop over the trajectories.
+
+_DP_C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
+_DP_A = np.array([[0.0] * 6, [1 / 5] + [0.0] * 5, [3 / 40, 9 / 40] + [0.0] * 4,
+                  [44 / 45, -56 / 15, 32 / 9] + [0.0] * 3,
+                  [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0.0, 0.0],
+                  [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656, 0.0],
+                  [35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84]])
+_DP_B = np.array([35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84, 0.0])
+_DP_E = _DP_B - np.array([5179 / 57600, 0.0, 7571 / 16695, 393 / 640, -92097 / 339200, 187 / 2100, 1 / 40])
+
+# per-trajectory counters of `dopri5_batch`
+N_STEPS, N_RHS, N_CLAMPED = range(3)
+BATCH_ROWS = 64             # trajectories per compiled call (progress and Ctrl-C between calls)
+
+if AVAILABLE:
+    @njit(cache=True)
+    def _holds(op, v, threshold):
+        if op == 0:
+            return v >= threshold
+        if op == 1:
+            return v > threshold
+        if op == 2:
+            return v <= threshold
+        return v < threshold
+
+    @njit(cache=True)
+    def _update_engaged(y, eng, ci, cf):
+        """`ControlSystem.update_engaged` of one trajectory in place; True if a flag changed."""
+        changed = False
+        for j in range(ci[C_NFB]):
+            h = ci[C_IFB] + FB_I * j
+            if ci[h + 2] == 0:
+                continue
+            now = _holds(ci[h + 3], y[ci[h + 5]], cf[ci[C_FFB] + FB_F * j + 2])
+            new = (eng[j] or now) if ci[h + 4] == 1 else now
+            if new != eng[j]:
+                changed = True
+                eng[j] = new
+        return changed
+
+    @njit(cache=True)
+    def _stage_time(t, dt, seg_last):
+        """`integrate_batch._tclip`: seg_last is the last float before the segment end."""
+        return min(t + dt, seg_last)
+
+    @njit(cache=True)
+    def dopri5_batch(Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
+                     ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi):
+        """Integrate rows rows_lo .. rows_hi - 1 of Y (N, n + n_act) in place from t_cur to the last of
+        `cuts` (the segment ends). Returns 0, or the row whose evaluation left the tables (-1 - row; the
+        caller then raises through the Python chain). `samples` (M, N, n) on the times `sample_t` (empty:
+        none); status 1 and stop_var (state index) where a row left [stop_lo, stop_hi]; counts (N, 3)."""
+        N, ny = Y.shape
+        n = stop_lo.shape[0]
+        m = ci[C_M]
+        K = np.empty((7, ny))
+        y = np.empty(ny)
+        ys = np.empty(ny)
+        ynew = np.empty(ny)
+        u = np.empty(m)
+        ucmd = np.empty(m)
+        xc = np.empty(n)
+        work = np.empty(N_WORK)
+        e = np.empty(eng.shape[1], np.bool_)
+        M = sample_t.shape[0]
+        for r in range(rows_lo, rows_hi):
+            if not active[r]:                        # stopped at the start: its samples are X0
+                for q in range(1, M):
+                    for k in range(n):
+                        samples[q, r, k] = Y[r, k]
+                continue
+            for k in range(ny):
+                y[k] = Y[r, k]
+            for j in range(e.shape[0]):
+                e[j] = eng[r, j]
+            t = t_cur[r]
+            h = min(h0, h_max)
+            nxt = 1
+            steps = 0
+            stopped = False
+            for seg_end in cuts:
+                if stopped:
+                    break
+                k1_valid = False
+                seg_last = np.nextafter(seg_end, -np.inf)
+                while t < seg_end - 1e-12 and steps < max_steps:
+                    steps += 1
+                    hh = min(h, seg_end - t)
+                    if not k1_valid:
+                        code = closed_loop_rhs(_stage_time(t, 0.0, seg_last), y, e, ci, cf, iv, fv, K[0], u, ucmd,
+                                               xc, work)
+                        counts[r, N_RHS] += 1
+                        if code == RHS_GENERAL:
+                            return -1 - r
+                        counts[r, N_CLAMPED] += code == RHS_CLAMPED
+                    for s in range(1, 7):
+                        for k in range(ny):
+                            acc = 0.0
+                            for j in range(s):
+                                acc = acc + hh * _DP_A[s, j] * K[j, k]
+                            ys[k] = y[k] + acc
+                        code = closed_loop_rhs(_stage_time(t, _DP_C[s] * hh, seg_last), ys, e, ci, cf, iv, fv, K[s],
+                                               u, ucmd, xc, work)
+                        counts[r, N_RHS] += 1
+                        if code == RHS_GENERAL:
+                            return -1 - r
+                        counts[r, N_CLAMPED] += code == RHS_CLAMPED
+                    k1_valid = True
+                    sq = 0.0
+                    for k in range(ny):
+                        acc = 0.0
+                        for s in range(6):
+                            acc = acc + _DP_B[s] * K[s, k]
+                        ynew[k] = y[k] + hh * acc
+                        er = 0.0
+                        for s in range(7):
+                            er = er + _DP_E[s] * K[s, k]
+                        er = hh * er
+                        sc = atol + rtol * max(abs(y[k]), abs(ynew[k]))
+                        sq += (er / sc) ** 2
+                    en = math.sqrt(sq / ny)
+                    fac = min(max(0.9 * (en if en > 0 else 1e-10) ** -0.2, 0.2), 5.0)
+                    h = min(hh * fac, h_max)
+                    if not en <= 1.0:
+                        continue                     # refused: the same first stage, a smaller step
+                    for k in range(ny):
+                        K[0, k] = K[6, k]
+                    out = -1
+                    for k in range(n):
+                        if not (stop_lo[k] <= ynew[k] <= stop_hi[k]):
+                            out = k
+                            break
+                    if out >= 0:                     # stops at its last state inside the range
+                        status[r] = 1
+                        stop_var[r] = out
+                        stopped = True
+                        break
+                    t_new = t + hh
+                    while nxt < M and sample_t[nxt] <= t_new + 1e-12:
+                        w = (sample_t[nxt] - t) / max(t_new - t, 1e-300)
+                        for k in range(n):
+                            samples[nxt, r, k] = (1 - w) * y[k] + w * ynew[k]
+                        nxt += 1
+                    t = t_new
+                    for k in range(ny):
+                        y[k] = ynew[k]
+                    if _update_engaged(y, e, ci, cf):
+                        k1_valid = False
+            for k in range(ny):
+                Y[r, k] = y[k]
+            for j in range(e.shape[0]):
+                eng[r, j] = e[j]
+            t_cur[r] = t
+            counts[r, N_STEPS] = steps
+            while nxt < M:                           # frozen (stopped) or at the end: the last state
+                for k in range(n):
+                    samples[nxt, r, k] = y[k]
+                nxt += 1
+        return 0
+
+
