@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from f4bif.aircraft import compiled as _compiled
 from f4bif.aircraft.atmosphere import atmosphere
 from f4bif.aircraft.definition import STATES, Definition
 from f4bif.aircraft.engine import Engine
@@ -52,9 +53,11 @@ class TrimResult:
 class FlightModel:
     """Right-hand side and trims of one `Definition`."""
 
-    def __init__(self, d: Definition, constants: str = "exact"):
+    def __init__(self, d: Definition, constants: str = "exact", compiled: bool = True):
         """`constants`: 'exact' (inertia and mass as given) or 'rounded' (the definition's
-        `rounded_constants`, as a published reference implementation uses them)."""
+        `rounded_constants`, as a published reference implementation uses them). `compiled`: evaluate
+        through the numba kernel of `aircraft.compiled` where it supports the definition (`compiled_note`
+        says whether it does); the Python path `rhs_python` otherwise and wherever the kernel defers."""
         if constants not in ("exact", "rounded"):
             raise DataError("constants must be exact or rounded", key="constants", value=constants)
         if constants == "rounded" and d.rounded is None:
@@ -72,6 +75,7 @@ class FlightModel:
         self._axes = {}
         for name, t in d.tables.items():
             self._axes[name] = [(v[4:-1], True) if v.startswith("abs(") else (v, False) for v in t.variables]
+        self.compiled, self.compiled_note = _compiled.build(self) if compiled else (None, "off")
 
     # ---------------------------------------------------------------- inputs
     def orders(self) -> tuple[int, ...]:
@@ -177,6 +181,14 @@ class FlightModel:
     # ---------------------------------------------------------------- equations of motion
     def rhs(self, x, controls: dict, params: dict | None = None):
         """State derivative (same length as `x`: 13, or 12 with the power held at its commanded value)."""
+        if self.compiled is not None:
+            xd = self.compiled.rhs(x, controls, params)
+            if xd is not None:
+                return xd
+        return self.rhs_python(x, controls, params)
+
+    def rhs_python(self, x, controls: dict, params: dict | None = None):
+        """`rhs` in Python (the reference of the compiled kernel; it raises the errors of bad input)."""
         d = self.d
         params = self.params(params) if params is None or set(params) != set(d.parameters) else params
         x = list(x)
@@ -373,8 +385,10 @@ class FlightModel:
             xd = self.rhs(full, c, pr)
             return np.array([xd[j] for j in idx])
 
-        return ODESystem(f=f, n=len(names), npar=1, state_names=names, par_names=(free,),
-                         meta={"aircraft": self.d.name, "h": h, "order": order})
+        fast = self.compiled.system(idx, order, free, base_c, base_p, h, f) if self.compiled else None
+        f, jac_x, jac_p = fast if fast is not None else (f, None, None)
+        return ODESystem(f=f, n=len(names), npar=1, state_names=names, par_names=(free,), jac_x=jac_x,
+                         jac_p=jac_p, meta={"aircraft": self.d.name, "h": h, "order": order})
 
     def trim_system(self, h: float, gamma: float = 0.0, params: dict | None = None,
                     controls: dict | None = None) -> ODESystem:
