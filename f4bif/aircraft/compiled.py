@@ -35,6 +35,7 @@ import numpy as np
 
 from f4bif.aircraft import atmosphere as _atm
 from f4bif.aircraft.definition import STATES, DerivedSpec, EngineSpec, Multiplier, Term
+from f4bif.continuation.system import complex_step_jacobian
 from f4bif.errors import DataError
 
 H = 1e-30                       # complex-step size, as the Python path's complex_step_jacobian
@@ -989,15 +990,26 @@ def _write_once(path: Path, text: str) -> bool:
         return False
 
 
-def load_source(source: str):
-    """The module of a generated source (imported once per process; compiled or loaded from numba's cache
-    on first call)."""
+def _module_path(source: str) -> tuple[str, Path]:
     digest = hashlib.sha256(source.encode("utf-8")).hexdigest()[:24]
-    mod = _MODULES.get(digest)
+    name = f"f4bif_aircraft_{digest}"
+    return name, cache_dir() / f"{name}.py"
+
+
+def compiled_before(source: str) -> bool:
+    """Whether this process has the kernel of `source`, or a process before it compiled and checked it (its
+    numba cache then serves it)."""
+    name, path = _module_path(source)
+    return name in _MODULES or path.with_suffix(".ok").is_file()
+
+
+def load_source(source: str):
+    """The module of a generated source (imported once per process; its functions compiled at import, or
+    loaded from numba's cache)."""
+    name, path = _module_path(source)
+    mod = _MODULES.get(name)
     if mod is not None:
         return mod
-    name = f"f4bif_aircraft_{digest}"
-    path = cache_dir() / f"{name}.py"
     if not _write_once(path, source):
         path = Path(tempfile.mkdtemp(prefix="f4bif-aircraft-")) / f"{name}.py"
         path.write_text(source, encoding="utf-8")
@@ -1005,8 +1017,17 @@ def load_source(source: str):
     mod = importlib.util.module_from_spec(spec)
     sys.modules[name] = mod
     spec.loader.exec_module(mod)
-    _MODULES[digest] = mod
+    _MODULES[name] = mod
     return mod
+
+
+def _mark_checked(source: str) -> None:
+    name, path = _module_path(source)
+    try:
+        if path.is_file() and not path.with_suffix(".ok").is_file():
+            path.with_suffix(".ok").write_text(GENERATOR + "\n", encoding="utf-8")
+    except OSError:
+        pass
 
 
 def generate(model) -> tuple[str, np.ndarray, np.ndarray]:
@@ -1019,9 +1040,21 @@ def generate(model) -> tuple[str, np.ndarray, np.ndarray]:
     return src, np.ascontiguousarray(fv), iv
 
 
+def compile_after() -> int:
+    """Python evaluations of a model before its kernel is compiled, where no process compiled it before
+    ($F4BIF_COMPILE_AFTER, default 400; 0: at once): a definition evaluated a few times (a check, a test
+    of a variant) never pays the compilation."""
+    try:
+        return max(0, int(os.environ.get("F4BIF_COMPILE_AFTER", "400")))
+    except ValueError:
+        return 400
+
+
 def build(model):
     """(CompiledAircraft, note) for a `FlightModel`, or (None, why not): numba missing, a feature of the
-    definition the compiler does not know, or a kernel that disagrees with the Python path."""
+    definition the compiler does not know, or a kernel that disagrees with the Python path. A kernel
+    compiled (and checked) before is loaded now; a new one is compiled once the model has been evaluated
+    `compile_after()` times (until then, and if it then fails its check, the Python path serves)."""
     try:
         import numba  # noqa: F401  # deferred: numba is imported only when a kernel is built
     except ImportError:
@@ -1030,12 +1063,11 @@ def build(model):
         src, fv, iv = generate(model)
     except Unsupported as err:
         return None, f"not compiled: {err}"
-    mod = load_source(src)
-    ca = CompiledAircraft(model, mod, fv, iv, src)
-    why = ca.self_check()
-    if why:
-        return None, f"not compiled: {why}"
-    return ca, "compiled"
+    ca = CompiledAircraft(model, fv, iv, src)
+    if compiled_before(src) or compile_after() == 0:
+        if not ca.ensure():
+            return None, ca.note
+    return ca, ca.note
 
 
 def _as_vector(values, dtype) -> np.ndarray | None:
@@ -1055,9 +1087,12 @@ class CompiledAircraft:
     `Definition.parameters` order), SI. Outside the tables (and wherever the kernel sets a status) each
     call takes the Python path, which raises exactly as `FlightModel.rhs_python` does."""
 
-    def __init__(self, model, module, fv: np.ndarray, iv: np.ndarray, source: str):
+    def __init__(self, model, fv: np.ndarray, iv: np.ndarray, source: str):
         self.model = model
-        self.mod = module
+        self.mod = None              # the generated module, once compiled (or loaded from numba's cache)
+        self.failed = None           # why the kernel is not used, when it failed its check
+        self.calls = 0               # Python evaluations before the kernel is compiled
+        self.note = "compiled on first use"
         self.fv = fv
         self.iv = iv
         self.source = source
@@ -1068,7 +1103,35 @@ class CompiledAircraft:
         self._dirs = {n: np.arange(n, dtype=np.int64) for n in (12, 13)}
         self._udirs = 100 + np.arange(self.nu, dtype=np.int64)
         self._pdirs = 200 + np.arange(self.np, dtype=np.int64)
-        self._f, self._jac = module.f, module.jac
+        self._f = self._jac = None
+
+    # -------------------------------------------------------------- compilation
+    def ensure(self) -> bool:
+        """Compile (or load) the kernel and check it against the Python path; False when it is not used."""
+        if self.mod is not None:
+            return True
+        if self.failed is not None:
+            return False
+        mod = load_source(self.source)
+        self.mod, self._f, self._jac = mod, mod.f, mod.jac
+        why = self.self_check()
+        if why:
+            self.failed = why
+            self.mod = self._f = self._jac = None
+            self.note = f"not compiled: {why}"
+            return False
+        self.note = "compiled"
+        _mark_checked(self.source)
+        return True
+
+    def _tick(self) -> bool:
+        """One Python evaluation more; True when the kernel is (now) there."""
+        if self.mod is not None:
+            return True
+        if self.failed is not None:
+            return False
+        self.calls += 1
+        return self.calls >= compile_after() and self.ensure()
 
     # -------------------------------------------------------------- the Python path
     def python_rhs(self, x, u, p):
@@ -1090,6 +1153,8 @@ class CompiledAircraft:
     # -------------------------------------------------------------- vectors
     def f(self, x, u, p) -> np.ndarray:
         """x-dot (len(x)), complex when x, u or p is."""
+        if not self.ensure():
+            return np.asarray(self.python_rhs(x, u, p))
         try:
             out = np.empty(len(x), x.dtype)
             st = self._f(x, u, p, out, self.fv, self.iv)
@@ -1102,6 +1167,8 @@ class CompiledAircraft:
         return out
 
     def _columns(self, x, u, p, dirs) -> np.ndarray:
+        if not self.ensure():
+            return self._python_columns(x, u, p, dirs)
         try:
             out = np.empty((len(x), dirs.size))
             st = self._jac(x, u, p, dirs, self._dirs[len(x)], out, self.fv, self.iv)
@@ -1112,6 +1179,16 @@ class CompiledAircraft:
         if st:
             self.python_rhs(x, u, p)          # raises where the Python path does
             raise DataError("the compiled Jacobian could not be evaluated here (a non-finite value)")
+        return out
+
+    def _python_columns(self, x, u, p, dirs) -> np.ndarray:
+        """The columns of `_columns` by the complex step through the Python path."""
+        x, u, p = self._vectors(x, u, p, real=True)
+        out = np.empty((x.size, dirs.size))
+        for c, j in enumerate(dirs):
+            xc, uc, pc = x.astype(complex), u.astype(complex), p.astype(complex)
+            (xc if j < 100 else uc if j < 200 else pc)[j % 100] += 1j * H
+            out[:, c] = np.imag(np.asarray(self.python_rhs(xc, uc, pc))) / H
         return out
 
     def jac_x(self, x, u, p) -> np.ndarray:
@@ -1133,6 +1210,8 @@ class CompiledAircraft:
     def rhs(self, x, controls: dict, params: dict | None):
         """`FlightModel.rhs` through the kernel; None when the input is not for it (the caller then takes the
         Python path, which raises or computes as without the kernel)."""
+        if self.mod is None and not self._tick():
+            return None
         pr = self.model.params(params) if params is None or set(params) != set(self.param_names) else params
         try:
             vals = [*x, *(controls[c] for c in self.control_names), *(pr[k] for k in self.param_names)]
@@ -1169,7 +1248,7 @@ class CompiledAircraft:
         xmap = np.array(idx, dtype=np.int64)
         rows = xmap
         nx = xmap.size
-        fv, iv, kf, kj = self.fv, self.iv, self._f, self._jac
+        fv, iv = self.fv, self.iv
         free_dir = (100 if fkind == 0 else 200) + fidx
         dirs_x, dirs_p = xmap.copy(), np.array([free_dir], dtype=np.int64)
         C0 = (X0.astype(complex), U0.astype(complex), P0.astype(complex))
@@ -1189,22 +1268,29 @@ class CompiledAircraft:
             return X, U, P
 
         def f(x, par):
+            if self.mod is None and not self._tick():
+                return fallback(x, par)
             v = full(x, par, False)
             if v is None:
                 return fallback(x, par)
             X, U, P = v
             out = np.empty(order, X.dtype)
-            if kf(X, U, P, out, fv, iv):
+            if self._f(X, U, P, out, fv, iv):
                 return fallback(x, par)
             return out[xmap]
 
         def jac(x, par, dirs):
+            if self.mod is None and not self._tick():
+                x, par = np.asarray(x, dtype=float), np.asarray(par, dtype=float)
+                if dirs is dirs_p:
+                    return complex_step_jacobian(lambda z: fallback(x.astype(complex), z), par)[:, :1]
+                return complex_step_jacobian(lambda z: fallback(z, par.astype(complex)), x)
             v = full(x, par, True)
             if v is None:
                 raise ValueError(f"x must have {nx} entries and par at least one")
             X, U, P = v
             out = np.empty((nx, dirs.size))
-            if kj(X, U, P, dirs, rows, out, fv, iv):
+            if self._jac(X, U, P, dirs, rows, out, fv, iv):
                 fallback(np.real(x), np.real(par))        # raises where the Python path does
                 raise DataError("the compiled Jacobian could not be evaluated here (a non-finite value)")
             return out
