@@ -7,8 +7,9 @@ benchmarks/bench_model.py. Each F-16 model is timed at a state inside its tables
 vector API (`FlightModel.compiled.f` / `.jac_x`, 13 x 13), the reduced continuation system of
 `FlightModel.as_system` (8 states + power, free elevator: `system.f` / `system.dfdx`), and the Python path
 `FlightModel.rhs_python` for reference. The rounds of the models alternate, so that a change of the
-machine's load reaches every model alike. The first-call cost (definition loaded, kernel generated and
-compiled, or loaded from numba's cache) is measured in fresh processes with an empty and a filled cache.
+machine's load reaches every model alike. The first-call cost (kernel generated and compiled, or loaded
+from numba's cache, and checked against the Python path) is measured in fresh processes with an empty and
+a filled cache.
 Prints a Markdown section.
 """
 
@@ -39,8 +40,14 @@ from f4bif.aircraft import FlightModel, load
 d = load({name!r})
 t1 = time.perf_counter()
 m = FlightModel(d)
+ok = m.compiled.ensure()
+ca = m.compiled
+x = ca.sample_states()[0]
+u = np.array([m.controls()[k] for k in ca.control_names])
+p = np.array([m.params()[k] for k in ca.param_names])
+ca.f(x, u, p), ca.jac_x(x, u, p), ca.f(x + 0j, u, p)
 t2 = time.perf_counter()
-print(f"{{t1 - t0:.3f}} {{t2 - t1:.3f}} {{m.compiled_note}}")
+print(f"{{t1 - t0:.3f}} {{t2 - t1:.3f}} {{m.compiled.note}}")
 """
 
 
@@ -130,8 +137,9 @@ def main(argv=None) -> None:
             for name in ("f16-lofi", "f16-hifi"):
                 cold = first_call(name, d)
                 warm = first_call(name, d)
-                print(f"- {name}: load {warm[0]:.2f} s; FlightModel with its kernel: empty numba cache "
-                      f"{cold[1]:.2f} s (generated and compiled), filled cache {warm[1]:.2f} s ({warm[2]})")
+                print(f"- {name}: definition loaded in {warm[0]:.2f} s; then FlightModel, kernel and a first f, "
+                      f"complex f and jac_x: {cold[1]:.2f} s with an empty numba cache (generated and "
+                      f"compiled), {warm[1]:.2f} s with the cache filled ({warm[2]})")
 
 
 if __name__ == "__main__":
