@@ -90,6 +90,10 @@ def _pow(z, r):
     return z ** r
 
 
+def _div(a, b):
+    return a / b
+
+
 # sin, cos, sqrt, exp and the real power of a complex number by their formulas in real functions (smaller
 # code than the general complex functions, and exact for the complex step); math.* for real numbers
 @overload(_sin, jit_options={"cache": True})
@@ -129,6 +133,18 @@ def _sqrt_impl(z):
             return complex(abs(b) / (2.0 * t), math.copysign(t, b))
         return impl
     return lambda z: math.sqrt(z) if z >= 0.0 else math.nan
+
+
+@overload(_div, jit_options={"cache": True})
+def _div_impl(a, b):
+    if isinstance(a, types.Complex) or isinstance(b, types.Complex):
+        def impl(a, b):
+            # a conj(b) / |b|^2: no scaling (the values here are far from overflow), few instructions
+            br, bi = b.real, b.imag
+            d = br * br + bi * bi
+            return complex((a.real * br + a.imag * bi) / d, (a.imag * br - a.real * bi) / d)
+        return impl
+    return lambda a, b: a / b
 
 
 @overload(_pow, jit_options={"cache": True})
@@ -645,7 +661,7 @@ class _Gen:
             if m.func is None:
                 e = f"({e} * ({self.var(m.var)} * {self.const(m.scale)}))"
             elif m.func == "ratio":
-                e = f"({e} * ({self.var(m.var)} / {self.var(m.den)}))"
+                e = f"({e} * _div({self.var(m.var)}, {self.var(m.den)}))"
             elif m.func == "sign":
                 x = self.var(m.var)
                 e = f"({e} * {self.local(f'(1.0 if {x}.real >= 0 else -1.0)', 's')})"
@@ -714,12 +730,12 @@ class _Gen:
         self.emit("if v_V.real <= 0:")
         self.emit("    st = 2")
         self.cached("v_h", lambda: self.atmosphere(d.atmosphere), [("rho", "f"), ("a_sound", "f"), ("ps", "f")])
-        self.emit("e_mach = v_V / a_sound")
+        self.emit("e_mach = _div(v_V, a_sound)")
         self.emit("e_qbar = 0.5 * rho * v_V * v_V")
         self.emit("e_ps = ps")
-        self.emit(f"e_phat = v_p * {self.phys('b', d.b)} / (2 * v_V)")
-        self.emit(f"e_qhat = v_q * {self.phys('cbar', d.cbar)} / (2 * v_V)")
-        self.emit(f"e_rhat = v_r * {self.phys('b', d.b)} / (2 * v_V)")
+        self.emit(f"e_phat = _div(v_p * {self.phys('b', d.b)}, 2 * v_V)")
+        self.emit(f"e_qhat = _div(v_q * {self.phys('cbar', d.cbar)}, 2 * v_V)")
+        self.emit(f"e_rhat = _div(v_r * {self.phys('b', d.b)}, 2 * v_V)")
         for k in ENV_DERIVED:
             self.env[k] = f"e_{k}"
         for dv in d.derived.values():
@@ -823,7 +839,7 @@ class _Gen:
             self.emit("    p11 = p0 * _pow(T11 / T0, g0 / (R * L))")
             self.emit("    Tk = T11 + 0.0 * v_h")
             self.emit("    ps = p11 * _exp(-g0 * (v_h - 11000.0) / (R * T11))")
-            self.emit("rho = ps / (R * Tk)")
+            self.emit("rho = _div(ps, R * Tk)")
             self.emit("a_sound = _sqrt(1.4 * R * Tk)")
         else:
             raise Unsupported(f"atmosphere {name!r}")
@@ -917,13 +933,13 @@ class _Gen:
         E(f"udot = v_r * vv - v_q * ww - {g} * sth + (qS * c_CX + thrust) * rm")
         E(f"vdot = v_p * ww - v_r * uu + {g} * cth * sph + qS * c_CY * rm")
         E(f"wdot = v_q * uu - v_p * vv + {g} * cth * cph + qS * c_CZ * rm")
-        E("Vdot = (uu * udot + vv * vdot + ww * wdot) / v_V")
+        E("Vdot = _div(uu * udot + vv * vdot + ww * wdot, v_V)")
         E("uw2 = uu * uu + ww * ww")
-        E("alphadot = (uu * wdot - ww * udot) / uw2")
-        E("betadot = (v_V * vdot - vv * Vdot) * cb / uw2")
-        E("phidot = v_p + (sth / cth) * (v_q * sph + v_r * cph)")
+        E("alphadot = _div(uu * wdot - ww * udot, uw2)")
+        E("betadot = _div((v_V * vdot - vv * Vdot) * cb, uw2)")
+        E("phidot = v_p + _div(sth, cth) * (v_q * sph + v_r * cph)")
         E("thetadot = v_q * cph - v_r * sph")
-        E("psidot = (v_q * sph + v_r * cph) / cth")
+        E("psidot = _div(v_q * sph + v_r * cph, cth)")
         E(f"Lm = qS * {b} * c_Cl")
         E(f"Mm = qS * {cbar} * c_Cm")
         E(f"Nm = qS * {b} * c_Cn")
