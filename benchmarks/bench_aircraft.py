@@ -26,8 +26,8 @@ import numpy as np
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-from f4bif.aircraft import FlightModel, load  # noqa: E402
-from f4bif.model import Aircraft  # noqa: E402
+from f4bif.aircraft import FlightModel, load
+from f4bif.model import Aircraft
 
 DEG = np.pi / 180
 FT = 0.3048

@@ -92,11 +92,11 @@ def test_jacobians_match_the_python_complex_step(model):
         u, pv = _uvec(model, c, p)
         for n in (13, 12) if k < 10 else (13,):
             xn = x[:n]
-            Jx = complex_step_jacobian(lambda z: np.asarray(model.rhs_python(list(z), c, p)), xn)
+            Jx = complex_step_jacobian(lambda z, c=c, p=p: np.asarray(model.rhs_python(list(z), c, p)), xn)
             Ju = complex_step_jacobian(
-                lambda z: np.asarray(model.rhs_python(list(xn), dict(zip(ca.control_names, z)), p)), u)
+                lambda z, xn=xn, p=p: np.asarray(model.rhs_python(list(xn), dict(zip(ca.control_names, z)), p)), u)
             Jp = complex_step_jacobian(
-                lambda z: np.asarray(model.rhs_python(list(xn), c, dict(zip(ca.param_names, z)))), pv)
+                lambda z, xn=xn, c=c: np.asarray(model.rhs_python(list(xn), c, dict(zip(ca.param_names, z)))), pv)
             assert _close(ca.jac_x(xn, u, pv), Jx)
             assert _close(ca.jac_u(xn, u, pv), Ju)
             assert _close(ca.jac_p(xn, u, pv), Jp)

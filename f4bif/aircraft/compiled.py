@@ -587,7 +587,7 @@ class _Gen:
 
     def locate(self, arg: str, name: str, k: int) -> int:
         """The record of the interval search of `arg` on axis k of table `name` (with its range check)."""
-        t, ks, ms, coef, bps = self.table(name)
+        t, _, _, _, bps = self.table(name)
         n = t.axes[k].size
         ext = t.extrapolate[k]
         low, high = int(ext not in ("linear", "below")), int(ext not in ("linear", "above"))
@@ -603,7 +603,7 @@ class _Gen:
 
     def lookup(self, name: str, args: list[str]) -> str:
         """`T[k]`: table `name` at the argument expressions `args` (each distinct lookup once per scope)."""
-        t, ks, ms, coef, bps = self.table(name)
+        t, ks, ms, coef, _ = self.table(name)
         if len(args) != t.ndim:
             raise Unsupported(f"table {name!r} takes {t.ndim} arguments, given {len(args)}")
         key = ("lookup", name, tuple(args))
@@ -1038,7 +1038,7 @@ def load_source(source: str):
 
 
 def _mark_checked(source: str) -> None:
-    name, path = _module_path(source)
+    _, path = _module_path(source)
     try:
         if path.is_file() and not path.with_suffix(".ok").is_file():
             path.with_suffix(".ok").write_text(GENERATOR + "\n", encoding="utf-8")
@@ -1080,9 +1080,8 @@ def build(model):
     except Unsupported as err:
         return None, f"not compiled: {err}"
     ca = CompiledAircraft(model, fv, iv, src)
-    if compiled_before(src) or compile_after() == 0:
-        if not ca.ensure():
-            return None, ca.note
+    if (compiled_before(src) or compile_after() == 0) and not ca.ensure():
+        return None, ca.note
     return ca, ca.note
 
 
@@ -1271,6 +1270,12 @@ class CompiledAircraft:
 
         def full(x, par, real: bool):
             """X, U, P of a reduced state and free parameter, or None for input the kernels do not take."""
+            if type(x) is np.ndarray and type(par) is np.ndarray and x.dtype == _F8 and par.dtype == _F8 \
+                    and x.shape == (nx,) and par.ndim == 1 and par.size:
+                X, U, P = X0.copy(), U0.copy(), P0.copy()       # the common case, quickly
+                X[xmap] = x
+                (U if fkind == 0 else P)[fidx] = par[0]
+                return X, U, P
             x, par = np.asarray(x), np.asarray(par)
             cplx = not real and (x.dtype.kind == "c" or par.dtype.kind == "c")
             if real:
