@@ -237,6 +237,7 @@ def test_kernel_that_disagrees_is_not_used(monkeypatch):
 def test_compiled_after_enough_evaluations(monkeypatch):
     """A kernel no process has compiled before waits for F4BIF_COMPILE_AFTER Python evaluations."""
     monkeypatch.setattr(C, "compiled_before", lambda source: False)
+    monkeypatch.setattr(C, "_in_process", lambda source: False)
     monkeypatch.setenv("F4BIF_COMPILE_AFTER", "3")
     m = FlightModel(load("f16-lofi"))
     assert m.compiled.mod is None and m.compiled_note == "compiled on first use"
@@ -247,3 +248,18 @@ def test_compiled_after_enough_evaluations(monkeypatch):
         assert _close(m.rhs(x, c, p), ref)
         assert (m.compiled.mod is not None) == (k >= 2)
     assert m.compiled.note == "compiled"
+
+
+def test_loaded_after_a_few_evaluations(monkeypatch):
+    """A kernel an earlier process compiled is loaded after LOAD_AFTER evaluations (one is quicker in Python)."""
+    monkeypatch.setattr(C, "compiled_before", lambda source: True)
+    monkeypatch.setattr(C, "_in_process", lambda source: False)
+    m = FlightModel(load("f16-lofi"))
+    assert m.compiled.mod is None and m.compiled.threshold == C.LOAD_AFTER
+    sysm = m.as_system("delta_e", h=1000.0)
+    x, par = np.array([150.0, 0.1, 0.0, 0.0, 0.1, 0.0, 0.0, 0.0, 40.0]), np.array([-0.05])
+    ref_f, ref_j = sysm.f(x, par), sysm.dfdx(x, par)        # Python path (complex step)
+    for _ in range(C.LOAD_AFTER):
+        sysm.f(x, par)
+    assert m.compiled.mod is not None
+    assert _close(sysm.f(x, par), ref_f) and _close(sysm.dfdx(x, par), ref_j)

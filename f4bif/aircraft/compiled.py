@@ -1012,11 +1012,14 @@ def _module_path(source: str) -> tuple[str, Path]:
     return name, cache_dir() / f"{name}.py"
 
 
+def _in_process(source: str) -> bool:
+    """Whether this process has loaded the kernel of `source`."""
+    return _module_path(source)[0] in _MODULES
+
+
 def compiled_before(source: str) -> bool:
-    """Whether this process has the kernel of `source`, or a process before it compiled and checked it (its
-    numba cache then serves it)."""
-    name, path = _module_path(source)
-    return name in _MODULES or path.with_suffix(".ok").is_file()
+    """Whether a process compiled and checked the kernel of `source` before (its numba cache serves it)."""
+    return _module_path(source)[1].with_suffix(".ok").is_file()
 
 
 def load_source(source: str):
@@ -1056,6 +1059,11 @@ def generate(model) -> tuple[str, np.ndarray, np.ndarray]:
     return src, np.ascontiguousarray(fv), iv
 
 
+# Python evaluations before a kernel compiled by an earlier process is loaded (importing numba and loading
+# the kernel from numba's cache take about half a second: a single evaluation is quicker in Python)
+LOAD_AFTER = 20
+
+
 def compile_after() -> int:
     """Python evaluations of a model before its kernel is compiled, where no process compiled it before
     ($F4BIF_COMPILE_AFTER, default 400; 0: at once): a definition evaluated a few times (a check, a test
@@ -1069,8 +1077,10 @@ def compile_after() -> int:
 def build(model):
     """(CompiledAircraft, note) for a `FlightModel`, or (None, why not): numba missing, a feature of the
     definition the compiler does not know, or a kernel that disagrees with the Python path. A kernel
-    compiled (and checked) before is loaded now; a new one is compiled once the model has been evaluated
-    `compile_after()` times (until then, and if it then fails its check, the Python path serves)."""
+    compiled and checked before (by this process, or by an earlier one whose numba cache serves it) is
+    loaded once the model has been evaluated `LOAD_AFTER` times (at once when this process has it), a new
+    one once it has been evaluated `compile_after()` times; until then, and if it fails its check, the
+    Python path serves."""
     try:
         import numba  # noqa: F401  # deferred: numba is imported only when a kernel is built
     except ImportError:
@@ -1080,7 +1090,13 @@ def build(model):
     except Unsupported as err:
         return None, f"not compiled: {err}"
     ca = CompiledAircraft(model, fv, iv, src)
-    if (compiled_before(src) or compile_after() == 0) and not ca.ensure():
+    if _in_process(src):
+        ca.threshold = 0
+    elif compiled_before(src):
+        ca.threshold = min(LOAD_AFTER, compile_after())
+    else:
+        ca.threshold = compile_after()
+    if ca.threshold == 0 and not ca.ensure():
         return None, ca.note
     return ca, ca.note
 
@@ -1107,6 +1123,7 @@ class CompiledAircraft:
         self.mod = None              # the generated module, once compiled (or loaded from numba's cache)
         self.failed = None           # why the kernel is not used, when it failed its check
         self.calls = 0               # Python evaluations before the kernel is compiled
+        self.threshold = 0           # ... and how many of them before it is (set by `build`)
         self.note = "compiled on first use"
         self.fv = fv
         self.iv = iv
@@ -1146,7 +1163,7 @@ class CompiledAircraft:
         if self.failed is not None:
             return False
         self.calls += 1
-        return self.calls >= compile_after() and self.ensure()
+        return self.calls >= self.threshold and self.ensure()
 
     # -------------------------------------------------------------- the Python path
     def python_rhs(self, x, u, p):
