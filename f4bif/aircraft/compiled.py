@@ -1081,9 +1081,7 @@ def build(model):
     loaded once the model has been evaluated `LOAD_AFTER` times (at once when this process has it), a new
     one once it has been evaluated `compile_after()` times; until then, and if it fails its check, the
     Python path serves."""
-    try:
-        import numba  # noqa: F401  # deferred: numba is imported only when a kernel is built
-    except ImportError:
+    if importlib.util.find_spec("numba") is None:      # (numba itself is imported with a kernel's module)
         return None, "numba is not installed"
     try:
         src, fv, iv = generate(model)
@@ -1094,6 +1092,7 @@ def build(model):
         ca.threshold = 0
     elif compiled_before(src):
         ca.threshold = min(LOAD_AFTER, compile_after())
+        ca.note = "compiled before, loaded on use"
     else:
         ca.threshold = compile_after()
     if ca.threshold == 0 and not ca.ensure():
