@@ -61,6 +61,7 @@ _KNOWN_FIELDS = {
     "Term": {"table", "constant", "times", "at", "key"},
     "Multiplier": {"text", "var", "scale", "func", "den"},
     "DerivedSpec": {"name", "unit", "to_si", "dim", "terms", "limit"},
+    "Control": {"name", "unit", "to_si", "dim", "travel", "rate", "default", "role"},
 }
 _EXPECTED_TYPES = {"EngineSpec": EngineSpec, "Term": Term, "Multiplier": Multiplier, "DerivedSpec": DerivedSpec}
 
@@ -678,6 +679,8 @@ class _Gen:
         d, m = self.d, self.m
         _check_fields(d, "Definition")
         _check_fields(d.engine, "EngineSpec")
+        for ct in d.controls.values():
+            _check_fields(ct, "Control")
         if tuple(STATES) != KNOWN_STATES:
             raise Unsupported(f"states {STATES} (compiled: {KNOWN_STATES})")
         if d.force_axes not in ("body", "stability"):
@@ -1352,7 +1355,15 @@ class CompiledAircraft:
         key = (type(m), self.digest, hashlib.sha256(self.fv.tobytes() + self.iv.tobytes()).hexdigest())
         if key in _CHECKED:
             return _CHECKED[key]
-        u = np.array([m.controls()[c] for c in self.control_names], dtype=float)
+        # every control away from its default (a fifth of its travel towards the far end), so that a
+        # control the kernel ignored would show
+        u = []
+        for c in self.control_names:
+            ct = m.d.controls[c]
+            lo, hi = ct.travel
+            far = hi if hi - ct.default >= ct.default - lo else lo
+            u.append(ct.default + 0.2 * (far - ct.default))
+        u = np.array(u, dtype=float)
         p = np.array([m.params()[k] for k in self.param_names], dtype=float)
         why = None
         first = True
