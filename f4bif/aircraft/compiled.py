@@ -3,21 +3,26 @@ straight-line code, compiled by numba for float64 and complex128, with exact com
 
 `build(model)` writes, for the `FlightModel` it is given, the Python source of one function `point` that
 evaluates the same operations as `FlightModel.rhs_python` in the same order (atmosphere, derived variables,
-every term of every coefficient, moment transfer, engine, equations of motion): each table is one call of
-a compiled tensor-product evaluator (Horner along each axis, the last axis innermost) over the packed
-piecewise-polynomial coefficients of `Table.c`; an interval search is done once per variable and grid, a
-table lookup once per table and arguments. Every number (mass, inertia, term constants, table
-coefficients, limits) is read from one float array `fv` at run time, so the source depends only on the
-structure of the definition: it is deterministic, written once to a cache directory under the SHA-256 of
-its text, and numba's cache (`cache=True`, `NUMBA_CACHE_DIR` when set) serves a later process without a
-new compilation.
+every term of every coefficient, moment transfer, engine, equations of motion). The tables are a program
+(`iv`) run by the compiled `_stage` ahead of each group of statements that needs them: one interval
+search per variable and grid, one tensor-product evaluation (Horner along each axis, the last axis
+innermost) per table and arguments, over the packed piecewise-polynomial coefficients of `Table.c`. The
+table data and the physical constants (mass, inertia, geometry, c.g. reference, rounded constants) are
+read from one float array `fv` at run time, so the source depends only on the structure of the
+definition (and its build-up's constants): it is deterministic, written once to a cache directory under
+the SHA-256 of its text, and numba's cache (`cache=True`, `NUMBA_CACHE_DIR` when set) serves later
+processes without a new compilation.
+
+The Jacobian (`jac`) makes one real pass, which keeps its table values, sines and cosines and atmosphere,
+and then one complex pass per direction that recomputes only what depends on that direction's input
+(the dependencies are tracked while the source is written).
 
 The kernel raises nothing: a lookup outside a table that does not extrapolate there, an altitude outside
 the atmosphere, a non-positive airspeed or a non-finite result set a status, and the caller then takes
 the Python path, which raises (or computes) exactly as it does without the kernel. A definition that uses
 anything this compiler does not know gets no kernel (`build` returns None and a note): the Python path
 serves it unchanged. Each kernel is checked against the Python path (value and complex step) at a few
-points when it is built; a disagreement also means no kernel.
+states when it is first loaded in a process; a disagreement also means no kernel.
 """
 
 from __future__ import annotations
