@@ -1117,6 +1117,7 @@ def _as_vector(values, dtype) -> np.ndarray | None:
 
 
 _F8 = np.dtype(np.float64)
+_C16 = np.dtype(np.complex128)
 
 
 class CompiledAircraft:
@@ -1251,18 +1252,22 @@ class CompiledAircraft:
         Python path, which raises or computes as without the kernel)."""
         if self.mod is None and not self._tick():
             return None
-        pr = self.model.params(params) if params is None or set(params) != set(self.param_names) else params
+        pn = self.param_names
+        if params is None or len(params) != len(pn) or not all(k in params for k in pn):
+            params = self.model.params(params)       # as the Python path: defaults filled in, names checked
         try:
-            vals = [*x, *(controls[c] for c in self.control_names), *(pr[k] for k in self.param_names)]
+            vals = [*x, *[controls[c] for c in self.control_names], *[params[k] for k in pn]]
         except (KeyError, TypeError):
             return None
-        a = np.asarray(vals)
-        if a.ndim != 1 or a.dtype.kind not in "fciub":
+        a = np.array(vals)
+        kind = a.dtype.kind
+        if a.ndim != 1 or kind not in "fciub":
             return None
         n = a.size - self.nu - self.np
-        if n not in (12, 13):
+        if n != 12 and n != 13:
             return None
-        a = a.astype(np.complex128 if a.dtype.kind == "c" else np.float64)
+        if a.dtype != _F8 and a.dtype != _C16:
+            a = a.astype(_C16 if kind == "c" else _F8)
         X, U, P = a[:n], a[n:n + self.nu], a[n + self.nu:]
         out = np.empty(n, a.dtype)
         if self._f(X, U, P, out, self.fv, self.iv):
