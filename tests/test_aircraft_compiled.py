@@ -12,7 +12,7 @@ import pytest
 
 from f4bif.aircraft import FlightModel, OutsideTable, load
 from f4bif.aircraft import compiled as C
-from f4bif.aircraft.definition import Definition
+from f4bif.aircraft.definition import Definition, Multiplier, Term
 from f4bif.continuation.system import complex_step_jacobian
 from f4bif.errors import DataError
 
@@ -263,3 +263,36 @@ def test_loaded_after_a_few_evaluations(monkeypatch):
         sysm.f(x, par)
     assert m.compiled.mod is not None
     assert _close(sysm.f(x, par), ref_f) and _close(sysm.dfdx(x, par), ref_j)
+
+
+@dataclasses.dataclass
+class _SwitchedTerm(Term):
+    """A term counted only where the parameter `when` is non-zero (as a definition may declare it)."""
+
+    when: str | None = None
+
+
+def test_switched_term_counts_only_where_its_parameter_is_on():
+    """The compiled path evaluates a term with `when` (and its tables) only where that parameter is
+    non-zero: on, it equals the Python path with the term; off, the Python path without it."""
+    d = load("f16-lofi")
+    extra = _SwitchedTerm(table="Cmq", constant=0.7, times=[Multiplier("qhat", "qhat")], at={}, key="x",
+                          when="sw")
+    coeffs = {k: list(v) for k, v in d.coefficients.items()}
+    coeffs["Cm"].append(extra)
+    on = dataclasses.replace(d, coefficients=coeffs, parameters=dict(d.parameters, sw=1.0))
+    plain = dataclasses.replace(d, parameters=dict(d.parameters, sw=1.0))
+    m, ref = FlightModel(on), FlightModel(plain, compiled=False)
+    assert m.compiled is not None and m.compiled.ensure(), m.compiled_note
+    ca = m.compiled
+    for x, c, p in _states(m)[:10]:
+        p = dict(p, sw=1.0)
+        u, pv = _uvec(m, c, p)
+        assert _close(ca.f(x, u, pv), np.asarray(m.rhs_python(list(x), c, p)))
+        assert _close(ca.jac_x(x, u, pv),
+                      complex_step_jacobian(lambda z, c=c, p=p: np.asarray(m.rhs_python(list(z), c, p)), x))
+        p0 = dict(p, sw=0.0)
+        u, pv0 = _uvec(m, c, p0)
+        assert _close(ca.f(x, u, pv0), np.asarray(ref.rhs_python(list(x), c, p0)))
+        assert _close(ca.jac_x(x, u, pv0),
+                      complex_step_jacobian(lambda z, c=c, p0=p0: np.asarray(ref.rhs_python(list(z), c, p0)), x))

@@ -61,9 +61,10 @@ _IDENT = re.compile(r"[A-Za-z_]\w*(?:\[\d+\])?")
 _KNOWN_FIELDS = {
     "Definition": {"name", "title", "path", "provenance", "mass", "inertia", "S", "b", "cbar", "g", "atmosphere",
                    "cg_reference", "cg_parameter", "parameters", "controls", "engine", "force_axes",
-                   "coefficients", "table_specs", "tables", "condition", "rounded", "notes", "derived"},
+                   "coefficients", "table_specs", "tables", "condition", "rounded", "notes", "derived",
+                   "switches"},
     "EngineSpec": {"model", "control", "tables", "gearing", "lag", "angular_momentum"},
-    "Term": {"table", "constant", "times", "at", "key"},
+    "Term": {"table", "constant", "times", "at", "key", "when"},
     "Multiplier": {"text", "var", "scale", "func", "den"},
     "DerivedSpec": {"name", "unit", "to_si", "dim", "terms", "limit"},
     "Control": {"name", "unit", "to_si", "dim", "travel", "rate", "default", "role"},
@@ -392,7 +393,7 @@ def _num(x) -> float:
 def _check_fields(obj, kind: str) -> None:
     """Unsupported when `obj` is not the dataclass this compiler knows or sets a field it does not know."""
     want = _EXPECTED_TYPES.get(kind)
-    if want is not None and type(obj) is not want:
+    if want is not None and not isinstance(obj, want):
         raise Unsupported(f"{kind} of another type ({type(obj).__name__})")
     if not dataclasses.is_dataclass(obj):
         raise Unsupported(f"{kind} is not a dataclass")
@@ -679,6 +680,31 @@ class _Gen:
                 raise Unsupported(f"multiplier function {m.func!r}")
         return e
 
+    def add_terms(self, v: str, terms) -> None:
+        """v = v + term, for each term, inside an open group. A term switched by a parameter (`when`) counts
+        only where that is non-zero: it is a group of its own under that condition, so that its tables are
+        looked up only then; a switched-on term whose table is missing sets a status (the Python path then
+        names the missing file)."""
+        for t in terms:
+            when = getattr(t, "when", None)
+            if when is None:
+                self.emit(f"{v} = {v} + {self.term(t)}")
+                continue
+            w = self.var(when)
+            names = [t.table] + [m.var for m in t.times if m.func == "table"]
+            if any(n is not None and n not in self.d.tables for n in names):
+                self.emit(f"if {w}.real != 0:")
+                self.emit("    st = st | 4")
+                continue
+            self.end_group()
+            self.emit(f"if {w}.real != 0:")
+            self.push()
+            self.begin_group()
+            self.emit(f"{v} = {v} + {self.term(t)}")
+            self.end_group()
+            self.pop()
+            self.begin_group()
+
     # -------------------------------------------------------------- the whole right-hand side
     def generate(self) -> str:
         d, m = self.d, self.m
@@ -751,8 +777,7 @@ class _Gen:
             tot = f"g_{dv.name}"
             self.begin_group()
             self.emit(f"{tot} = 0")
-            for t in dv.terms:
-                self.emit(f"{tot} = {tot} + {self.term(t)}")
+            self.add_terms(tot, dv.terms)
             self.end_group()
             self.emit(f"{tot} = {tot} * {self.const(dv.to_si)}")
             dlo, dhi = dv.limit
@@ -773,8 +798,7 @@ class _Gen:
         for cname, terms in d.coefficients.items():
             v = f"c_{cname}"
             self.emit(f"{v} = 0.0")
-            for t in terms:
-                self.emit(f"{v} = {v} + {self.term(t)}")
+            self.add_terms(v, terms)
             co[cname] = v
         self.end_group()
         need = {"body": ("CX", "CY", "CZ", "Cl", "Cm", "Cn"), "stability": ("CD", "CY", "CL", "Cl", "Cm", "Cn")}
