@@ -296,3 +296,9 @@ def test_switched_term_counts_only_where_its_parameter_is_on():
         assert _close(ca.f(x, u, pv0), np.asarray(ref.rhs_python(list(x), c, p0)))
         assert _close(ca.jac_x(x, u, pv0),
                       complex_step_jacobian(lambda z, c=c, p0=p0: np.asarray(ref.rhs_python(list(z), c, p0)), x))
+
+
+def test_changed_atmosphere_keeps_the_python_path(monkeypatch):
+    monkeypatch.setitem(C._ATMOSPHERE_SOURCES, "stevens-lewis-f16", "0" * 16)
+    m = FlightModel(load("f16-lofi"))
+    assert m.compiled is None and "atmosphere" in m.compiled_note

@@ -30,6 +30,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import importlib.util
+import inspect
 import os
 import re
 import sys
@@ -69,6 +70,9 @@ _KNOWN_FIELDS = {
     "DerivedSpec": {"name", "unit", "to_si", "dim", "terms", "limit"},
     "Control": {"name", "unit", "to_si", "dim", "travel", "rate", "default", "role"},
 }
+# SHA-256 (first 16 hex digits) of the source of each atmosphere the generated code writes out: a changed
+# atmosphere function is not compiled (its formula here would be the old one)
+_ATMOSPHERE_SOURCES = {"stevens-lewis-f16": "69b8098985c64809", "isa": "54e253c309fc8862"}
 _EXPECTED_TYPES = {"EngineSpec": EngineSpec, "Term": Term, "Multiplier": Multiplier, "DerivedSpec": DerivedSpec}
 
 # ---------------------------------------------------------------------------------------------- helpers
@@ -850,6 +854,12 @@ class _Gen:
     def atmosphere(self, name: str) -> None:
         """rho, a_sound, ps of `aircraft.atmosphere` at v_h (the same operations)."""
         fn, _ = _atm.ATMOSPHERES[name]
+        try:
+            src = inspect.getsource(fn)
+        except (OSError, TypeError):
+            raise Unsupported(f"atmosphere {name!r} (its source cannot be read)") from None
+        if hashlib.sha256(src.encode("utf-8")).hexdigest()[:16] != _ATMOSPHERE_SOURCES.get(name):
+            raise Unsupported(f"atmosphere {name!r} (changed since the compiled formula was written)")
         if name == "stevens-lewis-f16" and fn is _atm.stevens_lewis_f16:
             ft, sl, lb = repr(_atm.FT), repr(_atm.SLUG_FT3), repr(_atm.LBF_FT2)
             self.emit(f"hf = v_h / {ft}")
@@ -1373,12 +1383,13 @@ class CompiledAircraft:
 
     # -------------------------------------------------------------- the check against the Python path
     def sample_states(self) -> list[np.ndarray]:
-        """A few states inside the tables: the definition's default condition, small angles and rates."""
+        """A few states inside the tables: the definition's default speed, its altitude and 3 and 9 km above,
+        small angles and rates."""
         d = self.model.d
         V, h = d.condition["V"], d.condition["h"]
         out = []
-        for alpha, beta, power in ((0.07, 0.03, 30.0), (0.2, -0.05, 70.0), (0.0, 0.0, 50.0)):
-            out.append(np.array([V, alpha, beta, 0.1, 0.05, 0.3, 0.04, -0.03, 0.02, 10.0, -5.0, h, power]))
+        for alpha, beta, power, dh in ((0.07, 0.03, 30.0, 0.0), (0.2, -0.05, 70.0, 3000.0), (0.0, 0.0, 50.0, 9000.0)):
+            out.append(np.array([V, alpha, beta, 0.1, 0.05, 0.3, 0.04, -0.03, 0.02, 10.0, -5.0, h + dh, power]))
         return out
 
     def self_check(self) -> str | None:
