@@ -220,8 +220,8 @@ def test_unknown_feature_falls_back_to_python():
 class _Changed(FlightModel):
     """A Python path the kernel does not know about (as a new feature of the model would be)."""
 
-    def rhs_python(self, x, controls, params=None):
-        xd = super().rhs_python(x, controls, params)
+    def rhs_python(self, x, controls, params=None, *args, **kwargs):
+        xd = super().rhs_python(x, controls, params, *args, **kwargs)
         xd[7] = xd[7] + 1e-3 * xd[0]
         return xd
 
