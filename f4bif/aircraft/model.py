@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from f4bif.aircraft import compiled as _compiled
 from f4bif.aircraft import quantity as qty
 from f4bif.aircraft.atmosphere import atmosphere
 from f4bif.aircraft.definition import (
@@ -61,9 +62,11 @@ class TrimResult:
 class FlightModel:
     """Right-hand side and trims of one `Definition`."""
 
-    def __init__(self, d: Definition, constants: str = "exact"):
+    def __init__(self, d: Definition, constants: str = "exact", compiled: bool = True):
         """`constants`: 'exact' (inertia and mass as given) or 'rounded' (the definition's
-        `rounded_constants`, as a published reference implementation uses them)."""
+        `rounded_constants`, as a published reference implementation uses them). `compiled`: evaluate
+        through the numba kernel of `aircraft.compiled` where it supports the definition (`compiled_note`
+        says whether it does); the Python path `rhs_python` otherwise and wherever the kernel defers."""
         if constants not in ("exact", "rounded"):
             raise DataError("constants must be exact or rounded", key="constants", value=constants)
         if constants == "rounded" and d.rounded is None:
@@ -92,6 +95,7 @@ class FlightModel:
         e = d.engine
         self.vectored = e.deflection is not None
         self.thrust_moment = e.deflection is not None or e.nozzle_x != 0.0 or e.nozzle_z != 0.0
+        self.compiled, self.compiled_note = _compiled.build(self) if compiled else (None, "off")
 
     # ---------------------------------------------------------------- inputs
     def orders(self) -> tuple[int, ...]:
@@ -305,7 +309,15 @@ class FlightModel:
     def rhs(self, x, controls: dict, params: dict | None = None, order: int | None = None):
         """State derivative (same length as `x`): order 13, or 12 with the power held at its commanded value
         (told apart by the length when `order` is None), or a declared order (`state_names(order)`, the
-        states it does not carry at `held_values(order)`)."""
+        states it does not carry at `held_values(order)`). Through the compiled kernel where it applies."""
+        if self.compiled is not None and order in (None, 12, 13) and (order is None or order == len(x)):
+            xd = self.compiled.rhs(x, controls, params)
+            if xd is not None:
+                return xd
+        return self.rhs_python(x, controls, params, order)
+
+    def rhs_python(self, x, controls: dict, params: dict | None = None, order: int | None = None):
+        """`rhs` in Python (the reference of the compiled kernel; it raises the errors of bad input)."""
         d = self.d
         params = self.params(params) if params is None or set(params) != set(d.parameters) else params
         x = list(x)
@@ -558,8 +570,10 @@ class FlightModel:
             xd = self.rhs(full, c, pr)
             return np.array([xd[j] for j in idx])
 
-        return ODESystem(f=f, n=len(names), npar=1, state_names=names, par_names=(free,),
-                         meta={"aircraft": self.d.name, "h": h, "order": order})
+        fast = self.compiled.system(idx, order, free, base_c, base_p, h, f) if self.compiled else None
+        f, jac_x, jac_p = fast if fast is not None else (f, None, None)
+        return ODESystem(f=f, n=len(names), npar=1, state_names=names, par_names=(free,), jac_x=jac_x,
+                         jac_p=jac_p, meta={"aircraft": self.d.name, "h": h, "order": order})
 
     def _declared_system(self, order: int, free: str, base_c: dict, base_p: dict, h: float,
                          held: dict | None) -> ODESystem:
