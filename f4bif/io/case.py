@@ -340,8 +340,7 @@ def _build_declarative(s: dict, d, text: str, file: str | None, ctx: Context) ->
     elif st is not None:
         fr = st["from_result"]
         start = Start("from_result", file=fr["file"], branch=fr.get("branch"), index=fr["index"])
-    if s["schedules"]:
-        raise ctx.error("schedules", "schedules work with the built-in F-4 only (model.aircraft: f4j)")
+    schedules = _schedules_section(s["schedules"], free, ctx, layout=(names, tuple(d.controls)))
     cont = _continuation_section(s["continuation"], free, ctx)
     known = set(names) | set(d.controls) | set(d.parameters)
     h5, plots = _output_section(s, file, free, order, ctx, known=known)
@@ -352,11 +351,19 @@ def _build_declarative(s: dict, d, text: str, file: str | None, ctx: Context) ->
         if name == "simulate":
             sections[name] = _declarative_simulate(s[name], s, ctx)
         elif name == "tailor":
-            raise ctx.error("tailor", "tailoring works with the built-in F-4 only (model.aircraft: f4j)")
+            sections[name] = _declarative_tailor(s[name], s, d, ctx)
         else:
             sections[name] = convert(s[name], s, ctx) if convert is not None else s[name]
     return Case(path=file, text=text, settings=s, model=model, controls=controls, free=free, start=start,
-                schedules=(), continuation=cont, output_h5=h5, plots=plots, sections=sections)
+                schedules=schedules, continuation=cont, output_h5=h5, plots=plots, sections=sections)
+
+
+def _declarative_tailor(v: dict, s: dict, d, ctx: Context):
+    """The `tailor` section of a declarative aircraft: as the F-4's, the travel defaulting to the larger
+    end of the scheduled control's travel in the definition (its unit)."""
+    c = d.controls[v["control"]]
+    travel = v.get("travel", max(abs(t / c.to_si) for t in c.travel))
+    return schema_tailor.convert({**v, "travel": travel}, s, ctx)
 
 
 def _declarative_controls(s: dict, d, params: dict, ctx: Context) -> tuple[FreeParameter | None, dict]:
@@ -409,7 +416,7 @@ def _declarative_simulate(v: dict, s: dict, ctx: Context) -> schema_simulate.Sim
     if "max_step" in v:
         opts["max_step"] = v["max_step"]
     return schema_simulate.SimulateSection(t_span=(t0, t1), options=opts, programs={}, feedback=[], actuators=[],
-                                           use_schedules=False, from_periodic=None,
+                                           use_schedules=bool(s["schedules"]), from_periodic=None,
                                            perturb=_to_internal_states(v.get("perturb") or {}),
                                            plots=dict(v.get("plots") or {}))
 
@@ -512,9 +519,11 @@ def _start_section(st: dict | None, order: int, ctx: Context) -> Start | None:
                  label=fr.get("label"))
 
 
-def _schedules_section(entries: list, free: FreeParameter | None, ctx: Context) -> tuple[ScheduleEntry, ...]:
-    """`schedules`: each file read once; one schedule per control, never the free parameter."""
-    schedules = tuple(_load_schedule(sc, f"schedules[{i}]", ctx) for i, sc in enumerate(entries))
+def _schedules_section(entries: list, free: FreeParameter | None, ctx: Context,
+                       layout: tuple | None = None) -> tuple[ScheduleEntry, ...]:
+    """`schedules`: each file read once; one schedule per control, never the free parameter. `layout`:
+    (state names, control names) of a declarative aircraft (default the F-4's)."""
+    schedules = tuple(_load_schedule(sc, f"schedules[{i}]", ctx, layout) for i, sc in enumerate(entries))
     seen: dict[str, int] = {}
     for i, sc in enumerate(schedules):
         if sc.control in seen:
@@ -586,13 +595,13 @@ def _continuation_section(c: dict, free: FreeParameter | None, ctx: Context) -> 
                                discovery=discovery, labels=dict(c.get("labels", {})))
 
 
-def _load_schedule(sc: dict, key: str, ctx: Context) -> ScheduleEntry:
+def _load_schedule(sc: dict, key: str, ctx: Context, layout: tuple | None = None) -> ScheduleEntry:
     """Read the schedule file of one `schedules` entry (the only time it is read)."""
     src_key = "table" if "table" in sc else "from_result"
     src = sc[src_key]
     state, control = sc["state"], sc["control"]
     try:
-        schedule = read_schedule(src, kind=sc.get("interpolation"), columns=(state, control))
+        schedule = read_schedule(src, kind=sc.get("interpolation"), columns=(state, control), layout=layout)
     except DataError as err:
         raise ctx.error(f"{key}.{src_key}", err.message) from None
     except (ValueError, OSError) as err:

@@ -24,13 +24,15 @@ _HDF5_SUFFIXES = (".h5", ".hdf5")
 
 
 def read_schedule(path: str | os.PathLike, kind: str | None = None, group: str | None = None,
-                  columns: tuple[str, str] | None = None) -> Schedule:
+                  columns: tuple[str, str] | None = None,
+                  layout: tuple[tuple[str, ...], tuple[str, ...]] | None = None) -> Schedule:
     """The schedule of a file written by `write_schedule`, or of any CSV with two columns
     `<state>,<control>` in display units (`alpha_deg`-style names are read as `alpha`).
 
     `kind` overrides the interpolation the file names; `group` is the HDF5 group (default `schedule`).
     `columns=(state, control)` picks those two columns of a CSV with any number of columns (rows in
-    either monotonic order) and checks that an HDF5 schedule is of that pair.
+    either monotonic order) and checks that an HDF5 schedule is of that pair. `layout=(state_names,
+    control_names)` addresses the schedule to another model's names (default the F-4's).
     A missing file raises FileNotFoundError, bad content DataError (naming the file) and values that
     make no schedule the ValueError of `Schedule`.
     """
@@ -46,6 +48,8 @@ def read_schedule(path: str | os.PathLike, kind: str | None = None, group: str |
                             file=str(path))
     if kind is not None:
         fields["kind"] = kind
+    if layout is not None:
+        fields["state_names"], fields["control_names"] = (tuple(n) for n in layout)
     return Schedule(**fields)
 
 

@@ -18,6 +18,8 @@ from f4bif.aircraft.tables import KINDS
 from f4bif.errors import DataError
 from f4bif.io.schema import Context, List, Mapping, Path, Scalar, Spec, suggest
 from f4bif.io.schema_simulate import METHODS
+from f4bif.io.schema_tailor import TAILOR
+from f4bif.io.sections import INTERPOLATION
 
 POWER = ("lag", "held")           # the engine's power state: a state (order 13) or held at its command (12)
 # Display unit and factor (internal -> display) of the states of the reduced system.
@@ -55,6 +57,8 @@ def declare_units(d: Definition) -> None:
     for n, (u, f) in STATE_DISPLAY.items():
         units.declare(n, u, f)
     for c in d.controls.values():
+        if c.name in units.UNITS:       # an F-4 name (f16-hifi's thrust): shown in the F-4's SI unit
+            continue
         unit = "" if c.unit == "1" else c.unit
         units.declare(c.name, unit, 1.0 / c.to_si)
     for p in d.parameters:
@@ -81,7 +85,8 @@ class StateValues(Spec):
 
 
 def specs(d: Definition) -> dict[str, Spec]:
-    """The sections whose keys depend on the definition: model, controls, free_parameter, start, simulate."""
+    """The sections whose keys depend on the definition: model, controls, free_parameter, start, simulate,
+    schedules and tailor (their controls the definition's, their states the reduced system's)."""
     names = state_names(13 if d.engine.model == "stevens-lewis" else 12)
     model = Mapping({
         "aircraft": Scalar(str, required=True),
@@ -126,4 +131,21 @@ def specs(d: Definition) -> dict[str, Spec]:
         "perturb": StateValues(names),
         "plots": Mapping({"states": List(Scalar(str, choices=names + tuple(d.controls)))}),
     }, default=None)
-    return {"model": model, "controls": controls, "free_parameter": free, "start": start, "simulate": simulate}
+    ctl_names = tuple(d.controls)
+    schedules = List(Mapping({
+        "control": Scalar(str, choices=ctl_names, required=True),
+        "state": Scalar(str, choices=names, required=True),
+        "table": Path(suffixes=(".csv",)),
+        "from_result": Path(suffixes=(".csv", ".h5", ".hdf5")),
+        "interpolation": Scalar(str, choices=INTERPOLATION),
+    }, one_of=[("table", "from_result")]), default=list)
+    tailor = Mapping({**TAILOR.fields,
+                      "state": Scalar(str, choices=names, required=True, doc="state made the free parameter"),
+                      "control": Scalar(str, choices=ctl_names, required=True, doc="control made an unknown"),
+                      "prescribed": List(Mapping({
+                          "control": Scalar(str, choices=ctl_names, required=True),
+                          "table": Path(suffixes=(".csv", ".h5", ".hdf5"), required=True),
+                          "interpolation": Scalar(str, choices=INTERPOLATION),
+                      }), default=list)}, default=None)
+    return {"model": model, "controls": controls, "free_parameter": free, "start": start, "simulate": simulate,
+            "schedules": schedules, "tailor": tailor}

@@ -62,8 +62,9 @@ def convert(value: dict, settings: dict, ctx) -> TailorSection:
     if fp and fp.get("name") == ctl:
         raise ctx.error("tailor.control", "is also the free parameter; the tailoring run keeps the "
                         "original free parameter fixed at its `controls` value", ctl)
-    lo_c, hi_c = CONTROL_TRAVEL[ctl]
-    travel = value.get("travel", max(abs(lo_c), abs(hi_c)))
+    travel = value.get("travel")
+    if travel is None:
+        travel = max(abs(t) for t in CONTROL_TRAVEL[ctl])
     for j, pr in enumerate(value.get("prescribed", [])):
         if pr["control"] == ctl:
             raise ctx.error(f"tailor.prescribed[{j}].control", "is the control being solved for", ctl)

@@ -89,9 +89,11 @@ def build_system(case: Case, ac: Aircraft, *, free: str | None = None, scale: fl
         free = case.free.name
     if isinstance(ac, DeclarativeAircraft):
         try:
-            return ac.system(free)
+            system = ac.system(free)
         except DataError as err:
             raise CaseError.wrap(err, file=case.path, prefix="free_parameter") from None
+        schedules = build_schedules(case) if schedules else []
+        return scheduled_system(system, schedules) if schedules else system
     if scale is None:
         scale = case.free.scale if case.free is not None and case.free.name == free else 1.0
     system = ac.as_system(free=free, controls=case.controls, scale=scale)

@@ -86,15 +86,19 @@ def _prescribed(case: Case, system) -> dict:
     return out
 
 
-def _start_trim(case: Case, ac, u0: np.ndarray) -> np.ndarray:
+def _start_trim(case: Case, ac, u0: np.ndarray, system) -> np.ndarray:
     """The trim at the case controls, guessed at `tailor.start_guess` (for alpha) and `start` states."""
     tl = case.tailor
-    guess = ac.default_state(alpha=tl.start_guess if tl.state == "alpha" else 5.0 * np.pi / 180, u=u0)
-    if case.start is not None and case.start.state:
-        for k, v in case.start.state.items():
-            if k in ac.state_names:
-                guess[ac.state_names.index(k)] = v
-    x0 = ac.trim(u0, x_guess=guess)
+    if isinstance(ac, build.DeclarativeAircraft):
+        # the case's start (a trim at a speed, a state or a result point) as the guess, at the case controls
+        x0 = ac.equilibrium(system, u0, build.start_point(case, ac, system)[0])
+    else:
+        guess = ac.default_state(alpha=tl.start_guess if tl.state == "alpha" else 5.0 * np.pi / 180, u=u0)
+        if case.start is not None and case.start.state:
+            for k, v in case.start.state.items():
+                if k in ac.state_names:
+                    guess[ac.state_names.index(k)] = v
+        x0 = ac.trim(u0, x_guess=guess)
     xi0 = float(x0[ac.state_names.index(tl.state)])
     tol = 0.5 * np.pi / 180 if tl.state in ("alpha", "beta", "phi", "theta") else 1e-3 * (1 + abs(tl.min))
     if xi0 < tl.min - tol or xi0 >= tl.max:
@@ -134,11 +138,12 @@ def run_tailor(case: Case, *, output: str | None = None, schedule_csv: str | Non
     if tl.state not in ac.state_names:
         raise CaseError(f"is not a state of the order-{ac.order} model ({', '.join(ac.state_names)})",
                         file=case.path, key="tailor.state", value=tl.state)
-    free = case.free.name if case.free is not None and case.free.name != tl.control else "delta_stab"
+    free = case.free.name if case.free is not None and case.free.name != tl.control else \
+        getattr(ac, "pitch_control", "delta_stab")
     system = build.build_system(case, ac, free=free, scale=1.0, schedules=False)
     u0 = np.array(system.meta["par0"], dtype=float)
     say("start trim")
-    x0 = _start_trim(case, ac, u0)
+    x0 = _start_trim(case, ac, u0, system)
     lo = min(tl.min, float(x0[ac.state_names.index(tl.state)]))
     prescribed = _prescribed(case, system)
     say("swap continuation")
