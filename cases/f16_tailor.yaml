@@ -7,9 +7,9 @@ description: >
   then the fold at -5.01 deg); alpha is made the free parameter from that equilibrium (alpha 9.25 deg) to
   31 deg, on the stable branch reached after the stall folds, and delta_s is solved for: the schedule
   delta_s(alpha). Thrust, aileron and rudder are those of the 500 ft/s trim of f16_hifi_elevator
-  (`f4bif trim` gives thrust 2025.5546 lbf, delta_a -0.0271225 deg, delta_r -0.5587605 deg); the start
-  state is a guess Newton's method refines to the equilibrium at delta_p = -4.85 deg (a steady spiral: the
-  hifi tables' asymmetry banks the aircraft away from its trim speed).
+  (thrust 2025.5546 lbf, delta_a -0.0271225 deg, delta_r -0.5587605 deg); the start state is the
+  equilibrium at delta_p = -4.85 deg on that branch (8 digits; Newton's method refines it): a steady
+  spiral, banked 73 deg at 200 m/s, as the hifi tables' asymmetry banks the aircraft away from its trim.
 model:
   aircraft: f16_hifi_split
   altitude: 10000 ft
@@ -17,7 +17,8 @@ model:
   params: {xcg: 0.30}
 controls: {thrust: 2025.5546, delta_p: -4.85, delta_s: 0, delta_a: -0.0271225, delta_r: -0.5587605}
 start:
-  state: {V: 200.3, alpha: 9.24, beta: -0.02, phi: 73.28, theta: -21.06, p: 4.17, q: 10.38, r: 3.12}
+  state: {V: 199.99971, alpha: 9.2459648, beta: -0.024005708, phi: 73.255057, theta: -21.003325, p: 4.1577439,
+          q: 10.370213, r: 3.1200817}
 tailor:
   state: alpha
   control: delta_s

@@ -94,7 +94,10 @@ def test_continue_from_trim(tmp_path):
     assert b.n_points >= 20 and b.n_unstable is not None
     # one point is an equilibrium of the rhs at its elevator
     sysm = build.build_system(c, ac)
-    assert np.max(np.abs(sysm.f(b.states[-1], b.parameter[-1:]))) < 1e-8
+    par = np.array(sysm.meta["par0"])             # [delta_e, the other controls]
+    par[0] = b.parameter[-1]
+    assert sysm.par_names[0] == "delta_e" and len(par) == 4
+    assert np.max(np.abs(sysm.f(b.states[-1], par))) < 1e-8
 
 
 def test_level_flight_matches_table_3_6_2(tmp_path):

@@ -1,11 +1,15 @@
 """`python -m f4bif.figures.f16_study` (`make f16`): a bifurcation study of the F-16 low-fidelity model
-(f4bif/data/aircraft/f16-lofi) with the method of the paper, every number from f4bif's own runs.
+(f4bif/data/aircraft/f16-lofi) and high-fidelity model (f16-hifi) with the method of the paper, every
+number from f4bif's own runs.
 
 (a) the level-flight branch (cases/f16_level_flight.yaml): wings-level trims at sea level continued in the
     airspeed, compared point by point with Stevens & Lewis Table 3.6-2 (f4bif/data/checks/);
 (b) elevator continuation (cases/f16_elevator.yaml) from the trim at 500 ft/s, 10,000 ft over the tables'
     alpha range, with branch discovery; limit cycles from a Hopf point (cases/f16_periodic.yaml);
-    a short time history from the trim (cases/f16_simulate.yaml).
+    a short time history from the trim (cases/f16_simulate.yaml);
+(c), (d) the high-fidelity model over its whole alpha range and the paper's tailoring applied to it
+    (f4bif/figures/f16_hifi.py: cases/f16_hifi_*.yaml, f16_tailor.yaml, f16_scheduled.yaml,
+    f16_tailor_simulate.yaml).
 Writes results/f16_*.h5, results/f16_*.png and results/F16_REPORT.md.
 """
 
@@ -20,6 +24,7 @@ from importlib import resources
 import numpy as np
 
 from f4bif import units
+from f4bif.figures import f16_hifi
 from f4bif.io.case import load_case, load_case_text
 from f4bif.plot import style
 from f4bif.plot.diagrams import save_diagram
@@ -216,15 +221,22 @@ def main(argv=None) -> int:
     results = pathlib.Path(args.results)
     results.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    lines = ["# F-16 low-fidelity model: bifurcation study", "",
+    lines = ["# F-16 bifurcation study (low- and high-fidelity models)", "",
              "Written by `make f16` (`python -m f4bif.figures.f16_study`); every number below comes from "
-             "f4bif's own runs of the case files named. Model: `f4bif/data/aircraft/f16-lofi` (docs/f16.md).", ""]
+             "f4bif's own runs of the case files named. Models: `f4bif/data/aircraft/f16-lofi` (sections a, b) "
+             "and `f4bif/data/aircraft/f16-hifi` (sections c, d); docs/f16.md.", ""]
     part, summary = level_flight(results)
     lines += part
     part, _ = elevator(results)
     lines += part
     lines += periodic(results, results / "f16_elevator.h5")
     lines += simulate(results)
+    t1 = time.perf_counter()
+    part, hifi = f16_hifi.hifi_elevator(results)
+    lines += part
+    lines += f16_hifi.hifi_periodic(results, results / "f16_hifi_elevator.h5")
+    lines += f16_hifi.tailoring(results, hifi)
+    lines += [f"Run time of the high-fidelity sections {time.perf_counter() - t1:.0f} s.", ""]
     lines += [f"Total run time {time.perf_counter() - t0:.0f} s.", ""]
     (results / "F16_REPORT.md").write_text("\n".join(lines), encoding="utf-8")
     print(f"F16_REPORT.md: level flight {summary['n_ok']}/{summary['n']} speeds to the printed digits; "
