@@ -16,7 +16,7 @@ start:
 schedules:
   - {control: delta_s, state: alpha, table: ../results/f16_tailor_schedule.csv}
 simulate:
-  t_end: 60
+  t_end: 240
   method: RK45
   rtol: 1.0e-7
   atol: 1.0e-9

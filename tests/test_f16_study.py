@@ -107,8 +107,8 @@ def test_split_definition_is_f16_hifi():
 
 
 def test_short_hifi_continuation_passes_45_deg(tmp_path):
-    """From alpha 43.9 deg on branch 4 of f16_hifi_elevator nose-up: past 45 deg, with the Hopf point at
-    delta_h -24.51 deg, alpha 46.21 deg of that run."""
+    """From alpha 43.9 deg nose-up on the discovered branch of f16_hifi_elevator that reaches alpha 47 deg at
+    delta_h -24.9 deg: past 45 deg, with the Hopf point at delta_h -24.51 deg, alpha 46.21 deg of that run."""
     case = load_case_text(HIGH_ALPHA, file=str(tmp_path / "hi.yaml"))
     res = run_continue(case, output=str(tmp_path / "hi.h5"), plots=False)
     b = res.branches[0]

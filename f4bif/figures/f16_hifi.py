@@ -19,6 +19,7 @@ from f4bif.plot import style
 from f4bif.plot.diagrams import draw, save_diagram
 from f4bif.plot.time_history import save_time_history
 from f4bif.results import PointType
+from f4bif.runs import build
 from f4bif.runs.continue_ import run_continue
 from f4bif.runs.periodic import hopf_points, run_periodic
 from f4bif.runs.simulate import run_simulate_pair
@@ -138,21 +139,71 @@ def hifi_periodic(results: pathlib.Path, eq_h5: pathlib.Path) -> list[str]:
     return out
 
 
-def _overlay(path: pathlib.Path, base, sched, x_base: str, x_sched: str, y: str, mark: float, title: str) -> str:
-    """The baseline branches (grey, against delta_h) and the scheduled system's (colour, against delta_p)
-    in one alpha diagram; solid stable, dashed unstable, open circles Hopf points, squares folds."""
+def _overlay(path: pathlib.Path, base, sched, x_base: str, x_sched: str, y: str, mark: float, title: str,
+             transition: tuple[np.ndarray, np.ndarray]) -> str:
+    """The baseline branches (against delta_h) and the scheduled system's (against delta_p) side by side,
+    on the same axes; solid stable, dashed unstable, circles Hopf points, squares folds. `transition`:
+    (alpha in deg, stable) of the scheduled system along the designed transition at delta_p = `mark`."""
     plt = style.pyplot()
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6), sharey=True)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6), sharey=True, sharex=True)
     draw(axes[0], base, x_base, y)
-    axes[0].set_title("baseline (f16-hifi)", fontsize=10)
+    axes[0].set_title("baseline (f16-hifi), against delta_h", fontsize=10)
+    a, st = transition
+    for i0 in range(a.size - 1):
+        kw = style.STABLE if st[i0] and st[i0 + 1] else style.UNSTABLE
+        axes[1].plot([mark, mark], a[i0:i0 + 2], color=style.color(1), **kw)
+    axes[1].plot([], [], color=style.color(1), label="designed transition", **style.STABLE)
     draw(axes[1], sched, x_sched, y)
-    axes[1].axvline(mark, color="0.6", linewidth=0.8, linestyle=":")
-    axes[1].set_title("delta_s(alpha) scheduled", fontsize=10)
+    axes[1].set_title(f"delta_s(alpha) scheduled, against delta_p (transition at {mark:g} deg)", fontsize=10)
+    axes[1].set_xlabel(x_sched)
     for ax in axes:
         ax.grid(True, alpha=0.3)
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     return style.save_figure(fig, str(path))
+
+
+def transition_stability(scase: Case, swap, schedule, dp0: float) -> dict:
+    """Eigenvalues of the scheduled system (the case `scase`) at delta_p = dp0 (SI) along the swap branch
+    `swap` (every third point inside the schedule). Every point of it is an equilibrium there up to the
+    schedule's interpolation error (the largest residual is returned), so the points form a curve of
+    equilibria at one delta_p and the eigenvalue along it is zero up to that error: 'stable' counts the
+    others (the eigenvalue of smallest modulus left out; `lam0` holds it)."""
+    ssys = build.build_system(scase, build.build_aircraft(scase))
+    par = np.array(ssys.meta["par0"], dtype=float)
+    par[0] = dp0
+    ia = list(ssys.state_names).index("alpha")
+    alpha, stable, resid, n_unstable, lam0 = [], [], 0.0, [], []
+    for k in range(0, swap.n_points, 3):
+        a = float(swap.parameter[k])
+        if a <= schedule.start:
+            continue
+        x = np.array(swap.states[k], dtype=float)
+        x[ia] = a
+        resid = max(resid, float(np.max(np.abs(ssys.f(x, par)))))
+        ev = np.linalg.eigvals(ssys.dfdx(x, par))
+        k0 = int(np.argmin(np.abs(ev)))
+        lam0.append(complex(ev[k0]))
+        alpha.append(_deg("alpha", a))
+        n_unstable.append(int(np.sum(np.delete(ev, k0).real > 0)))
+        stable.append(n_unstable[-1] == 0)
+    return {"alpha": np.array(alpha), "stable": np.array(stable), "residual": resid, "n_unstable": n_unstable,
+            "lam0": np.array(lam0)}
+
+
+def _runs_of(alpha: np.ndarray, stable: np.ndarray) -> str:
+    """'a ... b' alpha ranges (deg) where `stable` holds."""
+    out, i = [], 0
+    while i < alpha.size:
+        if stable[i]:
+            j = i
+            while j + 1 < alpha.size and stable[j + 1]:
+                j += 1
+            out.append(f"{alpha[i]:.1f} ... {alpha[j]:.1f}")
+            i = j + 1
+        else:
+            i += 1
+    return ", ".join(out) or "none"
 
 
 def tailoring(results: pathlib.Path, base_res) -> list[str]:
@@ -180,11 +231,20 @@ def tailoring(results: pathlib.Path, base_res) -> list[str]:
     # step 5: the scheduled system continued in delta_p
     scase = _case_reading("f16_scheduled.yaml", {"../results/f16_tailor_schedule.csv": str(sched_csv)})
     sres = run_continue(scase, output=str(results / "f16_scheduled.h5"), plots=False)
+    ts = transition_stability(scase, tr.branch, s, tcase.controls["delta_p"])
     plot = _overlay(results / "f16_scheduled_alpha.png", base_res.branches, sres.branches, "delta_h", "delta_p",
-                    "alpha", dp0, "F-16 hifi, 10,000 ft: equilibria without and with the delta_s(alpha) schedule")
+                    "alpha", dp0, "F-16 hifi, 10,000 ft: equilibria without and with the delta_s(alpha) schedule",
+                    (ts["alpha"], ts["stable"]))
     out += ["Step 5 (`cases/f16_scheduled.yaml`): the scheduled system (delta_s = 0 below the schedule's start, "
             "delta_s(alpha) above) continued in delta_p from the same 500 ft/s trim. "
-            f"{len(sres.branches)} branch(es), {sres.runtime_s:.0f} s.", ""]
+            f"{len(sres.branches)} branch(es), {sres.runtime_s:.0f} s. By construction every point of the swap "
+            f"branch is an equilibrium of the scheduled system at delta_p = {dp0:g} deg (largest residual there "
+            f"{ts['residual']:.1e}, the schedule's interpolation error): the designed transition, a vertical line "
+            f"from alpha {ts['alpha'].min():.1f} to {ts['alpha'].max():.1f} deg. Along it one eigenvalue of the "
+            f"scheduled system is the curve's own direction (|lambda| at most {np.abs(ts['lam0']).max():.1e} 1/s); "
+            f"the others ({ts['alpha'].size} points) all have negative real parts for alpha "
+            f"{_runs_of(ts['alpha'], ts['stable'])} deg; elsewhere up to {max(ts['n_unstable'])} are in the right "
+            "half-plane.", ""]
     out += [f"* {branch_line(b, 'delta_p')}" for b in sres.branches]
     out += [""] + sp_table(sres.branches, "delta_p") + [""]
     # step 6: time histories
@@ -199,11 +259,11 @@ def tailoring(results: pathlib.Path, base_res) -> list[str]:
     for label, r in (("baseline", base.result), ("scheduled", sch.result)):
         names = list(r.state_names)
         al = np.degrees(r.x[:, names.index("alpha")])
-        tail = r.t >= r.t[-1] - 5.0
+        tail = r.t >= r.t[-1] - 20.0
         ph = np.degrees(r.x[:, names.index("phi")])
         rr = np.degrees(r.x[:, names.index("r")])
         out.append(f"* {label}: {r.t[-1] - r.t[0]:g} s, {r.message or 'end reached'}; alpha {al.min():.2f} ... "
-                   f"{al.max():.2f} deg, over the last 5 s alpha {al[tail].min():.2f} ... {al[tail].max():.2f} deg, "
+                   f"{al.max():.2f} deg, over the last 20 s alpha {al[tail].min():.2f} ... {al[tail].max():.2f} deg, "
                    f"phi {ph[tail].min():.1f} ... {ph[tail].max():.1f} deg, r {rr[tail].min():.2f} ... "
                    f"{rr[tail].max():.2f} deg/s")
     out += ["", "Plots: " + ", ".join(f"`{pathlib.Path(q).name}`" for q in tr.plot_paths + [plot, th]), ""]

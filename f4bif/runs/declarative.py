@@ -148,13 +148,12 @@ class DeclarativeAircraft:
                         periodic_states={names.index(a): 2 * np.pi for a in ("phi", "theta")})
         return sys
 
-    def equilibrium(self, system, par, x_guess) -> np.ndarray:
-        """The equilibrium of `system` (an `ODESystem` of `system()`) at parameters `par`, Newton's from
-        `x_guess` (`TrimError` when it does not converge)."""
+    def equilibrium(self, system, par, x_guess, what: str = "equilibrium") -> np.ndarray:
+        """The equilibrium of `system` (an `ODESystem` of `system()`, schedules applied or not) at parameters
+        `par`, Newton's from `x_guess` (`TrimError` naming `what` when it does not converge)."""
         par = np.asarray(par, dtype=float)
         return newton(lambda Z: np.array([system.f(z, par.astype(Z.dtype)) for z in Z]),
-                      np.asarray(x_guess, dtype=float), names=tuple(self.state_names),
-                      what="equilibrium of the tailoring start")
+                      np.asarray(x_guess, dtype=float), names=tuple(self.state_names), what=what)
 
     def f(self, x, u):
         """Reduced-state derivative at control vector `u` (in `control_names` order, SI); batches (k, n)."""

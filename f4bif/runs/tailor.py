@@ -91,7 +91,7 @@ def _start_trim(case: Case, ac, u0: np.ndarray, system) -> np.ndarray:
     tl = case.tailor
     if isinstance(ac, build.DeclarativeAircraft):
         # the case's start (a trim at a speed, a state or a result point) as the guess, at the case controls
-        x0 = ac.equilibrium(system, u0, build.start_point(case, ac, system)[0])
+        x0 = ac.equilibrium(system, u0, build.start_point(case, ac, system)[0], what="tailoring start")
     else:
         guess = ac.default_state(alpha=tl.start_guess if tl.state == "alpha" else 5.0 * np.pi / 180, u=u0)
         if case.start is not None and case.start.state:
