@@ -87,7 +87,6 @@ def branch_line(b, par: str) -> str:
 def hifi_elevator(results: pathlib.Path) -> tuple[list[str], object]:
     case = load_case(CASES / "f16_hifi_elevator.yaml")
     res = run_continue(case, output=str(results / "f16_hifi_elevator.h5"), plots=False)
-    main = res.branches[0]
     title = "F-16 hifi: {} vs delta_h (500 ft/s trim, 10,000 ft, xcg 0.30)"
     paths = [save_diagram(str(results / f"f16_hifi_elevator_{y}.png"), res.branches, x="delta_h", y=[y],
                           title=title.format(y)) for y in ("alpha", "r", "phi")]

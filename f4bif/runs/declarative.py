@@ -95,8 +95,8 @@ class DeclarativeAircraft:
             c = {k: (0.0 if self.model.d.controls[k].role in ("roll", "yaw") else v)
                  for k, v in self.controls_si.items()}
             bad = 0.0
-            for a in np.linspace(lo, hi, int(round(np.degrees(hi - lo) / 5.0)) + 1)[:-1]:
-                x = dict(V=150.0, alpha=a, beta=0.0, phi=0.0, theta=a, p=0.0, q=0.0, r=0.0)
+            for a in np.linspace(lo, hi, round(np.degrees(hi - lo) / 5.0) + 1)[:-1]:
+                x = {"V": 150.0, "alpha": a, "beta": 0.0, "phi": 0.0, "theta": a, "p": 0.0, "q": 0.0, "r": 0.0}
                 xd = self.f(np.array([x.get(n, 0.0 if n != "power" else 50.0) for n in self.state_names]),
                             np.array([c[n] for n in self.control_names]))
                 bad = max(bad, *(abs(xd[self.state_names.index(n)]) for n in ("beta", "p", "r")))
