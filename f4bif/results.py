@@ -125,3 +125,45 @@ class PeriodicBranch(_Along):
     label: str | None = None
     stop_reason: str = ""
     options: dict[str, Any] = field(default_factory=dict)
+
+
+# kind of a `CycleCurve` -> the bifurcation it continues (LPC, PD, NS; T: orbits of a fixed period)
+CURVE_KINDS = {"LPC curve": "LPC", "PD curve": "PD", "NS curve": "NS", "fixed-period curve": "T"}
+
+
+@dataclass
+class CycleCurve:
+    """A curve of cycle bifurcations (or of orbits of one period) in two parameters; internal units.
+
+    Per point: `pa`, `pb` (the two free parameters `parameter_names`), `period`, `theta` (the NS angle:
+    multipliers e^{+-i theta}; NaN on other curves), `arclength`, `multipliers` (trivial first, then by
+    decreasing modulus), `state_max`, `state_min`, `mesh` (node times) and `profiles` (node values;
+    NaN-padded where the mesh had fewer nodes). `kind` is "LPC curve", "PD curve", "NS curve" or
+    "fixed-period curve" (`CURVE_KINDS`).
+    """
+
+    id: str
+    kind: str
+    parameter_names: tuple[str, str]
+    state_names: tuple[str, ...]
+    pa: np.ndarray
+    pb: np.ndarray
+    period: np.ndarray
+    theta: np.ndarray
+    arclength: np.ndarray
+    multipliers: np.ndarray
+    state_max: np.ndarray
+    state_min: np.ndarray
+    mesh: np.ndarray
+    profiles: np.ndarray
+    special_points: list = field(default_factory=list)
+    stop_reason: str = ""
+    options: dict = field(default_factory=dict)
+    label: str | None = None
+    source: str = ""                 # where the curve started, e.g. 'fig2.h5:LAB 2 (NS of P0)'
+    n_unstable: np.ndarray | None = None   # (N,) int: multipliers outside the unit circle besides the
+                                           # trivial one and the curve's own (where computed)
+
+    @property
+    def n_points(self) -> int:
+        return int(self.pa.shape[0])

@@ -15,7 +15,7 @@ import numpy as np
 
 from f4bif import __version__, units
 from f4bif.files import atomic_path
-from f4bif.results import Branch, PeriodicBranch, PointStatus, PointType, SpecialPoint
+from f4bif.results import CURVE_KINDS, Branch, CycleCurve, PeriodicBranch, PointStatus, PointType, SpecialPoint
 from f4bif.errors import CaseError, DataError
 from f4bif.io.jsonable import _from_jsonable, _to_jsonable, dumps
 
@@ -31,6 +31,7 @@ class Results:
 
     branches: list[Branch] = field(default_factory=list)
     periodic: list[PeriodicBranch] = field(default_factory=list)
+    cycle_curves: list[CycleCurve] = field(default_factory=list)
     case_text: str = ""
     settings: dict[str, Any] = field(default_factory=dict)
     meta: dict[str, Any] = field(default_factory=dict)
@@ -311,6 +312,76 @@ def _read_periodic(g: h5py.Group) -> PeriodicBranch:
         options=_json(g.attrs["options"], f"{g.name}@options"))
 
 
+def orbit_l2(mesh: np.ndarray, profiles: np.ndarray) -> np.ndarray:
+    """AUTO-07p's L2 norm of each orbit, sqrt(int_0^1 |u|^2 dt) by the trapezoid rule on its nodes
+    (internal units; NaN-padded node rows, where a mesh had fewer nodes, are left out)."""
+    mesh, prof = np.asarray(mesh, float), np.asarray(profiles, float)
+    out = np.empty(mesh.shape[0])
+    for k in range(mesh.shape[0]):
+        ok = np.isfinite(mesh[k])
+        t, sq = mesh[k][ok], np.sum(prof[k][ok] ** 2, axis=1)
+        out[k] = np.sqrt(np.sum(0.5 * (sq[1:] + sq[:-1]) * np.diff(t))) if t.size > 1 else np.nan
+    return out
+
+
+def _write_cycle_curve(root: h5py.Group, c: CycleCurve) -> None:
+    g = root.create_group(c.id)
+    names, pn = tuple(c.state_names), tuple(c.parameter_names)
+    g.attrs.update({"id": c.id, "label": c.label or "", "kind": c.kind, "parameter_names": _names_attr(pn),
+                    "state_names": _names_attr(names), "stop_reason": c.stop_reason, "source": c.source,
+                    "options": dumps(c.options), "n_points": c.n_points,
+                    "start_index": int(c.options.get("start_index", 0))})
+    su = [units.display_unit(n) for n in names]
+    cols = _names_attr(names)
+    par = np.column_stack([units.to_display(pn[0], np.asarray(c.pa, float)),
+                           units.to_display(pn[1], np.asarray(c.pb, float))]).reshape(-1, 2)
+    _dset(g, "parameter", par, [units.display_unit(n) for n in pn], columns=_names_attr(pn))
+    _dset(g, "period", np.asarray(c.period, float), "s")
+    _dset(g, "theta", np.asarray(c.theta, float), "rad (NS angle: multipliers exp(+-i theta); NaN off NS curves)")
+    _dset(g, "arclength", np.asarray(c.arclength, float), "arclength (internal units)")
+    _dset(g, "multipliers", np.asarray(c.multipliers, complex), "")
+    if c.n_unstable is not None:
+        _dset(g, "n_unstable", np.asarray(c.n_unstable, np.int64), "")
+    _dset(g, "state_max", _disp_cols(names, c.state_max), su, columns=cols)
+    _dset(g, "state_min", _disp_cols(names, c.state_min), su, columns=cols)
+    _dset(g, "l2_norm", orbit_l2(c.mesh, c.profiles), "internal (rad, rad/s, m/s)")
+    _dset(g, "mesh", np.asarray(c.mesh, float), "1 (time / period; NaN-padded)")
+    _dset(g, "profiles", _disp_cols(names, c.profiles), su, columns=cols)
+    _write_points(g, c.special_points, names)
+
+
+def _read_cycle_curve(g: h5py.Group) -> CycleCurve:
+    names = tuple(_s(x) for x in _attr(g, "state_names"))
+    pn = tuple(_s(x) for x in np.atleast_1d(_attr(g, "parameter_names")))
+    if len(pn) != 2:
+        raise _Bad(f"{g.name}@parameter_names", f"names {len(pn)} parameters, expected 2")
+    kind = _s(_attr(g, "kind"))
+    if kind not in CURVE_KINDS:
+        raise _Bad(f"{g.name}@kind", f"unknown curve kind {kind!r} (one of {', '.join(CURVE_KINDS)})")
+    for a in ("id", "label", "stop_reason", "options", "source"):
+        _attr(g, a)
+    par = _array(g, "parameter", (None, 2))
+    n, m = par.shape[0], len(names)
+    mesh = _array(g, "mesh", (n, None))
+    k = mesh.shape[1]
+    _array(g, "l2_norm", (n,))
+    options = _json(g.attrs["options"], f"{g.name}@options")
+    if not isinstance(options, dict):
+        raise _Bad(f"{g.name}@options", "is not a JSON object")
+    return CycleCurve(
+        id=_s(g.attrs["id"]), kind=kind, parameter_names=pn, state_names=names,
+        pa=np.asarray(units.from_display(pn[0], par[:, 0]), float),
+        pb=np.asarray(units.from_display(pn[1], par[:, 1]), float),
+        period=_array(g, "period", (n,)), theta=_array(g, "theta", (n,)), arclength=_array(g, "arclength", (n,)),
+        multipliers=_array(g, "multipliers", (n, None)),
+        state_max=_int_cols(names, _array(g, "state_max", (n, m))),
+        state_min=_int_cols(names, _array(g, "state_min", (n, m))), mesh=mesh,
+        profiles=_int_cols(names, _array(g, "profiles", (n, k, m))),
+        special_points=_read_points(g, names), stop_reason=_s(g.attrs["stop_reason"]), options=options,
+        label=_s(g.attrs["label"]) or None, source=_s(g.attrs["source"]),
+        n_unstable=_array(g, "n_unstable", (n,)) if "n_unstable" in g else None)
+
+
 # ---------------------------------------------------------------- extra groups
 def _write_extra(g: h5py.Group, content: Mapping[str, Any]) -> None:
     """Nested dict -> groups. Values: arrays/scalars/strings (units ''), (value, units) pairs, dicts
@@ -371,13 +442,13 @@ def atomic_write(path: str | os.PathLike, write: Any) -> None:
 def write_results(path: str | os.PathLike, branches: Iterable[Branch] = (),
                   periodic: Iterable[PeriodicBranch] = (), extra_groups: Mapping[str, Mapping] | None = None,
                   case_text: str = "", settings: Mapping[str, Any] | None = None,
-                  meta: Mapping[str, Any] | None = None) -> str:
+                  meta: Mapping[str, Any] | None = None, cycle_curves: Iterable[CycleCurve] = ()) -> str:
     """Write one result file atomically; returns its path. See docs/results-format.md for the layout.
 
     The root attribute `complete` is True unless `meta` says otherwise (a checkpoint or an interrupted
     run: `meta={"complete": False, "incomplete_reason": "..."}`)."""
-    branches, periodic = list(branches), list(periodic)
-    for kind, items in (("branch", branches), ("periodic branch", periodic)):
+    branches, periodic, curves = list(branches), list(periodic), list(cycle_curves)
+    for kind, items in (("branch", branches), ("periodic branch", periodic), ("cycle curve", curves)):
         ids = [b.id for b in items]
         bad = [i for i in ids if not i or "/" in i or i.startswith(".")]
         if bad:
@@ -386,7 +457,7 @@ def write_results(path: str | os.PathLike, branches: Iterable[Branch] = (),
         if dup:
             raise ValueError(f"duplicate {kind} id(s) {sorted(dup)}")
     extra_groups = dict(extra_groups or {})
-    clash = set(extra_groups) & {"branches", "periodic", "case", "meta"}
+    clash = set(extra_groups) & {"branches", "periodic", "cycle_curves", "case", "meta"}
     if clash:
         raise ValueError(f"extra group name(s) {sorted(clash)} are reserved")
 
@@ -411,6 +482,11 @@ def write_results(path: str | os.PathLike, branches: Iterable[Branch] = (),
         pg.attrs["order"] = _names_attr([b.id for b in periodic])
         for b in periodic:
             _write_periodic(pg, b)
+        if curves:                              # only in files of two-parameter cycle runs
+            cg = f.create_group("cycle_curves")
+            cg.attrs["order"] = _names_attr([c.id for c in curves])
+            for c in curves:
+                _write_cycle_curve(cg, c)
         for name, content in extra_groups.items():
             _write_extra(f.create_group(name), content)
 
@@ -472,9 +548,13 @@ def _read_file(f: h5py.File, path: str) -> Results:
     for k in _order(bg):
         branches.append(_read_branch(bg[k]))
     periodic = [_read_periodic(pg[k]) for k in _order(pg)]
-    extra = {k: _read_extra(f[k]) for k in f if k not in ("branches", "periodic", "case")}
+    curves = []
+    if "cycle_curves" in f:
+        cc = _group(f, "cycle_curves")
+        curves = [_read_cycle_curve(cc[k]) for k in _order(cc)]
+    extra = {k: _read_extra(f[k]) for k in f if k not in ("branches", "periodic", "cycle_curves", "case")}
     text = _s(_ds(cg, "text")[()])
     settings = _json(_ds(cg, "settings")[()], "/case/settings")
     if not isinstance(settings, dict):
         raise _Bad("/case/settings", "is not a JSON object")
-    return Results(branches, periodic, text, settings, meta, extra, path)
+    return Results(branches, periodic, curves, text, settings, meta, extra, path)

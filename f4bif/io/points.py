@@ -9,9 +9,9 @@ from typing import Any, Iterable
 import numpy as np
 
 from f4bif import units
-from f4bif.results import Branch, PeriodicBranch, SpecialPoint
+from f4bif.results import Branch, CycleCurve, PeriodicBranch, SpecialPoint
 
-_DATA_KEYS = ("frequency", "period", "multipliers", "lyapunov", "eigenvalues")
+_DATA_KEYS = ("frequency", "period", "ns_angle", "multipliers", "lyapunov", "eigenvalues")
 
 
 def _num(x: Any) -> Any:
@@ -27,7 +27,7 @@ def _vec(v: Any) -> list:
     return [_num(x) for x in a]
 
 
-def point_record(branch: Branch | PeriodicBranch, sp: SpecialPoint) -> dict[str, Any]:
+def point_record(branch: Branch | PeriodicBranch | CycleCurve, sp: SpecialPoint) -> dict[str, Any]:
     """One special point as the JSON object of the contract (display units; frequency in rad/s)."""
     rec: dict[str, Any] = {
         "type": getattr(sp.type, "value", str(sp.type)),
@@ -50,18 +50,21 @@ def point_record(branch: Branch | PeriodicBranch, sp: SpecialPoint) -> dict[str,
     return rec
 
 
-def point_records(branches: Iterable[Branch], periodic: Iterable[PeriodicBranch] = ()) -> list[dict]:
-    """All special points, equilibrium branches first, in file order."""
+def point_records(branches: Iterable[Branch], periodic: Iterable[PeriodicBranch] = (),
+                  curves: Iterable[CycleCurve] = ()) -> list[dict]:
+    """All special points, equilibrium branches first, then periodic families, then cycle curves, in file
+    order."""
     out = []
-    for b in list(branches) + list(periodic):
+    for b in list(branches) + list(periodic) + list(curves):
         for sp in b.special_points:
             out.append(point_record(b, sp))
     return out
 
 
-def points_json(branches: Iterable[Branch], periodic: Iterable[PeriodicBranch] = ()) -> str:
+def points_json(branches: Iterable[Branch], periodic: Iterable[PeriodicBranch] = (),
+                curves: Iterable[CycleCurve] = ()) -> str:
     """One JSON array, one special point per line."""
-    recs = point_records(branches, periodic)
+    recs = point_records(branches, periodic, curves)
     if not recs:
         return "[]"
     return "[\n" + ",\n".join(" " + json.dumps(r, allow_nan=False) for r in recs) + "\n]"
@@ -90,35 +93,54 @@ def _end_record(branch: Branch, i: int) -> dict[str, Any]:
                       if k < state.size}}
 
 
+def _curve_end_record(curve: CycleCurve, i: int) -> dict[str, Any]:
+    """An end point (EP) of a curve of cycle bifurcations as a table row (display units; no LAB)."""
+    i = int(i) % curve.n_points
+    a, b = curve.parameter_names
+    prof = np.asarray(curve.profiles[i], float)
+    state = prof[np.isfinite(prof[:, 0])][0] if prof.size else np.full(len(curve.state_names), np.nan)
+    rec = {"type": "EP", "branch": curve.id, "label": curve.label, "index": i, "status": "end",
+           "parameter": {a: _num(units.to_display(a, float(curve.pa[i]))),
+                         b: _num(units.to_display(b, float(curve.pb[i])))},
+           "state": {n: _num(units.to_display(n, state[k])) for k, n in enumerate(curve.state_names)},
+           "period": _num(float(curve.period[i]))}
+    if np.isfinite(curve.theta[i]):
+        rec["ns_angle"] = _num(float(curve.theta[i]))
+    return rec
+
+
 L1_NOTE = ("l1: first Lyapunov coefficient (< 0: supercritical), internal units (rad, rad/s, m/s, s), "
            "eigenvectors normalised |q| = 1, p^H q = 1 as in MatCont; only its sign is invariant")
 
 
 def points_table(branches: Iterable[Branch], periodic: Iterable[PeriodicBranch] = (),
                  states: Iterable[str] | None = None, *, labels: dict | None = None, ends: bool = False,
-                 legend: bool = False) -> str:
+                 legend: bool = False, curves: Iterable[CycleCurve] = ()) -> str:
     """Fixed-width table: BR PT TY LAB, the free parameter, the chosen states (display units), extras.
 
     PT is the branch point index, LAB a running label over the file (as AUTO-07p numbers its labels):
     `labels` maps (branch id, point index, type) to the LAB when the rows shown are a selection of the
     file's points (default: the rows numbered 1, 2, ...). `ends=True` adds the two end points (EP, no LAB)
-    of every equilibrium branch around its special points. `legend=True`: a line stating the units and
-    normalisation of l1 follows when a row has one (`L1_NOTE`).
+    of every equilibrium branch and every curve of cycle bifurcations around its special points.
+    `legend=True`: a line stating the units and normalisation of l1 follows when a row has one
+    (`L1_NOTE`). `curves`: two-parameter curves of cycle bifurcations, whose points follow those of the
+    periodic families.
     """
     branches, periodic = list(branches), list(periodic)
     rows: list[tuple[dict, str]] = []
     lab = 0
-    for b in branches + periodic:
+    for b in branches + periodic + list(curves):
         mine = [point_record(b, sp) for sp in b.special_points]
-        with_ends = ends and not isinstance(b, PeriodicBranch) and b.n_points > 0
+        end = _curve_end_record if isinstance(b, CycleCurve) else _end_record if isinstance(b, Branch) else None
+        with_ends = ends and end is not None and b.n_points > 0
         if with_ends:
-            rows.append((_end_record(b, 0), "-"))
+            rows.append((end(b, 0), "-"))
         for r in mine:
             lab += 1
             key = (r["branch"], r["index"], r["type"])
             rows.append((r, str(labels.get(key, "?")) if labels is not None else str(lab)))
         if with_ends and b.n_points > 1:
-            rows.append((_end_record(b, b.n_points - 1), "-"))
+            rows.append((end(b, b.n_points - 1), "-"))
     if not rows:
         return "no special points"
     recs = [r for r, _ in rows]
@@ -153,6 +175,8 @@ def points_table(branches: Iterable[Branch], periodic: Iterable[PeriodicBranch] 
             has_l1 = True
         if "period" in r:
             notes.append(f"T={_fmt(r['period'])} s")
+        if "ns_angle" in r:
+            notes.append(f"theta={_fmt(r['ns_angle'])} rad")
         row.append("  " + " ".join(notes))
         lines.append("".join(row).rstrip())
     if has_l1 and legend:
@@ -160,10 +184,11 @@ def points_table(branches: Iterable[Branch], periodic: Iterable[PeriodicBranch] 
     return "\n".join(lines)
 
 
-def label_map(branches: Iterable[Branch], periodic: Iterable[PeriodicBranch] = ()) -> dict:
+def label_map(branches: Iterable[Branch], periodic: Iterable[PeriodicBranch] = (),
+              curves: Iterable[CycleCurve] = ()) -> dict:
     """(branch id, point index, type) -> LAB for every special point of a result (file order)."""
     out, lab = {}, 0
-    for b in list(branches) + list(periodic):
+    for b in list(branches) + list(periodic) + list(curves):
         for sp in b.special_points:
             lab += 1
             out.setdefault((b.id, int(sp.index), getattr(sp.type, "value", str(sp.type))), lab)

@@ -36,7 +36,7 @@ from f4bif.periodic.floquet import floquet_multipliers
 from f4bif.periodic.mesh import adapted_mesh, remesh
 from f4bif.periodic.options import PeriodicOptions
 from f4bif.periodic.switching import _located_orbit
-from f4bif.results import PeriodicBranch, PointStatus, PointType, SpecialPoint
+from f4bif.results import CURVE_KINDS, CycleCurve, PeriodicBranch, PointStatus, PointType, SpecialPoint
 
 KINDS = {"LPC": "LPC curve", "PD": "PD curve", "NS": "NS curve", "T": "fixed-period curve"}
 TESTS = {"LPC": ("R1", "LPPD", "LPNS"), "PD": ("R2", "LPPD", "PDNS"),
@@ -45,38 +45,6 @@ ENDS_NS = ("R1", "R2")          # an NS curve ends there
 # the points a curve may start from: its own bifurcation of a cycle family, or a codim-2 point on another
 # curve that lies on it (R1 of an NS curve lies on an LPC curve, R2 on a PD curve)
 STARTS = {"LPC": ("LPC", "R1", "LPPD", "LPNS"), "PD": ("PD", "R2", "LPPD", "PDNS"), "NS": ("NS",)}
-
-
-@dataclass
-class CycleCurve:
-    """A curve of cycle bifurcations (or of orbits of one period) in two parameters; internal units.
-
-    Per point: `pa`, `pb` (the two free parameters `parameter_names`), `period`, `theta` (the NS angle:
-    multipliers e^{+-i theta}; NaN on other curves), `arclength`, `multipliers` (trivial first, then by
-    decreasing modulus), `state_max`, `state_min`, `mesh` (node times) and `profiles` (node values).
-    """
-
-    id: str
-    kind: str
-    parameter_names: tuple[str, str]
-    state_names: tuple[str, ...]
-    pa: np.ndarray
-    pb: np.ndarray
-    period: np.ndarray
-    theta: np.ndarray
-    arclength: np.ndarray
-    multipliers: np.ndarray
-    state_max: np.ndarray
-    state_min: np.ndarray
-    mesh: np.ndarray
-    profiles: np.ndarray
-    special_points: list = field(default_factory=list)
-    stop_reason: str = ""
-    options: dict = field(default_factory=dict)
-
-    @property
-    def n_points(self) -> int:
-        return int(self.pa.shape[0])
 
 
 @dataclass
@@ -107,6 +75,15 @@ def _critical(kind: str, mu: np.ndarray, theta: float) -> np.ndarray:
     else:
         drop = []
     return np.delete(rest, drop)
+
+
+def unstable_counts(curve: CycleCurve, tol: float = 1e-6) -> np.ndarray:
+    """Per point of `curve`: the multipliers outside the unit circle (|mu| > 1 + tol) besides the trivial
+    one and those of the curve's own bifurcation (none left out on a fixed-period curve)."""
+    kind = CURVE_KINDS.get(curve.kind, "T")
+    th = np.asarray(curve.theta, float)
+    return np.array([int(np.sum(np.abs(_critical(kind, np.asarray(mu), float(t))) > 1.0 + tol))
+                     for mu, t in zip(curve.multipliers, th)], dtype=np.int64)
 
 
 def _bounded(factors) -> float:
@@ -404,7 +381,7 @@ def _start(system, start, par, free: tuple, kind: str):
 
 def _continue(system: ODESystem, start, free, kind: str, options, *, par=None, directions=(+1, -1),
               p2_range=(-math.inf, math.inf), tests=None, branch_id=None, theta_weight=1.0,
-              user_points=(), ntst=None) -> CycleCurve:
+              user_points=(), ntst=None, progress=None) -> CycleCurve:
     opts = PeriodicOptions() if options is None else options
     if len(free) != 2:
         raise ValueError(f"a two-parameter curve needs two free parameters, got {free!r}")
@@ -434,22 +411,32 @@ def _continue(system: ODESystem, start, free, kind: str, options, *, par=None, d
     rhs = BatchedRHS(system)
     names = (system.par_names[ia], system.par_names[ib])
     parts = []
-    for d in directions:
-        cs = CurveSystem(rhs, mesh, ia, ib, full, kind, period0=T if kind == "T" else None)
-        eng = _Engine(cs, opts, theta_weight)
-        z0 = cs.join(U, T, full[ia], full[ib], theta)
-        users = [(cs.nU + 1, names[0], float(v)) for v in opts.user_points] + \
-                [(cs.nU + 2, names[1], float(v)) for v in user_points]
-        tracer = CurveTracer(eng, system, opts, (lo, hi), tests, users)
-        try:
-            first = _first_point(eng, tracer, z0, d)
-        except STEP_ERRORS as err:
-            parts.append((d, None, f"the start point did not converge ({err})"))
-            continue
-        control = StepControl.of(opts, below_min="step size below ds_min ({ds_min:g}) after: {why}")
-        run = trace(tracer, first, control, opts.max_steps)
-        parts.append((d, run, run.stop_reason))
-    return _merge(system, kind, names, parts, opts, branch_id or f"{kind}0", time.perf_counter() - t0)
+    bid = branch_id or f"{kind}0"
+    try:
+        for d in directions:
+            cs = CurveSystem(rhs, mesh, ia, ib, full, kind, period0=T if kind == "T" else None)
+            eng = _Engine(cs, opts, theta_weight)
+            z0 = cs.join(U, T, full[ia], full[ib], theta)
+            users = [(cs.nU + 1, names[0], float(v)) for v in opts.user_points] + \
+                    [(cs.nU + 2, names[1], float(v)) for v in user_points]
+            tracer = CurveTracer(eng, system, opts, (lo, hi), tests, users)
+            try:
+                first = _first_point(eng, tracer, z0, d)
+            except STEP_ERRORS as err:
+                parts.append((d, None, f"the start point did not converge ({err})"))
+                continue
+            control = StepControl.of(opts, below_min="step size below ds_min ({ds_min:g}) after: {why}")
+            run = trace(tracer, first, control, opts.max_steps, progress=progress)
+            parts.append((d, run, run.stop_reason))
+    except KeyboardInterrupt as err:      # hand back the curve so far (`trace` attached its points)
+        run = getattr(err, "partial", None)
+        if run is not None:
+            parts.append((d, run, "interrupted"))
+        err.partial = None
+        if any(r is not None and r.points for _, r, _ in parts):
+            err.partial = _merge(system, kind, names, parts, opts, bid, time.perf_counter() - t0)
+        raise
+    return _merge(system, kind, names, parts, opts, bid, time.perf_counter() - t0)
 
 
 def _first_point(eng: _Engine, tracer: CurveTracer, z0, direction: int) -> _Pt:
@@ -526,6 +513,7 @@ def _merge(system, kind, names, parts, opts, branch_id, elapsed) -> CycleCurve:
     sps.sort(key=lambda p: p.index)
     o = opts.to_dict()
     o["elapsed_s"] = elapsed
+    o["start_index"] = offset                 # the row of the start point
     o["par_names"] = list(system.par_names)
     return CycleCurve(branch_id, KINDS[kind], names, tuple(system.state_names), out["pa"], out["pb"],
                       out["period"], out["theta"], out["s"], mu, smax, smin, mesh, prof, sps,
@@ -534,42 +522,49 @@ def _merge(system, kind, names, parts, opts, branch_id, elapsed) -> CycleCurve:
 
 def continue_lpc(system: ODESystem, start: SpecialPoint, free: tuple, options: PeriodicOptions | None = None, *,
                  directions=(+1, -1), p2_range=(-math.inf, math.inf), tests=TESTS["LPC"],
-                 branch_id: str = "LPC0", user_points=(), ntst: int | None = None) -> CycleCurve:
+                 branch_id: str = "LPC0", user_points=(), ntst: int | None = None, progress=None) -> CycleCurve:
     """The LPC curve (fold of cycles) through a located LPC point of `continue_periodic` in free = (a, b).
 
     `options.p_min/p_max` bound a, `p2_range` bounds b, `options.period_max` the period (internal units);
     the step settings, tolerances, weights, adapt_mesh and user_points (values of a) are those of
     `PeriodicOptions`; `user_points` are values of b (UZ points, located). Codim-2 points R1, LPPD, LPNS
-    as special points (located or bracketed)."""
+    as special points (located or bracketed).
+
+    The curve's `options['start_index']` is the row of the start point. `progress(done, max_steps)`, if
+    given, is called after every step of each direction. A KeyboardInterrupt (Ctrl-C; SIGTERM raised as
+    one) propagates with the attribute `partial`: the curve of the points so far (the direction cut short
+    has stop reason "interrupted"), or None."""
     return _continue(system, start, free, "LPC", options, directions=directions, p2_range=p2_range,
-                     tests=tests, branch_id=branch_id, user_points=user_points, ntst=ntst)
+                     tests=tests, branch_id=branch_id, user_points=user_points, ntst=ntst, progress=progress)
 
 
 def continue_pd(system: ODESystem, start: SpecialPoint, free: tuple, options: PeriodicOptions | None = None, *,
                 directions=(+1, -1), p2_range=(-math.inf, math.inf), tests=TESTS["PD"],
-                branch_id: str = "PD0", user_points=(), ntst: int | None = None) -> CycleCurve:
+                branch_id: str = "PD0", user_points=(), ntst: int | None = None, progress=None) -> CycleCurve:
     """The PD curve (period doubling) through a located PD point; codim-2 points R2, LPPD, PDNS."""
     return _continue(system, start, free, "PD", options, directions=directions, p2_range=p2_range,
-                     tests=tests, branch_id=branch_id, user_points=user_points, ntst=ntst)
+                     tests=tests, branch_id=branch_id, user_points=user_points, ntst=ntst, progress=progress)
 
 
 def continue_ns(system: ODESystem, start: SpecialPoint, free: tuple, options: PeriodicOptions | None = None, *,
                 directions=(+1, -1), p2_range=(-math.inf, math.inf), tests=TESTS["NS"],
                 branch_id: str = "NS0", theta_weight: float = 1.0, user_points=(),
-                ntst: int | None = None) -> CycleCurve:
+                ntst: int | None = None, progress=None) -> CycleCurve:
     """The NS (torus) curve through a located NS point; the angle theta (multipliers e^{+-i theta}) is an
     unknown, stored per point (`theta`), weighted by `theta_weight` in the arclength norm. Codim-2 points
     R1, R2 (where the curve ends), R3, R4, LPNS, PDNS, NSNS."""
     return _continue(system, start, free, "NS", options, directions=directions, p2_range=p2_range,
-                     tests=tests, branch_id=branch_id, theta_weight=theta_weight, user_points=user_points, ntst=ntst)
+                     tests=tests, branch_id=branch_id, theta_weight=theta_weight, user_points=user_points, ntst=ntst,
+                     progress=progress)
 
 
 def continue_fixed_period(system: ODESystem, start, free: tuple, options: PeriodicOptions | None = None, *,
                           par=None, directions=(+1, -1), p2_range=(-math.inf, math.inf),
-                          branch_id: str = "T0", user_points=(), ntst: int | None = None) -> CycleCurve:
+                          branch_id: str = "T0", user_points=(), ntst: int | None = None,
+                          progress=None) -> CycleCurve:
     """Orbits of the start orbit's period continued in free = (a, b): with a large period, an approximation
     of the homoclinic curve (as MatCont's first approximation of a homoclinic orbit). `start`: a special
     point of `continue_periodic`, or (PeriodicBranch, index) with `par` the full parameter vector (e.g. the
     last orbit of a family stopped at `period_max`)."""
     return _continue(system, start, free, "T", options, par=par, directions=directions, p2_range=p2_range,
-                     tests=(), branch_id=branch_id, user_points=user_points, ntst=ntst)
+                     tests=(), branch_id=branch_id, user_points=user_points, ntst=ntst, progress=progress)

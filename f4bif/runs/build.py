@@ -142,8 +142,10 @@ def result_branch(file: str, branch: str | None, index: int, state_names, *, cas
 
 def labelled_points(res) -> list[tuple[Branch | PeriodicBranch, SpecialPoint]]:
     """Every special point of a result with its branch, in LAB order (LAB = position + 1), as `f4bif
-    points` numbers them: the equilibrium branches first, then the periodic families, in file order."""
-    return [(b, sp) for b in list(res.branches) + list(res.periodic) for sp in b.special_points]
+    points` numbers them: the equilibrium branches first, then the periodic families, then the curves of
+    cycle bifurcations, in file order."""
+    return [(b, sp) for b in list(res.branches) + list(res.periodic) + list(res.cycle_curves)
+            for sp in b.special_points]
 
 
 def point_by_label(file: str, label: int, *, key: str, case_file: str | None = None,
@@ -158,8 +160,9 @@ def point_by_label(file: str, label: int, *, key: str, case_file: str | None = N
         raise CaseError(f"the result has special points with LAB 1..{len(pts)} (see `f4bif points {file}`)",
                         file=case_file, key=key, value=label)
     b, sp = pts[label - 1]
-    if isinstance(b, PeriodicBranch) and not periodic:
-        raise CaseError(f"LAB {label} is a {sp.type.value} point of the periodic family {b.id}; this needs a point "
+    if not isinstance(b, Branch) and not periodic:
+        what = f"the periodic family {b.id}" if isinstance(b, PeriodicBranch) else f"the {b.kind} {b.id}"
+        raise CaseError(f"LAB {label} is a {sp.type.value} point of {what}; this needs a point "
                         "of an equilibrium branch", file=case_file, key=key, value=label)
     return b, sp
 
