@@ -167,3 +167,15 @@ class CycleCurve:
     @property
     def n_points(self) -> int:
         return int(self.pa.shape[0])
+
+    def l2_norm(self) -> np.ndarray:
+        """AUTO-07p's L2 norm of each orbit, sqrt(int_0^1 |u|^2 dt), by the trapezoid rule on its nodes
+        (internal units; the NaN padding of a shorter mesh left out)."""
+        mesh, prof = np.asarray(self.mesh, float), np.asarray(self.profiles, float)
+        out = np.full(mesh.shape[0], np.nan)
+        for k in range(mesh.shape[0]):
+            ok = np.isfinite(mesh[k])
+            t, sq = mesh[k][ok], np.sum(prof[k][ok] ** 2, axis=1)
+            if t.size > 1:
+                out[k] = np.sqrt(np.sum(0.5 * (sq[1:] + sq[:-1]) * np.diff(t)))
+        return out

@@ -11,6 +11,7 @@ from f4bif.errors import CaseError
 from f4bif.io.hdf5 import read_results
 from f4bif.io.sections import PLOT_SUFFIXES
 from f4bif.plot import style
+from f4bif.plot.cycles2 import curve_names, cycle_curve_figure
 from f4bif.plot.diagrams import eigenvalue_figure, save_diagram
 
 
@@ -36,6 +37,8 @@ def plot(results: tuple[str, ...], x: str, y: tuple[str, ...], eigenvalues: str 
     deg/s.
 
     Also: --y period --y amplitude:phi for cycle families, two result files overlaid, --eigenvalues real.
+    For the curves of `periodic --curve` (LPC, PD, NS): --x and --y their two parameters (the curves with
+    their codim-2 points, as in figure 12), or --y period, theta, l2, amplitude:STATE, max:STATE, min:STATE.
 
     Example: f4bif plot results/fig1_baseline.h5 --x delta_stab --y alpha --y p
     """
@@ -47,20 +50,27 @@ def plot(results: tuple[str, ...], x: str, y: tuple[str, ...], eigenvalues: str 
         raise CaseError(f"an image file must end with {', '.join(PLOT_SUFFIXES)}", key="--output", value=path)
     if os.path.isdir(path):
         raise CaseError("is a directory", key="--output", value=path)
-    br, pr = [], []
+    br, pr, cc = [], [], []
     for k, result in enumerate(results):
         res = read_results(result)
-        b_k, p_k = res.branches, [] if no_periodic else res.periodic
+        b_k, p_k, c_k = res.branches, [] if no_periodic else res.periodic, res.cycle_curves
         if branch_ids:
             b_k = [b for b in b_k if b.id in branch_ids or b.label in branch_ids]
             p_k = [b for b in p_k if b.id in branch_ids or b.label in branch_ids]
+            c_k = [b for b in c_k if b.id in branch_ids or b.label in branch_ids]
         if len(results) > 1:                       # one name space for the overlay: FILE:branch
             stem = os.path.splitext(os.path.basename(result))[0]
-            for b in b_k + p_k:
+            for b in b_k + p_k + c_k:
                 b.label = f"{stem}:{b.label or b.id}"
                 b.id = f"{k}:{b.id}"
         br += b_k
         pr += p_k
+        cc += c_k
+    # curves of cycle bifurcations: their parameter plane or the measures of their orbits
+    if cc and not eigenvalues and (not (br or pr) or all(v in curve_names(cc, x) for v in y)):
+        style.save_figure(cycle_curve_figure(cc, x, list(y), title=title), path)
+        click.echo(path)
+        return
     if eigenvalues:
         style.save_figure(eigenvalue_figure(br, x, locus=eigenvalues == "locus", title=title), path)
     else:

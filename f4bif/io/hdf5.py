@@ -312,18 +312,6 @@ def _read_periodic(g: h5py.Group) -> PeriodicBranch:
         options=_json(g.attrs["options"], f"{g.name}@options"))
 
 
-def orbit_l2(mesh: np.ndarray, profiles: np.ndarray) -> np.ndarray:
-    """AUTO-07p's L2 norm of each orbit, sqrt(int_0^1 |u|^2 dt) by the trapezoid rule on its nodes
-    (internal units; NaN-padded node rows, where a mesh had fewer nodes, are left out)."""
-    mesh, prof = np.asarray(mesh, float), np.asarray(profiles, float)
-    out = np.empty(mesh.shape[0])
-    for k in range(mesh.shape[0]):
-        ok = np.isfinite(mesh[k])
-        t, sq = mesh[k][ok], np.sum(prof[k][ok] ** 2, axis=1)
-        out[k] = np.sqrt(np.sum(0.5 * (sq[1:] + sq[:-1]) * np.diff(t))) if t.size > 1 else np.nan
-    return out
-
-
 def _write_cycle_curve(root: h5py.Group, c: CycleCurve) -> None:
     g = root.create_group(c.id)
     names, pn = tuple(c.state_names), tuple(c.parameter_names)
@@ -344,7 +332,7 @@ def _write_cycle_curve(root: h5py.Group, c: CycleCurve) -> None:
         _dset(g, "n_unstable", np.asarray(c.n_unstable, np.int64), "")
     _dset(g, "state_max", _disp_cols(names, c.state_max), su, columns=cols)
     _dset(g, "state_min", _disp_cols(names, c.state_min), su, columns=cols)
-    _dset(g, "l2_norm", orbit_l2(c.mesh, c.profiles), "internal (rad, rad/s, m/s)")
+    _dset(g, "l2_norm", c.l2_norm(), "internal (rad, rad/s, m/s)")
     _dset(g, "mesh", np.asarray(c.mesh, float), "1 (time / period; NaN-padded)")
     _dset(g, "profiles", _disp_cols(names, c.profiles), su, columns=cols)
     _write_points(g, c.special_points, names)

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Sequence
 
 import numpy as np
 
 from f4bif import units
+from f4bif.errors import DataError
 from f4bif.plot import style
 
 CURVE_STYLE = {"NS curve": dict(linestyle="-", linewidth=1.6), "LPC curve": dict(linestyle="-.", linewidth=1.4),
@@ -68,3 +70,106 @@ def save_cycle_curves(path: str, curves: Sequence, starts: Sequence = (), title:
     draw_cycle_curves(ax, curves, starts)
     style.finish(fig, ax, title)
     return style.save_figure(fig, path)
+
+
+# Measures of the orbits along a curve that `f4bif plot --y` accepts besides the curve's second parameter
+CURVE_MEASURES = ("period", "theta", "l2")
+
+
+def curve_names(curves: Sequence, x: str) -> list[str]:
+    """The names `--y` may take against `x` for these curves: the other parameter of each curve that has
+    `x`, then period, theta (NS curves), l2 and amplitude:/max:/min: of each state."""
+    names: list[str] = []
+    for c in curves:
+        if x not in c.parameter_names:
+            continue
+        other = c.parameter_names[1] if x == c.parameter_names[0] else c.parameter_names[0]
+        if other not in names:
+            names.append(other)
+    if names:
+        states = list(curves[0].state_names)
+        names += list(CURVE_MEASURES) + [f"{k}:{s}" for k in ("amplitude", "max", "min") for s in states]
+    return names
+
+
+def curve_measure(c, name: str) -> tuple[np.ndarray, str] | None:
+    """(values per point, axis label) of a measure of the orbits along curve `c`, or None."""
+    if name == "period":
+        return np.asarray(c.period, float), "period [s]"
+    if name == "theta":
+        return np.asarray(c.theta, float), r"NS angle $\theta$ [rad]"
+    if name == "l2":
+        return c.l2_norm(), "L2 norm of the orbit (internal units)"
+    kind, _, state = name.partition(":")
+    if kind in ("amplitude", "max", "min") and state in c.state_names:
+        k = list(c.state_names).index(state)
+        hi = units.to_display(state, np.asarray(c.state_max, float)[:, k])
+        lo = units.to_display(state, np.asarray(c.state_min, float)[:, k])
+        v = {"amplitude": hi - lo, "max": hi, "min": lo}[kind]
+        u = units.display_unit(state)
+        word = {"amplitude": "amplitude (max - min) of", "max": "maximum of", "min": "minimum of"}[kind]
+        return np.asarray(v, float), f"{word} {style.SYMBOLS.get(state, state)}" + (f" [{u}]" if u else "")
+    return None
+
+
+def _plane(ax, curves: Sequence, x: str, y: str) -> None:
+    """The curves that lie in the (x, y) plane, drawn as `draw_cycle_curves` draws them (x first)."""
+    flipped = []
+    for c in curves:
+        if set(c.parameter_names) != {x, y}:
+            continue
+        if c.parameter_names[0] != x:                  # drawn with x across: swap the two parameters
+            c = dataclasses.replace(c, parameter_names=(x, y), pa=c.pb, pb=c.pa)
+        flipped.append(c)
+    draw_cycle_curves(ax, flipped)
+
+
+def _against(ax, curves: Sequence, x: str, y: str) -> None:
+    """A measure of the orbits along each curve that has `x`, against `x` (codim-2 points marked)."""
+    label = y
+    for i, c in enumerate(curves):
+        m = curve_measure(c, y) if x in c.parameter_names else None
+        if m is None:
+            continue
+        vals, label = m
+        xs = units.to_display(x, np.asarray(c.pa if x == c.parameter_names[0] else c.pb, float))
+        ax.plot(xs, vals, color=style.color(i), label=f"{c.label or c.id} ({c.kind})",
+                **CURVE_STYLE.get(c.kind, {}))
+        for sp in c.special_points:
+            t = getattr(sp.type, "value", str(sp.type))
+            if t in POINT_MARKERS and 0 <= sp.index < c.n_points and x in sp.parameter:
+                k = sp.index                    # the point at or just before it
+                kw = dict(POINT_MARKERS[t])
+                if getattr(sp.status, "value", "located") != "located":
+                    kw["markerfacecolor"] = "none"
+                ax.plot([units.to_display(x, sp.parameter[x])], [vals[k]], color="k", linestyle="none", **kw)
+                ax.annotate(t, (units.to_display(x, sp.parameter[x]), vals[k]), textcoords="offset points",
+                            xytext=(5, 5), fontsize=8)
+    style.label_axes(ax, x, None, legend=True)
+    ax.set_ylabel(label)
+
+
+def cycle_curve_figure(curves: Sequence, x: str, y: Sequence[str], title: str | None = None):
+    """One panel per name in `y` against `x`: the parameter plane of the curves (y their other
+    parameter) or a measure of their orbits (`curve_names`). Unknown names raise DataError."""
+    names = curve_names(curves, x)
+    if not names:
+        have = sorted({n for c in curves for n in c.parameter_names})
+        raise DataError(f"is not a parameter of the curves of cycle bifurcations ({', '.join(have)})",
+                        key="--x", value=x)
+    for n in y:
+        if n not in names:
+            raise DataError(f"unknown variable{style.suggest(n, names)}; the curves have {', '.join(names)}",
+                            key="--y", value=n)
+    plt = style.pyplot()
+    fig, axes = plt.subplots(len(y), 1, figsize=(style.FIGSIZE[0], style.FIGSIZE[1] * (0.6 + 0.4 * len(y))),
+                             squeeze=False)
+    for ax, yn in zip(axes[:, 0], y):
+        if yn in CURVE_MEASURES or ":" in yn:
+            _against(ax, curves, x, yn)
+        else:
+            _plane(ax, curves, x, yn)
+    if title:
+        axes[0, 0].set_title(title)
+    fig.tight_layout()
+    return fig
