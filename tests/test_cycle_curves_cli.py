@@ -320,3 +320,13 @@ def test_to_r1_and_the_lpc_curve_from_it(family, run_cli):
     assert lpc.pb[k] / DEG == pytest.approx(rec["parameter"]["delta_a"], abs=1e-9)
     assert abs(lpc.pa[k] / DEG - rec["parameter"]["delta_stab"]) < 1e-3     # 1.1e-4 deg: R1 is ill-conditioned
     assert np.all(np.isnan(lpc.theta))
+
+
+def test_output_dir_takes_the_curve(family, tmp_path, run_cli):
+    d, h5, lab = family
+    shutil.copy(h5, tmp_path / "wr.h5")
+    shutil.copy(d / "curve.yaml", tmp_path / "curve.yaml")
+    r = run_cli(["--quiet", "periodic", "curve.yaml", "--curve", "wr.h5", "--label", str(lab), "--second", "delta_a",
+                 "--no-plots", "--output-dir", "out"], tmp_path)
+    assert r.exit_code == 0, r.output
+    assert os.listdir(tmp_path / "out") == [f"wr_curve{lab}.h5"]

@@ -43,7 +43,8 @@ def periodic_cmd(case_file: str, output: str | None, no_plots: bool, curve_file:
     With --curve RESULT.h5 --label N --second NAME (AUTO-07p's ISW=2 at an LPC, PD or TR label): the
     fold-of-cycles (N an LPC), period-doubling (N a PD) or torus (N an NS) curve in the family's
     parameter and NAME, with the case's `periodic` settings, the codim-2 points R1-R4, LPPD, LPNS, PDNS
-    and NSNS located or bracketed; written to RESULT_curveN.h5 (group cycle_curves; and .png). N may
+    and NSNS located or bracketed; written to RESULT_curveN.h5 (group cycle_curves; and .png; with
+    --output-dir into that directory). N may
     also be an R1, R2, LPPD, LPNS or PDNS point of such a curve (R1: its LPC curve, R2: its PD curve).
 
     Example: f4bif periodic cases/fig2_wing_rock.yaml
@@ -51,6 +52,10 @@ def periodic_cmd(case_file: str, output: str | None, no_plots: bool, curve_file:
     case = load_case(case_file)
     case.require("periodic", "periodic")
     if curve_file is not None:
+        if output is None and output_dir is not None:
+            if os.path.exists(output_dir) and not os.path.isdir(output_dir):
+                raise CaseError("is not a directory", key="--output-dir", value=output_dir)
+            output = os.path.join(output_dir, os.path.basename(cycle_curve_output(curve_file, label or 0)))
         _curve(case, curve_file, label, second, second_range, output, no_plots)
         return
     for opt, v in (("--label", label), ("--second", second), ("--second-range", second_range)):
