@@ -25,6 +25,10 @@ parameters:
   # 1: the pitch-rate term of CZ as the UMN plant codes it, (Czq + dCz_lef*d_lef)*qhat (the static LEF
   # increment); 0: the intended (Czq + delta_Czq_lef*d_lef)*qhat. No effect at q = 0.
   umn_czq: 1
+  # 1: add the deep-stall pitching-moment increment delta_Cm_ds (table delta_Cm_ds below) to Cm; 0 (default,
+  # as the UMN plant): no increment. The package has no table for it: switching it on needs a file
+  # delta_Cm_ds.csv in this directory (or a copy of it) over (alpha, delta_h).
+  deep_stall: 0
 condition: {altitude: 0 ft, speed: 500 ft/s}
 
 controls:
@@ -148,6 +152,8 @@ tables:
       provenance: "NASA TP-1538 via the UMN F-16 simulation, CM9999_ALPHA1_brett.dat (git blob 78777e4fe67a); numbers only"}
   eta_el: {file: ../../f4bif/data/aircraft/f16-hifi/eta_el.csv, axes: {delta_h: deg},
       provenance: "NASA TP-1538 via the UMN F-16 simulation, ETA_DH1_brett.dat (git blob 7f5635b79584); numbers only"}
+  delta_Cm_ds: {file: ../../f4bif/data/aircraft/f16-hifi/delta_Cm_ds.csv, axes: {alpha: deg, delta_h: deg}, optional: true,
+      provenance: "deep-stall increment of Cm: a slot for a user-supplied table (none is shipped; the UMN plant sets it to zero)"}
   CM1020_unused: {file: ../../f4bif/data/aircraft/f16-hifi/CM1020_unused.csv, axes: {alpha: deg},
       provenance: "NASA TP-1538 via the UMN F-16 simulation, CM1020_ALPHA1_103.dat (git blob 724920e506a6); numbers only; not used by the UMN plant, meaning not identified: not in the build-up"}
 
@@ -179,6 +185,7 @@ aerodynamics:
       - {table: Cmq, times: [qhat]}
       - {table: delta_Cmq_lef, times: [d_lef, qhat]}
       - delta_Cm
+      - {table: delta_Cm_ds, when: deep_stall}     # off by default; needs delta_Cm_ds.csv
     CY:
       - Cy
       - {table: Cy_lef, times: [d_lef]}

@@ -56,7 +56,7 @@ def build_aircraft(case: Case) -> Aircraft | DeclarativeAircraft:
                         has_value=err.has_value) from None
 
 
-def _is_declarative(ac) -> bool:
+def is_declarative(ac) -> bool:
     """Whether `ac` is a declarative aircraft (its module is loaded by `_declarative`, which made it)."""
     mod = sys.modules.get("f4bif.runs.declarative")
     return mod is not None and isinstance(ac, mod.DeclarativeAircraft)
@@ -97,7 +97,7 @@ def build_system(case: Case, ac: Aircraft, *, free: str | None = None, scale: fl
     if free is None:
         case.require("free_parameter", "continue")
         free = case.free.name
-    if _is_declarative(ac):
+    if is_declarative(ac):
         try:
             system = ac.system(free)
         except DataError as err:
@@ -114,7 +114,7 @@ def build_system(case: Case, ac: Aircraft, *, free: str | None = None, scale: fl
 def system_for_branch(case: Case, branch: Branch) -> Any:
     """The case's aircraft system with the branch's parameter free (its scale kept), schedules applied."""
     ac = build_aircraft(case)
-    if _is_declarative(ac):
+    if is_declarative(ac):
         return build_system(case, ac, free=branch.parameter_name)
     free = branch.parameter_name if branch.parameter_name in CONTROL_NAMES else "delta_stab"
     return build_system(case, ac, free=free, scale=branch.scale)
@@ -197,7 +197,7 @@ def set_states(names, values: dict, x: np.ndarray, key: str, case: Case) -> np.n
 def start_point(case: Case, ac: Aircraft, system: Any) -> tuple[np.ndarray, np.ndarray]:
     """(x0, par0) in internal units. A trim request is solved here (raises TrimError with its message)."""
     case.require("start", "continue")
-    if _is_declarative(ac):
+    if is_declarative(ac):
         return _declarative_start(case, ac, system)
     par0 = np.array(system.meta.get("par0", [case.controls[n] for n in system.par_names]), dtype=float)
     ifree = system.par_index(case.free.name)

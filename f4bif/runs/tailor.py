@@ -89,7 +89,7 @@ def _prescribed(case: Case, system) -> dict:
 def _start_trim(case: Case, ac, u0: np.ndarray, system) -> np.ndarray:
     """The trim at the case controls, guessed at `tailor.start_guess` (for alpha) and `start` states."""
     tl = case.tailor
-    if isinstance(ac, build.DeclarativeAircraft):
+    if build.is_declarative(ac):
         # the case's start (a trim at a speed, a state or a result point) as the guess, at the case controls
         x0 = ac.equilibrium(system, u0, build.start_point(case, ac, system)[0], what="tailoring start")
     else:
