@@ -82,8 +82,12 @@ class BatchedRHS:
         """
         X = np.asarray(X, dtype=float)
         par = np.asarray(par, dtype=float)
-        self._ensure(X, par)
         s = self.system
+        fused = getattr(s, "f_jac_batch", None)     # a compiled system: all three in one compiled call
+        if fused is not None:
+            self.n_calls += 1
+            return fused(X, par, free)
+        self._ensure(X, par)
         if self._route is None:            # fixed once per run, so that runs are reproducible
             own = s.jac_x is not None and bool(self._batch_jx) and (s.jac_p is not None or self._batch_fc)
             if s.meta.get("analytic_jacobian", False) and s.jac_x is not None:

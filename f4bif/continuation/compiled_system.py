@@ -1,0 +1,401 @@
+"""Compiled user systems: an `ODESystem` whose f, f_x and f_par are numba-compiled calls.
+
+Two ways in (see docs/api.md):
+
+- `compiled_system(f, n, npar, ...)`: f(x, par, out) writes x' into `out`, written as scalar code
+  (numba-compilable: loops, `math`/numpy scalar functions). It is compiled for float64 and complex128;
+  the Jacobians are the complex step inside the compiled code (exact to rounding). `math.exp` and the
+  like do not take complex numbers, so a `math` used by f is replaced by numpy's functions of the same
+  name (`math.atan2` -> `np.arctan2`, `math.pow` -> `np.power`).
+- `system_from_expressions(exprs, states, params)`: strings or SymPy expressions of the states and
+  parameters (SymPy, the optional extra `sympy`); f, the exact symbolic Jacobians and the exact second
+  derivatives along a direction (`dir_jacobians`, used by the two-parameter curves) are generated as
+  Python source and compiled.
+
+Either returns a `CompiledSystem`, an `ODESystem` that every engine takes as it is; it also offers
+single compiled calls of G(y) and G_y for an equilibrium branch (`point_functions`) and f with its
+Jacobians over a batch of states (`f_jac_batch`, used by the collocation of periodic orbits).
+"""
+
+from __future__ import annotations
+
+import types as _pytypes
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import numpy as np
+
+from .system import ODESystem
+
+H = 1e-30    # complex step
+
+# `math` names whose numpy function differs in name (the others are found by the same name in numpy)
+_MATH_RENAMED = {"atan2": "arctan2", "pow": "power", "asin": "arcsin", "acos": "arccos", "atan": "arctan",
+                 "asinh": "arcsinh", "acosh": "arccosh", "atanh": "arctanh"}
+_MATH_NAMES = ("exp", "expm1", "log", "log1p", "log10", "log2", "sqrt", "sin", "cos", "tan", "sinh", "cosh",
+               "tanh", "hypot", "pi", "e", "inf", "nan", "tau")
+
+
+def _complex_math():
+    """A module standing in for `math` in a user's f: numpy's functions, which take complex numbers."""
+    mod = _pytypes.ModuleType("f4bif_complex_math")
+    for name in _MATH_NAMES:
+        if hasattr(np, name):
+            setattr(mod, name, getattr(np, name))
+    mod.tau = 2 * np.pi
+    for name, npname in _MATH_RENAMED.items():
+        setattr(mod, name, getattr(np, npname))
+    return mod
+
+
+def _complex_safe(fun: Callable) -> Callable:
+    """`fun` (a Python function or a numba dispatcher) as a Python function whose `math` is numpy's."""
+    py = getattr(fun, "py_func", fun)
+    if not isinstance(py, _pytypes.FunctionType):
+        raise TypeError(f"f must be a Python function or a numba-compiled one, got {type(fun).__name__}")
+    g = py.__globals__
+    uses = [k for k, v in g.items() if v is __import__("math") and k in py.__code__.co_names]
+    if not uses:
+        return py
+    glb = dict(g)
+    cm = _complex_math()
+    for k in uses:
+        glb[k] = cm
+    return _pytypes.FunctionType(py.__code__, glb, py.__name__, py.__defaults__, py.__closure__)
+
+
+def _complex_step_jac(fu, n: int, npar: int):
+    """ju(x, par, Jx, Jp): f_x and f_par of the compiled fu(x, par, out) by the complex step."""
+    from numba import njit  # deferred: numba
+
+    @njit
+    def ju(x, p, Jx, Jp):
+        xc = np.empty(n, np.complex128)
+        pc = np.empty(npar, np.complex128)
+        fc = np.empty(n, np.complex128)
+        for k in range(n):
+            xc[k] = x[k]
+        for k in range(npar):
+            pc[k] = p[k]
+        for j in range(n):
+            xc[j] = x[j] + 1j * H
+            fu(xc, pc, fc)
+            xc[j] = x[j]
+            for i in range(n):
+                Jx[i, j] = fc[i].imag / H
+        for j in range(npar):
+            pc[j] = p[j] + 1j * H
+            fu(xc, pc, fc)
+            pc[j] = p[j]
+            for i in range(n):
+                Jp[i, j] = fc[i].imag / H
+    return ju
+
+
+def _kernels(fu, ju, n: int, npar: int):
+    """The compiled calls of a `CompiledSystem` built on fu(x, par, out) and ju(x, par, Jx, Jp)."""
+    from numba import njit  # deferred: numba
+
+    @njit
+    def f_batch(X, p, out):
+        for m in range(X.shape[0]):
+            fu(X[m], p, out[m])
+
+    @njit
+    def f_batch_p(X, P, out):
+        for m in range(X.shape[0]):
+            fu(X[m], P[m], out[m])
+
+    @njit
+    def jac_full(x, p, Jx, Jp):
+        ju(x, p, Jx, Jp)
+
+    @njit
+    def jac_xp(x, p, cols, J):
+        Jx = np.empty((n, n))
+        Jp = np.empty((n, npar))
+        ju(x, p, Jx, Jp)
+        for i in range(n):
+            for j in range(n):
+                J[i, j] = Jx[i, j]
+            for k in range(cols.shape[0]):
+                J[i, n + k] = Jp[i, cols[k]]
+
+    @njit
+    def f_jac_batch(X, p, free, F, A, B):
+        Jp = np.empty((n, npar))
+        for m in range(X.shape[0]):
+            fu(X[m], p, F[m])
+            ju(X[m], p, A[m], Jp)
+            for i in range(n):
+                B[m, i] = Jp[i, free]
+
+    @njit
+    def jac_x_batch(X, p, A):
+        Jp = np.empty((n, npar))
+        for m in range(X.shape[0]):
+            ju(X[m], p, A[m], Jp)
+
+    @njit
+    def point_G(y, base, ifree, out):
+        p = base.copy()
+        p[ifree] = y[n]
+        fu(y[:n], p, out)
+
+    @njit
+    def point_jac(y, base, ifree, J):
+        p = base.copy()
+        p[ifree] = y[n]
+        Jx = np.empty((n, n))
+        Jp = np.empty((n, npar))
+        ju(y[:n], p, Jx, Jp)
+        for i in range(n):
+            for j in range(n):
+                J[i, j] = Jx[i, j]
+            J[i, n] = Jp[i, ifree]
+
+    return dict(f=fu, f_batch=f_batch, f_batch_p=f_batch_p, jac_full=jac_full, jac_xp=jac_xp,
+                f_jac_batch=f_jac_batch, jac_x_batch=jac_x_batch, point_G=point_G, point_jac=point_jac)
+
+
+@dataclass
+class CompiledSystem(ODESystem):
+    """An `ODESystem` evaluated by compiled kernels (`compiled_system`, `system_from_expressions`).
+
+    `f(x, par)` takes one state (n,) or a batch (M, n) (par (npar,) or (M, npar)), real or complex;
+    `dfdx`, `dfdp`, `dfdxp` are single compiled calls with exact derivatives."""
+
+    kernels: dict = field(default_factory=dict, repr=False)
+    dir_kernel: Callable | None = field(default=None, repr=False)    # exact d(f_x v)/d(x, par), if known
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        self.meta.setdefault("analytic_jacobian", True)
+        self.meta.setdefault("compiled", True)
+
+    # ---- evaluations ------------------------------------------------------------------------------
+    def rhs(self, x, par) -> np.ndarray:
+        return self._f(x, par)
+
+    def _f(self, x, par) -> np.ndarray:
+        x = np.asarray(x)
+        par = np.asarray(par)
+        dt = np.complex128 if (np.iscomplexobj(x) or np.iscomplexobj(par)) else np.float64
+        x = np.ascontiguousarray(x, dtype=dt)
+        par = np.ascontiguousarray(par, dtype=dt)
+        k = self.kernels
+        if x.ndim == 1 and par.ndim == 1:
+            out = np.empty(self.n, dt)
+            k["f"](x, par, out)
+            return out
+        if x.ndim == 2:
+            out = np.empty(x.shape, dt)
+            if par.ndim == 1:
+                k["f_batch"](x, par, out)
+            else:
+                k["f_batch_p"](x, np.ascontiguousarray(np.broadcast_to(par, (x.shape[0], self.npar))), out)
+            return out
+        X = x.reshape(-1, self.n)
+        P = np.ascontiguousarray(np.broadcast_to(par, x.shape[:-1] + (self.npar,)).reshape(-1, self.npar))
+        out = np.empty(X.shape, dt)
+        k["f_batch_p"](X, P, out)
+        return out.reshape(x.shape)
+
+    def _jac(self, x, par):
+        Jx = np.empty((self.n, self.n))
+        Jp = np.empty((self.n, self.npar))
+        self.kernels["jac_full"](np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(par, dtype=float), Jx, Jp)
+        return Jx, Jp
+
+    def dfdx(self, x, par) -> np.ndarray:
+        return self._jac(x, par)[0]
+
+    def dfdp(self, x, par) -> np.ndarray:
+        return self._jac(x, par)[1]
+
+    def dfdxp(self, x, par, cols) -> np.ndarray:
+        cols = np.asarray(list(cols), dtype=np.int64)
+        J = np.empty((self.n, self.n + cols.size))
+        self.kernels["jac_xp"](np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(par, dtype=float), cols, J)
+        return J
+
+    def _jac_x_any(self, x, par) -> np.ndarray:
+        """f_x at one state (n, n) or at each of a batch of states (M, n, n)."""
+        x = np.asarray(x, dtype=float)
+        if x.ndim == 2 and np.ndim(par) == 1:
+            return self.jac_x_batch(x, par)
+        if x.ndim == 1:
+            return self.dfdx(x, par)
+        P = np.broadcast_to(np.asarray(par, dtype=float), x.shape[:-1] + (self.npar,))
+        return np.stack([self.dfdx(xi, pi) for xi, pi in zip(x.reshape(-1, self.n), P.reshape(-1, self.npar))]
+                        ).reshape(x.shape + (self.n,))
+
+    def _jac_p_any(self, x, par) -> np.ndarray:
+        """f_par at one state (n, npar) or at each of a batch of states (M, n, npar)."""
+        x = np.asarray(x, dtype=float)
+        if x.ndim == 1:
+            return self.dfdp(x, par)
+        P = np.broadcast_to(np.asarray(par, dtype=float), x.shape[:-1] + (self.npar,))
+        return np.stack([self.dfdp(xi, pi) for xi, pi in zip(x.reshape(-1, self.n), P.reshape(-1, self.npar))]
+                        ).reshape(x.shape[:-1] + (self.n, self.npar))
+
+    def f_jac_batch(self, X, par, free: int):
+        """f (M, n), f_x (M, n, n) and f_par[:, free] (M, n) at the states X (M, n), in one compiled call."""
+        X = np.ascontiguousarray(X, dtype=float)
+        M = X.shape[0]
+        F, A, B = np.empty((M, self.n)), np.empty((M, self.n, self.n)), np.empty((M, self.n))
+        self.kernels["f_jac_batch"](X, np.ascontiguousarray(par, dtype=float), int(free), F, A, B)
+        return F, A, B
+
+    def jac_x_batch(self, X, par) -> np.ndarray:
+        X = np.ascontiguousarray(X, dtype=float)
+        A = np.empty((X.shape[0], self.n, self.n))
+        self.kernels["jac_x_batch"](X, np.ascontiguousarray(par, dtype=float), A)
+        return A
+
+    def dir_jacobians(self, x, par, v):
+        """(d(f_x v)/dx, d(f_x v)/dpar) exactly, where the system knows its second derivatives; else None."""
+        if self.dir_kernel is None:
+            return None
+        Dx = np.empty((self.n, self.n))
+        Dp = np.empty((self.n, self.npar))
+        self.dir_kernel(np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(par, dtype=float),
+                        np.ascontiguousarray(v, dtype=float), Dx, Dp)
+        return Dx, Dp
+
+    def point_functions(self, par0, ifree: int):
+        """(G, jac) of y = (x, par[ifree]) for an equilibrium branch, each one compiled call."""
+        base = np.ascontiguousarray(par0, dtype=float).copy()
+        n, k = self.n, self.kernels
+        G_k, J_k = k["point_G"], k["point_jac"]
+        ifree = int(ifree)
+
+        def G(y):
+            out = np.empty(n)
+            G_k(np.ascontiguousarray(y, dtype=float), base, ifree, out)
+            return out
+
+        def jac(y):
+            J = np.empty((n, n + 1))
+            J_k(np.ascontiguousarray(y, dtype=float), base, ifree, J)
+            return J
+        return G, jac
+
+
+def _finish(sysm: CompiledSystem) -> CompiledSystem:
+    sysm.f = sysm._f
+    sysm.jac_x = sysm._jac_x_any
+    sysm.jac_p = sysm._jac_p_any
+    return sysm
+
+
+def _names(names, count: int, what: str, default: str) -> tuple:
+    if not names:
+        return tuple(f"{default}{i}" for i in range(count))
+    names = tuple(names)
+    if len(names) != count:
+        raise ValueError(f"{what} has {len(names)} names for {count}")
+    return names
+
+
+def compiled_system(f: Callable, n: int, npar: int, *, state_names: Sequence[str] = (),
+                    par_names: Sequence[str] = (), **options) -> CompiledSystem:
+    """A `CompiledSystem` from f(x, par, out) (x (n,), par (npar,), out (n,) written), a plain Python
+    function of scalar code or a numba-compiled one; Jacobians by the complex step in compiled code.
+
+    `options` are further `ODESystem` fields (symmetry, state_bounds, display, meta). The kernels are
+    compiled on first use (about a second per kernel)."""
+    from numba import njit  # deferred: numba
+    n, npar = int(n), int(npar)
+    fu = njit(_complex_safe(f))
+    ju = _complex_step_jac(fu, n, npar)
+    ks = _kernels(fu, ju, n, npar)
+    sysm = CompiledSystem(f=None, n=n, npar=npar, state_names=_names(state_names, n, "state_names", "x"),
+                          par_names=_names(par_names, npar, "par_names", "p"), batched=True, kernels=ks, **options)
+    return _finish(sysm)
+
+
+def _sympy():
+    try:
+        import sympy  # deferred: sympy is optional (the extra `sympy`)
+    except ImportError:
+        raise ImportError("system_from_expressions needs SymPy: pip install 'f4bif[sympy]'") from None
+    return sympy
+
+
+def _source(sp, name: str, args: str, targets: list, exprs: list, syms_x, syms_p) -> str:
+    """Python source of `def name(args): ...` assigning each expression (after common subexpressions) to
+    its target (e.g. 'out[0]')."""
+    from sympy.printing.numpy import NumPyPrinter  # deferred: sympy is optional
+    printer = NumPyPrinter({"fully_qualified_modules": False, "inline": True, "allow_unknown_functions": False})
+    reps, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("_c"), optimizations="basic")
+    lines = [f"def {name}({args}):"]
+    lines += [f"    {s.name} = x[{i}]" for i, s in enumerate(syms_x)]
+    lines += [f"    {s.name} = p[{i}]" for i, s in enumerate(syms_p)]
+    lines += [f"    {s} = {printer.doprint(e)}" for s, e in reps]
+    lines += [f"    {t} = {printer.doprint(e)}" for t, e in zip(targets, reduced)]
+    if len(lines) == 1 + len(syms_x) + len(syms_p):
+        lines.append("    pass")
+    return "\n".join(lines) + "\n"
+
+
+def system_from_expressions(exprs: Sequence, states: Sequence[str], params: Sequence[str], *,
+                            second_derivatives: bool = True, **options) -> CompiledSystem:
+    """A `CompiledSystem` from x'_i = exprs[i] (strings or SymPy expressions) in the named states and
+    parameters: f, the exact Jacobians (and, with `second_derivatives`, the exact d(f_x v)/d(x, par) of
+    the two-parameter curves) generated by SymPy and compiled. `options`: further `ODESystem` fields."""
+    from numba import njit  # deferred: numba
+    sp = _sympy()
+    states, params = [str(s) for s in states], [str(s) for s in params]
+    if len(exprs) != len(states):
+        raise ValueError(f"{len(exprs)} expressions for {len(states)} states")
+    dup = sorted({s for s in states + params if (states + params).count(s) > 1})
+    if dup:
+        raise ValueError(f"names used twice among states and parameters: {dup}")
+    xs = [sp.Symbol(f"_x_{s}") for s in states]          # own symbol names: no clash with the code's names
+    ps = [sp.Symbol(f"_p_{s}") for s in params]
+    table = {s: v for s, v in zip(states + params, xs + ps)}
+    F = []
+    for i, e in enumerate(exprs):
+        try:
+            ex = sp.sympify(e, locals=table) if isinstance(e, str) else sp.sympify(e).subs(
+                {sp.Symbol(k): v for k, v in table.items()})
+        except (sp.SympifyError, SyntaxError, TypeError) as exc:
+            raise ValueError(f"expression {i} ({e!r}) cannot be read: {exc}") from None
+        unknown = sorted(str(s) for s in ex.free_symbols if s not in xs and s not in ps)
+        if unknown:
+            raise ValueError(f"expression {i} ({e!r}) uses names that are neither states nor parameters: {unknown}")
+        F.append(ex)
+    n, npar = len(xs), len(ps)
+    Jx = [[sp.diff(F[i], xs[j]) for j in range(n)] for i in range(n)]
+    Jp = [[sp.diff(F[i], ps[j]) for j in range(npar)] for i in range(n)]
+    src = _source(sp, "f", "x, p, out", [f"out[{i}]" for i in range(n)], F, xs, ps)
+    src += _source(sp, "ju", "x, p, Jx, Jp", [f"Jx[{i}, {j}]" for i in range(n) for j in range(n)]
+                   + [f"Jp[{i}, {j}]" for i in range(n) for j in range(npar)],
+                   [Jx[i][j] for i in range(n) for j in range(n)] + [Jp[i][j] for i in range(n) for j in range(npar)],
+                   xs, ps)
+    if second_derivatives:
+        vs = [sp.Symbol(f"_v{k}") for k in range(n)]
+        Av = [sum(Jx[i][j] * vs[j] for j in range(n)) for i in range(n)]
+        Dx = [sp.diff(Av[i], xs[k]) for i in range(n) for k in range(n)]
+        Dp = [sp.diff(Av[i], ps[k]) for i in range(n) for k in range(npar)]
+        body = _source(sp, "dj", "x, p, v, Dx, Dp", [f"Dx[{i}, {k}]" for i in range(n) for k in range(n)]
+                       + [f"Dp[{i}, {k}]" for i in range(n) for k in range(npar)], Dx + Dp, xs, ps)
+        head, rest = body.split("\n", 1)
+        src += head + "\n" + "".join(f"    {v.name} = v[{k}]\n" for k, v in enumerate(vs)) + rest
+    glb = {"numpy": np, "np": np}
+    for name in ("exp", "log", "sin", "cos", "tan", "sqrt", "sinh", "cosh", "tanh", "arctan2", "arcsin", "arccos",
+                 "arctan", "arcsinh", "arccosh", "arctanh", "power", "log1p", "expm1", "pi", "e", "hypot",
+                 "abs", "sign", "heaviside"):
+        if hasattr(np, name):
+            glb[name] = getattr(np, name)
+    code = compile(src, "<f4bif generated system>", "exec")
+    exec(code, glb)
+    fu, ju = njit(glb["f"]), njit(glb["ju"])
+    ks = _kernels(fu, ju, n, npar)
+    meta = dict(options.pop("meta", {}) or {})
+    meta["source"] = src
+    sysm = CompiledSystem(f=None, n=n, npar=npar, state_names=tuple(states), par_names=tuple(params), batched=True,
+                          kernels=ks, dir_kernel=njit(glb["dj"]) if second_derivatives else None, meta=meta,
+                          **options)
+    return _finish(sysm)
