@@ -51,9 +51,15 @@ def dir_jacobians(system: ODESystem, x, par, v) -> tuple[np.ndarray, np.ndarray]
     """(d(f_x v)/dx, d(f_x v)/dpar) at (x, par) for a real direction v.
 
     By symmetry of second derivatives d(f_x v)/dx = d/de f_x(x + e v) and d(f_x v)/dpar_j =
-    d/de f_par_j(x + e v): one central difference along v of the exact Jacobians gives both blocks.
+    d/de f_par_j(x + e v): one central difference along v of the exact Jacobians gives both blocks, unless
+    the system gives them exactly (`dir_jacobians(x, par, v)`, e.g. `compiled_system.system_from_expressions`).
     """
     v = np.asarray(v, dtype=float)
+    exact = getattr(system, "dir_jacobians", None)     # a system that knows its second derivatives
+    if exact is not None:
+        out = exact(x, par, v)
+        if out is not None:
+            return out
     nv = float(np.linalg.norm(v))
     if nv == 0.0:
         return np.zeros((x.size, x.size)), np.zeros((x.size, par.size))

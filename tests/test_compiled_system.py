@@ -1,0 +1,189 @@
+"""Compiled user systems (`f4bif/continuation/compiled_system.py`): the same branches, special points and
+Jacobians as the Python `ODESystem`, and the AUTO-07p cross-checks pass for them."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from f4bif.continuation.compiled_system import CompiledSystem, compiled_system, system_from_expressions
+from f4bif.continuation.equilibria import continue_equilibrium
+from f4bif.continuation.options import ContinuationOptions
+from f4bif.auto07p.runner import auto_available
+from support.auto_problems import AB, LORENZ, ROSSLER
+
+sympy = pytest.importorskip("sympy")
+
+
+def _ab(x, p, out):
+    e = math.exp(x[1])                      # math: compiled for complex numbers with numpy's exp
+    out[0] = -x[0] + p[0] * (1 - x[0]) * e
+    out[1] = -x[1] + p[0] * p[1] * (1 - x[0]) * e - p[2] * x[1]
+
+
+def _lorenz(x, p, out):
+    out[0] = p[0] * (x[1] - x[0])
+    out[1] = p[1] * x[0] - x[1] - x[0] * x[2]
+    out[2] = x[0] * x[1] - p[2] * x[2]
+
+
+def _rossler(x, p, out):
+    out[0] = -x[1] - x[2]
+    out[1] = x[0] + p[0] * x[1]
+    out[2] = p[1] + x[2] * (x[0] - p[2])
+
+
+EXPRESSIONS = {
+    "ab": (["-u1 + D*(1 - u1)*exp(u2)", "-u2 + D*B*(1 - u1)*exp(u2) - beta*u2"], AB),
+    "lorenz": (["sigma*(y - x)", "rho*x - y - x*z", "x*y - beta*z"], LORENZ),
+    "rossler": (["-y - z", "x + a*y", "b + z*(x - c)"], ROSSLER),
+}
+FUNCTIONS = {"ab": (_ab, AB), "lorenz": (_lorenz, LORENZ), "rossler": (_rossler, ROSSLER)}
+_BUILT: dict = {}
+
+
+def built(kind: str, name: str) -> CompiledSystem:
+    """The compiled ('njit') or SymPy ('sympy') system of a standard problem, built once per session."""
+    key = (kind, name)
+    if key not in _BUILT:
+        if kind == "njit":
+            f, pb = FUNCTIONS[name]
+            _BUILT[key] = compiled_system(f, pb.n, len(pb.par0), state_names=pb.state_names, par_names=pb.par_names)
+        else:
+            exprs, pb = EXPRESSIONS[name]
+            _BUILT[key] = system_from_expressions(exprs, pb.state_names, pb.par_names)
+    return _BUILT[key]
+
+
+class Compiled:
+    """A standard problem whose `system()` is a compiled one (everything else the problem's own)."""
+
+    def __init__(self, pb, system):
+        self._pb, self._system = pb, system
+
+    def system(self):
+        return self._system
+
+    def __getattr__(self, name):
+        return getattr(self._pb, name)
+
+
+def _points(system, pb):
+    lo, hi = pb.window
+    opts = ContinuationOptions(ds=0.01, ds_min=1e-7, ds_max=0.05, max_steps=2000, p_min=lo, p_max=hi,
+                               newton_tol=1e-11, locate_tol=1e-10)
+    out = []
+    for x0, p0 in pb.start_points():
+        br = continue_equilibrium(system, x0, p0, pb.free, opts)
+        out.append((br, [(sp.type.value, next(iter(sp.parameter.values())), sp.state) for sp in br.special_points]))
+    return out
+
+
+@pytest.mark.parametrize("kind", ["njit", "sympy"])
+@pytest.mark.parametrize("name", ["ab", "lorenz"])
+def test_same_branch_and_special_points(kind, name):
+    pb = FUNCTIONS[name][1]
+    ref = _points(pb.system(), pb)
+    ours = _points(built(kind, name), pb)
+    for (bref, sref), (b, s) in zip(ref, ours):
+        assert b.n_points == bref.n_points
+        assert np.allclose(b.states, bref.states, rtol=0, atol=1e-10)
+        assert np.allclose(b.parameter, bref.parameter, rtol=0, atol=1e-10)
+        assert [t for t, *_ in s] == [t for t, *_ in sref]
+        for (t, p, x), (_, pr, xr) in zip(s, sref):
+            assert abs(p - pr) <= 1e-10 and np.allclose(x, xr, rtol=0, atol=1e-10), (t, p, pr)
+        if kind == "njit":                  # the same arithmetic as the Python complex step: the same bits
+            assert np.array_equal(b.parameter, bref.parameter)
+
+
+@pytest.mark.parametrize("kind", ["njit", "sympy"])
+@pytest.mark.parametrize("name", ["ab", "lorenz", "rossler"])
+def test_jacobians_match_the_complex_step(kind, name):
+    pb = FUNCTIONS[name][1]
+    py, c = pb.system(), built(kind, name)
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        x = rng.uniform(-1.0, 1.0, pb.n)
+        par = np.asarray(pb.par0, float) * rng.uniform(0.5, 1.5, len(pb.par0)) + 0.01
+        assert np.allclose(c.rhs(x, par), py.rhs(x, par), rtol=1e-14, atol=1e-14)
+        for mine, ref in ((c.dfdx(x, par), py.dfdx(x, par)), (c.dfdp(x, par), py.dfdp(x, par)),
+                          (c.dfdxp(x, par, [pb.free]), py.dfdxp(x, par, [pb.free]))):
+            assert np.allclose(mine, ref, rtol=1e-13, atol=1e-13 * max(1.0, np.abs(ref).max()))
+        X = rng.uniform(-1.0, 1.0, (4, pb.n))
+        F, A, B = c.f_jac_batch(X, par, pb.free)
+        assert np.allclose(F, [py.rhs(xx, par) for xx in X], rtol=1e-14, atol=1e-14)
+        assert np.allclose(A, [py.dfdx(xx, par) for xx in X], rtol=1e-13, atol=1e-13)
+        assert np.allclose(B, [py.dfdp(xx, par)[:, pb.free] for xx in X], rtol=1e-13, atol=1e-13)
+        assert np.allclose(c.rhs(X.astype(complex) + 1e-3j, par), [py.rhs(xx + 1e-3j, par) for xx in X])
+    c.check_jacobians(x, par)
+
+
+def test_exact_second_derivatives_of_expressions():
+    from f4bif.continuation.codim2.common import dir_jacobians
+    c = built("sympy", "ab")
+    py = AB.system()
+    x, par, v = np.array([0.2, 0.7]), np.array([0.1, 14.0, 2.0]), np.array([0.3, -1.1])
+    Dx, Dp = c.dir_jacobians(x, par, v)
+    Dx_fd, Dp_fd = dir_jacobians(py, x, par, v)        # central differences of the exact Jacobians
+    assert np.allclose(Dx, Dx_fd, rtol=1e-6, atol=1e-6) and np.allclose(Dp, Dp_fd, rtol=1e-6, atol=1e-6)
+    # by hand: d(f_x v)/dx of f_0 = -u1 + D (1 - u1) e^u2 is D e^u2 [-v1, -v0 + (1 - u1) v1]
+    e = par[0] * np.exp(x[1])
+    assert np.allclose(Dx[0], [-e * v[1], e * (-v[0] + (1 - x[0]) * v[1])], rtol=1e-15, atol=1e-15)
+
+
+def test_bad_expressions_say_why():
+    with pytest.raises(ValueError, match=r"neither states nor parameters: \['k'\]"):
+        system_from_expressions(["-x + k"], ["x"], ["a"])
+    with pytest.raises(ValueError, match="2 expressions for 1 states"):
+        system_from_expressions(["-x", "a"], ["x"], ["a"])
+    with pytest.raises(ValueError, match="used twice"):
+        system_from_expressions(["-x"], ["x"], ["x"])
+
+
+def test_periodic_orbits_of_a_compiled_system():
+    from f4bif.periodic.continue_ import continue_periodic
+    from f4bif.periodic.options import PeriodicOptions
+    pb = ROSSLER
+    fams = []
+    for sysm in (pb.system(), built("njit", "rossler")):
+        eq = continue_equilibrium(sysm, pb.x0, pb.par0, pb.free,
+                                  ContinuationOptions(ds=0.01, ds_max=0.05, max_steps=500, p_min=0.0, p_max=0.4))
+        hb = [sp for sp in eq.special_points if sp.type.value == "HB"][0]
+        opts = PeriodicOptions(ntst=30, ncol=4, ds=0.01, ds_max=0.1, max_steps=40, p_min=0.0, p_max=0.4)
+        fams.append(continue_periodic(sysm, hb, pb.free, opts, par=pb.par0))
+    ref, ours = fams
+    assert ours.n_points == ref.n_points
+    assert np.allclose(ours.period, ref.period, rtol=1e-10)
+    assert np.allclose(ours.parameter, ref.parameter, rtol=0, atol=1e-10)
+
+
+needs_auto = pytest.mark.skipif(not auto_available(),
+                                reason="AUTO-07p not installed (auto-07p, gfortran; `make test` installs them)")
+
+
+@needs_auto
+@pytest.mark.auto07p
+@pytest.mark.parametrize("name", ["ab", "lorenz"])
+def test_auto07p_equilibria_cross_check_compiled(name, monkeypatch):
+    import test_auto07p_equilibria as cross
+    monkeypatch.setitem(cross.PROBLEMS, name, Compiled(cross.PROBLEMS[name], built("njit", name)))
+    cross.test_special_points_match_auto(name)
+
+
+@needs_auto
+@pytest.mark.auto07p
+def test_auto07p_codim2_cross_check_sympy(monkeypatch):
+    import test_auto07p_codim2 as cross
+    monkeypatch.setattr(cross, "AB", Compiled(cross.AB, built("sympy", "ab")))
+    cross.test_codim2_points_match_auto()
+
+
+@needs_auto
+@pytest.mark.auto07p
+def test_auto07p_cycles_cross_check_compiled(monkeypatch):
+    import test_auto07p_periodic as cross
+    monkeypatch.setitem(cross.CYCLE_PROBLEMS, "rossler", Compiled(cross.CYCLE_PROBLEMS["rossler"],
+                                                                  built("njit", "rossler")))
+    cross.test_cycles_match_auto("rossler")
