@@ -94,8 +94,15 @@ def test_same_branch_and_special_points(kind, name):
         assert [t for t, *_ in s] == [t for t, *_ in sref]
         for (t, p, x), (_, pr, xr) in zip(s, sref):
             assert abs(p - pr) <= 1e-10 and np.allclose(x, xr, rtol=0, atol=1e-10), (t, p, pr)
-        if kind == "njit":                  # the same arithmetic as the Python complex step: the same bits
-            assert np.array_equal(b.parameter, bref.parameter)
+
+
+def test_compiled_calls_without_the_compiled_step_give_the_same_bits():
+    """G and jac as compiled calls, the Python corrector: the arithmetic of the Python complex step."""
+    c = compiled_system(_ab, 2, 3, state_names=AB.state_names, par_names=AB.par_names, compiled_steps=False)
+    assert len(c.point_functions(AB.par0, 0)) == 2
+    (bref, _), = _points(AB.system(), AB)
+    (b, _), = _points(c, AB)
+    assert np.array_equal(b.parameter, bref.parameter) and np.array_equal(b.states, bref.states)
 
 
 @pytest.mark.parametrize("kind", ["njit", "sympy"])

@@ -19,12 +19,14 @@ Jacobians over a batch of states (`f_jac_batch`, used by the collocation of peri
 
 from __future__ import annotations
 
+import math
 import types as _pytypes
 from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
 import numpy as np
 
+from . import curve
 from .system import ODESystem
 
 H = 1e-30    # complex step
@@ -154,8 +156,259 @@ def _kernels(fu, ju, n: int, npar: int):
                 J[i, j] = Jx[i, j]
             J[i, n] = Jp[i, ifree]
 
-    return dict(f=fu, f_batch=f_batch, f_batch_p=f_batch_p, jac_full=jac_full, jac_xp=jac_xp,
+    codes = (curve.STEP_ACCEPTED, curve.STEP_NO_CONVERGENCE, curve.STEP_SINGULAR, curve.STEP_NONFINITE_TANGENT,
+             curve.STEP_TURNED, curve.STEP_JUMPED)
+    step, run = _corrector(fu, ju, n, npar, codes)
+    return dict(step=step, run=run, f=fu, f_batch=f_batch, f_batch_p=f_batch_p, jac_full=jac_full, jac_xp=jac_xp,
                 f_jac_batch=f_jac_batch, jac_x_batch=jac_x_batch, point_G=point_G, point_jac=point_jac)
+
+
+def _corrector(fu, ju, n: int, npar: int, codes: tuple):
+    """step(...) and run(...) of `curve.CompiledStep` for y = (x, par[ifree] / c), compiled on fu and ju.
+
+    The arithmetic of `curve.correct` and `CurveTracer.correct` (bordered Newton with chord iterations on
+    the previous G_y, the tangent from [G_y; t_prev] t = e, the turn and jump tests), with the linear
+    systems solved by Gaussian elimination with partial pivoting in compiled code (equal to LAPACK's to
+    rounding, so branches agree with the Python corrector to about 1e-15 relative, not to the bit)."""
+    from numba import njit  # deferred: numba
+    ACC, NOCONV, SING, NONFIN, TURN, JUMP = codes
+
+    @njit
+    def G_into(y, base, ifree, c, p, out):
+        for k in range(npar):
+            p[k] = base[k]
+        p[ifree] = y[n] * c
+        fu(y[:n], p, out)
+
+    @njit
+    def J_into(y, base, ifree, c, p, Jx, Jp, J):
+        for k in range(npar):
+            p[k] = base[k]
+        p[ifree] = y[n] * c
+        ju(y[:n], p, Jx, Jp)
+        for i in range(n):
+            for j in range(n):
+                J[i, j] = Jx[i, j]
+            J[i, n] = Jp[i, ifree] * c if c != 1.0 else Jp[i, ifree]
+
+    @njit
+    def lu(A, piv):
+        """A = P L U in place (partial pivoting); False when a pivot is exactly zero."""
+        m = A.shape[0]
+        for k in range(m):
+            q, big = k, abs(A[k, k])
+            for i in range(k + 1, m):
+                if abs(A[i, k]) > big:
+                    q, big = i, abs(A[i, k])
+            piv[k] = q
+            if big == 0.0:
+                return False
+            if q != k:
+                for j in range(m):
+                    A[k, j], A[q, j] = A[q, j], A[k, j]
+            inv = 1.0 / A[k, k]
+            for i in range(k + 1, m):
+                A[i, k] *= inv
+                a = A[i, k]
+                if a != 0.0:
+                    for j in range(k + 1, m):
+                        A[i, j] -= a * A[k, j]
+        return True
+
+    @njit
+    def lu_solve(A, piv, b):
+        m = A.shape[0]
+        for k in range(m):
+            q = piv[k]
+            if q != k:
+                b[k], b[q] = b[q], b[k]
+        for i in range(m):
+            s = b[i]
+            for j in range(i):
+                s -= A[i, j] * b[j]
+            b[i] = s
+        for i in range(m - 1, -1, -1):
+            s = b[i]
+            for j in range(i + 1, m):
+                s -= A[i, j] * b[j]
+            b[i] = s / A[i, i]
+
+    @njit
+    def maxabs(v):
+        s = 0.0
+        for k in range(v.shape[0]):
+            a = abs(v[k])
+            if a != a:
+                return a
+            if a > s:
+                s = a
+        return s
+
+    @njit
+    def step(yprev, tprev, Jprev, ds, tol, max_iter, chord, chord_rate, cos_max, c, base, ifree, y_out, t_out, J_out):
+        m1 = n + 1
+        m = n
+        p = np.empty(npar)
+        Jx = np.empty((n, n))
+        Jp = np.empty((n, npar))
+        r = np.empty(m)
+        ypred = np.empty(m1)
+        for k in range(m1):
+            ypred[k] = yprev[k] + ds * tprev[k]
+        y = ypred.copy()
+        A = np.empty((m1, m1))
+        for k in range(m1):
+            A[m, k] = tprev[k]
+        LU = np.empty((m1, m1))
+        F = np.empty((m1, m1))
+        piv = np.empty(m1, np.int64)
+        lpiv = np.empty(m1, np.int64)
+        have_lu = False
+        if chord:
+            for i in range(m):
+                for k in range(m1):
+                    A[i, k] = Jprev[i, k]
+            LU[:, :] = A
+            have_lu = lu(LU, lpiv)
+        rhs = np.empty(m1)
+        dy = np.empty(m1)
+        step_ = np.inf
+        res = np.inf
+        n_newton = 0
+        it = 0
+        converged = False
+        while True:
+            G_into(y, base, ifree, c, p, r)
+            res = maxabs(r) if m else 0.0
+            if not math.isfinite(res):
+                return NOCONV, it, res
+            if res <= tol and (it == 0 or step_ <= tol * (1.0 + maxabs(y))):
+                converged = True
+                break
+            if n_newton >= max_iter or it >= 3 * max_iter:
+                break
+            for k in range(m):
+                rhs[k] = r[k]
+            s = 0.0
+            for k in range(m1):
+                s += tprev[k] * (y[k] - ypred[k])
+            rhs[m] = s
+            use_dy = False
+            size = 0.0
+            if have_lu:
+                for k in range(m1):
+                    dy[k] = rhs[k]
+                lu_solve(LU, lpiv, dy)
+                size = maxabs(dy)
+                use_dy = True
+                if not math.isfinite(size) or (step_ < np.inf and size > chord_rate * step_):
+                    have_lu = False
+                    use_dy = not (not math.isfinite(size) or size > step_)
+            if not use_dy:
+                J_into(y, base, ifree, c, p, Jx, Jp, A)
+                F[:, :] = A
+                if not lu(F, piv):
+                    return NOCONV, it, res
+                for k in range(m1):
+                    dy[k] = rhs[k]
+                lu_solve(F, piv, dy)
+                n_newton += 1
+                size = maxabs(dy)
+            if not math.isfinite(size):
+                return NOCONV, it, res
+            for k in range(m1):
+                y[k] = y[k] - dy[k]
+            step_ = size
+            it += 1
+        if not converged:
+            return NOCONV, it, res
+        J_into(y, base, ifree, c, p, Jx, Jp, J_out)
+        for i in range(m):
+            for k in range(m1):
+                F[i, k] = J_out[i, k]
+        for k in range(m1):
+            F[m, k] = tprev[k]
+            t_out[k] = 0.0
+        t_out[m] = 1.0
+        if not lu(F, piv):
+            return SING, it, res
+        lu_solve(F, piv, t_out)
+        for k in range(m1):
+            if not math.isfinite(t_out[k]):
+                return NONFIN, it, res
+        nt = 0.0
+        for k in range(m1):
+            nt += t_out[k] * t_out[k]
+        nt = math.sqrt(nt)
+        cs = 0.0
+        for k in range(m1):
+            t_out[k] = t_out[k] / nt
+            y_out[k] = y[k]
+            cs += t_out[k] * tprev[k]
+        if cs < cos_max:
+            return TURN, it, res
+        d2 = 0.0
+        for k in range(m1):
+            d = y[k] - yprev[k] - ds * tprev[k]
+            d2 += d * d
+        if math.sqrt(d2) > ds:
+            return JUMP, it, res
+        return ACC, it, res
+
+    @njit
+    def closes(y0, t0, ya, yb, ds):
+        m1 = y0.shape[0]
+        sa = 0.0
+        sb = 0.0
+        for k in range(m1):
+            sa += (ya[k] - y0[k]) * t0[k]
+            sb += (yb[k] - y0[k]) * t0[k]
+        if not (sa < 0 <= sb):
+            return False
+        dd = 0.0
+        ad = 0.0
+        for k in range(m1):
+            d = yb[k] - ya[k]
+            dd += d * d
+            ad += (y0[k] - ya[k]) * d
+        lam = min(max(ad / max(dd, 1e-300), 0.0), 1.0)
+        s = 0.0
+        for k in range(m1):
+            b = ya[k] + lam * (yb[k] - ya[k]) - y0[k]
+            s += b * b
+        return math.sqrt(s) < 0.1 * abs(ds) + 1e-9
+
+    @njit
+    def run(y0, t0, J0, ds, ds_max, grow, easy_iter, k_max, tol, max_iter, chord, chord_rate, cos_max, c, base,
+            ifree, box_lo, box_hi, pi, p_lo, p_hi, y_start, t_start, n_before, Y, T, JJ, NIT):
+        m1 = y0.shape[0]
+        k = 0
+        yp, tp, Jq = y0, t0, J0
+        while k < k_max:
+            for i in range(m1):
+                v = yp[i] + ds * tp[i]
+                if v < box_lo[i] or v > box_hi[i]:
+                    return k
+            code, it, res = step(yp, tp, Jq, ds, tol, max_iter, chord, chord_rate, cos_max, c, base, ifree, Y[k],
+                                 T[k], JJ[k])
+            if code != ACC:
+                return k
+            v = Y[k, pi]
+            if v > p_hi or v < p_lo:
+                return k
+            if n_before + k + 1 > 3 and closes(y_start, t_start, yp, Y[k], ds):
+                return k
+            NIT[k] = it
+            if it <= easy_iter:
+                ds = min(ds * grow, ds_max)
+            yp, tp, Jq = Y[k], T[k], JJ[k]
+            k += 1
+        return k
+
+    return step, run
+
+
+RUN_STEPS = 500        # most steps of one compiled run (progress and Ctrl-C between calls)
 
 
 @dataclass
@@ -167,6 +420,9 @@ class CompiledSystem(ODESystem):
 
     kernels: dict = field(default_factory=dict, repr=False)
     dir_kernel: Callable | None = field(default=None, repr=False)    # exact d(f_x v)/d(x, par), if known
+    # the whole corrector step of an equilibrium branch as one compiled call (`curve.CompiledStep`);
+    # False: G and jac are compiled calls and the Python corrector does the steps
+    compiled_steps: bool = True
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -264,7 +520,9 @@ class CompiledSystem(ODESystem):
         return Dx, Dp
 
     def point_functions(self, par0, ifree: int):
-        """(G, jac) of y = (x, par[ifree]) for an equilibrium branch, each one compiled call."""
+        """(G, jac, step) of y = (x, par[ifree]) for an equilibrium branch, each one compiled call
+        (`step`: the corrector step, `curve.CompiledStep`, with `step.run`; left out when not
+        `compiled_steps`)."""
         base = np.ascontiguousarray(par0, dtype=float).copy()
         n, k = self.n, self.kernels
         G_k, J_k = k["point_G"], k["point_jac"]
@@ -279,7 +537,29 @@ class CompiledSystem(ODESystem):
             J = np.empty((n, n + 1))
             J_k(np.ascontiguousarray(y, dtype=float), base, ifree, J)
             return J
-        return G, jac
+        if not self.compiled_steps:
+            return G, jac
+        step_k, run_k = k["step"], k["run"]
+        inf = np.full(n + 1, np.inf)
+
+        def step(y, t, J, ds, tol, max_iter, chord, cos_max, c):
+            y_out, t_out, J_out = np.empty(n + 1), np.empty(n + 1), np.empty((n, n + 1))
+            code, it, res = step_k(y, t, J, ds, tol, max_iter, chord, curve.CHORD_RATE, cos_max, c, base, ifree,
+                                   y_out, t_out, J_out)
+            return code, y_out, t_out, J_out, it, res
+
+        def run(y, t, J, ds, ds_max, grow, easy_iter, k_max, tol, max_iter, chord, cos_max, box, pi, p_lo, p_hi,
+                y_start, t_start, n_before, c):
+            k_max = int(min(k_max, RUN_STEPS))
+            Y, T = np.empty((k_max, n + 1)), np.empty((k_max, n + 1))
+            JJ, NIT = np.empty((k_max, n, n + 1)), np.empty(k_max, np.int64)
+            lo, hi = (-inf, inf) if box is None else (np.ascontiguousarray(box[0], float),
+                                                      np.ascontiguousarray(box[1], float))
+            k = run_k(y, t, J, ds, ds_max, grow, easy_iter, k_max, tol, max_iter, chord, curve.CHORD_RATE, cos_max,
+                      c, base, ifree, lo, hi, pi, p_lo, p_hi, y_start, t_start, n_before, Y, T, JJ, NIT)
+            return k, Y, T, JJ, NIT
+        step.run = run
+        return G, jac, step
 
 
 def _finish(sysm: CompiledSystem) -> CompiledSystem:
