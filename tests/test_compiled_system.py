@@ -140,6 +140,19 @@ def test_exact_second_derivatives_of_expressions():
     assert np.allclose(Dx[0], [-e * v[1], e * (-v[0] + (1 - x[0]) * v[1])], rtol=1e-15, atol=1e-15)
 
 
+def test_exact_third_derivatives_of_expressions():
+    from f4bif.continuation.lyapunov import Derivatives
+    x, par = np.array([0.2, 0.7]), np.array([0.1, 14.0, 2.0])
+    v, w = np.array([0.3, -1.1]), np.array([0.5, 0.8])
+    exact, fd = Derivatives(built("sympy", "ab"), x, par), Derivatives(AB.system(), x, par)
+    assert np.allclose(exact._d2j(v, w), fd._d2j(v, w), rtol=1e-7, atol=1e-7)
+    assert np.allclose(exact._dj(v), fd._dj(v), rtol=1e-9, atol=1e-9)
+    # f_0 = -u1 + D (1 - u1) e^u2: d^2(f_x)/dx^2 [v, w] row 0 = D e^u2 [-v1 w1, -v0 w1 - v1 w0 + (1 - u1) v1 w1]
+    e = par[0] * np.exp(x[1])
+    row = [-e * v[1] * w[1], e * (-v[0] * w[1] - v[1] * w[0] + (1 - x[0]) * v[1] * w[1])]
+    assert np.allclose(exact._d2j(v, w)[0], row, rtol=1e-14, atol=1e-15)
+
+
 def test_bad_expressions_say_why():
     with pytest.raises(ValueError, match=r"neither states nor parameters: \['k'\]"):
         system_from_expressions(["-x + k"], ["x"], ["a"])

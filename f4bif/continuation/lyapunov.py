@@ -30,6 +30,8 @@ class Derivatives:
     Both are built from the system's exact Jacobian: B(u, v) = d/de J(x + e v) u and
     C(u, v, w) = d^2/(de1 de2) J(x + e1 v + e2 w) u, by central differences (steps H_B, H_C along unit
     directions); complex arguments are handled by multilinearity over their real and imaginary parts.
+    A system with `dir_jacobians(x, par, v)` / `dir2_jacobian(x, par, v, w)` (exact d(f_x v)/dx and
+    d^2(f_x)/dx^2 [v, w], e.g. `compiled_system.system_from_expressions`) gives them exactly instead.
     """
 
     def __init__(self, system: ODESystem, x: np.ndarray, par: np.ndarray):
@@ -37,12 +39,22 @@ class Derivatives:
         self.scale = 1.0
 
     def _dj(self, v: np.ndarray) -> np.ndarray:
+        exact = getattr(self.s, "dir_jacobians", None)       # a system that knows its second derivatives
+        if exact is not None:
+            out = exact(self.x, self.par, v)
+            if out is not None:
+                return out[0]
         nv = np.linalg.norm(v)
         h = H_B * self.scale / nv
         J = self.s.dfdxp
         return (J(self.x + h * v, self.par, ()) - J(self.x - h * v, self.par, ())) / (2 * h)
 
     def _d2j(self, v: np.ndarray, w: np.ndarray) -> np.ndarray:
+        exact = getattr(self.s, "dir2_jacobian", None)       # and its third derivatives
+        if exact is not None:
+            out = exact(self.x, self.par, v, w)
+            if out is not None:
+                return out
         hv = H_C * self.scale / np.linalg.norm(v)
         hw = H_C * self.scale / np.linalg.norm(w)
         J = lambda a, b: self.s.dfdxp(self.x + a * hv * v + b * hw * w, self.par, ())
