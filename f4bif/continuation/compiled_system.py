@@ -56,7 +56,7 @@ def _complex_safe(fun: Callable) -> Callable:
     if not isinstance(py, _pytypes.FunctionType):
         raise TypeError(f"f must be a Python function or a numba-compiled one, got {type(fun).__name__}")
     g = py.__globals__
-    uses = [k for k, v in g.items() if v is __import__("math") and k in py.__code__.co_names]
+    uses = [k for k, v in g.items() if v is math and k in py.__code__.co_names]
     if not uses:
         return py
     glb = dict(g)
