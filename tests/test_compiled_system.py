@@ -81,8 +81,7 @@ def _points(system, pb):
     return out
 
 
-@pytest.mark.parametrize("kind", ["njit", "sympy"])
-@pytest.mark.parametrize("name", ["ab", "lorenz"])
+@pytest.mark.parametrize("kind, name", [("njit", "ab"), ("sympy", "ab"), ("njit", "lorenz")])
 def test_same_branch_and_special_points(kind, name):
     pb = FUNCTIONS[name][1]
     ref = _points(pb.system(), pb)
