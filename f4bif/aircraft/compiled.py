@@ -40,7 +40,17 @@ from pathlib import Path
 import numpy as np
 
 from f4bif.aircraft import atmosphere as _atm
-from f4bif.aircraft.definition import STATES, DerivedSpec, EngineSpec, Multiplier, Term
+from f4bif.aircraft.definition import (
+    ALPHADOT,
+    FORCES,
+    STATES,
+    DerivedSpec,
+    EngineSpec,
+    Multiplier,
+    OrderSpec,
+    StateSpec,
+    Term,
+)
 from f4bif.continuation.system import complex_step_jacobian
 from f4bif.errors import DataError
 
@@ -50,7 +60,8 @@ KNOWN_STATES = ("V", "alpha", "beta", "phi", "theta", "psi", "p", "q", "r", "nor
 ENV_DERIVED = ("mach", "qbar", "ps", "phat", "qhat", "rhat")
 MAX_AXES = 3
 CHECK_RTOL = 1e-12
-# Inputs are bits of a mask: X[i] bit i, U[k] bit 13 + k, P[k] bit 13 + (number of controls) + k, any
+# Inputs are bits of a mask: X[i] bit i (13 + NE entries: the 13 states, then the NE extra states), U[k] bit
+# 13 + NE + k, P[k] bit 13 + NE + (number of controls) + k, any
 # beyond bit OVERFLOW sharing it; ALWAYS is in every gate, so that the real pass (dm = -1) computes all.
 OVERFLOW = 61
 ALWAYS = 1 << 62
@@ -63,8 +74,11 @@ _KNOWN_FIELDS = {
     "Definition": {"name", "title", "path", "provenance", "mass", "inertia", "S", "b", "cbar", "g", "atmosphere",
                    "cg_reference", "cg_parameter", "parameters", "controls", "engine", "force_axes",
                    "coefficients", "table_specs", "tables", "condition", "rounded", "notes", "derived",
-                   "switches"},
-    "EngineSpec": {"model", "control", "tables", "gearing", "lag", "angular_momentum"},
+                   "switches", "states", "orders"},
+    "EngineSpec": {"model", "control", "tables", "gearing", "lag", "angular_momentum", "nozzle_x", "nozzle_z",
+                   "deflection"},
+    "StateSpec": {"name", "unit", "to_si", "dim", "input", "tau", "tau_param", "replaces", "mirror", "initial"},
+    "OrderSpec": {"order", "states", "held"},
     "Term": {"table", "constant", "times", "at", "key", "when"},
     "Multiplier": {"text", "var", "scale", "func", "den"},
     "DerivedSpec": {"name", "unit", "to_si", "dim", "terms", "limit"},
@@ -72,8 +86,9 @@ _KNOWN_FIELDS = {
 }
 # SHA-256 (first 16 hex digits) of the source of each atmosphere the generated code writes out: a changed
 # atmosphere function is not compiled (its formula here would be the old one)
-_ATMOSPHERE_SOURCES = {"stevens-lewis-f16": "69b8098985c64809", "isa": "54e253c309fc8862"}
-_EXPECTED_TYPES = {"EngineSpec": EngineSpec, "Term": Term, "Multiplier": Multiplier, "DerivedSpec": DerivedSpec}
+_ATMOSPHERE_SOURCES = {"stevens-lewis-f16": "69b8098985c64809", "isa": "8a95393b65c67c28"}
+_EXPECTED_TYPES = {"EngineSpec": EngineSpec, "Term": Term, "Multiplier": Multiplier, "DerivedSpec": DerivedSpec,
+                   "StateSpec": StateSpec, "OrderSpec": OrderSpec}
 
 # ---------------------------------------------------------------------------------------------- helpers
 # Compiled evaluators shared by every generated module (they are part of its text, so that numba caches them
@@ -287,24 +302,28 @@ def _bit(j):
     if j < 100:
         b = j
     elif j < 200:
-        b = 13 + j - 100
+        b = NX + j - 100
     else:
-        b = 13 + NU + j - 200
+        b = NX + NU + j - 200
     return min(b, OVERFLOW)
 
 
 '''
 
-# the entry points (compiled for their signatures when the module is imported, after `point`)
-_ENTRIES = '''
+# the entry points (compiled for their signatures when the module is imported, after `point`). cfg: bit 0
+# the power state carried (X[12]), bit 1 + k the extra state k (X[13 + k]); f and jac take the 12 or 13
+# rigid-body states, fr and jr a declared order's states (xmap: their places in X) with the others from X0
+_ENTRIES = """
 _SIG_F = [types.int64(D, D, D, D, _F, _I) for D in (_F, _C)]
 _SIG_JAC = [types.int64(_F, _F, _F, _I, _I, types.float64[:, ::1], _F, _I)]
+_SIG_FR = [types.int64(D, D, D, D, D, _I, D, _F, _I) for D in (_F, _C)]
+_SIG_JR = [types.int64(_F, _F, _F, _F, _F, _I, _I, types.float64[:, ::1], _F, _I)]
 
 
 @njit(_SIG_F, cache=True)
 def f(X, U, P, out, fv, iv):
-    """out[:len(X)] = x-dot; returns 0, or a status (1 outside a table, 2 altitude or airspeed, 3 not finite,
-    9 arrays of the wrong sizes)."""
+    \"\"\"out[:len(X)] = x-dot; returns 0, or a status (1 outside a table, 2 altitude or airspeed, 3 not finite,
+    9 arrays of the wrong sizes).\"\"\"
     if (X.shape[0] != 12 and X.shape[0] != 13) or U.shape[0] != NU or P.shape[0] != NP or out.shape[0] < X.shape[0]:
         return 9
     W = np.empty(NW)
@@ -313,29 +332,72 @@ def f(X, U, P, out, fv, iv):
     LI = np.empty(NL, np.int64)
     LD = np.empty(NL, X.dtype)
     T = np.empty(NT, X.dtype)
-    st = point(X, U, P, out, fv, iv, A, LI, LD, T, W, Wi, -1, False)
+    st = point(X, U, P, 1 if X.shape[0] == 13 else 0, out, fv, iv, A, LI, LD, T, W, Wi, -1, False)
     if st == 0 and not _finite(out, X.shape[0]):
         st = 3
     return st
 
 
-@njit(_SIG_JAC, cache=True)
-def jac(X, U, P, dirs, rows, out, fv, iv):
-    """out[r, c] = d xdot[rows[r]] / d (direction dirs[c]) by the complex step at real X, U, P: one real
-    pass, then per direction a complex pass that recomputes only what depends on its input. A direction
-    d < 100 is the state X[d], 100 + k the control U[k], 200 + k the parameter P[k]."""
-    n = X.shape[0]
-    if (n != 12 and n != 13) or U.shape[0] != NU or P.shape[0] != NP or out.shape[1] < dirs.shape[0] \
-            or out.shape[0] < rows.shape[0]:
+@njit(cache=True)
+def _expand(x, par, X0, U0, P0, imap, X, U, P):
+    \"\"\"X, U, P of a declared order's states x: X0 with x at xmap = imap[3:], U0, P0 with par[0] at the free
+    direction imap[1] (-1: none).\"\"\"
+    for k in range(X0.shape[0]):
+        X[k] = X0[k]
+    for k in range(U0.shape[0]):
+        U[k] = U0[k]
+    for k in range(P0.shape[0]):
+        P[k] = P0[k]
+    for i in range(imap[2]):
+        X[imap[3 + i]] = x[i]
+    fr_ = imap[1]
+    if fr_ >= 200:
+        P[fr_ - 200] = par[0]
+    elif fr_ >= 100:
+        U[fr_ - 100] = par[0]
+
+
+@njit(_SIG_FR, cache=True)
+def fr(x, par, X0, U0, P0, imap, out, fv, iv):
+    \"\"\"out[i] = the derivative of x[i], the states of a declared order (imap: cfg, the free direction, the
+    number of states, their places in X); the status as f's.\"\"\"
+    nx = imap[2]
+    n = X0.shape[0]
+    if n != NX or U0.shape[0] != NU or P0.shape[0] != NP or x.shape[0] != nx or out.shape[0] < nx \\
+            or imap.shape[0] < 3 + nx or (imap[1] >= 0 and par.shape[0] < 1):
         return 9
+    X = np.empty(n, x.dtype)
+    U = np.empty(NU, x.dtype)
+    P = np.empty(NP, x.dtype)
+    _expand(x, par, X0, U0, P0, imap, X, U, P)
+    W = np.empty(NW)
+    Wi = np.empty(NWI, np.int64)
+    A = np.empty(NA, x.dtype)
+    LI = np.empty(NL, np.int64)
+    LD = np.empty(NL, x.dtype)
+    T = np.empty(NT, x.dtype)
+    full = np.zeros(n, x.dtype)
+    st = point(X, U, P, imap[0], full, fv, iv, A, LI, LD, T, W, Wi, -1, False)
+    for i in range(nx):
+        out[i] = full[imap[3 + i]]
+    if st == 0 and not _finite(out, nx):
+        st = 3
+    return st
+
+
+@njit(cache=True)
+def _jac(X, U, P, cfg, dirs, rows, out, fv, iv):
+    \"\"\"out[r, c] = d xdot[rows[r]] / d (direction dirs[c]) by the complex step at real X, U, P: one real
+    pass, then per direction a complex pass that recomputes only what depends on its input.\"\"\"
+    n = X.shape[0]
     W = np.empty(NW)
     Wi = np.empty(NWI, np.int64)
     LI = np.empty(NL, np.int64)
-    fr = np.empty(n)
-    st = point(X, U, P, fr, fv, iv, np.empty(NA), LI, np.empty(NL), np.empty(NT), W, Wi, -1, True)
+    fr_ = np.zeros(n)
+    st = point(X, U, P, cfg, fr_, fv, iv, np.empty(NA), LI, np.empty(NL), np.empty(NT), W, Wi, -1, True)
     if st != 0:
         return st
-    if not _finite(fr, n):
+    if not _finite(fr_, n):
         return 3
     A = np.empty(NA, np.complex128)
     LD = np.empty(NL, np.complex128)
@@ -343,7 +405,7 @@ def jac(X, U, P, dirs, rows, out, fv, iv):
     xc = np.empty(n, np.complex128)
     uc = np.empty(U.shape[0], np.complex128)
     pc = np.empty(P.shape[0], np.complex128)
-    fc = np.empty(n, np.complex128)
+    fc = np.zeros(n, np.complex128)
     for k in range(n):
         xc[k] = X[k]
     for k in range(U.shape[0]):
@@ -363,7 +425,7 @@ def jac(X, U, P, dirs, rows, out, fv, iv):
             uc[j - 100] = complex(U[j - 100], H)
         else:
             pc[j - 200] = complex(P[j - 200], H)
-        point(xc, uc, pc, fc, fv, iv, A, LI, LD, T, W, Wi, 1 << b, False)
+        point(xc, uc, pc, cfg, fc, fv, iv, A, LI, LD, T, W, Wi, 1 << b, False)
         if j < 100:
             xc[j] = X[j]
         elif j < 200:
@@ -377,7 +439,37 @@ def jac(X, U, P, dirs, rows, out, fv, iv):
     return 0
 
 
-'''
+@njit(_SIG_JAC, cache=True)
+def jac(X, U, P, dirs, rows, out, fv, iv):
+    \"\"\"out[r, c] = d xdot[rows[r]] / d (direction dirs[c]) at the 12 or 13 states X. A direction d < 100 is
+    the state X[d], 100 + k the control U[k], 200 + k the parameter P[k].\"\"\"
+    n = X.shape[0]
+    if (n != 12 and n != 13) or U.shape[0] != NU or P.shape[0] != NP or out.shape[1] < dirs.shape[0] \\
+            or out.shape[0] < rows.shape[0]:
+        return 9
+    for c in range(dirs.shape[0]):
+        if dirs[c] < 100 and dirs[c] >= n:
+            return 9
+    return _jac(X, U, P, 1 if n == 13 else 0, dirs, rows, out, fv, iv)
+
+
+@njit(_SIG_JR, cache=True)
+def jr(x, par, X0, U0, P0, imap, dirs, out, fv, iv):
+    \"\"\"out[r, c] = d (derivative of x[r]) / d (direction dirs[c]) for the states x of a declared order (imap
+    as fr's; a direction d < 100 the entry X[d] of the expanded state).\"\"\"
+    nx = imap[2]
+    n = X0.shape[0]
+    if n != NX or U0.shape[0] != NU or P0.shape[0] != NP or x.shape[0] != nx or out.shape[0] < nx \\
+            or out.shape[1] < dirs.shape[0] or imap.shape[0] < 3 + nx or (imap[1] >= 0 and par.shape[0] < 1):
+        return 9
+    X = np.empty(n)
+    U = np.empty(NU)
+    P = np.empty(NP)
+    _expand(x, par, X0, U0, P0, imap, X, U, P)
+    return _jac(X, U, P, imap[0], dirs, imap[3:3 + nx], out, fv, iv)
+
+
+"""
 
 
 class Unsupported(Exception):
@@ -718,7 +810,7 @@ class _Gen:
             _check_fields(ct, "Control")
         if tuple(STATES) != KNOWN_STATES:
             raise Unsupported(f"states {STATES} (compiled: {KNOWN_STATES})")
-        if d.force_axes not in ("body", "stability"):
+        if d.force_axes not in ("body", "stability", "wind"):
             raise Unsupported(f"force axes {d.force_axes!r}")
         if d.engine.model not in ("thrust", "stevens-lewis"):
             raise Unsupported(f"engine model {d.engine.model!r}")
@@ -728,6 +820,10 @@ class _Gen:
             raise Unsupported("rounded constants beyond c1 ... c9 and inverse_mass")
         cnames, pnames = list(m.control_names), list(d.parameters)
         nu = len(cnames)
+        extras = list(d.states)
+        self.nx = nx = 13 + len(extras)
+        if nx + nu + len(pnames) > OVERFLOW:
+            raise Unsupported("more states, controls and parameters than the dependency masks hold")
         for i, s in enumerate(KNOWN_STATES[:12]):
             self.env[s] = f"v_{s}"
             self.emit(f"v_{s} = X[{i}]")
@@ -735,18 +831,27 @@ class _Gen:
         for i, c in enumerate(cnames):
             self.env[c] = f"u_{c}"
             self.emit(f"u_{c} = U[{i}]")
-            self.dep[f"u_{c}"] = 1 << min(13 + i, OVERFLOW)
+            self.dep[f"u_{c}"] = 1 << min(nx + i, OVERFLOW)
         for i, p in enumerate(pnames):
             self.env[p] = f"p_{p}"
             self.emit(f"p_{p} = P[{i}]")
-            self.dep[f"p_{p}"] = 1 << min(13 + nu + i, OVERFLOW)
-        self.emit("order = X.shape[0]")
+            self.dep[f"p_{p}"] = 1 << min(nx + nu + i, OVERFLOW)
+        self.pilot = dict(self.env)        # the controls as the pilot sets them (before `replaces`)
+        # the extra states: X[13 + k] where carried (cfg bit 1 + k), else absent (0)
+        for k, s in enumerate(extras):
+            _check_fields(d.states[s], "StateSpec")
+            self.emit(f"if cfg & {2 << k}:")
+            self.emit(f"    x_{s} = X[{13 + k}]")
+            self.emit("else:")
+            self.emit(f"    x_{s} = 0.0 * v_V")
+            self.dep[f"x_{s}"] = 1 << (13 + k)
+            self.env[s] = f"x_{s}"
         self.emit("st = 0")
         lag = d.engine.model == "stevens-lewis"
         if lag and d.engine.control not in self.env:
             raise Unsupported("the engine control is not a control")
         # power: the state, or (order 12) its commanded value
-        self.emit("if order == 13:")
+        self.emit("if cfg & 1:")
         self.emit("    v_power = X[12]")
         self.dep["v_power"] = 1 << 12
         self.emit("else:")
@@ -776,6 +881,29 @@ class _Gen:
         self.emit(f"e_rhat = _div(v_r * {self.phys('b', d.b)}, 2 * v_V)")
         for k in ENV_DERIVED:
             self.env[k] = f"e_{k}"
+        # the extra states' inputs (they see the pilot's controls), then the states replace the controls
+        for k, s in enumerate(extras):
+            st = d.states[s]
+            self.emit(f"if cfg & {2 << k}:")
+            self.push()
+            self.begin_group()
+            self.emit(f"i_{s} = 0")
+            self.add_terms(f"i_{s}", st.input)
+            self.end_group()
+            self.emit(f"i_{s} = i_{s} * {self.const(st.to_si)}")
+            self.pop()
+            self.emit("else:")
+            self.emit(f"    i_{s} = 0.0 * v_V")
+        for k, s in enumerate(extras):
+            c = d.states[s].replaces
+            if c is None:
+                continue
+            if c not in cnames:
+                raise Unsupported(f"extra state {s!r} replaces {c!r}, not a control")
+            self.emit(f"r_{c} = {self.env[c]}")
+            self.emit(f"if cfg & {2 << k}:")
+            self.emit(f"    r_{c} = x_{s}")
+            self.env[c] = f"r_{c}"
         for dv in d.derived.values():
             _check_fields(dv, "DerivedSpec")
             tot = f"g_{dv.name}"
@@ -797,36 +925,59 @@ class _Gen:
                 self.emit(f"    {tot} = {c} + 0.0 * {tot}")
             self.env[dv.name] = tot
         # the coefficients (`FlightModel.coefficients`)
-        co = {}
-        self.begin_group()
-        for cname, terms in d.coefficients.items():
-            v = f"c_{cname}"
-            self.emit(f"{v} = 0.0")
-            self.add_terms(v, terms)
-            co[cname] = v
-        self.end_group()
-        need = {"body": ("CX", "CY", "CZ", "Cl", "Cm", "Cn"), "stability": ("CD", "CY", "CL", "Cl", "Cm", "Cn")}
-        for k in need[d.force_axes]:
-            if k not in co:
+        # the force coefficients (`FlightModel.force_coefficients`): the terms free of alpha-dot, then those
+        # linear in it per rad/s of alpha-dot; the moment coefficients follow the alpha equation (`equations`)
+        need = {"body": ("CX", "CY", "CZ"), "stability": ("CD", "CY", "CL"), "wind": ("CD", "CY", "CL")}
+        for k in need[d.force_axes] + ("Cl", "Cm", "Cn"):
+            if k not in d.coefficients:
                 raise Unsupported(f"coefficient {k} missing")
-        if d.force_axes == "stability":
+        for cname in d.coefficients:
+            if cname not in FORCES and cname not in ("Cl", "Cm", "Cn"):
+                raise Unsupported(f"coefficient {cname!r}")
+        has_ad = lambda t: any(mu.var in ALPHADOT for mu in t.times)
+        forces = [c for c in d.coefficients if c in FORCES]
+        if set(forces) != set(need[d.force_axes]):
+            raise Unsupported(f"force coefficients {forces} with axes {d.force_axes!r}")
+        self.alphadot_forces = any(has_ad(t) for c in forces for t in d.coefficients[c])
+        self.begin_group()
+        for cname in forces:
+            self.emit(f"c_{cname} = 0.0")
+            self.add_terms(f"c_{cname}", [t for t in d.coefficients[cname] if not has_ad(t)])
+        if self.alphadot_forces:
+            self.emit(f"adh_one = _div({self.phys('cbar', d.cbar)}, 2 * v_V)")
+            self.env["alphadot"], self.env["alphadot_hat"] = "1.0", "adh_one"
+            for cname in forces:
+                self.emit(f"a_{cname} = 0.0")
+                self.add_terms(f"a_{cname}", [t for t in d.coefficients[cname] if has_ad(t)])
+            del self.env["alphadot"], self.env["alphadot_hat"]
+        self.end_group()
+        if d.force_axes != "body":
             self.emit("sca, ssa = _cos(v_alpha), _sin(v_alpha)")
-            self.emit(f"c_CX = -{co['CD']} * sca + {co['CL']} * ssa")
-            self.emit(f"c_CZ = -{co['CD']} * ssa - {co['CL']} * sca")
+            if d.force_axes == "wind":
+                self.emit("scb, ssb = _cos(v_beta), _sin(v_beta)")
+            for pre in ("c", "a") if self.alphadot_forces else ("c",):
+                CD, CL, CY = f"{pre}_CD", f"{pre}_CL", f"{pre}_CY"
+                if d.force_axes == "stability":
+                    self.emit(f"{pre}_CX = -{CD} * sca + {CL} * ssa")
+                    self.emit(f"{pre}_CZ = -{CD} * ssa - {CL} * sca")
+                else:
+                    self.emit(f"{pre}_CX = -{CD} * sca * scb + {CL} * ssa")
+                    self.emit(f"{pre}_CY = {CY} - {CD} * ssb")
+                    self.emit(f"{pre}_CZ = -{CD} * ssa * scb - {CL} * sca")
         if d.cg_parameter not in pnames:
             raise Unsupported("the c.g. parameter is not a parameter")
-        self.emit(f"dxcg = {self.phys('cg_reference', d.cg_reference)} - {self.env[d.cg_parameter]}")
-        self.emit("c_Cm = c_Cm + c_CZ * dxcg")
-        self.emit(f"c_Cn = c_Cn - c_CY * dxcg * {self.phys('cbar', d.cbar)} / {self.phys('b', d.b)}")
         self.engine_thrust()
         self.equations()
         for s in ("V", "alpha", "beta", "phi", "theta", "psi", "p", "q", "r", "h", "power"):
             self.used |= self.deps(f"v_{s}")
+        for s in extras:
+            self.used |= self.deps(f"x_{s}")
         for k in (d.engine.control, d.cg_parameter):
             self.used |= self.deps(self.env[k])
         body = "\n".join(self.lines)
-        sig = "def point(X, U, P, out, fv, iv, A, LI, LD, T, W, Wi, dm, store):"
-        doc = ('    """x-dot of the 13 or 12 states X at controls U and parameters P into out; returns a status '
+        sig = "def point(X, U, P, cfg, out, fv, iv, A, LI, LD, T, W, Wi, dm, store):"
+        doc = ('    """x-dot of the states X (the power X[12] carried where cfg & 1, the extra state k X[13 + k] '
+               'where cfg & 2 << k)\n    at controls U and parameters P into out; returns a status '
                '(0: computed).\n\n    dm = -1: the real pass (store: keep its cached values in W, Wi); else the '
                'complex pass of\n    the input bit dm, which recomputes only what depends on that input."""')
         return (f"# generated by f4bif.aircraft.compiled ({GENERATOR}) for the structure of aircraft "
@@ -838,9 +989,10 @@ class _Gen:
                 f"NT = {max(len(self.tabrec), 1)}\nOWL = {self.nw}\nOWT = {self.nw + len(self.locrec)}\n"
                 f"NW = {max(self.nw + len(self.locrec) + len(self.tabrec), 1)}\n"
                 f"OWI = {self.nwi}\nNWI = {max(self.nwi + len(self.locrec), 1)}\nNU = {nu}\nNP = {len(pnames)}\n"
+                f"NX = {nx}\n"
                 f"LOC0 = 0\nTAB0 = {6 * len(self.locrec)}\n"
                 f"OVERFLOW = {OVERFLOW}\nUSED = {self.used}\n\n"
-                f"{_HELPERS}\n\n@njit([types.int64(D, D, D, D, _F, _I, D, _I, D, D, _F, _I, types.int64, types.boolean)\n"
+                f"{_HELPERS}\n\n@njit([types.int64(D, D, D, types.int64, D, _F, _I, D, _I, D, D, _F, _I, types.int64, types.boolean)\n"
                 f"       for D in (_F, _C)], cache=True, error_model='numpy')\n{sig}\n{doc}\n{body}\n    return st\n\n{_ENTRIES}")
 
     def commanded_power(self, target: str, throttle: str) -> None:
@@ -872,15 +1024,18 @@ class _Gen:
             self.emit(f"a_sound = _sqrt(1.4 * 1716.3 * temp) * {ft}")
             self.emit(f"ps = 1715.0 * 2.377e-3 * _pow(tfac, 4.14) * temp * {lb}")
         elif name == "isa" and fn is _atm.isa:
-            self.emit("g0, R, T0, p0, L = 9.80665, 287.05287, 288.15, 101325.0, 0.0065")
-            self.emit("if v_h.real <= 11000.0:")
-            self.emit("    Tk = T0 - L * v_h")
+            r0, tp = repr(float(_atm.R_EARTH)), repr(float(_atm.TROPOPAUSE))
+            self.emit(f"g0, R, T0, p0, L = {float(_atm.G0)!r}, {float(_atm.R_AIR)!r}, {float(_atm.T0)!r}, "
+                      f"{float(_atm.P0)!r}, {float(_atm.LAPSE)!r}")
+            self.emit(f"Hg = _div({r0} * v_h, {r0} + v_h)")
+            self.emit(f"if Hg.real <= {tp}:")
+            self.emit("    Tk = T0 - L * Hg")
             self.emit("    ps = p0 * _pow(Tk / T0, g0 / (R * L))")
             self.emit("else:")
-            self.emit("    T11 = T0 - L * 11000.0")
+            self.emit(f"    T11 = T0 - L * {tp}")
             self.emit("    p11 = p0 * _pow(T11 / T0, g0 / (R * L))")
-            self.emit("    Tk = T11 + 0.0 * v_h")
-            self.emit("    ps = p11 * _exp(-g0 * (v_h - 11000.0) / (R * T11))")
+            self.emit("    Tk = T11 + 0.0 * Hg")
+            self.emit(f"    ps = p11 * _exp(-g0 * (Hg - {tp}) / (R * T11))")
             self.emit("rho = _div(ps, R * Tk)")
             self.emit("a_sound = _sqrt(1.4 * R * Tk)")
         else:
@@ -916,7 +1071,9 @@ class _Gen:
         """`Engine.power_rate` into `pdot_power`."""
         lag = self.d.engine.lag
         mil = self.const(lag["military"])
-        self.commanded_power("pcmd", self.var(self.d.engine.control))
+        pilot = self.pilot[self.d.engine.control]        # the power lag sees the pilot's throttle
+        self.used |= self.deps(pilot)
+        self.commanded_power("pcmd", pilot)
 
         def rtau(dp: str, target: str):
             self.emit(f"if ({dp}).real <= {self.const(lag['rtau_dp1'])}:")
@@ -972,19 +1129,52 @@ class _Gen:
         E("ww = v_V * sa * cb")
         E(f"rounded = {rounded} != 0.0")
         E(f"rm = {inv_m} if rounded else 1.0 / {mass}")
-        E(f"udot = v_r * vv - v_q * ww - {g} * sth + (qS * c_CX + thrust) * rm")
+        e = d.engine
+        if m.vectored:
+            dtv = self.var(e.deflection)
+            E(f"Tx = thrust * _cos({dtv})")
+            E(f"Tz = thrust * _sin({dtv})")
+            E(f"udot = v_r * vv - v_q * ww - {g} * sth + (qS * c_CX + Tx) * rm")
+            E(f"wdot = v_q * uu - v_p * vv + {g} * cth * cph + (qS * c_CZ + Tz) * rm")
+        else:
+            E("Tx, Tz = thrust, 0.0")
+            E(f"udot = v_r * vv - v_q * ww - {g} * sth + (qS * c_CX + thrust) * rm")
+            E(f"wdot = v_q * uu - v_p * vv + {g} * cth * cph + qS * c_CZ * rm")
         E(f"vdot = v_p * ww - v_r * uu + {g} * cth * sph + qS * c_CY * rm")
-        E(f"wdot = v_q * uu - v_p * vv + {g} * cth * cph + qS * c_CZ * rm")
-        E("Vdot = _div(uu * udot + vv * vdot + ww * wdot, v_V)")
         E("uw2 = uu * uu + ww * ww")
         E("alphadot = _div(uu * wdot - ww * udot, uw2)")
+        if self.alphadot_forces:
+            # the alpha equation with the alpha-dot force terms: alphadot = alphadot0 + k alphadot, solved
+            E("adu, adv, adw = qS * a_CX * rm, qS * a_CY * rm, qS * a_CZ * rm")
+            E("alphadot = _div(alphadot, 1.0 - _div(uu * adw - ww * adu, uw2))")
+            E("udot, vdot, wdot = udot + adu * alphadot, vdot + adv * alphadot, wdot + adw * alphadot")
+            for k in ("CX", "CY", "CZ"):
+                E(f"c_{k} = c_{k} + a_{k} * alphadot")
+        E("Vdot = _div(uu * udot + vv * vdot + ww * wdot, v_V)")
         E("betadot = _div((v_V * vdot - vv * Vdot) * cb, uw2)")
         E("phidot = v_p + _div(sth, cth) * (v_q * sph + v_r * cph)")
         E("thetadot = v_q * cph - v_r * sph")
         E("psidot = _div(v_q * sph + v_r * cph, cth)")
+        # the moment coefficients at that alpha-dot (`FlightModel.moment_coefficients`)
+        E(f"adhat = _div(alphadot * {cbar}, 2 * v_V)")
+        self.env["alphadot"], self.env["alphadot_hat"] = "alphadot", "adhat"
+        self.begin_group()
+        for cname, terms in d.coefficients.items():
+            if cname in FORCES:
+                continue
+            E(f"c_{cname} = 0.0")
+            self.add_terms(f"c_{cname}", terms)
+        self.end_group()
+        del self.env["alphadot"], self.env["alphadot_hat"]
+        E(f"dxcg = {self.phys('cg_reference', d.cg_reference)} - {self.env[d.cg_parameter]}")
+        E("c_Cm = c_Cm + c_CZ * dxcg")
+        E(f"c_Cn = c_Cn - c_CY * dxcg * {cbar} / {b}")
         E(f"Lm = qS * {b} * c_Cl")
         E(f"Mm = qS * {cbar} * c_Cm")
         E(f"Nm = qS * {b} * c_Cn")
+        if m.thrust_moment:
+            # thrust (Tx, 0, Tz) acting at (x, 0, z) from the c.g.: pitching moment z Tx - x Tz
+            E(f"Mm = Mm + {c('nozzle_z', e.nozzle_z)} * Tx - {c('nozzle_x', e.nozzle_x)} * Tz")
         for k, v in (("Ix", Ix), ("Iy", Iy), ("Iz", Iz), ("Ixz", Ixz), ("G", G), ("he", he)):
             E(f"{k} = {v}")
         E("Lp = Lm - (v_q * (Iz * v_r - Ixz * v_p) - v_r * Iy * v_q)")
@@ -1004,7 +1194,7 @@ class _Gen:
         for i, v in enumerate(("Vdot", "alphadot", "betadot", "phidot", "thetadot", "psidot", "pdot", "qdot",
                                "rdot", "ndot", "edot", "hdot")):
             E(f"out[{i}] = {v}")
-        E("if order == 13:")
+        E("if cfg & 1:")
         self.indent += 1
         if self.d.engine.model == "stevens-lewis":
             self.power_rate()
@@ -1012,6 +1202,17 @@ class _Gen:
         else:
             E("out[12] = 0.0 * v_V")
         self.indent -= 1
+        # the extra states' lags x' = (input - x)/tau
+        for k, s in enumerate(d.states):
+            st = d.states[s]
+            if st.tau_param is not None:
+                if st.tau_param not in d.parameters:
+                    raise Unsupported(f"extra state {s!r}: tau {st.tau_param!r} is not a parameter")
+                tau = self.env[st.tau_param]
+            else:
+                tau = self.const(st.tau)
+            E(f"if cfg & {2 << k}:")
+            E(f"    out[{13 + k}] = _div(i_{s} - x_{s}, {tau})")
 
 
 # ---------------------------------------------------------------------------------------------- loading
@@ -1177,7 +1378,198 @@ class CompiledAircraft:
         self._dirs = {n: np.arange(n, dtype=np.int64) for n in (12, 13)}
         self._udirs = 100 + np.arange(self.nu, dtype=np.int64)
         self._pdirs = 200 + np.arange(self.np, dtype=np.int64)
-        self._f = self._jac = None
+        self._f = self._jac = self._fr = self._jr = None
+        self.nx = 13 + len(model.d.states)
+        self._orders = {}            # declared order -> (names, xmap, cfg, X0) or None (the Python path)
+
+    # -------------------------------------------------------------- declared orders
+    def order_map(self, order: int):
+        """(names, xmap, cfg, X0) of a declared order: its states, their places in the kernel's state vector
+        (the 13 states, then the extra states), the kernel's cfg, and that vector with the held values of
+        `FlightModel.held_values(order)`; None where the kernel does not serve the order (an extra state's
+        input naming an extra state the order does not carry)."""
+        if order in self._orders:
+            return self._orders[order]
+        m, d = self.model, self.model.d
+        extras = list(d.states)
+        names = m.state_names(order)
+        xmap, cfg, ok = [], 0, True
+        for n in names:
+            if n in STATES:
+                xmap.append(STATES.index(n))
+                cfg |= 1 if n == "power" else 0
+            elif n in extras:
+                xmap.append(13 + extras.index(n))
+                cfg |= 2 << extras.index(n)
+            else:
+                ok = False
+        carried = {n for n in names if n in extras}
+        for s in carried:
+            if any(_term_names(t, d.tables) & (set(extras) - carried) for t in d.states[s].input):
+                ok = False
+        out = None
+        if ok:
+            out = (tuple(names), np.array(xmap, dtype=np.int64), cfg, self.template(m.held_values(order)))
+        self._orders[order] = out
+        return out
+
+    def template(self, vals: dict) -> np.ndarray:
+        """The kernel's state vector (13 + extra states) with the values `vals` (state name -> SI), 0 elsewhere."""
+        X0 = np.zeros(self.nx)
+        for k, v in vals.items():
+            if k in STATES:
+                X0[STATES.index(k)] = v
+        return X0
+
+    def _imap(self, xmap, free: int = -1) -> np.ndarray:
+        return np.array([0, free, xmap.size, *xmap], dtype=np.int64)
+
+    def rhs_order(self, order: int, x, controls: dict, params: dict | None):
+        """`FlightModel.rhs(x, controls, params, order)` at a declared order through the kernel; None where it
+        does not serve (the caller then takes the Python path)."""
+        om = self.order_map(order)
+        if om is None:
+            return None
+        if self.mod is None and not self._tick():
+            return None
+        names, xmap, cfg, X0 = om
+        pn = self.param_names
+        if params is None or len(params) != len(pn) or not all(k in params for k in pn):
+            params = self.model.params(params)
+        try:
+            vals = [*x, *[controls[c] for c in self.control_names], *[params[k] for k in pn]]
+        except (KeyError, TypeError):
+            return None
+        a = np.array(vals)
+        kind = a.dtype.kind
+        n = len(names)
+        if a.ndim != 1 or kind not in "fciub" or a.size != n + self.nu + self.np:
+            return None
+        if a.dtype != _F8 and a.dtype != _C16:
+            a = a.astype(_C16 if kind == "c" else _F8)
+        imap = self._imap(xmap)
+        imap[0] = cfg
+        out = np.empty(n, a.dtype)
+        if self._fr(a[:n], a[:1], X0.astype(a.dtype), a[n:n + self.nu], a[n + self.nu:], imap, out, self.fv,
+                    self.iv):
+            return None
+        return out
+
+    def f_order(self, order: int, x, u, p) -> np.ndarray:
+        """x-dot of a declared order's states x (vectors as `f`'s; Python path where the kernel defers)."""
+        om = self.order_map(order)
+        x, u, p = np.asarray(x), np.asarray(u), np.asarray(p)
+        if om is not None and self.ensure():
+            names, xmap, cfg, X0 = om
+            dt = _C16 if (x.dtype.kind == "c" or u.dtype.kind == "c" or p.dtype.kind == "c") else _F8
+            xv, uv, pv = (np.ascontiguousarray(v, dtype=dt) for v in (x, u, p))
+            imap = self._imap(xmap)
+            imap[0] = cfg
+            out = np.empty(len(names), dt)
+            if xv.ndim == 1 and not self._fr(xv, xv[:1], X0.astype(dt), uv, pv, imap, out, self.fv, self.iv):
+                return out
+        return np.asarray(self.model.rhs_python(list(x), dict(zip(self.control_names, u)),
+                                                dict(zip(self.param_names, p)), order))
+
+    def _order_columns(self, order: int, x, u, p, dirs) -> np.ndarray:
+        om = self.order_map(order)
+        names = self.model.state_names(order)
+        x, u, p = (np.ascontiguousarray(np.real(v), dtype=float) for v in (x, u, p))
+        if om is not None and self.ensure():
+            _, xmap, cfg, X0 = om
+            imap = self._imap(xmap)
+            imap[0] = cfg
+            d = xmap if dirs is None else dirs
+            out = np.empty((len(names), d.size))
+            if not self._jr(x, x[:1], X0, u, p, imap, d, out, self.fv, self.iv):
+                return out
+        cols = []
+        for j in (range(len(names)) if dirs is None else dirs):
+            xc, uc, pc = x.astype(complex), u.astype(complex), p.astype(complex)
+            if dirs is None:
+                xc[j] += 1j * H
+            else:
+                (uc if j < 200 else pc)[j % 100] += 1j * H
+            cols.append(np.imag(np.asarray(self.model.rhs_python(
+                list(xc), dict(zip(self.control_names, uc)), dict(zip(self.param_names, pc)), order))) / H)
+        return np.array(cols).T.reshape(len(names), -1)
+
+    def jac_x_order(self, order: int, x, u, p) -> np.ndarray:
+        """d f / d x of a declared order (n, n), exact."""
+        return self._order_columns(order, x, u, p, None)
+
+    def jac_u_order(self, order: int, x, u, p) -> np.ndarray:
+        """d f / d u of a declared order (n, number of controls), exact."""
+        return self._order_columns(order, x, u, p, self._udirs)
+
+    def jac_p_order(self, order: int, x, u, p) -> np.ndarray:
+        """d f / d p of a declared order (n, number of parameters), exact."""
+        return self._order_columns(order, x, u, p, self._pdirs)
+
+    def declared_system(self, order: int, free: str, controls: dict, params: dict, vals: dict, fallback):
+        """(f, jac_x, jac_p) of `FlightModel.as_system` at a declared order: its states free, the others at
+        `vals`, `free` a control or a parameter; `fallback` is the Python f the kernel defers to. None where
+        the kernel does not serve the order."""
+        om = self.order_map(order)
+        if om is None:
+            return None
+        names, xmap, cfg, _ = om
+        try:
+            U0 = np.array([controls[c] for c in self.control_names], dtype=float)
+            P0 = np.array([params[k] for k in self.param_names], dtype=float)
+        except (KeyError, TypeError, ValueError):
+            return None
+        X0 = self.template(vals)
+        free_dir = 100 + self.control_names.index(free) if free in self.control_names else \
+            200 + self.param_names.index(free)
+        imap = self._imap(xmap, free_dir)
+        imap[0] = cfg
+        nx = xmap.size
+        fv, iv = self.fv, self.iv
+        dirs_x, dirs_p = xmap.copy(), np.array([free_dir], dtype=np.int64)
+        C0 = (X0.astype(complex), U0.astype(complex), P0.astype(complex))
+
+        def f(x, par):
+            if self.mod is None and not self._tick():
+                return fallback(x, par)
+            try:
+                out = np.empty(nx, x.dtype)
+                if x.dtype == _F8:
+                    st = self._fr(x, par, X0, U0, P0, imap, out, fv, iv)
+                else:
+                    st = self._fr(x, par, *C0, imap, out, fv, iv)
+            except (TypeError, AttributeError):
+                x, par = np.asarray(x), np.asarray(par)
+                if x.dtype.kind not in "fciub" or par.dtype.kind not in "fciub":
+                    return fallback(x, par)
+                cplx = x.dtype.kind == "c" or par.dtype.kind == "c"
+                dt = _C16 if cplx else _F8
+                x, par = np.ascontiguousarray(x, dtype=dt), np.ascontiguousarray(par, dtype=dt)
+                if x.ndim != 1 or par.ndim != 1:
+                    return fallback(x, par)
+                out = np.empty(nx, dt)
+                st = self._fr(x, par, *(C0 if cplx else (X0, U0, P0)), imap, out, fv, iv)
+            if st:
+                return fallback(x, par)
+            return out
+
+        def jac(x, par, dirs):
+            if self.mod is None and not self._tick():
+                x, par = np.asarray(x, dtype=float), np.asarray(par, dtype=float)
+                if dirs is dirs_p:
+                    return complex_step_jacobian(lambda z: fallback(x.astype(complex), z), par)[:, :1]
+                return complex_step_jacobian(lambda z: fallback(z, par.astype(complex)), x)
+            xr = np.ascontiguousarray(np.real(x), dtype=float)
+            pr = np.ascontiguousarray(np.real(par), dtype=float)
+            if xr.shape != (nx,) or pr.ndim != 1 or pr.size < 1:
+                raise ValueError(f"x must have {nx} entries and par at least one")
+            out = np.empty((nx, dirs.size))
+            if self._jr(xr, pr, X0, U0, P0, imap, dirs, out, fv, iv):
+                fallback(xr, pr)        # raises where the Python path does
+                raise DataError("the compiled Jacobian could not be evaluated here (a non-finite value)")
+            return out
+
+        return f, (lambda x, par: jac(x, par, dirs_x)), (lambda x, par: jac(x, par, dirs_p))
 
     # -------------------------------------------------------------- compilation
     def ensure(self) -> bool:
@@ -1187,11 +1579,11 @@ class CompiledAircraft:
         if self.failed is not None:
             return False
         mod = load_source(self.source)
-        self.mod, self._f, self._jac = mod, mod.f, mod.jac
+        self.mod, self._f, self._jac, self._fr, self._jr = mod, mod.f, mod.jac, mod.fr, mod.jr
         why = self.self_check()
         if why:
             self.failed = why
-            self.mod = self._f = self._jac = None
+            self.mod = self._f = self._jac = self._fr = self._jr = None
             self.note = f"not compiled: {why}"
             return False
         self.note = "compiled"
@@ -1412,6 +1804,7 @@ class CompiledAircraft:
         p = np.array([m.params()[k] for k in self.param_names], dtype=float)
         why = None
         first = True
+        sample = self.sample_states()[0]
         for x13 in self.sample_states():
             for n in (13, 12):
                 x = x13[:n]
@@ -1445,11 +1838,63 @@ class CompiledAircraft:
                         break
             if why:
                 break
+        if why is None:
+            why = self._check_orders(sample, u, p)
         _CHECKED[key] = why
         return why
 
+    def _check_orders(self, x13, u, p) -> str | None:
+        """The declared orders the kernel serves, at the state x13 (extra states at small values): the value and
+        the complex step in every state and control, against the Python path."""
+        m = self.model
+        for order in sorted(m.d.orders):
+            om = self.order_map(order)
+            if om is None:
+                continue
+            names, xmap, cfg, X0 = om
+            held = m.held_values(order)
+            x = np.array([held[n] if n in held else x13[STATES.index(n)] if n in STATES else
+                          0.01 * (1 + list(m.d.states).index(n)) for n in names])
+            c, pr = dict(zip(self.control_names, u)), dict(zip(self.param_names, p))
+            try:
+                ref = np.asarray(m.rhs_python(list(x), c, pr, order))
+            except (DataError, ArithmeticError, ValueError):
+                continue
+            imap = self._imap(xmap)
+            imap[0] = cfg
+            out = np.empty(len(names))
+            if self._fr(x, x[:1], X0, u, p, imap, out, self.fv, self.iv):
+                return f"the kernel flags a state the Python path evaluates (order {order})"
+            if not _close(out, ref):
+                return f"the kernel disagrees with the Python path (order {order})"
+            J = np.hstack([self.jac_x_order(order, x, u, p), self.jac_u_order(order, x, u, p)])
+            for j in range(len(names) + self.nu):
+                xc, uc = x.astype(complex), u.astype(complex)
+                if j < len(names):
+                    xc[j] += 1j * H
+                else:
+                    uc[j - len(names)] += 1j * H
+                try:
+                    col = np.imag(np.asarray(m.rhs_python(list(xc), dict(zip(self.control_names, uc)),
+                                                          dict(zip(self.param_names, p.astype(complex))),
+                                                          order))) / H
+                except (DataError, ArithmeticError, ValueError):
+                    return "the Python path fails on a complex step the kernel takes"
+                if not _close(J[:, j], col):
+                    return f"the kernel's complex step disagrees with the Python path (order {order}, column {j})"
+        return None
+
 
 _CHECKED: dict = {}
+
+
+def _term_names(t, tables: dict) -> set:
+    """The variables a term names (its tables' axes, its multipliers, its switch)."""
+    out = {m.var for m in t.times} | {m.den for m in t.times if m.den} | ({t.when} if t.when else set())
+    for name in [t.table] + [m.var for m in t.times if m.func == "table"]:
+        if name in tables:
+            out |= {v[4:-1] if v.startswith("abs(") else v for v in tables[name].variables}
+    return out
 
 
 def _close(a, b) -> bool:

@@ -310,8 +310,11 @@ class FlightModel:
         """State derivative (same length as `x`): order 13, or 12 with the power held at its commanded value
         (told apart by the length when `order` is None), or a declared order (`state_names(order)`, the
         states it does not carry at `held_values(order)`). Through the compiled kernel where it applies."""
-        if self.compiled is not None and order in (None, 12, 13) and (order is None or order == len(x)):
-            xd = self.compiled.rhs(x, controls, params)
+        if self.compiled is not None:
+            if order in (None, 12, 13) and (order is None or order == len(x)):
+                xd = self.compiled.rhs(x, controls, params)
+            else:
+                xd = self.compiled.rhs_order(order, x, controls, params) if order in self.d.orders else None
             if xd is not None:
                 return xd
         return self.rhs_python(x, controls, params, order)
@@ -588,6 +591,8 @@ class FlightModel:
             vals.update(zip(names, x))
             return self._select(self.derivatives(vals, c, pr, extras), names, extras)
 
+        fast = self.compiled.declared_system(order, free, base_c, base_p, vals0, f) if self.compiled else None
+        f, jac_x, jac_p = fast if fast is not None else (f, None, None)
         mirror = self.mirror_names()
         flips = np.array([-1.0 if n in mirror else 1.0 for n in names])
         pflip = -1.0 if free in mirror else 1.0
@@ -598,7 +603,7 @@ class FlightModel:
                 lo[names.index(v)], hi[names.index(v)] = self.table_range(v)
         if "V" in names:
             lo[names.index("V")] = 0.0
-        return ODESystem(f=f, n=len(names), npar=1, state_names=names, par_names=(free,),
+        return ODESystem(f=f, n=len(names), npar=1, state_names=names, par_names=(free,), jac_x=jac_x, jac_p=jac_p,
                          symmetry=(lambda x: np.asarray(x) * flips, lambda p: np.asarray(p) * pflip),
                          state_bounds=(lo, hi), display=self.display,
                          meta={"aircraft": self.d.name, "h": h, "order": order, "held": vals0,
