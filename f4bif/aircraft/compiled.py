@@ -1208,7 +1208,7 @@ class _Gen:
             if st.tau_param is not None:
                 if st.tau_param not in d.parameters:
                     raise Unsupported(f"extra state {s!r}: tau {st.tau_param!r} is not a parameter")
-                tau = self.env[st.tau_param]
+                tau = self.var(st.tau_param)
             else:
                 tau = self.const(st.tau)
             E(f"if cfg & {2 << k}:")
@@ -1381,6 +1381,7 @@ class CompiledAircraft:
         self._f = self._jac = self._fr = self._jr = None
         self.nx = 13 + len(model.d.states)
         self._orders = {}            # declared order -> (names, xmap, cfg, X0) or None (the Python path)
+        self._fast_orders = {}       # declared order -> (n, imap, X0, complex X0) of `f_order`
 
     # -------------------------------------------------------------- declared orders
     def order_map(self, order: int):
@@ -1457,32 +1458,47 @@ class CompiledAircraft:
 
     def f_order(self, order: int, x, u, p) -> np.ndarray:
         """x-dot of a declared order's states x (vectors as `f`'s; Python path where the kernel defers)."""
-        om = self.order_map(order)
-        x, u, p = np.asarray(x), np.asarray(u), np.asarray(p)
+        om = self._fast_orders.get(order)
+        if om is None:
+            om = self.order_map(order)
+            if om is not None:
+                names, xmap, cfg, X0 = om
+                imap = self._imap(xmap)
+                imap[0] = cfg
+                om = self._fast_orders[order] = (len(names), imap, X0, X0.astype(complex))
         if om is not None and self.ensure():
-            names, xmap, cfg, X0 = om
-            dt = _C16 if (x.dtype.kind == "c" or u.dtype.kind == "c" or p.dtype.kind == "c") else _F8
-            xv, uv, pv = (np.ascontiguousarray(v, dtype=dt) for v in (x, u, p))
-            imap = self._imap(xmap)
-            imap[0] = cfg
-            out = np.empty(len(names), dt)
-            if xv.ndim == 1 and not self._fr(xv, xv[:1], X0.astype(dt), uv, pv, imap, out, self.fv, self.iv):
-                return out
+            n, imap, X0, X0c = om
+            try:                                  # 1-D contiguous float64 or complex128 arrays
+                out = np.empty(n, x.dtype)
+                if not self._fr(x, x, X0 if x.dtype == _F8 else X0c, u, p, imap, out, self.fv, self.iv):
+                    return out
+            except (TypeError, AttributeError):
+                x, u, p = np.asarray(x), np.asarray(u), np.asarray(p)
+                dt = _C16 if (x.dtype.kind == "c" or u.dtype.kind == "c" or p.dtype.kind == "c") else _F8
+                xv, uv, pv = (np.ascontiguousarray(v, dtype=dt) for v in (x, u, p))
+                out = np.empty(n, dt)
+                if xv.ndim == 1 and not self._fr(xv, xv, X0 if dt == _F8 else X0c, uv, pv, imap, out, self.fv,
+                                                 self.iv):
+                    return out
         return np.asarray(self.model.rhs_python(list(x), dict(zip(self.control_names, u)),
                                                 dict(zip(self.param_names, p)), order))
 
     def _order_columns(self, order: int, x, u, p, dirs) -> np.ndarray:
         om = self.order_map(order)
         names = self.model.state_names(order)
-        x, u, p = (np.ascontiguousarray(np.real(v), dtype=float) for v in (x, u, p))
         if om is not None and self.ensure():
-            _, xmap, cfg, X0 = om
-            imap = self._imap(xmap)
-            imap[0] = cfg
-            d = xmap if dirs is None else dirs
-            out = np.empty((len(names), d.size))
-            if not self._jr(x, x[:1], X0, u, p, imap, d, out, self.fv, self.iv):
-                return out
+            self.f_order(order, x, u, p) if order not in self._fast_orders else None
+            n, imap, X0, _ = self._fast_orders[order]
+            d = om[1] if dirs is None else dirs
+            out = np.empty((n, d.size))
+            try:
+                if not self._jr(x, x, X0, u, p, imap, d, out, self.fv, self.iv):
+                    return out
+            except TypeError:
+                x, u, p = (np.ascontiguousarray(np.real(v), dtype=float) for v in (x, u, p))
+                if not self._jr(x, x, X0, u, p, imap, d, out, self.fv, self.iv):
+                    return out
+        x, u, p = (np.ascontiguousarray(np.real(v), dtype=float) for v in (x, u, p))
         cols = []
         for j in (range(len(names)) if dirs is None else dirs):
             xc, uc, pc = x.astype(complex), u.astype(complex), p.astype(complex)
