@@ -3,7 +3,10 @@ side by side in one process: one f and one exact Jacobian per call, min / median
 
 Run: `OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_aircraft.py [--repeat 7] [--number 2000]`.
 The F-4 is `Aircraft.from_config(order=8)` (compiled backend), f and jac_x at the state of
-benchmarks/bench_model.py. Each F-16 model is timed at a state inside its tables three ways: the 13-state
+benchmarks/bench_model.py. The F-4 definition (`f4`, the same model in the aircraft format) is timed at
+that state and those controls at its declared order 8: the vector API (`FlightModel.compiled.f_order` /
+`.jac_x_order`) and the continuation system of `FlightModel.as_system(order=8)` (free stabilator), each
+against the built-in model's f or jac_x, with the goal of at most 1.5 times. Each F-16 model is timed at a state inside its tables three ways: the 13-state
 vector API (`FlightModel.compiled.f` / `.jac_x`, 13 x 13), the reduced continuation system of
 `FlightModel.as_system` (8 states + power, free elevator: `system.f` / `system.dfdx`), and the Python path
 `FlightModel.rhs_python` for reference. The rounds of the models alternate, so that a change of the
@@ -67,6 +70,27 @@ def f4_case():
     return {"f": lambda: ac.f(x, u), "jac_x": lambda: ac.jac_x(x, u)}
 
 
+def f4_definition_case():
+    m = FlightModel(load("f4"))
+    if m.compiled is None or not m.compiled.ensure():
+        raise SystemExit(f"f4: no compiled kernel ({m.compiled.note if m.compiled else m.compiled_note})")
+    ca = m.compiled
+    ac = Aircraft.from_config(order=8)
+    x = ac.default_state(15 * DEG)
+    x[0], x[2], x[4] = 0.1, -0.05, 2 * DEG
+    u = ac.controls({"delta_stab": -8 * DEG})
+    if tuple(m.state_names(8)) != tuple(ac.state_names) or ca.control_names != ("delta_stab", "delta_a", "delta_r",
+                                                                               "thrust", "delta_tv"):
+        raise SystemExit("f4: the definition's order 8 is not the built-in model's")
+    p = np.array([m.params()[k] for k in ca.param_names])
+    sysm = m.as_system("delta_stab", controls=dict(zip(ca.control_names, u)), order=8)
+    par = u[:1].copy()
+    dev = max(float(np.max(np.abs(ca.f_order(8, x, u, p) - ac.f(x, u)))),
+              float(np.max(np.abs(ca.jac_x_order(8, x, u, p) - ac.jac_x(x, u)))))
+    return {"f": lambda: ca.f_order(8, x, u, p), "jac_x": lambda: ca.jac_x_order(8, x, u, p),
+            "system f": lambda: sysm.f(x, par), "system dfdx": lambda: sysm.dfdx(x, par)}, dev
+
+
 def f16_case(name: str):
     m = FlightModel(load(name))
     if m.compiled is None:
@@ -102,6 +126,8 @@ def main(argv=None) -> None:
     a = ap.parse_args(argv)
     cases = {"F-4 (order 8)": f4_case()}
     sizes = {"F-4 (order 8)": 8}
+    cases["f4 definition (order 8)"], f4_dev = f4_definition_case()
+    sizes["f4 definition (order 8)"] = 8
     for name in ("f16-lofi", "f16-hifi"):
         cases[name], sizes[name] = f16_case(name)
     times = {(c, k): [] for c, fns in cases.items() for k in fns}
@@ -127,14 +153,20 @@ def main(argv=None) -> None:
     print("| --- | --- | ---: | ---: | --- |")
     for (c, k), (mn, md) in stat.items():
         ref = f4f if k in ("f", "system f", "Python rhs") else f4j
-        shape = {"jac_x": f" ({sizes[c] if c.startswith('F-4') else 13}^2)",
+        shape = {"jac_x": f" ({13 if c.startswith('f16') else sizes[c]}^2)",
                  "system dfdx": f" ({sizes[c]}^2)"}.get(k, "")
         ratio = "" if c.startswith("F-4") else f"{mn / ref[0]:.2f} / {md / ref[1]:.2f}"
         print(f"| {c} | {k}{shape} | {mn:.2f} | {md:.2f} | {ratio} |")
+    worst = max(stat[("f4 definition (order 8)", k)][i] / (f4f if k in ("f", "system f") else f4j)[i]
+                for k in ("f", "jac_x", "system f", "system dfdx") for i in (0, 1))
+    print(f"| goal: f4 definition at order 8 within 1.5x of the built-in F-4 (f, jac_x, system f, system dfdx) "
+          f"| largest ratio {worst:.2f} | | | {'met' if worst <= 1.5 else 'NOT met'} |")
+    print(f"\nThe f4 definition at order 8 and the built-in F-4 at the timed state: f and jac_x differ by at most "
+          f"{f4_dev:.1e} (absolute).")
     if not a.no_compile_cost:
         print()
         with tempfile.TemporaryDirectory() as d:
-            for name in ("f16-lofi", "f16-hifi"):
+            for name in ("f4", "f16-lofi", "f16-hifi"):
                 cold = first_call(name, d)
                 warm = first_call(name, d)
                 print(f"- {name}: definition loaded in {warm[0]:.2f} s; then FlightModel, kernel and a first f, "

@@ -122,3 +122,35 @@ def test_outside_the_tables_raises_as_the_python_path(model):
         model.rhs_python(list(x), model.controls(), model.params(), 8)
     with pytest.raises(type(slow.value)):
         model.rhs(x, model.controls(), model.params(), order=8)
+
+
+def test_alphadot_force_terms_and_a_constant_lag_time_compile(tmp_path):
+    """A variant of f4 with alpha-dot terms in CL, CD and CY (alpha-dot solved from the alpha equation) and the
+    actuator's time constant written as a time: compiled, and equal to the Python path at orders 8 and 10."""
+    src = load("f4").path
+    data = (src / "../../f4j").resolve()
+    text = (src / "aircraft.yaml").read_text(encoding="utf-8").replace("../../f4j/", f"{data}/")
+    text = text.replace("CL: [CL_0,", "CL: [{constant: 3.0, times: [alphadot_hat]}, "
+                                      "{table: CL_q, constant: 0.02, times: [alphadot/1rad/s]}, CL_0,")
+    text = text.replace("CD: [CD_0,", "CD: [{constant: 0.5, times: [alphadot_hat]}, CD_0,")
+    text = text.replace("CY: [", "CY: [{constant: 0.1, times: [alphadot_hat]}, ")
+    text = text.replace("tau: actuator_tau", "tau: 0.04 s")
+    (tmp_path / "f4v").mkdir()
+    (tmp_path / "f4v" / "aircraft.yaml").write_text(text, encoding="utf-8")
+    m = FlightModel(load(str(tmp_path / "f4v")))
+    assert m.alphadot_forces
+    assert m.compiled is not None and m.compiled.ensure(), m.compiled.note
+    ca = m.compiled
+    for order in (8, 10):
+        for x, c, p in _points(m, order, n=15, seed=5):
+            u, pv = _vec(m, c, p)
+            ref = np.asarray(m.rhs_python(list(x), c, p, order))
+            assert _close(ca.f_order(order, x, u, pv), ref)
+            Jx = complex_step_jacobian(lambda z, c=c, p=p: np.asarray(m.rhs_python(list(z), c, p, order)), x)
+            assert _close(ca.jac_x_order(order, x, u, pv), Jx)
+        assert abs(ca.f_order(order, x, u, pv)[3] - model_free_alpha_dot(x, c, p, order)) > 1e-9
+
+
+def model_free_alpha_dot(x, c, p, order):
+    """alpha-dot of the unmodified f4 (the alpha-dot terms do act)."""
+    return FlightModel(load("f4"), compiled=False).rhs_python(list(x), c, p, order)[3]
