@@ -1529,13 +1529,16 @@ class CompiledAircraft:
         om = self.order_map(order)
         if om is None:
             return None
-        names, xmap, cfg, _ = om
+        _, xmap, cfg, _ = om
+        return self._reduced(xmap, cfg, self.template(vals), free, controls, params, fallback)
+
+    def _reduced(self, xmap, cfg: int, X0, free: str, controls: dict, params: dict, fallback):
+        """(f, jac_x, jac_p) over the entries xmap of the kernel's state vector, the others at X0."""
         try:
             U0 = np.array([controls[c] for c in self.control_names], dtype=float)
             P0 = np.array([params[k] for k in self.param_names], dtype=float)
         except (KeyError, TypeError, ValueError):
             return None
-        X0 = self.template(vals)
         free_dir = 100 + self.control_names.index(free) if free in self.control_names else \
             200 + self.param_names.index(free)
         imap = self._imap(xmap, free_dir)
@@ -1720,74 +1723,8 @@ class CompiledAircraft:
     def system(self, idx, order: int, free: str, controls: dict, params: dict, h: float, fallback):
         """(f, jac_x, jac_p) of `FlightModel.as_system`: the states `idx` of `STATES` free, the altitude held
         at h, `free` a control or a parameter; `fallback` is the Python f the kernel defers to."""
-        try:
-            U0 = np.array([controls[c] for c in self.control_names], dtype=float)
-            P0 = np.array([params[k] for k in self.param_names], dtype=float)
-        except (KeyError, TypeError, ValueError):
-            return None
-        X0 = np.zeros(order)
-        X0[STATES.index("h")] = h
-        if free in self.control_names:
-            fkind, fidx = 0, self.control_names.index(free)
-        else:
-            fkind, fidx = 1, self.param_names.index(free)
-        xmap = np.array(idx, dtype=np.int64)
-        rows = xmap
-        nx = xmap.size
-        fv, iv = self.fv, self.iv
-        free_dir = (100 if fkind == 0 else 200) + fidx
-        dirs_x, dirs_p = xmap.copy(), np.array([free_dir], dtype=np.int64)
-        C0 = (X0.astype(complex), U0.astype(complex), P0.astype(complex))
-
-        def full(x, par, real: bool):
-            """X, U, P of a reduced state and free parameter, or None for input the kernels do not take."""
-            if type(x) is np.ndarray and type(par) is np.ndarray and x.dtype == _F8 and par.dtype == _F8 \
-                    and x.shape == (nx,) and par.ndim == 1 and par.size:
-                X, U, P = X0.copy(), U0.copy(), P0.copy()       # the common case, quickly
-                X[xmap] = x
-                (U if fkind == 0 else P)[fidx] = par[0]
-                return X, U, P
-            x, par = np.asarray(x), np.asarray(par)
-            cplx = not real and (x.dtype.kind == "c" or par.dtype.kind == "c")
-            if real:
-                x, par = np.real(x), np.real(par)
-            if x.shape != (nx,) or par.ndim != 1 or par.size < 1 or x.dtype.kind not in "fciub" \
-                    or par.dtype.kind not in "fciub":
-                return None
-            X, U, P = (a.copy() for a in C0) if cplx else (X0.copy(), U0.copy(), P0.copy())
-            X[xmap] = x
-            (U if fkind == 0 else P)[fidx] = par[0]
-            return X, U, P
-
-        def f(x, par):
-            if self.mod is None and not self._tick():
-                return fallback(x, par)
-            v = full(x, par, False)
-            if v is None:
-                return fallback(x, par)
-            X, U, P = v
-            out = np.empty(order, X.dtype)
-            if self._f(X, U, P, out, fv, iv):
-                return fallback(x, par)
-            return out[xmap]
-
-        def jac(x, par, dirs):
-            if self.mod is None and not self._tick():
-                x, par = np.asarray(x, dtype=float), np.asarray(par, dtype=float)
-                if dirs is dirs_p:
-                    return complex_step_jacobian(lambda z: fallback(x.astype(complex), z), par)[:, :1]
-                return complex_step_jacobian(lambda z: fallback(z, par.astype(complex)), x)
-            v = full(x, par, True)
-            if v is None:
-                raise ValueError(f"x must have {nx} entries and par at least one")
-            X, U, P = v
-            out = np.empty((nx, dirs.size))
-            if self._jac(X, U, P, dirs, rows, out, fv, iv):
-                fallback(np.real(x), np.real(par))        # raises where the Python path does
-                raise DataError("the compiled Jacobian could not be evaluated here (a non-finite value)")
-            return out
-
-        return f, (lambda x, par: jac(x, par, dirs_x)), (lambda x, par: jac(x, par, dirs_p))
+        return self._reduced(np.array(idx, dtype=np.int64), 1 if order == 13 else 0, self.template({"h": h}),
+                             free, controls, params, fallback)
 
     # -------------------------------------------------------------- the check against the Python path
     def sample_states(self) -> list[np.ndarray]:
