@@ -146,7 +146,7 @@ def test_alphadot_force_terms_and_a_constant_lag_time_compile(tmp_path):
             u, pv = _vec(m, c, p)
             ref = np.asarray(m.rhs_python(list(x), c, p, order))
             assert _close(ca.f_order(order, x, u, pv), ref)
-            Jx = complex_step_jacobian(lambda z, c=c, p=p: np.asarray(m.rhs_python(list(z), c, p, order)), x)
+            Jx = complex_step_jacobian(lambda z, c=c, p=p, o=order: np.asarray(m.rhs_python(list(z), c, p, o)), x)
             assert _close(ca.jac_x_order(order, x, u, pv), Jx)
         assert abs(ca.f_order(order, x, u, pv)[3] - model_free_alpha_dot(x, c, p, order)) > 1e-9
 

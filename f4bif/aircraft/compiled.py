@@ -2,8 +2,13 @@
 straight-line code, compiled by numba for float64 and complex128, with exact complex-step Jacobians.
 
 `build(model)` writes, for the `FlightModel` it is given, the Python source of one function `point` that
-evaluates the same operations as `FlightModel.rhs_python` in the same order (atmosphere, derived variables,
-every term of every coefficient, moment transfer, engine, equations of motion). The tables are a program
+evaluates the same operations as `FlightModel.rhs_python` in the same order (atmosphere, the extra lag
+states' inputs and the controls they replace, derived variables, the force coefficients and their alpha-dot
+terms in body, stability or wind axes, engine and nozzle, the equations of motion with alpha-dot solved
+from the alpha equation, the moment coefficients at that alpha-dot, moment transfer, the lags). `point`
+takes the 13 states and then the extra states, with `cfg` telling which of power and the extra states are
+carried: the entries `f` and `jac` serve the 12 and 13 states, `fr` and `jr` a declared order (or the
+continuation system of `as_system`), whose states they place into a vector of held values. The tables are a program
 (`iv`) run by the compiled `_stage` ahead of each group of statements that needs them: one interval
 search per variable and grid, one tensor-product evaluation (Horner along each axis, the last axis
 innermost) per table and arguments, over the packed piecewise-polynomial coefficients of `Table.c`. The
