@@ -112,6 +112,24 @@ def hifi_elevator(results: pathlib.Path) -> tuple[list[str], object]:
     return out, res
 
 
+def family_lines(fam, parameter: str, period_digits: int) -> list[str]:
+    """Report lines of one cycle family: orbits, the parameter's range (deg), period, the alpha amplitude, the
+    stable orbits (every Floquet multiplier but the one nearest 1 inside the unit circle), the stop reason and
+    the family's special points."""
+    names = list(fam.state_names)
+    de = np.degrees(fam.parameter)
+    amp = np.degrees(fam.state_max[:, names.index("alpha")] - fam.state_min[:, names.index("alpha")])
+    stab = [bool(np.all(np.abs(np.delete(m, np.argmin(np.abs(m - 1.0)))) < 1.0)) for m in fam.multipliers]
+    d = period_digits
+    out = [f"* {fam.id}: {fam.n_points} orbits, {parameter} {de.min():.4g} ... {de.max():.4g} deg, period "
+           f"{fam.period.min():.{d}f} ... {fam.period.max():.{d}f} s, alpha amplitude (max - min) up to "
+           f"{amp.max():.2f} deg, {sum(stab)} orbits stable (every Floquet multiplier but the one nearest "
+           f"1 inside the unit circle); stopped: {fam.stop_reason}"]
+    for sp in fam.special_points:
+        out.append(f"  * {sp.type.value} at {parameter} {np.degrees(sp.parameter[fam.parameter_name]):.4g} deg")
+    return out
+
+
 def hifi_periodic(results: pathlib.Path, eq_h5: pathlib.Path) -> list[str]:
     case = _case_reading("f16_hifi_periodic.yaml", {"../results/f16_hifi_elevator.h5": str(eq_h5)})
     res = run_periodic(case, output=str(results / "f16_hifi_periodic.h5"))
@@ -123,16 +141,7 @@ def hifi_periodic(results: pathlib.Path, eq_h5: pathlib.Path) -> list[str]:
            f"{_deg('alpha', hb.state[names.index('alpha')]):.4g} deg, omega {hb.data.get('frequency', float('nan')):.3g} "
            f"rad/s), collocation {case.periodic.options.ntst} x {case.periodic.options.ncol}, {res.runtime_s:.0f} s.", ""]
     for fam in res.periodic:
-        fn = list(fam.state_names)
-        de = np.degrees(fam.parameter)
-        amp = np.degrees(fam.state_max[:, fn.index("alpha")] - fam.state_min[:, fn.index("alpha")])
-        stab = [bool(np.all(np.abs(np.delete(m, np.argmin(np.abs(m - 1.0)))) < 1.0)) for m in fam.multipliers]
-        out.append(f"* {fam.id}: {fam.n_points} orbits, delta_h {de.min():.4g} ... {de.max():.4g} deg, period "
-                   f"{fam.period.min():.2f} ... {fam.period.max():.2f} s, alpha amplitude (max - min) up to "
-                   f"{amp.max():.2f} deg, {sum(stab)} orbits stable (every Floquet multiplier but the one nearest "
-                   f"1 inside the unit circle); stopped: {fam.stop_reason}")
-        for sp in fam.special_points:
-            out.append(f"  * {sp.type.value} at delta_h {np.degrees(sp.parameter[fam.parameter_name]):.4g} deg")
+        out += family_lines(fam, "delta_h", period_digits=2)
     out += ["", "Plots (filled circles stable cycles, open circles unstable): "
             + ", ".join(f"`{pathlib.Path(q).name}`" for q in res.plot_paths), ""]
     return out

@@ -187,16 +187,7 @@ def periodic(results: pathlib.Path, eq_h5: pathlib.Path) -> list[str]:
            f"main branch), collocation {case.periodic.options.ntst} x {case.periodic.options.ncol}, "
            f"{res.runtime_s:.0f} s.", ""]
     for fam in res.periodic:
-        names = list(fam.state_names)
-        de = np.degrees(fam.parameter)
-        amp = np.degrees(fam.state_max[:, names.index("alpha")] - fam.state_min[:, names.index("alpha")])
-        stab = [bool(np.all(np.abs(np.delete(m, np.argmin(np.abs(m - 1.0)))) < 1.0)) for m in fam.multipliers]
-        out.append(f"* {fam.id}: {fam.n_points} orbits, delta_e {de.min():.4g} ... {de.max():.4g} deg, period "
-                   f"{fam.period.min():.3f} ... {fam.period.max():.3f} s, alpha amplitude (max - min) up to "
-                   f"{amp.max():.2f} deg, {sum(stab)} orbits stable (every Floquet multiplier but the "
-                   f"one nearest 1 inside the unit circle); stopped: {fam.stop_reason}")
-        for sp in fam.special_points:
-            out.append(f"  * {sp.type.value} at delta_e {np.degrees(sp.parameter[fam.parameter_name]):.4g} deg")
+        out += f16_hifi.family_lines(fam, "delta_e", period_digits=3)
     out += ["", "Plots: " + ", ".join(f"`{pathlib.Path(q).name}`" for q in res.plot_paths), ""]
     return out
 
