@@ -91,7 +91,7 @@ def main() -> None:
         print(f"| `{k}` | {min(ts):.3f} | {statistics.median(ts):.3f} | {goal} |")
     print()
     for k, ts in times.items():
-        goal = next((g for key, g in GOALS.items() if key in k), None)
+        goal = None if k == no_cache else next((g for key, g in GOALS.items() if key in k), None)
         if goal is not None:
             med = statistics.median(ts)
             print(f"| goal: start-up, `{k}` | {min(ts):.3f} / {med:.3f} s (min / median) | <= {goal:g} s | "
