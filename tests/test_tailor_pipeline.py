@@ -128,6 +128,12 @@ def test_cli_tailor_and_bad_input(tmp_path):
                       .replace("results/fig7_tailor_schedule.csv", str(tmp_path / "s.csv")))
     r = runner.invoke(main, ["tailor", str(strict), "-o", str(tmp_path / "t.h5"), "--no-plots"])
     assert r.exit_code == 2 and "exceeds its travel ±15" in r.output and "alpha from" in r.output
+    short = tmp_path / "short.yaml"             # a swap that cannot reach tailor.max in its steps: one line
+    short.write_text(case.read_text().replace("max_steps: 600", "max_steps: 3")
+                     .replace("results/fig7_tailor_schedule.csv", str(tmp_path / "s2.csv")))
+    r = runner.invoke(main, ["tailor", str(short), "-o", str(tmp_path / "t2.h5"), "--no-plots"])
+    assert r.exit_code == 2 and "tailor.max" in r.output and "stopped at" in r.output, r.output
+    assert len(r.output.strip().splitlines()) == 1 and not (tmp_path / "t2.h5").exists()
 
 
 def test_two_parameter_hopf_curve_of_the_aircraft(results):

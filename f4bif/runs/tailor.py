@@ -35,7 +35,7 @@ from f4bif.tailoring.modal import ControlSensitivity, ModalReport, modal_at_poin
 from f4bif.tailoring.placement import drag_eigenvalue
 from f4bif.tailoring.schedule import Schedule, ScheduleTravelError
 from f4bif.tailoring.scheduled import scheduled_system
-from f4bif.tailoring.swap import compute_schedule
+from f4bif.tailoring.swap import SwapStopped, compute_schedule
 
 log = logging.getLogger("f4bif.tailor")
 
@@ -153,6 +153,13 @@ def run_tailor(case: Case, *, output: str | None = None, schedule_csv: str | Non
                                      branch_id="schedule", grid=tl.grid, margin=tl.margin)
     except ValueError as err:
         raise CaseError(str(err), file=case.path, key="tailor") from None
+    except SwapStopped as err:
+        u = units.display_unit(tl.state)
+        what = str(err) if err.reached is None else (
+            f"the swapped continuation in {tl.state} stopped at {units.to_display(tl.state, err.reached):.4g} {u} "
+            f"before {units.to_display(tl.state, err.target):.4g} {u} ({err.reason}; more continuation.max_steps "
+            f"or a smaller tailor.max)")
+        raise CaseError(what, file=case.path, key="tailor.max", value=units.to_display(tl.state, tl.max)) from None
     sched.meta.update({f"{k}_{units.display_unit(k) or 'si'}".replace("/", "_per_"): float(units.to_display(k, u0[j]))
                        for j, k in enumerate(system.par_names) if k != tl.control})
     sched.meta["source_case"] = case.name

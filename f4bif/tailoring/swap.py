@@ -14,6 +14,18 @@ from f4bif.continuation.system import ODESystem
 from .schedule import Schedule
 
 
+
+class SwapStopped(RuntimeError):
+    """The swapped continuation did not reach the end of the state range asked for, or a grid point of the
+    schedule has no equilibrium of the swapped system (internal units in the message). `reached` and `target`
+    (internal units) and `reason` (the continuation's stop reason) are set where the continuation stopped."""
+
+    def __init__(self, message: str, reached: float | None = None, target: float | None = None,
+                 reason: str | None = None):
+        super().__init__(message)
+        self.reached, self.target, self.reason = reached, target, reason
+
+
 def _index(names, key, what: str) -> int:
     """Position of `key` (name or integer index) in `names`, with an error naming the offending value."""
     names = list(names)
@@ -144,7 +156,7 @@ def compute_schedule(system: ODESystem, x0, par0, state, control, lo: float, hi:
     *original* system with the control frozen at its scheduled value (the physically meaningful ones);
     `extra['swap_max_re']` keeps the largest real part of the swapped system's eigenvalues. The schedule
     starts at x0[state] (the original system applies below it). Raises ValueError when the curve turns
-    back in the state (the control is then not a function of the state) and RuntimeError when the
+    back in the state (the control is then not a function of the state) and SwapStopped when the
     continuation does not reach `hi` (its stop reason is quoted).
 
     With `grid` (state spacing, internal units) the breakpoints are a uniform grid from
@@ -170,8 +182,8 @@ def compute_schedule(system: ODESystem, x0, par0, state, control, lo: float, hi:
                               branch_id=branch_id)
     xi = br.parameter
     if xi.size < 2 or xi.max() < hi - 1e-9 * (1 + abs(hi)):
-        raise RuntimeError(f"the swapped continuation in {state} stopped at {xi.max():g} before {hi:g}: "
-                           f"{br.stop_reason}")
+        raise SwapStopped(f"the swapped continuation in {state} stopped at {xi.max():g} before {hi:g}: "
+                          f"{br.stop_reason}", reached=float(xi.max()), target=float(hi), reason=br.stop_reason)
     d = np.diff(xi)
     keep = np.concatenate([[True], np.abs(d) > 1e-12 * (1 + np.abs(xi[1:]))])
     xi, Y = xi[keep], br.states[keep]
@@ -215,6 +227,6 @@ def _exact_grid(s: Swap, q0, xi, Y, a: float, b: float, h: float, options):
         q = np.concatenate([[v], q0[1:]])
         ok, y = newton_fixed_par(s.system, y0, q, options.newton_tol, 4 * options.newton_max_iter)
         if not ok:
-            raise RuntimeError(f"no equilibrium of the swapped system at {s.state_name} = {v:g} (grid point)")
+            raise SwapStopped(f"no equilibrium of the swapped system at {s.state_name} = {v:g} (grid point)")
         out[j] = y[s.state_index]
     return g, out
