@@ -270,7 +270,7 @@ def test_signal_during_hdf5_write_stops_cleanly(sig, code, toy, write_case, tmp_
     real = hdf5._write_branch
 
     def signalled(root, b):
-        os.kill(os.getpid(), sig)        # arrives in the middle of the h5py write
+        signal.raise_signal(sig)         # to this thread (not to a helper thread), in the middle of the write
         real(root, b)
 
     monkeypatch.setattr(hdf5, "_write_branch", signalled)
