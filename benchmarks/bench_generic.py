@@ -12,7 +12,6 @@ the compiled one. Prints a Markdown section with `| goal: ... |` rows.
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import sys
 import time
@@ -32,20 +31,9 @@ from f4bif.continuation.options import ContinuationOptions  # noqa: E402
 from f4bif.periodic.continue_ import continue_periodic  # noqa: E402
 from f4bif.periodic.options import PeriodicOptions  # noqa: E402
 from support.auto_problems import AB, LORENZ, fortran_source  # noqa: E402
+from support.compiled_problems import EXPRESSIONS, FUNCTIONS  # noqa: E402
 
 GOAL = 2.0
-
-
-def _ab(x, p, out):
-    e = math.exp(x[1])
-    out[0] = -x[0] + p[0] * (1 - x[0]) * e
-    out[1] = -x[1] + p[0] * p[1] * (1 - x[0]) * e - p[2] * x[1]
-
-
-def _lorenz(x, p, out):
-    out[0] = p[0] * (x[1] - x[0])
-    out[1] = p[1] * x[0] - x[1] - x[0] * x[2]
-    out[2] = x[0] * x[1] - p[2] * x[2]
 
 
 def systems(pb, f, exprs) -> dict:
@@ -186,8 +174,8 @@ def main(argv=None) -> int:
         print("AUTO-07p not available: nothing to compare")
         return 0
     load0 = os.getloadavg()
-    ab_sys = systems(AB, _ab, ["-u1 + D*(1 - u1)*exp(u2)", "-u2 + D*B*(1 - u1)*exp(u2) - beta*u2"])
-    lor_sys = systems(LORENZ, _lorenz, ["sigma*(y - x)", "rho*x - y - x*z", "x*y - beta*z"])
+    ab_sys = systems(AB, FUNCTIONS["ab"][0], EXPRESSIONS["ab"][0])
+    lor_sys = systems(LORENZ, FUNCTIONS["lorenz"][0], EXPRESSIONS["lorenz"][0])
     with AutoSession("ab", AB.source()) as s:
         ab_eq = bench_ab_equilibria(s, ab_sys, a.repeat)
         ab_c2 = bench_ab_codim2(s, ab_sys, a.repeat)

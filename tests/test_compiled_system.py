@@ -3,8 +3,6 @@ Jacobians as the Python `ODESystem`, and the AUTO-07p cross-checks pass for them
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import pytest
 
@@ -13,34 +11,12 @@ from f4bif.continuation.equilibria import continue_equilibrium
 from f4bif.continuation.options import ContinuationOptions
 from f4bif.auto07p.runner import auto_available
 from support.auto_problems import AB, LORENZ, ROSSLER
+from support.compiled_problems import EXPRESSIONS, FUNCTIONS
+from support.compiled_problems import ab as _ab
 
 sympy = pytest.importorskip("sympy")
 
 
-def _ab(x, p, out):
-    e = math.exp(x[1])                      # math: compiled for complex numbers with numpy's exp
-    out[0] = -x[0] + p[0] * (1 - x[0]) * e
-    out[1] = -x[1] + p[0] * p[1] * (1 - x[0]) * e - p[2] * x[1]
-
-
-def _lorenz(x, p, out):
-    out[0] = p[0] * (x[1] - x[0])
-    out[1] = p[1] * x[0] - x[1] - x[0] * x[2]
-    out[2] = x[0] * x[1] - p[2] * x[2]
-
-
-def _rossler(x, p, out):
-    out[0] = -x[1] - x[2]
-    out[1] = x[0] + p[0] * x[1]
-    out[2] = p[1] + x[2] * (x[0] - p[2])
-
-
-EXPRESSIONS = {
-    "ab": (["-u1 + D*(1 - u1)*exp(u2)", "-u2 + D*B*(1 - u1)*exp(u2) - beta*u2"], AB),
-    "lorenz": (["sigma*(y - x)", "rho*x - y - x*z", "x*y - beta*z"], LORENZ),
-    "rossler": (["-y - z", "x + a*y", "b + z*(x - c)"], ROSSLER),
-}
-FUNCTIONS = {"ab": (_ab, AB), "lorenz": (_lorenz, LORENZ), "rossler": (_rossler, ROSSLER)}
 _BUILT: dict = {}
 
 
