@@ -47,6 +47,18 @@ def _states(b, k: int) -> dict:
     return {n: _deg(n, b.states[k, i]) for i, n in enumerate(names)}
 
 
+def hopf_note(sp) -> str:
+    """The notes column of a special point: a Hopf point's frequency, period and first Lyapunov coefficient."""
+    note = ""
+    if sp.type == PointType.HB:
+        om, l1 = sp.data.get("frequency"), sp.data.get("lyapunov")
+        if om is not None:
+            note = f"omega {om:.3g} rad/s (period {2 * np.pi / om:.3g} s)"
+        if l1 is not None:
+            note += f", l1 {l1:.3g} ({'sub' if l1 > 0 else 'super'}critical)"
+    return note
+
+
 def sp_table(branches, par: str) -> list[str]:
     """Markdown table of the special points of `branches` (display units)."""
     out = [f"| branch | type | {par} deg | alpha deg | V m/s | beta deg | phi deg | p deg/s | r deg/s | stable "
@@ -56,13 +68,7 @@ def sp_table(branches, par: str) -> list[str]:
         for sp in sorted(b.special_points, key=lambda s: s.index):
             v = {n: _deg(n, sp.state[names.index(n)]) for n in ("alpha", "V", "beta", "phi", "p", "r")}
             v = {n: (0.0 if abs(val) < 1e-9 else val) for n, val in v.items()}
-            note = ""
-            if sp.type == PointType.HB:
-                om, l1 = sp.data.get("frequency"), sp.data.get("lyapunov")
-                if om is not None:
-                    note = f"omega {om:.3g} rad/s (period {2 * np.pi / om:.3g} s)"
-                if l1 is not None:
-                    note += f", l1 {l1:.3g} ({'sub' if l1 > 0 else 'super'}critical)"
+            note = hopf_note(sp)
             k = sp.index
             st = b.stable
             around = (f"{'s' if st[max(k - 1, 0)] else 'u'}/{'s' if st[min(k + 1, b.n_points - 1)] else 'u'}"

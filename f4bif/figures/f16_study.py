@@ -135,13 +135,7 @@ def _sp_lines(branches) -> list[str]:
             x = sp.state
             v = {n: float(units.to_display(n, x[names.index(n)])) for n in ("alpha", "V", "beta", "p", "r")}
             v = {n: (0.0 if abs(val) < 1e-9 else val) for n, val in v.items()}
-            note = ""
-            if sp.type == PointType.HB:
-                om, l1 = sp.data.get("frequency"), sp.data.get("lyapunov")
-                if om is not None:
-                    note = f"omega {om:.3g} rad/s (period {2 * np.pi / om:.3g} s)"
-                if l1 is not None:
-                    note += f", l1 {l1:.3g} ({'sub' if l1 > 0 else 'super'}critical)"
+            note = f16_hifi.hopf_note(sp)
             de = float(units.to_display(b.parameter_name, sp.parameter[b.parameter_name]))
             out.append(f"| {b.id} | {sp.type.value} | {de:.4g} | {v['alpha']:.4g} | {v['V']:.4g} | "
                        f"{v['beta']:.3g} | {v['p']:.3g} | {v['r']:.3g} | {note} |")
