@@ -11,6 +11,7 @@ import pytest
 from f4bif.aircraft import FlightModel, load
 from f4bif.continuation.system import complex_step_jacobian
 from f4bif.model import Aircraft
+from support.f4_points import random_state
 
 D = np.pi / 180
 ORDERS = (8, 5, 7, 10)
@@ -31,10 +32,7 @@ def _points(m: FlightModel, order: int, n: int = N_STATES, seed: int = 0):
     rng = np.random.default_rng(seed + order)
     out = []
     for _ in range(n):
-        x = {"p": rng.uniform(-2, 2), "q": rng.uniform(-1, 1), "r": rng.uniform(-1, 1),
-             "alpha": rng.uniform(-89, 109) * D, "beta": rng.uniform(-29.5, 29.5) * D, "V": rng.uniform(40, 300),
-             "phi": rng.uniform(-3, 3), "theta": rng.uniform(-1.4, 1.4), "r_washout": rng.uniform(-1, 1),
-             "delta_r_act": rng.uniform(-0.5, 0.5)}
+        x = random_state(rng)
         c = {n_: rng.uniform(*ct.travel) for n_, ct in m.d.controls.items()}
         p = m.params({"xcg": rng.uniform(-0.05, 0.05), "yaw_rate_gain": rng.uniform(0, 2),
                       "washout_tau": rng.uniform(0.5, 2), "actuator_tau": rng.uniform(0.02, 0.1)})

@@ -26,6 +26,7 @@ from f4bif.facts import CONTROL_NAMES
 from f4bif.io.case import load_case
 from f4bif.model.aircraft import DATA_DIR, Aircraft, read_aircraft_yaml
 from f4bif.runs import build
+from support.f4_points import random_state
 
 ROOT = Path(__file__).resolve().parents[1]
 D = np.pi / 180
@@ -46,10 +47,7 @@ def _random_points(n: int, seed: int):
     rng = np.random.default_rng(seed)
     out = []
     for _ in range(n):
-        x = {"p": rng.uniform(-2, 2), "q": rng.uniform(-1, 1), "r": rng.uniform(-1, 1),
-             "alpha": rng.uniform(-89, 109) * D, "beta": rng.uniform(-29.5, 29.5) * D, "V": rng.uniform(40, 300),
-             "phi": rng.uniform(-3, 3), "theta": rng.uniform(-1.4, 1.4), "r_washout": rng.uniform(-1, 1),
-             "delta_r_act": rng.uniform(-0.5, 0.5)}
+        x = random_state(rng)
         u = np.array([rng.uniform(-21, 9) * D, rng.uniform(-30, 30) * D, rng.uniform(-30, 30) * D,
                       rng.uniform(0, 160000), rng.uniform(-22, 22) * D])
         out.append((x, u))
