@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from f4bif import units
-from f4bif.model.aero import ONE_D
 from f4bif.model.equations import CONTROL_NAMES, STATE_NAMES
+from f4bif.model.tables import COEFFICIENTS
 
 # AUTO parameters besides the five controls (PAR(1..5)): values f4bif writes in PVLS for output.
 PAR_ALPHA_DEG = 6        # alpha (deg) of the solution (of its first mesh point for cycles)
@@ -54,7 +54,7 @@ def _group_code(k: int, alpha: np.ndarray, c: np.ndarray, names: list[str]) -> t
     """Arrays and evaluation code of one group of 1-D tables sharing an alpha grid."""
     K, m1, nt = c.shape
     data = _array(f"G{k}_X", alpha) + _array(f"G{k}_C", np.transpose(c, (1, 0, 2)))   # [interval][power][table]
-    idx = [ONE_D.index(n) for n in names]
+    idx = [COEFFICIENTS.index(n) for n in names]
     lines = [f"  {{ /* {', '.join(names)} */",
              f"    int i = f4_locate(G{k}_X, {alpha.size}, F4RE(alpha));",
              f"    F4R d = alpha - G{k}_X[i];",
@@ -70,22 +70,29 @@ def _group_code(k: int, alpha: np.ndarray, c: np.ndarray, names: list[str]) -> t
     return data, "\n".join(lines) + "\n"
 
 
-def _cl_beta_code(interp) -> tuple[str, str]:
+# the C name of each second variable of a 2-D table in `f4_rhs`
+_C_VARIABLE = {"beta": "beta", "delta_stab": "ds", "phat": "phat", "rhat": "rhat"}
+
+
+def _table_2d_code(name: str, var: str, interp) -> tuple[str, str]:
+    """Arrays and evaluation code of one 2-D table in (alpha, var)."""
     c = np.asarray(interp.c)                      # (Ks, ms, Kt, mt)
     Ks, ms, Kt, mt = c.shape
-    data = (_array("CLB_XA", interp.xs) + _array("CLB_XB", interp.xt)
-            + _array("CLB_C", np.transpose(c, (1, 3, 0, 2))))                    # [ia][ib][ks][kt]
-    code = f"""  {{ /* Cl_beta(alpha, beta): piecewise polynomial in both variables */
-    int i = f4_locate(CLB_XA, {interp.xs.size}, F4RE(alpha)), j = f4_locate(CLB_XB, {interp.xt.size}, F4RE(beta));
-    F4R da = alpha - CLB_XA[i], db = beta - CLB_XB[j], acc[{Kt}], v;
+    P = f"T2_{name}"
+    data = (_array(f"{P}_XA", interp.xs) + _array(f"{P}_XB", interp.xt)
+            + _array(f"{P}_C", np.transpose(c, (1, 3, 0, 2))))                   # [ia][ib][ks][kt]
+    s = _C_VARIABLE[var]
+    code = f"""  {{ /* {name}(alpha, {var}): piecewise polynomial in both variables */
+    int i = f4_locate({P}_XA, {interp.xs.size}, F4RE(alpha)), j = f4_locate({P}_XB, {interp.xt.size}, F4RE({s}));
+    F4R da = alpha - {P}_XA[i], db = {s} - {P}_XB[j], acc[{Kt}], v;
     int ks, kt;
     for (kt = 0; kt < {Kt}; kt++) {{
-      acc[kt] = CLB_C[i][j][0][kt];
-      for (ks = 1; ks < {Ks}; ks++) acc[kt] = acc[kt] * da + CLB_C[i][j][ks][kt];
+      acc[kt] = {P}_C[i][j][0][kt];
+      for (ks = 1; ks < {Ks}; ks++) acc[kt] = acc[kt] * da + {P}_C[i][j][ks][kt];
     }}
     v = acc[0];
     for (kt = 1; kt < {Kt}; kt++) v = v * db + acc[kt];
-    cl_beta = v;
+    tab[{COEFFICIENTS.index(name)}] = v;
   }}
 """
     return data, code
@@ -137,11 +144,13 @@ def rhs_source(aircraft, free_index: int, scale: float, schedules=()) -> str:
         d, e = _group_code(k, np.asarray(g.alpha), np.asarray(g.c), list(g.names))
         data.append(d)
         evals.append(e)
-    d2, e2 = _cl_beta_code(aero.cl_beta)
+    two_d = [_table_2d_code(n, var, ip) for n, (var, ip) in aero.interpolants_2d.items()]
+    d2 = "".join(d for d, _ in two_d)
+    e2 = "".join(e for _, e in two_d)
     sched = [_schedule_code(j, sc, ac.state_names) for j, sc in enumerate(schedules)]
     d2 += "".join(d for d, _ in sched)
     sched_code = "".join(c for _, c in sched)
-    T = {n: f"tab[{ONE_D.index(n)}]" for n in ONE_D}
+    T = {n: f"tab[{COEFFICIENTS.index(n)}]" for n in COEFFICIENTS}
     names = ac.state_names
     held = ac.fixed_states
     get = []
@@ -167,7 +176,7 @@ static const double F4_MULT[5] = {{{', '.join(_num(v) for v in mult)}}};
 
 void f4_rhs(const F4R *x, const F4R *par, F4R *f)
 {{
-  F4R u[5], pp[5], tab[{len(ONE_D)}], cl_beta = 0.0;
+  F4R u[5], pp[5], tab[{len(COEFFICIENTS)}];
   int k;
 {chr(10).join(get)}
   for (k = 0; k < 5; k++) pp[k] = par[k];
@@ -180,14 +189,14 @@ void f4_rhs(const F4R *x, const F4R *par, F4R *f)
   F4R qbar_s, two_v, phat, qhat, rhat, CL, CD, CY, Cl, Cm_static, Cn, sa, ca, sb, cb, fx, fy, fz;
   F4R xw, yw, zw, alpha_dot, cm, thrust_moment, L, M, N, a_rhs, n_rhs, det;
   F4R p_dot, q_dot, r_dot, beta_dot, v_dot, phi_dot, theta_dot;
-{''.join(evals)}{e2}
+{''.join(evals)}
   qbar_s = 0.5 * rho * V * V * S;
   two_v = 2.0 * V;
   phat = p * b / two_v; qhat = q * c / two_v; rhat = r * b / two_v;
-  CL = {T['CL_0']} + {T['CL_de']} * ds + {T['CL_q']} * qhat;
+{e2}  CL = {T['CL_0']} + {T['CL_de']} * ds + {T['CL_q']} * qhat;
   CD = {T['CD_0']} + {T['CD_de']} * ds;
   CY = {T['CY_beta']} * beta + {T['CY_da']} * da + {T['CY_dr']} * dr + {T['CY_p']} * phat + {T['CY_r']} * rhat;
-  Cl = cl_beta * beta + {T['Cl_da']} * da + {T['Cl_dr']} * dr + {T['Cl_p']} * phat + {T['Cl_r']} * rhat;
+  Cl = {T['Cl_beta']} * beta + {T['Cl_da']} * da + {T['Cl_dr']} * dr + {T['Cl_p']} * phat + {T['Cl_r']} * rhat;
   Cm_static = {T['Cm_0']} + {T['Cm_de']} * ds + {T['Cm_q']} * qhat;
   Cn = {T['Cn_beta']} * beta + {T['Cn_da']} * da + {T['Cn_dr']} * dr + {T['Cn_p']} * phat + {T['Cn_r']} * rhat;
   sa = F4SIN(alpha); ca = F4COS(alpha); sb = F4SIN(beta); cb = F4COS(beta);

@@ -1,4 +1,7 @@
-"""Stability-coefficient build-up: the 24 tables as interpolants, combined into CL, CD, CY, Cl, Cm, Cn."""
+"""Stability-coefficient build-up: the 24 tables as interpolants, combined into CL, CD, CY, Cl, Cm, Cn.
+
+A table is 1-D in alpha or 2-D in alpha and one second variable (`tables.VARIABLES_2D`: beta, delta_stab,
+phat, rhat); the 1-D tables are grouped by alpha grid, each 2-D table is its own interpolant."""
 
 from __future__ import annotations
 
@@ -7,9 +10,7 @@ from functools import cached_property
 import numpy as np
 
 from .interp import Interpolant1D, horner, locate, make_interpolant, make_interpolant_2d, pp_coefficients
-from .tables import COEFFICIENTS, TABLE_2D, AeroTables
-
-ONE_D = tuple(n for n in COEFFICIENTS if n != TABLE_2D)
+from .tables import COEFFICIENTS, VARIABLES_2D, AeroTables
 
 
 class _Group:
@@ -39,18 +40,30 @@ class AeroModel:
     def __init__(self, tables: AeroTables, kind: str = "cubic"):
         self.tables = tables
         self.kind = kind
+        self.tables_2d = tables.tables_2d                  # the 2-D coefficients, COEFFICIENTS order
+        self.tables_1d = tuple(n for n in COEFFICIENTS if n not in self.tables_2d)
         grids: dict[bytes, list[str]] = {}
-        for n in ONE_D:
+        for n in self.tables_1d:
             grids.setdefault(tables[n].alpha.tobytes(), []).append(n)
         self.groups = []
         for names in grids.values():
             a = tables[names[0]].alpha
             vals = np.stack([tables[n].values for n in names], axis=-1)
             self.groups.append(_Group(a, names, vals, kind))
-        t2 = tables[TABLE_2D]
-        self.cl_beta = make_interpolant_2d(t2.alpha, t2.beta, t2.values, kind, ("alpha", "beta"))
+        # name -> (second variable, interpolant in (alpha, that variable))
+        self.interpolants_2d = {}
+        for n in self.tables_2d:
+            t = tables[n]
+            self.interpolants_2d[n] = (t.var, make_interpolant_2d(t.alpha, t.grid, t.values, kind, ("alpha", t.var)))
         self.alpha_range = tables.alpha_range
         self.beta_range = tables.beta_range
+        # second variable -> the interval every 2-D table in it covers ((-inf, inf) when none depends on it)
+        self.variable_ranges = {v: tables.variable_range(v) for v in VARIABLES_2D}
+
+    def variable(self, name: str) -> str | None:
+        """The second variable of table `name` (None for a 1-D table)."""
+        v = self.interpolants_2d.get(name)
+        return None if v is None else v[0]
 
     def interpolant(self, name: str) -> Interpolant1D:
         """A stand-alone interpolant of one 1-D table (plots, checks)."""
@@ -61,23 +74,29 @@ class AeroModel:
         """The exact polynomial pieces used for one table (for exporters to other codes).
 
         1-D: (breakpoints (m+1,), c (K, m)) with value sum_k c[k, i] (alpha - a_i)^(K-1-k) on interval i.
-        Cl_beta: (alpha breakpoints, beta breakpoints, c (Ka, ma, Kb, mb)) with value
-        sum_k sum_l c[k, i, l, j] (alpha - a_i)^(Ka-1-k) (beta - b_j)^(Kb-1-l).
+        2-D in (alpha, s) (s its `variable`): (alpha breakpoints, s breakpoints, c (Ka, ma, Ks, ms)) with value
+        sum_k sum_l c[k, i, l, j] (alpha - a_i)^(Ka-1-k) (s - s_j)^(Ks-1-l).
         """
-        if name == TABLE_2D:
-            return self.cl_beta.xs, self.cl_beta.xt, self.cl_beta.c
+        if name in self.interpolants_2d:
+            ip = self.interpolants_2d[name][1]
+            return ip.xs, ip.xt, ip.c
         for g in self.groups:
             if name in g.names:
                 return g.alpha, g.c[..., g.names.index(name)]
         raise KeyError(f"unknown coefficient {name!r}")
 
-    def coefficients(self, alpha) -> dict:
-        """Every 1-D table at alpha (rad, complex allowed): name -> array shaped like alpha."""
+    def coefficients(self, alpha, **variables) -> dict:
+        """The tables at alpha (rad, complex allowed): name -> array shaped like alpha (broadcast with the
+        second variable for a 2-D table). Every 1-D table; a 2-D table when its second variable is among
+        `variables` (beta, delta_stab, phat, rhat in internal units)."""
         out = {}
         for g in self.groups:
             v = g(alpha)
             for k, n in enumerate(g.names):
                 out[n] = v[..., k]
+        for n, (var, ip) in self.interpolants_2d.items():
+            if var in variables:
+                out[n] = ip(alpha, variables[var])
         return out
 
 
@@ -85,15 +104,15 @@ def build_up(aero: AeroModel, alpha, beta, phat, qhat, rhat, delta_stab, delta_a
     """CL, CD, CY, Cl, Cn and Cm without its alpha-dot term, plus the Cm_adot table value.
 
     Rates are non-dimensional (p b/2V, q c/2V, r b/2V); angles and the deflections delta_stab (stabilator),
-    delta_a (aileron), delta_r (rudder) in radians.
+    delta_a (aileron), delta_r (rudder) in radians. A 2-D table is evaluated at (alpha, its second variable).
     """
-    c = aero.coefficients(alpha)
+    c = aero.coefficients(alpha, beta=beta, delta_stab=delta_stab, phat=phat, rhat=rhat)
     return {
         "CL": c["CL_0"] + c["CL_de"] * delta_stab + c["CL_q"] * qhat,
         "CD": c["CD_0"] + c["CD_de"] * delta_stab,
         "CY": (c["CY_beta"] * beta + c["CY_da"] * delta_a + c["CY_dr"] * delta_r + c["CY_p"] * phat
                + c["CY_r"] * rhat),
-        "Cl": (aero.cl_beta(alpha, beta) * beta + c["Cl_da"] * delta_a + c["Cl_dr"] * delta_r + c["Cl_p"] * phat
+        "Cl": (c["Cl_beta"] * beta + c["Cl_da"] * delta_a + c["Cl_dr"] * delta_r + c["Cl_p"] * phat
                + c["Cl_r"] * rhat),
         "Cm_static": c["Cm_0"] + c["Cm_de"] * delta_stab + c["Cm_q"] * qhat,
         "Cm_adot": c["Cm_adot"],

@@ -5,9 +5,12 @@ operations as `equations.loads` / `equations.f`, written as scalar code and comp
 and complex128, so the complex step stays exact. One compiled call evaluates f on a batch of states, or
 the n (+ chosen control) complex-step columns of the Jacobian at every state of a batch.
 
-Out-of-range input is only flagged by the kernels (nothing is computed then); `CompiledModel` hands such
-input to the numpy reference path, which raises `OutOfTableRange` with the variable and the value exactly
-as that path does.
+Every table is 1-D in alpha or 2-D in alpha and one second variable (beta, delta_stab, phat or rhat);
+the 2-D tables are packed one after the other, each with its offsets and the index of its variable.
+
+Out-of-range input (alpha, beta or the second variable of a 2-D table outside its grid) is only flagged
+by the kernels (nothing is computed then); `CompiledModel` hands such input to the numpy reference path,
+which raises `OutOfTableRange` with the variable and the value exactly as that path does.
 
 Built on the same point evaluation: the corrector step of an equilibrium branch (`corrector_step`,
 `corrector_run`), the damped Newton of branch discovery (`damped_newton`), and the closed loop of a
@@ -32,15 +35,17 @@ from f4bif.facts import CONTROL_NAMES, SAS_STATE_NAMES, STATE_NAMES
 
 from f4bif.continuation import curve
 
-from .tables import COEFFICIENTS, TABLE_2D
+from .tables import COEFFICIENTS, VARIABLE_INDEX, VARIABLES_2D
 
 H = 1e-30
-ONE_D = tuple(n for n in COEFFICIENTS if n != TABLE_2D)
 AVAILABLE = njit is not None
 
 N_X8 = len(STATE_NAMES)       # the 8 rigid-body states
 N_U = len(CONTROL_NAMES)      # the 5 controls
-N_1D = len(ONE_D)             # the 23 one-dimensional tables (all but Cl_beta)
+N_COEF = len(COEFFICIENTS)    # the 24 tables
+N_VAR = len(VARIABLES_2D)     # the second variables a 2-D table may have
+# the index of each second variable (`tables.VARIABLE_INDEX`)
+V_BETA, V_STAB, V_PHAT, V_RHAT = (VARIABLE_INDEX[v] for v in ("beta", "delta_stab", "phat", "rhat"))
 
 # index of each rigid-body state in the 8 states [p, q, r, alpha, beta, V, phi, theta] (and of its derivative)
 X8_P, X8_Q, X8_R, X8_ALPHA, X8_BETA, X8_V, X8_PHI, X8_THETA = (
@@ -57,40 +62,50 @@ U_STAB, U_AIL, U_RUD, U_THRUST, U_TV = (
 N_PRM = P_SAS + 1
 
 # the float array `fv`: prm first (so the P_* are fv indices too), the held values of the 8 states (0 where
-# free), the alpha and beta range of the tables, then the tables from F_TABLES at the offsets stored in `iv`
+# free), the alpha range of the tables, the range (lo, hi) of each second variable (V_* order; -inf, inf
+# where no table depends on it), then the tables from F_TABLES at the offsets stored in `iv`
 F_PRM = 0
 F_HELD = F_PRM + N_PRM
 F_RNG = F_HELD + N_X8
-F_ALPHA_LO, F_ALPHA_HI, F_BETA_LO, F_BETA_HI = F_RNG, F_RNG + 1, F_RNG + 2, F_RNG + 3
-F_TABLES = F_RNG + 4
+F_ALPHA_LO, F_ALPHA_HI = F_RNG, F_RNG + 1
+F_VAR = F_RNG + 2                 # lo of variable v at F_VAR + 2 v, hi at F_VAR + 2 v + 1
+F_BETA_LO, F_BETA_HI = F_VAR + 2 * V_BETA, F_VAR + 2 * V_BETA + 1
+F_TABLES = F_VAR + 2 * N_VAR
 
 # the integer array `iv`
 I_IA, I_IB = 0, 1                 # index of alpha and of beta in x
 I_IMAP = 2                        # N_X8 entries: where each of the 8 states is in x (-1: held)
 I_OMAP = I_IMAP + N_X8            # N_X8 entries: where each derivative goes in x-dot (the same map)
 I_NG = I_OMAP + N_X8              # number of distinct alpha grids of the 1-D tables
-# padded alpha-grid size; most polynomial coefficients of a 1-D table; Cl_beta's alpha and beta grid sizes
-# and its numbers of polynomial coefficients in alpha and in beta
-I_M1, I_KMAX, I_NXS, I_NXT, I_KS, I_KT = range(I_NG + 1, I_NG + 7)
-# offsets in fv of the 1-D breakpoints, the 1-D coefficients, Cl_beta's alpha grid, beta grid and cells
-I_OBP, I_OCOEF, I_OXS, I_OXT, I_OCC = range(I_KT + 1, I_KT + 6)
-# from here: the size of each alpha grid (I_NG entries), the grid of each 1-D table (N_1D), the number of
-# polynomial coefficients of each 1-D table (N_1D)
-I_NBP = I_OCC + 1
+# padded alpha-grid size; most polynomial coefficients of a 1-D table; the numbers of 1-D and of 2-D tables;
+# 1 if a 2-D table depends on delta_stab, phat or rhat (their range is then checked), else 0
+I_M1, I_KMAX, I_N1, I_N2, I_XVARS = range(I_NG + 1, I_NG + 6)
+# offsets in fv of the 1-D breakpoints and the 1-D coefficients; offset in iv of the 2-D table records
+I_OBP, I_OCOEF, I_O2D = range(I_XVARS + 1, I_XVARS + 4)
+# from here: the size of each alpha grid (I_NG entries), the grid of each 1-D table (I_N1), the number of
+# polynomial coefficients of each 1-D table (I_N1), the coefficient index (COEFFICIENTS order) of each
+# 1-D table (I_N1); then at I_O2D one record of D2_SIZE ints per 2-D table
+I_NBP = I_O2D + 1
+# a 2-D table's record: its coefficient index, the V_* index of its second variable, its alpha and second
+# grid sizes, its numbers of polynomial coefficients in alpha and in the second variable, and the offsets
+# in fv of its alpha grid, its second grid and its cells
+D2_COEF, D2_VAR, D2_NXS, D2_NXT, D2_KS, D2_KT, D2_OXS, D2_OXT, D2_OCC = range(9)
+D2_SIZE = 9
 
-# the scratch vector `work` of one point: the 8 states (held ones filled in), the 1-D table values at
-# alpha (ONE_D order), the 8 state derivatives
+# the scratch vector `work` of one point: the 8 states (held ones filled in), the 24 table values
+# (COEFFICIENTS order), the 8 state derivatives
 W_X8 = 0
 W_TABLES = W_X8 + N_X8
-W_XDOT8 = W_TABLES + N_1D
+W_XDOT8 = W_TABLES + N_COEF
 N_WORK = W_XDOT8 + N_X8
 
 
 def _w(name: str) -> int:
-    """Index in `work` of the value of 1-D table `name`."""
-    return W_TABLES + ONE_D.index(name)
+    """Index in `work` of the value of table `name`."""
+    return W_TABLES + COEFFICIENTS.index(name)
 
 
+W_Cl_beta = _w("Cl_beta")
 W_CL_0, W_CL_de, W_CL_q, W_CD_0, W_CD_de = (_w(n) for n in ("CL_0", "CL_de", "CL_q", "CD_0", "CD_de"))
 W_CY_beta, W_CY_da, W_CY_dr, W_CY_p, W_CY_r = (_w(n) for n in ("CY_beta", "CY_da", "CY_dr", "CY_p", "CY_r"))
 W_Cl_da, W_Cl_dr, W_Cl_p, W_Cl_r = (_w(n) for n in ("Cl_da", "Cl_dr", "Cl_p", "Cl_r"))
@@ -156,8 +171,44 @@ if AVAILABLE:
         return lo
 
     @njit(cache=True)
-    def _in_range(x, iv, fv):
-        """0 if alpha, beta of every row of x are inside the tables, else 1 (alpha) or 2 (beta)."""
+    def _state_real(x, k, iv, fv):
+        """The real part of rigid-body state k (X8_* index) at x: from x where free, the held value otherwise."""
+        j = iv[I_IMAP + k]
+        if j >= 0:
+            return x[j].real
+        return fv[F_HELD + k]
+
+    @njit(cache=True)
+    def _outside_var(v, var, fv):
+        return not (fv[F_VAR + 2 * var] <= v <= fv[F_VAR + 2 * var + 1])
+
+    @njit(cache=True)
+    def _extra_in_range(x, u, iv, fv):
+        """True if delta_stab, phat and rhat at state x (n,), controls u are inside the grids of the 2-D tables
+        in them (phat and rhat computed as `_point` does)."""
+        if iv[I_XVARS] == 0:
+            return True
+        if _outside_var(u[U_STAB].real, V_STAB, fv):
+            return False
+        bspan = fv[P_B]
+        two_v = 2.0 * _state_real(x, X8_V, iv, fv)
+        if _outside_var(_state_real(x, X8_P, iv, fv) * bspan / two_v, V_PHAT, fv):
+            return False
+        return not _outside_var(_state_real(x, X8_R, iv, fv) * bspan / two_v, V_RHAT, fv)
+
+    @njit(cache=True)
+    def _inside(x, u, iv, fv):
+        """True if alpha, beta and the second variables of the 2-D tables at x (n,), u (N_U,) are inside the
+        tables."""
+        ia, ib = iv[I_IA], iv[I_IB]
+        if not (fv[F_ALPHA_LO] <= x[ia].real <= fv[F_ALPHA_HI]) or not (fv[F_BETA_LO] <= x[ib].real <= fv[F_BETA_HI]):
+            return False
+        return _extra_in_range(x, u, iv, fv)
+
+    @njit(cache=True)
+    def _in_range(x, u, iv, fv):
+        """0 if alpha, beta of every row of x and the second variables of the 2-D tables at every row of
+        (x, u) are inside the tables, else 1 (alpha), 2 (beta) or 3 (delta_stab, phat or rhat)."""
         ia, ib = iv[I_IA], iv[I_IB]
         for b in range(x.shape[0]):
             v = x[b, ia].real
@@ -167,6 +218,9 @@ if AVAILABLE:
             v = x[b, ib].real
             if not (fv[F_BETA_LO] <= v <= fv[F_BETA_HI]):
                 return 2
+        for b in range(x.shape[0]):
+            if not _extra_in_range(x[b], u[b], iv, fv):
+                return 3
         return 0
 
     # The steps of one point (`_point`), inlined into it by numba. The packed data are read through
@@ -184,33 +238,36 @@ if AVAILABLE:
 
     @njit(cache=True, inline="always")
     def _tables_1d(alpha, work, iv, fv):
-        """The 1-D tables at alpha into work[W_TABLES:]: one interval search per alpha grid, Horner per table."""
-        m1, kmax = iv[I_M1], iv[I_KMAX]
+        """The 1-D tables at alpha into their places in work[W_TABLES:]: one interval search per alpha grid,
+        Horner per table."""
+        m1, kmax, n1 = iv[I_M1], iv[I_KMAX], iv[I_N1]
         obp, ocoef = iv[I_OBP], iv[I_OCOEF]
         otg = I_NBP + iv[I_NG]            # the alpha grid of each table
-        okd = otg + N_1D                  # the number of polynomial coefficients of each table
+        okd = otg + n1                    # the number of polynomial coefficients of each table
+        ocf = okd + n1                    # the coefficient index of each table
         ar = alpha.real
         last_g = -1
         i = 0
         dt = alpha
-        for t in range(N_1D):
+        for t in range(n1):
             g = iv[otg + t]
             if g != last_g:
                 i = _locate(fv, obp + g * m1, iv[I_NBP + g], ar)
                 dt = alpha - fv[obp + g * m1 + i]
                 last_g = g
-            base = ocoef + (i * N_1D + t) * kmax
+            base = ocoef + (i * n1 + t) * kmax
             acc = fv[base] + 0.0 * dt
             for k in range(1, iv[okd + t]):
                 acc = acc * dt + fv[base + k]
-            work[W_TABLES + t] = acc
+            work[W_TABLES + iv[ocf + t]] = acc
 
     @njit(cache=True, inline="always")
-    def _cl_beta(alpha, beta, iv, fv):
-        """Cl_beta(alpha, beta) = sum c[k, i, l, j] da^(ks-1-k) db^(kt-1-l): Horner in alpha of each beta
-        coefficient, then in beta."""
-        oxs, oxt, occ = iv[I_OXS], iv[I_OXT], iv[I_OCC]
-        nxs, nxt, ks, kt = iv[I_NXS], iv[I_NXT], iv[I_KS], iv[I_KT]
+    def _table_2d(alpha, beta, h, iv, fv):
+        """The 2-D table of record iv[h:] at (alpha, beta), beta its second variable:
+        sum c[k, i, l, j] da^(ks-1-k) db^(kt-1-l), Horner in alpha of each coefficient in the second
+        variable, then in that variable."""
+        oxs, oxt, occ = iv[h + D2_OXS], iv[h + D2_OXT], iv[h + D2_OCC]
+        nxs, nxt, ks, kt = iv[h + D2_NXS], iv[h + D2_NXT], iv[h + D2_KS], iv[h + D2_KT]
         i2 = _locate(fv, oxs, nxs, alpha.real)
         j2 = _locate(fv, oxt, nxt, beta.real)
         das = alpha - fv[oxs + i2]
@@ -228,13 +285,30 @@ if AVAILABLE:
         return clb
 
     @njit(cache=True, inline="always")
-    def _coefficients(work, clb, beta, phat, qhat, rhat, d_stab, d_ail, d_rud):
+    def _tables_2d(alpha, beta, d_stab, phat, rhat, work, iv, fv):
+        """Every 2-D table at (alpha, its second variable) into its place in work[W_TABLES:]."""
+        o2 = iv[I_O2D]
+        for t in range(iv[I_N2]):
+            h = o2 + t * D2_SIZE
+            var = iv[h + D2_VAR]
+            if var == V_BETA:
+                s = beta
+            elif var == V_STAB:
+                s = d_stab
+            elif var == V_PHAT:
+                s = phat
+            else:
+                s = rhat
+            work[W_TABLES + iv[h + D2_COEF]] = _table_2d(alpha, s, h, iv, fv)
+
+    @njit(cache=True, inline="always")
+    def _coefficients(work, beta, phat, qhat, rhat, d_stab, d_ail, d_rud):
         """CL, CD, CY, Cl, Cm without its alpha-dot term, the Cm_adot table value and Cn (`aero.build_up`)."""
         CL = work[W_CL_0] + work[W_CL_de] * d_stab + work[W_CL_q] * qhat
         CD = work[W_CD_0] + work[W_CD_de] * d_stab
         CY = (work[W_CY_beta] * beta + work[W_CY_da] * d_ail + work[W_CY_dr] * d_rud + work[W_CY_p] * phat
               + work[W_CY_r] * rhat)
-        Cl = clb * beta + work[W_Cl_da] * d_ail + work[W_Cl_dr] * d_rud + work[W_Cl_p] * phat + work[W_Cl_r] * rhat
+        Cl = work[W_Cl_beta] * beta + work[W_Cl_da] * d_ail + work[W_Cl_dr] * d_rud + work[W_Cl_p] * phat + work[W_Cl_r] * rhat
         Cm_static = work[W_Cm_0] + work[W_Cm_de] * d_stab + work[W_Cm_q] * qhat
         Cn = (work[W_Cn_beta] * beta + work[W_Cn_da] * d_ail + work[W_Cn_dr] * d_rud + work[W_Cn_p] * phat
               + work[W_Cn_r] * rhat)
@@ -305,9 +379,8 @@ if AVAILABLE:
         rhat = r * bspan / two_v
 
         _tables_1d(alpha, work, iv, fv)
-        clb = _cl_beta(alpha, beta, iv, fv)
-        CL, CD, CY, Cl, Cm_static, Cm_adot, Cn = _coefficients(work, clb, beta, phat, qhat, rhat,
-                                                                d_stab, d_ail, d_rud)
+        _tables_2d(alpha, beta, d_stab, phat, rhat, work, iv, fv)
+        CL, CD, CY, Cl, Cm_static, Cm_adot, Cn = _coefficients(work, beta, phat, qhat, rhat, d_stab, d_ail, d_rud)
         _rigid_body(work, fv, qbar_s, two_v, CL, CD, CY, Cl, Cm_static, Cm_adot, Cn, thrust, d_tv)
         for k in range(N_X8):
             o = iv[I_OMAP + k]
@@ -335,8 +408,9 @@ if AVAILABLE:
 
     @njit(F_BATCH_SIGNATURES, cache=True)
     def f_batch(x, u, out, iv, fv):
-        """out[b] = f(x[b], u[b]) for every row; returns 0, or 1/2 (alpha/beta out of range: nothing done)."""
-        code = _in_range(x, iv, fv)
+        """out[b] = f(x[b], u[b]) for every row; returns 0, or 1/2/3 (alpha/beta/the second variable of a 2-D
+        table out of range: nothing done)."""
+        code = _in_range(x, u, iv, fv)
         if code != 0:
             return code
         work = np.empty(N_WORK, out.dtype)
@@ -348,8 +422,9 @@ if AVAILABLE:
     def jac_batch(x, u, cols, uscale, out, fout, iv, fv):
         """out[b] (n, len(cols)): complex-step columns; cols[c] < n is d f/d x[cols[c]], cols[c] = n + k is
         uscale[c] * d f/d u[k]. If fout has as many rows as x, fout[b] = f(x[b], u[b]) too (real
-        arithmetic). Returns 0, or 1/2 (alpha/beta out of range: nothing done)."""
-        code = _in_range(x, iv, fv)
+        arithmetic). Returns 0, or 1/2/3 (alpha/beta/the second variable of a 2-D table out of range: nothing
+        done)."""
+        code = _in_range(x, u, iv, fv)
         if code != 0:
             return code
         if fout.shape[0] == x.shape[0]:
@@ -394,8 +469,10 @@ class CompiledModel:
         imap = [names.index(s) if s in names else -1 for s in STATE_NAMES]
         held = [float(aircraft._fixed_all.get(s, 0.0)) if imap[k] < 0 else 0.0 for k, s in enumerate(STATE_NAMES)]
         # 1-D tables: breakpoints per distinct alpha grid (padded), coefficients per table (padded)
+        one_d = [nm for nm in COEFFICIENTS if aero.variable(nm) is None]
+        two_d = [nm for nm in COEFFICIENTS if aero.variable(nm) is not None]
         grids, tg, pieces = [], [], []
-        for name in ONE_D:
+        for name in one_d:
             a, c = aero.piecewise(name)
             a = np.asarray(a, float)
             for gi, ga in enumerate(grids):
@@ -406,27 +483,44 @@ class CompiledModel:
                 gi = len(grids) - 1
             tg.append(gi)
             pieces.append(np.asarray(c, float))
-        m1 = max(g.size for g in grids)
+        n1 = len(one_d)
+        m1 = max((g.size for g in grids), default=2)
         bp = np.zeros((len(grids), m1))
         for gi, g in enumerate(grids):
             bp[gi, :g.size] = g
             bp[gi, g.size:] = g[-1]
-        kmax = max(c.shape[0] for c in pieces)
-        coef = np.zeros((m1 - 1, N_1D, kmax))          # [interval, table, power]: one cell contiguous
+        kmax = max((c.shape[0] for c in pieces), default=1)
+        coef = np.zeros((m1 - 1, n1, kmax))            # [interval, table, power]: one cell contiguous
         for t, c in enumerate(pieces):
             coef[:c.shape[1], t, :c.shape[0]] = c.T
-        xs, xt, cc = (np.asarray(v, float) for v in aero.piecewise(TABLE_2D))
-        rng = [max([g[0] for g in grids] + [xs[0]]), min([g[-1] for g in grids] + [xs[-1]]), xt[0], xt[-1]]
-        head = np.concatenate([prm, held, rng])
+        # 2-D tables: alpha grid, second grid and cells [i, j, l, k] of each, one after the other
+        pieces_2d = [tuple(np.asarray(v, float) for v in aero.piecewise(nm)) for nm in two_d]
+        var_rng = [[-np.inf, np.inf] for _ in range(N_VAR)]
+        for nm, (xs, xt, _cc) in zip(two_d, pieces_2d):
+            r = var_rng[VARIABLE_INDEX[aero.variable(nm)]]
+            r[0], r[1] = max(r[0], xt[0]), min(r[1], xt[-1])
+        alpha_lo = max([g[0] for g in grids] + [p2[0][0] for p2 in pieces_2d])
+        alpha_hi = min([g[-1] for g in grids] + [p2[0][-1] for p2 in pieces_2d])
+        head = np.concatenate([prm, held, [alpha_lo, alpha_hi], np.ravel(var_rng)])
         assert head.size == F_TABLES
-        # at offsets I_OBP, I_OCOEF, I_OXS, I_OXT, I_OCC: breakpoints, 1-D coefficients, Cl_beta grids and cells
-        parts = [bp.ravel(), coef.ravel(), xs, xt, np.transpose(cc, (1, 3, 2, 0)).ravel()]  # [i, j, l, k]
+        # at offsets I_OBP, I_OCOEF: breakpoints, 1-D coefficients; then each 2-D table's grids and cells
+        parts = [bp.ravel(), coef.ravel()]
+        for xs, xt, cc in pieces_2d:
+            parts += [xs, xt, np.transpose(cc, (1, 3, 2, 0)).ravel()]
         offs = np.cumsum([F_TABLES] + [q.size for q in parts])
         self.fv = np.ascontiguousarray(np.concatenate([head] + parts))
+        xvars = int(any(aero.variable(nm) != "beta" for nm in two_d))
         iv = [names.index("alpha"), names.index("beta")] + imap + imap + [
-            len(grids), m1, kmax, xs.size, xt.size, cc.shape[0], cc.shape[2]] + [int(o) for o in offs[:len(parts)]]
+            len(grids), m1, kmax, n1, len(two_d), xvars, int(offs[0]), int(offs[1]), 0]
         assert len(iv) == I_NBP
-        iv += [g.size for g in grids] + tg + [c.shape[0] for c in pieces]
+        iv += [g.size for g in grids] + tg + [c.shape[0] for c in pieces] + [COEFFICIENTS.index(nm) for nm in one_d]
+        iv[I_O2D] = len(iv)
+        for t, (nm, (xs, xt, cc)) in enumerate(zip(two_d, pieces_2d)):
+            rec = [0] * D2_SIZE
+            rec[D2_COEF], rec[D2_VAR] = COEFFICIENTS.index(nm), VARIABLE_INDEX[aero.variable(nm)]
+            rec[D2_NXS], rec[D2_NXT], rec[D2_KS], rec[D2_KT] = xs.size, xt.size, cc.shape[0], cc.shape[2]
+            rec[D2_OXS], rec[D2_OXT], rec[D2_OCC] = (int(o) for o in offs[2 + 3 * t:5 + 3 * t])
+            iv += rec
         self.iv = np.array(iv, dtype=np.int64)
         self.n = aircraft.n
         self._cols_x = np.arange(self.n, dtype=np.int64)
@@ -461,7 +555,7 @@ class CompiledModel:
         return shape, X, U
 
     def f(self, x, u):
-        """f (..., n) (complex if x or u is); None when some alpha/beta is outside the tables or the input
+        """f (..., n) (complex if x or u is); None when some alpha, beta or second variable of a 2-D table is outside the tables or the input
         is not for the kernels."""
         rows = self._rows(x, u)
         if rows is None:
@@ -489,7 +583,7 @@ class CompiledModel:
     def point_functions(self, u0, ifree: int, mult):
         """(G, jac, step) of y = (x, p) for one state: G(y) = f(x, u), jac(y) = [f_x, mult[ifree] d f/d u_ifree]
         with u = par * mult, par = u0 except par[ifree] = p: one compiled call each, no broadcasting. G and
-        jac return None when alpha/beta is outside the tables (the caller then takes the general path, which
+        jac return None when alpha, beta or a 2-D table's second variable is outside the tables (the caller then takes the general path, which
         raises). `step` is the whole corrector step of `curve.CurveTracer` as one compiled call (see
         `curve.CompiledStep`)."""
         n = self.n
@@ -645,15 +739,14 @@ if AVAILABLE:
 if AVAILABLE:
     @njit(cache=True)
     def _y_point(y, c, ub, ifree, mf, x, u, out, work, iv, fv):
-        """f at y = (x, p / c) into out; False when alpha/beta are outside the tables."""
+        """f at y = (x, p / c) into out; False when alpha, beta or a 2-D table's second variable is outside the tables."""
         n = x.shape[0]
         for k in range(n):
             x[k] = y[k]
         for k in range(N_U):
             u[k] = ub[k]
         u[ifree] = (y[n] * c) * mf
-        ia, ib = iv[I_IA], iv[I_IB]
-        if not (fv[F_ALPHA_LO] <= x[ia] <= fv[F_ALPHA_HI]) or not (fv[F_BETA_LO] <= x[ib] <= fv[F_BETA_HI]):
+        if not _inside(x, u, iv, fv):
             return False
         _point(x, u, out, work, iv, fv)
         return True
@@ -661,15 +754,14 @@ if AVAILABLE:
     @njit(cache=True)
     def _y_jac(y, c, ub, ifree, mf, x, u, J, iv, fv):
         """G_y at y = (x, p / c) into the first n rows of J (n + 1 columns), as `jac_batch` computes it with
-        the parameter column scaled by c afterwards; False when alpha/beta are outside the tables."""
+        the parameter column scaled by c afterwards; False when alpha, beta or a 2-D table's second variable is outside the tables."""
         n = x.shape[0]
         for k in range(n):
             x[k] = y[k]
         for k in range(N_U):
             u[k] = ub[k]
         u[ifree] = (y[n] * c) * mf
-        ia, ib = iv[I_IA], iv[I_IB]
-        if not (fv[F_ALPHA_LO] <= x[ia] <= fv[F_ALPHA_HI]) or not (fv[F_BETA_LO] <= x[ib] <= fv[F_BETA_HI]):
+        if not _inside(x, u, iv, fv):
             return False
         xc = np.empty(n, np.complex128)
         uc = np.empty(N_U, np.complex128)
@@ -728,7 +820,7 @@ if AVAILABLE:
         """One corrector step from the accepted point (yprev, tprev, Jprev) with arclength step ds.
 
         Returns (code, iterations, residual): STEP_ACCEPTED with the new point, tangent and G_y in y_out,
-        t_out, J_out; a STEP_* code saying why the step is refused; STEP_GENERAL when alpha/beta left the
+        t_out, J_out; a STEP_* code saying why the step is refused; STEP_GENERAL when the point left the
         tables (the step is then done again on the Python path)."""
         m1 = yprev.shape[0]
         m = m1 - 1
@@ -924,13 +1016,8 @@ if AVAILABLE:
                 J[k, col] = fc[k].imag / H
 
     @njit(cache=True)
-    def _inside(x, iv, fv):
-        ia, ib = iv[I_IA], iv[I_IB]
-        return (fv[F_ALPHA_LO] <= x[ia] <= fv[F_ALPHA_HI]) and (fv[F_BETA_LO] <= x[ib] <= fv[F_BETA_HI])
-
-    @njit(cache=True)
     def damped_newton(x0, u, tol, max_iter, lo, hi, bounded, iv, fv, la, x_out):
-        """`discovery.damped_newton` at the controls u: 1 (solution in x_out), 0 (none) or -1 (alpha/beta
+        """`discovery.damped_newton` at the controls u: 1 (solution in x_out), 0 (none) or -1 (the point
         left the tables: the Python path decides)."""
         n = x0.shape[0]
         x = x0.copy()
@@ -943,12 +1030,12 @@ if AVAILABLE:
         piv = np.empty(n, np.int32)
         ints = np.zeros(4, np.int32)
         work = np.empty(N_WORK)
-        if not _inside(x, iv, fv):
+        if not _inside(x, u, iv, fv):
             return -1
         _point(x, u, r, work, iv, fv)
         nr = _maxabs(r)
         for _ in range(max_iter):
-            if not _inside(x, iv, fv):
+            if not _inside(x, u, iv, fv):
                 return -1
             _fx(x, u, J, iv, fv)
             F[:, :] = J
@@ -969,7 +1056,7 @@ if AVAILABLE:
                     if out:
                         lam *= 0.5
                         continue
-                if not _inside(xn, iv, fv):
+                if not _inside(xn, u, iv, fv):
                     return -1
                 _point(xn, u, rn, work, iv, fv)
                 finite = True
@@ -1126,9 +1213,7 @@ if AVAILABLE:
             u[k] = _clip(u[k], cf[f0], cf[f0 + 1])
         for j in range(ci[C_NDYN]):
             u[ci[ci[C_IDYN] + j]] = y[n + j]
-        ia, ib = iv[I_IA], iv[I_IB]
-        if not (fv[F_ALPHA_LO] <= xc[ia] <= fv[F_ALPHA_HI]) or \
-                not (fv[F_BETA_LO] <= xc[ib] <= fv[F_BETA_HI]):
+        if not _inside(xc, u, iv, fv):
             return RHS_GENERAL
         _point(xc, u, out[:n], work, iv, fv)
         for j in range(ci[C_NDYN]):

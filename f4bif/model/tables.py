@@ -10,9 +10,11 @@ from pathlib import Path
 import numpy as np
 
 from f4bif.errors import DataError
+from f4bif.facts import CONTROL_TRAVEL
 from f4bif.units import DEG
 
-# The 24 coefficients of the build-up (docs/model.md §3); Cl_beta is the one 2-D table (alpha, beta).
+# The 24 coefficients of the build-up (docs/model.md §3). Each is a table in alpha, or in alpha and one second
+# variable of VARIABLES_2D (Cl_beta always in alpha and beta).
 COEFFICIENTS: tuple[str, ...] = (
     "CL_0", "CL_de", "CL_q",
     "CD_0", "CD_de",
@@ -21,11 +23,33 @@ COEFFICIENTS: tuple[str, ...] = (
     "Cm_0", "Cm_de", "Cm_q", "Cm_adot",
     "Cn_beta", "Cn_da", "Cn_dr", "Cn_p", "Cn_r",
 )
-TABLE_2D = "Cl_beta"
+TABLE_2D = "Cl_beta"                       # the coefficient that is always a table in (alpha, beta)
 STATIC = frozenset({"CL_0", "CD_0", "Cm_0"})
 REQUIRED_KEYS = ("coefficient", "units", "provenance")
 ALPHA_COVER_DEG = (-90.0, 110.0)
 BETA_COVER_DEG = (-30.0, 30.0)
+
+
+@dataclass(frozen=True)
+class Variable2D:
+    """A second variable of a 2-D table: its CSV column prefix, the factor to internal units, the interval
+    its grid must cover (CSV units) and the unit that interval is written in."""
+
+    column: str
+    factor: float
+    cover: tuple[float, float]
+    unit: str
+
+
+# The second variables a table may have (internal units: radians, non-dimensional rates p b/2V, r b/2V),
+# in the order of their index in the compiled kernels (`VARIABLE_INDEX`).
+VARIABLES_2D: dict[str, Variable2D] = {
+    "beta": Variable2D("beta_deg", DEG, BETA_COVER_DEG, "deg"),
+    "delta_stab": Variable2D("delta_stab_deg", DEG, CONTROL_TRAVEL["delta_stab"], "deg"),
+    "phat": Variable2D("phat", 1.0, (-0.5, 0.5), ""),
+    "rhat": Variable2D("rhat", 1.0, (-0.5, 0.5), ""),
+}
+VARIABLE_INDEX = {v: k for k, v in enumerate(VARIABLES_2D)}
 
 _DIMENSIONLESS = {"1", "-", "", "dimensionless", "none", "nd"}
 _PER_RAD = {"1/rad", "/rad", "per rad", "rad^-1", "per radian", "1/radian"}
@@ -44,9 +68,17 @@ class Table1D:
 class Table2D:
     name: str
     alpha: np.ndarray          # rad
-    beta: np.ndarray           # rad
-    values: np.ndarray         # (n_alpha, n_beta)
+    grid: np.ndarray           # the second variable's grid, internal units (rad, or the rate itself)
+    values: np.ndarray         # (n_alpha, n_grid)
     meta: dict = field(default_factory=dict)
+    var: str = "beta"          # the second variable (a key of VARIABLES_2D)
+
+    @property
+    def beta(self) -> np.ndarray:
+        """The beta grid (rad) of a table in (alpha, beta)."""
+        if self.var != "beta":
+            raise AttributeError(f"{self.name} is a table in alpha and {self.var}, not beta")
+        return self.grid
 
 
 @dataclass(frozen=True)
@@ -75,8 +107,21 @@ class AeroTables:
 
     @property
     def beta_range(self) -> tuple[float, float]:
-        t = self.tables[TABLE_2D]
-        return float(t.beta[0]), float(t.beta[-1])
+        """The beta interval (rad) every table in beta covers."""
+        return self.variable_range("beta")
+
+    @property
+    def tables_2d(self) -> tuple[str, ...]:
+        """The coefficients given as 2-D tables, in COEFFICIENTS order."""
+        return tuple(n for n in COEFFICIENTS if isinstance(self.tables[n], Table2D))
+
+    def variable_range(self, var: str) -> tuple[float, float]:
+        """The interval (internal units) of second variable `var` every 2-D table in it covers;
+        (-inf, inf) when no table depends on it."""
+        grids = [t.grid for t in self.tables.values() if isinstance(t, Table2D) and t.var == var]
+        if not grids:
+            return -math.inf, math.inf
+        return float(max(g[0] for g in grids)), float(min(g[-1] for g in grids))
 
 
 def _float(text: str, path: Path, row: int, col: str) -> float:
@@ -97,9 +142,10 @@ def _increasing(values: list[float], path: Path, what: str, where) -> None:
                             f"{values[i + 1]!r}, {where(i + 1)})", file=str(path))
 
 
-def _covers(values: list[float], cover: tuple[float, float], path: Path, what: str) -> None:
+def _covers(values: list[float], cover: tuple[float, float], path: Path, what: str, unit: str = "deg") -> None:
     if values[0] > cover[0] or values[-1] < cover[1]:
-        raise DataError(f"the {what} grid must cover {cover[0]:g} ... {cover[1]:g} deg "
+        u = f" {unit}" if unit else ""
+        raise DataError(f"the {what} grid must cover {cover[0]:g} ... {cover[1]:g}{u} "
                         f"(it runs {values[0]:g} ... {values[-1]:g})", file=str(path))
 
 
@@ -139,6 +185,45 @@ def read_csv(path: Path) -> tuple[dict, list[str], list[tuple[int, list[str]]]]:
     return meta, columns, rows
 
 
+_COLUMN_LIST = ", ".join(f"`{v.column}`" for v in VARIABLES_2D.values())
+
+
+def _second_variable(columns: list[str], name: str, path: Path) -> tuple[str | None, list[float] | None]:
+    """(variable, grid in CSV units) from the `<var>=<value>` columns after alpha_deg; (None, None) for a
+    1-D table. Checks one variable per table, at least two columns, a strictly increasing grid that covers
+    the variable's interval, and that Cl_beta is a table in beta."""
+    rest = columns[1:]
+    if not any("=" in c for c in rest):
+        if name == TABLE_2D:
+            raise DataError(f"{name} is a table in alpha and beta: the columns after `alpha_deg` must be "
+                            f"`beta_deg=<value>`", file=str(path), value=",".join(columns))
+        return None, None
+    by_column = {v.column: k for k, v in VARIABLES_2D.items()}
+    var = None
+    grid: list[float] = []
+    for col in rest:
+        head, sep, val = col.partition("=")
+        head = head.strip()
+        if name == TABLE_2D and (not sep or head != VARIABLES_2D["beta"].column):
+            raise DataError(f"{name} is a table in alpha and beta: the columns after `alpha_deg` must be "
+                            f"`beta_deg=<value>`", file=str(path), value=col)
+        if not sep or head not in by_column:
+            raise DataError(f"2-D table columns after `alpha_deg` must be `<var>=<value>` with <var> one of "
+                            f"{_COLUMN_LIST}", file=str(path), value=col)
+        if var is None:
+            var = by_column[head]
+        elif by_column[head] != var:
+            raise DataError(f"a 2-D table has one second variable: column {col!r} is not a "
+                            f"`{VARIABLES_2D[var].column}=` column", file=str(path), value=col)
+        grid.append(_float(val, path, 0, col))
+    spec = VARIABLES_2D[var]
+    if len(grid) < 2:
+        raise DataError(f"a 2-D table needs at least two `{spec.column}=` columns", file=str(path))
+    _increasing(grid, path, var, lambda i: f"column {i + 2}")
+    _covers(grid, spec.cover, path, var, spec.unit)
+    return var, grid
+
+
 def _load_one(path: Path, name: str):
     meta, columns, rows = read_csv(path)
     for key in REQUIRED_KEYS:
@@ -150,19 +235,11 @@ def _load_one(path: Path, name: str):
     factor = _unit_factor(meta["units"], name, path)
     if columns[0] != "alpha_deg":
         raise DataError("the first column must be `alpha_deg`", file=str(path), value=columns[0])
-    if name == TABLE_2D:
-        betas = []
-        for col in columns[1:]:
-            if not col.startswith("beta_deg="):
-                raise DataError("2-D table columns after `alpha_deg` must be `beta_deg=<value>`",
-                                file=str(path), value=col)
-            betas.append(_float(col[len("beta_deg="):], path, 0, col))
-        if len(betas) < 2:
-            raise DataError("a 2-D table needs at least two `beta_deg=` columns", file=str(path))
-        _increasing(betas, path, "beta", lambda i: f"column {i + 2}")
-        _covers(betas, BETA_COVER_DEG, path, "beta")
-    elif columns[1:] != [name]:
-        raise DataError(f"columns must be `alpha_deg,{name}`", file=str(path), value=",".join(columns))
+    var, grid = _second_variable(columns, name, path)
+    if var is None and columns[1:] != [name]:
+        raise DataError(f"columns must be `alpha_deg,{name}` (a 1-D table) or `alpha_deg` followed by "
+                        f"`<var>=<value>` columns (a 2-D table, <var> one of {_COLUMN_LIST})",
+                        file=str(path), value=",".join(columns))
     if len(rows) < 2:
         raise DataError("a table needs at least two rows", file=str(path))
     alpha, vals = [], []
@@ -176,8 +253,8 @@ def _load_one(path: Path, name: str):
     _covers(alpha, ALPHA_COVER_DEG, path, "alpha")
     a = np.asarray(alpha) * DEG
     v = np.asarray(vals) * factor
-    if name == TABLE_2D:
-        return Table2D(name, a, np.asarray(betas) * DEG, v, meta)
+    if var is not None:
+        return Table2D(name, a, np.asarray(grid) * VARIABLES_2D[var].factor, v, meta, var)
     return Table1D(name, a, v[:, 0], meta)
 
 
@@ -208,16 +285,22 @@ def load_tables(path, fallback=None, scale: dict | None = None) -> AeroTables:
 
 
 def write_table(path, name: str, alpha_deg, values, *, units: str = "1/rad", provenance: str = "",
-                beta_deg=None, extra: dict | None = None) -> None:
-    """Write one table in the documented format (for user tools, tests and the synthetic set)."""
+                beta_deg=None, extra: dict | None = None, var: str = "beta", grid=None) -> None:
+    """Write one table in the documented format (for user tools, tests and the synthetic set).
+
+    A 2-D table: `grid` (CSV units: deg for beta and delta_stab) of second variable `var`, or `beta_deg`
+    (the same as grid with var "beta"); `values` (n_alpha, n_grid)."""
+    if beta_deg is not None:
+        grid, var = beta_deg, "beta"
     lines = [f"# coefficient: {name}", f"# units: {units}", f"# provenance: {provenance}"]
     for k, v in (extra or {}).items():
         lines.append(f"# {k}: {v}")
     values = np.asarray(values, dtype=float)
-    if beta_deg is None:
+    if grid is None:
         lines.append(f"alpha_deg,{name}")
         lines += [f"{a:.10g},{v:.17g}" for a, v in zip(alpha_deg, values)]
     else:
-        lines.append("alpha_deg," + ",".join(f"beta_deg={b:g}" for b in beta_deg))
+        col = VARIABLES_2D[var].column
+        lines.append("alpha_deg," + ",".join(f"{col}={b:g}" for b in grid))
         lines += [f"{a:.10g}," + ",".join(f"{v:.17g}" for v in row) for a, row in zip(alpha_deg, values)]
     Path(path).write_text("\n".join(lines) + "\n", encoding="utf-8")

@@ -1,0 +1,277 @@
+"""Coefficients as tables in two variables: the shipped F-4 tables with some 1-D tables made 2-D (in beta,
+delta_stab, phat and rhat). The loader, the numpy build-up, the compiled kernels (f, Jacobians, the range
+checks), mirror symmetry and the AUTO-07p C export all handle them."""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from f4bif.auto07p.csource import auto_source
+from f4bif.errors import DataError, OutOfTableRange
+from f4bif.model import Aircraft, fast, load_tables
+from f4bif.model.tables import VARIABLES_2D, read_csv, write_table
+from f4bif.units import DEG
+
+SHIPPED = Path(__file__).resolve().parents[1] / "f4bif" / "data" / "f4j"
+
+# coefficient -> (second variable, its grid in CSV units, factor g(s) applied to the shipped 1-D values);
+# every factor is even in its variable, so the aircraft stays mirror-symmetric
+GRIDS = {
+    "beta": np.arange(-30.0, 30.1, 7.5),
+    "delta_stab": np.arange(-24.0, 12.1, 6.0),
+    "phat": np.round(np.arange(-0.6, 0.61, 0.2), 10),
+    "rhat": np.round(np.arange(-0.6, 0.61, 0.15), 10),
+}
+MADE_2D = {
+    "Cl_p": ("beta", lambda s: 1.0 - 0.6 * np.sin(np.radians(s)) ** 2),
+    "Cn_r": ("delta_stab", lambda s: 1.0 - 0.4 * np.radians(s + 6.0) ** 2),
+    "Cn_beta": ("rhat", lambda s: 1.0 - 0.8 * s ** 2),
+    "Cl_r": ("phat", lambda s: 1.0 + 0.5 * s ** 2),
+}
+
+
+def make_2d(root: Path, name: str, var: str, shape, grid=None) -> None:
+    """Rewrite the shipped table `name` in directory root as a 2-D table: values(alpha) * shape(s)."""
+    meta, _, rows = read_csv(SHIPPED / f"{name}.csv")
+    a = np.array([float(r[1][0]) for r in rows])
+    v = np.array([float(r[1][1]) for r in rows])
+    s = GRIDS[var] if grid is None else grid
+    write_table(root / f"{name}.csv", name, a, v[:, None] * shape(s)[None, :], units=meta["units"],
+                provenance="test: shipped table times a shape in a second variable", var=var, grid=s)
+
+
+@pytest.fixture(scope="module")
+def tab2(tmp_path_factory):
+    root = tmp_path_factory.mktemp("tab2d")
+    for f in SHIPPED.glob("*.csv"):
+        shutil.copy(f, root / f.name)
+    for name, (var, shape) in MADE_2D.items():
+        make_2d(root, name, var, shape)
+    return root
+
+
+@pytest.fixture
+def copy(tab2, tmp_path):
+    d = tmp_path / "t"
+    shutil.copytree(tab2, d)
+    return d
+
+
+def pair(tables, order=8, kind="cubic"):
+    kw = dict(order=order, interpolation=kind, aero_tables=str(tables),
+              fixed_states={"V": 131.0, "phi": 0.0, "theta": 0.05} if order in (5, 7) else None,
+              sas={"yaw_rate_gain": 0.8} if order == 10 else None)
+    return Aircraft.from_config(**kw, backend="compiled"), Aircraft.from_config(**kw, backend="numpy")
+
+
+def states(ac, rng, n):
+    pick = {"p": (-1.5, 1.5), "q": (-0.8, 0.8), "r": (-1.5, 1.5), "alpha": (-80 * DEG, 100 * DEG),
+            "beta": (-28 * DEG, 28 * DEG), "V": (60.0, 250.0), "phi": (-1.2, 1.2), "theta": (-1.0, 1.0),
+            "r_washout": (-0.5, 0.5), "delta_r_act": (-0.2, 0.2)}
+    X = np.stack([rng.uniform(*pick[s], n) for s in ac.state_names], axis=-1)
+    U = rng.uniform([-21 * DEG, -0.3, -0.3, 2e4, -22 * DEG], [9 * DEG, 0.3, 0.3, 8e4, 22 * DEG], (n, 5))
+    return X, U
+
+
+def close(got, ref, rtol):
+    got, ref = np.asarray(got), np.asarray(ref)
+    assert got.shape == ref.shape
+    floor = 1e-3 * np.max(np.abs(ref), axis=-1, keepdims=True)
+    err = np.abs(got - ref) / np.maximum(np.maximum(np.abs(ref), floor), 1e-300)
+    assert err.max() <= rtol, f"largest relative difference {err.max():.3e}"
+
+
+def test_loader_reads_the_second_variable_from_the_columns(tab2):
+    t = load_tables(tab2)
+    assert t.tables_2d == ("Cl_beta", "Cl_p", "Cl_r", "Cn_beta", "Cn_r")
+    for name, (var, shape) in MADE_2D.items():
+        tb = t[name]
+        assert tb.var == var
+        np.testing.assert_allclose(tb.grid, GRIDS[var] * VARIABLES_2D[var].factor, rtol=1e-15)
+        assert tb.values.shape == (tb.alpha.size, GRIDS[var].size)
+    assert t.variable_range("delta_stab") == pytest.approx((-24 * DEG, 12 * DEG), rel=1e-15)
+    assert t.variable_range("rhat") == pytest.approx((-0.6, 0.6), rel=1e-15)
+    assert t.beta_range == pytest.approx((-30 * DEG, 30 * DEG), rel=1e-15)    # Cl_beta and Cl_p
+    with pytest.raises(AttributeError, match="Cn_r is a table in alpha and delta_stab"):
+        t["Cn_r"].beta
+
+
+def test_build_up_evaluates_each_table_at_its_second_variable(tab2):
+    """The numpy build-up against an independent evaluation (scipy's splines of the CSV values)."""
+    from scipy.interpolate import CubicSpline  # deferred: scipy.interpolate only for this test
+
+    ac = Aircraft.from_config(order=8, aero_tables=str(tab2), backend="numpy")
+    t = ac.aero.tables
+    a, ds, ph, rh, be = 23.7 * DEG, -13.0 * DEG, 0.21, -0.33, 7.0 * DEG
+    c = ac.aero.coefficients(np.asarray(a), beta=be, delta_stab=ds, phat=ph, rhat=rh)
+    for name, s in (("Cl_p", be), ("Cn_r", ds), ("Cn_beta", rh), ("Cl_r", ph)):
+        tb = t[name]
+        # natural cubic in alpha of each column, then in s: the tensor-product natural spline
+        col = np.array([CubicSpline(tb.alpha, tb.values[:, j], bc_type="natural")(a) for j in range(tb.grid.size)])
+        ref = float(CubicSpline(tb.grid, col, bc_type="natural")(s))
+        assert float(c[name]) == pytest.approx(ref, rel=1e-12, abs=1e-15)
+    # piecewise() of a 2-D table gives its polynomial pieces
+    xs, xt, cc = ac.aero.piecewise("Cn_r")
+    assert cc.shape[1] == xs.size - 1 and cc.shape[3] == xt.size - 1
+    np.testing.assert_allclose(xt, t["Cn_r"].grid, rtol=0)
+
+
+@pytest.mark.skipif(not fast.AVAILABLE, reason="numba is not installed")
+@pytest.mark.parametrize("order,kind", [(8, "cubic"), (10, "pchip"), (5, "linear"), (7, "akima")])
+def test_compiled_equals_reference(tab2, order, kind):
+    fa, ra = pair(tab2, order, kind)
+    assert fa.compiled() is not None
+    X, U = states(fa, np.random.default_rng(order), 40)
+    close(fa.f(X, U), ra.f(X, U), 1e-12)
+    close(fa.jac_x(X, U), ra.jac_x(X, U), 1e-12)
+    close(fa.jac_u(X, U), ra.jac_u(X, U), 1e-12)
+    close(fa.f(X.astype(complex), U), ra.f(X, U), 1e-12)
+    # the 2-D tables matter: the same states on the shipped (1-D) tables give another f
+    plain = Aircraft.from_config(order=order, interpolation=kind,
+                                 fixed_states={"V": 131.0, "phi": 0.0, "theta": 0.05} if order in (5, 7) else None,
+                                 sas={"yaw_rate_gain": 0.8} if order == 10 else None)
+    assert np.abs(plain.f(X, U) - fa.f(X, U)).max() > 1e-3
+
+
+@pytest.mark.skipif(not fast.AVAILABLE, reason="numba is not installed")
+def test_exact_jacobian_matches_finite_differences(tab2):
+    fa, _ = pair(tab2, 8)
+    X, U = states(fa, np.random.default_rng(3), 6)
+    for x, u in zip(X, U):
+        J, Ju = fa.jac_x(x, u), fa.jac_u(x, u)
+        for j in range(fa.n):
+            h = 1e-6 * max(1.0, abs(x[j]))
+            e = np.zeros(fa.n)
+            e[j] = h
+            fd = (fa.f(x + e, u) - fa.f(x - e, u)) / (2 * h)
+            np.testing.assert_allclose(J[:, j], fd, rtol=1e-5, atol=1e-6 * np.abs(J).max())
+        for k in range(5):
+            h = 1e-6 * max(1.0, abs(u[k]))
+            e = np.zeros(5)
+            e[k] = h
+            fd = (fa.f(x, u + e) - fa.f(x, u - e)) / (2 * h)
+            np.testing.assert_allclose(Ju[:, k], fd, rtol=1e-5, atol=1e-6 * np.abs(Ju[:, k]).max() + 1e-12)
+
+
+def _mirror_error(ac, X, U):
+    f = ac.f(X, U)
+    fm = ac.f(ac.mirror_state(X), ac.mirror_controls(U))
+    return np.abs(fm - ac.mirror_state(f)).max() / np.abs(f).max()
+
+
+@pytest.mark.skipif(not fast.AVAILABLE, reason="numba is not installed")
+def test_mirror_symmetric_when_even_and_not_otherwise(tab2, copy):
+    fa, _ = pair(tab2, 10)
+    X, U = states(fa, np.random.default_rng(11), 30)
+    assert _mirror_error(fa, X, U) < 1e-13
+    # a table odd in rhat breaks the symmetry (the check can fail)
+    make_2d(copy, "Cn_beta", "rhat", lambda s: 1.0 + 0.8 * s)
+    odd, _ = pair(copy, 10)
+    assert _mirror_error(odd, X, U) > 1e-4
+
+
+@pytest.mark.skipif(not fast.AVAILABLE, reason="numba is not installed")
+def test_outside_a_second_grid_is_the_error_of_beta(tab2):
+    fa, ra = pair(tab2, 8)
+    x = fa.default_state(alpha=10 * DEG)
+    u = fa.controls()
+    cm = fa.compiled()
+    X, U = x.reshape(1, -1), u.reshape(1, -1).copy()
+    out = np.empty_like(X)
+    assert fast.f_batch(X, U, out, cm.iv, cm.fv) == 0
+    U[0, 0] = -25 * DEG                                   # delta_stab below the Cn_r grid (-24 deg)
+    assert fast.f_batch(X, U, out, cm.iv, cm.fv) == 3
+    for ac in (fa, ra):
+        with pytest.raises(OutOfTableRange, match=r"delta_stab = -25 deg is outside the table range \[-24, 12\]"):
+            ac.f(x, U[0])
+        with pytest.raises(OutOfTableRange, match="delta_stab"):
+            ac.jac_x(x, U[0])
+    xr = x.copy()
+    xr[fa.state_names.index("r")] = 0.7 * 2 * x[fa.state_names.index("V")] / fa.params.b     # rhat = 0.7
+    for ac in (fa, ra):
+        with pytest.raises(OutOfTableRange, match="rhat = 0.7 is outside"):
+            ac.f(xr, u)
+    # beta keeps its check: the tightest beta grid (Cl_beta, Cl_p)
+    xb = x.copy()
+    xb[fa.state_names.index("beta")] = 31 * DEG
+    with pytest.raises(OutOfTableRange, match="beta = 31 deg"):
+        fa.f(xb, u)
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc not installed")
+@pytest.mark.parametrize("order,kind", [(8, "cubic"), (10, "pchip")])
+def test_auto07p_c_export_equals_f(tab2, tmp_path, order, kind):
+    ac = Aircraft.from_config(order=order, interpolation=kind, aero_tables=str(tab2),
+                              sas={"yaw_rate_gain": 0.8} if order == 10 else None)
+    sysm = ac.as_system(free="delta_stab")
+    src = auto_source(ac, 0, 1.0, np.zeros(ac.n), sysm.meta["par0"], header="harness")
+    assert "T2_Cn_r" in src and "T2_Cl_p" in src and "T2_Cn_beta" in src and "T2_Cl_r" in src
+    (tmp_path / "m.c").write_text(src)
+    subprocess.run(["gcc", "-O2", "-DF4BIF_HARNESS", "m.c", "-o", "m", "-lm"], cwd=tmp_path, check=True)
+    X, P = states(ac, np.random.default_rng(5), 200)
+    text = "\n".join(" ".join(repr(float(v)) for v in np.concatenate([x, p])) for x, p in zip(X, P)) + "\n"
+    out = subprocess.run([str(tmp_path / "m")], input=text, capture_output=True, text=True, check=True).stdout
+    Fc = np.array([[float(v) for v in ln.split()] for ln in out.strip().splitlines()])
+    Fp = np.array([sysm.rhs(x, p) for x, p in zip(X, P)])
+    err = np.abs(Fc - Fp) / np.maximum(np.abs(Fp), 1e-6 * np.abs(Fp).max(axis=0))
+    assert err.max() < 1e-9, f"largest relative difference {err.max():.2e}"
+
+
+def _one_error(d) -> DataError:
+    with pytest.raises(DataError) as e:
+        load_tables(d)
+    assert "\n" not in str(e.value)
+    return e.value
+
+
+def test_bad_column_name(copy):
+    f = copy / "Cn_r.csv"
+    f.write_text(f.read_text().replace("delta_stab_deg=0,", "stab_deg=0,"))
+    err = _one_error(copy)
+    assert err.file == str(f) and err.value == "stab_deg=0"
+    assert "`<var>=<value>`" in str(err) and "`delta_stab_deg`" in str(err)
+
+
+def test_two_variables_in_one_table(copy):
+    f = copy / "Cn_r.csv"
+    f.write_text(f.read_text().replace("delta_stab_deg=0,", "beta_deg=0,"))
+    err = _one_error(copy)
+    assert err.file == str(f) and "one second variable" in str(err)
+
+
+@pytest.mark.parametrize("var,grid,msg", [
+    ("delta_stab", np.arange(-18.0, 12.1, 6.0), r"delta_stab grid must cover -21 \.\.\. 9 deg \(it runs -18"),
+    ("rhat", np.array([-0.4, 0.0, 0.5]), r"rhat grid must cover -0\.5 \.\.\. 0\.5 \(it runs -0\.4"),
+    ("phat", np.array([-0.5, 0.2, 0.1, 0.5]), r"phat grid must increase strictly \(0\.2 is followed by 0\.1"),
+])
+def test_uncovered_or_unordered_grid(copy, var, grid, msg):
+    make_2d(copy, "Cn_r", var, lambda s: 1.0 + 0 * s, grid=grid)
+    err = _one_error(copy)
+    assert err.file == str(copy / "Cn_r.csv")
+    assert re.search(msg, str(err)), str(err)
+
+
+def test_cl_beta_stays_a_table_in_beta(copy):
+    make_2d(copy, "Cl_da", "beta", lambda s: 1.0 + 0 * s)    # any coefficient may be 2-D in beta
+    assert load_tables(copy)["Cl_da"].var == "beta"
+    (copy / "Cl_beta.csv").write_text((copy / "Cl_beta.csv").read_text().replace("beta_deg=", "rhat="))
+    err = _one_error(copy)
+    assert "Cl_beta is a table in alpha and beta" in str(err)
+
+
+def test_non_finite_value_in_a_2d_table(copy):
+    f = copy / "Cn_beta.csv"
+    lines = f.read_text().splitlines()
+    i = next(k for k, ln in enumerate(lines) if ln.startswith("10,"))
+    fields = lines[i].split(",")
+    fields[3] = "nan"
+    lines[i] = ",".join(fields)
+    f.write_text("\n".join(lines) + "\n")
+    err = _one_error(copy)
+    assert err.file == str(f) and "finite" in str(err)
