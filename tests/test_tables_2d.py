@@ -275,3 +275,88 @@ def test_non_finite_value_in_a_2d_table(copy):
     f.write_text("\n".join(lines) + "\n")
     err = _one_error(copy)
     assert err.file == str(f) and "finite" in str(err)
+
+
+# ---- the generator: X(alpha, s) = X0(alpha) + D(alpha) g(s) -------------------------------------------
+
+INCREMENT = {"Cn_r": {"variable": "delta_stab", "grid": [-24.0, -21.0, -15.0, -9.0, -3.0, 0.0, 3.0, 9.0, 12.0],
+                      "D": [(-90, 0.0), (20, 0.0), (40, 0.1), (60, 0.2), (110, 0.0)],
+                      "g": [(-24, -1.0), (-10, -0.3), (0, 0.0), (12, 0.2)]},
+             "Cl_p": {"variable": "beta", "grid": [-30.0, -20.0, -10.0, -5.0, 0.0, 5.0, 10.0, 20.0, 30.0],
+                      "D": [(-90, 0.0), (10, 0.0), (30, -0.2), (50, 0.0), (110, 0.0)],
+                      "g": [(-30, 1.0), (-10, 0.6), (0, 0.0), (10, 0.6), (30, 1.0)]}}
+
+
+def _header_line(path: Path, start: str) -> str:
+    """The rest of the header line of `path` that starts with `start`."""
+    return next(ln[len(start):] for ln in path.read_text().splitlines() if ln.startswith(start))
+
+
+def _knots(text: str) -> list[tuple[float, float]]:
+    return [tuple(float(z) for z in kv.split(":")) for kv in text.split()]
+
+
+def _increment_knots(line: str, which: str) -> list[tuple[float, float]]:
+    """Knots of curve `which` ("D" or "g") from the increment line of a generated 2-D table."""
+    part = next(p for p in line.split(";") if p.strip().startswith(f"{which} knots"))
+    return _knots(part.split("):", 1)[1])
+
+
+def test_generator_makes_the_2d_table_it_claims(tmp_path, monkeypatch):
+    from scipy.interpolate import PchipInterpolator  # deferred: scipy.interpolate only for this test
+
+    from f4bif.calibration import model as CM
+    from f4bif.calibration import reconstruct as R
+
+    # a fitted value of an increment's knot is applied like any other (fitted_knots.json's "knots")
+    fit = R.load_fit()
+    fit = {**fit, "knots": {**fit["knots"], "Cn_r.D": {"40": 0.15}}}
+    monkeypatch.setattr(R, "load_fit", lambda path=None: fit)
+    R.write(tmp_path, increments=INCREMENT)
+    t = load_tables(tmp_path)
+    assert t.tables_2d == ("Cl_beta", "Cl_p", "Cn_r")
+    for name, inc in INCREMENT.items():
+        tb = t[name]
+        assert tb.var == inc["variable"]
+        np.testing.assert_allclose(tb.grid, np.asarray(inc["grid"]) * VARIABLES_2D[inc["variable"]].factor,
+                                   rtol=1e-15)
+        path = tmp_path / f"{name}.csv"
+        x0 = _knots(_header_line(path, "# knots (alpha_deg:value): "))
+        line = _header_line(path, f"# {inc['variable']} increment: ")
+        D, g = _increment_knots(line, "D"), _increment_knots(line, "g")
+        expect_D = {float(a): float(v) for a, v in inc["D"]}
+        if name == "Cn_r":
+            expect_D[40.0] = 0.15
+        assert D == sorted(expect_D.items())
+        assert g == [(float(a), float(v)) for a, v in inc["g"]]
+        a_deg = np.degrees(tb.alpha)
+        pchip = lambda pts, x: PchipInterpolator(*np.array(pts).T)(x)        # noqa: E731
+        ref = pchip(x0, a_deg)[:, None] + pchip(D, a_deg)[:, None] * pchip(g, np.asarray(inc["grid"]))[None, :]
+        np.testing.assert_allclose(tb.values, ref, rtol=5e-8, atol=1e-9)        # the CSV's 8 digits
+        assert np.abs(tb.values - tb.values[:, [list(inc["grid"]).index(0.0)]]).max() > 0.05
+    # Cl_beta and the 1-D tables are the shipped ones
+    for name in ("Cl_beta", "CL_0", "Cn_beta"):
+        assert (tmp_path / f"{name}.csv").read_text() == (SHIPPED / f"{name}.csv").read_text()
+    # the calibration's in-memory aircraft has the same tables as the written files
+    ac = CM.aircraft(R.knot_set(increments=INCREMENT), increments=INCREMENT)
+    assert ac.aero.variable("Cn_r") == "delta_stab" and ac.aero.variable("Cl_p") == "beta"
+    disk = Aircraft.from_config(order=8, aero_tables=str(tmp_path))
+    x = disk.default_state(alpha=45 * DEG)
+    x[[0, 2, 4]] = 0.2, -0.3, 5 * DEG
+    u = disk.controls({"delta_stab": -15 * DEG})
+    np.testing.assert_allclose(ac.f(x, u), disk.f(x, u), rtol=1e-7, atol=1e-9)
+
+
+@pytest.mark.parametrize("edit,msg", [
+    (lambda inc: inc.update(variable="alpha"), "variable"),
+    (lambda inc: inc.update(grid=[-10.0, 0.0, 9.0]), "grid"),
+    (lambda inc: inc.update(g=[(-10, 0.0), (12, 1.0)]), "'g'"),
+    (lambda inc: inc.pop("D"), "missing D"),
+])
+def test_generator_rejects_a_bad_increment(edit, msg):
+    from f4bif.calibration import reconstruct as R
+
+    inc = {k: (list(v) if isinstance(v, list) else v) for k, v in INCREMENT["Cn_r"].items()}
+    edit(inc)
+    with pytest.raises(ValueError, match=rf"INCREMENTS_2D\['Cn_r'\].*{msg}"):
+        R.tables(increments={"Cn_r": inc})

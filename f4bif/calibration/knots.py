@@ -83,6 +83,20 @@ BETA_REF_DEG = 7.0
 CL_BETA_GROWTH: list[tuple[float, float]] = [(-90, 0.0), (-20, 0.0), (0, 0.0), (10, -0.2), (20, -0.5),
                                              (30, -0.5), (40, -0.3), (60, 0.0), (110, 0.0)]
 
+# Increments in a second variable: a coefficient X becomes the 2-D table
+#     X(alpha, s) = X0(alpha) + D(alpha) g(s)
+# with X0 its curve in KNOTS (for Cl_beta its beta-dependent form above), D a knot curve in alpha (same
+# units as X) and g a dimensionless shape in s, both PCHIP through their knots, sampled on ALPHA_GRID_DEG x
+# `grid`. Each entry, keyed by the coefficient:
+#     "variable": "beta" | "delta_stab" | "phat" | "rhat"   (the table's second variable)
+#     "grid":     the s values of the table's columns (deg for beta and delta_stab, the rate itself for
+#                 phat and rhat), strictly increasing, covering the interval the table loader asks for
+#     "D":        [(alpha_deg, value), ...] covering -90 ... 110 deg
+#     "g":        [(s, value), ...] covering the grid
+# The fitted values (fitted_knots.json) address the curves as "<coefficient>.D" and "<coefficient>.g".
+# Empty: every coefficient is the 1-D curve of KNOTS (Cl_beta its form above).
+INCREMENTS_2D: dict[str, dict] = {}
+
 # What each coefficient multiplies (the CSV `multiplies` header); units are "1" (static) or "1/rad".
 MULTIPLIES: dict[str, str] = {
     "CL_0": "-", "CD_0": "-", "Cm_0": "-",

@@ -10,7 +10,7 @@ import numpy as np
 from f4bif.calibration import reconstruct as R
 from f4bif.model import Aircraft
 from f4bif.model.aero import AeroModel
-from f4bif.model.tables import AeroTables, Table1D, Table2D
+from f4bif.model.tables import VARIABLES_2D, AeroTables, Table1D, Table2D
 from f4bif.units import DEG
 
 
@@ -19,22 +19,26 @@ def _base() -> Aircraft:
     return Aircraft.from_config(order=8, interpolation="cubic")
 
 
-def aero_tables(tab: dict[str, np.ndarray]) -> AeroTables:
-    """The sampled tables of `reconstruct.tables` as the model's AeroTables (radians)."""
+def aero_tables(tab: dict[str, np.ndarray], increments: dict | None = None) -> AeroTables:
+    """The sampled tables of `reconstruct.tables` (made with `increments`, default knots.INCREMENTS_2D) as the
+    model's AeroTables (radians)."""
     a = R.ALPHA_GRID_DEG * DEG
+    two_d = R.grids(increments)
     out = {}
     for name, v in tab.items():
-        if name == "Cl_beta":
-            out[name] = Table2D(name, a, R.BETA_GRID_DEG * DEG, np.asarray(v, float))
+        if name in two_d:
+            var, grid = two_d[name]
+            out[name] = Table2D(name, a, grid * VARIABLES_2D[var].factor, np.asarray(v, float), {}, var)
         else:
             out[name] = Table1D(name, a, np.asarray(v, float))
     return AeroTables("f4bif.calibration (in memory)", out)
 
 
-def aircraft(ks: dict | None = None, kind: str = "cubic") -> Aircraft:
-    """8th-order Aircraft with the packaged mass/geometry and the tables of knot set `ks` (default: shipped)."""
+def aircraft(ks: dict | None = None, kind: str = "cubic", increments: dict | None = None) -> Aircraft:
+    """8th-order Aircraft with the packaged mass/geometry and the tables of knot set `ks` (default: shipped)
+    and `increments` (default knots.INCREMENTS_2D)."""
     base = _base()
-    params = dataclasses.replace(base.params, aero=AeroModel(aero_tables(R.tables(ks)), kind))
+    params = dataclasses.replace(base.params, aero=AeroModel(aero_tables(R.tables(ks, increments), increments), kind))
     return Aircraft(params, 8, default_thrust=base.default_thrust, name=base.name,
                     tables_source="f4bif.calibration (in memory)", altitude=base.altitude,
                     nozzle_travel=base.nozzle_travel)
