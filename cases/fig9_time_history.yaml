@@ -1,42 +1,56 @@
-# Paper §6 / fig. 9: from the trim at delta_stab = -2 deg the stabilator is ramped to -18 deg (nose up)
-# with a small aileron pulse as the lateral-directional trigger; delta_tv follows the fig7 schedule
-# delta_tv(alpha) and a pitch-rate feedback q -> delta_tv is added. The nozzle has its +-22 deg travel and
-# a 60 deg/s rate limit. Thrust is held at 60 kN. The baseline is the same input without the schedule and
-# without the feedback (`f4bif simulate --no-schedules --no-feedback`). The ramp rate, trigger and gain
-# are not given in the paper; they were chosen here by measuring T8a-e over variants (the outcome: the
-# T8 rows of results/REPORT.md).
+# Paper §6 / fig. 9: from the trim at delta_stab = -2 deg the stabilator goes to -18 deg (nose up) with a
+# small aileron pulse as the lateral-directional trigger; delta_tv follows the fig7 schedule delta_tv(alpha)
+# and, after the transition, a pitch-rate feedback q -> delta_tv is added. The nozzle has its +-22 deg travel
+# and a 60 deg/s rate limit. Thrust is held at 60 kN. The baseline is the same input without the schedule
+# and without the feedback (`f4bif simulate --no-schedules --no-feedback`). The paper gives only the end
+# points of delta_stab; its shape, the trigger and the gain were chosen here as follows (outcome: the T8 rows
+# of results/REPORT.md; the overshoot target of T8b, <= 3 deg, is not met: 11.1 deg, see below).
 #
-# Why these values (the high-alpha trims of this model are steep dives, gamma about -42 deg at
-# delta_stab = -18 deg against +7 deg at the start, so most of the alpha rise is the flight path
-# falling at nearly constant pitch attitude; the overshoot is the nose coming down late):
-# - ramp over 240 s (0.067 deg/s): the paper asks for delta_stab to be (nearly) fixed while
-#   18.6 < alpha < 40 deg; a slow ramp moves it only about 1 deg during the fast traverse. A hold at
-#   -8 or -9 deg in a piecewise-linear table was worse here (alpha peaks 90-109 deg: the trim at the
-#   top of the new branch is weakly attracting), and so were faster ramps (with the feedback below:
-#   90 s: 16 deg overshoot, 180 s: 11 deg, 240 s: 8 deg, 300 s: 7.5 deg; with the former -8 deg per
-#   deg/s from alpha 25 deg: 60 s: 31 deg, 90 s: 22 deg, 240 s: 13 deg).
-# - feedback gain -16 deg per deg/s (delta_tv positive = nose up, so the law opposes q), engaged and
-#   latched at alpha >= 19 deg, i.e. as the scheduled region (alpha >= 18.6 deg) is entered. Engaging
-#   it after the transition (alpha >= 35 or 40 deg) was worse than no feedback at all (25-31 deg
-#   against 25 deg without): by then the motion is the nose-down rotation back to the trim, which the
-#   law opposes. A positive gain loses the high-alpha trim (final alpha about 29 deg). Gains -12 ...
-#   -32 give 7-9 deg (the larger settle more slowly). Switching the law off above alpha 50 deg (a
-#   second, unlatched law) gave 3.8 deg and an unlatched law for alpha <= 50 deg 3.2 deg; not adopted:
-#   they fit the law to the measure, and unlatched thresholds near the trim chatter (runs stopped at
-#   the switch limit). The 150 s after the ramp let the slow high-alpha oscillation settle so the
-#   final alpha is the trim's (47.7 deg, spread 0.02 deg over the last 10 s).
-# - the aileron pulse comes at t = 100 s, as delta_stab passes -8.6 deg, just beyond the wing-rock Hopf
-#   point (-8.5 deg): a trigger given at t = 1 s has decayed long before the Hopf point is reached with
-#   this slow ramp (with the lateral tables as recalibrated after commit 99116fe, the baseline then
-#   showed no wing rock at all in 391 s). The scheduled run gets the same pulse early in its
-#   transition (alpha about 20 deg); its outcome does not change (overshoot 7.8 deg either way).
-# - the baseline (schedule and feedback off) spins only if its wing rock turns into a spin; with the
-#   lateral tables of commit 99116fe it grew to |p| ~ 350 deg/s, |beta| ~ 26 deg and stayed a roll
-#   oscillation for 90-300 s ramps, 150-300 s runs and 2-10 deg aileron pulses or doublets (that model's
-#   wing-rock cycle has no torus bifurcation up to -21 deg, T2b). With the lateral tables under
-#   recalibration after that commit the wing rock departed into a roll-yaw motion at alpha about 24 deg
-#   (mean |r| 7-23 deg/s over the last 10 s, the same in 450 and 600 s runs), below the 30 deg a spin
-#   needs. The outcome: rows T8d and T8e.
+# - delta_stab: ramp -2 -> -8 deg over t = 1-91 s (1/15 deg/s), held at -8 deg, the value the schedule was
+#   computed at, through the transition (paper §6: "delta_stab should be fixed while 18.6 < alpha < 40"),
+#   then the same rate on to -18 deg (t = 108-258 s). Alpha passes 18.6 deg at t = 90.6 s (the ramp's lag
+#   carries it past the end of the low-alpha branch) and first reaches 40 deg at t = 108.2 s, hence the end
+#   of the hold at 108 s. Not sensitive: holds at -7.99 ... -8.02 deg all start the transition (alpha 40 deg
+#   at 108.8 ... 107.2 s, theta there 30.8 ... 31.4 deg); resuming 5 or 10 s later gives 10.7 and 10.6 deg
+#   of overshoot against 11.1. Without feedback the hold lowers the overshoot from 12.4 deg (a plain ramp
+#   -2 -> -18 over t = 1-241 s) to 7.7 deg.
+# - pitch-rate feedback "deployed after the transition between low and high alpha": engaged (latched) when
+#   alpha first reaches 40 deg, the paper's end of the transition ("symmetric flight at alpha >= 40 deg").
+#   Gain -0.5 deg per deg/s (delta_tv positive = nose up, so the law opposes q): at the final trim (alpha
+#   47.4 deg, V 75.4 m/s) it raises the short-period damping ratio from 0.36 to 0.72 (eigenvalues of the
+#   linearised closed loop -0.49+-1.27i -> -1.02+-0.97i /s); the phugoid's goes from 0.61 to 0.55. Larger
+#   gains freeze the pitch attitude and hand alpha to the poorly damped flight-path dynamics of these
+#   steep-dive trims: at -16 the phugoid's damping ratio is 0.18 (period 91 s).
+# - why the overshoot: the schedule makes the pitching moment neutral in alpha between 18.6 and 42 deg
+#   (delta_tv(alpha) balances Cm at the trim speed), and the equilibria there (the vertical line of fig. 8)
+#   are unstable (real eigenvalue +0.05 ... +0.2 /s: the flight path diverges at fixed pitch attitude), so
+#   alpha runs up in about 17 s. On the way the nozzle's moment (thrust held: 110-120 kN m) and the
+#   aerodynamic nose-down moment (proportional to V^2) cancel to within 1 %; V falls faster than along the
+#   trims (77 against 80 m/s at alpha 35 deg) and the remaining ~1 kN m nose-up lifts theta from 19 to 31 deg
+#   by alpha 40 deg, whereas the high-alpha trims are steep dives (at -18 deg: theta 4.9 deg, gamma -42.5
+#   deg). Above the schedule's end (42 deg, nozzle held at 19.5 deg) the restoring moment at 62-70 m/s is
+#   only 1-8 kN m, the nose needs ~10 s to come down 25 deg while the flight path keeps falling (gamma -10 ->
+#   -43 deg), and alpha peaks at 55 deg without feedback. Pitch damping after the transition slows that
+#   nose-down rotation, so every stabilising gain engaged at alpha >= 40 deg raises the overshoot:
+#     gain (deg per deg/s)   0     -0.25  -0.5   -1     -2     -4     -8     -16
+#     overshoot (deg)        7.7   9.4    11.1   13.8   16.1   16.9   17.1   27.4
+#   (-0.5 engaged at 42, 45 or 50 deg instead: 11.2, 11.3, 11.3 deg; with the plain 240 s ramp: 12.4 deg
+#   without feedback, 16.4 deg with -0.5 from 40 deg). Positive gains destabilise: +0.5 ends in an undamped
+#   oscillation (alpha spread 9.8 deg over the last 10 s), +1 and +2 lose the high-alpha trim. Engaged
+#   before the transition (alpha >= 19 deg, as the schedule takes over) the law instead holds the nose down
+#   on the way up: -16 gives 6.4 deg with this input (with delta_stab resumed at 108 s, before alpha reaches
+#   40 deg at 116.6 s) and 7.8 deg with the 240 s ramp; -0.5 gives 9.4 deg; not adopted, the paper deploys it
+#   after the transition. The pitch-damping tables cannot close the gap either (model.table_scale over all
+#   alpha, no feedback): Cm_adot x2, x4, x8: 6.8, 5.5, 4.6 deg; Cm_q x2, x4: 8.6, 9.9 deg.
+# - the aileron pulse comes at t = 120 s, as delta_stab passes -8.8 deg, just beyond the wing-rock Hopf
+#   point (-8.5 deg), where it grows into wing rock in the baseline (at t = 100 s, during the hold, the
+#   outcome is the same: roll oscillation from t = 169.5 s against 165.7 s). In the scheduled run it comes
+#   during the nose-down recovery (alpha about 48 deg) and changes nothing (overshoot 11.1 deg either way).
+# - the 150 s after the ramp let the baseline's departure develop; the scheduled run is settled (final
+#   alpha 47.4 deg, spread < 0.01 deg over the last 10 s).
+# - the baseline (schedule and feedback off) departs through wing rock (|beta| reaches 15 deg) and stays in
+#   a roll oscillation at alpha about 23 deg (mean |r| 4.3 deg/s over the last 10 s): no spin with the
+#   present spin-region tables (rows T8d and T8e).
 name: fig9_time_history
 model: {order: 8, interpolation: cubic}
 controls: {delta_stab: -2, delta_a: 0, delta_r: 0, thrust: 60000, delta_tv: 0}
@@ -45,15 +59,15 @@ start:
 schedules:
   - {control: delta_tv, state: alpha, table: ../results/fig7_tailor_schedule.csv}
 simulate:
-  t_end: 391
+  t_end: 408
   sample_rate: 20
   rtol: 1.0e-8
   atol: 1.0e-10
   programs:
-    - {control: delta_stab, ramp: {t0: 1, t1: 241, to: -18}}
-    - {control: delta_a, pulse: {t: 100, duration: 1, amplitude: 2}}
+    - {control: delta_stab, table: {t: [0, 1, 91, 108, 258], values: [-2, -2, -8, -8, -18]}}
+    - {control: delta_a, pulse: {t: 120, duration: 1, amplitude: 2}}
   feedback:
-    - {control: delta_tv, state: q, gain: -16, when: {state: alpha, op: ">=", value: 19, latch: true}}
+    - {control: delta_tv, state: q, gain: -0.5, when: {state: alpha, op: ">=", value: 40, latch: true}}
   actuators:
     - {control: delta_tv, min: -22, max: 22, rate: 60, tau: 0.05}
     - {control: delta_stab, min: -21, max: 9}

@@ -61,14 +61,25 @@ def test_scheduled_run_ends_in_symmetric_flight_above_40_deg(fig9_run):
     assert np.degrees(tr.alpha_spread_final) <= 0.5, rows["T8a"].ours
 
 
-def test_feedback_engages_as_the_scheduled_region_is_entered(fig9_run):
-    _, sched, _, _, _, _ = fig9_run
+def test_feedback_engages_after_the_transition(fig9_run):
+    _, sched, _, _, _, rows = fig9_run
     ev = [e for e in sched.events if e.kind == "engage"]
     assert ev, sched.events
-    i = int(np.searchsorted(sched.t, ev[0].t))
-    # engaged on the way up through the transition, before alpha reaches 40 deg
-    assert ev[0].t < transition(sched, alpha_min=40 * DEG).t_cross
-    assert 18.6 <= np.degrees(sched.state("alpha")[min(i, sched.t.size - 1)]) <= 25
+    # engaged once alpha has reached 40 deg (the paper: deployed after the transition), not on the way up
+    a = np.degrees(np.interp(ev[0].t, sched.t, sched.state("alpha")))
+    assert a == pytest.approx(40.0, abs=0.05)
+    assert ev[0].t <= transition(sched, alpha_min=40 * DEG).t_cross <= ev[0].t + 0.1
+    assert not sched.engaged[sched.t < ev[0].t].any()
+    assert "after the transition" in rows["T8b"].note and f"t = {ev[0].t:.1f} s" in rows["T8b"].note
+
+
+def test_stabilator_held_through_the_transition(fig9_run):
+    _, sched, _, _, _, _ = fig9_run
+    a, ds = np.degrees(sched.state("alpha")), np.degrees(sched.control("delta_stab"))
+    tr = transition(sched, alpha_min=40 * DEG)
+    up = (a > 19.0) & (sched.t < tr.t_cross)       # the way up through the transition region
+    assert up.sum() > 100 and np.max(np.abs(ds[up] + 8.0)) < 0.01
+    assert ds[-1] == pytest.approx(-18.0, abs=1e-6)
 
 
 def test_speed_drops_considerably(fig9_run):
@@ -84,18 +95,18 @@ def test_baseline_departs_in_a_roll_oscillation(fig9_run):
     assert dep.p_max > 100 * DEG and rows["T8d"].passed
 
 
-@pytest.mark.xfail(strict=True, reason="reconstruction: the pitch-up overshoots the high-alpha trim by 7.8 deg "
-                   "(measured; peak alpha 55.5 deg over a final 47.7 deg), the paper's is negligible: the "
-                   "high-alpha trims are steep dives and the nose comes down late")
+@pytest.mark.xfail(strict=True, reason="reconstruction: the pitch-up overshoots the high-alpha trim by 11.1 deg "
+                   "(measured; peak alpha 58.5 deg over a final 47.4 deg), the paper's is negligible: the nose "
+                   "rises during the transition (theta 31 deg at alpha 40 deg, 4.9 deg at the trim) and the "
+                   "pitch-rate feedback engaged after it slows the nose-down rotation (7.6 deg without it)")
 def test_overshoot_is_negligible(fig9_run):
     _, sched, _, _, _, _ = fig9_run
     assert np.degrees(transition(sched, alpha_min=40 * DEG).overshoot) <= fig9.OVERSHOOT_TOL_DEG
 
 
 @pytest.mark.xfail(strict=True, reason="reconstruction: the baseline's wing rock departs (T8d) but does not settle "
-                   "into a spin at alpha >= 30 deg within 391 s (measured: with the tables of 99116fe a roll "
-                   "oscillation, |p| ~ 350 deg/s, mean |r| 3 deg/s; with the lateral tables under "
-                   "recalibration a roll-yaw departure at alpha ~ 24 deg, mean |r| 7-23 deg/s)")
+                   "into a spin at alpha >= 30 deg within the run (measured: mean |r| 4.3 deg/s over the last "
+                   "10 s of 408 s, alpha about 23 deg; the spin-region tables)")
 def test_baseline_ends_in_a_spin(fig9_run):
     _, _, base, _, _, _ = fig9_run
     assert departure(base).spin

@@ -65,6 +65,18 @@ def save_plots(results_dir: pathlib.Path, sched, base) -> list[str]:
     return paths
 
 
+def feedback_note(sched) -> str:
+    """When the scheduled run's feedback engaged, measured from its events: after the transition means once
+    alpha has reached ALPHA_MIN_DEG (the paper's "symmetric flight at alpha >= 40 deg")."""
+    ev = [e for e in sched.events if e.kind == "engage"]
+    if not ev:
+        return "feedback never engaged"
+    t = ev[0].t
+    a = float(units.to_display("alpha", np.interp(t, sched.t, sched.state("alpha"))))
+    when = "after the transition" if a >= ALPHA_MIN_DEG - 0.05 else f"before alpha reached {ALPHA_MIN_DEG:g} deg"
+    return f"q -> delta_tv feedback engaged at t = {t:.1f} s, alpha {a:.1f} deg ({when})"
+
+
 def rows_from(sched, base, runtime_s: float | None = None) -> list[ReportRow]:
     """The T8 rows from the two time histories."""
     deg = lambda v: float(units.to_display("alpha", v))  # noqa: E731
@@ -80,7 +92,8 @@ def rows_from(sched, base, runtime_s: float | None = None) -> list[ReportRow]:
                   runtime_s, f"first at 40 deg at t = {tr.t_cross:.1f} s" if np.isfinite(tr.t_cross) else ""),
         ReportRow("T8b", "scheduled pitch-up: alpha overshoot above its final value", "negligible",
                   f"{deg(tr.overshoot):.1f} deg (max alpha {deg(tr.alpha_max):.1f} deg)",
-                  f"<= {OVERSHOOT_TOL_DEG:g} deg", bool(sched.status == 0 and deg(tr.overshoot) <= OVERSHOOT_TOL_DEG)),
+                  f"<= {OVERSHOOT_TOL_DEG:g} deg", bool(sched.status == 0 and deg(tr.overshoot) <= OVERSHOOT_TOL_DEG),
+                  None, feedback_note(sched)),
         ReportRow("T8c", "scheduled pitch-up: drop in V (thrust held)", "drops considerably",
                   f"{tr.V0:.1f} -> {tr.V_final:.1f} m/s ({100 * tr.V_drop / tr.V0:.0f} %)",
                   f">= {100 * V_DROP_MIN:.0f} % of V0", bool(sched.status == 0 and tr.V_drop >= V_DROP_MIN * tr.V0)),
