@@ -42,6 +42,9 @@
 #   40 deg at 116.6 s) and 7.8 deg with the 240 s ramp; -0.5 gives 9.4 deg; not adopted, the paper deploys it
 #   after the transition. The pitch-damping tables cannot close the gap either (model.table_scale over all
 #   alpha, no feedback): Cm_adot x2, x4, x8: 6.8, 5.5, 4.6 deg; Cm_q x2, x4: 8.6, 9.9 deg.
+#   Nor can the nozzle's actuator: a slower nozzle lags the schedule on the way up and lowers the overshoot
+#   (lag 0.2, 0.5, 2 s: 8.9, 6.5, 5.3 deg; rate limit 2, 1 deg/s: 9.5, 5.1 deg), but the 0.05 s lag and
+#   60 deg/s rate are kept, there being no data for a slower one.
 # - the aileron pulse comes at t = 120 s, as delta_stab passes -8.8 deg, just beyond the wing-rock Hopf
 #   point (-8.5 deg), where it grows into wing rock in the baseline (at t = 100 s, during the hold, the
 #   outcome is the same: roll oscillation from t = 169.5 s against 165.7 s). In the scheduled run it comes
