@@ -11,7 +11,7 @@ DEG = np.pi / 180.0
 
 @dataclass(frozen=True)
 class Transition:
-    """Internal units. `overshoot` = max alpha after the last crossing of `alpha_min` - final alpha."""
+    """Internal units. `overshoot` = max alpha after the first crossing of `alpha_min` - final alpha."""
 
     reached: bool            # alpha >= alpha_min over the final window, run finished
     alpha_final: float       # mean over the final window
