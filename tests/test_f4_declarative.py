@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 from click.testing import CliRunner
 
 from f4bif.aircraft import FlightModel, load
@@ -25,6 +26,7 @@ from f4bif.errors import DataError
 from f4bif.facts import CONTROL_NAMES
 from f4bif.io.case import load_case
 from f4bif.model.aircraft import DATA_DIR, Aircraft, read_aircraft_yaml
+from f4bif.model.tables import VARIABLES_2D, load_tables
 from f4bif.runs import build
 from support.f4_points import random_state
 
@@ -65,6 +67,27 @@ def test_tables_are_the_compiled_models_files(model):
         assert Path(t.file).resolve().parent == DATA_DIR.resolve()
         assert ac.aero.tables[name].meta["units"] in ("1/rad", "1")
     assert [p.name for p in model.d.path.iterdir()] == ["aircraft.yaml"]
+
+
+def test_table_dimensions_agree_with_the_csvs():
+    """Each table of the definition has the axes of its CSV: alpha for a 1-D table, alpha and the second
+    variable (read from the CSV's columns by the built-in loader) with layout wide for a 2-D one. Read from
+    the YAML text, so that a disagreement is this one message rather than an error loading the definition."""
+    spec = yaml.safe_load((ROOT / "f4bif" / "data" / "aircraft" / "f4" / "aircraft.yaml").read_text())["tables"]
+    tabs = load_tables(DATA_DIR)
+    wrong = []
+    for name, t in tabs.tables.items():
+        var = getattr(t, "var", None)
+        want = {"alpha": "deg"} if var is None else {"alpha": "deg", var: VARIABLES_2D[var].unit or "1"}
+        got = spec[name].get("axes")
+        layout = spec[name].get("layout")
+        if got != want or (layout == "wide") != (var is not None):
+            what = "a 1-D table in alpha" if var is None else f"a table in alpha and {var}"
+            fix = "axes: {alpha: deg}" if var is None else \
+                f"layout: wide, axes: {{alpha: deg, {var}: {want[var]}}}"
+            wrong.append(f"{name}: {Path(tabs.files[name]).name} is {what}, aircraft.yaml has axes {got}"
+                         f"{', layout ' + layout if layout else ''} (write {fix})")
+    assert not wrong, "tables of f4bif/data/aircraft/f4/aircraft.yaml disagree with their CSVs: " + "; ".join(wrong)
 
 
 def test_constants_are_the_compiled_models(model):

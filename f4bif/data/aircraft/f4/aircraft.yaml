@@ -34,7 +34,10 @@ controls:
 engine: {model: thrust, control: thrust, nozzle: {x: -6 m, z: 0 m, deflection: delta_tv}}
 
 # natural cubic splines in alpha (and beta for Cl_beta), no extrapolation: alpha -90 ... 110 deg,
-# beta -30 ... 30 deg
+# beta -30 ... 30 deg. Each entry has the axes of its CSV (tests/test_f4_declarative.py checks it): a
+# table in alpha and a second variable (columns beta_deg=, delta_stab_deg=, phat= or rhat=) is written
+# like Cl_beta, e.g. `Cn_r: {file: ..., layout: wide, axes: {alpha: deg, delta_stab: deg}, ...}` or
+# `axes: {alpha: deg, rhat: 1}`; its term in `aerodynamics` stays as it is.
 tables:
   CL_0: {file: ../../f4j/CL_0.csv, axes: {alpha: deg}, interpolation: cubic}
   CL_de: {file: ../../f4j/CL_de.csv, axes: {alpha: deg}, interpolation: cubic}
