@@ -99,7 +99,7 @@ def test_loader_reads_the_second_variable_from_the_columns(tab2):
     assert t.variable_range("rhat") == pytest.approx((-0.6, 0.6), rel=1e-15)
     assert t.beta_range == pytest.approx((-30 * DEG, 30 * DEG), rel=1e-15)    # Cl_beta and Cl_p
     with pytest.raises(AttributeError, match="Cn_r is a table in alpha and delta_stab"):
-        t["Cn_r"].beta
+        _ = t["Cn_r"].beta
 
 
 def test_build_up_evaluates_each_table_at_its_second_variable(tab2):
@@ -330,7 +330,9 @@ def test_generator_makes_the_2d_table_it_claims(tmp_path, monkeypatch):
         assert D == sorted(expect_D.items())
         assert g == [(float(a), float(v)) for a, v in inc["g"]]
         a_deg = np.degrees(tb.alpha)
-        pchip = lambda pts, x: PchipInterpolator(*np.array(pts).T)(x)        # noqa: E731
+        def pchip(pts, x):
+            return PchipInterpolator(*np.array(pts).T)(x)
+
         ref = pchip(x0, a_deg)[:, None] + pchip(D, a_deg)[:, None] * pchip(g, np.asarray(inc["grid"]))[None, :]
         np.testing.assert_allclose(tb.values, ref, rtol=5e-8, atol=1e-9)        # the CSV's 8 digits
         assert np.abs(tb.values - tb.values[:, [list(inc["grid"]).index(0.0)]]).max() > 0.05

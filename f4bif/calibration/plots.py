@@ -32,7 +32,7 @@ def group_figure(names, tab, ks, draft):
     fig, axes = plt.subplots(len(names), 1, figsize=(7.0, 1.9 * len(names)), sharex=True)
     a = R.ALPHA_GRID_DEG
     for ax, n in zip(np.atleast_1d(axes), names):
-        v = tab[n] if n != "Cl_beta" else tab[n][:, list(R.BETA_GRID_DEG).index(0.0)]
+        v = tab[n] if tab[n].ndim == 1 else tab[n][:, int(np.argmin(np.abs(R.grids()[n][1])))]   # 2-D: s = 0
         ax.plot(a, v, "-", color="C0", lw=1.4, label="table (2-deg samples)")
         ka, kv = np.array(ks[n]).T
         ax.plot(ka, kv, "o", color="C0", ms=3.5, label="knots")

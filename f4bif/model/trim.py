@@ -126,7 +126,7 @@ def symmetric_guess(ac, alpha: float, u) -> np.ndarray:
     x0 = ac.default_state(alpha=alpha, u=u)
     if "V" in names:  # lift = weight and thrust - drag = W sin(gamma) give the starting V and theta
         P = ac.params
-        c = P.aero.coefficients(np.asarray(alpha, dtype=float))
+        c = P.aero.coefficients(np.asarray(alpha, dtype=float), beta=0.0, delta_stab=u[0], phat=0.0, rhat=0.0)
         w = P.mass * P.g
         V0 = float(np.clip(np.sqrt(2.0 * w / (P.rho * P.S * max(float(c["CL_0"]), 0.1))), 30.0, 400.0))
         drag = 0.5 * P.rho * V0 ** 2 * P.S * float(c["CD_0"])
@@ -134,7 +134,7 @@ def symmetric_guess(ac, alpha: float, u) -> np.ndarray:
         x0[names.index("theta")] = alpha + float(np.arcsin(np.clip((u[3] - drag) / w, -0.9, 0.9)))
     elif "theta" in names:  # V held: the flight-path angle from the normal-force balance at that V
         P = ac.params
-        c = P.aero.coefficients(np.asarray(alpha, dtype=float))
+        c = P.aero.coefficients(np.asarray(alpha, dtype=float), beta=0.0, delta_stab=u[0], phat=0.0, rhat=0.0)
         w = P.mass * P.g
         qs = 0.5 * P.rho * ac.fixed_states["V"] ** 2 * P.S
         cos_g = (qs * float(c["CL_0"]) + u[3] * np.sin(alpha - u[4])) / w
