@@ -16,12 +16,13 @@ from f4bif.auto07p.csource import auto_source
 from f4bif.errors import DataError, OutOfTableRange
 from f4bif.model import Aircraft, fast, load_tables
 from f4bif.model.tables import VARIABLES_2D, read_csv, write_table
+from f4bif.results import PointType
 from f4bif.units import DEG
 
 SHIPPED = Path(__file__).resolve().parents[1] / "f4bif" / "data" / "f4j"
 
-# coefficient -> (second variable, its grid in CSV units, factor g(s) applied to the shipped 1-D values);
-# every factor is even in its variable, so the aircraft stays mirror-symmetric
+# coefficient -> (second variable, factor g(s) applied to the shipped 1-D values, s in CSV units); every
+# factor in beta, phat or rhat is even, so the aircraft stays mirror-symmetric
 GRIDS = {
     "beta": np.arange(-30.0, 30.1, 7.5),
     "delta_stab": np.arange(-24.0, 12.1, 6.0),
@@ -30,7 +31,7 @@ GRIDS = {
 }
 MADE_2D = {
     "Cl_p": ("beta", lambda s: 1.0 - 0.6 * np.sin(np.radians(s)) ** 2),
-    "Cn_r": ("delta_stab", lambda s: 1.0 - 0.4 * np.radians(s + 6.0) ** 2),
+    "Cn_r": ("delta_stab", lambda s: 1.0 + 1.5 * np.radians(s)),    # delta_stab does not change sign
     "Cn_beta": ("rhat", lambda s: 1.0 - 0.8 * s ** 2),
     "Cl_r": ("phat", lambda s: 1.0 + 0.5 * s ** 2),
 }
@@ -390,3 +391,59 @@ def test_declarative_definition_expresses_the_2d_tables(tab2, tmp_path):
         err.append(np.max(np.abs(f1 - f0) / np.maximum(np.abs(f0), 1e-3 * np.abs(f0).max())))
     print(f"declarative against f4bif with 2-D tables: largest relative difference {max(err):.2e}")
     assert max(err) < 1e-11, f"largest relative difference {max(err):.2e}"
+
+
+@pytest.mark.skipif(not fast.AVAILABLE, reason="numba is not installed")
+def test_compiled_corrector_gives_the_python_branch(tab2, monkeypatch):
+    """The compiled corrector evaluates the 2-D tables as f does: the same branch to the last bit as the
+    Python corrector, and special points that differ from the shipped (1-D) tables' ones."""
+    import f4bif.continuation.equilibria as equilibria  # deferred: continuation only for this test
+    from f4bif.continuation.options import ContinuationOptions
+
+    def branch(ac, compiled=True):
+        system = ac.as_system(free="delta_stab", controls={"delta_stab": -2.0 * DEG})
+        x0 = ac.trim(ac.controls({"delta_stab": -2.0 * DEG}), ac.default_state(alpha=8 * DEG))
+        opts = ContinuationOptions(ds=0.01, ds_max=0.1, max_steps=300, p_min=-21 * DEG, p_max=9 * DEG)
+        if not compiled:
+            monkeypatch.setattr(equilibria, "compiled_step", lambda *a, **k: None)
+        else:
+            assert equilibria.compiled_step(system, system.meta["par0"], 0) is not None
+        return equilibria.continue_equilibrium(system, x0, system.meta["par0"], "delta_stab", opts)
+
+    ac = Aircraft.from_config(order=8, aero_tables=str(tab2))
+    shipped = branch(Aircraft.from_config(order=8))
+    compiled = branch(ac)
+    python = branch(ac, compiled=False)
+    assert compiled.n_points == python.n_points and np.array_equal(compiled.states, python.states)
+    assert [(sp.type, sp.parameter) for sp in compiled.special_points] == \
+        [(sp.type, sp.parameter) for sp in python.special_points]
+    hopf = [sp.parameter["delta_stab"] for sp in compiled.special_points if sp.type == PointType.HB]
+    hopf0 = [sp.parameter["delta_stab"] for sp in shipped.special_points if sp.type == PointType.HB]
+    print(f"Hopf delta_stab: shipped {np.degrees(hopf0)} deg, with the 2-D tables {np.degrees(hopf)} deg")
+    assert hopf and hopf0 and min(abs(h - hopf0[0]) for h in hopf) > 0.005 * DEG
+
+
+@pytest.mark.skipif(not fast.AVAILABLE, reason="numba is not installed")
+def test_simulation_stops_at_the_edge_of_a_second_grid(tab2, monkeypatch):
+    """A stabilator ramp past the Cn_r(alpha, delta_stab) grid (-24 deg) stops the run with the model-range
+    message naming delta_stab, as beta leaving its tables does; the compiled closed loop and the Python
+    chain give the same run to the last bit."""
+    from f4bif.simulate import integrate as I  # deferred: simulation only for this test
+    from f4bif.simulate import programs as P
+
+    ac = Aircraft.from_config(order=8, aero_tables=str(tab2))
+    u0 = ac.controls({"delta_stab": -2 * DEG})
+    x0 = ac.trim(u0, ac.default_state(alpha=8 * DEG))
+    x0[0] = 0.05                                          # a small roll rate: the lateral tables act
+    progs = P.ControlPrograms(tuple(ac.control_names), tuple(u0), {"delta_stab": P.Ramp(0.5, 4.5, -2 * DEG,
+                                                                                        -30 * DEG)})
+    opts = I.SimulationOptions(rtol=1e-8, atol=1e-10, sample_rate=10.0)
+    a = I.simulate(ac, x0, progs, (0.0, 6.0), options=opts)
+    monkeypatch.setattr(I, "compiled_loop", lambda *args, **kw: None)
+    b = I.simulate(ac, x0, progs, (0.0, 6.0), options=opts)
+    assert a.status == 1 and "delta_stab" in a.message and "outside the table range" in a.message, a.message
+    # the ramp reaches -24 deg at t = 4.0 s; a control has no range event, so the run ends where the
+    # integration segment in which a stage left the grid began (the ramp's start, 0.5 s)
+    assert a.t[-1] == pytest.approx(0.5)
+    assert re.search(r"delta_stab = -24\.\d+ deg is outside the table range \[-24, 12\] deg", a.message)
+    assert a.message == b.message and np.array_equal(a.x, b.x) and np.array_equal(a.t, b.t)
