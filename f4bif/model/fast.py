@@ -201,7 +201,9 @@ if AVAILABLE:
         """True if alpha, beta and the second variables of the 2-D tables at x (n,), u (N_U,) are inside the
         tables."""
         ia, ib = iv[I_IA], iv[I_IB]
-        if not (fv[F_ALPHA_LO] <= x[ia].real <= fv[F_ALPHA_HI]) or not (fv[F_BETA_LO] <= x[ib].real <= fv[F_BETA_HI]):
+        if not (fv[F_ALPHA_LO] <= x[ia].real <= fv[F_ALPHA_HI]):
+            return False
+        if not (fv[F_BETA_LO] <= x[ib].real <= fv[F_BETA_HI]):
             return False
         return _extra_in_range(x, u, iv, fv)
 
@@ -308,7 +310,8 @@ if AVAILABLE:
         CD = work[W_CD_0] + work[W_CD_de] * d_stab
         CY = (work[W_CY_beta] * beta + work[W_CY_da] * d_ail + work[W_CY_dr] * d_rud + work[W_CY_p] * phat
               + work[W_CY_r] * rhat)
-        Cl = work[W_Cl_beta] * beta + work[W_Cl_da] * d_ail + work[W_Cl_dr] * d_rud + work[W_Cl_p] * phat + work[W_Cl_r] * rhat
+        Cl = (work[W_Cl_beta] * beta + work[W_Cl_da] * d_ail + work[W_Cl_dr] * d_rud + work[W_Cl_p] * phat
+              + work[W_Cl_r] * rhat)
         Cm_static = work[W_Cm_0] + work[W_Cm_de] * d_stab + work[W_Cm_q] * qhat
         Cn = (work[W_Cn_beta] * beta + work[W_Cn_da] * d_ail + work[W_Cn_dr] * d_rud + work[W_Cn_p] * phat
               + work[W_Cn_r] * rhat)
@@ -555,8 +558,8 @@ class CompiledModel:
         return shape, X, U
 
     def f(self, x, u):
-        """f (..., n) (complex if x or u is); None when some alpha, beta or second variable of a 2-D table is outside the tables or the input
-        is not for the kernels."""
+        """f (..., n) (complex if x or u is); None when some alpha, beta or second variable of a 2-D table is
+        outside the tables or the input is not for the kernels."""
         rows = self._rows(x, u)
         if rows is None:
             return None
@@ -583,9 +586,9 @@ class CompiledModel:
     def point_functions(self, u0, ifree: int, mult):
         """(G, jac, step) of y = (x, p) for one state: G(y) = f(x, u), jac(y) = [f_x, mult[ifree] d f/d u_ifree]
         with u = par * mult, par = u0 except par[ifree] = p: one compiled call each, no broadcasting. G and
-        jac return None when alpha, beta or a 2-D table's second variable is outside the tables (the caller then takes the general path, which
-        raises). `step` is the whole corrector step of `curve.CurveTracer` as one compiled call (see
-        `curve.CompiledStep`)."""
+        jac return None when alpha, beta or a 2-D table's second variable is outside the tables (the caller
+        then takes the general path, which raises). `step` is the whole corrector step of
+        `curve.CurveTracer` as one compiled call (see `curve.CompiledStep`)."""
         n = self.n
         mult = np.asarray(mult, float)
         base = np.asarray(u0, float) * mult
@@ -739,7 +742,8 @@ if AVAILABLE:
 if AVAILABLE:
     @njit(cache=True)
     def _y_point(y, c, ub, ifree, mf, x, u, out, work, iv, fv):
-        """f at y = (x, p / c) into out; False when alpha, beta or a 2-D table's second variable is outside the tables."""
+        """f at y = (x, p / c) into out; False when alpha, beta or a 2-D table's second variable is outside
+        the tables."""
         n = x.shape[0]
         for k in range(n):
             x[k] = y[k]
@@ -754,7 +758,8 @@ if AVAILABLE:
     @njit(cache=True)
     def _y_jac(y, c, ub, ifree, mf, x, u, J, iv, fv):
         """G_y at y = (x, p / c) into the first n rows of J (n + 1 columns), as `jac_batch` computes it with
-        the parameter column scaled by c afterwards; False when alpha, beta or a 2-D table's second variable is outside the tables."""
+        the parameter column scaled by c afterwards; False when alpha, beta or a 2-D table's second variable
+        is outside the tables."""
         n = x.shape[0]
         for k in range(n):
             x[k] = y[k]
