@@ -57,7 +57,7 @@ def group_figure(names, tab, ks, draft):
 def beta_figure(tab):
     plt = _plt()
     fig, ax = plt.subplots(figsize=(7.0, 3.2))
-    b = R.BETA_GRID_DEG
+    b = R.grids()["Cl_beta"][1]
     for alpha in (0, 10, 19.4, 25, 40, 60):
         row = np.array([np.interp(alpha, R.ALPHA_GRID_DEG, tab["Cl_beta"][:, j]) for j in range(b.size)])
         ax.plot(b, row * np.radians(b), "-o", ms=3, label=f"alpha = {alpha:g} deg")
