@@ -94,8 +94,43 @@ CL_BETA_GROWTH: list[tuple[float, float]] = [(-90, 0.0), (-20, 0.0), (0, 0.0), (
 #     "D":        [(alpha_deg, value), ...] covering -90 ... 110 deg
 #     "g":        [(s, value), ...] covering the grid
 # The fitted values (fitted_knots.json) address the curves as "<coefficient>.D" and "<coefficient>.g".
-# Empty: every coefficient is the 1-D curve of KNOTS (Cl_beta its form above).
-INCREMENTS_2D: dict[str, dict] = {}
+
+
+def _even(half: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    """Knots of an even shape g(s) = g(-s) from its half s >= 0 (which starts at s = 0)."""
+    return [(-s, v) for s, v in reversed(half[1:])] + half
+
+
+# Rate-nonlinear moments of the spin (rotary-balance character; docs/reconstruction.md "Reconstruction 2.0:
+# the spin region"). Each g is even with g(0) = 0, so the symmetric branches (phat = rhat = 0) keep the 1-D
+# rate derivatives exactly; each grid is the knot list of its g, so the sampled tables are exactly even.
+# Cn_r(alpha, rhat): over alpha 40-65 deg the yawing moment propels the rotation at moderate spin rates
+# (g > 0 for |rhat| < 0.12) and damping returns at high rates (g < 0).
+_CN_R_G = _even([(0.0, 0.0), (0.015, 0.1875), (0.03, 0.5), (0.045, 0.8125), (0.06, 1.0), (0.075, 0.9025),
+                 (0.09, 0.7), (0.105, 0.3667), (0.12, 0.0), (0.14, -0.3323), (0.16, -0.6), (0.18, -0.8221),
+                 (0.2, -1.0), (0.225, -1.1775), (0.25, -1.3), (0.3, -1.4268), (0.35, -1.5), (0.42, -1.5656),
+                 (0.5, -1.6), (0.7, -1.6), (1.0, -1.6)])
+# Cl_p(alpha, phat): over alpha 42-52 deg the stalled wing's roll damping is lost (autorotative rolling
+# moment) once the roll component of the spin exceeds |phat| = 0.04.
+_CL_P_G = _even([(0.0, 0.0), (0.02, 0.0), (0.035, 0.0), (0.045, 0.1), (0.055, 0.35), (0.065, 0.65), (0.075, 0.88),
+                 (0.085, 0.98), (0.1, 1.0), (0.12, 1.0), (0.15, 1.0), (0.2, 1.0), (0.3, 1.0), (0.5, 1.0),
+                 (1.0, 1.0)])
+INCREMENTS_2D: dict[str, dict] = {
+    "Cn_r": {
+        "variable": "rhat",
+        "grid": [s for s, _ in _CN_R_G],
+        "D": [(-90, 0.0), (30, 0.0), (35, 0.0), (40, 0.5), (44, 0.6), (48, 0.36), (52, 0.2), (56, 0.2),
+              (60, 0.25), (65, 0.12), (70, 0.1), (75, 0.1), (90, 0.1), (110, 0.0)],
+        "g": _CN_R_G,
+    },
+    "Cl_p": {
+        "variable": "phat",
+        "grid": [s for s, _ in _CL_P_G],
+        "D": [(-90, 0.0), (35, 0.0), (38, 0.09), (40, 0.17), (42, 0.23), (46, 0.22), (48, 0.18), (50, 0.1),
+              (52, 0.05), (56, 0.0), (110, 0.0)],
+        "g": _CL_P_G,
+    },
+}
 
 # What each coefficient multiplies (the CSV `multiplies` header); units are "1" (static) or "1/rad".
 MULTIPLIES: dict[str, str] = {
