@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from f4bif.calibration.branches import label_branches
 from f4bif.figures import fig10_scheduled_all
 from f4bif.figures.fig8_scheduled import run_scheduled_case
 
@@ -32,6 +33,7 @@ def test_branches_are_equilibria_of_the_scheduled_system(run10):
 
 def test_spin_branches_and_row(run10):
     d, res, _ = run10
+    label_branches(res.branches)
     spins = fig10_scheduled_all.spin_branches(res.branches)
     assert spins, "discovery found no spin branch"
     info = [fig10_scheduled_all.describe(b) for b in spins]
@@ -39,11 +41,19 @@ def test_spin_branches_and_row(run10):
         assert s["n_stable"] == int(np.sum(b.stable))
         assert np.all(np.abs(b.states[:, 0]) + np.abs(b.states[:, 2]) > 0)
     rows = fig10_scheduled_all.run(d)
-    assert rows[0].id == "T7" and rows[0].passed == any(s["n_stable"] for s in info)
+    stable_c = [s for s in info if s["label"] == "C" and s["n_stable"]]
+    assert rows[0].id == "T7" and rows[0].passed == bool(stable_c)
+    # reconstruction 2.0: part of the steep spin is stable under the schedule, at alpha 47-50 deg, on the
+    # stretch between two located folds of the branch
+    assert stable_c, [(s["label"], s["alpha"], s["min_max_re"]) for s in info]
+    lo, hi = stable_c[0]["stable_alpha"]
+    assert 40.0 <= lo < hi <= 55.0
+    assert any(lo - 1.0 <= a <= hi + 1.0 for _, a in stable_c[0]["folds"])
 
 
 def test_original_system_comparison_has_the_spins_too(run10):
     d, _, _ = run10
     orig = fig10_scheduled_all.original_spins(d)
     assert orig, "no spin branch of the original system"
-    assert all(o["min_max_re"] > 0 or o["n_stable"] > 0 for o in orig)
+    # the original system's spins have no stable point (paper §4, T3): min over each branch of max Re > 0
+    assert all(o["n_stable"] == 0 and o["min_max_re"] > 0 for o in orig), orig

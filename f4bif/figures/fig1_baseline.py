@@ -100,6 +100,23 @@ def t1_rows(case, main, dt) -> list[ReportRow]:
     ]
 
 
+def located_folds(branch) -> list[tuple[float, float]]:
+    """(delta_stab, alpha) in deg of the located folds (LP points) on a branch, in branch order."""
+    return [(float(units.to_display("delta_stab", next(iter(sp.parameter.values())))),
+             float(units.to_display("alpha", sp.state[3])))
+            for sp in sorted(branch.special_points, key=lambda sp: sp.index)
+            if sp.type == PointType.LP and sp.status.value == "located"]
+
+
+def folds_note(brs) -> str:
+    """The located folds of the branches turning one way (their mirror images have the same ones)."""
+    folds = [f for b in brs if spin_sense(b) == 1 for f in located_folds(b)]
+    if not folds:
+        return ""
+    return ("located folds (LP), delta_stab/alpha (deg): " + "; ".join(f"{d:.2f}/{a:.2f}" for d, a in folds)
+            + " (the mirror images have the same)")
+
+
 def t3_rows(groups) -> list[ReportRow]:
     rows = []
     for lab, paper in (("C", "steep spin, alpha ~35-65 deg, unstable, with mirror"),
@@ -123,11 +140,13 @@ def t3_rows(groups) -> list[ReportRow]:
             # |alpha| <= 30 deg; every E branch's range is listed, so a further rotating branch shows too
             ok = ok and any(max(abs(a) for a in alpha_range_deg(b)) <= 30.0 for b in brs)
         ranges = sorted({f"{alpha_range_deg(b)[0]:.1f} ... {alpha_range_deg(b)[1]:.1f}" for b in brs})
+        notes = [f"branch alpha ranges (deg): {'; '.join(ranges)}" if len(ranges) > 1 else "",
+                 folds_note(brs) if lab in SPIN_RANGES else ""]
         rows.append(ReportRow(f"T3{lab}", NAMES[lab], paper,
                               f"alpha {lo:.1f} ... {hi:.1f} deg, |p| up to {p:.0f} deg/s, "
                               f"{'all unstable' if unstable else 'HAS STABLE POINTS'}, "
                               f"{'with' if mirror else 'no'} mirror image ({len(brs)} branches)", "", ok,
-                              note=f"branch alpha ranges (deg): {'; '.join(ranges)}" if len(ranges) > 1 else ""))
+                              note="; ".join(n for n in notes if n)))
     return rows
 
 
