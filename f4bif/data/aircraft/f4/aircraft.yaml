@@ -49,7 +49,7 @@ tables:
   Cl_beta: {file: ../../f4j/Cl_beta.csv, layout: wide, axes: {alpha: deg, beta: deg}, interpolation: cubic}
   Cl_da: {file: ../../f4j/Cl_da.csv, axes: {alpha: deg}, interpolation: cubic}
   Cl_dr: {file: ../../f4j/Cl_dr.csv, axes: {alpha: deg}, interpolation: cubic}
-  Cl_p: {file: ../../f4j/Cl_p.csv, axes: {alpha: deg}, interpolation: cubic}
+  Cl_p: {file: ../../f4j/Cl_p.csv, layout: wide, axes: {alpha: deg, phat: "1"}, interpolation: cubic}
   Cl_r: {file: ../../f4j/Cl_r.csv, axes: {alpha: deg}, interpolation: cubic}
   Cm_0: {file: ../../f4j/Cm_0.csv, axes: {alpha: deg}, interpolation: cubic}
   Cm_de: {file: ../../f4j/Cm_de.csv, axes: {alpha: deg}, interpolation: cubic}
@@ -59,7 +59,7 @@ tables:
   Cn_da: {file: ../../f4j/Cn_da.csv, axes: {alpha: deg}, interpolation: cubic}
   Cn_dr: {file: ../../f4j/Cn_dr.csv, axes: {alpha: deg}, interpolation: cubic}
   Cn_p: {file: ../../f4j/Cn_p.csv, axes: {alpha: deg}, interpolation: cubic}
-  Cn_r: {file: ../../f4j/Cn_r.csv, axes: {alpha: deg}, interpolation: cubic}
+  Cn_r: {file: ../../f4j/Cn_r.csv, layout: wide, axes: {alpha: deg, rhat: "1"}, interpolation: cubic}
 
 aerodynamics:
   axes: wind               # CD along the airspeed, CL normal to it in the plane of symmetry, CY body y
