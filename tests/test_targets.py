@@ -129,6 +129,12 @@ def test_t3_spins_autorotation_and_inverted_spin_exist_and_are_unstable(tmp_path
             assert {spin_sense(b) for b in brs} == {1, -1}, f"{label} has no mirror image"
     lo_c, hi_c = zip(*(alpha_range_deg(b) for b in groups["C"]))
     assert min(lo_c) >= 35.0 and max(hi_c) <= 65.0
+    # reconstruction 2.0: the steep spin varies with delta_stab (reaches down to the 40-50 deg of the new
+    # high-alpha region) and has folds, located as LP points by the continuation
+    assert min(lo_c) <= 45.0 and max(hi_c) - min(lo_c) >= 10.0, (lo_c, hi_c)
+    folds = [sp for b in groups["C"] for sp in b.special_points
+             if sp.type == PointType.LP and sp.status.value == "located"]
+    assert folds, "no located fold on the steep spin"
     lo_d, hi_d = zip(*(alpha_range_deg(b) for b in groups["D"]))
     assert min(lo_d) >= 65.0 and max(hi_d) <= 90.0
     for b in groups["I"]:
