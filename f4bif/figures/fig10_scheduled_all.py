@@ -44,10 +44,16 @@ def describe(b) -> dict:
     st = np.asarray(b.stable, bool)
     max_re = np.max(b.eigenvalues.real, axis=1) if b.eigenvalues is not None else np.full(b.n_points, np.nan)
     out = {"id": b.id, "label": b.label, "alpha": (a.min(), a.max()), "p": (p.min(), p.max()), "n_stable": int(st.sum()),
-           "min_max_re": float(np.min(max_re)), "folds": located_folds(b)}
+           "min_max_re": float(np.min(max_re)),
+           "folds": located_folds(b)}
     if st.any():
         out.update(stable_alpha=(a[st].min(), a[st].max()), stable_par=(d[st].min(), d[st].max()))
     return out
+
+
+def _folds_text(head: str, folds, tail: str = "") -> str:
+    """`head` + "delta_stab/alpha, ..." (deg) + `tail` for a list of folds; empty without folds."""
+    return head + ", ".join(f"{d:.2f}/{a:.2f}" for d, a in folds) + tail if folds else ""
 
 
 def _in_letter_order(branches):
@@ -101,8 +107,7 @@ def run(results_dir: pathlib.Path) -> list[ReportRow]:
     stable = [s for s in spins if s["n_stable"] and s["label"] == "C"]
     desc = "; ".join(f"branch {s['id']} ({s['label']}): alpha {s['alpha'][0]:.1f}-{s['alpha'][1]:.1f} deg, p {s['p'][0]:.0f} to "
                      f"{s['p'][1]:.0f} deg/s, min over the branch of max Re lambda {s['min_max_re']:.3f} 1/s"
-                     + (", located folds (LP) delta_stab/alpha (deg) " + ", ".join(f"{d:.2f}/{a:.2f}" for d, a in s["folds"])
-                        if s["folds"] else "")
+                     + _folds_text(", located folds (LP) delta_stab/alpha (deg) ", s["folds"])
                      for s in spins)
     try:
         orig = original_spins(results_dir)
@@ -113,15 +118,15 @@ def run(results_dir: pathlib.Path) -> list[ReportRow]:
         desc += f"; original-system comparison failed ({type(err).__name__}: {err})"
     if stable:
         s = stable[0]
-        ours = (f"steep spin C (branch {s['id']}) stable for alpha {s['stable_alpha'][0]:.1f}-{s['stable_alpha'][1]:.1f} deg, "
-                f"delta_stab {s['stable_par'][0]:.1f} to {s['stable_par'][1]:.1f} deg")
-        inside = [f for f in s["folds"] if s["stable_alpha"][0] - 1.0 <= f[1] <= s["stable_alpha"][1] + 1.0]
-        if inside:
-            ours += ", next to the folds (LP) at " + ", ".join(f"{d:.2f}/{a:.2f}" for d, a in inside) + " deg"
+        (a0, a1), (d0, d1) = s["stable_alpha"], s["stable_par"]
+        ours = (f"steep spin C (branch {s['id']}) stable for alpha {a0:.1f}-{a1:.1f} deg, "
+                f"delta_stab {d0:.1f} to {d1:.1f} deg")
+        inside = [f for f in s["folds"] if a0 - 1.0 <= f[1] <= a1 + 1.0]
+        ours += _folds_text(", next to the folds (LP) at ", inside, " deg")
     else:
-        others = [s for s in spins if s["n_stable"]]
+        others = ", ".join(str(s["label"]) for s in spins if s["n_stable"])
         ours = (f"no stable segment on the steep spin C ({len(spins)} spin branch(es)"
-                + (f"; stable points on {', '.join(str(s['label']) for s in others)}" if others else ", all unstable") + ")")
+                + (f"; stable points on {others}" if others else ", all unstable") + ")")
     return [ReportRow("T7", "scheduled system, all branches: part of the steep-spin branch becomes stable",
                       "part of the steep spin stable, near the new high-alpha region", ours,
                       "a stable spin segment", bool(stable), dt, f"{nb} branches; {desc}")]
