@@ -30,7 +30,7 @@ def bautin() -> ODESystem:
     return ODESystem(_bautin, 2, 2, state_names=("x", "y"), par_names=("b1", "b2"))
 
 
-def _twisted(kind, lam2_at=None, w_at=None):
+def _twisted(kind, lam2_at=None, w_at=None, cubic_at=None):
     def f(x, p):
         x = np.asarray(x)
         X, Y, Z = x[..., 0], x[..., 1], x[..., 2]
@@ -47,6 +47,8 @@ def _twisted(kind, lam2_at=None, w_at=None):
             lam = p[0] + (p[1] - 0.3) ** 2
             d1 = lam * u1 - p[1] * u2
             d2 = p[1] * u1 + lam * u2
+        if cubic_at is not None:
+            q = (p[1] - cubic_at) * q
         d1, d2 = d1 - q * u1, d2 - q * u2
         out = [c * d1 - Y, s * d1 + X, d2]
         if w_at is not None:
@@ -56,12 +58,18 @@ def _twisted(kind, lam2_at=None, w_at=None):
     return f
 
 
-def twisted(kind: str, lam2_at: float | None = None, w_at: float | None = None) -> ODESystem:
+def twisted(kind: str, lam2_at: float | None = None, w_at: float | None = None,
+            cubic_at: float | None = None) -> ODESystem:
     """`lam2_at` (PD): the second transverse rate is p1 - lam2_at (a second multiplier at -1 where p1 =
     lam2_at, R2 on the PD curve); `w_at`: a fourth state w' = (p1 - w_at) w - w^3, a multiplier
-    exp(2 pi (p1 - w_at)) that reaches +1 at p1 = w_at (LPPD on the PD curve, LPNS on the NS curve)."""
+    exp(2 pi (p1 - w_at)) that reaches +1 at p1 = w_at (LPPD on the PD curve, LPNS on the NS curve).
+
+    Normal forms (f4bif/periodic/normal_forms.py, period T = 2 pi): the cubic term -s |u|^2 u (s = 1, or
+    s = p1 - cubic_at) gives the PD coefficient c = -s / T and the NS coefficient Re d = -2 s / T (GPD,
+    CH at p1 = cubic_at)."""
     names = ("X", "Y", "Z") + (("W",) if w_at is not None else ())
-    return ODESystem(_twisted(kind, lam2_at, w_at), len(names), 2, state_names=names, par_names=("p0", "p1"))
+    return ODESystem(_twisted(kind, lam2_at, w_at, cubic_at), len(names), 2, state_names=names,
+                     par_names=("p0", "p1"))
 
 
 def circle_start(par, n: int = 3) -> OrbitStart:
@@ -94,3 +102,27 @@ def _bautin_plus(x, p):
 def bautin_plus() -> ODESystem:
     """On the LPC curve b1 = -b2^2 / 4: LPPD at b2 = 1.5 and LPNS at b2 = 1.2 (with the angle 0.6 pi)."""
     return ODESystem(_bautin_plus, 6, 2, state_names=("x", "y", "z1", "z2", "w1", "w2"), par_names=("b1", "b2"))
+
+
+def _cusp_cycles(gamma):
+    def f(x, p):
+        x = np.asarray(x)
+        X, Y = x[..., 0], x[..., 1]
+        s = X * X + Y * Y - 1.0
+        g = p[0] + p[1] * s - s ** 3
+        w = 1.0 + gamma * (s + 1.0)
+        return np.stack([g * X - w * Y, w * X + g * Y], axis=-1)
+    return f
+
+
+def cusp_cycles(gamma: float = 0.5) -> ODESystem:
+    """x' = g x - w y, y' = w x + g y with g = b1 + b2 s - s^3, s = r^2 - 1, w = 1 + gamma r^2: cycles
+    r^2 = 1 + s with g(s) = 0, period 2 pi / (1 + gamma r^2). The fold of cycles (LPC) lies on b2 = 3 s^2,
+    b1 = -2 s^3 (a cusp of the curve in (b1, b2) at s = 0: CPC), with the normal-form coefficient
+    b = -rho g''(s) (1 + gamma rho) / gamma = 6 s rho (1 + gamma rho) / gamma (rho = 1 + s)."""
+    return ODESystem(_cusp_cycles(gamma), 2, 2, state_names=("x", "y"), par_names=("b1", "b2"))
+
+
+def cusp_cycles_b(s: float, gamma: float = 0.5) -> float:
+    rho = 1.0 + s
+    return 6.0 * s * rho * (1.0 + gamma * rho) / gamma
