@@ -34,6 +34,9 @@ class PointType(str, enum.Enum):
     LPNS = "LPNS"  # fold-Neimark-Sacker
     PDNS = "PDNS"  # flip-Neimark-Sacker
     NSNS = "NSNS"  # double Neimark-Sacker
+    CPC = "CPC"    # cusp of cycles (on an LPC curve: the fold's normal-form coefficient b vanishes)
+    GPD = "GPD"    # generalised period doubling (on a PD curve: the flip's cubic coefficient c vanishes)
+    CH = "CH"      # Chenciner (on an NS curve: the real part of the NS coefficient d vanishes)
 
 
 class PointStatus(str, enum.Enum):

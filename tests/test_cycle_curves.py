@@ -182,3 +182,47 @@ def test_codim2_points_on_an_lpc_curve():
     assert set(found) == {"LPPD", "LPNS"}, cur.special_points
     assert all(s.status.value == "located" for s in found.values())
     assert abs(found["LPPD"].parameter["b2"] - 1.5) < 1e-7 and abs(found["LPNS"].parameter["b2"] - 1.2) < 1e-7
+
+
+def test_gpd_and_ch_on_pd_and_ns_curves():
+    # the cubic coefficient s = p1 - 0.6 (PD) / p1 - 0.29 (NS): c = -s / (2 pi), Re d = -2 s / (2 pi)
+    sysm = twisted("PD", cubic_at=0.6)
+    fam = continue_periodic(sysm, circle_start([-0.5, 0.5]), "p0",
+                            PeriodicOptions(ntst=20, ds=0.05, ds_max=0.1, max_steps=30, p_max=0.2))
+    pd = next(s for s in fam.special_points if s.type.value == "PD")
+    cur = continue_pd(sysm, pd, ("p0", "p1"), PeriodicOptions(ds=0.05, ds_max=0.1, max_steps=20), p2_range=(0.3, 0.8))
+    (gpd,) = [s for s in cur.special_points if s.type.value == "GPD"]
+    assert gpd.status.value == "located" and abs(gpd.parameter["p1"] - 0.6) < 1e-7, gpd.parameter
+    assert abs(gpd.parameter["p0"] + 0.36) < 1e-7 and abs(gpd.data["test_function"]) < 1e-7
+    sysm = twisted("NS", cubic_at=0.29)
+    fam = continue_periodic(sysm, circle_start([-0.5, 0.2]), "p0",
+                            PeriodicOptions(ntst=20, ds=0.05, ds_max=0.1, max_steps=30, p_max=0.2))
+    ns = next(s for s in fam.special_points if s.type.value == "NS")
+    cur = continue_ns(sysm, ns, ("p0", "p1"), PeriodicOptions(ds=0.02, ds_max=0.05, max_steps=40),
+                      p2_range=(0.15, 0.45), directions=(1,))
+    found = {s.type.value: s for s in cur.special_points}
+    assert set(found) == {"R4", "R3", "CH"}, cur.special_points
+    assert found["CH"].status.value == "located" and abs(found["CH"].parameter["p1"] - 0.29) < 1e-7
+    assert abs(found["CH"].data["ns_angle"] - 0.58 * np.pi) < 1e-6
+
+
+def test_cpc_on_an_lpc_curve():
+    from f4bif.periodic import OrbitStart
+    from support.cycle_curve_problems import cusp_cycles
+    sysm = cusp_cycles(0.5)
+    t = np.linspace(0.0, 1.0, 41)[:-1]
+    orbit = np.stack([np.sqrt(1.5) * np.cos(2 * np.pi * t), np.sqrt(1.5) * np.sin(2 * np.pi * t)], axis=1)
+    fam = continue_periodic(sysm, OrbitStart(t, orbit, 2 * np.pi / 1.75, np.array([-0.01, 0.27])), "b1",
+                            PeriodicOptions(direction=-1, ntst=20, ds=0.02, ds_max=0.05, max_steps=30,
+                                            p_min=-1, p_max=1))
+    lpc = next(s for s in fam.special_points if s.type.value == "LPC")        # at s = 0.3
+    cur = continue_lpc(sysm, lpc, ("b1", "b2"), PeriodicOptions(ds=0.05, ds_max=0.1, max_steps=30),
+                       p2_range=(-0.1, 0.5))
+    # the fold curve (b1, b2) = (-2 s^3, 3 s^2): its cusp at s = 0, where b = 6 s rho (1 + rho / 2) / (1/2)
+    # changes sign
+    assert np.max(np.abs(np.abs(cur.pa) - 2 * (np.clip(cur.pb, 0.0, None) / 3) ** 1.5)) < 1e-8
+    assert cur.pa.min() < -1e-3 and cur.pa.max() > 1e-3                            # through the cusp
+    (cpc,) = [s for s in cur.special_points if s.type.value == "CPC"]
+    assert cpc.status.value == "located"
+    assert abs(cpc.parameter["b1"]) < 1e-9 and abs(cpc.parameter["b2"]) < 1e-7, cpc.parameter
+    assert abs(float(np.sum(cpc.state ** 2)) - 1.0) < 1e-7

@@ -7,13 +7,17 @@ phase, defining condition(s), pseudo-arclength) factorised by sparse LU. Codimen
 of test functions along the curve, located by the secant/bisection of `detect.locate_root`:
 
     LPC curve: R1 (a third multiplier at +1), LPPD (a multiplier at -1), LPNS (a non-real pair on the
-               unit circle)
-    PD curve:  R2 (a second multiplier at -1), LPPD (a second one at +1), PDNS (a pair on the circle)
+               unit circle), CPC (the fold's normal-form coefficient b = 0)
+    PD curve:  R2 (a second multiplier at -1), LPPD (a second one at +1), PDNS (a pair on the circle),
+               GPD (the flip's cubic coefficient c = 0)
     NS curve:  R1 (theta = 0), R2 (theta = pi), R3 (theta = 2 pi / 3), R4 (theta = pi / 2), LPNS (a
-               multiplier at +1), PDNS (one at -1), NSNS (a second pair on the unit circle)
+               multiplier at +1), PDNS (one at -1), NSNS (a second pair on the unit circle), CH (the real
+               part of the NS coefficient d = 0)
 
-with the multipliers of the curve's own bifurcation (and the trivial one) left out. An NS curve ends at
-R1 and R2 (it goes on as the conjugate pair, retracing itself).
+with the multipliers of the curve's own bifurcation (and the trivial one) left out; b, c and Re d are
+those of `normal_forms.cycle_normal_form` on the point's collocation orbit (a sign change through a pole
+of the coefficient, e.g. where a resonance makes it unbounded, is not a zero and is not reported). An NS
+curve ends at R1 and R2 (it goes on as the conjugate pair, retracing itself).
 """
 
 from __future__ import annotations
@@ -34,13 +38,16 @@ from f4bif.periodic.continue_ import STEP_ERRORS
 from f4bif.periodic.detect import is_ns, locate_root
 from f4bif.periodic.floquet import floquet_multipliers
 from f4bif.periodic.mesh import adapted_mesh, remesh
+from f4bif.periodic.normal_forms import cycle_normal_form
 from f4bif.periodic.options import PeriodicOptions
 from f4bif.periodic.switching import _located_orbit
 from f4bif.results import CURVE_KINDS, CycleCurve, PeriodicBranch, PointStatus, PointType, SpecialPoint
 
 KINDS = {"LPC": "LPC curve", "PD": "PD curve", "NS": "NS curve", "T": "fixed-period curve"}
-TESTS = {"LPC": ("R1", "LPPD", "LPNS"), "PD": ("R2", "LPPD", "PDNS"),
-         "NS": ("R1", "R2", "R3", "R4", "LPNS", "PDNS", "NSNS"), "T": ()}
+TESTS = {"LPC": ("R1", "LPPD", "LPNS", "CPC"), "PD": ("R2", "LPPD", "PDNS", "GPD"),
+         "NS": ("R1", "R2", "R3", "R4", "LPNS", "PDNS", "NSNS", "CH"), "T": ()}
+DEGENERATE = {"LPC": "CPC", "PD": "GPD", "NS": "CH"}   # the zero of the curve's normal-form coefficient
+POLE = 1e-2            # a located zero of b, c or Re d must be below POLE x its values at the bracket ends
 ENDS_NS = ("R1", "R2")          # an NS curve ends there
 # the points a curve may start from: its own bifurcation of a cycle family, or a codim-2 point on another
 # curve that lies on it (R1 of an NS curve lies on an LPC curve, R2 on a PD curve)
@@ -119,6 +126,22 @@ def test_values(kind: str, mu: np.ndarray, theta: float, tests) -> dict:
             out[name] = _pairs(rest) if kind == "PD" else _bounded(rest + 1.0)
         elif name == "NSNS":
             out[name] = _pairs(rest)
+    return out
+
+
+def point_tests(cs: CurveSystem, z: np.ndarray, mu: np.ndarray, tests) -> dict:
+    """All test functions `tests` of the curve system `cs` at its point z (multipliers `mu`): those of
+    `test_values`, and the normal-form coefficient (CPC, GPD, CH; NaN where it cannot be computed)."""
+    out = test_values(cs.kind, mu, cs.theta(z), tests)
+    name = DEGENERATE.get(cs.kind)
+    if name in tests:
+        U, T, _, _, th = cs.split(z)
+        try:
+            nf = cycle_normal_form(cs.rhs.system, U, T, cs.par(z), cs.kind, mesh=cs.mesh, rhs=cs.rhs,
+                                   theta=th if cs.kind == "NS" else None)
+            out[name] = float(nf.coefficient)
+        except (np.linalg.LinAlgError, ValueError, ArithmeticError):
+            out[name] = math.nan
     return out
 
 
@@ -205,7 +228,7 @@ class CurveTracer(Tracer):
         eng = self.eng
         z, lu, blk, vw, it = eng.correct(prev.z + s * prev.t, prev.z, prev.t, s, Uref)
         pt = eng.point(z, lu, blk, vw, prev.s + s, it, prev.t)
-        pt.psi = test_values(eng.cs.kind, pt.mu, eng.cs.theta(z), self.tests)
+        pt.psi = point_tests(eng.cs, z, pt.mu, self.tests)
         return pt
 
     def correct(self, prev: _Pt, prediction, ds: float):
@@ -246,6 +269,8 @@ class CurveTracer(Tracer):
                 pt, ok = new, False
             if ok and not _genuine(name, cs.kind, pt.mu, cs.theta(pt.z)):
                 continue
+            if name == DEGENERATE.get(cs.kind) and not abs(pt.psi.get(name, math.nan)) <= POLE * max(abs(f0), abs(f1)):
+                continue                                 # a pole of the coefficient, not a zero
             found.append(self._special(PointType(name), pt, index, ok, width, s, prev.s))
             if cs.kind == "NS" and name in ENDS_NS and stop is None:
                 stop = f"{name} reached (the NS curve ends; theta = {cs.theta(pt.z):.6g})"
@@ -462,7 +487,7 @@ def _first_point(eng: _Engine, tracer: CurveTracer, z0, direction: int) -> _Pt:
         t = -t
     mu, _ = floquet_multipliers(blk)
     pt = _Pt(z, t, cs.mesh, mu, 0.0, it, vw)
-    pt.psi = test_values(cs.kind, mu, cs.theta(z), tracer.tests)
+    pt.psi = point_tests(cs, z, mu, tracer.tests)
     return pt
 
 
@@ -528,7 +553,7 @@ def continue_lpc(system: ODESystem, start: SpecialPoint, free: tuple, options: P
     `options.p_min/p_max` bound a, `p2_range` bounds b, `options.period_max` the period (internal units);
     the step settings, tolerances, weights, adapt_mesh and user_points (values of a) are those of
     `PeriodicOptions`; `user_points` are values of b (UZ points, located). Codim-2 points R1, LPPD, LPNS
-    as special points (located or bracketed).
+    as special points (located or bracketed), and CPC (b = 0; `data['test_function']`: b there).
 
     The curve's `options['start_index']` is the row of the start point. `progress(done, max_steps)`, if
     given, is called after every step of each direction. A KeyboardInterrupt (Ctrl-C; SIGTERM raised as
@@ -541,7 +566,7 @@ def continue_lpc(system: ODESystem, start: SpecialPoint, free: tuple, options: P
 def continue_pd(system: ODESystem, start: SpecialPoint, free: tuple, options: PeriodicOptions | None = None, *,
                 directions=(+1, -1), p2_range=(-math.inf, math.inf), tests=TESTS["PD"],
                 branch_id: str = "PD0", user_points=(), ntst: int | None = None, progress=None) -> CycleCurve:
-    """The PD curve (period doubling) through a located PD point; codim-2 points R2, LPPD, PDNS."""
+    """The PD curve (period doubling) through a located PD point; codim-2 points R2, LPPD, PDNS, GPD."""
     return _continue(system, start, free, "PD", options, directions=directions, p2_range=p2_range,
                      tests=tests, branch_id=branch_id, user_points=user_points, ntst=ntst, progress=progress)
 
@@ -552,7 +577,7 @@ def continue_ns(system: ODESystem, start: SpecialPoint, free: tuple, options: Pe
                 ntst: int | None = None, progress=None) -> CycleCurve:
     """The NS (torus) curve through a located NS point; the angle theta (multipliers e^{+-i theta}) is an
     unknown, stored per point (`theta`), weighted by `theta_weight` in the arclength norm. Codim-2 points
-    R1, R2 (where the curve ends), R3, R4, LPNS, PDNS, NSNS."""
+    R1, R2 (where the curve ends), R3, R4, LPNS, PDNS, NSNS, CH."""
     return _continue(system, start, free, "NS", options, directions=directions, p2_range=p2_range,
                      tests=tests, branch_id=branch_id, theta_weight=theta_weight, user_points=user_points, ntst=ntst,
                      progress=progress)

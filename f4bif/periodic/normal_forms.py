@@ -65,6 +65,7 @@ ATOL = 1e-13
 JET_RTOL = 1e-9        # of the integrated jets: the stencil's rounding (1e-8 of f_xxx) is noise to DOP853
 JET_ATOL = 1e-11
 CRITICAL = {"LPC": 1.0, "PD": -1.0}
+JORDAN_MIN = 1e-9      # LPC: the Jordan chain's coupling n^T M Q q, relative to |M|, below which b is undefined
 
 
 @dataclass
@@ -387,7 +388,11 @@ def cycle_normal_form(system: ODESystem, orbit, period: float, par, kind: str, *
     if kind == "LPC":
         _, P2, _ = sec.jets(q[None, :])
         b_map = float(p @ P2[0])
-        k = -T * float(np.linalg.norm(sec.f0)) / float(sec.nhat @ sec.M @ sec.Q @ q)
+        chain = float(sec.nhat @ sec.M @ sec.Q @ q)
+        if not abs(chain) > JORDAN_MIN * float(np.linalg.norm(sec.M)):
+            raise ValueError("the multiplier 1 has two eigenvectors (the period does not vary along the family "
+                             "at this fold): b is not defined")
+        k = -T * float(np.linalg.norm(sec.f0)) / chain
         return CycleNormalForm("LPC", b_map * k / T, b_map, lam, T)
     # the critical eigenvector of the monodromy matrix, normalised by int_0^T |Phi e|^2 dt = 1
     wM, VM = np.linalg.eig(sec.M)

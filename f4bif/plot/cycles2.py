@@ -23,6 +23,9 @@ POINT_MARKERS = {
     "LPNS": dict(marker="P", markersize=7),
     "PDNS": dict(marker="X", markersize=7),
     "NSNS": dict(marker="*", markersize=9),
+    "CPC": dict(marker="<", markersize=7),
+    "GPD": dict(marker=">", markersize=7),
+    "CH": dict(marker="h", markersize=8),
     "NS": dict(marker="o", markersize=6, markerfacecolor="none", markeredgewidth=1.4),
 }
 
