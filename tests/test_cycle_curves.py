@@ -8,6 +8,7 @@ import pytest
 from f4bif.periodic import HopfStart, PeriodicOptions, continue_lpc, continue_ns, continue_pd, continue_periodic
 from f4bif.periodic.batched_rhs import BatchedRHS
 from f4bif.periodic.bordered import CurveSystem
+from f4bif.periodic.cycle_curves import TESTS
 from f4bif.periodic.switching import _located_orbit
 from support.cycle_curve_problems import bautin, circle_start, twisted
 
@@ -190,7 +191,8 @@ def test_gpd_and_ch_on_pd_and_ns_curves():
     fam = continue_periodic(sysm, circle_start([-0.5, 0.5]), "p0",
                             PeriodicOptions(ntst=20, ds=0.05, ds_max=0.1, max_steps=30, p_max=0.2))
     pd = next(s for s in fam.special_points if s.type.value == "PD")
-    cur = continue_pd(sysm, pd, ("p0", "p1"), PeriodicOptions(ds=0.05, ds_max=0.1, max_steps=20), p2_range=(0.3, 0.8))
+    cur = continue_pd(sysm, pd, ("p0", "p1"), PeriodicOptions(ds=0.05, ds_max=0.1, max_steps=20), p2_range=(0.3, 0.8),
+                      tests=TESTS["PD"])
     (gpd,) = [s for s in cur.special_points if s.type.value == "GPD"]
     assert gpd.status.value == "located" and abs(gpd.parameter["p1"] - 0.6) < 1e-7, gpd.parameter
     assert abs(gpd.parameter["p0"] + 0.36) < 1e-7 and abs(gpd.data["test_function"]) < 1e-7
@@ -199,7 +201,7 @@ def test_gpd_and_ch_on_pd_and_ns_curves():
                             PeriodicOptions(ntst=20, ds=0.05, ds_max=0.1, max_steps=30, p_max=0.2))
     ns = next(s for s in fam.special_points if s.type.value == "NS")
     cur = continue_ns(sysm, ns, ("p0", "p1"), PeriodicOptions(ds=0.02, ds_max=0.05, max_steps=40),
-                      p2_range=(0.15, 0.45), directions=(1,))
+                      p2_range=(0.15, 0.45), directions=(1,), tests=TESTS["NS"])
     found = {s.type.value: s for s in cur.special_points}
     assert set(found) == {"R4", "R3", "CH"}, cur.special_points
     assert found["CH"].status.value == "located" and abs(found["CH"].parameter["p1"] - 0.29) < 1e-7
@@ -217,7 +219,7 @@ def test_cpc_on_an_lpc_curve():
                                             p_min=-1, p_max=1))
     lpc = next(s for s in fam.special_points if s.type.value == "LPC")        # at s = 0.3
     cur = continue_lpc(sysm, lpc, ("b1", "b2"), PeriodicOptions(ds=0.05, ds_max=0.1, max_steps=30),
-                       p2_range=(-0.1, 0.5))
+                       p2_range=(-0.1, 0.5), tests=TESTS["LPC"])
     # the fold curve (b1, b2) = (-2 s^3, 3 s^2): its cusp at s = 0, where b = 6 s rho (1 + rho / 2) / (1/2)
     # changes sign
     assert np.max(np.abs(np.abs(cur.pa) - 2 * (np.clip(cur.pb, 0.0, None) / 3) ** 1.5)) < 1e-8

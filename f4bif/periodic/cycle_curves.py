@@ -16,8 +16,9 @@ of test functions along the curve, located by the secant/bisection of `detect.lo
 
 with the multipliers of the curve's own bifurcation (and the trivial one) left out; b, c and Re d are
 those of `normal_forms.cycle_normal_form` on the point's collocation orbit (a sign change through a pole
-of the coefficient, e.g. where a resonance makes it unbounded, is not a zero and is not reported). An NS
-curve ends at R1 and R2 (it goes on as the conjugate pair, retracing itself).
+of the coefficient, e.g. where a resonance makes it unbounded, is not a zero and is not reported).
+CPC, GPD and CH are detected only when `tests` names them (DEFAULT_TESTS leaves them out: each point then
+costs a normal form). An NS curve ends at R1 and R2 (it goes on as the conjugate pair, retracing itself).
 """
 
 from __future__ import annotations
@@ -47,6 +48,9 @@ KINDS = {"LPC": "LPC curve", "PD": "PD curve", "NS": "NS curve", "T": "fixed-per
 TESTS = {"LPC": ("R1", "LPPD", "LPNS", "CPC"), "PD": ("R2", "LPPD", "PDNS", "GPD"),
          "NS": ("R1", "R2", "R3", "R4", "LPNS", "PDNS", "NSNS", "CH"), "T": ()}
 DEGENERATE = {"LPC": "CPC", "PD": "GPD", "NS": "CH"}   # the zero of the curve's normal-form coefficient
+# the tests run unless `tests` says otherwise: all but CPC, GPD and CH, which cost a normal form at every
+# point (on the F-4 about 0.3 s, some ten times a step's Newton) and are asked for by name
+DEFAULT_TESTS = {k: tuple(t for t in v if t not in DEGENERATE.values()) for k, v in TESTS.items()}
 POLE = 1e-2            # a located zero of b, c or Re d must be below POLE x its values at the bracket ends
 ENDS_NS = ("R1", "R2")          # an NS curve ends there
 # the points a curve may start from: its own bifurcation of a cycle family, or a codim-2 point on another
@@ -413,7 +417,7 @@ def _continue(system: ODESystem, start, free, kind: str, options, *, par=None, d
     ia, ib = system.par_index(free[0]), system.par_index(free[1])
     if ia == ib:
         raise ValueError(f"the two free parameters must differ (got {free!r})")
-    tests = TESTS[kind] if tests is None else tuple(tests)
+    tests = DEFAULT_TESTS[kind] if tests is None else tuple(tests)
     unknown = set(tests) - set(TESTS[kind])
     if unknown:
         raise ValueError(f"`tests`: {sorted(unknown)} are not detected on a {KINDS[kind]}; use any of "
@@ -546,14 +550,15 @@ def _merge(system, kind, names, parts, opts, branch_id, elapsed) -> CycleCurve:
 
 
 def continue_lpc(system: ODESystem, start: SpecialPoint, free: tuple, options: PeriodicOptions | None = None, *,
-                 directions=(+1, -1), p2_range=(-math.inf, math.inf), tests=TESTS["LPC"],
+                 directions=(+1, -1), p2_range=(-math.inf, math.inf), tests=DEFAULT_TESTS["LPC"],
                  branch_id: str = "LPC0", user_points=(), ntst: int | None = None, progress=None) -> CycleCurve:
     """The LPC curve (fold of cycles) through a located LPC point of `continue_periodic` in free = (a, b).
 
     `options.p_min/p_max` bound a, `p2_range` bounds b, `options.period_max` the period (internal units);
     the step settings, tolerances, weights, adapt_mesh and user_points (values of a) are those of
     `PeriodicOptions`; `user_points` are values of b (UZ points, located). Codim-2 points R1, LPPD, LPNS
-    as special points (located or bracketed), and CPC (b = 0; `data['test_function']`: b there).
+    as special points (located or bracketed), and CPC (b = 0; `data['test_function']`: b there) when
+    `tests` names it.
 
     The curve's `options['start_index']` is the row of the start point. `progress(done, max_steps)`, if
     given, is called after every step of each direction. A KeyboardInterrupt (Ctrl-C; SIGTERM raised as
@@ -564,20 +569,21 @@ def continue_lpc(system: ODESystem, start: SpecialPoint, free: tuple, options: P
 
 
 def continue_pd(system: ODESystem, start: SpecialPoint, free: tuple, options: PeriodicOptions | None = None, *,
-                directions=(+1, -1), p2_range=(-math.inf, math.inf), tests=TESTS["PD"],
+                directions=(+1, -1), p2_range=(-math.inf, math.inf), tests=DEFAULT_TESTS["PD"],
                 branch_id: str = "PD0", user_points=(), ntst: int | None = None, progress=None) -> CycleCurve:
-    """The PD curve (period doubling) through a located PD point; codim-2 points R2, LPPD, PDNS, GPD."""
+    """The PD curve (period doubling) through a located PD point; codim-2 points R2, LPPD, PDNS (and GPD
+    when `tests` names it)."""
     return _continue(system, start, free, "PD", options, directions=directions, p2_range=p2_range,
                      tests=tests, branch_id=branch_id, user_points=user_points, ntst=ntst, progress=progress)
 
 
 def continue_ns(system: ODESystem, start: SpecialPoint, free: tuple, options: PeriodicOptions | None = None, *,
-                directions=(+1, -1), p2_range=(-math.inf, math.inf), tests=TESTS["NS"],
+                directions=(+1, -1), p2_range=(-math.inf, math.inf), tests=DEFAULT_TESTS["NS"],
                 branch_id: str = "NS0", theta_weight: float = 1.0, user_points=(),
                 ntst: int | None = None, progress=None) -> CycleCurve:
     """The NS (torus) curve through a located NS point; the angle theta (multipliers e^{+-i theta}) is an
     unknown, stored per point (`theta`), weighted by `theta_weight` in the arclength norm. Codim-2 points
-    R1, R2 (where the curve ends), R3, R4, LPNS, PDNS, NSNS, CH."""
+    R1, R2 (where the curve ends), R3, R4, LPNS, PDNS, NSNS (and CH when `tests` names it)."""
     return _continue(system, start, free, "NS", options, directions=directions, p2_range=p2_range,
                      tests=tests, branch_id=branch_id, theta_weight=theta_weight, user_points=user_points, ntst=ntst,
                      progress=progress)
