@@ -56,7 +56,7 @@ from scipy.integrate import solve_ivp
 
 from f4bif.continuation.system import ODESystem
 from f4bif.periodic.batched_rhs import BatchedRHS
-from f4bif.periodic.collocation import Mesh, reference_basis
+from f4bif.periodic.collocation import Collocation, Mesh, reference_basis
 from f4bif.periodic.switching import _located_orbit
 
 H_JET = 1e-4           # stencil step along x1 / max|x1| (absolute: see the module docstring)
@@ -448,3 +448,13 @@ def point_normal_form(system: ODESystem, sp, *, integrate: bool = False,
     mesh, U, T, par = _located_orbit(sp, ("profile", "mesh", "period", "par"))
     return cycle_normal_form(system, U, T, par, kind, mesh=None if integrate else mesh, rhs=rhs,
                              theta=sp.data.get("ns_angle"))
+
+
+def orbit_residual(system: ODESystem, sp) -> float:
+    """max |collocation residual| of the stored orbit of a located point of `continue_periodic` under
+    `system` (the periodicity and collocation equations; e.g. to check that an orbit read from a result
+    file still solves a model whose tables may have changed since)."""
+    mesh, U, T, par = _located_orbit(sp, ("profile", "mesh", "period", "par"))
+    col = Collocation(BatchedRHS(system), mesh, 0)
+    r = col.residual(col.join(U, T, par[0]), par, U)
+    return float(np.max(np.abs(r)))

@@ -27,19 +27,37 @@ POINT_MARKERS = {
     "GPD": dict(marker=">", markersize=7),
     "CH": dict(marker="h", markersize=8),
     "NS": dict(marker="o", markersize=6, markerfacecolor="none", markeredgewidth=1.4),
+    "LPC": dict(marker="o", markersize=6, markerfacecolor="none", markeredgewidth=1.4),
+    "PD": dict(marker="o", markersize=6, markerfacecolor="none", markeredgewidth=1.4),
 }
 
 
-def draw_cycle_curves(ax, curves: Sequence, starts: Sequence = ()) -> None:
+def _runs(mask: np.ndarray):
+    """(start, stop) index ranges of the runs of equal values of `mask`, each run including the first
+    point of the next (so that the drawn pieces join)."""
+    cut = np.flatnonzero(mask[1:] != mask[:-1]) + 1
+    edges = np.concatenate([[0], cut, [mask.size]])
+    return [(int(a), int(min(b + 1, mask.size)), bool(mask[a])) for a, b in zip(edges[:-1], edges[1:])]
+
+
+def draw_cycle_curves(ax, curves: Sequence, starts: Sequence = (), by_stability: bool = False) -> None:
     """Each curve (`f4bif.periodic.CycleCurve`) in its (first, second) parameter plane in display units,
     its codim-2 points marked and labelled (open markers: bracketed only); `starts`: special points of a
-    one-parameter family to mark as well (e.g. the torus point the NS curve starts from)."""
+    one-parameter family to mark as well (e.g. the torus point the NS curve starts from). `by_stability`:
+    each curve solid where its orbits have no unstable multiplier besides the curve's own (`n_unstable`
+    0) and dashed elsewhere, as the paper draws stable and unstable branches (the curves told apart by
+    colour)."""
     seen = set()
     for i, c in enumerate(curves):
         xa, ya = c.parameter_names
         xs = units.to_display(xa, np.asarray(c.pa, float))
         ys = units.to_display(ya, np.asarray(c.pb, float))
-        ax.plot(xs, ys, color=style.color(i), label=c.kind, **CURVE_STYLE.get(c.kind, {}))
+        if by_stability and c.n_unstable is not None and len(c.n_unstable) == len(xs):
+            for k, (a, b, stable) in enumerate(_runs(np.asarray(c.n_unstable) == 0)):
+                ax.plot(xs[a:b], ys[a:b], color=style.color(i), linestyle="-" if stable else "--", linewidth=1.5,
+                        label=c.kind if k == 0 else None)
+        else:
+            ax.plot(xs, ys, color=style.color(i), label=c.kind, **CURVE_STYLE.get(c.kind, {}))
         for sp in list(c.special_points) + list(starts if i == 0 else ()):
             t = getattr(sp.type, "value", str(sp.type))
             if t not in POINT_MARKERS:
@@ -66,11 +84,12 @@ def _par_value(sp, curve, name: str) -> float:
     return float(curve.pb[0])
 
 
-def save_cycle_curves(path: str, curves: Sequence, starts: Sequence = (), title: str | None = None) -> str:
+def save_cycle_curves(path: str, curves: Sequence, starts: Sequence = (), title: str | None = None,
+                      by_stability: bool = False) -> str:
     """Write the diagram (atomically; format from the suffix); returns the path."""
     plt = style.pyplot()
     fig, ax = plt.subplots(figsize=style.FIGSIZE)
-    draw_cycle_curves(ax, curves, starts)
+    draw_cycle_curves(ax, curves, starts, by_stability)
     style.finish(fig, ax, title)
     return style.save_figure(fig, path)
 

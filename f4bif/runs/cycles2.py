@@ -1,5 +1,7 @@
-"""Two-parameter curves of cycle bifurcations: of a case's cycle family (the NS (torus) curve through the
-family's first torus point and the LPC curves through the 1:1 resonances (R1) where that NS curve ends),
+"""Two-parameter curves of cycle bifurcations: of a case's cycle family (the normal forms of its LPC, PD and
+NS points, the NS (torus) curve through the family's first torus point, the LPC curves through the 1:1
+resonances (R1) where that NS curve ends, and the LPC and PD curves through the family's own fold and
+flip points),
 and `f4bif periodic CASE --curve RESULT.h5 --label N`: the LPC, PD or NS curve through special point N
 of a result (AUTO-07p's ISW=2 at an LPC, PD or TR label)."""
 
@@ -17,9 +19,10 @@ from f4bif import units
 from f4bif.errors import CaseError, DataError, stop_words
 from f4bif.facts import CONTROL_TRAVEL
 from f4bif.io.case import Case
-from f4bif.io.hdf5 import write_results
+from f4bif.io.hdf5 import read_results, write_results
 from f4bif.periodic import PeriodicOptions, continue_lpc, continue_ns, continue_pd, continue_periodic
 from f4bif.periodic.cycle_curves import unstable_counts
+from f4bif.periodic.normal_forms import orbit_residual, point_normal_form
 from f4bif.plot.cycles2 import save_cycle_curves
 from f4bif.results import CURVE_KINDS, Branch, CycleCurve, PeriodicBranch, PointStatus, PointType, SpecialPoint
 from f4bif.runs import build
@@ -30,16 +33,21 @@ from f4bif.runs.periodic import equilibrium_branch, hopf_points
 CURVE_OPTIONS = PeriodicOptions(ds=0.02, ds_min=1e-4, ds_max=0.5, max_steps=40, newton_tol=1e-8,
                                 locate_tol=1e-6)
 LPC_STEPS = 15          # steps each way of the LPC curves from the R1 points
+FAMILY_STEPS = 20       # steps each way of the LPC and PD curves from the family's own LPC and PD points
+FAMILY_RESIDUAL = 1e-7  # a family read from a result file is used if its orbits solve the model to this
 THETA_WEIGHT = 5.0      # weight of the NS angle in the arclength norm: shorter steps where it turns fast,
                         # near the 1:1 resonances where the wing-rock torus curve ends
 
 
 @dataclass(repr=False)
 class CycleCurvesResult(ShortRepr):
-    """The equilibrium branch, the cycle family (continued to its first torus point) and the curves
-    (`f4bif.periodic.CycleCurve`: the NS curve, then the LPC curves through its located R1 points)."""
+    """The equilibrium branch (None when the family was read from a result file), the cycle family and the curves
+    (`f4bif.periodic.CycleCurve`: the NS curve, the LPC curves through its located R1 points, then the
+    LPC and PD curves through the family's own located LPC and PD points). The family's located LPC, PD
+    and NS points carry their normal-form coefficient (`data['normal_form']`: b, c or Re d of
+    `f4bif.periodic.normal_forms`; `data['criticality']` for PD and NS)."""
 
-    equilibria: Branch
+    equilibria: Branch | None
     family: PeriodicBranch
     curves: list = field(default_factory=list)
     runtime_s: float = 0.0
@@ -49,14 +57,40 @@ class CycleCurvesResult(ShortRepr):
         return ", ".join(f"{c.kind}: {c.n_points} points" for c in self.curves) + f", {self.runtime_s:.1f} s"
 
 
+def add_normal_forms(system, family: PeriodicBranch) -> int:
+    """Store the normal-form coefficient on each located LPC, PD and NS point of `family` (see
+    `CycleCurvesResult`); returns how many were computed. A point whose coefficient cannot be computed
+    keeps its data without it."""
+    done = 0
+    for sp in family.special_points:
+        if sp.type.value not in ("LPC", "PD", "NS") or sp.status != PointStatus.LOCATED or "profile" not in sp.data:
+            continue
+        try:
+            nf = point_normal_form(system, sp)
+        except (np.linalg.LinAlgError, ValueError, ArithmeticError):
+            continue
+        sp.data.update(nf.as_data())
+        done += 1
+    return done
+
+
 def run_cycle_curves(case: Case, second: str, p2_range: tuple[float, float], *,
                      options: PeriodicOptions = CURVE_OPTIONS, lpc_steps: int = LPC_STEPS,
-                     theta_weight: float = THETA_WEIGHT, max_lpc: int = 1,
+                     theta_weight: float = THETA_WEIGHT, max_lpc: int = 1, whole_family: bool = False,
+                     family_file: str | None = None, family_curves: bool = False,
+                     family_steps: int = FAMILY_STEPS, ns_tests=None,
                      progress: Progress | None = None) -> CycleCurvesResult:
     """For a validated case with a `periodic` section: the family from its Hopf point to the first NS
-    point, the NS curve in (free parameter, `second`) with `second` in `p2_range` (internal units), and
-    the LPC curves through the first `max_lpc` located R1 points where the NS curve ends (the NS curve of
-    a laterally symmetric aircraft in (delta_stab, delta_a) is symmetric: its two R1 are mirror images)."""
+    point (`whole_family`: with the case's own `periodic.stop_on`, e.g. over the free parameter's whole
+    range), the normal forms of its located LPC, PD and NS points, the NS curve in (free parameter,
+    `second`) with `second` in `p2_range` (internal units), and the LPC curves through the first `max_lpc`
+    located R1 points where the NS curve ends (the NS curve of a laterally symmetric aircraft in
+    (delta_stab, delta_a) is symmetric: its two R1 are mirror images). `family_file`: a result file of
+    this case (e.g. its `f4bif periodic` run) whose first periodic family is used instead of computing it,
+    when it was written from the same case text and its located orbits still solve the model (residual
+    below FAMILY_RESIDUAL; `timings['family_source']` says which). `family_curves`: also the LPC and PD
+    curves (`family_steps` steps each way) through every located LPC and PD point of the family.
+    `ns_tests`: the codim-2 tests of the NS curve (default all of `continue_ns`)."""
     say = progress or say_nothing
     case.require("periodic", "cycle curves")
     case.require("free_parameter", "cycle curves")
@@ -66,28 +100,40 @@ def run_cycle_curves(case: Case, second: str, p2_range: tuple[float, float], *,
     if second not in system.par_names or second == case.free.name:
         raise CaseError(f"the second parameter must be one of {[p for p in system.par_names if p != case.free.name]}",
                         file=case.path, value=second)
-    say("equilibria")
-    eq = equilibrium_branch(case, ac, system)
-    hbs = hopf_points(eq)
-    if case.periodic.hopf >= len(hbs):
-        raise CaseError(f"the equilibrium branch {eq.id} has {len(hbs)} Hopf point(s)", file=case.path,
-                        key="periodic.hopf", value=case.periodic.hopf)
-    par = np.array(system.meta.get("par0", [case.controls[n] for n in system.par_names]), dtype=float)
-    say("periodic orbits")
+    timings = {}
+    family = None if family_file is None else family_from_result(case, system, family_file)
+    timings["family_source"] = "computed" if family is None else family_file
+    if family is None:
+        say("equilibria")
+        eq = equilibrium_branch(case, ac, system)
+        hbs = hopf_points(eq)
+        if case.periodic.hopf >= len(hbs):
+            raise CaseError(f"the equilibrium branch {eq.id} has {len(hbs)} Hopf point(s)", file=case.path,
+                            key="periodic.hopf", value=case.periodic.hopf)
+        par = np.array(system.meta.get("par0", [case.controls[n] for n in system.par_names]), dtype=float)
+        say("periodic orbits")
+        t1 = time.perf_counter()
+        popts = case.periodic.options if whole_family else \
+            case.periodic.options.replace(stop_on=frozenset({PointType.NS}))
+        fam = continue_periodic(system, hbs[case.periodic.hopf], case.free.name, popts, par=par, branch_id="P0")
+        timings["family_s"] = time.perf_counter() - t1
+    else:
+        eq, fam = None, family
     t1 = time.perf_counter()
-    fam = continue_periodic(system, hbs[case.periodic.hopf], case.free.name,
-                            case.periodic.options.replace(stop_on=frozenset({PointType.NS})), par=par, branch_id="P0")
-    timings = {"family_s": time.perf_counter() - t1}
+    add_normal_forms(system, fam)
+    timings["normal_forms_s"] = time.perf_counter() - t1
     out = CycleCurvesResult(eq, fam)
-    ns = [sp for sp in fam.special_points if sp.type == PointType.NS and sp.status == PointStatus.LOCATED]
+    located = lambda t: [sp for sp in fam.special_points if sp.type == t and sp.status == PointStatus.LOCATED]
+    ns = located(PointType.NS)
     free = (case.free.name, second)
     lo, hi = (float(v) for v in p2_range)
+    bounded = options.replace(p_min=case.free.min, p_max=case.free.max)
     if ns:
         say("NS curve")
         t1 = time.perf_counter()
-        bounded = options.replace(p_min=case.free.min, p_max=case.free.max)
+        kw = {} if ns_tests is None else {"tests": tuple(ns_tests)}
         cur = continue_ns(system, ns[0], free, bounded, p2_range=(lo, hi), branch_id="NS0",
-                          theta_weight=theta_weight)
+                          theta_weight=theta_weight, **kw)
         timings["ns_curve_s"] = time.perf_counter() - t1
         out.curves.append(cur)
         r1 = [sp for sp in cur.special_points if sp.type == PointType.R1 and sp.status == PointStatus.LOCATED]
@@ -98,9 +144,47 @@ def run_cycle_curves(case: Case, second: str, p2_range: tuple[float, float], *,
                                            p2_range=(lo, hi), branch_id=f"LPC{k}"))
         if r1:
             timings["lpc_curves_s"] = time.perf_counter() - t1
+    if family_curves:
+        t1 = time.perf_counter()
+        for typ, run, tag in ((PointType.LPC, continue_lpc, "F"), (PointType.PD, continue_pd, "")):
+            for k, sp in enumerate(located(typ)):
+                say(f"{typ.value} curve")
+                try:
+                    out.curves.append(run(system, sp, free, bounded.replace(max_steps=family_steps),
+                                          p2_range=(lo, hi), branch_id=f"{typ.value}{tag}{k}"))
+                except ValueError as err:          # the start did not converge: report it, go on
+                    say(f"{typ.value} curve from {typ.value} {k}: {' '.join(str(err).split())}")
+        timings["family_curves_s"] = time.perf_counter() - t1
+    for c in out.curves:
+        c.n_unstable = unstable_counts(c)
     out.runtime_s = time.perf_counter() - t0
     out.timings = timings
     return out
+
+
+def family_from_result(case: Case, system, path: str) -> PeriodicBranch | None:
+    """The first periodic family of the result file `path` if it was written from `case`'s text, is
+    complete, and each of its located LPC, PD and NS orbits still solves `system` (collocation residual
+    at most FAMILY_RESIDUAL); else None (a missing or unreadable file too)."""
+    if not os.path.isfile(path):
+        return None
+    try:
+        res = read_results(path)
+    except (CaseError, DataError):
+        return None
+    if res.case_text != case.text or not res.complete or not res.periodic:
+        return None
+    fam = res.periodic[0]
+    if fam.parameter_name != case.free.name or tuple(fam.state_names) != tuple(system.state_names):
+        return None
+    for sp in fam.special_points:
+        if sp.type.value in ("LPC", "PD", "NS") and sp.status == PointStatus.LOCATED:
+            try:
+                if not orbit_residual(system, sp) <= FAMILY_RESIDUAL:
+                    return None
+            except ValueError:
+                return None
+    return fam
 
 
 # ---------------------------------------------------------------- one curve through a labelled point
