@@ -95,6 +95,11 @@ def test_period_doubled_family_from_the_pd_point():
     split = np.abs(b2.profiles[:, :half] - b2.profiles[:, half:2 * half]).max(axis=(1, 2))
     assert split[0] < 1e-10 and split[1] > 1e-2 and np.all(np.diff(split[1:6]) > 0)
     assert b2.stable[1:5].all()
+    # the flip's normal form says the same: c < 0, a stable period-two family on the side where the
+    # period-one orbit is unstable
+    from f4bif.periodic.normal_forms import point_normal_form
+    nf = point_normal_form(s, pd)
+    assert nf.criticality == "supercritical" and abs(nf.multiplier + 1.0) < 1e-6
     assert np.max(b2.trivial_multiplier_error) < 1e-6
     # the next flip of the cascade, checked by shooting
     pd2 = [sp for sp in b2.special_points if sp.type == PointType.PD]
