@@ -1,5 +1,5 @@
 """Periodic orbits: orthogonal collocation, continuation from Hopf points, Floquet multipliers, LPC/PD/NS/BP,
-and two-parameter LPC, PD, NS and fixed-period curves.
+two-parameter LPC, PD, NS and fixed-period curves, and the normal forms of LPC, PD and NS points.
 
 The names below are imported from their modules on first use, so that importing one module of the
 package (its options, say) does not load the whole engine."""
@@ -23,6 +23,9 @@ _EXPORTS = {
     "continue_pd": "cycle_curves",
     "continue_ns": "cycle_curves",
     "continue_fixed_period": "cycle_curves",
+    "CycleNormalForm": "normal_forms",
+    "cycle_normal_form": "normal_forms",
+    "point_normal_form": "normal_forms",
 }
 __all__ = sorted(_EXPORTS)
 

@@ -42,7 +42,8 @@ u + j h x1, j = -2..2, h = H_JET / max|x1| (an absolute step: V in m/s would mak
 coarse for the angles), by fourth-order stencils: rounding leaves about 1e-12 (f_xx) and 1e-8 (f_xxx) of
 the Jacobian's size. On the F-4 (natural cubic splines: f_xxx jumps at the table knots) the wing-rock
 torus point's Re d is -0.07716, -0.08231, -0.08533, -0.08629, -0.086277, -0.0862765 for H_JET = 1e-2,
-3e-3, 1e-3, 3e-4, 1e-4, 1e-5: converged to about 1e-5 at the default 1e-4. The monodromy
+3e-3, 1e-3, 3e-4, 1e-4, 1e-5: converged to about 1e-5 at the default 1e-4 (on some orbits of its
+torus curve it is not: the F-4 is not three times differentiable everywhere, docs/api.md). The monodromy
 matrix, and the Gram matrix int Phi^T Phi dt of the normalisation, come from the first-order variational
 equations on the same orbit.
 """
