@@ -74,15 +74,19 @@ def _group_code(k: int, alpha: np.ndarray, c: np.ndarray, names: list[str]) -> t
 _C_VARIABLE = {"beta": "beta", "delta_stab": "ds", "phat": "phat", "rhat": "rhat"}
 
 
-def _table_2d_code(name: str, var: str, interp) -> tuple[str, str]:
-    """Arrays and evaluation code of one 2-D table in (alpha, var)."""
+def _table_2d_code(name: str, var: str, interp, target: str | None = None) -> tuple[str, str]:
+    """Arrays and evaluation code of one 2-D table in (alpha, var): stored into its coefficient's slot, or,
+    an increment table (`target` its coefficient), added to it."""
     c = np.asarray(interp.c)                      # (Ks, ms, Kt, mt)
     Ks, ms, Kt, mt = c.shape
-    P = f"T2_{name}"
+    P = f"T2_{name}" if target is None else f"T2I_{name.replace('.', '_')}"
+    slot = f"tab[{COEFFICIENTS.index(name if target is None else target)}]"
+    store = f"{slot} = v;" if target is None else f"{slot} = {slot} + v;"
     data = (_array(f"{P}_XA", interp.xs) + _array(f"{P}_XB", interp.xt)
             + _array(f"{P}_C", np.transpose(c, (1, 3, 0, 2))))                   # [ia][ib][ks][kt]
     s = _C_VARIABLE[var]
-    code = f"""  {{ /* {name}(alpha, {var}): piecewise polynomial in both variables */
+    what = "" if target is None else f", added to {target}"
+    code = f"""  {{ /* {name}(alpha, {var}): piecewise polynomial in both variables{what} */
     int i = f4_locate({P}_XA, {interp.xs.size}, F4RE(alpha)), j = f4_locate({P}_XB, {interp.xt.size}, F4RE({s}));
     F4R da = alpha - {P}_XA[i], db = {s} - {P}_XB[j], acc[{Kt}], v;
     int ks, kt;
@@ -92,7 +96,7 @@ def _table_2d_code(name: str, var: str, interp) -> tuple[str, str]:
     }}
     v = acc[0];
     for (kt = 1; kt < {Kt}; kt++) v = v * db + acc[kt];
-    tab[{COEFFICIENTS.index(name)}] = v;
+    {store}
   }}
 """
     return data, code
@@ -145,6 +149,7 @@ def rhs_source(aircraft, free_index: int, scale: float, schedules=()) -> str:
         data.append(d)
         evals.append(e)
     two_d = [_table_2d_code(n, var, ip) for n, (var, ip) in aero.interpolants_2d.items()]
+    two_d += [_table_2d_code(n, var, ip, coef) for n, (coef, var, ip) in aero.increments.items()]
     d2 = "".join(d for d, _ in two_d)
     e2 = "".join(e for _, e in two_d)
     sched = [_schedule_code(j, sc, ac.state_names) for j, sc in enumerate(schedules)]

@@ -1,7 +1,9 @@
 """Stability-coefficient build-up: the 24 tables as interpolants, combined into CL, CD, CY, Cl, Cm, Cn.
 
 A table is 1-D in alpha or 2-D in alpha and one second variable (`tables.VARIABLES_2D`: beta, delta_stab,
-phat, rhat); the 1-D tables are grouped by alpha grid, each 2-D table is its own interpolant."""
+phat, rhat); the 1-D tables are grouped by alpha grid, each 2-D table is its own interpolant. An increment
+table (`AeroTables.increments`, 2-D in alpha and a variable other than its base table's) is added to its
+coefficient after the base table is evaluated."""
 
 from __future__ import annotations
 
@@ -55,13 +57,21 @@ class AeroModel:
         for n in self.tables_2d:
             t = tables[n]
             self.interpolants_2d[n] = (t.var, make_interpolant_2d(t.alpha, t.grid, t.values, kind, ("alpha", t.var)))
+        # increment name -> (coefficient, second variable, interpolant), AeroTables.increments order
+        self.increments = {}
+        for k, t in tables.increments.items():
+            coef = k.split(".", 1)[0]
+            self.increments[k] = (coef, t.var, make_interpolant_2d(t.alpha, t.grid, t.values, kind, ("alpha", t.var)))
         self.alpha_range = tables.alpha_range
         self.beta_range = tables.beta_range
         # second variable -> the interval every 2-D table in it covers ((-inf, inf) when none depends on it)
         self.variable_ranges = {v: tables.variable_range(v) for v in VARIABLES_2D}
 
     def variable(self, name: str) -> str | None:
-        """The second variable of table `name` (None for a 1-D table)."""
+        """The second variable of table `name` (a coefficient's base table or an increment name; None for a
+        1-D table)."""
+        if name in self.increments:
+            return self.increments[name][1]
         v = self.interpolants_2d.get(name)
         return None if v is None else v[0]
 
@@ -71,14 +81,14 @@ class AeroModel:
         return make_interpolant(t.alpha, t.values, self.kind, name="alpha")
 
     def piecewise(self, name: str):
-        """The exact polynomial pieces used for one table (for exporters to other codes).
+        """The exact polynomial pieces used for one table or increment table (for exporters to other codes).
 
         1-D: (breakpoints (m+1,), c (K, m)) with value sum_k c[k, i] (alpha - a_i)^(K-1-k) on interval i.
         2-D in (alpha, s) (s its `variable`): (alpha breakpoints, s breakpoints, c (Ka, ma, Ks, ms)) with value
         sum_k sum_l c[k, i, l, j] (alpha - a_i)^(Ka-1-k) (s - s_j)^(Ks-1-l).
         """
-        if name in self.interpolants_2d:
-            ip = self.interpolants_2d[name][1]
+        if name in self.interpolants_2d or name in self.increments:
+            ip = self.interpolants_2d[name][1] if name in self.interpolants_2d else self.increments[name][2]
             return ip.xs, ip.xt, ip.c
         for g in self.groups:
             if name in g.names:
@@ -87,8 +97,9 @@ class AeroModel:
 
     def coefficients(self, alpha, **variables) -> dict:
         """The tables at alpha (rad, complex allowed): name -> array shaped like alpha (broadcast with the
-        second variable for a 2-D table). Every 1-D table; a 2-D table when its second variable is among
-        `variables` (beta, delta_stab, phat, rhat in internal units)."""
+        second variable for a 2-D table), increments added (base + increment, in AeroTables.increments
+        order). Every coefficient whose tables' second variables are all among `variables` (beta,
+        delta_stab, phat, rhat in internal units)."""
         out = {}
         for g in self.groups:
             v = g(alpha)
@@ -97,6 +108,12 @@ class AeroModel:
         for n, (var, ip) in self.interpolants_2d.items():
             if var in variables:
                 out[n] = ip(alpha, variables[var])
+        for coef, var, ip in self.increments.values():
+            if coef in out:
+                if var in variables:
+                    out[coef] = out[coef] + ip(alpha, variables[var])
+                else:
+                    del out[coef]
         return out
 
 

@@ -6,7 +6,9 @@ and complex128, so the complex step stays exact. One compiled call evaluates f o
 the n (+ chosen control) complex-step columns of the Jacobian at every state of a batch.
 
 Every table is 1-D in alpha or 2-D in alpha and one second variable (beta, delta_stab, phat or rhat);
-the 2-D tables are packed one after the other, each with its offsets and the index of its variable.
+the 2-D tables are packed one after the other, each with its offsets, the index of its variable and its
+target slot (the coefficient): a base table is stored into the slot, an increment table, packed after every
+base table, is added to it.
 
 Out-of-range input (alpha, beta or the second variable of a 2-D table outside its grid) is only flagged
 by the kernels (nothing is computed then); `CompiledModel` hands such input to the numpy reference path,
@@ -86,11 +88,12 @@ I_OBP, I_OCOEF, I_O2D = range(I_XVARS + 1, I_XVARS + 4)
 # polynomial coefficients of each 1-D table (I_N1), the coefficient index (COEFFICIENTS order) of each
 # 1-D table (I_N1); then at I_O2D one record of D2_SIZE ints per 2-D table
 I_NBP = I_O2D + 1
-# a 2-D table's record: its coefficient index, the V_* index of its second variable, its alpha and second
-# grid sizes, its numbers of polynomial coefficients in alpha and in the second variable, and the offsets
-# in fv of its alpha grid, its second grid and its cells
-D2_COEF, D2_VAR, D2_NXS, D2_NXT, D2_KS, D2_KT, D2_OXS, D2_OXT, D2_OCC = range(9)
-D2_SIZE = 9
+# a 2-D table's record: its target slot (the coefficient index), the V_* index of its second variable, its
+# alpha and second grid sizes, its numbers of polynomial coefficients in alpha and in the second variable,
+# the offsets in fv of its alpha grid, its second grid and its cells, and 1 for an increment table (its
+# value added to the slot) or 0 for a base table (stored into it)
+D2_COEF, D2_VAR, D2_NXS, D2_NXT, D2_KS, D2_KT, D2_OXS, D2_OXT, D2_OCC, D2_ADD = range(10)
+D2_SIZE = 10
 
 # the scratch vector `work` of one point: the 8 states (held ones filled in), the 24 table values
 # (COEFFICIENTS order), the 8 state derivatives
@@ -288,7 +291,8 @@ if AVAILABLE:
 
     @njit(cache=True, inline="always")
     def _tables_2d(alpha, beta, d_stab, phat, rhat, work, iv, fv):
-        """Every 2-D table at (alpha, its second variable) into its place in work[W_TABLES:]."""
+        """Every 2-D table at (alpha, its second variable) into its slot in work[W_TABLES:]: a base table
+        stored, an increment table (after all base tables) added."""
         o2 = iv[I_O2D]
         for t in range(iv[I_N2]):
             h = o2 + t * D2_SIZE
@@ -301,7 +305,12 @@ if AVAILABLE:
                 s = phat
             else:
                 s = rhat
-            work[W_TABLES + iv[h + D2_COEF]] = _table_2d(alpha, s, h, iv, fv)
+            v = _table_2d(alpha, s, h, iv, fv)
+            slot = W_TABLES + iv[h + D2_COEF]
+            if iv[h + D2_ADD] != 0:
+                work[slot] = work[slot] + v
+            else:
+                work[slot] = v
 
     @njit(cache=True, inline="always")
     def _coefficients(work, beta, phat, qhat, rhat, d_stab, d_ail, d_rud):
@@ -473,7 +482,8 @@ class CompiledModel:
         held = [float(aircraft._fixed_all.get(s, 0.0)) if imap[k] < 0 else 0.0 for k, s in enumerate(STATE_NAMES)]
         # 1-D tables: breakpoints per distinct alpha grid (padded), coefficients per table (padded)
         one_d = [nm for nm in COEFFICIENTS if aero.variable(nm) is None]
-        two_d = [nm for nm in COEFFICIENTS if aero.variable(nm) is not None]
+        # 2-D records: the base tables, then the increment tables (added to their coefficient's slot)
+        two_d = [nm for nm in COEFFICIENTS if aero.variable(nm) is not None] + list(aero.increments)
         grids, tg, pieces = [], [], []
         for name in one_d:
             a, c = aero.piecewise(name)
@@ -520,7 +530,9 @@ class CompiledModel:
         iv[I_O2D] = len(iv)
         for t, (nm, (xs, xt, cc)) in enumerate(zip(two_d, pieces_2d)):
             rec = [0] * D2_SIZE
-            rec[D2_COEF], rec[D2_VAR] = COEFFICIENTS.index(nm), VARIABLE_INDEX[aero.variable(nm)]
+            inc = aero.increments.get(nm)
+            rec[D2_COEF] = COEFFICIENTS.index(nm if inc is None else inc[0])
+            rec[D2_VAR], rec[D2_ADD] = VARIABLE_INDEX[aero.variable(nm)], int(inc is not None)
             rec[D2_NXS], rec[D2_NXT], rec[D2_KS], rec[D2_KT] = xs.size, xt.size, cc.shape[0], cc.shape[2]
             rec[D2_OXS], rec[D2_OXT], rec[D2_OCC] = (int(o) for o in offs[2 + 3 * t:5 + 3 * t])
             iv += rec

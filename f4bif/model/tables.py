@@ -1,4 +1,5 @@
-"""Load and validate a directory of aerodynamic coefficient tables (one CSV per coefficient), degrees to radians once."""
+"""Load and validate a directory of aerodynamic coefficient tables (one CSV per coefficient, plus optional
+increment tables `<coefficient>.<variable>.csv`), degrees to radians once."""
 
 from __future__ import annotations
 
@@ -81,15 +82,25 @@ class Table2D:
         return self.grid
 
 
+def increment_name(coefficient: str, var: str) -> str:
+    """The name (and file stem) of the increment table of `coefficient` in second variable `var`."""
+    return f"{coefficient}.{var}"
+
+
 @dataclass(frozen=True)
 class AeroTables:
-    """All 24 tables of one data set, in internal units (radians)."""
+    """All 24 tables of one data set, in internal units (radians), and its increment tables.
+
+    An increment table (a `Table2D` named `<coefficient>.<variable>`, `increment_name`) is added to its
+    coefficient: X(alpha, s1, s2) = base(alpha, s1) + inc(alpha, s2), s1 the base table's second variable
+    (none for a 1-D base table), s2 the increment's, never the same."""
 
     source: str
     tables: dict
-    files: dict = field(default_factory=dict)      # coefficient -> the CSV file it was read from
+    files: dict = field(default_factory=dict)      # coefficient (or increment name) -> the CSV file read
     fallbacks: tuple = ()                          # coefficients taken from the fallback directory
     scale: dict = field(default_factory=dict)      # coefficient -> factor its values were multiplied by
+    increments: dict = field(default_factory=dict)  # increment name -> Table2D, COEFFICIENTS then VARIABLES_2D order
 
     def sha256(self) -> dict[str, str]:
         """coefficient -> SHA-256 (hex) of the table file used."""
@@ -98,11 +109,14 @@ class AeroTables:
     def __getitem__(self, name: str):
         return self.tables[name]
 
+    def _all(self) -> list:
+        return list(self.tables.values()) + list(self.increments.values())
+
     @property
     def alpha_range(self) -> tuple[float, float]:
-        """The alpha interval (rad) every table covers."""
-        lo = max(t.alpha[0] for t in self.tables.values())
-        hi = min(t.alpha[-1] for t in self.tables.values())
+        """The alpha interval (rad) every table (increments included) covers."""
+        lo = max(t.alpha[0] for t in self._all())
+        hi = min(t.alpha[-1] for t in self._all())
         return float(lo), float(hi)
 
     @property
@@ -115,10 +129,14 @@ class AeroTables:
         """The coefficients given as 2-D tables, in COEFFICIENTS order."""
         return tuple(n for n in COEFFICIENTS if isinstance(self.tables[n], Table2D))
 
+    def increments_of(self, name: str) -> tuple:
+        """The increment tables (Table2D) added to coefficient `name`, in VARIABLES_2D order."""
+        return tuple(self.increments[k] for v in VARIABLES_2D if (k := increment_name(name, v)) in self.increments)
+
     def variable_range(self, var: str) -> tuple[float, float]:
-        """The interval (internal units) of second variable `var` every 2-D table in it covers;
-        (-inf, inf) when no table depends on it."""
-        grids = [t.grid for t in self.tables.values() if isinstance(t, Table2D) and t.var == var]
+        """The interval (internal units) of second variable `var` every 2-D table (increments included) in it
+        covers; (-inf, inf) when no table depends on it."""
+        grids = [t.grid for t in self._all() if isinstance(t, Table2D) and t.var == var]
         if not grids:
             return -math.inf, math.inf
         return float(max(g[0] for g in grids)), float(min(g[-1] for g in grids))
@@ -224,18 +242,27 @@ def _second_variable(columns: list[str], name: str, path: Path) -> tuple[str | N
     return var, grid
 
 
-def _load_one(path: Path, name: str):
+def _load_one(path: Path, name: str, increment_var: str | None = None):
+    """One table; `increment_var` set: the increment table `<name>.<increment_var>` of coefficient `name`,
+    a 2-D table in alpha and that variable."""
     meta, columns, rows = read_csv(path)
     for key in REQUIRED_KEYS:
         if key not in meta:
             raise DataError(f"missing header line `# {key}: ...`", file=str(path), key=key)
-    if meta["coefficient"] != name:
-        raise DataError(f"header `coefficient` must name the file's coefficient {name!r}",
+    title = name if increment_var is None else increment_name(name, increment_var)
+    if meta["coefficient"] != title:
+        what = "coefficient" if increment_var is None else "increment table"
+        raise DataError(f"header `coefficient` must name the file's {what} {title!r}",
                         file=str(path), key="coefficient", value=meta["coefficient"])
     factor = _unit_factor(meta["units"], name, path)
     if columns[0] != "alpha_deg":
         raise DataError("the first column must be `alpha_deg`", file=str(path), value=columns[0])
-    var, grid = _second_variable(columns, name, path)
+    var, grid = _second_variable(columns, name if increment_var is None else title, path)
+    if increment_var is not None and var != increment_var:
+        col = VARIABLES_2D[increment_var].column
+        raise DataError(f"an increment table in {increment_var} is a 2-D table in alpha and {increment_var}: "
+                        f"the columns after `alpha_deg` must be `{col}=<value>`", file=str(path),
+                        value=",".join(columns))
     if var is None and columns[1:] != [name]:
         raise DataError(f"columns must be `alpha_deg,{name}` (a 1-D table) or `alpha_deg` followed by "
                         f"`<var>=<value>` columns (a 2-D table, <var> one of {_COLUMN_LIST})",
@@ -254,15 +281,41 @@ def _load_one(path: Path, name: str):
     a = np.asarray(alpha) * DEG
     v = np.asarray(vals) * factor
     if var is not None:
-        return Table2D(name, a, np.asarray(grid) * VARIABLES_2D[var].factor, v, meta, var)
+        return Table2D(title, a, np.asarray(grid) * VARIABLES_2D[var].factor, v, meta, var)
     return Table1D(name, a, v[:, 0], meta)
 
 
-def load_tables(path, fallback=None, scale: dict | None = None) -> AeroTables:
-    """Read and check the 24 `<NAME>.csv` tables in directory `path`; raises `DataError` naming what is wrong.
+def _load_increments(root: Path, tables: dict, from_root: set, strict: bool) -> tuple[dict, dict]:
+    """(increment name -> Table2D, increment name -> file) of the files `<coefficient>.<variable>.csv` in
+    root, for the coefficients read from root (`from_root`); every other file is ignored. `strict`: an
+    increment of a coefficient not read from root is an error (else ignored: the fallback directory)."""
+    incs, files = {}, {}
+    for name in COEFFICIENTS:
+        for var in VARIABLES_2D:
+            p = root / f"{increment_name(name, var)}.csv"
+            if not p.is_file() or (name not in from_root and not strict):
+                continue
+            if name not in from_root:
+                raise DataError(f"increment table {p.name} without its base table {name}.csv in the same "
+                                f"directory (an increment is added to the base table it is shipped with)",
+                                file=str(p))
+            base = tables[name]
+            if isinstance(base, Table2D) and base.var == var:
+                raise DataError(f"{name}.csv is already a table in alpha and {var}: an increment must be in "
+                                f"another variable (merge it into {name}.csv)", file=str(p))
+            k = increment_name(name, var)
+            incs[k] = _load_one(p, name, var)
+            files[k] = p
+    return incs, files
 
-    `fallback`: a directory the coefficients missing from `path` are read from (listed in `fallbacks`);
-    without it every table must be present. `scale`: coefficient -> factor its table is multiplied by."""
+
+def load_tables(path, fallback=None, scale: dict | None = None) -> AeroTables:
+    """Read and check the 24 `<NAME>.csv` tables in directory `path` and the increment tables
+    `<NAME>.<variable>.csv` there; raises `DataError` naming what is wrong. Other files are ignored.
+
+    `fallback`: a directory the coefficients missing from `path` are read from (listed in `fallbacks`), each
+    with its increment tables there; without it every table must be present. `scale`: coefficient -> factor
+    its table (base and increments) is multiplied by."""
     root = Path(path)
     if not root.is_dir():
         raise DataError("aerodynamic table directory not found", key="aero_tables", value=str(path))
@@ -272,6 +325,14 @@ def load_tables(path, fallback=None, scale: dict | None = None) -> AeroTables:
                         file=str(root), key="aero_tables")
     files = {n: (Path(fallback) if n in missing else root) / f"{n}.csv" for n in COEFFICIENTS}
     tables = {n: _load_one(files[n], n) for n in COEFFICIENTS}
+    increments, inc_files = _load_increments(root, tables, set(COEFFICIENTS) - set(missing), True)
+    if missing:
+        inc_fb, files_fb = _load_increments(Path(fallback), tables, set(missing), False)
+        increments.update(inc_fb)
+        inc_files.update(files_fb)
+    # COEFFICIENTS then VARIABLES_2D order, wherever each was read from
+    order = [increment_name(n, v) for n in COEFFICIENTS for v in VARIABLES_2D]
+    increments = {k: increments[k] for k in order if k in increments}
     scale = dict(scale or {})
     for n, k in scale.items():
         if n not in tables:
@@ -280,8 +341,11 @@ def load_tables(path, fallback=None, scale: dict | None = None) -> AeroTables:
         if not (isinstance(k, (int, float)) and math.isfinite(k)):
             raise DataError("must be a finite number", key=f"table_scale.{n}", value=k)
         tables[n] = replace(tables[n], values=tables[n].values * float(k))
-    return AeroTables(str(root), tables, files={n: str(p) for n, p in files.items()}, fallbacks=tuple(missing),
-                      scale=scale)
+        for t in AeroTables("", {}, increments=increments).increments_of(n):
+            increments[t.name] = replace(t, values=t.values * float(k))
+    files = {n: str(p) for n, p in files.items()} | {k: str(inc_files[k]) for k in increments}
+    return AeroTables(str(root), tables, files=files, fallbacks=tuple(missing), scale=scale,
+                      increments=increments)
 
 
 def write_table(path, name: str, alpha_deg, values, *, units: str = "1/rad", provenance: str = "",

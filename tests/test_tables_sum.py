@@ -1,0 +1,309 @@
+"""Increment tables: a coefficient X(alpha, s1, s2) = base(alpha, s1) + inc(alpha, s2), the increment a file
+`<coefficient>.<variable>.csv` beside the 24 base tables. Synthetic data: the shipped tables with Cl_p made
+2-D in phat plus an increment Cl_p.beta, and Cn_beta plus an increment Cn_beta.delta_stab. The loader, the
+numpy build-up, the compiled kernels (f, Jacobians, range checks), mirror symmetry, the AUTO-07p C export,
+the declarative F-4 definition and the generator all handle them."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from f4bif.auto07p.csource import auto_source
+from f4bif.errors import DataError, OutOfTableRange
+from f4bif.model import Aircraft, fast, load_tables
+from f4bif.model.tables import VARIABLES_2D, read_csv, write_table
+from f4bif.units import DEG
+
+SHIPPED = Path(__file__).resolve().parents[1] / "f4bif" / "data" / "f4j"
+PHAT = np.round(np.arange(-0.6, 0.61, 0.2), 10)
+BETA = np.arange(-30.0, 30.1, 10.0)
+STAB = np.arange(-21.0, 9.1, 6.0)
+
+
+def shipped_1d(name: str):
+    meta, _, rows = read_csv(SHIPPED / f"{name}.csv")
+    return meta, np.array([float(r[1][0]) for r in rows]), np.array([float(r[1][1]) for r in rows])
+
+
+def write_increment(root: Path, name: str, var: str, grid, shape, scale=None) -> None:
+    """Increment table `<name>.<var>.csv`: D(alpha) shape(s), D the shipped 1-D values of `name` (or `scale`
+    of alpha in deg)."""
+    meta, a, v = shipped_1d(name)
+    d = v if scale is None else scale(a)
+    write_table(root / f"{name}.{var}.csv", f"{name}.{var}", a, d[:, None] * shape(np.asarray(grid))[None, :],
+                units=meta["units"], provenance="test: an increment in a further variable", var=var, grid=grid)
+
+
+def make_set(root: Path) -> Path:
+    for f in SHIPPED.glob("*.csv"):
+        shutil.copy(f, root / f.name)
+    meta, a, v = shipped_1d("Cl_p")
+    write_table(root / "Cl_p.csv", "Cl_p", a, v[:, None] * (1.0 + 0.5 * PHAT ** 2)[None, :], units=meta["units"],
+                provenance="test: Cl_p in alpha and phat", var="phat", grid=PHAT)
+    # even in beta: the aircraft stays mirror-symmetric; concentrated at alpha 20 ... 35 deg
+    write_increment(root, "Cl_p", "beta", BETA, lambda b: -0.8 * np.sin(np.radians(b)) ** 2 - 0.02,
+                    scale=lambda a: 0.3 * np.exp(-((a - 27.0) / 8.0) ** 2))
+    write_increment(root, "Cn_beta", "delta_stab", STAB, lambda s: 0.6 * np.radians(s))
+    return root
+
+
+@pytest.fixture(scope="module")
+def incset(tmp_path_factory):
+    return make_set(tmp_path_factory.mktemp("tabsum"))
+
+
+@pytest.fixture
+def copy(incset, tmp_path):
+    d = tmp_path / "t"
+    shutil.copytree(incset, d)
+    return d
+
+
+def pair(tables, order=8, kind="cubic"):
+    kw = dict(order=order, interpolation=kind, aero_tables=str(tables),
+              fixed_states={"V": 131.0, "phi": 0.0, "theta": 0.05} if order in (5, 7) else None,
+              sas={"yaw_rate_gain": 0.8} if order == 10 else None)
+    return Aircraft.from_config(**kw, backend="compiled"), Aircraft.from_config(**kw, backend="numpy")
+
+
+def states(ac, rng, n, alpha=(-80 * DEG, 100 * DEG)):
+    """States with phat = p b/2V inside the Cl_p grid (|phat| <= 0.6 at V >= 60 m/s, |p| <= 1.5 rad/s)."""
+    pick = {"p": (-1.5, 1.5), "q": (-0.8, 0.8), "r": (-1.5, 1.5), "alpha": alpha,
+            "beta": (-28 * DEG, 28 * DEG), "V": (60.0, 250.0), "phi": (-1.2, 1.2), "theta": (-1.0, 1.0),
+            "r_washout": (-0.5, 0.5), "delta_r_act": (-0.2, 0.2)}
+    X = np.stack([rng.uniform(*pick[s], n) for s in ac.state_names], axis=-1)
+    U = rng.uniform([-21 * DEG, -0.3, -0.3, 2e4, -22 * DEG], [9 * DEG, 0.3, 0.3, 8e4, 22 * DEG], (n, 5))
+    return X, U
+
+
+def close(got, ref, rtol):
+    got, ref = np.asarray(got), np.asarray(ref)
+    assert got.shape == ref.shape
+    floor = 1e-3 * np.max(np.abs(ref), axis=-1, keepdims=True)
+    err = np.abs(got - ref) / np.maximum(np.maximum(np.abs(ref), floor), 1e-300)
+    assert err.max() <= rtol, f"largest relative difference {err.max():.3e}"
+
+
+# ---- the loader -------------------------------------------------------------------------------------
+
+def test_loader_reads_the_increments(incset):
+    t = load_tables(incset)
+    assert list(t.increments) == ["Cl_p.beta", "Cn_beta.delta_stab"]
+    assert t.tables_2d == ("Cl_beta", "Cl_p")                     # the base tables only
+    inc = t.increments["Cl_p.beta"]
+    assert inc.var == "beta" and inc.name == "Cl_p.beta" and inc.values.shape == (inc.alpha.size, BETA.size)
+    np.testing.assert_allclose(inc.grid, BETA * DEG, rtol=1e-15)
+    assert [x.name for x in t.increments_of("Cl_p")] == ["Cl_p.beta"] and t.increments_of("Cl_r") == ()
+    assert t.files["Cl_p.beta"] == str(incset / "Cl_p.beta.csv")
+    assert set(t.sha256()) == set(t.tables) | set(t.increments)
+    # the ranges include the increments' grids
+    assert t.variable_range("delta_stab") == pytest.approx((-21 * DEG, 9 * DEG), rel=1e-15)
+    assert t.variable_range("phat") == pytest.approx((-0.6, 0.6), rel=1e-15)
+
+
+def test_shipped_set_has_no_increments():
+    t = load_tables(SHIPPED)
+    assert t.increments == {} and set(t.files) == set(t.tables)
+
+
+def test_build_up_adds_the_increment(incset):
+    """The numpy build-up against an independent evaluation: scipy's tensor-product natural splines of the
+    base table at (alpha, phat) plus the increment's at (alpha, beta)."""
+    from scipy.interpolate import CubicSpline  # deferred: scipy.interpolate only for this test
+
+    def spline2(tb, a, s):
+        col = np.array([CubicSpline(tb.alpha, tb.values[:, j], bc_type="natural")(a) for j in range(tb.grid.size)])
+        return float(CubicSpline(tb.grid, col, bc_type="natural")(s))
+
+    ac = Aircraft.from_config(order=8, aero_tables=str(incset), backend="numpy")
+    t = ac.aero.tables
+    a, be, ph, ds = 26.3 * DEG, 11.0 * DEG, 0.27, -13.0 * DEG
+    c = ac.aero.coefficients(np.asarray(a), beta=be, delta_stab=ds, phat=ph, rhat=0.1)
+    base, inc = spline2(t["Cl_p"], a, ph), spline2(t.increments["Cl_p.beta"], a, be)
+    assert float(c["Cl_p"]) == pytest.approx(base + inc, rel=1e-12, abs=1e-15)
+    assert abs(inc) > 0.05 * abs(base)                                      # the increment matters
+    cb = CubicSpline(t["Cn_beta"].alpha, t["Cn_beta"].values, bc_type="natural")(a)
+    assert float(c["Cn_beta"]) == pytest.approx(cb + spline2(t.increments["Cn_beta.delta_stab"], a, ds), rel=1e-12)
+    # without the increment's variable the coefficient is not evaluated (rather than its base alone)
+    c2 = ac.aero.coefficients(np.asarray(a), phat=ph, delta_stab=ds)
+    assert "Cl_p" not in c2 and "Cn_beta" in c2
+    xs, xt, cc = ac.aero.piecewise("Cl_p.beta")
+    assert ac.aero.variable("Cl_p.beta") == "beta" and ac.aero.variable("Cl_p") == "phat"
+    np.testing.assert_allclose(xt, BETA * DEG, rtol=0)
+
+
+def test_scale_multiplies_base_and_increment(incset):
+    t1, t2 = load_tables(incset), load_tables(incset, scale={"Cl_p": 2.0})
+    np.testing.assert_array_equal(t2.increments["Cl_p.beta"].values, 2.0 * t1.increments["Cl_p.beta"].values)
+    np.testing.assert_array_equal(t2["Cl_p"].values, 2.0 * t1["Cl_p"].values)
+    np.testing.assert_array_equal(t2.increments["Cn_beta.delta_stab"].values,
+                                  t1.increments["Cn_beta.delta_stab"].values)
+
+
+def test_fallback_brings_the_increments_of_its_coefficients(incset, tmp_path):
+    """A coefficient taken from the fallback directory comes with its increments there; the fallback's
+    increments of a coefficient the user gives are not used."""
+    own = tmp_path / "own"
+    own.mkdir()
+    for name in ("Cn_beta", "CL_0"):
+        shutil.copy(SHIPPED / f"{name}.csv", own / f"{name}.csv")
+    t = load_tables(own, fallback=incset)
+    assert "Cl_p" in t.fallbacks and list(t.increments) == ["Cl_p.beta"]
+    assert t.files["Cl_p.beta"] == str(incset / "Cl_p.beta.csv")
+
+
+def _one_error(d, **kw) -> DataError:
+    with pytest.raises(DataError) as e:
+        load_tables(d, **kw)
+    assert "\n" not in str(e.value)
+    return e.value
+
+
+def test_increment_in_the_base_tables_variable(copy):
+    write_increment(copy, "Cl_p", "phat", PHAT, lambda s: s ** 2)
+    err = _one_error(copy)
+    assert err.file == str(copy / "Cl_p.phat.csv")
+    assert "Cl_p.csv is already a table in alpha and phat" in str(err) and "another variable" in str(err)
+    write_increment(copy, "Cl_beta", "beta", BETA, lambda s: 0 * s)       # Cl_beta is always in beta
+    (copy / "Cl_p.phat.csv").unlink()
+    assert "Cl_beta.csv is already a table in alpha and beta" in str(_one_error(copy))
+
+
+def test_increment_without_its_base_table(incset, tmp_path):
+    own = tmp_path / "own"
+    own.mkdir()
+    shutil.copy(incset / "Cl_p.beta.csv", own / "Cl_p.beta.csv")
+    err = _one_error(own, fallback=SHIPPED)
+    assert err.file == str(own / "Cl_p.beta.csv") and "without its base table Cl_p.csv" in str(err)
+
+
+def test_increment_header_and_columns(copy):
+    f = copy / "Cl_p.beta.csv"
+    text = f.read_text()
+    f.write_text(text.replace("# coefficient: Cl_p.beta", "# coefficient: Cl_p"))
+    err = _one_error(copy)
+    assert err.file == str(f) and err.key == "coefficient" and "increment table 'Cl_p.beta'" in str(err)
+    f.write_text(text.replace("beta_deg=", "rhat="))                       # columns of another variable
+    err = _one_error(copy)
+    assert err.file == str(f) and "must be `beta_deg=<value>`" in str(err)
+    meta, a, v = shipped_1d("Cl_p")                                          # a 1-D table is no increment
+    write_table(f, "Cl_p.beta", a, v, units=meta["units"], provenance="test")
+    assert "must be `beta_deg=<value>`" in str(_one_error(copy))
+    write_increment(copy, "Cl_p", "beta", np.arange(-20.0, 20.1, 10.0), lambda b: 0 * b)
+    assert "beta grid must cover -30 ... 30 deg" in str(_one_error(copy))
+
+
+def test_other_files_are_ignored(copy):
+    (copy / "Cl_p.gamma.csv").write_text("not a table\n")
+    (copy / "Cx_q.beta.csv").write_text("not a table\n")
+    (copy / "notes.csv").write_text("not a table\n")
+    assert list(load_tables(copy).increments) == ["Cl_p.beta", "Cn_beta.delta_stab"]
+
+
+# ---- the compiled kernels, the Jacobians, symmetry, ranges ----------------------------------------
+
+@pytest.mark.skipif(not fast.AVAILABLE, reason="numba is not installed")
+@pytest.mark.parametrize("order,kind", [(8, "cubic"), (10, "pchip"), (5, "linear"), (7, "akima")])
+def test_compiled_equals_reference(incset, order, kind):
+    fa, ra = pair(incset, order, kind)
+    assert fa.compiled() is not None
+    X, U = states(fa, np.random.default_rng(order), 40)
+    close(fa.f(X, U), ra.f(X, U), 1e-12)
+    close(fa.jac_x(X, U), ra.jac_x(X, U), 1e-12)
+    close(fa.jac_u(X, U), ra.jac_u(X, U), 1e-12)
+    close(fa.f(X.astype(complex), U), ra.f(X, U), 1e-12)
+
+
+@pytest.mark.skipif(not fast.AVAILABLE, reason="numba is not installed")
+def test_the_increments_change_f(incset, tmp_path):
+    """The same data set without the increment files gives another f where they act (the check can fail)."""
+    bare = tmp_path / "bare"
+    shutil.copytree(incset, bare)
+    (bare / "Cl_p.beta.csv").unlink()
+    (bare / "Cn_beta.delta_stab.csv").unlink()
+    with_inc, _ = pair(incset)
+    without, _ = pair(bare)
+    X, U = states(with_inc, np.random.default_rng(2), 40, alpha=(20 * DEG, 35 * DEG))
+    ip = with_inc.state_names.index("p")
+    d = np.abs(with_inc.f(X, U) - without.f(X, U))
+    assert d[:, ip].max() > 1e-2
+
+
+@pytest.mark.skipif(not fast.AVAILABLE, reason="numba is not installed")
+def test_exact_jacobian_matches_finite_differences(incset):
+    fa, _ = pair(incset, 8)
+    X, U = states(fa, np.random.default_rng(3), 6, alpha=(15 * DEG, 40 * DEG))
+    for x, u in zip(X, U):
+        J, Ju = fa.jac_x(x, u), fa.jac_u(x, u)
+        for j in range(fa.n):
+            h = 1e-6 * max(1.0, abs(x[j]))
+            e = np.zeros(fa.n)
+            e[j] = h
+            fd = (fa.f(x + e, u) - fa.f(x - e, u)) / (2 * h)
+            np.testing.assert_allclose(J[:, j], fd, rtol=1e-5, atol=1e-6 * np.abs(J).max())
+        for k in range(5):
+            h = 1e-6 * max(1.0, abs(u[k]))
+            e = np.zeros(5)
+            e[k] = h
+            fd = (fa.f(x, u + e) - fa.f(x, u - e)) / (2 * h)
+            np.testing.assert_allclose(Ju[:, k], fd, rtol=1e-5, atol=1e-6 * np.abs(Ju[:, k]).max() + 1e-12)
+
+
+def _mirror_error(ac, X, U):
+    f = ac.f(X, U)
+    fm = ac.f(ac.mirror_state(X), ac.mirror_controls(U))
+    return np.abs(fm - ac.mirror_state(f)).max() / np.abs(f).max()
+
+
+@pytest.mark.skipif(not fast.AVAILABLE, reason="numba is not installed")
+def test_mirror_symmetric_when_even_and_not_otherwise(incset, copy):
+    fa, _ = pair(incset, 10)
+    X, U = states(fa, np.random.default_rng(11), 30, alpha=(15 * DEG, 40 * DEG))
+    assert _mirror_error(fa, X, U) < 1e-13
+    # an increment odd in beta added to Cl_p (Cl_p phat: odd) breaks the symmetry
+    write_increment(copy, "Cl_p", "beta", BETA, lambda b: 2.0 * np.radians(b),
+                    scale=lambda a: 0.3 * np.exp(-((a - 27.0) / 8.0) ** 2))
+    odd, _ = pair(copy, 10)
+    assert _mirror_error(odd, X, U) > 1e-4
+
+
+@pytest.mark.skipif(not fast.AVAILABLE, reason="numba is not installed")
+def test_outside_an_increments_grid(incset):
+    """delta_stab below the Cn_beta.delta_stab grid (-21 deg): flagged by the kernels (no base table is in
+    delta_stab), the model-range error from both paths."""
+    fa, ra = pair(incset, 8)
+    x = fa.default_state(alpha=10 * DEG)
+    u = fa.controls()
+    cm = fa.compiled()
+    X, U = x.reshape(1, -1), u.reshape(1, -1).copy()
+    out = np.empty_like(X)
+    assert fast.f_batch(X, U, out, cm.iv, cm.fv) == 0
+    U[0, 0] = -22 * DEG
+    assert fast.f_batch(X, U, out, cm.iv, cm.fv) == 3
+    for ac in (fa, ra):
+        with pytest.raises(OutOfTableRange, match=r"delta_stab = -22 deg is outside the table range \[-21, 9\]"):
+            ac.f(x, U[0])
+
+
+@pytest.mark.skipif(shutil.which("gcc") is None, reason="gcc not installed")
+@pytest.mark.parametrize("order,kind", [(8, "cubic"), (10, "pchip")])
+def test_auto07p_c_export_equals_f(incset, tmp_path, order, kind):
+    ac = Aircraft.from_config(order=order, interpolation=kind, aero_tables=str(incset),
+                              sas={"yaw_rate_gain": 0.8} if order == 10 else None)
+    sysm = ac.as_system(free="delta_stab")
+    src = auto_source(ac, 0, 1.0, np.zeros(ac.n), sysm.meta["par0"], header="harness")
+    assert "T2I_Cl_p_beta" in src and "T2I_Cn_beta_delta_stab" in src and "T2_Cl_p" in src
+    (tmp_path / "m.c").write_text(src)
+    subprocess.run(["gcc", "-O2", "-DF4BIF_HARNESS", "m.c", "-o", "m", "-lm"], cwd=tmp_path, check=True)
+    X, P = states(ac, np.random.default_rng(5), 200)
+    text = "\n".join(" ".join(repr(float(v)) for v in np.concatenate([x, p])) for x, p in zip(X, P)) + "\n"
+    out = subprocess.run([str(tmp_path / "m")], input=text, capture_output=True, text=True, check=True).stdout
+    Fc = np.array([[float(v) for v in ln.split()] for ln in out.strip().splitlines()])
+    Fp = np.array([sysm.rhs(x, p) for x, p in zip(X, P)])
+    err = np.abs(Fc - Fp) / np.maximum(np.abs(Fp), 1e-6 * np.abs(Fp).max(axis=0))
+    assert err.max() < 1e-9, f"largest relative difference {err.max():.2e}"
