@@ -26,7 +26,7 @@ from f4bif.errors import DataError
 from f4bif.facts import CONTROL_NAMES
 from f4bif.io.case import load_case
 from f4bif.model.aircraft import DATA_DIR, Aircraft, read_aircraft_yaml
-from f4bif.model.tables import VARIABLES_2D, load_tables
+from f4bif.model.tables import VARIABLES_2D, load_tables, write_table
 from f4bif.runs import build
 from support.f4_points import random_state
 
@@ -57,37 +57,106 @@ def _random_points(n: int, seed: int):
 
 
 def test_tables_are_the_compiled_models_files(model):
-    """One copy of the data: every table of the definition is a file the compiled model reads, none lives in
-    the definition's directory, and each is in per-radian (or dimensionless) units as the definition reads it."""
+    """One copy of the data: every table of the definition is a file the compiled model reads (a base table
+    or an increment table), none lives in the definition's directory, and each is in per-radian (or
+    dimensionless) units as the definition reads it."""
     ac = Aircraft.from_config(order=8)
-    compiled_files = {n: Path(p).resolve() for n, p in ac.aero.tables.files.items()}
-    assert set(model.d.tables) == set(compiled_files)
-    for name, t in model.d.tables.items():
-        assert Path(t.file).resolve() == compiled_files[name]
-        assert Path(t.file).resolve().parent == DATA_DIR.resolve()
-        assert ac.aero.tables[name].meta["units"] in ("1/rad", "1")
+    t = ac.aero.tables
+    compiled_files = {Path(p).resolve(): n for n, p in t.files.items()}
+    assert {Path(tb.file).resolve() for tb in model.d.tables.values()} == set(compiled_files)
+    for name, tb in model.d.tables.items():
+        assert Path(tb.file).resolve().parent == DATA_DIR.resolve()
+        n = compiled_files[Path(tb.file).resolve()]
+        assert (t.increments[n] if n in t.increments else t[n]).meta["units"] in ("1/rad", "1")
     assert [p.name for p in model.d.path.iterdir()] == ["aircraft.yaml"]
 
 
-def test_table_dimensions_agree_with_the_csvs():
-    """Each table of the definition has the axes of its CSV: alpha for a 1-D table, alpha and the second
-    variable (read from the CSV's columns by the built-in loader) with layout wide for a 2-D one. Read from
-    the YAML text, so that a disagreement is this one message rather than an error loading the definition."""
-    spec = yaml.safe_load((ROOT / "f4bif" / "data" / "aircraft" / "f4" / "aircraft.yaml").read_text())["tables"]
-    tabs = load_tables(DATA_DIR)
+def _term_lists(d: dict) -> dict[str, list]:
+    """axis coefficient (CL, Cl, ...) -> its terms in the definition's build-up."""
+    return d["aerodynamics"]["coefficients"]
+
+
+def _disagreements(d: dict, where: Path, tabs) -> list[str]:
+    """How definition `d` (its tables' files relative to directory `where`) disagrees with the data set
+    `tabs` (`load_tables`): every base and increment table of the data set read by one table of the
+    definition with the axes of its CSV (alpha; alpha and the second variable, layout wide), each increment
+    added where its coefficient is (a term of the same axis coefficient with the same factors), and no table
+    of the definition reading a file the data set does not have."""
+    spec = d["tables"]
+    reads = {(where / s["file"]).resolve(): n for n, s in spec.items()}
     wrong = []
-    for name, t in tabs.tables.items():
+    for name, f in tabs.files.items():
+        inc = name in tabs.increments
+        t = tabs.increments[name] if inc else tabs.tables[name]
         var = getattr(t, "var", None)
         want = {"alpha": "deg"} if var is None else {"alpha": "deg", var: VARIABLES_2D[var].unit or "1"}
-        got = spec[name].get("axes")
-        layout = spec[name].get("layout")
+        fix = "axes: {alpha: deg}" if var is None else f"layout: wide, axes: {{alpha: deg, {var}: {want[var]}}}"
+        what = "a 1-D table in alpha" if var is None else f"a table in alpha and {var}"
+        yname = reads.get(Path(f).resolve())
+        if yname is None:
+            coef = name.split(".")[0]
+            add = f" and a term `{{table: {name.replace('.', '_')}, times: [...]}}` beside {coef}'s" if inc else ""
+            wrong.append(f"{Path(f).name} ({what}) is read by no table of aircraft.yaml (write "
+                         f"`{name.replace('.', '_')}: {{file: ../../f4j/{Path(f).name}, {fix}}}`{add})")
+            continue
+        got, layout = spec[yname].get("axes"), spec[yname].get("layout")
         if got != want or (layout == "wide") != (var is not None):
-            what = "a 1-D table in alpha" if var is None else f"a table in alpha and {var}"
-            fix = "axes: {alpha: deg}" if var is None else \
-                f"layout: wide, axes: {{alpha: deg, {var}: {want[var]}}}"
-            wrong.append(f"{name}: {Path(tabs.files[name]).name} is {what}, aircraft.yaml has axes {got}"
+            wrong.append(f"{yname}: {Path(f).name} is {what}, aircraft.yaml has axes {got}"
                          f"{', layout ' + layout if layout else ''} (write {fix})")
+        if inc:
+            coef = name.split(".")[0]
+            base = reads.get(Path(tabs.files[coef]).resolve())
+            ok = False
+            for terms in _term_lists(d).values():
+                times = {tm.get("table"): tm.get("times") for tm in terms if isinstance(tm, dict)}
+                if base in times:
+                    ok = yname in times and times[yname] == times[base]
+            if not ok:
+                wrong.append(f"{yname}: the increment table {Path(f).name} is not added to {coef} in "
+                             f"aerodynamics.coefficients (write `{{table: {yname}, times: [...]}}` with "
+                             f"{base}'s factors beside its term)")
+    files = {Path(f).resolve() for f in tabs.files.values()}
+    for path, yname in reads.items():
+        if path not in files:
+            wrong.append(f"{yname}: reads {path.name}, which is no table of the data set (remove it)")
+    return wrong
+
+
+F4_YAML = ROOT / "f4bif" / "data" / "aircraft" / "f4" / "aircraft.yaml"
+
+
+def test_table_dimensions_agree_with_the_csvs():
+    """The definition reads every table of the data set as its CSV is (base tables, increment tables, their
+    axes, each increment added to its coefficient). Read from the YAML text, so that a disagreement is
+    this one message rather than an error loading the definition."""
+    wrong = _disagreements(yaml.safe_load(F4_YAML.read_text()), F4_YAML.parent, load_tables(DATA_DIR))
     assert not wrong, "tables of f4bif/data/aircraft/f4/aircraft.yaml disagree with their CSVs: " + "; ".join(wrong)
+
+
+def test_a_disagreement_is_named(tmp_path):
+    """The check fails, naming the file and the fix, when the data set has an increment table the
+    definition does not add, or an axis the definition does not have (the check can fail)."""
+    for f in DATA_DIR.glob("*.csv"):
+        (tmp_path / f.name).write_bytes(f.read_bytes())
+    tabs0 = load_tables(DATA_DIR)
+    t = tabs0["Cl_p"]
+    write_table(tmp_path / "Cl_p.beta.csv", "Cl_p.beta", np.degrees(t.alpha), np.zeros((t.alpha.size, 3)),
+                units="1/rad", provenance="test", var="beta", grid=[-30.0, 0.0, 30.0])
+    d = yaml.safe_load(F4_YAML.read_text())
+    for s in d["tables"].values():
+        s["file"] = str(tmp_path / Path(s["file"]).name)
+    wrong = _disagreements(d, F4_YAML.parent, load_tables(tmp_path))
+    assert len(wrong) == 1 and wrong[0].startswith("Cl_p.beta.csv (a table in alpha and beta) is read by no table")
+    assert "`Cl_p_beta: {file: ../../f4j/Cl_p.beta.csv, layout: wide, axes: {alpha: deg, beta: deg}}`" in wrong[0]
+    d["tables"]["Cl_p_beta"] = {"file": str(tmp_path / "Cl_p.beta.csv"), "layout": "wide",
+                                "axes": {"alpha": "deg", "beta": "deg"}, "interpolation": "cubic"}
+    wrong = _disagreements(d, F4_YAML.parent, load_tables(tmp_path))
+    assert len(wrong) == 1 and "the increment table Cl_p.beta.csv is not added to Cl_p" in wrong[0]
+    _term_lists(d)["Cl"].append({"table": "Cl_p_beta", "times": ["phat"]})
+    assert _disagreements(d, F4_YAML.parent, load_tables(tmp_path)) == []
+    (tmp_path / "Cl_p.beta.csv").unlink()                           # the definition reads a file no more there
+    wrong = _disagreements(d, F4_YAML.parent, load_tables(tmp_path))
+    assert wrong == ["Cl_p_beta: reads Cl_p.beta.csv, which is no table of the data set (remove it)"]
 
 
 def test_constants_are_the_compiled_models(model):

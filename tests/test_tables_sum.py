@@ -307,3 +307,135 @@ def test_auto07p_c_export_equals_f(incset, tmp_path, order, kind):
     Fp = np.array([sysm.rhs(x, p) for x, p in zip(X, P)])
     err = np.abs(Fc - Fp) / np.maximum(np.abs(Fp), 1e-6 * np.abs(Fp).max(axis=0))
     assert err.max() < 1e-9, f"largest relative difference {err.max():.2e}"
+
+
+# ---- the generator: an entry "<coefficient>.<variable>" makes the increment table ---------------------
+
+GEN = {"Cl_p": {"variable": "phat", "grid": [-0.6, -0.4, -0.2, 0.0, 0.2, 0.4, 0.6],
+                "D": [(-90, 0.0), (30, 0.0), (45, 0.1), (60, 0.0), (110, 0.0)],
+                "g": [(-0.6, 1.0), (-0.2, 0.4), (0, 0.0), (0.2, 0.4), (0.6, 1.0)]},
+       "Cl_p.beta": {"grid": [-30.0, -20.0, -10.0, -5.0, 0.0, 5.0, 10.0, 20.0, 30.0],
+                     "D": [(-90, 0.0), (15, 0.0), (25, -0.1), (35, 0.0), (110, 0.0)],
+                     "g": [(-30, 1.0), (-10, 0.6), (0, 0.0), (10, 0.6), (30, 1.0)]}}
+
+
+def _header_line(path: Path, start: str) -> str:
+    return next(ln[len(start):] for ln in path.read_text().splitlines() if ln.startswith(start))
+
+
+def _increment_knots(line: str, which: str) -> list[tuple[float, float]]:
+    part = next(p for p in line.split(";") if p.strip().startswith(f"{which} knots"))
+    return [tuple(float(z) for z in kv.split(":")) for kv in part.split("):", 1)[1].split()]
+
+
+def test_generator_makes_the_increment_table(tmp_path, monkeypatch):
+    from scipy.interpolate import PchipInterpolator  # deferred: scipy.interpolate only for this test
+
+    from f4bif.calibration import model as CM
+    from f4bif.calibration import reconstruct as R
+
+    R.write(tmp_path / "plain", increments={"Cl_p": GEN["Cl_p"]})       # Cl_p in phat alone, no increment
+    fit = R.load_fit()
+    fit = {**fit, "knots": {**fit["knots"], "Cl_p.beta.D": {"25": -0.15}}}
+    monkeypatch.setattr(R, "load_fit", lambda path=None: fit)
+    R.write(tmp_path, increments=GEN)
+    t = load_tables(tmp_path)
+    assert list(t.increments) == ["Cl_p.beta"] and t["Cl_p"].var == "phat"
+    path = tmp_path / "Cl_p.beta.csv"
+    assert _header_line(path, "# coefficient: ") == "Cl_p.beta"
+    assert _header_line(path, "# units: ") == "1/rad"
+    line = _header_line(path, "# beta increment: ")
+    assert line.startswith("Cl_p.beta(alpha,s) = D(alpha) g(s), added to Cl_p")
+    D, g = _increment_knots(line, "D"), _increment_knots(line, "g")
+    assert D == [(-90.0, 0.0), (15.0, 0.0), (25.0, -0.15), (35.0, 0.0), (110.0, 0.0)]
+    assert g == [(float(a), float(v)) for a, v in GEN["Cl_p.beta"]["g"]]
+    inc = t.increments["Cl_p.beta"]
+    a_deg = np.degrees(inc.alpha)
+
+    def pchip(pts, x):
+        return PchipInterpolator(*np.array(pts).T)(x)
+
+    ref = pchip(D, a_deg)[:, None] * pchip(g, np.asarray(GEN["Cl_p.beta"]["grid"]))[None, :]
+    np.testing.assert_allclose(inc.values, ref, rtol=5e-8, atol=1e-9)           # the CSV's 8 digits
+    assert np.abs(inc.values).max() > 0.1
+    # the base table is Cl_p's merged increment in phat alone, as without the entry
+    assert (tmp_path / "Cl_p.csv").read_text() == (tmp_path / "plain" / "Cl_p.csv").read_text()
+    assert not (tmp_path / "plain" / "Cl_p.beta.csv").exists()
+    # the calibration's in-memory aircraft has the same tables as the written files
+    ac = CM.aircraft(R.knot_set(increments=GEN), increments=GEN)
+    assert list(ac.aero.increments) == ["Cl_p.beta"]
+    disk = Aircraft.from_config(order=8, aero_tables=str(tmp_path))
+    x = disk.default_state(alpha=25 * DEG)
+    x[[0, 2, 4]] = 0.4, -0.3, 8 * DEG
+    u = disk.controls({"delta_stab": -10 * DEG})
+    np.testing.assert_allclose(ac.f(x, u), disk.f(x, u), rtol=1e-7, atol=1e-9)
+    bare = Aircraft.from_config(order=8, aero_tables=str(tmp_path / "plain"))
+    assert np.abs(bare.f(x, u) - disk.f(x, u)).max() > 1e-2
+
+
+def test_check_finds_a_stale_increment_file(tmp_path, monkeypatch, capsys):
+    from f4bif.calibration import knots as K
+    from f4bif.calibration import reconstruct as R
+
+    monkeypatch.setattr(K, "INCREMENTS_2D", GEN)
+    R.write(tmp_path)
+    assert R.main(["--check", "--out", str(tmp_path)]) == 0
+    assert "all 24 tables and 1 increment table match the generator" in capsys.readouterr().out
+    monkeypatch.setattr(K, "INCREMENTS_2D", {"Cl_p": GEN["Cl_p"]})
+    assert R.main(["--check", "--out", str(tmp_path)]) == 1
+    assert "no longer makes (remove them or write again): Cl_p.beta.csv" in capsys.readouterr().out
+    R.write(tmp_path)                                              # writing removes it
+    assert not (tmp_path / "Cl_p.beta.csv").exists()
+    assert R.main(["--check", "--out", str(tmp_path)]) == 0
+    (tmp_path / "Cl_p.beta.csv").write_text("x\n")
+    (tmp_path / "notes.csv").write_text("x\n")                     # not an increment table: not stale
+    assert R.main(["--check", "--out", str(tmp_path)]) == 1
+    assert "notes.csv" not in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("incs,msg", [
+    ({"Cl_p.gamma": GEN["Cl_p.beta"]}, r"INCREMENTS_2D\['Cl_p.gamma'\]: an increment table's key"),
+    ({"Cx.beta": GEN["Cl_p.beta"]}, r"INCREMENTS_2D\['Cx.beta'\]: not one of the 24 coefficients"),
+    ({"Cl_p.beta": {**GEN["Cl_p.beta"], "variable": "rhat"}}, r"\['variable'\] = 'rhat': the key names 'beta'"),
+    ({"Cl_p": GEN["Cl_p"], "Cl_p.phat": GEN["Cl_p"]}, r"Cl_p's table is already in alpha and phat"),
+    ({"Cl_beta.beta": GEN["Cl_p.beta"]}, r"Cl_beta's table is already in alpha and beta"),
+])
+def test_generator_rejects_a_bad_increment_table(incs, msg):
+    from f4bif.calibration import reconstruct as R
+
+    with pytest.raises(ValueError, match=msg):
+        R.tables(increments=incs)
+
+
+def test_declarative_definition_adds_the_increments(incset, tmp_path):
+    """The F-4 definition reading the increment tables as tables of their own (`<coefficient>_<variable>`,
+    layout wide) and adding each as a term with its coefficient's factors gives f4bif's f."""
+    import yaml  # deferred: only this test edits a definition
+
+    from f4bif.aircraft import FlightModel, load
+    from f4bif.facts import CONTROL_NAMES
+
+    src = Path(__file__).resolve().parents[1] / "f4bif" / "data" / "aircraft" / "f4" / "aircraft.yaml"
+    d = yaml.safe_load(src.read_text())
+    for name, spec in d["tables"].items():
+        spec["file"] = str(incset / f"{name}.csv")
+    d["tables"]["Cl_p"].update(layout="wide", axes={"alpha": "deg", "phat": "1"})
+    terms = d["aerodynamics"]["coefficients"]
+    for inc, axis, times in (("Cl_p.beta", "Cl", ["phat"]), ("Cn_beta.delta_stab", "Cn", ["beta"])):
+        var = inc.split(".")[1]
+        d["tables"][inc.replace(".", "_")] = {"file": str(incset / f"{inc}.csv"), "layout": "wide",
+                                              "axes": {"alpha": "deg", var: VARIABLES_2D[var].unit or "1"},
+                                              "interpolation": "cubic"}
+        terms[axis].append({"table": inc.replace(".", "_"), "times": times})
+    (tmp_path / "f4x").mkdir()
+    (tmp_path / "f4x" / "aircraft.yaml").write_text(yaml.safe_dump(d, sort_keys=False))
+    model = FlightModel(load(str(tmp_path / "f4x")))
+    ac = Aircraft.from_config(order=8, aero_tables=str(incset))
+    X, U = states(ac, np.random.default_rng(21), 30, alpha=(10 * DEG, 45 * DEG))
+    err = []
+    for x, u in zip(X, U):
+        f0 = ac.f(x, u)
+        f1 = model.rhs(x, model.controls(dict(zip(CONTROL_NAMES, u))), None, order=8)
+        err.append(np.max(np.abs(f1 - f0) / np.maximum(np.abs(f0), 1e-3 * np.abs(f0).max())))
+    print(f"declarative against f4bif with increment tables: largest relative difference {max(err):.2e}")
+    assert max(err) < 1e-11, f"largest relative difference {max(err):.2e}"

@@ -93,6 +93,11 @@ CL_BETA_GROWTH: list[tuple[float, float]] = [(-90, 0.0), (-20, 0.0), (0, 0.0), (
 #                 phat and rhat), strictly increasing, covering the interval the table loader asks for
 #     "D":        [(alpha_deg, value), ...] covering -90 ... 110 deg
 #     "g":        [(s, value), ...] covering the grid
+# An entry keyed "<coefficient>.<variable>" (e.g. "Cl_p.beta") is instead the increment table
+# `<coefficient>.<variable>.csv`, D(alpha) g(s) with s that variable, which the model adds to the
+# coefficient's table (one table in alpha and one second variable): X(alpha, s1, s2) = X(alpha, s1) +
+# D(alpha) g(s2). Its "variable" may be left out (the key names it) and must differ from the second variable
+# of the coefficient's own table; its curves are "<coefficient>.<variable>.D" and "<coefficient>.<variable>.g".
 # The fitted values (fitted_knots.json) address the curves as "<coefficient>.D" and "<coefficient>.g".
 # Empty: every coefficient is the 1-D curve of KNOTS (Cl_beta its form above).
 INCREMENTS_2D: dict[str, dict] = {}

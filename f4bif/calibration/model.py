@@ -21,17 +21,19 @@ def _base() -> Aircraft:
 
 def aero_tables(tab: dict[str, np.ndarray], increments: dict | None = None) -> AeroTables:
     """The sampled tables of `reconstruct.tables` (made with `increments`, default knots.INCREMENTS_2D) as the
-    model's AeroTables (radians)."""
+    model's AeroTables (radians), the increment tables "<coefficient>.<variable>" as its increments."""
     a = R.ALPHA_GRID_DEG * DEG
     two_d = R.grids(increments)
-    out = {}
+    out, incs = {}, {}
     for name, v in tab.items():
         if name in two_d:
             var, grid = two_d[name]
-            out[name] = Table2D(name, a, grid * VARIABLES_2D[var].factor, np.asarray(v, float), {}, var)
+            t = Table2D(name, a, grid * VARIABLES_2D[var].factor, np.asarray(v, float), {}, var)
+            (out if R.split_key(name)[1] is None else incs)[name] = t
         else:
             out[name] = Table1D(name, a, np.asarray(v, float))
-    return AeroTables("f4bif.calibration (in memory)", out)
+    incs = {k: incs[k] for k in R.increment_tables(increments)}          # the loader's order
+    return AeroTables("f4bif.calibration (in memory)", out, increments=incs)
 
 
 def aircraft(ks: dict | None = None, kind: str = "cubic", increments: dict | None = None) -> Aircraft:

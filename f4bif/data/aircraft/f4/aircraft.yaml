@@ -37,7 +37,11 @@ engine: {model: thrust, control: thrust, nozzle: {x: -6 m, z: 0 m, deflection: d
 # beta -30 ... 30 deg. Each entry has the axes of its CSV (tests/test_f4_declarative.py checks it): a
 # table in alpha and a second variable (columns beta_deg=, delta_stab_deg=, phat= or rhat=) is written
 # like Cl_beta, e.g. `Cn_r: {file: ..., layout: wide, axes: {alpha: deg, delta_stab: deg}, ...}` or
-# `axes: {alpha: deg, rhat: 1}`; its term in `aerodynamics` stays as it is.
+# `axes: {alpha: deg, rhat: 1}`; its term in `aerodynamics` stays as it is. An increment table of the data
+# set (f4bif/data/f4j/<coefficient>.<variable>.csv, added to the coefficient's table) is a table of its own,
+# named <coefficient>_<variable>, e.g. `Cl_p_beta: {file: ../../f4j/Cl_p.beta.csv, layout: wide,
+# axes: {alpha: deg, beta: deg}, interpolation: cubic}`, with a term of the coefficient's factors beside the
+# coefficient's: `{table: Cl_p_beta, times: [phat]}` in `Cl`. The test names any file not read this way.
 tables:
   CL_0: {file: ../../f4j/CL_0.csv, axes: {alpha: deg}, interpolation: cubic}
   CL_de: {file: ../../f4j/CL_de.csv, axes: {alpha: deg}, interpolation: cubic}
