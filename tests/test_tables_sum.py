@@ -439,3 +439,40 @@ def test_declarative_definition_adds_the_increments(incset, tmp_path):
         err.append(np.max(np.abs(f1 - f0) / np.maximum(np.abs(f0), 1e-3 * np.abs(f0).max())))
     print(f"declarative against f4bif with increment tables: largest relative difference {max(err):.2e}")
     assert max(err) < 1e-11, f"largest relative difference {max(err):.2e}"
+
+
+@pytest.mark.skipif(not fast.AVAILABLE, reason="numba is not installed")
+def test_compiled_corrector_and_closed_loop_give_the_python_results(incset, monkeypatch):
+    """The compiled corrector and the compiled closed loop of a simulation add the increments as f does:
+    the same branch and the same run to the last bit as the Python paths."""
+    import f4bif.continuation.equilibria as equilibria  # deferred: continuation only for this test
+    from f4bif.continuation.options import ContinuationOptions
+    from f4bif.simulate import integrate as I  # deferred: simulation only for this test
+    from f4bif.simulate import programs as P
+
+    ac = Aircraft.from_config(order=8, aero_tables=str(incset))
+    u0 = ac.controls({"delta_stab": -2.0 * DEG})
+    x0 = ac.trim(u0, ac.default_state(alpha=8 * DEG))
+    system = ac.as_system(free="delta_stab", controls={"delta_stab": -2.0 * DEG})
+    opts = ContinuationOptions(ds=0.01, ds_max=0.1, max_steps=150, p_min=-21 * DEG, p_max=9 * DEG)
+    assert equilibria.compiled_step(system, system.meta["par0"], 0) is not None
+    compiled = equilibria.continue_equilibrium(system, x0, system.meta["par0"], "delta_stab", opts)
+    xs = x0.copy()
+    xs[0] = 0.05                                          # a small roll rate: the lateral tables act
+    progs = P.ControlPrograms(tuple(ac.control_names), tuple(u0), {"delta_stab": P.Ramp(0.5, 3.0, -2 * DEG,
+                                                                                        -12 * DEG)})
+    sopts = I.SimulationOptions(rtol=1e-8, atol=1e-10, sample_rate=10.0)
+    loops = []
+    real_loop = I.compiled_loop
+    monkeypatch.setattr(I, "compiled_loop", lambda *args, **kw: loops.append(real_loop(*args, **kw)) or loops[-1])
+    a = I.simulate(ac, xs, progs, (0.0, 4.0), options=sopts)
+    assert loops and loops[0] is not None                 # the run used the compiled closed loop
+    monkeypatch.setattr(equilibria, "compiled_step", lambda *args, **kw: None)
+    monkeypatch.setattr(I, "compiled_loop", lambda *args, **kw: None)
+    python = equilibria.continue_equilibrium(system, x0, system.meta["par0"], "delta_stab", opts)
+    b = I.simulate(ac, xs, progs, (0.0, 4.0), options=sopts)
+    assert compiled.n_points == python.n_points and np.array_equal(compiled.states, python.states)
+    assert [(sp.type, sp.parameter) for sp in compiled.special_points] == \
+        [(sp.type, sp.parameter) for sp in python.special_points]
+    assert a.status == b.status and np.array_equal(a.x, b.x) and np.array_equal(a.t, b.t)
+    assert a.t[-1] == pytest.approx(4.0) and np.abs(a.x[:, ac.state_names.index("p")]).max() > 0.01
