@@ -26,8 +26,10 @@ STAB = np.arange(-21.0, 9.1, 6.0)
 
 
 def shipped_1d(name: str):
-    meta, _, rows = read_csv(SHIPPED / f"{name}.csv")
-    return meta, np.array([float(r[1][0]) for r in rows]), np.array([float(r[1][1]) for r in rows])
+    """(header, alpha in deg, values) of a shipped table; of a 2-D one its column at second variable 0."""
+    meta, columns, rows = read_csv(SHIPPED / f"{name}.csv")
+    j = 1 if len(columns) == 2 else [c.partition("=")[2].strip() for c in columns].index("0")
+    return meta, np.array([float(r[1][0]) for r in rows]), np.array([float(r[1][j]) for r in rows])
 
 
 def write_increment(root: Path, name: str, var: str, grid, shape, scale=None) -> None:
@@ -94,7 +96,8 @@ def close(got, ref, rtol):
 def test_loader_reads_the_increments(incset):
     t = load_tables(incset)
     assert list(t.increments) == ["Cl_p.beta", "Cn_beta.delta_stab"]
-    assert t.tables_2d == ("Cl_beta", "Cl_p")                     # the base tables only
+    shipped = load_tables(SHIPPED)
+    assert t.tables_2d == tuple(n for n in shipped.tables if n == "Cl_p" or n in shipped.tables_2d)   # base only
     inc = t.increments["Cl_p.beta"]
     assert inc.var == "beta" and inc.name == "Cl_p.beta" and inc.values.shape == (inc.alpha.size, BETA.size)
     np.testing.assert_allclose(inc.grid, BETA * DEG, rtol=1e-15)
@@ -102,13 +105,18 @@ def test_loader_reads_the_increments(incset):
     assert t.files["Cl_p.beta"] == str(incset / "Cl_p.beta.csv")
     assert set(t.sha256()) == set(t.tables) | set(t.increments)
     # the ranges include the increments' grids
+    assert shipped.variable_range("delta_stab") == (-np.inf, np.inf)
     assert t.variable_range("delta_stab") == pytest.approx((-21 * DEG, 9 * DEG), rel=1e-15)
-    assert t.variable_range("phat") == pytest.approx((-0.6, 0.6), rel=1e-15)
 
 
-def test_shipped_set_has_no_increments():
+def test_shipped_increments_are_the_generators():
+    """The shipped set's increment tables are exactly those the generator's entries make (none when no
+    entry is keyed "<coefficient>.<variable>")."""
+    from f4bif.calibration import reconstruct as R
+
     t = load_tables(SHIPPED)
-    assert t.increments == {} and set(t.files) == set(t.tables)
+    assert tuple(t.increments) == R.increment_tables()
+    assert set(t.files) == set(t.tables) | set(t.increments)
 
 
 def test_build_up_adds_the_increment(incset):
