@@ -104,7 +104,8 @@ def check_increments(increments: dict | None = None) -> None:
 def knot_set(overrides: dict | None = None, use_fit: bool = True,
              increments: dict | None = None) -> dict[str, list[tuple[float, float]]]:
     """Draft knots with the stored fit applied, then `overrides` {curve: {alpha_deg: value}}; with the
-    curves "<coefficient>.D" and "<coefficient>.g" of the increments (default knots.INCREMENTS_2D)."""
+    curves "<key>.D" and "<key>.g" of the increments (default knots.INCREMENTS_2D; key "<coefficient>" or
+    "<coefficient>.<variable>")."""
     ks = copy.deepcopy(K.KNOTS)
     ks["Cl_beta_growth"] = list(K.CL_BETA_GROWTH)
     ks.update(increment_curves(increments))

@@ -103,7 +103,7 @@ class AeroTables:
     increments: dict = field(default_factory=dict)  # increment name -> Table2D, COEFFICIENTS then VARIABLES_2D order
 
     def sha256(self) -> dict[str, str]:
-        """coefficient -> SHA-256 (hex) of the table file used."""
+        """coefficient (or increment name) -> SHA-256 (hex) of the table file used."""
         return {n: hashlib.sha256(Path(p).read_bytes()).hexdigest() for n, p in self.files.items()}
 
     def __getitem__(self, name: str):
