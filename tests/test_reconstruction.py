@@ -20,10 +20,17 @@ def tab():
 
 
 def at(tab, name, alpha_deg, beta_index=None):
-    v = tab[name] if beta_index is None else tab[name][:, beta_index]
-    if np.ndim(v) == 2:
-        v = v[:, list(R.BETA_GRID_DEG).index(0.0)]
+    v = at_zero(tab, name) if beta_index is None else tab[name][:, beta_index]
     return np.interp(alpha_deg, A, v)
+
+
+def at_zero(tab, name):
+    """A table's curve in alpha at zero of its second variable (the 1-D table itself when it has none)."""
+    v = tab[name]
+    if np.ndim(v) == 1:
+        return v
+    grid = R.grids()[name][1]
+    return v[:, list(grid).index(0.0)]
 
 
 def test_generator_reproduces_the_shipped_csvs_exactly():
@@ -53,7 +60,7 @@ def test_natural_splines_through_the_samples_do_not_ring(tab):
     ks = R.knot_set()
     mid = 0.5 * (A[:-1] + A[1:])
     for name in K.NAMES:
-        vals = tab[name] if name != "Cl_beta" else tab[name][:, list(R.BETA_GRID_DEG).index(0.0)]
+        vals = at_zero(tab, name)
         spl = CubicSpline(A, vals, bc_type="natural")(mid)
         ref = R.curve(ks[name])(mid)
         span = max(np.ptp(vals), 1e-3)
@@ -63,9 +70,13 @@ def test_natural_splines_through_the_samples_do_not_ring(tab):
 def test_curves_have_no_spikes(tab):
     """Second differences stay under 6 % of each curve's range per deg^2: no feature narrower than ~4 deg."""
     for name in K.NAMES:
-        vals = tab[name] if name != "Cl_beta" else tab[name][:, list(R.BETA_GRID_DEG).index(0.0)]
+        vals = at_zero(tab, name)
         d2 = np.abs(np.diff(vals, 2)) / 2.0 ** 2
         assert np.max(d2) < 0.06 * max(np.ptp(vals), 1e-3), name
+    for name in K.INCREMENTS_2D:             # every column in alpha of a table with an increment
+        v = tab[name]
+        d2 = np.abs(np.diff(v, 2, axis=0)) / 2.0 ** 2
+        assert np.max(d2) < 0.06 * max(np.ptp(v), 1e-3), name
 
 
 def test_cl_beta_is_even_in_beta_so_the_model_is_symmetric(tab):
@@ -90,13 +101,30 @@ def test_physical_signs_and_shapes(tab):
     assert np.all(cnb[(A >= 42) & (A <= 50)] > 0)                         # regained above ~40 deg
     clb0 = tab["Cl_beta"][:, list(R.BETA_GRID_DEG).index(0.0)]
     assert np.all(clb0[A >= 0] < 0)                                       # dihedral effect
-    clp = tab["Cl_p"]
+    clp = at_zero(tab, "Cl_p")
     assert np.all(clp[(A >= -10) & (A <= 10)] < 0)                        # roll damping at low alpha
     assert at(tab, "Cl_p", 22) > at(tab, "Cl_p", 10)                      # weakening at wing-rock onset
     cnr = tab["Cn_r"]
     assert np.all(cnr[(A >= 0) & (A <= 45)] < 0)                          # yaw damping
     assert np.max(cnr[(A >= 55) & (A <= 75)]) > 0                         # pro-spin at high alpha
     assert np.all(tab["Cn_dr"] < 0) and np.all(tab["CY_dr"] >= -1e-12)
+
+
+def test_roll_damping_returns_with_sideslip_in_the_wing_rock_region_only(tab):
+    """Cl_p(alpha, beta): even in beta, its beta = 0 column the 1-D curve of the knots (the linear dynamics do
+    not see the increment), more damped at large |beta| over 20-30 deg, and unchanged below 10 and from
+    35 deg."""
+    shipped = load_tables(R.DATA_DIR)["Cl_p"]                  # the CSV's 8 digits: exactly even
+    assert np.array_equal(shipped.values, shipped.values[:, ::-1]) and np.array_equal(shipped.grid, -shipped.grid[::-1])
+    v = tab["Cl_p"]
+    grid = np.asarray(R.grids()["Cl_p"][1])
+    assert np.max(np.abs(v - v[:, ::-1])) < 1e-15
+    j0 = list(grid).index(0.0)
+    assert np.array_equal(v[:, j0], R.curve(R.knot_set()["Cl_p"])(A))
+    outside = (A <= 10) | (A >= 35)
+    assert np.array_equal(v[outside], np.repeat(v[outside, j0][:, None], grid.size, axis=1))
+    jb = list(grid).index(10.0)
+    assert np.all(v[(A >= 22) & (A <= 30), jb] < v[(A >= 22) & (A <= 30), j0])
 
 
 def test_fitted_knots_exist_stay_in_their_bounds_and_record_where_they_came_from():

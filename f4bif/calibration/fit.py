@@ -181,10 +181,10 @@ SPEC_T1_T4 = FitSpec(
     knobs=[
         Knob("Cm_0", 15, -0.10, -0.02), Knob("Cm_0", 20, -0.14, -0.05),      # trim line near 19 deg
         Knob("Cl_p", 15, -0.35, 0.0), Knob("Cl_p", 20, -0.30, 0.10),         # roll damping loss: Hopf alpha
-        Knob("Cl_beta", 15, -1.25, -0.30), Knob("Cl_beta", 20, -1.25, -0.30),  # dihedral: Hopf frequency
+        Knob("Cl_beta", 15, -1.60, -0.30), Knob("Cl_beta", 20, -1.60, -0.30),  # dihedral: Hopf frequency
         Knob("Cl_p", 40, -0.25, 0.10),                                       # roll damping regained: T4 low end
         Knob("Cl_p", 50, -0.22, 0.05),                                       # roll damping lost: T4 high end
-        Knob("Cm_de", 25, -0.55, -0.40), Knob("Cm_0", 25, -0.18, -0.12),    # tail in the wing wake
+        Knob("Cm_de", 25, -0.55, -0.33), Knob("Cm_0", 25, -0.24, -0.12),    # tail in the wing wake
         Knob("Cn_beta", 20, -0.03, 0.04),                                    # fin in the wake: Hopf l1
         Knob("Cm_0", 40, -0.32, -0.20),                                      # high-alpha pitch break (T5)
     ],
@@ -218,7 +218,21 @@ SPEC_T2_WINGROCK = FitSpec(
     extra={"wingrock": True, "to_deg": -21.0, "base": {"Cl_beta": {30.0: -0.70}}},
 )
 EXPLORED = {"t2_wingrock": SPEC_T2_WINGROCK}
-SPECS = {"t1_t4": SPEC_T1_T4, "t5": SPEC_T5, "t1b_refit": SPEC_T1B_REFIT, "t4_ends": SPEC_T4_ENDS}
+# Fit 8 (reconstruction 2.0, docs/reconstruction.md "Reconstruction 2.0"): the trim line through the wing-rock
+# region. With the cycle's alpha swinging about 2 deg either side of a mean below the trim, the paper's "alpha
+# oscillations reach ca. 21-22 deg" at the torus point (-11.8 deg) put the trim there near 20.3-20.7 deg
+# (fit 2 had aimed at 21.5 deg), while the Hopf point (-8.5 deg) and the trim at -8 deg (18.6 deg) stay:
+# a stiffer nose-down break over 20-25 deg and a stabilator losing power in the wing wake from 20 deg. Run
+# on top of the raised dihedral effect (Cl_beta 15/20 deg = -1.55, Hopf frequency) and Cm_0 30 deg = -0.24
+# (by hand, so that Cm_0 keeps falling from 25 to 35 deg).
+SPEC_T2_TRIM = FitSpec(
+    knobs=[Knob("Cm_0", 15, -0.10, 0.0), Knob("Cm_0", 20, -0.16, -0.05), Knob("Cm_0", 25, -0.238, -0.12),
+           Knob("Cm_de", 25, -0.62, -0.33), Knob("Cm_de", 20, -0.66, -0.42)],
+    goals=[Goal("hopf_delta_stab", -8.5, 0.03), Goal("alpha_at_m8", 18.6, 0.05), Goal("alpha_at_m11.8", 20.3, 0.05)],
+    extra={"base": {"Cl_beta": {15.0: -1.55, 20.0: -1.55}, "Cm_0": {30.0: -0.24}}},
+)
+SPECS = {"t1_t4": SPEC_T1_T4, "t5": SPEC_T5, "t1b_refit": SPEC_T1B_REFIT, "t4_ends": SPEC_T4_ENDS,
+         "t2_trim": SPEC_T2_TRIM}
 
 
 if __name__ == "__main__":

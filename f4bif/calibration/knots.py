@@ -94,8 +94,22 @@ CL_BETA_GROWTH: list[tuple[float, float]] = [(-90, 0.0), (-20, 0.0), (0, 0.0), (
 #     "D":        [(alpha_deg, value), ...] covering -90 ... 110 deg
 #     "g":        [(s, value), ...] covering the grid
 # The fitted values (fitted_knots.json) address the curves as "<coefficient>.D" and "<coefficient>.g".
-# Empty: every coefficient is the 1-D curve of KNOTS (Cl_beta its form above).
-INCREMENTS_2D: dict[str, dict] = {}
+# Coefficients without an entry are the 1-D curves of KNOTS (Cl_beta its form above).
+#
+# Cl_p (from reconstruction 2.0): roll damping that returns with sideslip, the nonlinear damping that sets the
+# wing-rock amplitude ("the roll is undamped at low bank angles but becomes damped once phi builds up",
+# Lowenberg 1998 section 4; the |beta| p term of the Nayfeh/Elzebda and Hsu & Lan wing-rock models).
+# D < 0 (more damping) only over the wing-rock region 10-35 deg; g = b^2/(1+b^2), b = beta/8.5 deg, even in
+# beta with g(0) = 0, so the linear dynamics (trim line, Hopf point, growth rates) do not see it.
+_G_CL_P = [(-30, 0.9257), (-20, 0.847), (-15, 0.7569), (-10, 0.5806), (-7.5, 0.4377), (-5, 0.2571),
+           (-2.5, 0.0796), (0, 0.0), (2.5, 0.0796), (5, 0.2571), (7.5, 0.4377), (10, 0.5806), (15, 0.7569),
+           (20, 0.847), (30, 0.9257)]
+INCREMENTS_2D: dict[str, dict] = {
+    "Cl_p": {"variable": "beta", "grid": [-30.0 + 2.5 * k for k in range(25)],
+             "D": [(-90, 0.0), (10, 0.0), (15, 0.0), (20, 0.0), (25, -0.08), (30, -0.04), (35, 0.0),
+                   (110, 0.0)],
+             "g": _G_CL_P},
+}
 
 # What each coefficient multiplies (the CSV `multiplies` header); units are "1" (static) or "1/rad".
 MULTIPLIES: dict[str, str] = {
