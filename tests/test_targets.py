@@ -169,10 +169,6 @@ def test_t2_wing_rock_hopf_is_supercritical_with_stable_cycles(wing_rock):
     assert not near, "a fold of cycles next to the Hopf point (subcritical)"
 
 
-@pytest.mark.xfail(strict=True, reason="reconstruction 1.0 (measured through the fig2 case): the torus (NS) "
-                   "point is at delta_stab = -11.800 deg (within -11.8 +- 0.6), but the cycle there reaches "
-                   "alpha 23.5 deg, phi +-45.0 deg, beta +-16.9 deg (paper: alpha 21-22 deg, phi +-30 deg, "
-                   "beta +-10 deg); test_t2_wing_rock_torus_location asserts the torus alone")
 def test_t2_wing_rock_torus_and_amplitudes(wing_rock):
     pb = wing_rock.periodic[0]
     ns = [s for s in pb.special_points if s.type == PointType.NS]
