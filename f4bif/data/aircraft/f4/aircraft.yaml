@@ -33,7 +33,7 @@ controls:
 # thrust a direct control, its line turned by delta_tv in the x-z plane at the nozzle 6 m aft
 engine: {model: thrust, control: thrust, nozzle: {x: -6 m, z: 0 m, deflection: delta_tv}}
 
-# natural cubic splines in alpha (and beta for Cl_beta), no extrapolation: alpha -90 ... 110 deg,
+# natural cubic splines in alpha (and beta for Cl_beta and Cl_p), no extrapolation: alpha -90 ... 110 deg,
 # beta -30 ... 30 deg
 tables:
   CL_0: {file: ../../f4j/CL_0.csv, axes: {alpha: deg}, interpolation: cubic}
@@ -49,7 +49,7 @@ tables:
   Cl_beta: {file: ../../f4j/Cl_beta.csv, layout: wide, axes: {alpha: deg, beta: deg}, interpolation: cubic}
   Cl_da: {file: ../../f4j/Cl_da.csv, axes: {alpha: deg}, interpolation: cubic}
   Cl_dr: {file: ../../f4j/Cl_dr.csv, axes: {alpha: deg}, interpolation: cubic}
-  Cl_p: {file: ../../f4j/Cl_p.csv, axes: {alpha: deg}, interpolation: cubic}
+  Cl_p: {file: ../../f4j/Cl_p.csv, layout: wide, axes: {alpha: deg, beta: deg}, interpolation: cubic}
   Cl_r: {file: ../../f4j/Cl_r.csv, axes: {alpha: deg}, interpolation: cubic}
   Cm_0: {file: ../../f4j/Cm_0.csv, axes: {alpha: deg}, interpolation: cubic}
   Cm_de: {file: ../../f4j/Cm_de.csv, axes: {alpha: deg}, interpolation: cubic}
