@@ -33,8 +33,11 @@ controls:
 # thrust a direct control, its line turned by delta_tv in the x-z plane at the nozzle 6 m aft
 engine: {model: thrust, control: thrust, nozzle: {x: -6 m, z: 0 m, deflection: delta_tv}}
 
-# natural cubic splines in alpha (and beta for Cl_beta and Cl_p), no extrapolation: alpha -90 ... 110 deg,
-# beta -30 ... 30 deg
+# natural cubic splines in alpha (and beta for Cl_beta), no extrapolation: alpha -90 ... 110 deg,
+# beta -30 ... 30 deg. Each entry has the axes of its CSV (tests/test_f4_declarative.py checks it): a
+# table in alpha and a second variable (columns beta_deg=, delta_stab_deg=, phat= or rhat=) is written
+# like Cl_beta, e.g. `Cn_r: {file: ..., layout: wide, axes: {alpha: deg, delta_stab: deg}, ...}` or
+# `axes: {alpha: deg, rhat: 1}`; its term in `aerodynamics` stays as it is.
 tables:
   CL_0: {file: ../../f4j/CL_0.csv, axes: {alpha: deg}, interpolation: cubic}
   CL_de: {file: ../../f4j/CL_de.csv, axes: {alpha: deg}, interpolation: cubic}
@@ -49,7 +52,7 @@ tables:
   Cl_beta: {file: ../../f4j/Cl_beta.csv, layout: wide, axes: {alpha: deg, beta: deg}, interpolation: cubic}
   Cl_da: {file: ../../f4j/Cl_da.csv, axes: {alpha: deg}, interpolation: cubic}
   Cl_dr: {file: ../../f4j/Cl_dr.csv, axes: {alpha: deg}, interpolation: cubic}
-  Cl_p: {file: ../../f4j/Cl_p.csv, layout: wide, axes: {alpha: deg, beta: deg}, interpolation: cubic}
+  Cl_p: {file: ../../f4j/Cl_p.csv, layout: wide, axes: {alpha: deg, phat: "1"}, interpolation: cubic}
   Cl_r: {file: ../../f4j/Cl_r.csv, axes: {alpha: deg}, interpolation: cubic}
   Cm_0: {file: ../../f4j/Cm_0.csv, axes: {alpha: deg}, interpolation: cubic}
   Cm_de: {file: ../../f4j/Cm_de.csv, axes: {alpha: deg}, interpolation: cubic}
@@ -59,7 +62,7 @@ tables:
   Cn_da: {file: ../../f4j/Cn_da.csv, axes: {alpha: deg}, interpolation: cubic}
   Cn_dr: {file: ../../f4j/Cn_dr.csv, axes: {alpha: deg}, interpolation: cubic}
   Cn_p: {file: ../../f4j/Cn_p.csv, axes: {alpha: deg}, interpolation: cubic}
-  Cn_r: {file: ../../f4j/Cn_r.csv, axes: {alpha: deg}, interpolation: cubic}
+  Cn_r: {file: ../../f4j/Cn_r.csv, layout: wide, axes: {alpha: deg, rhat: "1"}, interpolation: cubic}
 
 aerodynamics:
   axes: wind               # CD along the airspeed, CL normal to it in the plane of symmetry, CY body y
