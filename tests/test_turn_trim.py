@@ -96,7 +96,7 @@ def test_cli_f4_turn_trim():
     out = json.loads(r.output)
     assert out["aircraft"] == "f4" and out["order"] == 8 and out["coordination"] == "beta = 0"
     assert out["residual_max_si"] < 1e-9
-    assert out["states"]["phi"] == pytest.approx(53.717, abs=1e-3)
+    assert out["states"]["phi"] == pytest.approx(53.714, abs=1e-3)      # reconstruction 2.0 tables
     assert out["solved"] == ["delta_stab", "delta_a", "delta_r", "thrust"]
     text = _cli("--turn-rate", "5", "--order", "10", "--gamma", "2").output
     assert "f4, order 10 trim at V = 150 m/s, h = 4572 m, gamma = 2 deg, turn rate = 5 deg/s" in text
