@@ -8,9 +8,9 @@
 #
 # - delta_stab: ramp -2 -> -8 deg over t = 1-91 s (1/15 deg/s), held at -8 deg, the value the schedule was
 #   computed at, through the transition (paper §6: "delta_stab should be fixed while 18.6 < alpha < 40"),
-#   then the same rate on to -18 deg (t = 108-258 s). Alpha passes 18.6 deg at t = 90.6 s (the ramp's lag
-#   carries it past the end of the low-alpha branch) and first reaches 40 deg at t = 108.2 s, hence the end
-#   of the hold at 108 s. Not sensitive: holds at -7.99 ... -8.02 deg all start the transition (alpha 40 deg
+#   then the same rate on to -18 deg (t = 112-262 s). With the tables of reconstruction 2.0 alpha first
+#   reaches 40 deg at t = 110.7 s, hence the end of the hold at 112 s (with the 1.0 tables it was 108.2 s and
+#   the hold ended at 108 s; the sensitivity figures in this comment were measured then). Not sensitive: holds at -7.99 ... -8.02 deg all start the transition (alpha 40 deg
 #   at 108.8 ... 107.2 s, theta there 30.8 ... 31.4 deg); resuming 5 or 10 s later gives 10.7 and 10.6 deg
 #   of overshoot against 11.1. Without feedback the hold lowers the overshoot from 12.4 deg (a plain ramp
 #   -2 -> -18 over t = 1-241 s) to 7.7 deg.
@@ -67,7 +67,7 @@ simulate:
   rtol: 1.0e-8
   atol: 1.0e-10
   programs:
-    - {control: delta_stab, table: {t: [0, 1, 91, 108, 258], values: [-2, -2, -8, -8, -18]}}
+    - {control: delta_stab, table: {t: [0, 1, 91, 112, 262], values: [-2, -2, -8, -8, -18]}}
     - {control: delta_a, pulse: {t: 120, duration: 1, amplitude: 2}}
   feedback:
     - {control: delta_tv, state: q, gain: -0.5, when: {state: alpha, op: ">=", value: 40, latch: true}}

@@ -35,6 +35,12 @@ def _auto(exp):
                  DSMIN=1e-6, DSMAX=0.05, EPSS=1e-6, ITMX=40, STOP=["TR1"], UZSTOP={1: list(P_RANGE)})
         r = s.run(c, run_name="po", restart=("eq", "HB"))
         tr = r.output.of_type("NS")
+        if not tr:    # a torus pair that is complex outside the circle only briefly (it turns real >1 soon
+            # after) can fall between steps of DSMAX = 0.05: the same run with steps of at most 0.005
+            c.update(DSMAX=0.005, NMX=6000)
+            r = s.run(c, run_name="po", restart=("eq", "HB"))
+            tr = r.output.of_type("NS")
+            c.update(DSMAX=0.05, NMX=3000)
         before = [x for x in r.output.solutions if x.code == 4 and tr and x.pt < tr[0]["pt"]]
         if not before:
             return r, None

@@ -44,7 +44,7 @@ periodic:
 """
 # the same model and mesh; the curve's settings: a few steps each way
 CURVE_CASE = FAMILY_CASE.replace("max_steps: 100", "max_steps: 3")
-# to the 1:1 resonance (R1) where the torus curve ends, for delta_a > 0
+# a longer torus curve, to the ends of a range of the second parameter
 R1_CASE = FAMILY_CASE.replace("max_steps: 100", "max_steps: 40").replace("ds_max: 0.3", "ds_max: 0.5")
 TORUS_DEG = -11.8                     # the paper's torus point (fig. 2); the coarse mesh lands near it
 
@@ -121,7 +121,7 @@ def test_ns_curve_group_and_start(family, curve):
     tol = fam.options.get("locate_tol", 1e-7)
     assert c.pb[k] == 0.0
     assert abs(c.pa[k] - ns.parameter["delta_stab"]) < tol          # measured 1.6e-8 rad
-    assert abs(c.theta[k] - ns.data["ns_angle"]) < 1e-6             # 1.2e-7 rad
+    assert abs(c.theta[k] - ns.data["ns_angle"]) < 1e-5             # 1.5e-6 rad (2.0 tables; 1.2e-7 with 1.0)
     assert abs(c.period[k] - ns.data["period"]) < 1e-6              # 5e-8 s
     assert np.all((c.theta > 0) & (c.theta < np.pi))
     assert np.all(np.abs(c.pa / DEG - TORUS_DEG) < 0.5)
@@ -296,30 +296,20 @@ def test_the_reader_validates_the_group(curve, tmp_path, run_cli, damage, key):
     assert "bad.h5" in err and f"cycle_curves/{name}" in err and key in err
 
 
-def test_to_r1_and_the_lpc_curve_from_it(family, run_cli):
-    """The torus curve for delta_a in [-0.5, 10] deg: ends exactly on delta_a = -0.5 deg one way, at R1 the
-    other; the LPC curve then starts at that R1 (its LAB in the curve file)."""
+def test_second_range_ends_exactly(family, run_cli):
+    """The torus curve for delta_a in [-0.5, 0.5] deg ends exactly on both ends of the second parameter's range.
+    (The 1:1 resonance where such a curve ends, and the LPC curve started there, are tested on small systems
+    in tests/test_cycle_curves.py and against AUTO-07p in tests/test_auto07p_cycles2.py; the F-4's torus curve of
+    reconstruction 2.0 has no R1 within |delta_a| <= 6.8 deg.)"""
     d, _, lab = family
     r = run_cli(["--quiet", "periodic", "r1.yaml", "--curve", "wr.h5", "--label", str(lab), "--second", "delta_a",
-                 "--second-range", "-0.5", "10", "--no-plots", "-o", "ns_r1.h5"], d)
+                 "--second-range", "-0.5", "0.5", "--no-plots", "-o", "ns_r1.h5"], d)
     assert r.exit_code == 0, r.output
     (c,) = read_results(d / "ns_r1.h5").cycle_curves
-    assert "-: delta_a = -0.5 deg reached" in c.stop_reason and "+: R1 reached" in c.stop_reason
+    assert "-: delta_a = -0.5 deg reached" in c.stop_reason and "+: delta_a = 0.5 deg reached" in c.stop_reason
     assert c.pb[0] / DEG == pytest.approx(-0.5, abs=1e-9)
-    r = run_cli(["points", "ns_r1.h5", "--json"], d)
-    (rec,) = json.loads(r.stdout)
-    assert rec["type"] == "R1" and rec["status"] == "located" and rec["kind"] == "NS curve"
-    assert abs(rec["ns_angle"]) < 1e-6 and 0 < rec["parameter"]["delta_a"] < 10
-    assert abs(rec["parameter"]["delta_stab"] - TORUS_DEG) < 2.0
-    r = run_cli(["--quiet", "periodic", "curve.yaml", "--curve", "ns_r1.h5", "--label", "1", "--second", "delta_a",
-                 "--no-plots", "-o", "lpc.h5"], d)
-    assert r.exit_code == 0, r.output
-    (lpc,) = read_results(d / "lpc.h5").cycle_curves
-    assert lpc.kind == "LPC curve" and lpc.id == "LPC1" and "(R1 of NS" in lpc.source
-    k = int(lpc.options["start_index"])
-    assert lpc.pb[k] / DEG == pytest.approx(rec["parameter"]["delta_a"], abs=1e-9)
-    assert abs(lpc.pa[k] / DEG - rec["parameter"]["delta_stab"]) < 1e-3     # 1.1e-4 deg: R1 is ill-conditioned
-    assert np.all(np.isnan(lpc.theta))
+    assert c.pb[-1] / DEG == pytest.approx(0.5, abs=1e-9)
+    assert np.all(np.abs(c.pa / DEG - TORUS_DEG) < 0.5)
 
 
 def test_output_dir_takes_the_curve(family, tmp_path, run_cli):

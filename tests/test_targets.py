@@ -17,7 +17,7 @@ from f4bif.units import from_display, to_display
 # Targets and tolerances of issue 6 (paper values, display units).
 T1_DELTA, T1_DELTA_TOL = -8.5, 0.3
 T1_ALPHA, T1_ALPHA_TOL = 19.4, 0.5
-T1_FREQ, T1_FREQ_REL = 5.5, 0.20
+T1_FREQ, T1_FREQ_REL = 5.51, 0.05
 T1B_ALPHA, T1B_ALPHA_TOL = 18.6, 0.5
 T4_LO, T4_HI, T4_TOL = 40.0, 53.0, 2.0
 T2_TORUS, T2_TORUS_TOL = -11.8, 0.6

@@ -28,7 +28,7 @@ CASE = "fig1_baseline"
 # paper values and the tolerances the report judges them by (display units)
 HOPF_DELTA, HOPF_DELTA_TOL = -8.5, 0.3
 HOPF_ALPHA, HOPF_ALPHA_TOL = 19.4, 0.5
-HOPF_FREQ, HOPF_FREQ_REL = 5.51, 0.20
+HOPF_FREQ, HOPF_FREQ_REL = 5.51, 0.05
 TRIM_DELTA, TRIM_ALPHA, TRIM_ALPHA_TOL = -8.0, 18.6, 0.5
 SPIN_RANGES = {"C": (35.0, 65.0), "D": (65.0, 90.0), "I": (-62.0, -48.0)}
 
