@@ -30,6 +30,7 @@ class BatchedRHS:
         self._batch_fc: bool | None = None
         self._batch_jx: bool | None = None
         self._batch_jp: bool | None = None
+        self._fused_xp: bool | None = None  # the system's own batched dfdxp gives f_x and f_p in one call
         self._route: str | None = None      # 'complex' (complex step on f) or 'own' (system Jacobians)
         self.n_calls = 0
 
@@ -96,6 +97,18 @@ class BatchedRHS:
                 self._route = "own" if own or not self._batch_fc else "complex"
         return self._complex_step(X, par, free) if self._route == "complex" else self._own(X, par, free)
 
+    def _probe_xp(self, X, par, free) -> bool:
+        """Whether the system's `dfdxp` takes the batch X[:2] and agrees with its per-point call."""
+        s = self.system
+        try:
+            out = np.asarray(s.dfdxp(X[:2], par, [free]))
+        except BATCH_REFUSALS:
+            return False
+        if out.shape != (min(2, X.shape[0]), self.n, self.n + 1):
+            return False
+        ref = np.stack([np.asarray(s.dfdxp(x, par, [free])) for x in X[:2]])
+        return bool(np.allclose(out, ref, rtol=1e-12, atol=1e-14))
+
     def _complex_step(self, X, par, free):
         s, n, M = self.system, self.n, X.shape[0]
         Xc = np.repeat(X[None, :, :], n + 1, axis=0).astype(complex)       # (n+1, M, n)
@@ -112,6 +125,13 @@ class BatchedRHS:
     def _own(self, X, par, free):
         s, n, M = self.system, self.n, X.shape[0]
         fx = self.f(X, par)
+        if self._fused_xp is None:          # a system's own [f_x f_p[:, cols]] (one compiled call), if it batches
+            self._fused_xp = (type(s).dfdxp is not ODESystem.dfdxp and bool(self._batch_jx)
+                              and self._probe_xp(X, par, free))
+        if self._fused_xp:
+            J = np.asarray(s.dfdxp(X, par, [free]))
+            if J.shape == (M, n, n + 1):
+                return fx, np.ascontiguousarray(J[:, :, :n]), np.ascontiguousarray(J[:, :, n])
         if s.jac_x is not None:
             A = np.asarray(s.jac_x(X, par)) if self._batch_jx else np.stack([s.dfdx(x, par) for x in X])
         else:

@@ -51,12 +51,15 @@ def reference_basis(ncol: int):
 def lagrange_at(ncol: int, s: np.ndarray) -> np.ndarray:
     """Basis values l_j(s) for local coordinates s (any shape) -> (..., ncol+1)."""
     tau = np.arange(ncol + 1) / ncol
-    s = np.asarray(s, dtype=float)[..., None]
-    out = np.ones(s.shape[:-1] + (ncol + 1,))
-    for j in range(ncol + 1):
-        for m in range(ncol + 1):
-            if m != j:
-                out[..., j] *= (s[..., 0] - tau[m]) / (tau[j] - tau[m])
+    s = np.asarray(s, dtype=float)
+    den = tau[:, None] - tau[None, :]                       # (j, m)
+    np.fill_diagonal(den, 1.0)
+    fac = (s[..., None, None] - tau[None, :]) / den          # (..., j, m)
+    jj = np.arange(ncol + 1)
+    fac[..., jj, jj] = 1.0
+    out = np.ones(s.shape + (ncol + 1,))
+    for m in range(ncol + 1):                               # the product over m in the loop's order
+        out *= fac[..., m]
     return out
 
 
@@ -101,6 +104,13 @@ class Mesh:
     def evaluate(self, U: np.ndarray, times: np.ndarray) -> np.ndarray:
         """The collocation polynomial U at normalised times in [0, 1] -> (len(times), n)."""
         times = np.mod(np.asarray(times, dtype=float), 1.0)
+        from f4bif.periodic import kernels
+        U = np.asarray(U)
+        if kernels.AVAILABLE and U.dtype == np.float64 and U.ndim == 2 and times.ndim == 1:
+            out = np.empty((times.size, U.shape[1]))
+            kernels._evaluate(np.ascontiguousarray(self.t, dtype=float), np.ascontiguousarray(self.h, dtype=float),
+                              self.ncol, np.ascontiguousarray(U), times, out)
+            return out
         i = np.clip(np.searchsorted(self.t, times, side="right") - 1, 0, self.ntst - 1)
         s = (times - self.t[i]) / self.h[i]
         lv = lagrange_at(self.ncol, s)                       # (M, ncol+1)
@@ -120,6 +130,7 @@ class Collocation:
         self.z, self.w, self.L, self.D = z, w, L, D
         self.nU = mesh.n_nodes * self.n
         self.size = self.nU + 2            # unknowns: U, T, p
+        self._h = np.ascontiguousarray(mesh.h, dtype=float)
         self._pattern()
 
     # ---- layout helpers -------------------------------------------------------------------------
@@ -199,6 +210,32 @@ class Collocation:
         g = self.phase_gradient(Uref) if gphase is None else gphase
         r = np.concatenate([(dcol - T * fc).ravel(), U[0] - U[-1], [np.sum(g * (U - Uref))]])
         return r, blk, -fc, -T * B.reshape(dcol.shape), g
+
+    def condensed(self, y: np.ndarray, par0: np.ndarray, Uref: np.ndarray, g: np.ndarray, arc: np.ndarray):
+        """Residual (nU + 1,) and the factorised square system [Jacobian; arc] for the Newton step: the compiled
+        condensation (`condensed.CompiledCondensedLU`, from f_x at the collocation points, no blocks formed)
+        where numba is present, else `condensed.CondensedLU` on the blocks of `linearise`. Both factor the
+        same matrix; their solutions agree to rounding."""
+        from f4bif.periodic import kernels
+        from f4bif.periodic.condensed import CompiledCondensedLU, CondensedLU
+
+        if not kernels.AVAILABLE:
+            r, blk, cT, cp, _ = self.linearise(y, par0, Uref, g)
+            return r, CondensedLU(blk, cT, cp, g, arc, rc=r[: self.n_colloc])
+        U, T, p = self.split(y)
+        par = self.par_vector(par0, p)
+        m, n = self.mesh, self.n
+        h = self._h
+        ucol = np.empty((m.ntst, m.ncol, n))
+        dcol = np.empty((m.ntst, m.ncol, n))
+        kernels._at_points(self.L, self.D, h, np.ascontiguousarray(U), ucol, dcol)
+        fc, A, B = self.rhs.f_jac(ucol.reshape(-1, n), par, self.free)
+        fc = fc.reshape(dcol.shape)
+        rc = (dcol - T * fc).ravel()
+        r = np.concatenate([rc, U[0] - U[-1], [np.sum(g * (U - Uref))]])
+        lu = CompiledCondensedLU(self.D, self.L, h, T, A.reshape(m.ntst, m.ncol, n, n), -fc,
+                                 -T * B.reshape(dcol.shape), g, arc, rc=rc)
+        return r, lu
 
     def sparse_jacobian(self, blk, col_T, col_p, g):
         """The (nU + 1) x (nU + 2) Jacobian as a CSR matrix (used as an oracle and for small systems)."""

@@ -140,3 +140,77 @@ class CondensedLU:
         U[::K] = um
         U[(np.arange(E)[:, None] * K + np.arange(1, K)[None, :])] = uint
         return np.concatenate([U.ravel(), v[-2:]])
+
+
+class CompiledCondensedLU:
+    """`CondensedLU` from the Jacobians at the collocation points, in compiled loops (`kernels`): the interval
+    blocks are formed and factorised (Gaussian elimination, partial pivoting) in one pass, and the condensed
+    system by a structured elimination of its interval panels (partial pivoting over each panel's 2n rows)
+    instead of SuperLU. Same interface and layout as `CondensedLU` (solve, transfer, slogdet); the same
+    solutions to rounding.
+
+    D, L, h, T: the reference basis derivatives and values at the Gauss points, the mesh widths and the
+    period; A (NTST, NCOL, n, n): f_x at the collocation points; col_T, col_p, g, arc, rc as for
+    `CondensedLU`.
+    """
+
+    def __init__(self, D, L, h, T, A, col_T, col_p, g, arc, rc=None):
+        from f4bif.periodic import kernels as kn
+
+        E, K, n = A.shape[0], A.shape[1], A.shape[2]
+        self.E, self.K, self.n = E, K, n
+        Kn, m1 = K * n, (K - 1) * n
+        self.nU = (E * K + 1) * n
+        self._kn = kn
+        self.LUf = np.empty((E, Kn, Kn))
+        self.piv = np.empty((E, Kn), dtype=np.int64)
+        X = np.empty((E, Kn, n + 3))
+        self._ld = np.empty((E, 3))
+        rcv = np.zeros((E, Kn)) if rc is None else np.ascontiguousarray(rc, dtype=float).reshape(E, Kn)
+        self.Zint = np.empty((E, 2, m1))
+        self.W = np.empty((E, 2 * n, 3 * n + 2))
+        self.pw = np.empty((E, n), dtype=np.int64)
+        self.Ub = np.empty((E, 2, n))
+        self.F = np.empty((n + 2, n + 2))
+        self.pf = np.empty(n + 2, dtype=np.int64)
+        ids = np.empty((E + 1) * n + 2, dtype=np.int64)
+        c = np.ascontiguousarray
+        self._logdet, self._sign = kn._condense_all(
+            c(D, float), c(L, float), c(h, float), float(T), c(A, float), c(col_T, float).reshape(E, Kn),
+            c(col_p, float).reshape(E, Kn), rcv, c(g, float), c(arc, float), self.LUf, self.piv, X, self._ld,
+            self.Zint, self.W, self.pw, self.Ub, self.F, self.pf, ids)
+        if self._sign == 0.0:
+            raise RuntimeError("condensed collocation matrix is exactly singular")
+        self._X = X
+        self.X = X[:, :, : n + 2]
+        self._rc = None if rc is None else rcv.ravel()
+        self._Src = None if rc is None else np.ascontiguousarray(X[:, :, n + 2])
+        self.transfer = -X[:, m1:, :n]
+
+    @property
+    def A(self):
+        """The factorised interval blocks (their LU factors, rows pivoted)."""
+        return self.LUf
+
+    def slogdet(self) -> tuple[float, float]:
+        """(sign, log|det|) of the full square system, as `CondensedLU.slogdet`: the interval blocks'
+        determinants (pivots and swaps) times the condensed matrix's."""
+        ld = self._ld
+        sa = np.prod(ld[:, 2]) * (-1.0 if int(np.sum(ld[:, 0])) % 2 else 1.0)
+        return float(sa * self._sign), float(np.sum(ld[:, 1]) + self._logdet)
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        """Solution (nU + 2,) of the full system for a right-hand side (nU + 2,)."""
+        rhs = np.ascontiguousarray(rhs, dtype=float)
+        nc = self.E * self.K * self.n
+        known = self._rc is not None and np.array_equal(rhs[:nc], self._rc)
+        if known:
+            Src = self._Src
+        elif not np.any(rhs[:nc]):
+            Src, known = np.zeros((self.E, self.K * self.n)), True
+        else:
+            Src = np.empty((self.E, self.K * self.n))
+        out = np.empty(self.nU + 2)
+        self._kn._solve_all(self.LUf, self.piv, self._X, self.Zint, self.W, self.pw, self.Ub, self.F, self.pf,
+                            rhs, Src, known, out)
+        return out

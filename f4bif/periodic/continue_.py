@@ -23,7 +23,6 @@ from f4bif.continuation.arclength import (
 from f4bif.continuation.system import ODESystem
 from f4bif.periodic.batched_rhs import BatchedRHS
 from f4bif.periodic.collocation import Collocation, Mesh
-from f4bif.periodic.condensed import CondensedLU
 from f4bif.periodic.detect import (
     is_bp,
     is_ns,
@@ -108,9 +107,8 @@ class _Engine:
         y = y_pred.copy()
         prev_step = None
         for it in range(1, opts.newton_max_iter + 1):
-            r, blk, cT, cp, _ = col.linearise(y, self.par0, Uref, g)
+            r, lu = col.condensed(y, self.par0, Uref, g, wt)
             r_arc = np.dot(wt, y - y_prev) - ds
-            lu = CondensedLU(blk, cT, cp, g, wt, rc=r[: col.n_colloc])
             dy = lu.solve(np.append(r, r_arc))
             if not np.all(np.isfinite(dy)):
                 raise FloatingPointError("Newton step is not finite")
