@@ -1,6 +1,6 @@
 """f4bif against AUTO-07p side by side on the exported F-4 model: the symmetric branch and the wing-rock family.
 
-Run: OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_vs_auto.py [--ntst 60] [--repeat 5]
+Run: OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_vs_auto.py [--ntst 60] [--repeat 5] [--sweep 20,150,300]
 AUTO-07p's model compile is timed apart and excluded from its figures. Each code runs `repeat` times in
 side-by-side pairs (an AUTO-07p run, then the f4bif run); the ratios are those of each pair, given as min /
 median. Prints a Markdown section.
@@ -206,12 +206,36 @@ def report(eq: dict, wr: dict, compile_s: float) -> str:
     return "\n".join(lines)
 
 
+def sweep_report(rows: list[dict]) -> str:
+    """The wing-rock family at further NTST (same NCOL, steps and pairs): ratio per orbit, the torus point
+    of both codes and its critical multiplier modulus (AUTO-07p's located again with small steps)."""
+    if not rows:
+        return ""
+    lines = ["", "Wing-rock family at other NTST (NCOL as above; side-by-side pairs, CPU time per orbit; load "
+             f"average {', '.join(f'{v:.2f}' for v in os.getloadavg())}):", "",
+             "| NTST | AUTO orbits | f4bif orbits | ratio per orbit (min / median) | torus delta_stab AUTO-07p "
+             "(small steps) / f4bif, deg | critical modulus AUTO-07p (small steps) |",
+             "| ---: | ---: | ---: | ---: | --- | --- |"]
+    for wr in rows:
+        ref = wr["ns_ref_deg"] or wr["ns_auto_deg"]
+        lines.append(f"| {wr['ntst']} | {wr['auto_points']} | {wr['f4bif_points']} | {_minmed(wr['pairs'])} | "
+                     f"{[round(v, 5) for v in ref]} / {[round(v, 5) for v in wr['ns_f4bif_deg']]} | "
+                     f"{[round(v, 6) for v in (wr['ns_ref_modulus'] or wr['ns_auto_modulus'])]} |")
+    lines.append("")
+    lines += [goal_line(f"periodic orbits, time per orbit vs AUTO-07p (F-4 wing rock, NTST {wr['ntst']})",
+                        wr["pairs"], 1.0) for wr in rows]
+    return "\n".join(lines)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--ntst", type=int, default=60)
     ap.add_argument("--ncol", type=int, default=4)
     ap.add_argument("--repeat", type=int, default=5, help="side-by-side pairs of runs")
+    ap.add_argument("--sweep", default="20,150,300",
+                    help="further NTST of the wing-rock family, comma-separated ('' for none)")
     args = ap.parse_args(argv)
+    sweep = [int(v) for v in args.sweep.split(",") if v.strip()]
     if not auto_available():
         print("## f4bif vs AUTO-07p\n\nskipped: AUTO-07p is not installed (`make bench` installs it).")
         return 0
@@ -222,6 +246,7 @@ def main(argv=None) -> int:
         eq = equilibria(exp, session, args.repeat)
         wr = wing_rock(exp, session, args.ntst, args.ncol, args.repeat)
         print(report(eq, wr, session.compile_time))
+        print(sweep_report([wing_rock(exp, session, k, args.ncol, args.repeat) for k in sweep if k != args.ntst]))
     return 0
 
 

@@ -87,3 +87,34 @@ def test_compiled_path_gives_the_same_family(which, monkeypatch):
         assert a.parameter["mu"] == pytest.approx(b.parameter["mu"], abs=1e-10)
     if which == "torus":
         assert any(sp.type.value == "NS" for sp in fam.special_points)
+
+
+def test_compiled_newton_of_a_compiled_system_gives_the_same_cycles(monkeypatch):
+    """Lorenz cycles from the Hopf point on C+ (a `compiled_system`): the whole Newton loop compiled
+    (`kernels._newton`) against the Python loop on the numpy reference path."""
+    from f4bif.continuation.compiled_system import compiled_system
+    from f4bif.continuation.equilibria import continue_equilibrium
+    from f4bif.continuation.options import ContinuationOptions
+    from support.auto_problems import LORENZ
+    from support.compiled_problems import FUNCTIONS
+
+    system = compiled_system(FUNCTIONS["lorenz"][0], LORENZ.n, len(LORENZ.par0), state_names=LORENZ.state_names,
+                             par_names=LORENZ.par_names)
+    x0, p0 = LORENZ.seeds[0]
+    eq = continue_equilibrium(system, x0, p0, LORENZ.free,
+                              ContinuationOptions(ds=0.05, ds_max=0.5, max_steps=400, p_min=10.0 - 1e-9, p_max=30.0,
+                                                  newton_tol=1e-10), directions=(+1,))
+    hb = [sp for sp in eq.special_points if sp.type.value == "HB"][0]
+    # newton_tol 1e-10: near the rounding level of this problem (states ~10), where the two paths' rounding
+    # decides how many iterations the first step from the Hopf point takes (at 1e-11: 9 against 3)
+    opts = PeriodicOptions(ntst=20, ncol=4, ds=0.05, ds_max=0.5, max_steps=30, p_min=5.0, p_max=30.0,
+                           newton_tol=1e-10, check_jacobian=False)
+    fam = continue_periodic(system, hb, LORENZ.free, opts, par=p0)
+    monkeypatch.setattr(kernels, "AVAILABLE", False)
+    ref = continue_periodic(system, hb, LORENZ.free, opts, par=p0)
+    assert fam.n_points == ref.n_points == 31
+    assert fam.options["newton_iterations"] == ref.options["newton_iterations"]
+    np.testing.assert_allclose(fam.parameter, ref.parameter, rtol=1e-10, atol=0)
+    np.testing.assert_allclose(fam.period, ref.period, rtol=1e-10, atol=0)
+    np.testing.assert_allclose(fam.multipliers, ref.multipliers, rtol=0, atol=1e-8 * np.abs(ref.multipliers).max())
+    np.testing.assert_allclose(fam.profiles, ref.profiles, rtol=0, atol=2e-9 * np.abs(ref.profiles).max())

@@ -155,6 +155,11 @@ class Collocation:
     def phase_gradient(self, Uref: np.ndarray) -> np.ndarray:
         """Gradient g (n_nodes, n) of the phase integral  int_0^1 <u, u_ref'> dt = sum g * U."""
         m = self.mesh
+        from f4bif.periodic import kernels
+        if kernels.AVAILABLE:
+            g = np.empty((m.n_nodes, self.n))
+            kernels._phase_gradient(self.L, self.D, self.w, np.ascontiguousarray(Uref, dtype=float), g)
+            return g
         _, dref = self.at_points(Uref)
         contrib = np.einsum("k,kj,ikc->ijc", self.w, self.L, dref) * m.h[:, None, None]
         g = np.zeros((m.n_nodes, self.n))
@@ -236,6 +241,16 @@ class Collocation:
         lu = CompiledCondensedLU(self.D, self.L, h, T, A.reshape(m.ntst, m.ncol, n, n), -fc,
                                  -T * B.reshape(dcol.shape), g, arc, rc=rc)
         return r, lu
+
+    def compiled_newton(self):
+        """The compiled f_jac kernel of the system (`compiled_system`: fjac(X, par, free, F, A, B)) for
+        `kernels._newton`, or None where the system has none or numba is missing."""
+        from f4bif.periodic import kernels
+
+        if not kernels.AVAILABLE:
+            return None
+        ks = getattr(self.rhs.system, "kernels", None)
+        return ks.get("f_jac_batch") if isinstance(ks, dict) else None
 
     def sparse_jacobian(self, blk, col_T, col_p, g):
         """The (nU + 1) x (nU + 2) Jacobian as a CSR matrix (used as an oracle and for small systems)."""

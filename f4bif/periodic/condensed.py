@@ -155,37 +155,68 @@ class CompiledCondensedLU:
     """
 
     def __init__(self, D, L, h, T, A, col_T, col_p, g, arc, rc=None):
+        E, K, n = A.shape[0], A.shape[1], A.shape[2]
+        Kn = K * n
+        self._work(E, K, n)
+        rcv = np.zeros((E, Kn)) if rc is None else np.ascontiguousarray(rc, dtype=float).reshape(E, Kn)
+        c = np.ascontiguousarray
+        logdet, sign = self._kn._condense_all(
+            c(D, float), c(L, float), c(h, float), float(T), c(A, float), c(col_T, float).reshape(E, Kn),
+            c(col_p, float).reshape(E, Kn), rcv, c(g, float), c(arc, float), *self.factors())
+        self._done(logdet, sign, rcv.ravel() if rc is not None else None)
+
+    def _work(self, E: int, K: int, n: int) -> None:
+        """The work arrays of the factors (filled by `kernels._condense_all`)."""
         from f4bif.periodic import kernels as kn
 
-        E, K, n = A.shape[0], A.shape[1], A.shape[2]
         self.E, self.K, self.n = E, K, n
         Kn, m1 = K * n, (K - 1) * n
         self.nU = (E * K + 1) * n
         self._kn = kn
         self.LUf = np.empty((E, Kn, Kn))
         self.piv = np.empty((E, Kn), dtype=np.int64)
-        X = np.empty((E, Kn, n + 3))
+        self._X = np.empty((E, Kn, n + 3))
         self._ld = np.empty((E, 3))
-        rcv = np.zeros((E, Kn)) if rc is None else np.ascontiguousarray(rc, dtype=float).reshape(E, Kn)
         self.Zint = np.empty((E, 2, m1))
         self.W = np.empty((E, 2 * n, 3 * n + 2))
         self.pw = np.empty((E, n), dtype=np.int64)
         self.Ub = np.empty((E, 2, n))
         self.F = np.empty((n + 2, n + 2))
         self.pf = np.empty(n + 2, dtype=np.int64)
-        ids = np.empty((E + 1) * n + 2, dtype=np.int64)
-        c = np.ascontiguousarray
-        self._logdet, self._sign = kn._condense_all(
-            c(D, float), c(L, float), c(h, float), float(T), c(A, float), c(col_T, float).reshape(E, Kn),
-            c(col_p, float).reshape(E, Kn), rcv, c(g, float), c(arc, float), self.LUf, self.piv, X, self._ld,
-            self.Zint, self.W, self.pw, self.Ub, self.F, self.pf, ids)
-        if self._sign == 0.0:
+        self._ids = np.empty((E + 1) * n + 2, dtype=np.int64)
+
+    def factors(self) -> tuple:
+        """The work arrays in the order `kernels._condense_all` and `kernels._newton` take them."""
+        return (self.LUf, self.piv, self._X, self._ld, self.Zint, self.W, self.pw, self.Ub, self.F, self.pf,
+                self._ids)
+
+    def _done(self, logdet: float, sign: float, rc) -> None:
+        if sign == 0.0:
             raise RuntimeError("condensed collocation matrix is exactly singular")
-        self._X = X
+        n, m1 = self.n, (self.K - 1) * self.n
+        self._logdet, self._sign = float(logdet), float(sign)
+        X = self._X
         self.X = X[:, :, : n + 2]
-        self._rc = None if rc is None else rcv.ravel()
+        self._rc = rc
         self._Src = None if rc is None else np.ascontiguousarray(X[:, :, n + 2])
         self.transfer = -X[:, m1:, :n]
+
+    @classmethod
+    def newton(cls, fjac, y, y_prev, wt, ds, par, free, Uref, g, D, L, h, K, tol, rtol, max_iter):
+        """`kernels._newton` on fresh work arrays -> (code, iterations, last step, the factorisation of the
+        last linearisation or None where the matrix was singular); y is updated in place."""
+        n = g.shape[1]
+        E = h.shape[0]
+        self = cls.__new__(cls)
+        self._work(E, K, n)
+        out = np.zeros(3)
+        code, it = self._kn._newton(fjac, y, y_prev, wt, float(ds), par, int(free), Uref, g, D, L, h, int(K),
+                                    float(tol), float(rtol), int(max_iter), *self.factors(), out)
+        if code == self._kn.NEWTON_SINGULAR:
+            return code, it, float(out[0]), None
+        # the residual of the last linearisation is X[..., n + 2]'s right-hand side: not kept (rc None)
+        self._done(out[1], out[2], None)
+        return code, it, float(out[0]), self
 
     @property
     def A(self):

@@ -23,6 +23,7 @@ from f4bif.continuation.arclength import (
 from f4bif.continuation.system import ODESystem
 from f4bif.periodic.batched_rhs import BatchedRHS
 from f4bif.periodic.collocation import Collocation, Mesh
+from f4bif.periodic.condensed import CompiledCondensedLU
 from f4bif.periodic.detect import (
     is_bp,
     is_ns,
@@ -105,6 +106,9 @@ class _Engine:
         g = col.phase_gradient(Uref)
         wt = self.W * t_prev
         y = y_pred.copy()
+        fjac = col.compiled_newton()
+        if fjac is not None:              # a compiled system: the whole loop in one compiled call
+            return self._correct_compiled(fjac, y, y_prev, wt, ds, Uref, g)
         prev_step = None
         for it in range(1, opts.newton_max_iter + 1):
             r, lu = col.condensed(y, self.par0, Uref, g, wt)
@@ -126,6 +130,27 @@ class _Engine:
                 raise FloatingPointError("Newton iteration diverged")
         raise RuntimeError(f"Newton did not converge in {opts.newton_max_iter} iterations "
                            f"(last step {step:.2e})")
+
+    def _correct_compiled(self, fjac, y, y_prev, wt, ds, Uref, g):
+        """`correct` as one compiled call (`kernels._newton`: the same arithmetic and tests)."""
+        from f4bif.periodic import kernels
+
+        col, opts = self.col, self.opts
+        c = np.ascontiguousarray
+        code, it, step, lu = CompiledCondensedLU.newton(
+            fjac, y, c(y_prev, dtype=float), c(wt, dtype=float), ds, c(self.par0, dtype=float), self.free,
+            c(Uref, dtype=float), c(g, dtype=float), col.D, col.L, col._h, col.mesh.ncol, opts.newton_tol,
+            opts.residual_tol, opts.newton_max_iter)
+        self.rhs.n_calls += it
+        if code == kernels.NEWTON_CONVERGED:
+            return y, lu, it
+        if code == kernels.NEWTON_SINGULAR:
+            raise RuntimeError("condensed collocation matrix is exactly singular")
+        if code == kernels.NEWTON_NONFINITE:
+            raise FloatingPointError("Newton step is not finite")
+        if code == kernels.NEWTON_DIVERGED:
+            raise FloatingPointError("Newton iteration diverged")
+        raise RuntimeError(f"Newton did not converge in {opts.newton_max_iter} iterations (last step {step:.2e})")
 
     def point(self, y, lu, s, niter, zero=False) -> _Point:
         t = lu.solve(np.append(np.zeros(self.col.size - 1), 1.0))

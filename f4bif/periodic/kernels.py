@@ -52,7 +52,7 @@ def blocks(D: np.ndarray, L: np.ndarray, h: np.ndarray, T: float, A: np.ndarray)
 # (n + 2) system in (u_NTST, T, p) with partial pivoting.
 
 if AVAILABLE:
-    @njit(cache=True)
+    @njit(cache=True, error_model="numpy")
     def _lu_inplace(M, piv):
         """LU with partial pivoting of the square M in place (unit lower L below the diagonal); piv[k] the
         row swapped with k. Returns (number of swaps, sum log|u_kk|, sign of prod u_kk); a zero pivot
@@ -93,7 +93,7 @@ if AVAILABLE:
                         M[r, c] -= l * M[k, c]
         return swaps, logd, sgn
 
-    @njit(cache=True)
+    @njit(cache=True, error_model="numpy")
     def _lu_solve_inplace(M, piv, R):
         """R <- M^-1 R for the factors of `_lu_inplace` (R: (m, q))."""
         m, q = R.shape[0], R.shape[1]
@@ -110,13 +110,15 @@ if AVAILABLE:
                 if l != 0.0:
                     for c in range(q):
                         R[r, c] -= l * R[k, c]
-        for k in range(m - 1, -1, -1):
+        for k in range(m - 1, -1, -1):              # column-oriented: row k final, then taken out of the rows above
             inv = 1.0 / M[k, k]
             for c in range(q):
-                s = R[k, c]
-                for j in range(k + 1, m):
-                    s -= M[k, j] * R[j, c]
-                R[k, c] = s * inv
+                R[k, c] *= inv
+            for r in range(k):
+                u = M[r, k]
+                if u != 0.0:
+                    for c in range(q):
+                        R[r, c] -= u * R[k, c]
 
     @njit(cache=True)
     def _condense_intervals(D, L, h, T, A, cT, cp, rc, LUf, piv, X, ld):
@@ -499,3 +501,140 @@ if AVAILABLE:
                 for j in range(K + 1):
                     a += lv[j] * U[i * K + j, c]
                 out[m, c] = a
+
+    @njit(cache=True)
+    def _phase_gradient(L, D, w, U, g):
+        """g (n_nodes, n) <- the gradient of the phase integral against U (`Collocation.phase_gradient`):
+        sum over the Gauss points of interval i of w_k L[k, j] (D U_i)_k (the widths h_i cancel)."""
+        K = L.shape[0]
+        n = U.shape[1]
+        E = (U.shape[0] - 1) // K
+        g[:, :] = 0.0
+        dref = np.empty((K, n))
+        for i in range(E):
+            for k in range(K):
+                for c in range(n):
+                    a = 0.0
+                    for j in range(K + 1):
+                        a += D[k, j] * U[i * K + j, c]
+                    dref[k, c] = a
+            for j in range(K + 1):
+                for c in range(n):
+                    a = 0.0
+                    for k in range(K):
+                        a += w[k] * L[k, j] * dref[k, c]
+                    g[i * K + j, c] += a
+
+    @njit(cache=True)
+    def _monodromy(phis, M):
+        """M <- phis[E-1] ... phis[0]."""
+        E, n = phis.shape[0], phis.shape[1]
+        T = np.empty((n, n))
+        for r in range(n):
+            for c in range(n):
+                M[r, c] = 1.0 if r == c else 0.0
+        for i in range(E):
+            for r in range(n):
+                for c in range(n):
+                    a = 0.0
+                    for q in range(n):
+                        a += phis[i, r, q] * M[q, c]
+                    T[r, c] = a
+            for r in range(n):
+                for c in range(n):
+                    M[r, c] = T[r, c]
+
+    NEWTON_CONVERGED, NEWTON_NONFINITE, NEWTON_DIVERGED, NEWTON_MAX_ITER, NEWTON_SINGULAR = 0, 1, 2, 3, 4
+
+    @njit(cache=True)
+    def _newton(fjac, y, y_prev, wt, ds, par, free, Uref, g, D, L, h, K, tol, rtol, max_iter,
+                LUf, piv, X, ld, Zint, W, pw, Ub, F, pf, ids, out):
+        """Newton on (collocation, periodicity, phase, arclength) for a compiled f_jac kernel
+        fjac(X, par, free, F, A, B) (`compiled_system`), the arithmetic and tests of `_Engine.correct` with
+        `Collocation.condensed` and `CompiledCondensedLU`: y is updated in place, the factors of the last
+        linearisation are left in the work arrays. out[0] = last step, out[1] = log|det|, out[2] = sign of
+        the condensed matrix. Returns (code, iterations)."""
+        E = h.shape[0]
+        n = g.shape[1]
+        nn = E * K + 1
+        nU = nn * n
+        M = E * K
+        ucol = np.empty((E, K, n))
+        dcol = np.empty((E, K, n))
+        Fc = np.empty((M, n))
+        Aj = np.empty((M, n, n))
+        Bj = np.empty((M, n))
+        cT = np.empty((E, K * n))
+        cp = np.empty((E, K * n))
+        rc = np.empty((E, K * n))
+        rhs = np.empty(nU + 2)
+        dy = np.empty(nU + 2)
+        pv = par.copy()
+        prev_step = -1.0
+        step = 0.0
+        for it in range(1, max_iter + 1):
+            U = y[:nU].reshape(nn, n)
+            T = y[nU]
+            pv[free] = y[nU + 1]
+            _at_points(L, D, h, U, ucol, dcol)
+            fjac(ucol.reshape(M, n), pv, free, Fc, Aj, Bj)
+            rmax = 0.0
+            for i in range(E):
+                for k in range(K):
+                    for c in range(n):
+                        q = k * n + c
+                        m = i * K + k
+                        v = dcol[i, k, c] - T * Fc[m, c]
+                        rc[i, q] = v
+                        cT[i, q] = -Fc[m, c]
+                        cp[i, q] = -T * Bj[m, c]
+                        rhs[i * K * n + q] = v
+                        if abs(v) > rmax or v != v:
+                            rmax = abs(v) if v == v else np.inf
+            nc = E * K * n
+            for c in range(n):
+                v = U[0, c] - U[nn - 1, c]
+                rhs[nc + c] = v
+                if abs(v) > rmax:
+                    rmax = abs(v)
+            ph = 0.0
+            for j in range(nn):
+                for c in range(n):
+                    ph += g[j, c] * (U[j, c] - Uref[j, c])
+            rhs[nc + n] = ph
+            if abs(ph) > rmax:
+                rmax = abs(ph)
+            ra = 0.0
+            for j in range(nU + 2):
+                ra += wt[j] * (y[j] - y_prev[j])
+            rhs[nc + n + 1] = ra - ds
+            logd, sgn = _condense_all(D, L, h, T, Aj.reshape(E, K, n, n), cT, cp, rc, g, wt, LUf, piv, X, ld,
+                                      Zint, W, pw, Ub, F, pf, ids)
+            out[1] = logd
+            out[2] = sgn
+            if sgn == 0.0:
+                return NEWTON_SINGULAR, it
+            Src = np.ascontiguousarray(X[:, :, n + 2])
+            _solve_all(LUf, piv, X, Zint, W, pw, Ub, F, pf, rhs, Src, True, dy)
+            step = 0.0
+            ymax = 0.0
+            for j in range(nU + 2):
+                d = dy[j]
+                if not np.isfinite(d):
+                    out[0] = np.inf
+                    return NEWTON_NONFINITE, it
+                y[j] -= d
+                if abs(d) > step:
+                    step = abs(d)
+                if abs(y[j]) > ymax:
+                    ymax = abs(y[j])
+            out[0] = step
+            if step <= tol and rmax <= max(rtol, 1e3 * step):
+                return NEWTON_CONVERGED, it
+            if prev_step >= 0.0 and step <= 1e2 * tol and step < 1e-2 * prev_step \
+                    and step ** 3 <= tol * prev_step ** 2:
+                return NEWTON_CONVERGED, it
+            prev_step = step
+            if step > 1e6 * (1.0 + ymax):
+                return NEWTON_DIVERGED, it
+        return NEWTON_MAX_ITER, max_iter
