@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
+from support.periodic_problems import hopf_with_stable_modes, torus_problem
 
 from f4bif.periodic import HopfStart, PeriodicOptions, continue_periodic, kernels
 from f4bif.periodic.batched_rhs import BatchedRHS
 from f4bif.periodic.collocation import Collocation, Mesh
 from f4bif.periodic.condensed import CompiledCondensedLU, CondensedLU
-from support.periodic_problems import hopf_with_stable_modes, torus_problem
 
 pytestmark = pytest.mark.skipif(not kernels.AVAILABLE, reason="numba is not installed")
 
@@ -26,7 +26,7 @@ def test_compiled_condensation_matches_the_reference(ntst, ncol, scale):
     U = scale * rng.standard_normal((col.mesh.n_nodes, 8))        # large states: pivoting across the panels
     y = col.join(U, 1.3, 0.5)
     par = np.array([0.5])
-    r, blk, cT, cp, g = col.linearise(y, par, 0.7 * U)
+    _, blk, cT, cp, g = col.linearise(y, par, 0.7 * U)
     ucol, _ = col.at_points(U)
     _, A, _ = col.rhs.f_jac(ucol.reshape(-1, 8), par, 0)
     arc = rng.standard_normal(col.size)
@@ -92,11 +92,12 @@ def test_compiled_path_gives_the_same_family(which, monkeypatch):
 def test_compiled_newton_of_a_compiled_system_gives_the_same_cycles(monkeypatch):
     """Lorenz cycles from the Hopf point on C+ (a `compiled_system`): the whole Newton loop compiled
     (`kernels._newton`) against the Python loop on the numpy reference path."""
+    from support.auto_problems import LORENZ
+    from support.compiled_problems import FUNCTIONS
+
     from f4bif.continuation.compiled_system import compiled_system
     from f4bif.continuation.equilibria import continue_equilibrium
     from f4bif.continuation.options import ContinuationOptions
-    from support.auto_problems import LORENZ
-    from support.compiled_problems import FUNCTIONS
 
     system = compiled_system(FUNCTIONS["lorenz"][0], LORENZ.n, len(LORENZ.par0), state_names=LORENZ.state_names,
                              par_names=LORENZ.par_names)

@@ -589,8 +589,10 @@ if AVAILABLE:
                         cT[i, q] = -Fc[m, c]
                         cp[i, q] = -T * Bj[m, c]
                         rhs[i * K * n + q] = v
-                        if abs(v) > rmax or v != v:
-                            rmax = abs(v) if v == v else np.inf
+                        if np.isnan(v):
+                            rmax = np.inf
+                        elif abs(v) > rmax:
+                            rmax = abs(v)
             nc = E * K * n
             for c in range(n):
                 v = U[0, c] - U[nn - 1, c]
