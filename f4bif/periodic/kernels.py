@@ -16,7 +16,7 @@ except ImportError:           # pragma: no cover - numba is a dependency; numpy 
 AVAILABLE = njit is not None
 
 if AVAILABLE:
-    @njit(cache=True)
+    @njit(cache=True, error_model="numpy")
     def _blocks(D, L, h, T, A, out):
         E, K, K1, n = out.shape[0], out.shape[1], out.shape[2], out.shape[3]
         for i in range(E):
@@ -88,9 +88,8 @@ if AVAILABLE:
             for r in range(k + 1, m):
                 l = M[r, k] * inv
                 M[r, k] = l
-                if l != 0.0:
-                    for c in range(k + 1, m):
-                        M[r, c] -= l * M[k, c]
+                for c in range(k + 1, m):
+                    M[r, c] -= l * M[k, c]
         return swaps, logd, sgn
 
     @njit(cache=True, error_model="numpy")
@@ -107,20 +106,18 @@ if AVAILABLE:
         for k in range(m):
             for r in range(k + 1, m):
                 l = M[r, k]
-                if l != 0.0:
-                    for c in range(q):
-                        R[r, c] -= l * R[k, c]
+                for c in range(q):
+                    R[r, c] -= l * R[k, c]
         for k in range(m - 1, -1, -1):              # column-oriented: row k final, then taken out of the rows above
             inv = 1.0 / M[k, k]
             for c in range(q):
                 R[k, c] *= inv
             for r in range(k):
                 u = M[r, k]
-                if u != 0.0:
-                    for c in range(q):
-                        R[r, c] -= u * R[k, c]
+                for c in range(q):
+                    R[r, c] -= u * R[k, c]
 
-    @njit(cache=True)
+    @njit(cache=True, error_model="numpy")
     def _condense_intervals(D, L, h, T, A, cT, cp, rc, LUf, piv, X, ld):
         """Per interval: LUf[i] = the factors of the block of nodes 1..K, X[i] = its inverse times
         [C0, c_T, c_p, rc] (Kn, n + 3), ld[i] = (swaps, log|det|, sign of the pivots' product)."""
@@ -149,13 +146,13 @@ if AVAILABLE:
             ld[i, 2] = sg
             _lu_solve_inplace(Mi, piv[i], Xi)
 
-    @njit(cache=True)
+    @njit(cache=True, error_model="numpy")
     def _block_solves(LUf, piv, R):
         """R[i] <- A_i^-1 R[i] for every interval (R: (E, Kn, q))."""
         for i in range(LUf.shape[0]):
             _lu_solve_inplace(LUf[i], piv[i], R[i])
 
-    @njit(cache=True)
+    @njit(cache=True, error_model="numpy")
     def _reduced_factor(G, gT, gp, Zmesh, ZT, Zp, W, pw, Ub, F, pf, ids):
         """Structured elimination of the condensed matrix (see the module comment).
 
@@ -307,7 +304,7 @@ if AVAILABLE:
             sgn = -sgn
         return logd, sgn
 
-    @njit(cache=True)
+    @njit(cache=True, error_model="numpy")
     def _reduced_solve(W, pw, Ub, F, pf, rper, s, rz, out):
         """Solution (u_0 .. u_E, T, p) -> out ((E+1) n + 2) of the condensed system for the right-hand
         side (periodicity rper (n), interval rows s (E, n), border rows rz (2)), with `_reduced_factor`'s
@@ -364,7 +361,7 @@ if AVAILABLE:
                     v -= Wj[k, 2 * n + d] * out[E * n + d]
                 out[j * n + k] = v / Wj[k, k]
 
-    @njit(cache=True)
+    @njit(cache=True, error_model="numpy")
     def _condense_all(D, L, h, T, A, cT, cp, rc, g, arc, LUf, piv, X, ld, Zint, W, pw, Ub, F, pf, ids):
         """`_condense_intervals`, the border rows (phase g (n_nodes, n), arclength arc (nU + 2)) reduced to the
         mesh points (Zint (E, 2, (K-1) n) their interior-node parts) and `_reduced_factor` in one call.
@@ -373,6 +370,9 @@ if AVAILABLE:
         m1 = (K - 1) * n
         nU = (E * K + 1) * n
         _condense_intervals(D, L, h, T, A, cT, cp, rc, LUf, piv, X, ld)
+        for i in range(E):
+            if ld[i, 2] == 0.0:                      # an interval block is exactly singular
+                return -np.inf, 0.0
         Zmesh = np.zeros((2, E + 1, n))
         ZT = np.zeros(2)
         Zp = np.zeros(2)
@@ -410,7 +410,7 @@ if AVAILABLE:
                 gp[i, r] = X[i, m1 + r, n + 1]
         return _reduced_factor(G, gT, gp, Zmesh, ZT, Zp, W, pw, Ub, F, pf, ids)
 
-    @njit(cache=True)
+    @njit(cache=True, error_model="numpy")
     def _solve_all(LUf, piv, X, Zint, W, pw, Ub, F, pf, rhs, Src, have_src, out):
         """The solution (U, T, p) -> out (nU + 2) of the full system for rhs (nU + 2), with the factors of
         `_condense_all`; Src (E, Kn): A_i^-1 rc_i when have_src (the right-hand side of the factorisation),
@@ -456,7 +456,7 @@ if AVAILABLE:
                 a -= X[i, q, n] * v[(E + 1) * n] + X[i, q, n + 1] * v[(E + 1) * n + 1]
                 out[(i * K + 1) * n + q] = a
 
-    @njit(cache=True)
+    @njit(cache=True, error_model="numpy")
     def _at_points(L, D, h, U, ucol, dcol):
         """Values ucol and normalised-time derivatives dcol (NTST, NCOL, n) of the collocation polynomial U
         (n_nodes, n) at the Gauss points."""
@@ -473,7 +473,7 @@ if AVAILABLE:
                     ucol[i, k, c] = a
                     dcol[i, k, c] = b / h[i]
 
-    @njit(cache=True)
+    @njit(cache=True, error_model="numpy")
     def _evaluate(t, h, K, U, times, out):
         """out[m] = the collocation polynomial U at the normalised time times[m] in [0, 1) (`Mesh.evaluate`)."""
         E = t.shape[0] - 1
@@ -502,7 +502,7 @@ if AVAILABLE:
                     a += lv[j] * U[i * K + j, c]
                 out[m, c] = a
 
-    @njit(cache=True)
+    @njit(cache=True, error_model="numpy")
     def _phase_gradient(L, D, w, U, g):
         """g (n_nodes, n) <- the gradient of the phase integral against U (`Collocation.phase_gradient`):
         sum over the Gauss points of interval i of w_k L[k, j] (D U_i)_k (the widths h_i cancel)."""
@@ -525,7 +525,7 @@ if AVAILABLE:
                         a += w[k] * L[k, j] * dref[k, c]
                     g[i * K + j, c] += a
 
-    @njit(cache=True)
+    @njit(cache=True, error_model="numpy")
     def _monodromy(phis, M):
         """M <- phis[E-1] ... phis[0]."""
         E, n = phis.shape[0], phis.shape[1]
@@ -546,7 +546,7 @@ if AVAILABLE:
 
     NEWTON_CONVERGED, NEWTON_NONFINITE, NEWTON_DIVERGED, NEWTON_MAX_ITER, NEWTON_SINGULAR = 0, 1, 2, 3, 4
 
-    @njit(cache=True)
+    @njit(cache=True, error_model="numpy")
     def _newton(fjac, y, y_prev, wt, ds, par, free, Uref, g, D, L, h, K, tol, rtol, max_iter,
                 LUf, piv, X, ld, Zint, W, pw, Ub, F, pf, ids, out):
         """Newton on (collocation, periodicity, phase, arclength) for a compiled f_jac kernel
