@@ -17,6 +17,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from f4bif.periodic.batched_rhs import BatchedRHS
+from f4bif.periodic.condensed import CompiledCondensedLU, CondensedLU
 
 
 @lru_cache(maxsize=16)
@@ -104,7 +105,7 @@ class Mesh:
     def evaluate(self, U: np.ndarray, times: np.ndarray) -> np.ndarray:
         """The collocation polynomial U at normalised times in [0, 1] -> (len(times), n)."""
         times = np.mod(np.asarray(times, dtype=float), 1.0)
-        from f4bif.periodic import kernels
+        from f4bif.periodic import kernels  # deferred: numba, imported when an orbit is first computed
         U = np.asarray(U)
         if kernels.AVAILABLE and U.dtype == np.float64 and U.ndim == 2 and times.ndim == 1:
             out = np.empty((times.size, U.shape[1]))
@@ -155,7 +156,7 @@ class Collocation:
     def phase_gradient(self, Uref: np.ndarray) -> np.ndarray:
         """Gradient g (n_nodes, n) of the phase integral  int_0^1 <u, u_ref'> dt = sum g * U."""
         m = self.mesh
-        from f4bif.periodic import kernels
+        from f4bif.periodic import kernels  # deferred: numba, imported when an orbit is first computed
         if kernels.AVAILABLE:
             g = np.empty((m.n_nodes, self.n))
             kernels._phase_gradient(self.L, self.D, self.w, np.ascontiguousarray(Uref, dtype=float), g)
@@ -221,8 +222,7 @@ class Collocation:
         condensation (`condensed.CompiledCondensedLU`, from f_x at the collocation points, no blocks formed)
         where numba is present, else `condensed.CondensedLU` on the blocks of `linearise`. Both factor the
         same matrix; their solutions agree to rounding."""
-        from f4bif.periodic import kernels
-        from f4bif.periodic.condensed import CompiledCondensedLU, CondensedLU
+        from f4bif.periodic import kernels  # deferred: numba, imported when an orbit is first computed
 
         if not kernels.AVAILABLE:
             r, blk, cT, cp, _ = self.linearise(y, par0, Uref, g)
@@ -245,7 +245,7 @@ class Collocation:
     def compiled_newton(self):
         """The compiled f_jac kernel of the system (`compiled_system`: fjac(X, par, free, F, A, B)) for
         `kernels._newton`, or None where the system has none or numba is missing."""
-        from f4bif.periodic import kernels
+        from f4bif.periodic import kernels  # deferred: numba, imported when an orbit is first computed
 
         if not kernels.AVAILABLE:
             return None

@@ -167,7 +167,7 @@ class CompiledCondensedLU:
 
     def _work(self, E: int, K: int, n: int) -> None:
         """The work arrays of the factors (filled by `kernels._condense_all`)."""
-        from f4bif.periodic import kernels as kn
+        from f4bif.periodic import kernels as kn  # deferred: numba, imported when an orbit is first computed
 
         self.E, self.K, self.n = E, K, n
         Kn, m1 = K * n, (K - 1) * n

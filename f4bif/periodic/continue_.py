@@ -133,7 +133,7 @@ class _Engine:
 
     def _correct_compiled(self, fjac, y, y_prev, wt, ds, Uref, g):
         """`correct` as one compiled call (`kernels._newton`: the same arithmetic and tests)."""
-        from f4bif.periodic import kernels
+        from f4bif.periodic import kernels  # deferred: numba, imported when an orbit is first computed
 
         col, opts = self.col, self.opts
         c = np.ascontiguousarray

@@ -23,7 +23,7 @@ def monodromy(blk: np.ndarray | None = None, phis: np.ndarray | None = None) -> 
     """The monodromy matrix Phi_{N-1} ... Phi_0 of the discretised variational equation, from the
     collocation blocks or from already condensed transfer matrices `phis` (NTST, n, n)."""
     phis = transfer_matrices(blk) if phis is None else phis
-    from f4bif.periodic import kernels
+    from f4bif.periodic import kernels  # deferred: numba, imported when an orbit is first computed
     if kernels.AVAILABLE:
         M = np.empty((phis.shape[1], phis.shape[1]))
         kernels._monodromy(np.ascontiguousarray(phis, dtype=float), M)
