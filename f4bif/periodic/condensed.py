@@ -140,3 +140,108 @@ class CondensedLU:
         U[::K] = um
         U[(np.arange(E)[:, None] * K + np.arange(1, K)[None, :])] = uint
         return np.concatenate([U.ravel(), v[-2:]])
+
+
+class CompiledCondensedLU:
+    """`CondensedLU` from the Jacobians at the collocation points, in compiled loops (`kernels`): the interval
+    blocks are formed and factorised (Gaussian elimination, partial pivoting) in one pass, and the condensed
+    system by a structured elimination of its interval panels (partial pivoting over each panel's 2n rows)
+    instead of SuperLU. Same interface and layout as `CondensedLU` (solve, transfer, slogdet); the same
+    solutions to rounding.
+
+    D, L, h, T: the reference basis derivatives and values at the Gauss points, the mesh widths and the
+    period; A (NTST, NCOL, n, n): f_x at the collocation points; col_T, col_p, g, arc, rc as for
+    `CondensedLU`.
+    """
+
+    def __init__(self, D, L, h, T, A, col_T, col_p, g, arc, rc=None):
+        E, K, n = A.shape[0], A.shape[1], A.shape[2]
+        Kn = K * n
+        self._work(E, K, n)
+        rcv = np.zeros((E, Kn)) if rc is None else np.ascontiguousarray(rc, dtype=float).reshape(E, Kn)
+        c = np.ascontiguousarray
+        logdet, sign = self._kn._condense_all(
+            c(D, float), c(L, float), c(h, float), float(T), c(A, float), c(col_T, float).reshape(E, Kn),
+            c(col_p, float).reshape(E, Kn), rcv, c(g, float), c(arc, float), *self.factors())
+        self._done(logdet, sign, rcv.ravel() if rc is not None else None)
+
+    def _work(self, E: int, K: int, n: int) -> None:
+        """The work arrays of the factors (filled by `kernels._condense_all`)."""
+        from f4bif.periodic import kernels as kn  # deferred: numba, imported when an orbit is first computed
+
+        self.E, self.K, self.n = E, K, n
+        Kn, m1 = K * n, (K - 1) * n
+        self.nU = (E * K + 1) * n
+        self._kn = kn
+        self.LUf = np.empty((E, Kn, Kn))
+        self.piv = np.empty((E, Kn), dtype=np.int64)
+        self._X = np.empty((E, Kn, n + 3))
+        self._ld = np.empty((E, 3))
+        self.Zint = np.empty((E, 2, m1))
+        self.W = np.empty((E, 2 * n, 3 * n + 2))
+        self.pw = np.empty((E, n), dtype=np.int64)
+        self.Ub = np.empty((E, 2, n))
+        self.F = np.empty((n + 2, n + 2))
+        self.pf = np.empty(n + 2, dtype=np.int64)
+        self._ids = np.empty((E + 1) * n + 2, dtype=np.int64)
+
+    def factors(self) -> tuple:
+        """The work arrays in the order `kernels._condense_all` and `kernels._newton` take them."""
+        return (self.LUf, self.piv, self._X, self._ld, self.Zint, self.W, self.pw, self.Ub, self.F, self.pf,
+                self._ids)
+
+    def _done(self, logdet: float, sign: float, rc) -> None:
+        if sign == 0.0:
+            raise RuntimeError("condensed collocation matrix is exactly singular")
+        n, m1 = self.n, (self.K - 1) * self.n
+        self._logdet, self._sign = float(logdet), float(sign)
+        X = self._X
+        self.X = X[:, :, : n + 2]
+        self._rc = rc
+        self._Src = None if rc is None else np.ascontiguousarray(X[:, :, n + 2])
+        self.transfer = -X[:, m1:, :n]
+
+    @classmethod
+    def newton(cls, fjac, y, y_prev, wt, ds, par, free, Uref, g, D, L, h, K, tol, rtol, max_iter):
+        """`kernels._newton` on fresh work arrays -> (code, iterations, last step, the factorisation of the
+        last linearisation or None where the matrix was singular); y is updated in place."""
+        n = g.shape[1]
+        E = h.shape[0]
+        self = cls.__new__(cls)
+        self._work(E, K, n)
+        out = np.zeros(3)
+        code, it = self._kn._newton(fjac, y, y_prev, wt, float(ds), par, int(free), Uref, g, D, L, h, int(K),
+                                    float(tol), float(rtol), int(max_iter), *self.factors(), out)
+        if code == self._kn.NEWTON_SINGULAR:
+            return code, it, float(out[0]), None
+        # the residual of the last linearisation is X[..., n + 2]'s right-hand side: not kept (rc None)
+        self._done(out[1], out[2], None)
+        return code, it, float(out[0]), self
+
+    @property
+    def A(self):
+        """The factorised interval blocks (their LU factors, rows pivoted)."""
+        return self.LUf
+
+    def slogdet(self) -> tuple[float, float]:
+        """(sign, log|det|) of the full square system, as `CondensedLU.slogdet`: the interval blocks'
+        determinants (pivots and swaps) times the condensed matrix's."""
+        ld = self._ld
+        sa = np.prod(ld[:, 2]) * (-1.0 if int(np.sum(ld[:, 0])) % 2 else 1.0)
+        return float(sa * self._sign), float(np.sum(ld[:, 1]) + self._logdet)
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        """Solution (nU + 2,) of the full system for a right-hand side (nU + 2,)."""
+        rhs = np.ascontiguousarray(rhs, dtype=float)
+        nc = self.E * self.K * self.n
+        known = self._rc is not None and np.array_equal(rhs[:nc], self._rc)
+        if known:
+            Src = self._Src
+        elif not np.any(rhs[:nc]):
+            Src, known = np.zeros((self.E, self.K * self.n)), True
+        else:
+            Src = np.empty((self.E, self.K * self.n))
+        out = np.empty(self.nU + 2)
+        self._kn._solve_all(self.LUf, self.piv, self._X, self.Zint, self.W, self.pw, self.Ub, self.F, self.pf,
+                            rhs, Src, known, out)
+        return out
