@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import re
 import shutil
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +17,8 @@ from f4bif.model import Aircraft, fast, load_tables
 from f4bif.model.tables import VARIABLES_2D, read_csv, write_table
 from f4bif.results import PointType
 from f4bif.units import DEG
+
+from support.model_checks import assert_jacobians_match_fd, c_harness_error, mirror_error
 
 SHIPPED = Path(__file__).resolve().parents[1] / "f4bif" / "data" / "f4j"
 
@@ -144,37 +145,18 @@ def test_compiled_equals_reference(tab2, order, kind):
 def test_exact_jacobian_matches_finite_differences(tab2):
     fa, _ = pair(tab2, 8)
     X, U = states(fa, np.random.default_rng(3), 6)
-    for x, u in zip(X, U):
-        J, Ju = fa.jac_x(x, u), fa.jac_u(x, u)
-        for j in range(fa.n):
-            h = 1e-6 * max(1.0, abs(x[j]))
-            e = np.zeros(fa.n)
-            e[j] = h
-            fd = (fa.f(x + e, u) - fa.f(x - e, u)) / (2 * h)
-            np.testing.assert_allclose(J[:, j], fd, rtol=1e-5, atol=1e-6 * np.abs(J).max())
-        for k in range(5):
-            h = 1e-6 * max(1.0, abs(u[k]))
-            e = np.zeros(5)
-            e[k] = h
-            fd = (fa.f(x, u + e) - fa.f(x, u - e)) / (2 * h)
-            np.testing.assert_allclose(Ju[:, k], fd, rtol=1e-5, atol=1e-6 * np.abs(Ju[:, k]).max() + 1e-12)
-
-
-def _mirror_error(ac, X, U):
-    f = ac.f(X, U)
-    fm = ac.f(ac.mirror_state(X), ac.mirror_controls(U))
-    return np.abs(fm - ac.mirror_state(f)).max() / np.abs(f).max()
+    assert_jacobians_match_fd(fa, X, U)
 
 
 @pytest.mark.skipif(not fast.AVAILABLE, reason="numba is not installed")
 def test_mirror_symmetric_when_even_and_not_otherwise(tab2, copy):
     fa, _ = pair(tab2, 10)
     X, U = states(fa, np.random.default_rng(11), 30)
-    assert _mirror_error(fa, X, U) < 1e-13
+    assert mirror_error(fa, X, U) < 1e-13
     # a table odd in rhat breaks the symmetry (the check can fail)
     make_2d(copy, "Cn_beta", "rhat", lambda s: 1.0 + 0.8 * s)
     odd, _ = pair(copy, 10)
-    assert _mirror_error(odd, X, U) > 1e-4
+    assert mirror_error(odd, X, U) > 1e-4
 
 
 @pytest.mark.skipif(not fast.AVAILABLE, reason="numba is not installed")
@@ -213,15 +195,9 @@ def test_auto07p_c_export_equals_f(tab2, tmp_path, order, kind):
     sysm = ac.as_system(free="delta_stab")
     src = auto_source(ac, 0, 1.0, np.zeros(ac.n), sysm.meta["par0"], header="harness")
     assert "T2_Cn_r" in src and "T2_Cl_p" in src and "T2_Cn_beta" in src and "T2_Cl_r" in src
-    (tmp_path / "m.c").write_text(src)
-    subprocess.run(["gcc", "-O2", "-DF4BIF_HARNESS", "m.c", "-o", "m", "-lm"], cwd=tmp_path, check=True)
     X, P = states(ac, np.random.default_rng(5), 200)
-    text = "\n".join(" ".join(repr(float(v)) for v in np.concatenate([x, p])) for x, p in zip(X, P)) + "\n"
-    out = subprocess.run([str(tmp_path / "m")], input=text, capture_output=True, text=True, check=True).stdout
-    Fc = np.array([[float(v) for v in ln.split()] for ln in out.strip().splitlines()])
-    Fp = np.array([sysm.rhs(x, p) for x, p in zip(X, P)])
-    err = np.abs(Fc - Fp) / np.maximum(np.abs(Fp), 1e-6 * np.abs(Fp).max(axis=0))
-    assert err.max() < 1e-9, f"largest relative difference {err.max():.2e}"
+    err = c_harness_error(src, sysm, X, P, tmp_path)
+    assert err < 1e-9, f"largest relative difference {err:.2e}"
 
 
 def _one_error(d) -> DataError:
