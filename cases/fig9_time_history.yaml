@@ -67,7 +67,10 @@ simulate:
   rtol: 1.0e-8
   atol: 1.0e-10
   programs:
-    - {control: delta_stab, table: {t: [0, 1, 91, 112, 262], values: [-2, -2, -8, -8, -18]}}
+    # the two ramps add (programs of one control are summed): -2 -> -8 deg, held, then -8 -> -18 deg; two
+    # ramps rather than one piecewise-linear table so that the closed loop runs as one compiled call
+    - {control: delta_stab, ramp: {t0: 1, t1: 91, to: -8}}
+    - {control: delta_stab, ramp: {t0: 112, t1: 262, from: 0, to: -10}}
     - {control: delta_a, pulse: {t: 120, duration: 1, amplitude: 2}}
   feedback:
     - {control: delta_tv, state: q, gain: -0.5, when: {state: alpha, op: ">=", value: 40, latch: true}}

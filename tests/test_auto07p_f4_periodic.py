@@ -7,7 +7,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from f4bif.auto07p.compare import (f4bif_orbit_at, family_multipliers_at, match_multipliers,
+from f4bif.auto07p.compare import (f4bif_orbit_at, match_multipliers,
                                    multipliers_by_integration, relative_gap, solution_extrema)
 from f4bif.auto07p.export import export_model
 from f4bif.auto07p.runner import AutoSession, auto_available
@@ -138,12 +138,10 @@ def test_wing_rock_multipliers_match_auto(both):
     """Floquet multipliers to 1e-4 (AUTO-07p prints them to 6 digits; its trivial one reads 1.00000)."""
     bad = []
     for sol, mu_auto, one in both.pairs:
-        # f4bif's own orbits (adapted meshes) around AUTO-07p's parameter value, interpolated; near the
-        # ends of the family, f4bif's orbit corrected at exactly that value
-        try:
-            mu = family_multipliers_at(both.fam, float(sol.par[0]), mu_auto)
-        except ValueError:
-            mu = match_multipliers(mu_auto, one.multipliers[0])
+        # f4bif's orbit corrected at exactly AUTO-07p's parameter value (interpolating the family's multipliers
+        # between its orbits is not accurate to 1e-4 where two real multipliers meet and turn complex, as the
+        # lateral pair of the 2.0 tables does near -9.5 deg)
+        mu = match_multipliers(mu_auto, one.multipliers[0])
         gap = relative_gap(mu, mu_auto, floor=1.0)
         if gap > 1e-4:
             bad.append((gap, sol, mu))
