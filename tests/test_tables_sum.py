@@ -18,7 +18,8 @@ from f4bif.model import Aircraft, fast, load_tables
 from f4bif.model.tables import VARIABLES_2D, read_csv, write_table
 from f4bif.units import DEG
 
-from support.model_checks import assert_jacobians_match_fd, c_harness_error, mirror_error
+from support.model_checks import (assert_jacobians_match_fd, c_harness_error, close, mirror_error, pair,
+                                  states)
 
 SHIPPED = Path(__file__).resolve().parents[1] / "f4bif" / "data" / "f4j"
 PHAT = np.round(np.arange(-0.6, 0.61, 0.2), 10)
@@ -65,31 +66,6 @@ def copy(incset, tmp_path):
     d = tmp_path / "t"
     shutil.copytree(incset, d)
     return d
-
-
-def pair(tables, order=8, kind="cubic"):
-    kw = dict(order=order, interpolation=kind, aero_tables=str(tables),
-              fixed_states={"V": 131.0, "phi": 0.0, "theta": 0.05} if order in (5, 7) else None,
-              sas={"yaw_rate_gain": 0.8} if order == 10 else None)
-    return Aircraft.from_config(**kw, backend="compiled"), Aircraft.from_config(**kw, backend="numpy")
-
-
-def states(ac, rng, n, alpha=(-80 * DEG, 100 * DEG)):
-    """States with phat = p b/2V inside the Cl_p grid (|phat| <= 0.6 at V >= 60 m/s, |p| <= 1.5 rad/s)."""
-    pick = {"p": (-1.5, 1.5), "q": (-0.8, 0.8), "r": (-1.5, 1.5), "alpha": alpha,
-            "beta": (-28 * DEG, 28 * DEG), "V": (60.0, 250.0), "phi": (-1.2, 1.2), "theta": (-1.0, 1.0),
-            "r_washout": (-0.5, 0.5), "delta_r_act": (-0.2, 0.2)}
-    X = np.stack([rng.uniform(*pick[s], n) for s in ac.state_names], axis=-1)
-    U = rng.uniform([-21 * DEG, -0.3, -0.3, 2e4, -22 * DEG], [9 * DEG, 0.3, 0.3, 8e4, 22 * DEG], (n, 5))
-    return X, U
-
-
-def close(got, ref, rtol):
-    got, ref = np.asarray(got), np.asarray(ref)
-    assert got.shape == ref.shape
-    floor = 1e-3 * np.max(np.abs(ref), axis=-1, keepdims=True)
-    err = np.abs(got - ref) / np.maximum(np.maximum(np.abs(ref), floor), 1e-300)
-    assert err.max() <= rtol, f"largest relative difference {err.max():.3e}"
 
 
 # ---- the loader -------------------------------------------------------------------------------------

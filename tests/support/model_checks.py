@@ -1,11 +1,42 @@
-"""Checks shared by the model tests: the exact Jacobians against central differences (the oracle), the mirror
-symmetry of f, and the AUTO-07p C source of a model compiled as a harness and compared with f4bif's f."""
+"""Checks shared by the model tests: a compiled/numpy pair of one data set, random states, a relative comparison,
+the exact Jacobians against central differences (the oracle), the mirror symmetry of f, and the AUTO-07p C
+source of a model compiled as a harness and compared with f4bif's f."""
 
 from __future__ import annotations
 
 import subprocess
 
 import numpy as np
+
+from f4bif.model import Aircraft
+from f4bif.units import DEG
+
+
+def pair(tables, order=8, kind="cubic"):
+    """The aircraft of the table directory `tables` on the compiled backend and on the numpy reference path."""
+    kw = dict(order=order, interpolation=kind, aero_tables=str(tables),
+              fixed_states={"V": 131.0, "phi": 0.0, "theta": 0.05} if order in (5, 7) else None,
+              sas={"yaw_rate_gain": 0.8} if order == 10 else None)
+    return Aircraft.from_config(**kw, backend="compiled"), Aircraft.from_config(**kw, backend="numpy")
+
+
+def states(ac, rng, n, alpha=(-80 * DEG, 100 * DEG)):
+    """n random states of `ac` and controls over their travel (|phat| <= 0.6 at V >= 60 m/s, |p| <= 1.5 rad/s)."""
+    pick = {"p": (-1.5, 1.5), "q": (-0.8, 0.8), "r": (-1.5, 1.5), "alpha": alpha,
+            "beta": (-28 * DEG, 28 * DEG), "V": (60.0, 250.0), "phi": (-1.2, 1.2), "theta": (-1.0, 1.0),
+            "r_washout": (-0.5, 0.5), "delta_r_act": (-0.2, 0.2)}
+    X = np.stack([rng.uniform(*pick[s], n) for s in ac.state_names], axis=-1)
+    U = rng.uniform([-21 * DEG, -0.3, -0.3, 2e4, -22 * DEG], [9 * DEG, 0.3, 0.3, 8e4, 22 * DEG], (n, 5))
+    return X, U
+
+
+def close(got, ref, rtol):
+    """got == ref to rtol, relative to each value (floored at 1e-3 of the largest in its row)."""
+    got, ref = np.asarray(got), np.asarray(ref)
+    assert got.shape == ref.shape
+    floor = 1e-3 * np.max(np.abs(ref), axis=-1, keepdims=True)
+    err = np.abs(got - ref) / np.maximum(np.maximum(np.abs(ref), floor), 1e-300)
+    assert err.max() <= rtol, f"largest relative difference {err.max():.3e}"
 
 
 def assert_jacobians_match_fd(ac, X, U, rtol: float = 1e-5) -> None:
