@@ -436,3 +436,11 @@ def test_compiled_corrector_and_closed_loop_give_the_python_results(incset, monk
         [(sp.type, sp.parameter) for sp in python.special_points]
     assert a.status == b.status and np.array_equal(a.x, b.x) and np.array_equal(a.t, b.t)
     assert a.t[-1] == pytest.approx(4.0) and np.abs(a.x[:, ac.state_names.index("p")]).max() > 0.01
+
+
+def test_info_lists_the_tables_in_two_variables_and_the_increments(incset):
+    lines = Aircraft.from_config(order=8, aero_tables=str(incset), backend="numpy").data_set_lines()
+    two = next(ln for ln in lines if "tables in two variables" in ln)
+    assert "Cl_beta(alpha, beta)" in two and "Cl_p(alpha, phat)" in two
+    inc = next(ln for ln in lines if "increment tables" in ln)
+    assert "Cl_p.beta(alpha, beta)" in inc and "Cn_beta.delta_stab(alpha, delta_stab)" in inc

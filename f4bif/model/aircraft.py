@@ -425,6 +425,11 @@ class Aircraft:
             lines.append(f"data set: your tables in {t.source} ({own} of {len(t.tables)} coefficients)")
             if t.fallbacks:
                 lines.append("  taken from the shipped F-4J reconstruction: " + ", ".join(t.fallbacks))
+        two = [f"{n}(alpha, {t[n].var})" for n in t.tables_2d]
+        if two:
+            lines.append("  tables in two variables: " + ", ".join(two))
+        if t.increments:
+            lines.append("  increment tables: " + ", ".join(f"{n}(alpha, {v.var})" for n, v in t.increments.items()))
         if t.scale:
             lines.append("  scaled: " + ", ".join(f"{n} x {k:g}" for n, k in t.scale.items()))
         return lines
