@@ -18,8 +18,8 @@ from f4bif.model.tables import VARIABLES_2D, read_csv, write_table
 from f4bif.results import PointType
 from f4bif.units import DEG
 
-from support.model_checks import (assert_jacobians_match_fd, c_harness_error, close, mirror_error, pair,
-                                  states)
+from support.model_checks import (assert_jacobians_match_fd, c_harness_error, close, declarative_error,
+                                  f4_definition, mirror_error, pair, states)
 
 SHIPPED = Path(__file__).resolve().parents[1] / "f4bif" / "data" / "f4j"
 
@@ -321,29 +321,12 @@ def test_generator_rejects_a_bad_increment(edit, msg):
 def test_declarative_definition_expresses_the_2d_tables(tab2, tmp_path):
     """The F-4 definition with its tables read from the 2-D set, the 2-D ones written `layout: wide` with
     the second variable as axis, gives f4bif's f."""
-    import yaml  # deferred: only this test edits a definition
-
-    from f4bif.aircraft import FlightModel, load
-    from f4bif.facts import CONTROL_NAMES
-
-    src = Path(__file__).resolve().parents[1] / "f4bif" / "data" / "aircraft" / "f4" / "aircraft.yaml"
-    d = yaml.safe_load(src.read_text())
-    for name, spec in d["tables"].items():
-        spec["file"] = str(tab2 / f"{name}.csv")
+    d = f4_definition(tab2)
     for name, (var, _) in MADE_2D.items():
         d["tables"][name].update(layout="wide", axes={"alpha": "deg", var: VARIABLES_2D[var].unit or "1"})
-    (tmp_path / "f4x").mkdir()
-    (tmp_path / "f4x" / "aircraft.yaml").write_text(yaml.safe_dump(d, sort_keys=False))
-    model = FlightModel(load(str(tmp_path / "f4x")))
-    ac = Aircraft.from_config(order=8, aero_tables=str(tab2))
-    X, U = states(ac, np.random.default_rng(21), 30)
-    err = []
-    for x, u in zip(X, U):
-        f0 = ac.f(x, u)
-        f1 = model.rhs(x, model.controls(dict(zip(CONTROL_NAMES, u))), None, order=8)
-        err.append(np.max(np.abs(f1 - f0) / np.maximum(np.abs(f0), 1e-3 * np.abs(f0).max())))
-    print(f"declarative against f4bif with 2-D tables: largest relative difference {max(err):.2e}")
-    assert max(err) < 1e-11, f"largest relative difference {max(err):.2e}"
+    err = declarative_error(d, tab2, tmp_path, lambda ac: states(ac, np.random.default_rng(21), 30))
+    print(f"declarative against f4bif with 2-D tables: largest relative difference {err:.2e}")
+    assert err < 1e-11, f"largest relative difference {err:.2e}"
 
 
 @pytest.mark.skipif(not fast.AVAILABLE, reason="numba is not installed")

@@ -18,8 +18,8 @@ from f4bif.model import Aircraft, fast, load_tables
 from f4bif.model.tables import VARIABLES_2D, read_csv, write_table
 from f4bif.units import DEG
 
-from support.model_checks import (assert_jacobians_match_fd, c_harness_error, close, mirror_error, pair,
-                                  states)
+from support.model_checks import (assert_jacobians_match_fd, c_harness_error, close, declarative_error,
+                                  f4_definition, mirror_error, pair, states)
 
 SHIPPED = Path(__file__).resolve().parents[1] / "f4bif" / "data" / "f4j"
 PHAT = np.round(np.arange(-0.6, 0.61, 0.2), 10)
@@ -370,15 +370,7 @@ def test_generator_rejects_a_bad_increment_table(incs, msg):
 def test_declarative_definition_adds_the_increments(incset, tmp_path):
     """The F-4 definition reading the increment tables as tables of their own (`<coefficient>_<variable>`,
     layout wide) and adding each as a term with its coefficient's factors gives f4bif's f."""
-    import yaml  # deferred: only this test edits a definition
-
-    from f4bif.aircraft import FlightModel, load
-    from f4bif.facts import CONTROL_NAMES
-
-    src = Path(__file__).resolve().parents[1] / "f4bif" / "data" / "aircraft" / "f4" / "aircraft.yaml"
-    d = yaml.safe_load(src.read_text())
-    for name, spec in d["tables"].items():
-        spec["file"] = str(incset / f"{name}.csv")
+    d = f4_definition(incset)
     d["tables"]["Cl_p"].update(layout="wide", axes={"alpha": "deg", "phat": "1"})
     terms = d["aerodynamics"]["coefficients"]
     for inc, axis, times in (("Cl_p.beta", "Cl", ["phat"]), ("Cn_beta.delta_stab", "Cn", ["beta"])):
@@ -387,18 +379,10 @@ def test_declarative_definition_adds_the_increments(incset, tmp_path):
                                               "axes": {"alpha": "deg", var: VARIABLES_2D[var].unit or "1"},
                                               "interpolation": "cubic"}
         terms[axis].append({"table": inc.replace(".", "_"), "times": times})
-    (tmp_path / "f4x").mkdir()
-    (tmp_path / "f4x" / "aircraft.yaml").write_text(yaml.safe_dump(d, sort_keys=False))
-    model = FlightModel(load(str(tmp_path / "f4x")))
-    ac = Aircraft.from_config(order=8, aero_tables=str(incset))
-    X, U = states(ac, np.random.default_rng(21), 30, alpha=(10 * DEG, 45 * DEG))
-    err = []
-    for x, u in zip(X, U):
-        f0 = ac.f(x, u)
-        f1 = model.rhs(x, model.controls(dict(zip(CONTROL_NAMES, u))), None, order=8)
-        err.append(np.max(np.abs(f1 - f0) / np.maximum(np.abs(f0), 1e-3 * np.abs(f0).max())))
-    print(f"declarative against f4bif with increment tables: largest relative difference {max(err):.2e}")
-    assert max(err) < 1e-11, f"largest relative difference {max(err):.2e}"
+    err = declarative_error(d, incset, tmp_path,
+                            lambda ac: states(ac, np.random.default_rng(21), 30, alpha=(10 * DEG, 45 * DEG)))
+    print(f"declarative against f4bif with increment tables: largest relative difference {err:.2e}")
+    assert err < 1e-11, f"largest relative difference {err:.2e}"
 
 
 @pytest.mark.skipif(not fast.AVAILABLE, reason="numba is not installed")

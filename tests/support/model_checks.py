@@ -5,6 +5,7 @@ source of a model compiled as a harness and compared with f4bif's f."""
 from __future__ import annotations
 
 import subprocess
+from pathlib import Path
 
 import numpy as np
 
@@ -75,3 +76,37 @@ def c_harness_error(src: str, sysm, X, P, tmp_path) -> float:
     Fp = np.array([sysm.rhs(x, p) for x, p in zip(X, P)])
     err = np.abs(Fc - Fp) / np.maximum(np.abs(Fp), 1e-6 * np.abs(Fp).max(axis=0))
     return float(err.max())
+
+
+F4_DEFINITION = Path(__file__).resolve().parents[2] / "f4bif" / "data" / "aircraft" / "f4" / "aircraft.yaml"
+
+
+def f4_definition(tables) -> dict:
+    """The shipped F-4 definition as a dict, every table read from the directory `tables` instead."""
+    import yaml  # deferred: only the tests that edit a definition read it
+
+    d = yaml.safe_load(F4_DEFINITION.read_text())
+    for name, spec in d["tables"].items():
+        spec["file"] = str(Path(tables) / f"{name}.csv")
+    return d
+
+
+def declarative_error(definition: dict, tables, tmp_path, X_of) -> float:
+    """Largest relative difference between f of the definition `definition` (written under tmp_path) and f4bif's
+    order-8 aircraft on the table directory `tables`, at the states X, U = X_of(aircraft)."""
+    import yaml  # deferred: as above
+
+    from f4bif.aircraft import FlightModel, load
+    from f4bif.facts import CONTROL_NAMES
+
+    (tmp_path / "f4x").mkdir()
+    (tmp_path / "f4x" / "aircraft.yaml").write_text(yaml.safe_dump(definition, sort_keys=False))
+    model = FlightModel(load(str(tmp_path / "f4x")))
+    ac = Aircraft.from_config(order=8, aero_tables=str(tables))
+    X, U = X_of(ac)
+    err = []
+    for x, u in zip(X, U):
+        f0 = ac.f(x, u)
+        f1 = model.rhs(x, model.controls(dict(zip(CONTROL_NAMES, u))), None, order=8)
+        err.append(np.max(np.abs(f1 - f0) / np.maximum(np.abs(f0), 1e-3 * np.abs(f0).max())))
+    return float(max(err))
