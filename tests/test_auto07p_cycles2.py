@@ -10,11 +10,9 @@ import pytest
 
 from f4bif.auto07p.constants import TIGHT
 from f4bif.auto07p.runner import AutoSession, auto_available
-from f4bif.continuation.equilibria import continue_equilibrium
-from f4bif.continuation.options import ContinuationOptions
 from f4bif.continuation.system import ODESystem
 from f4bif.periodic import PeriodicOptions, continue_ns, continue_pd, continue_periodic
-from support.auto_problems import LANGFORD, ROSSLER
+from support.auto_problems import LANGFORD, ROSSLER, family_point
 
 pytestmark = pytest.mark.auto07p
 needs_auto = pytest.mark.skipif(not auto_available(),
@@ -69,15 +67,7 @@ def auto_curve(pb, typ, values):
 
 
 def f4bif_curve(pb, typ, values):
-    sysm = ODESystem(BATCHED[pb.name], pb.n, len(pb.par0), state_names=pb.state_names, par_names=pb.par_names)
-    lo, hi = pb.window
-    eq = continue_equilibrium(sysm, pb.x0, pb.par0, pb.free,
-                              ContinuationOptions(ds=0.01, ds_max=0.05, max_steps=500, p_min=lo, p_max=hi))
-    hb = next(sp for sp in eq.special_points if sp.type.value == "HB")
-    fam = continue_periodic(sysm, hb, pb.free, PeriodicOptions(ntst=pb.periodic["NTST"], ncol=4, ds=0.01,
-                                                               ds_max=0.1, max_steps=400, p_min=lo, p_max=hi),
-                            par=pb.par0)
-    sp = next(q for q in fam.special_points if q.type.value == typ)
+    sysm, sp = family_point(pb, typ, BATCHED[pb.name])
     run = continue_ns if typ == "NS" else continue_pd
     opts = PeriodicOptions(ds=0.02, ds_max=0.1, max_steps=80, newton_tol=1e-10, locate_tol=1e-9)
     return run(sysm, sp, (pb.par_names[0], pb.par_names[1]), opts, p2_range=(0.0, 4.0), user_points=values)

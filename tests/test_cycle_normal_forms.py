@@ -6,12 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from f4bif.continuation.equilibria import continue_equilibrium
-from f4bif.continuation.options import ContinuationOptions
-from f4bif.continuation.system import ODESystem
 from f4bif.periodic import OrbitStart, PeriodicOptions, continue_periodic
 from f4bif.periodic.normal_forms import cycle_normal_form, point_normal_form
-from support.auto_problems import LANGFORD, ROSSLER
+from support.auto_problems import LANGFORD, ROSSLER, family_point
 from support.cycle_curve_problems import circle_start, cusp_cycles, cusp_cycles_b, twisted
 from support.poincare_oracle import Oracle
 
@@ -79,18 +76,6 @@ def test_bad_kind():
         cycle_normal_form(cusp_cycles(), np.array([1.0, 0.0]), 1.0, np.zeros(2), "BP")
 
 
-def _family_point(pb, typ):
-    sysm = ODESystem(pb.f, pb.n, len(pb.par0), state_names=pb.state_names, par_names=pb.par_names)
-    lo, hi = pb.window
-    eq = continue_equilibrium(sysm, pb.x0, pb.par0, pb.free,
-                              ContinuationOptions(ds=0.01, ds_max=0.05, max_steps=500, p_min=lo, p_max=hi))
-    hb = next(sp for sp in eq.special_points if sp.type.value == "HB")
-    fam = continue_periodic(sysm, hb, pb.free, PeriodicOptions(ntst=pb.periodic["NTST"], ncol=4, ds=0.01,
-                                                               ds_max=0.1, max_steps=400, p_min=lo, p_max=hi),
-                            par=pb.par0)
-    return sysm, next(q for q in fam.special_points if q.type.value == typ)
-
-
 # measured (Roessler PD at a = 0.33486: c = -0.0130488; Langford NS at alpha = 0.69759: Re d = -0.167135):
 # against the oracle, c_map and c within 7.1e-8 (collocation) and 4.3e-8 (integrated); d_map within 3.5e-7
 # and Re d within 1.3e-6 (both ways; collocation and integrated agree to 1e-9). The integrated NS takes
@@ -101,7 +86,7 @@ ORACLE_RTOL = {"PD": 1e-6, "NS": 1e-5}
 @pytest.mark.slow
 @pytest.mark.parametrize("pb, typ", [(ROSSLER, "PD"), (LANGFORD, "NS")], ids=["rossler-PD", "langford-NS"])
 def test_coefficients_match_the_poincare_map_oracle(pb, typ):
-    sysm, sp = _family_point(pb, typ)
+    sysm, sp = family_point(pb, typ)
     U = np.asarray(sp.data["profile"], float)
     oracle = Oracle(lambda x, p: np.asarray(pb.f(x, p)), U[0], sp.data["period"], sp.data["par"])
     cmap, coef, lam = oracle.coefficients(typ)

@@ -208,3 +208,21 @@ LANGFORD = StandardProblem(
 
 PROBLEMS = {p.name: p for p in (AB, LORENZ, PP2)}
 CYCLE_PROBLEMS = {p.name: p for p in (ROSSLER, LANGFORD)}
+
+
+def family_point(pb: "StandardProblem", typ: str, rhs=None):
+    """(system, point): the first located point of type `typ` (e.g. 'PD', 'NS') on the family of cycles born at
+    the Hopf point of problem `pb`'s equilibrium branch in its window, with `rhs` (default `pb.f`) as f."""
+    from f4bif.continuation.equilibria import continue_equilibrium  # deferred: only the cycle tests need them
+    from f4bif.continuation.options import ContinuationOptions
+    from f4bif.periodic import PeriodicOptions, continue_periodic
+
+    sysm = ODESystem(rhs or pb.f, pb.n, len(pb.par0), state_names=pb.state_names, par_names=pb.par_names)
+    lo, hi = pb.window
+    eq = continue_equilibrium(sysm, pb.x0, pb.par0, pb.free,
+                              ContinuationOptions(ds=0.01, ds_max=0.05, max_steps=500, p_min=lo, p_max=hi))
+    hb = next(sp for sp in eq.special_points if sp.type.value == "HB")
+    fam = continue_periodic(sysm, hb, pb.free, PeriodicOptions(ntst=pb.periodic["NTST"], ncol=4, ds=0.01,
+                                                               ds_max=0.1, max_steps=400, p_min=lo, p_max=hi),
+                            par=pb.par0)
+    return sysm, next(q for q in fam.special_points if q.type.value == typ)
