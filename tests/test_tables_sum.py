@@ -18,8 +18,8 @@ from f4bif.model import Aircraft, fast, load_tables
 from f4bif.model.tables import VARIABLES_2D, read_csv, write_table
 from f4bif.units import DEG
 
-from support.model_checks import (assert_jacobians_match_fd, c_harness_error, close, declarative_error,
-                                  f4_definition, mirror_error, pair, states)
+from support.model_checks import (assert_compiled_equals_reference, assert_jacobians_match_fd, c_harness_error,
+                                  declarative_error, f4_definition, mirror_error, pair, states)
 
 SHIPPED = Path(__file__).resolve().parents[1] / "f4bif" / "data" / "f4j"
 PHAT = np.round(np.arange(-0.6, 0.61, 0.2), 10)
@@ -198,10 +198,7 @@ def test_compiled_equals_reference(incset, order, kind):
     fa, ra = pair(incset, order, kind)
     assert fa.compiled() is not None
     X, U = states(fa, np.random.default_rng(order), 40)
-    close(fa.f(X, U), ra.f(X, U), 1e-12)
-    close(fa.jac_x(X, U), ra.jac_x(X, U), 1e-12)
-    close(fa.jac_u(X, U), ra.jac_u(X, U), 1e-12)
-    close(fa.f(X.astype(complex), U), ra.f(X, U), 1e-12)
+    assert_compiled_equals_reference(fa, ra, X, U)
 
 
 @pytest.mark.skipif(not fast.AVAILABLE, reason="numba is not installed")

@@ -110,3 +110,11 @@ def declarative_error(definition: dict, tables, tmp_path, X_of) -> float:
         f1 = model.rhs(x, model.controls(dict(zip(CONTROL_NAMES, u))), None, order=8)
         err.append(np.max(np.abs(f1 - f0) / np.maximum(np.abs(f0), 1e-3 * np.abs(f0).max())))
     return float(max(err))
+
+
+def assert_compiled_equals_reference(fa, ra, X, U, rtol: float = 1e-12) -> None:
+    """f, jac_x, jac_u and complex f of the compiled aircraft `fa` equal the numpy reference `ra` to rtol."""
+    close(fa.f(X, U), ra.f(X, U), rtol)
+    close(fa.jac_x(X, U), ra.jac_x(X, U), rtol)
+    close(fa.jac_u(X, U), ra.jac_u(X, U), rtol)
+    close(fa.f(X.astype(complex), U), ra.f(X, U), rtol)
