@@ -1,6 +1,7 @@
 """Eigen data along branches: ordering by continuity, figure-4 indicators, exact sensitivities vs finite differences."""
 
 import numpy as np
+import pytest
 
 from f4bif.continuation.eigen import (eig_normalised, eigen_sensitivities, figure4_indicators,
                                       left_eigenvectors, track_eigen)
@@ -106,3 +107,22 @@ def test_branch_eigen_data_and_figure4_indicators():
         c = b.eigenvalues[k, b.eigenvalues[k].imag > 1e-12]
         if c.size:
             assert b.extra["lambda_complex_re"][k] == c[np.argmin(np.abs(c.real))].real
+
+
+def test_assignment_is_minimum_cost():
+    """The assignment that orders eigenvalues along a branch has the least cost of all assignments (scipy's
+    `linear_sum_assignment` as the oracle), including costs with ties and zeros."""
+    from scipy.optimize import linear_sum_assignment
+
+    from f4bif.continuation.eigen import _assignment
+
+    rng = np.random.default_rng(3)
+    for trial in range(400):
+        n = int(rng.integers(1, 11))
+        c = rng.uniform(0.0, 3.0, (n, n))
+        if trial % 4 == 0:
+            c = np.round(c)
+        col = _assignment(c)
+        r, ref = linear_sum_assignment(c)
+        assert sorted(col.tolist()) == list(range(n))
+        assert c[np.arange(n), col].sum() == pytest.approx(c[r, ref].sum(), abs=1e-12)

@@ -95,3 +95,42 @@ def test_2d_interpolates_and_complex_step(kind):
     with pytest.raises(OutOfTableRange) as e:
         g(0.0, 0.6)
     assert e.value.variable == "beta"
+
+
+@pytest.mark.parametrize("kind", ["cubic", "pchip"])
+def test_coefficients_match_scipy_on_random_grids(kind):
+    """The numpy natural spline and PCHIP give scipy's pieces on uneven grids, with trailing dimensions and
+    with flat stretches and sign changes (the PCHIP slope limiter's cases)."""
+    from f4bif.model.interp import pp_coefficients
+
+    rng = np.random.default_rng(7)
+    worst = 0.0
+    for trial in range(120):
+        x = np.unique(np.round(np.sort(rng.uniform(-2.0, 5.0, rng.integers(3, 30))), 3))
+        if x.size < 3:
+            continue
+        y = rng.normal(size=(x.size,) + tuple(rng.integers(1, 4, rng.integers(0, 3))))
+        if trial % 3 == 0:
+            y = np.round(y, 1)
+            y[rng.integers(0, x.size, 3)] = 0.0
+        ref = (CubicSpline(x, y, axis=0, bc_type="natural") if kind == "cubic"
+               else PchipInterpolator(x, y, axis=0)).c
+        got = pp_coefficients(x, y, kind)
+        assert got.shape == ref.shape
+        worst = max(worst, float(np.max(np.abs(got - ref)) / max(1.0, float(np.max(np.abs(ref))))))
+    assert worst < 1e-11, worst
+
+
+def test_model_start_does_not_import_scipy_interpolate():
+    """Building the F-4's coefficient pieces and evaluating f leaves scipy.interpolate (and the scipy.optimize
+    it imports) unloaded: they cost about half a second of every `f4bif continue`."""
+    import subprocess
+    import sys
+
+    code = ("import sys, numpy as np\n"
+            "from f4bif.model import Aircraft\n"
+            "ac = Aircraft.from_config(order=8)\n"
+            "ac.f(ac.trim(np.array([-0.035, 0.0, 0.0, 60000.0, 0.0])), np.array([-0.035, 0.0, 0.0, 60000.0, 0.0]))\n"
+            "print(sorted(m for m in ('scipy.interpolate', 'scipy.optimize') if m in sys.modules))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip().splitlines()[-1] == "[]", out.stdout + out.stderr

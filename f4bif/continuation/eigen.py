@@ -26,14 +26,12 @@ def match_order(w_prev: np.ndarray, V_prev: np.ndarray, w: np.ndarray, V: np.nda
                 ) -> tuple[np.ndarray, np.ndarray]:
     """Reorder (w, V) so that column j continues column j of the previous point.
 
-    The assignment minimises |lambda_i - lambda_j| / (1 + |lambda_i|) + (1 - |v_i^H v_j|) (Hungarian
-    algorithm); each eigenvector's phase is then turned so that v_prev^H v is real and positive.
+    The assignment minimises |lambda_i - lambda_j| / (1 + |lambda_i|) + (1 - |v_i^H v_j|) (a minimum-cost
+    assignment); each eigenvector's phase is then turned so that v_prev^H v is real and positive.
     """
     ov = np.abs(V_prev.conj().T @ V)
     dl = np.abs(w_prev[:, None] - w[None, :]) / (1.0 + np.abs(w_prev[:, None]))
-    from scipy.optimize import linear_sum_assignment  # deferred: scipy.optimize is a 0.2 s import
-
-    _, col = linear_sum_assignment(dl + (1.0 - ov))
+    col = _hungarian(dl + (1.0 - ov))
     w, V = w[col], V[:, col]
     d = np.sum(V_prev.conj() * V, axis=0)
     ph = np.where(np.abs(d) > 1e-14, np.abs(d) / np.where(d == 0, 1, d), 1.0)
@@ -51,13 +49,22 @@ def _eig_normalised_batch(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def _assignment(cost: np.ndarray) -> np.ndarray:
     """Column of each row in the minimum-cost assignment: the row minima when they form a permutation
-    (then no other assignment costs less), else the Hungarian algorithm."""
+    (then no other assignment costs less), else `_hungarian`."""
     col = np.argmin(cost, axis=1)
     if len(set(col.tolist())) == col.size:
         return col
-    from scipy.optimize import linear_sum_assignment  # deferred: scipy.optimize is a 0.2 s import
+    return _hungarian(cost)
 
-    return linear_sum_assignment(cost)[1]
+
+def _hungarian(cost: np.ndarray) -> np.ndarray:
+    """Column of each row in the minimum-cost assignment of a square cost matrix (>= 0), by scipy's sparse
+    bipartite matching (LAPJVsp); scipy.optimize's `linear_sum_assignment` solves the same problem but its
+    import costs about 0.5 s of every start-up. Every entry is an edge: 1 is added so that none is zero (a
+    zero would read as a missing edge), which shifts every full matching's cost by n alike."""
+    from scipy.sparse import csr_array
+    from scipy.sparse.csgraph import min_weight_full_bipartite_matching
+
+    return np.asarray(min_weight_full_bipartite_matching(csr_array(np.asarray(cost, float) + 1.0))[1])
 
 
 def track_eigen(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -22,14 +22,72 @@ def _check_breakpoints(x: np.ndarray, name: str) -> None:
         raise ValueError(f"{name}: breakpoints must increase strictly ({x[i]!r} is followed by {x[i + 1]!r})")
 
 
+def _trailing(h: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Interval widths h (m,) shaped to broadcast against y's trailing dimensions."""
+    return h.reshape((-1,) + (1,) * (y.ndim - 1))
+
+
+def _natural_cubic(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Coefficients (4, m, ...) of the natural cubic spline through (x, y) (second derivative 0 at both ends).
+
+    The second derivatives M at the interior breakpoints solve the spline's tridiagonal system
+    h_{i-1} M_{i-1} + 2 (h_{i-1} + h_i) M_i + h_i M_{i+1} = 6 (s_i - s_{i-1}), s_i the chord slopes; the
+    system has at most a few dozen unknowns, so a dense solve is exact to rounding and cheap."""
+    h = np.diff(x)
+    hy = _trailing(h, y)
+    s = np.diff(y, axis=0) / hy
+    n = x.size
+    M = np.zeros_like(y)
+    if n > 2:
+        A = np.zeros((n - 2, n - 2))
+        i = np.arange(n - 2)
+        A[i, i] = 2.0 * (h[:-1] + h[1:])
+        A[i[1:], i[:-1]] = h[1:-1]
+        A[i[:-1], i[1:]] = h[1:-1]
+        rhs = 6.0 * (s[1:] - s[:-1])
+        M[1:-1] = np.linalg.solve(A, rhs.reshape(n - 2, -1)).reshape(rhs.shape)
+    return np.stack([(M[1:] - M[:-1]) / (6.0 * hy), 0.5 * M[:-1],
+                     s - hy * (2.0 * M[:-1] + M[1:]) / 6.0, y[:-1]])
+
+
+def _pchip_end_slope(h0, h1, m0, m1):
+    """The end slope of the monotone cubic: the three-point formula, zero when its sign differs from the end
+    chord's, limited to 3 m0 when the first two chords differ in sign (Fritsch-Carlson / Moler)."""
+    d = ((2.0 * h0 + h1) * m0 - h0 * m1) / (h0 + h1)
+    d = np.where(np.sign(d) != np.sign(m0), 0.0, d)
+    return np.where((np.sign(d) == np.sign(m0)) & (np.sign(m0) != np.sign(m1)) & (np.abs(d) > 3.0 * np.abs(m0)),
+                    3.0 * m0, d)
+
+
+def _pchip(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Coefficients (4, m, ...) of the shape-preserving piecewise cubic Hermite interpolant (PCHIP).
+
+    Interior slopes: the weighted harmonic mean of the neighbouring chord slopes, zero where they differ in
+    sign or either is zero (Fritsch and Butland); end slopes by `_pchip_end_slope`. The same construction as
+    scipy's `PchipInterpolator`, against which the tests check it to rounding."""
+    h = np.diff(x)
+    hy = _trailing(h, y)
+    m = np.diff(y, axis=0) / hy
+    d = np.zeros_like(y)
+    w1 = 2.0 * hy[1:] + hy[:-1]
+    w2 = hy[1:] + 2.0 * hy[:-1]
+    flat = (np.sign(m[1:]) != np.sign(m[:-1])) | (m[1:] == 0.0) | (m[:-1] == 0.0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        hm = (w1 + w2) / (w1 / m[:-1] + w2 / m[1:])
+    d[1:-1] = np.where(flat, 0.0, hm)
+    d[0] = _pchip_end_slope(hy[0], hy[1], m[0], m[1])
+    d[-1] = _pchip_end_slope(hy[-1], hy[-2], m[-1], m[-2])
+    return np.stack([(d[:-1] + d[1:] - 2.0 * m) / hy ** 2, (3.0 * m - 2.0 * d[:-1] - d[1:]) / hy, d[:-1], y[:-1]])
+
+
 def pp_coefficients(x: np.ndarray, y: np.ndarray, kind: str) -> np.ndarray:
     """Piecewise-polynomial coefficients c[k, i, ...] (highest power first) on [x_i, x_{i+1}].
 
     On interval i the value is sum_k c[k, i] (t - x_i)^(K-1-k), as scipy's `PPoly`. `y` may carry
-    trailing dimensions (several tables on one grid).
+    trailing dimensions (several tables on one grid). The natural cubic and PCHIP pieces are built here with
+    numpy (scipy.interpolate, with the scipy.optimize it imports, costs about 0.5 s at every start-up); Akima
+    comes from scipy.
     """
-    from scipy.interpolate import Akima1DInterpolator, CubicSpline, PchipInterpolator  # deferred: 0.5 s import
-
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
     if kind in ("cubic", "pchip", "akima") and x.size < 3:   # through two points: the straight line
@@ -37,13 +95,15 @@ def pp_coefficients(x: np.ndarray, y: np.ndarray, kind: str) -> np.ndarray:
     if kind == "akima" and x.size < 5:      # Akima's slopes need five points: the natural spline instead
         kind = "cubic"
     if kind == "cubic":
-        return np.asarray(CubicSpline(x, y, axis=0, bc_type="natural").c)
+        return _natural_cubic(x, y)
     if kind == "linear":
-        slope = np.diff(y, axis=0) / np.diff(x).reshape((-1,) + (1,) * (y.ndim - 1))
+        slope = np.diff(y, axis=0) / _trailing(np.diff(x), y)
         return np.stack([slope, y[:-1]])
     if kind == "pchip":
-        return np.asarray(PchipInterpolator(x, y, axis=0).c)
+        return _pchip(x, y)
     if kind == "akima":
+        from scipy.interpolate import Akima1DInterpolator  # deferred: 0.5 s import
+
         return np.asarray(Akima1DInterpolator(x, y, axis=0).c)
     raise ValueError(f"interpolation kind {kind!r} is not one of {list(KINDS)}")
 
