@@ -3,6 +3,7 @@ double well, the CLI's bad-input lines, checkpoints and resume, and bit-for-bit 
 
 from __future__ import annotations
 
+import json
 import math
 import os
 
@@ -248,3 +249,53 @@ def test_same_result_bit_for_bit_on_two_dask_workers(well_case):
     for k, v in here.measures.as_dict().items():
         w = getattr(dask.measures, k)
         assert (np.array_equal(v, w, equal_nan=True) if v.dtype != object else list(v) == list(w)), k
+
+
+# ------------------------------------------------------------------ samples on the line through two attractors
+SEGMENT = "  segment: {from: right, to: L, s: [-0.25, 1.25, 6], offset: {q: [-5, 5, 3]}}\n"
+
+
+def test_segment_samples_are_the_plane_through_both_states():
+    from f4bif.basins.samples import segment_samples
+    X0, shape, coords = segment_samples([1.0, 0.0], [-1.0, 0.5], ("alpha", "q"), (0.0, 1.0, 3), {"q": (-0.1, 0.1, 2)})
+    assert shape == (3, 2) and X0.shape == (6, 2)
+    assert np.allclose(X0[:, 0], [1, 1, 0, 0, -1, -1]) and np.allclose(X0[:, 1], [-0.1, 0.1, 0.15, 0.35, 0.4, 0.6])
+    assert np.allclose(coords, [[0, -0.1], [0, 0.1], [0.5, -0.1], [0.5, 0.1], [1, -0.1], [1, 0.1]])
+    X1, shape1, c1 = segment_samples([1.0, 0.0], [-1.0, 0.5], ("alpha", "q"), (0.0, 1.0, 3))
+    assert shape1 == (3,) and np.allclose(X1, [[1, 0], [0, 0.25], [-1, 0.5]]) and c1.shape == (3, 1)
+
+
+def test_run_basins_on_the_segment_between_two_attractors(well_case):
+    from f4bif.io.case import load_case
+    from f4bif.runs.basins import basin_plot_data, run_basins
+    p = well_case()
+    p.write_text(p.read_text().replace("  grid: {alpha: [-80, 80, 8], q: [-2, 2, 3]}\n", SEGMENT))
+    out = run_basins(load_case(p))
+    s = np.linspace(-0.25, 1.25, 6)
+    assert out.shape == (6, 3) and out.coords.shape == (18, 2)
+    assert np.allclose(out.x0[:, 0], np.repeat(1.0 - 2.0 * s, 3))            # alpha from +1 rad to -1 rad
+    assert np.allclose(out.coords[:, 1], np.tile([-5.0, 0.0, 5.0], 6))     # q offset in deg/s
+    g = out.labels.code.reshape(6, 3)
+    assert all(out.labels.names[g[i, j]] == ("right" if s[i] < 0.5 else "L") for i in range(6) for j in range(3))
+    data = basin_plot_data(out)
+    marks = {m["label"]: m["points"][0] for m in data["marks"]}
+    assert np.allclose(marks["right"], [0.0, 0.0]) and np.allclose(marks["L"], [1.0, 0.0])
+    assert data["axes"][0].startswith("s (0: right, 1: L)")
+    b = read_results(out.h5_path).extra["basins"]
+    seg = b["@attrs"]["segment"]
+    assert b["@attrs"]["mode"] == "segment" and (json.loads(seg) if isinstance(seg, str) else list(seg)) == ["right", "L"]
+    assert b["coordinates"]["values"].shape == (18, 2) and os.path.isfile(out.plot_paths[0])
+
+
+@pytest.mark.parametrize("seg, needle", [
+    ("  segment: {from: right, to: nowhere, s: [0, 1, 3]}\n", "basins.segment.to"),
+    ("  segment: {from: right, to: right, s: [0, 1, 3]}\n", "must differ"),
+    ("  segment: {from: right, to: L, s: [1, 0, 3]}\n", "lo < hi"),
+    ("  segment: {from: right, to: L, s: [0, 1, 3], offset: {q: [0, 1, 2], alpha: [0, 1, 2]}}\n", "one state"),
+])
+def test_bad_segment_is_one_line_and_exit_2(well_case, seg, needle, run_cli, tmp_path):
+    p = well_case()
+    p.write_text(p.read_text().replace("  grid: {alpha: [-80, 80, 8], q: [-2, 2, 3]}\n", seg))
+    r = run_cli(["basins", str(p)], tmp_path)
+    assert r.exit_code == 2 and needle in r.output and len(r.output.strip().splitlines()) == 1, r.output
+    assert not (tmp_path / "well.h5").exists()

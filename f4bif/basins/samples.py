@@ -48,3 +48,30 @@ def sobol_samples(x_ref, state_names: Sequence[str], box: Mapping[str, tuple[flo
     for j, k in enumerate(box):
         X0[:, names.index(k)] = lo[j] + u[:, j] * (hi[j] - lo[j])
     return X0, (int(n),)
+
+
+def segment_samples(x_from, x_to, state_names: Sequence[str], s_axis: tuple[float, float, int],
+                    offset: Mapping[str, tuple[float, float, int]] | None = None):
+    """(X0 (N, n), shape, coords (N, 1 or 2)): points of the straight line through two states,
+    x_from + s (x_to - x_from) for s on a regular grid (s = 0 at x_from, 1 at x_to), and with `offset`
+    (one state: (lo, hi, points), internal units) that state shifted by each offset from every point of the
+    line: the plane through both states and that state's direction. C order, the offset varying fastest;
+    coords holds (s, offset) of every sample. A bad axis raises `DataError`."""
+    offset = dict(offset or {})
+    x_from, x_to = np.asarray(x_from, float), np.asarray(x_to, float)
+    lo, hi, m = s_axis
+    if not hi > lo or int(m) < 1:
+        raise DataError(f"needs lo < hi and at least one point (got {lo:g}, {hi:g}, {m})", key="s")
+    if len(offset) > 1:
+        raise DataError(f"takes at most one state (got {', '.join(offset)})", key="offset")
+    _check_axes(state_names, offset)
+    s = np.linspace(lo, hi, int(m))
+    line = x_from[None, :] + s[:, None] * (x_to - x_from)[None, :]
+    if not offset:
+        return line, (int(m),), s[:, None]
+    (k, (olo, ohi, om)), = offset.items()
+    d = np.linspace(olo, ohi, int(om))
+    X0 = np.repeat(line, d.size, axis=0)
+    X0[:, list(state_names).index(k)] += np.tile(d, s.size)
+    coords = np.column_stack([np.repeat(s, d.size), np.tile(d, s.size)])
+    return X0, (int(m), int(om)), coords

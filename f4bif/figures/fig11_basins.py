@@ -1,7 +1,7 @@
 """Figure 11 (beyond the paper): basins of the new high-alpha branch and the steep spin of the scheduled
-F-4 in the alpha-p slice through the high-alpha equilibrium (cases/fig10_basins.yaml). The paper could
-not compute this (§6); the fractions are reported, not judged. 90 trajectories of 25 s: about 8-20 s on
-one core."""
+F-4 in the plane through both: the line from the high-alpha equilibrium to the steep spin in all states, and p
+offset from it (cases/fig10_basins.yaml). The paper could not compute this (§6); the fractions are reported,
+not judged. 91 trajectories of 60 s: a few seconds on one core."""
 
 from __future__ import annotations
 
@@ -24,7 +24,7 @@ def run(results_dir: pathlib.Path) -> list[ReportRow]:
     rows = []
     for i, (name, f) in enumerate(fr.items()):
         a = known.get(name)
-        what = (f"share of the alpha-p slice ending on {name}" + (
+        what = (f"share of the plane through A and C ending on {name}" + (
             f" ({'stable' if a.stable else 'unstable'} {a.kind})" if a is not None else ""))
         rows.append(ReportRow(f"B{i + 1}", what, "not computed in the paper (§6)", f"{f:.1%}", "", None,
                               dt if i == 0 else None,

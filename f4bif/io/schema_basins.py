@@ -29,6 +29,15 @@ BASINS = Mapping({
     "sobol": Mapping({"n": Scalar(int, min=1, required=True), "seed": Scalar(int, min=0, default=0),
                       "box": Mapping(values=List(_NUM(), min_len=2, max_len=2), keys=STATE_NAMES,
                                      required=True)}),
+    "segment": Mapping({
+        "from": Scalar(str, required=True, doc="label of the attractor at s = 0"),
+        "to": Scalar(str, required=True, doc="label of the attractor at s = 1"),
+        "s": List(_NUM(), min_len=3, max_len=3, required=True,
+                  doc="[lo, hi, points] along the line from `from` (s = 0) to `to` (s = 1)"),
+        "offset": Mapping(values=List(_NUM(), min_len=3, max_len=3), keys=STATE_NAMES,
+                          doc="one state shifted by [lo, hi, points] (display units) from every point of the "
+                              "line: the plane through both attractors"),
+    }),
     "reference": Mapping({
         "attractor": Scalar(str, doc="label of the attractor whose state fills the other states "
                                      "(default: the first)"),
@@ -54,7 +63,7 @@ BASINS = Mapping({
     "scheduler": Scalar(str, doc="address of a running Dask scheduler (tcp://host:8786)"),
     "workers": Scalar(int, min=1, doc="local Dask worker processes (default: run in this process)"),
     "plot": Mapping({"file": Scalar(str), "title": Scalar(str)}, default={}),
-}, one_of=[("grid", "sobol")], default=None)
+}, one_of=[("grid", "sobol", "segment")], default=None)
 
 _RATES = ("p", "q", "r")
 
@@ -75,8 +84,9 @@ class AttractorRef:
 class BasinsSection:
     """`basins`: samples, attractors and run settings in internal units."""
 
-    mode: str                                       # grid | sobol
-    axes: dict[str, tuple]                          # grid: state -> (lo, hi, n); sobol: state -> (lo, hi)
+    mode: str                                       # grid | sobol | segment
+    axes: dict[str, tuple]                          # grid: state -> (lo, hi, n); sobol: state -> (lo, hi);
+                                                    # segment: "s" -> (lo, hi, n), then the offset state
     n_sobol: int
     seed: int
     reference_attractor: str | None
@@ -94,6 +104,7 @@ class BasinsSection:
     scheduler: str | None
     workers: int | None
     plot: dict = field(default_factory=dict)
+    segment: tuple[str, str] | None = None          # segment: the labels of the attractors at s = 0 and 1
 
 
 def state_scale(name: str, sc: dict) -> float:
@@ -120,6 +131,26 @@ def convert(value: dict, settings: dict, ctx) -> BasinsSection:
                 raise ctx.error(f"basins.grid.{k}", "needs at least one point", ax)
             if not ax[1] > ax[0]:
                 raise ctx.error(f"basins.grid.{k}", "needs lo < hi", ax)
+            axes[k] = (conv(k, ax[0]), conv(k, ax[1]), int(ax[2]))
+        n_sobol, seed = 0, 0
+    elif "segment" in value:
+        mode, seg = "segment", value["segment"]
+        lo, hi, m = seg["s"]
+        if m != int(m) or int(m) < 1:
+            raise ctx.error("basins.segment.s", "needs [lo, hi, points] with at least one point", seg["s"])
+        if not hi > lo:
+            raise ctx.error("basins.segment.s", "needs lo < hi", seg["s"])
+        if seg["from"] == seg["to"]:
+            raise ctx.error("basins.segment.to", "must differ from basins.segment.from", seg["to"])
+        axes["s"] = (float(lo), float(hi), int(m))
+        off = seg.get("offset") or {}
+        if len(off) > 1:
+            raise ctx.error("basins.segment.offset", f"takes one state, has {len(off)}", sorted(off))
+        for k, ax in off.items():
+            if ax[2] != int(ax[2]) or int(ax[2]) < 1:
+                raise ctx.error(f"basins.segment.offset.{k}", "needs [lo, hi, points] with at least one point", ax)
+            if not ax[1] > ax[0]:
+                raise ctx.error(f"basins.segment.offset.{k}", "needs lo < hi", ax)
             axes[k] = (conv(k, ax[0]), conv(k, ax[1]), int(ax[2]))
         n_sobol, seed = 0, 0
     else:
@@ -155,4 +186,5 @@ def convert(value: dict, settings: dict, ctx) -> BasinsSection:
         batch=batch, tol=value["tol"], period_tol=value["period_tol"],
         scale={k: state_scale(k, value["scale"]) for k in STATE_NAMES}, feedback=feedback,
         chunk=value["chunk"], scheduler=value.get("scheduler"), workers=value.get("workers"),
-        plot=dict(value.get("plot") or {}))
+        plot=dict(value.get("plot") or {}),
+        segment=(value["segment"]["from"], value["segment"]["to"]) if mode == "segment" else None)

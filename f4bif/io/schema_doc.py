@@ -63,6 +63,8 @@ MEANINGS: dict[str, str] = {
     "basins.sobol": "quasi-random (Sobol) samples in a box of states instead of a grid",
     "basins.sobol.n": "number of samples", "basins.sobol.seed": "seed of the scrambled Sobol sequence",
     "basins.sobol.box": "the box: state -> [lo, hi] (display units)", "basins.sobol.box.<name>": "[lo, hi] of one state",
+    "basins.segment": "samples in the plane through two attractors instead of a grid",
+    "basins.segment.offset.<name>": "[lo, hi, points] of the offset of that state (display units)",
     "basins.reference": "where the states off the slice come from",
     "basins.attractors": "the attractors trajectories are matched to (equilibria and periodic orbits of result files)",
     "basins.t_end": "length of each trajectory", "basins.sample_rate": "samples per second kept for the judgement",

@@ -20,7 +20,7 @@ from f4bif.basins.classify import (
     assign_labels,
     measure_chunk,
 )
-from f4bif.basins.samples import grid_samples, sobol_samples
+from f4bif.basins.samples import grid_samples, segment_samples, sobol_samples
 from f4bif.basins.scaleout import Cluster, map_chunks
 from f4bif.errors import CaseError, DataError
 from f4bif.facts import CONTROL_NAMES
@@ -58,6 +58,10 @@ class BasinsResult(ShortRepr):
     runtime_s: float = 0.0
     chunks_resumed: int = 0
     where: str = ""
+    coords: np.ndarray | None = None     # segment samples: (N, 1 or 2) of (s, offset in display units)
+    coord_names: tuple[str, ...] = ()    # their axis labels
+    segment_ends: np.ndarray | None = None   # segment samples: (2, n) the states at s = 0 and s = 1
+    segment_scale: np.ndarray | None = None  # (n,) the distance unit of each state (basins.scale)
 
     @property
     def fractions(self) -> dict[str, float]:
@@ -201,15 +205,48 @@ def reference_state(case: Case, names, attractors: list[Attractor]) -> np.ndarra
     return build.set_states(names, sec.reference_state, x, "basins.reference.state", case)
 
 
-def samples(case: Case, names, x_ref) -> tuple[np.ndarray, tuple[int, ...]]:
+def _segment_ends(case: Case, attractors: list[Attractor]) -> tuple[Attractor, Attractor]:
+    """The attractors at s = 0 and s = 1 of a `segment` section."""
+    ends = []
+    for key, label in zip(("from", "to"), case.basins.segment):
+        hits = [a for a in attractors if a.label == label]
+        if not hits:
+            raise CaseError(f"no attractor labelled {label!r}; have {', '.join(a.label for a in attractors) or 'none'}",
+                            file=case.path, key=f"basins.segment.{key}")
+        ends.append(hits[0])
+    return ends[0], ends[1]
+
+
+def samples(case: Case, names, x_ref, attractors: list[Attractor] = ()):
+    """(X0, shape, coords): the initial conditions of the case's `basins` section; coords (N, k) are the
+    samples' (s, offset) for a segment, else None."""
     sec = case.basins
+    key = {"grid": "basins.grid", "sobol": "basins.sobol.box", "segment": "basins.segment"}[sec.mode]
     try:
         if sec.mode == "grid":
-            return grid_samples(x_ref, names, sec.axes)
-        return sobol_samples(x_ref, names, sec.axes, sec.n_sobol, sec.seed)
+            return (*grid_samples(x_ref, names, sec.axes), None)
+        if sec.mode == "segment":
+            a, b = _segment_ends(case, list(attractors))
+            offset = {k: v for k, v in sec.axes.items() if k != "s"}
+            X0, shape, coords = segment_samples(a.state, b.state, names, sec.axes["s"], offset)
+            if offset:
+                (k,) = offset
+                coords[:, 1] = units.to_display(k, coords[:, 1])
+            return X0, shape, coords
+        return (*sobol_samples(x_ref, names, sec.axes, sec.n_sobol, sec.seed), None)
     except DataError as err:
-        raise CaseError.wrap(err, file=case.path, prefix="basins.grid" if sec.mode == "grid" else "basins.sobol.box") \
-            from None
+        raise CaseError.wrap(err, file=case.path, prefix=key) from None
+
+
+def _coord_names(sec) -> tuple[str, ...]:
+    """Axis labels of segment samples: s with the two ends, then the offset state."""
+    if sec.mode != "segment":
+        return ()
+    a, b = sec.segment
+    out = [f"s (0: {a}, 1: {b})"]
+    out += [f"{k} offset [{units.display_unit(k)}]" if units.display_unit(k) else f"{k} offset"
+            for k in sec.axes if k != "s"]
+    return tuple(out)
 
 
 def _run_key(case: Case, settings, x0, attractors, chunk: int) -> str:
@@ -258,7 +295,7 @@ def run_basins(case: Case, *, output: str | None = None, plots: bool = True, sch
     g = _vector_field(ac, schedules, u0)
     attractors = attractors_of(case, ac, g)
     x_ref = reference_state(case, names, attractors)
-    X0, shape = samples(case, names, x_ref)
+    X0, shape, coords = samples(case, names, x_ref, attractors)
     try:
         settings = BasinSettings(t_span=(0.0, sec.t_end), scale=tuple(sec.scale.get(n, 1.0) for n in names),
                                  tail=sec.tail, sample_rate=sec.sample_rate, tol=sec.tol,
@@ -295,7 +332,9 @@ def run_basins(case: Case, *, output: str | None = None, plots: bool = True, sch
     labels = assign_labels(measures, attractors, settings)
     runtime = time.perf_counter() - t_start
     out = BasinsResult(labels, measures, X0, shape, tuple(sec.axes), attractors, names, None, [], runtime,
-                       len(done), cluster.describe())
+                       len(done), cluster.describe(), coords, _coord_names(sec),
+                       np.array([a.state for a in _segment_ends(case, attractors)]) if coords is not None else None,
+                       np.asarray(settings.scale, float))
     if not write:
         ckpt.remove()
         return out
@@ -344,7 +383,7 @@ def basins_group(r: BasinsResult, settings: BasinSettings, sec) -> dict:
         "stop_variable": np.asarray(m.stop_variable, dtype=object),
         "fractions": (np.array([L.fractions()[n] for n in L.names]), "fraction of the samples, per label_names"),
         "attractors": {},
-        "@attrs": {"mode": sec.mode, "shape": list(r.shape), "axes": list(r.axes), "n": r.n,
+        "@attrs": {"mode": sec.mode, "segment": list(sec.segment or ()), "shape": list(r.shape), "axes": list(r.axes), "n": r.n,
                    "fractions": L.fractions(), "where": r.where, "chunks_resumed": r.chunks_resumed,
                    "settings": {"t_span": list(settings.t_span), "tail": settings.tail,
                                 "sample_rate": settings.sample_rate, "tol": settings.tol,
@@ -352,6 +391,9 @@ def basins_group(r: BasinsResult, settings: BasinSettings, sec) -> dict:
                                 "scale": {n: float(units.to_display(n, s)) for n, s in zip(names, settings.scale)},
                                 "batch": dict(settings.batch)}},
     }
+    if r.coords is not None:
+        g["coordinates"] = {"values": (np.asarray(r.coords, float), "s along the segment, then the offset "
+                                       "(display units)"), "@attrs": {"order": list(r.coord_names)}}
     for i, a in enumerate(r.attractors):
         g["attractors"][f"{i:02d}"] = {
             "points": (_disp(names, a.points), "display units of each state"),
@@ -360,23 +402,47 @@ def basins_group(r: BasinsResult, settings: BasinSettings, sec) -> dict:
     return g
 
 
+def _segment_coords(r: BasinsResult, pts: np.ndarray) -> np.ndarray:
+    """(s, offset) of states pts (P, n) (internal units) in the segment's coordinates: s the projection on the
+    line in the basins' distance units (`basins.scale`), the offset that state's departure from the line
+    (display units)."""
+    a, b = r.segment_ends
+    d = (b - a) / r.segment_scale
+    s = ((pts - a) / r.segment_scale) @ d / (d @ d)
+    out = [s]
+    if r.coords.shape[1] > 1:
+        k = next(n for n in r.axes if n != "s")
+        j = list(r.state_names).index(k)
+        out.append(units.to_display(k, pts[:, j] - (a[j] + s * (b[j] - a[j]))))
+    return np.column_stack(out)
+
+
 def basin_plot_data(r: BasinsResult) -> dict:
     """What `save_basin_map` draws, in display units."""
     names = list(r.state_names)
-    axes = list(r.axes)[:2]
-    if len(axes) == 1:
-        axes = axes + [axes[0]]
-    cols = [names.index(a) for a in axes]
-    x0 = _disp(r.state_names, r.x0)
+    segment = r.coords is not None
+    if segment:
+        axes = list(r.coord_names)
+        xy = np.asarray(r.coords, float)
+        if xy.shape[1] == 1:
+            axes, xy = axes + axes, np.column_stack([xy[:, 0], xy[:, 0]])
+        place = lambda pts: (_segment_coords(r, pts) if r.coords.shape[1] > 1  # noqa: E731
+                             else np.repeat(_segment_coords(r, pts), 2, axis=1))
+    else:
+        axes = list(r.axes)[:2]
+        if len(axes) == 1:
+            axes = axes + [axes[0]]
+        cols = [names.index(a) for a in axes]
+        xy = _disp(r.state_names, r.x0)[:, cols]
+        place = lambda pts: _disp(r.state_names, pts)[:, cols]  # noqa: E731
     marks = []
     for c, (name, kind) in enumerate(zip(r.labels.names, r.labels.kinds)):
         att = next((a for a in r.attractors if a.label == name), None)
         if att is not None:
-            pts = _disp(r.state_names, att.points)[:, cols]
-            marks.append({"label": name, "kind": kind, "stable": att.stable, "points": pts})
+            marks.append({"label": name, "kind": kind, "stable": att.stable, "points": place(att.points)})
         elif kind in ("new point", "new cycle"):
             marks.append({"label": name, "kind": kind, "stable": True,
-                          "points": _disp(r.state_names, r.labels.centres[c:c + 1])[:, cols]})
-    return {"axes": axes, "grid": r.shape if len(r.shape) == 2 else None, "xy": x0[:, cols],
+                          "points": place(r.labels.centres[c:c + 1])})
+    return {"axes": axes, "grid": r.shape if len(r.shape) == 2 else None, "xy": xy,
             "code": r.labels.code, "names": list(r.labels.names), "kinds": list(r.labels.kinds),
             "fractions": r.labels.fractions(), "marks": marks}
