@@ -8,6 +8,7 @@ import pytest
 
 from f4bif.figures import fig9_time_history as fig9
 from f4bif.io.hdf5 import read_results
+from f4bif.io.schedule_files import read_schedule
 from f4bif.simulate.metrics import departure, transition
 from f4bif.simulate.store import read_simulation
 
@@ -95,13 +96,25 @@ def test_baseline_departs_in_a_roll_oscillation(fig9_run):
     assert dep.p_max > 100 * DEG and rows["T8d"].passed
 
 
-@pytest.mark.xfail(strict=True, reason="reconstruction: the pitch-up overshoots the high-alpha trim by 11.1 deg "
-                   "(measured; peak alpha 58.5 deg over a final 47.4 deg), the paper's is negligible: the nose "
-                   "rises during the transition (theta 31 deg at alpha 40 deg, 4.9 deg at the trim) and the "
-                   "pitch-rate feedback engaged after it slows the nose-down rotation (7.6 deg without it)")
 def test_overshoot_is_negligible(fig9_run):
-    _, sched, _, _, _, _ = fig9_run
+    _, sched, _, _, _, rows = fig9_run
     assert np.degrees(transition(sched, alpha_min=40 * DEG).overshoot) <= fig9.OVERSHOOT_TOL_DEG
+    assert rows["T8b"].passed
+
+
+def test_hand_over_above_the_schedule_end(fig9_run):
+    d, sched, _, _, _, rows = fig9_run
+    # the alpha law engages once, where alpha passes the schedule's end, and stays on (no chattering)
+    ev = [e for e in sched.events if e.name == "feedback[1]"]
+    assert [e.kind for e in ev] == ["engage"]
+    end = read_schedule(d / "fig7_tailor_schedule.csv")
+    assert np.degrees(ev[0].value) == pytest.approx(np.degrees(end.end), abs=1e-6)
+    assert "alpha -> delta_tv engaged" in rows["T8b"].note
+    # at the final trim the nozzle is the schedule's end value plus -1 deg per deg of alpha beyond it
+    # (q is zero there), as the case's law says
+    a, q = sched.state("alpha")[-1], sched.state("q")[-1]
+    expect = float(end.value(end.end)) - 1.0 * (a - end.end) - 0.5 * q
+    assert sched.control("delta_tv")[-1] == pytest.approx(expect, abs=1e-6)
 
 
 @pytest.mark.xfail(strict=True, reason="reconstruction: the baseline's wing rock departs (T8d) but does not settle "

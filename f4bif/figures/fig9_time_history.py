@@ -51,7 +51,7 @@ def run_pair(results_dir: pathlib.Path, plots: bool = True):
 
 def save_plots(results_dir: pathlib.Path, sched, base) -> list[str]:
     d = pathlib.Path(results_dir)
-    runs = [("delta_tv scheduled + q feedback", sched), ("baseline (no schedule)", base)]
+    runs = [("delta_tv scheduled + hand-over above 42 deg + q feedback", sched), ("baseline (no schedule)", base)]
     paths = [save_time_history(str(d / f"{NAME}.png"), runs, SERIES,
                                title="delta_stab -2 -> -18 deg with an aileron pulse")]
     for res_name, run, label in (("fig8_scheduled.h5", sched, runs[0][0]), ("fig1_baseline.h5", base, runs[1][0])):
@@ -66,15 +66,28 @@ def save_plots(results_dir: pathlib.Path, sched, base) -> list[str]:
 
 
 def feedback_note(sched) -> str:
-    """When the scheduled run's feedback engaged, measured from its events: after the transition means once
-    alpha has reached ALPHA_MIN_DEG (the paper's "symmetric flight at alpha >= 40 deg")."""
+    """When the scheduled run's feedback laws engaged, measured from its events: the pitch-rate law (the
+    case's first, feedback[0]) after the transition means once alpha has reached ALPHA_MIN_DEG (the paper's
+    "symmetric flight at alpha >= 40 deg"); the others (the hand-over above the schedule's end) by their
+    first engagement and, for a law that is not latched, how often it switched off again."""
     ev = [e for e in sched.events if e.kind == "engage"]
     if not ev:
         return "feedback never engaged"
-    t = ev[0].t
-    a = float(units.to_display("alpha", np.interp(t, sched.t, sched.state("alpha"))))
-    when = "after the transition" if a >= ALPHA_MIN_DEG - 0.05 else f"before alpha reached {ALPHA_MIN_DEG:g} deg"
-    return f"q -> delta_tv feedback engaged at t = {t:.1f} s, alpha {a:.1f} deg ({when})"
+    alpha_at = lambda t: float(units.to_display("alpha", np.interp(t, sched.t, sched.state("alpha"))))  # noqa: E731
+    parts = []
+    q_ev = [e for e in ev if e.name == "feedback[0]"]
+    if q_ev:
+        t = q_ev[0].t
+        a = alpha_at(t)
+        when = "after the transition" if a >= ALPHA_MIN_DEG - 0.05 else f"before alpha reached {ALPHA_MIN_DEG:g} deg"
+        parts.append(f"q -> delta_tv feedback engaged at t = {t:.1f} s, alpha {a:.1f} deg ({when})")
+    for name in dict.fromkeys(e.name for e in ev if e.name != "feedback[0]"):
+        first = next(e for e in ev if e.name == name)
+        law = first.message.split(")")[0].split("(")[-1] if "(" in first.message else name
+        off = sum(e.kind == "disengage" and e.name == name for e in sched.events)
+        parts.append(f"{law} engaged at t = {first.t:.1f} s, alpha {alpha_at(first.t):.1f} deg"
+                     + (f", off again {off} time(s)" if off else ""))
+    return "; ".join(parts)
 
 
 def rows_from(sched, base, runtime_s: float | None = None) -> list[ReportRow]:
