@@ -2,6 +2,7 @@
 
 import pathlib
 import shutil
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -9,6 +10,7 @@ import pytest
 from f4bif.figures import fig9_time_history as fig9
 from f4bif.io.hdf5 import read_results
 from f4bif.io.schedule_files import read_schedule
+from f4bif.results import Branch
 from f4bif.simulate.metrics import departure, transition
 from f4bif.simulate.store import read_simulation
 
@@ -117,9 +119,26 @@ def test_hand_over_above_the_schedule_end(fig9_run):
     assert sched.control("delta_tv")[-1] == pytest.approx(expect, abs=1e-6)
 
 
+def test_branch_alpha_at_interpolates_the_stable_high_alpha_points(tmp_path, monkeypatch):
+    names = ("V", "beta", "p", "alpha", "q", "r", "phi", "theta")
+    alpha = np.radians([20.0, 42.0, 45.0, 48.0])
+    states = np.zeros((4, 8))
+    states[:, 3] = alpha
+    b = Branch(id="0", parameter_name="delta_stab", state_names=names,
+               parameter=np.radians([-8.0, -8.0, -14.0, -20.0]), states=states, arclength=np.arange(4.0),
+               stable=np.array([True, False, True, True]))
+    f = tmp_path / "eq.h5"
+    f.write_bytes(b"")
+    monkeypatch.setattr(fig9, "read_results", lambda path: SimpleNamespace(branches=[b]))
+    assert fig9.branch_alpha_at(f, np.radians(-17.0)) == pytest.approx(46.5)
+    assert fig9.branch_alpha_at(f, np.radians(-10.0)) is None       # between an unstable and a stable point
+    assert fig9.branch_alpha_at(tmp_path / "missing.h5", np.radians(-17.0)) is None
+
+
 @pytest.mark.xfail(strict=True, reason="reconstruction: the baseline's wing rock departs (T8d) but does not settle "
                    "into a spin at alpha >= 30 deg within the run (measured: mean |r| 4.3 deg/s over the last "
                    "10 s of 408 s, alpha about 23 deg; the spin-region tables)")
 def test_baseline_ends_in_a_spin(fig9_run):
     _, _, base, _, _, _ = fig9_run
     assert departure(base).spin
+

@@ -127,7 +127,31 @@ def rows_from(sched, base, runtime_s: float | None = None) -> list[ReportRow]:
     return rows
 
 
+def branch_alpha_at(equilibria: pathlib.Path, delta_stab: float) -> float | None:
+    """alpha (deg) of the stable equilibria above ALPHA_MIN_DEG at `delta_stab` (internal units) in a result
+    file (fig. 8's scheduled system), linear between the two branch points around it; None if none."""
+    if not pathlib.Path(equilibria).is_file():
+        return None
+    a_min = units.from_display("alpha", ALPHA_MIN_DEG)
+    hits = []
+    for b in read_results(equilibria).branches:
+        if b.kind != "equilibrium" or b.stable is None or "alpha" not in b.state_names:
+            continue
+        a, p = b.states[:, b.state_names.index("alpha")], b.parameter
+        ok = np.asarray(b.stable, bool) & (a >= a_min)
+        for i in np.nonzero(ok[:-1] & ok[1:] & ((p[:-1] - delta_stab) * (p[1:] - delta_stab) <= 0))[0]:
+            w = 0.0 if p[i + 1] == p[i] else (delta_stab - p[i]) / (p[i + 1] - p[i])
+            hits.append(float(units.to_display("alpha", a[i] + w * (a[i + 1] - a[i]))))
+    return hits[0] if hits else None
+
+
 def run(results_dir: pathlib.Path) -> list[ReportRow]:
     t0 = time.perf_counter()
     sched, base, _, _ = run_pair(results_dir)
-    return rows_from(sched, base, time.perf_counter() - t0)
+    rows = rows_from(sched, base, time.perf_counter() - t0)
+    ds = float(sched.control("delta_stab")[-1])
+    a8 = branch_alpha_at(pathlib.Path(results_dir) / "fig8_scheduled.h5", ds)
+    if a8 is not None:
+        rows[0].note += (f"; the stable branch of fig. 8 (nozzle held beyond the schedule's end) is at alpha "
+                         f"{a8:.1f} deg at delta_stab {units.to_display('delta_stab', ds):.1f} deg")
+    return rows
