@@ -140,4 +140,3 @@ def test_overshoot_is_negligible(fig9_run):
 def test_baseline_ends_in_a_spin(fig9_run):
     _, _, base, _, _, _ = fig9_run
     assert departure(base).spin
-
