@@ -104,9 +104,17 @@ def test_overshoot_is_negligible(fig9_run):
     assert np.degrees(transition(sched, alpha_min=40 * DEG).overshoot) <= fig9.OVERSHOOT_TOL_DEG
 
 
-@pytest.mark.xfail(strict=True, reason="reconstruction: the baseline's wing rock departs (T8d) but does not settle "
-                   "into a spin at alpha >= 30 deg within the run (measured: mean |r| 4.3 deg/s over the last "
-                   "10 s of 408 s, alpha about 23 deg; the spin-region tables)")
-def test_baseline_ends_in_a_spin(fig9_run):
-    _, _, base, _, _, _ = fig9_run
-    assert departure(base).spin
+def test_baseline_departs_into_the_spin(fig9_run):
+    """T8e: after the wing rock the baseline yaws up and pitches into the spin region; the spin branches are
+    unstable (T3) and the motion leaves the tables at the beta edge (the row's "tables left"), a few seconds
+    after the departure, with alpha and the yaw rate of a spin entry in those last seconds."""
+    _, _, base, _, _, rows = fig9_run
+    dep = departure(base)
+    assert dep.spin and rows["T8e"].passed
+    last = base.t >= base.t[-1] - 5.0
+    if base.status == 1:           # stopped at the edge of the tables: the spin entry just before
+        assert "beta" in base.message and base.t[-1] - dep.t_departure < 10.0, (base.message, dep.t_departure)
+        assert np.max(base.state("alpha")[last]) >= 40 * DEG
+        assert np.max(np.abs(base.state("r")[last])) >= 50 * DEG
+    else:                          # or a spin held over the final window
+        assert np.degrees(dep.r_mean_final) >= 20.0 and np.mean(base.state("alpha")[base.t >= base.t[-1] - 10]) >= 30 * DEG
