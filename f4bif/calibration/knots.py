@@ -111,7 +111,8 @@ def _even(half: list[tuple[float, float]]) -> list[tuple[float, float]]:
 # rate derivatives exactly; each grid is the knot list of its g, so the sampled tables are exactly even.
 # Cn_r(alpha, rhat): over alpha 40-65 deg the yawing moment propels the rotation at moderate spin rates
 # (g > 0 for |rhat| < 0.12) and damping returns at high rates (g < 0); the same from the stall (16-38 deg, the
-# departure into the spin of the fig. 9 baseline, docs/reconstruction.md).
+# departure into the spin of the fig. 9 baseline, docs/reconstruction.md); the damping's return at high rates
+# over 65-90 deg makes the flat spin's alpha depend on its spin rate, hence on delta_stab.
 _CN_R_G = _even([(0.0, 0.0), (0.015, 0.1875), (0.03, 0.5), (0.045, 0.8125), (0.06, 1.0), (0.075, 0.9025),
                  (0.09, 0.7), (0.105, 0.3667), (0.12, 0.0), (0.14, -0.3323), (0.16, -0.6), (0.18, -0.8221),
                  (0.2, -1.0), (0.225, -1.1775), (0.25, -1.3), (0.3, -1.4268), (0.35, -1.5), (0.42, -1.5656),
@@ -125,9 +126,9 @@ INCREMENTS_2D: dict[str, dict] = {
     "Cn_r": {
         "variable": "rhat",
         "grid": [s for s, _ in _CN_R_G],
-        "D": [(-90, 0.0), (14, 0.0), (16, 0.2), (18, 0.7), (20, 1.3), (22, 1.7), (26, 1.8), (30, 1.5),
-              (34, 1.0), (38, 0.6), (40, 0.5), (44, 0.6), (48, 0.36), (52, 0.2), (56, 0.2), (60, 0.25), (65, 0.12),
-              (70, 0.1), (75, 0.1), (90, 0.1), (110, 0.0)],
+        "D": [(-90, 0.0), (14, 0.0), (16, 0.2), (18, 0.7), (20, 1.3), (22, 1.7), (26, 1.8), (30, 1.5), (34, 1.0),
+              (38, 0.6), (40, 0.5), (44, 0.6), (48, 0.36), (52, 0.2), (56, 0.2), (60, 0.25), (65, 0.13), (70, 0.17),
+              (75, 0.17), (90, 0.11), (110, 0.0)],
         "g": _CN_R_G,
     },
     "Cl_p": {
