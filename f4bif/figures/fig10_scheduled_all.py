@@ -85,9 +85,9 @@ def original_spins(results_dir: pathlib.Path) -> list[dict]:
 
 def run(results_dir: pathlib.Path) -> list[ReportRow]:
     t0 = time.perf_counter()
-    study = run_scheduled_case("fig10_scheduled_all", results_dir)
+    # A trim, C steep spin, D flat spin, E autorotation, I inverted: the labels are written to the result file
+    study = run_scheduled_case("fig10_scheduled_all", results_dir, labeller=label_branches)
     res, sched = study.run, study.schedule
-    label_branches(res.branches)              # A trim, C steep spin, D flat spin, E autorotation, I inverted
     _redraw_case_plots(res, results_dir)
     spins = [describe(b) for b in spin_branches(res.branches)]
     try:
