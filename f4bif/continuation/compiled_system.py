@@ -19,6 +19,7 @@ Jacobians over a batch of states (`f_jac_batch`, used by the collocation of peri
 
 from __future__ import annotations
 
+import functools
 import math
 import types as _pytypes
 from dataclasses import dataclass, field
@@ -164,32 +165,38 @@ def _kernels(fu, ju, n: int, npar: int):
 
 
 def _corrector(fu, ju, n: int, npar: int, codes: tuple):
-    """step(...) and run(...) of `curve.CompiledStep` for y = (x, par[ifree] / c), compiled on fu and ju.
-
-    The arithmetic of `curve.correct` and `CurveTracer.correct` (bordered Newton with chord iterations on
-    the previous G_y, the tangent from [G_y; t_prev] t = e, the turn and jump tests), with the linear
-    systems solved by Gaussian elimination with partial pivoting in compiled code (equal to LAPACK's to
-    rounding, so branches agree with the Python corrector to about 1e-15 relative, not to the bit)."""
+    """step(...) and run(...) of `curve.CompiledStep` for y = (x, par[ifree] / c), compiled on fu and ju:
+    `newton_kernels` on G(y) = f(x, par) and G_y = [f_x, c f_par[:, ifree]], the context (c, base, ifree)."""
     from numba import njit  # deferred: numba
-    ACC, NOCONV, SING, NONFIN, TURN, JUMP = codes
 
     @njit
-    def G_into(y, base, ifree, c, p, out):
-        for k in range(npar):
-            p[k] = base[k]
+    def G_into(y, ctx, out):
+        c, base, ifree = ctx
+        p = base.copy()
         p[ifree] = y[n] * c
         fu(y[:n], p, out)
 
     @njit
-    def J_into(y, base, ifree, c, p, Jx, Jp, J):
-        for k in range(npar):
-            p[k] = base[k]
+    def J_into(y, ctx, J):
+        c, base, ifree = ctx
+        p = base.copy()
         p[ifree] = y[n] * c
+        Jx = np.empty((n, n))
+        Jp = np.empty((n, npar))
         ju(y[:n], p, Jx, Jp)
         for i in range(n):
             for j in range(n):
                 J[i, j] = Jx[i, j]
             J[i, n] = Jp[i, ifree] * c if c != 1.0 else Jp[i, ifree]
+
+    return newton_kernels(G_into, J_into, n, codes)
+
+
+@functools.cache
+def linalg_kernels():
+    """(lu, lu_solve, maxabs): compiled Gaussian elimination with partial pivoting in place, its solve, and
+    the max-norm of a vector (NaN when an entry is NaN)."""
+    from numba import njit  # deferred: numba
 
     @njit
     def lu(A, piv):
@@ -244,13 +251,25 @@ def _corrector(fu, ju, n: int, npar: int, codes: tuple):
                 s = a
         return s
 
+    return lu, lu_solve, maxabs
+
+
+def newton_kernels(G_into, J_into, m: int, codes: tuple):
+    """step(...) and run(...) of `curve.CompiledStep` for any curve G(y) = 0, G: R^(m+1) -> R^m, given as
+    compiled G_into(y, ctx, out) and J_into(y, ctx, J) (J: G_y, (m, m+1)); `ctx` is whatever the two take
+    (a tuple of the curve's fixed data), handed through by step(..., ctx, ...) and run(..., ctx, ...).
+
+    The arithmetic of `curve.correct` and `CurveTracer.correct` (bordered Newton with chord iterations on
+    the previous G_y, the tangent from [G_y; t_prev] t = e, the turn and jump tests), with the linear
+    systems solved by Gaussian elimination with partial pivoting in compiled code (equal to LAPACK's to
+    rounding, so curves agree with the Python corrector to about 1e-15 relative, not to the bit)."""
+    from numba import njit  # deferred: numba
+    ACC, NOCONV, SING, NONFIN, TURN, JUMP = codes
+    lu, lu_solve, maxabs = linalg_kernels()
+
     @njit
-    def step(yprev, tprev, Jprev, ds, tol, max_iter, chord, chord_rate, cos_max, c, base, ifree, y_out, t_out, J_out):
-        m1 = n + 1
-        m = n
-        p = np.empty(npar)
-        Jx = np.empty((n, n))
-        Jp = np.empty((n, npar))
+    def step(yprev, tprev, Jprev, ds, tol, max_iter, chord, chord_rate, cos_max, ctx, y_out, t_out, J_out):
+        m1 = m + 1
         r = np.empty(m)
         ypred = np.empty(m1)
         for k in range(m1):
@@ -278,7 +297,7 @@ def _corrector(fu, ju, n: int, npar: int, codes: tuple):
         it = 0
         converged = False
         while True:
-            G_into(y, base, ifree, c, p, r)
+            G_into(y, ctx, r)
             res = maxabs(r) if m else 0.0
             if not math.isfinite(res):
                 return NOCONV, it, res
@@ -305,7 +324,7 @@ def _corrector(fu, ju, n: int, npar: int, codes: tuple):
                     have_lu = False
                     use_dy = not (not math.isfinite(size) or size > step_)
             if not use_dy:
-                J_into(y, base, ifree, c, p, Jx, Jp, A)
+                J_into(y, ctx, A)
                 F[:, :] = A
                 if not lu(F, piv):
                     return NOCONV, it, res
@@ -322,7 +341,7 @@ def _corrector(fu, ju, n: int, npar: int, codes: tuple):
             it += 1
         if not converged:
             return NOCONV, it, res
-        J_into(y, base, ifree, c, p, Jx, Jp, J_out)
+        J_into(y, ctx, J_out)
         for i in range(m):
             for k in range(m1):
                 F[i, k] = J_out[i, k]
@@ -379,8 +398,8 @@ def _corrector(fu, ju, n: int, npar: int, codes: tuple):
         return math.sqrt(s) < 0.1 * abs(ds) + 1e-9
 
     @njit
-    def run(y0, t0, J0, ds, ds_max, grow, easy_iter, k_max, tol, max_iter, chord, chord_rate, cos_max, c, base,
-            ifree, box_lo, box_hi, pi, p_lo, p_hi, y_start, t_start, n_before, Y, T, JJ, NIT):
+    def run(y0, t0, J0, ds, ds_max, grow, easy_iter, k_max, tol, max_iter, chord, chord_rate, cos_max, ctx,
+            box_lo, box_hi, pi, p_lo, p_hi, y_start, t_start, n_before, Y, T, JJ, NIT):
         m1 = y0.shape[0]
         k = 0
         yp, tp, Jq = y0, t0, J0
@@ -389,8 +408,7 @@ def _corrector(fu, ju, n: int, npar: int, codes: tuple):
                 v = yp[i] + ds * tp[i]
                 if v < box_lo[i] or v > box_hi[i]:
                     return k
-            code, it, res = step(yp, tp, Jq, ds, tol, max_iter, chord, chord_rate, cos_max, c, base, ifree, Y[k],
-                                 T[k], JJ[k])
+            code, it, res = step(yp, tp, Jq, ds, tol, max_iter, chord, chord_rate, cos_max, ctx, Y[k], T[k], JJ[k])
             if code != ACC:
                 return k
             v = Y[k, pi]
@@ -406,6 +424,8 @@ def _corrector(fu, ju, n: int, npar: int, codes: tuple):
         return k
 
     return step, run
+
+
 
 
 RUN_STEPS = 500        # most steps of one compiled run (progress and Ctrl-C between calls)
@@ -555,7 +575,7 @@ class CompiledSystem(ODESystem):
 
         def step(y, t, J, ds, tol, max_iter, chord, cos_max, c):
             y_out, t_out, J_out = np.empty(n + 1), np.empty(n + 1), np.empty((n, n + 1))
-            code, it, res = step_k(y, t, J, ds, tol, max_iter, chord, curve.CHORD_RATE, cos_max, c, base, ifree,
+            code, it, res = step_k(y, t, J, ds, tol, max_iter, chord, curve.CHORD_RATE, cos_max, (float(c), base, ifree),
                                    y_out, t_out, J_out)
             return code, y_out, t_out, J_out, it, res
 
@@ -567,7 +587,7 @@ class CompiledSystem(ODESystem):
             lo, hi = (-inf, inf) if box is None else (np.ascontiguousarray(box[0], float),
                                                       np.ascontiguousarray(box[1], float))
             k = run_k(y, t, J, ds, ds_max, grow, easy_iter, k_max, tol, max_iter, chord, curve.CHORD_RATE, cos_max,
-                      c, base, ifree, lo, hi, pi, p_lo, p_hi, y_start, t_start, n_before, Y, T, JJ, NIT)
+                      (float(c), base, ifree), lo, hi, pi, p_lo, p_hi, y_start, t_start, n_before, Y, T, JJ, NIT)
             return k, Y, T, JJ, NIT
         step.run = run
         return G, jac, step
