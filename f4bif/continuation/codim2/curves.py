@@ -11,6 +11,7 @@ from ..eigen import track_eigen
 from ..options import ContinuationOptions, par_scale_of, user_point_values
 from ..system import ODESystem
 from f4bif.results import Branch, PointStatus, PointType, SpecialPoint
+from . import compiled
 from .common import has_imaginary_pair
 from .fold import FoldProblem
 from .hopf import HopfProblem
@@ -62,6 +63,7 @@ def _continue(prob, options, directions, p2_range, tests, branch_id) -> Branch:
     sc = Scaled(prob.G, prob.jac, {-2 % prob.y0.size: par_scale_of(options, prob.names[0], True),
                                    -1 % prob.y0.size: par_scale_of(options, prob.names[1], False)})
     ca, cb = (sc.scales.get(i % prob.y0.size, 1.0) for i in (-2, -1))
+    step = compiled.step(prob, prob.kernels, ca, cb) if getattr(prob, "kernels", None) is not None else None
     traced = options if not sc.scales else options.replace(p_min=options.p_min / ca, p_max=options.p_max / ca)
     events = {k: (lambda f: (lambda y, t, J: f(sc.up(y))))(f) for k, f in funs.items()}
     users = _user_events(prob, options, sc)
@@ -90,7 +92,7 @@ def _continue(prob, options, directions, p2_range, tests, branch_id) -> Branch:
         res = trace_curve(sc.G, sc.jac, sc.down(prob.y0), traced, direction=d, par_index=-2, stop=stop,
                           monitor=monitor, events=events, bounds=[(-1, lo / cb, hi / cb)] if exact else (), box=box,
                           box_names=names, describe=describe, user_events=users,
-                          stop_at_user=options.stop_at_user_points, say_short_of=True)
+                          stop_at_user=options.stop_at_user_points, say_short_of=True, step=step)
         parts.append((d, sc.carry_back(res)))
     return _merge(prob, parts, funs, options, branch_id)
 

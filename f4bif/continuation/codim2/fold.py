@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..system import ODESystem
+from . import compiled
 from .common import TwoPar, dir_jacobians, sum_pairs_product
 
 
@@ -34,6 +35,10 @@ class FoldProblem(TwoPar):
         self.b = U[:, -1].copy()      # left singular vector of the smallest singular value
         self.c = Vt[-1].copy()        # right singular vector
         self.y0 = self.pack(x0, [], self.par0[self.ia], self.par0[self.ib])
+        # a compiled system: G, G_y, the corrector step and the null vectors as compiled calls
+        self.kernels = compiled.kernels(system) if test == "bordered" else None
+        self._fast = compiled.functions(self, self.kernels) if self.kernels is not None else None
+        self._last = (None, None)
 
     # ------------------------------------------------------------------ bordered solves
     def _bordered(self, A: np.ndarray):
@@ -49,6 +54,8 @@ class FoldProblem(TwoPar):
         return vg[:n], wg[:n], float(vg[n])
 
     def G(self, y) -> np.ndarray:
+        if self._fast is not None:
+            return self._fast[0](y)
         x, par = self.x(y), self.par(y)
         f = np.asarray(self.system.f(x, par), dtype=float)
         A = self.system.dfdx(x, par)
@@ -56,6 +63,8 @@ class FoldProblem(TwoPar):
         return np.append(f, g)
 
     def jac(self, y) -> np.ndarray:
+        if self._fast is not None:
+            return self._fast[1](y)
         x, par = self.x(y), self.par(y)
         A = self.system.dfdx(x, par)
         fp = self.fp2(self.system.dfdp(x, par))
@@ -91,22 +100,37 @@ class FoldProblem(TwoPar):
 
     def refresh(self, y) -> None:
         """New borders at an accepted point: b, c along the current left and right null vectors."""
-        v, w, _ = self._bordered(self.system.dfdx(self.x(y), self.par(y)))
+        v, w, _ = self._vectors(y)
         if np.all(np.isfinite(v)) and np.all(np.isfinite(w)):
             self.c = v / np.linalg.norm(v)
             self.b = w / np.linalg.norm(w)
 
     # ------------------------------------------------------------------ codim-2 tests
+    def _vectors(self, y):
+        """(v, w, d(f_x v)/dx for the unit v or None) of the bordered systems at y with the current borders;
+        the compiled call's result is kept for the next call at the same y and borders."""
+        if self.kernels is None:
+            return *self._bordered(self.system.dfdx(self.x(y), self.par(y)))[:2], None
+        y = np.ascontiguousarray(y, dtype=float)
+        key = (y.tobytes(), self.b.tobytes(), self.c.tobytes())
+        if self._last[0] == key:
+            return self._last[1]
+        v, w, D = np.empty(self.n), np.empty(self.n), np.empty((self.n, self.n))
+        self.kernels["fold_vectors"](y, compiled.context(self, 1.0, 1.0), v, w, D)
+        self._last = (key, (v, w, D))
+        return v, w, D
+
     def null_vectors(self, y):
         """Unit right and left null vectors v, w of f_x at a fold point (signs continuous along the curve)."""
-        v, w, _ = self._bordered(self.system.dfdx(self.x(y), self.par(y)))
+        v, w, _ = self._vectors(y)
         return v / np.linalg.norm(v), w / np.linalg.norm(w)
 
     def cusp_test(self, y) -> float:
         """Quadratic normal-form coefficient w^T f_xx[v, v] (zero at a cusp)."""
-        x, par = self.x(y), self.par(y)
         v, w = self.null_vectors(y)
-        Dx, _ = dir_jacobians(self.system, x, par, v)
+        Dx = self._vectors(y)[2]
+        if Dx is None:
+            Dx, _ = dir_jacobians(self.system, self.x(y), self.par(y), v)
         return float(w @ (Dx @ v))
 
     def bt_test(self, y) -> float:
@@ -116,9 +140,10 @@ class FoldProblem(TwoPar):
 
     def zh_test(self, y) -> float:
         """Product of sums of pairs of the eigenvalues other than the zero one (zero at zero-Hopf)."""
-        ev = np.linalg.eigvals(self.system.dfdx(self.x(y), self.par(y)))
-        if ev.size < 3:
+        if self.n < 3:
             return 1.0
+        ev = (compiled.eigenvalues(self, y) if self.kernels is not None
+              else np.linalg.eigvals(self.system.dfdx(self.x(y), self.par(y))))
         k = int(np.argmin(np.abs(ev)))
         return sum_pairs_product(np.delete(ev, k))
 

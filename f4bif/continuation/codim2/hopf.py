@@ -14,6 +14,7 @@ import numpy as np
 
 from ..lyapunov import first_lyapunov
 from ..system import ODESystem
+from . import compiled
 from .common import TwoPar, dir_jacobians, sum_pairs_product
 
 
@@ -39,6 +40,10 @@ class HopfProblem(TwoPar):
         self.c = q.copy()                      # c^H q = 1 with |q| = 1
         self.y0 = self.pack(x0, np.concatenate([q.real, q.imag, [w[k].imag]]),
                             self.par0[self.ia], self.par0[self.ib])
+        # a compiled system: G, G_y, the corrector step and l1 as compiled calls
+        self.kernels = compiled.kernels(system)
+        self._fast = compiled.functions(self, self.kernels) if self.kernels is not None else None
+        self._last_eigs = (None, None)
 
     def q(self, y) -> tuple[np.ndarray, np.ndarray, float]:
         n = self.n
@@ -46,6 +51,8 @@ class HopfProblem(TwoPar):
         return e[:n], e[n:2 * n], float(e[2 * n])
 
     def G(self, y) -> np.ndarray:
+        if self._fast is not None:
+            return self._fast[0](y)
         x, par = self.x(y), self.par(y)
         qr, qi, om = self.q(y)
         A = self.system.dfdx(x, par)
@@ -55,6 +62,8 @@ class HopfProblem(TwoPar):
                                [cr @ qr + ci @ qi - 1.0, cr @ qi - ci @ qr]])
 
     def jac(self, y) -> np.ndarray:
+        if self._fast is not None:
+            return self._fast[1](y)
         n = self.n
         x, par = self.x(y), self.par(y)
         qr, qi, om = self.q(y)
@@ -83,7 +92,12 @@ class HopfProblem(TwoPar):
 
     # ------------------------------------------------------------------ codim-2 tests
     def _eigs(self, y):
-        return np.linalg.eigvals(self.system.dfdx(self.x(y), self.par(y)))
+        key = np.asarray(y, dtype=float).tobytes()
+        if self._last_eigs[0] != key:            # the ZH and HH tests at the same point share them
+            ev = (compiled.eigenvalues(self, y) if self.kernels is not None
+                  else np.linalg.eigvals(self.system.dfdx(self.x(y), self.par(y))))
+            self._last_eigs = (key, ev)
+        return self._last_eigs[1]
 
     def bt_test(self, y) -> float:
         """omega (zero at a Bogdanov-Takens point, where the Hopf curve ends on a fold curve)."""
@@ -99,6 +113,9 @@ class HopfProblem(TwoPar):
         _, _, om = self.q(y)
         if abs(om) < 1e-8:
             return np.nan
+        if self.kernels is not None:
+            return float(self.kernels["first_lyapunov"](np.ascontiguousarray(self.x(y), dtype=float),
+                                                        self.par(y), abs(om)))
         return first_lyapunov(self.system, self.x(y), self.par(y), abs(om))
 
     def hh_test(self, y) -> float:
