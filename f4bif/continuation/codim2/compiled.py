@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.linalg.lapack import dgeev
 
 from .. import curve
 from ..compiled_system import CompiledSystem, linalg_kernels, newton_kernels
@@ -329,16 +330,10 @@ def _build(fu, ju, dj_exact, d2j_exact, n: int, npar: int) -> dict:
         c = vdot(pv, form_C(x, p, q, q, qb)) - 2 * vdot(pv, form_B(x, p, q, a)) + vdot(pv, form_B(x, p, qb, b))
         return c.real / (2 * om)
 
-    @njit
-    def eigenvalues(x, p):
-        """The eigenvalues of f_x (complex; LAPACK's zgeev on the complex matrix)."""
-        return np.linalg.eigvals(jx(x, p).astype(np.complex128))
-
     fold_step, fold_run = newton_kernels(fold_G, fold_J, n + 1, CODES)
     hopf_step, hopf_run = newton_kernels(hopf_G, hopf_J, 3 * n + 2, CODES)
     return dict(fold_G=fold_G, fold_J=fold_J, fold_step=fold_step, fold_vectors=fold_vectors, hopf_G=hopf_G,
-                hopf_J=hopf_J, hopf_step=hopf_step, first_lyapunov=first_lyapunov,
-                eigenvalues=eigenvalues)
+                hopf_J=hopf_J, hopf_step=hopf_step, first_lyapunov=first_lyapunov)
 
 
 def functions(prob, ks: dict):
@@ -360,8 +355,13 @@ def functions(prob, ks: dict):
 
 
 def eigenvalues(prob, y) -> np.ndarray:
-    """The eigenvalues of f_x at the point y of `prob`'s curve, one compiled call (`prob.kernels` set)."""
-    return prob.kernels["eigenvalues"](np.ascontiguousarray(prob.x(y), dtype=float), prob.par(y))
+    """The eigenvalues of f_x at the point y of `prob`'s curve (complex): LAPACK's dgeev, as
+    np.linalg.eigvals, called without its wrapper's checks (which cost more than dgeev itself here)."""
+    A = prob.system.dfdx(prob.x(y), prob.par(y))
+    wr, wi, _, _, info = dgeev(A, compute_vl=0, compute_vr=0)
+    if info != 0:
+        return np.linalg.eigvals(A)          # raises LinAlgError as np.linalg.eigvals does
+    return wr + 1j * wi
 
 
 def context(prob, ca: float, cb: float) -> tuple:

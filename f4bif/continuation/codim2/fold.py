@@ -11,6 +11,8 @@ Codim-2 test functions along the curve: cusp (CP, w^T f_xx[v, v] = 0), Bogdanov-
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..system import ODESystem
@@ -102,8 +104,8 @@ class FoldProblem(TwoPar):
         """New borders at an accepted point: b, c along the current left and right null vectors."""
         v, w, _ = self._vectors(y)
         if np.all(np.isfinite(v)) and np.all(np.isfinite(w)):
-            self.c = v / np.linalg.norm(v)
-            self.b = w / np.linalg.norm(w)
+            self.c = v / math.sqrt(v @ v)          # np.linalg.norm's arithmetic
+            self.b = w / math.sqrt(w @ w)
 
     # ------------------------------------------------------------------ codim-2 tests
     def _vectors(self, y):
@@ -123,7 +125,7 @@ class FoldProblem(TwoPar):
     def null_vectors(self, y):
         """Unit right and left null vectors v, w of f_x at a fold point (signs continuous along the curve)."""
         v, w, _ = self._vectors(y)
-        return v / np.linalg.norm(v), w / np.linalg.norm(w)
+        return v / math.sqrt(v @ v), w / math.sqrt(w @ w)          # np.linalg.norm's arithmetic
 
     def cusp_test(self, y) -> float:
         """Quadratic normal-form coefficient w^T f_xx[v, v] (zero at a cusp)."""
