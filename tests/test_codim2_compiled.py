@@ -18,7 +18,8 @@ from support.auto_problems import AB
 pytest.importorskip("numba")
 pytest.importorskip("sympy")
 
-from test_compiled_system import built  # noqa: E402  (the compiled systems, built once per session)
+from f4bif.auto07p.runner import auto_available  # noqa: E402
+from test_compiled_system import Compiled, built  # noqa: E402  (the compiled systems, built once per session)
 
 
 def _python(system, make):
@@ -132,3 +133,13 @@ def test_compiled_tests_of_a_three_state_system():
         for name in ("ZH", "GH", "HH"):
             a, b = fast.tests()[name](y), slow.tests()[name](y)
             assert abs(a - b) <= 1e-10 * (1 + abs(b)), (name, a, b)
+
+
+@pytest.mark.auto07p
+@pytest.mark.skipif(not auto_available(), reason="AUTO-07p not installed (auto-07p, gfortran; `make test` installs them)")
+def test_auto07p_codim2_cross_check_compiled(monkeypatch):
+    """The AUTO-07p cross-check of the 'ab' fold and Hopf curves on the compiled path of `compiled_system`
+    (the SymPy system's is in test_compiled_system.py)."""
+    import test_auto07p_codim2 as cross
+    monkeypatch.setattr(cross, "AB", Compiled(cross.AB, built("njit", "ab")))
+    cross.test_codim2_points_match_auto()
