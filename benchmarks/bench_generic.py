@@ -6,7 +6,9 @@ ranges and step limits; the ratio of each pair is f4bif's CPU time per point (pe
 (its executable's CPU time; its compile excluded). f4bif runs three systems: the Python `ODESystem` of
 tests/support/auto_problems.py (complex-step Jacobians in numpy), `compiled_system` (a numba-compiled
 f(x, par, out)) and `system_from_expressions` (SymPy expressions, exact Jacobians); the goals are judged on
-the compiled one. Prints a Markdown section with `| goal: ... |` rows.
+the compiled one, the fold and Hopf curves' on both compiled ones (the SymPy system with exact second
+derivatives, `compiled_system` with central differences of its exact Jacobian). Prints a Markdown section
+with `| goal: ... |` rows.
 """
 
 from __future__ import annotations
@@ -205,6 +207,8 @@ def main(argv=None) -> int:
                   lor_po["ratio"]["compiled"], GOAL),
         goal_line("generic systems, fold + Hopf curves per point vs AUTO-07p ('ab', SymPy)", ab_c2["ratio"]["sympy"],
                   GOAL),
+        goal_line("generic systems, fold + Hopf curves per point vs AUTO-07p ('ab', compiled f)",
+                  ab_c2["ratio"]["compiled"], GOAL),
     ]
     print("\n".join(lines))
     return 0

@@ -89,9 +89,10 @@ def test_compiled_step_is_the_python_corrector_step(kind):
 @pytest.mark.parametrize("kind", ["sympy", "njit"])
 def test_compiled_curves_are_the_python_curves(kind):
     """Fold and Hopf curves of 'ab' in (D, beta), both directions, with a step scale on both parameters:
-    the same points to 1e-9 and the same CP, BT and GH points to 1e-9; to 1e-8 for the GH point of the
+    the same points to 1e-11 and the same CP, BT and GH points to 1e-11 (measured: 2e-13 and 1e-14); to
+    1e-8 for the GH point of the
     `compiled_system`, whose l1 takes third derivatives from two central differences of the Jacobian
-    (rounding ~eps / h^2 ~ 1e-8, differently rounded eigenvectors in the two paths)."""
+    (rounding ~eps / h^2 ~ 1e-8, differently rounded eigenvectors in the two paths; measured 3e-9)."""
     system = built(kind, "ab")
     o2 = ContinuationOptions(ds=0.01, ds_max=0.05, max_steps=400, p_min=0.0, p_max=0.2, newton_tol=1e-10,
                              locate_tol=1e-10, par_scale={"D": 0.5, "beta": 2.0})
@@ -101,14 +102,14 @@ def test_compiled_curves_are_the_python_curves(kind):
         slow = _python(system, lambda: curve_from_point(system, AB.par0, br, sp, "beta", o2, p2_range=(0.0, 5.0)))
         assert fast.n_points == slow.n_points > 50, (typ, fast.n_points, slow.n_points)
         assert fast.stop_reason == slow.stop_reason
-        assert np.max(np.abs(fast.states - slow.states)) <= 1e-9
-        assert np.max(np.abs(fast.parameter - slow.parameter)) <= 1e-9
-        assert np.max(np.abs(fast.extra["beta"] - slow.extra["beta"])) <= 1e-9
+        assert np.max(np.abs(fast.states - slow.states)) <= 1e-11
+        assert np.max(np.abs(fast.parameter - slow.parameter)) <= 1e-11
+        assert np.max(np.abs(fast.extra["beta"] - slow.extra["beta"])) <= 1e-11
         got = [(q.type.value, q.parameter["D"], q.parameter["beta"]) for q in fast.special_points]
         want = [(q.type.value, q.parameter["D"], q.parameter["beta"]) for q in slow.special_points]
         assert [g[0] for g in got] == [w[0] for w in want] and len(got) >= 2, (got, want)
         for g, w in zip(got, want):
-            tol = 1e-8 if (g[0] == "GH" and kind == "njit") else 1e-9
+            tol = 1e-8 if (g[0] == "GH" and kind == "njit") else 1e-11
             assert abs(g[1] - w[1]) <= tol and abs(g[2] - w[2]) <= tol, (g, w)
 
 
@@ -136,7 +137,8 @@ def test_compiled_tests_of_a_three_state_system():
 
 
 @pytest.mark.auto07p
-@pytest.mark.skipif(not auto_available(), reason="AUTO-07p not installed (auto-07p, gfortran; `make test` installs them)")
+@pytest.mark.skipif(not auto_available(),
+                    reason="AUTO-07p not installed (auto-07p, gfortran; `make test` installs them)")
 def test_auto07p_codim2_cross_check_compiled(monkeypatch):
     """The AUTO-07p cross-check of the 'ab' fold and Hopf curves on the compiled path of `compiled_system`
     (the SymPy system's is in test_compiled_system.py)."""

@@ -575,8 +575,8 @@ class CompiledSystem(ODESystem):
 
         def step(y, t, J, ds, tol, max_iter, chord, cos_max, c):
             y_out, t_out, J_out = np.empty(n + 1), np.empty(n + 1), np.empty((n, n + 1))
-            code, it, res = step_k(y, t, J, ds, tol, max_iter, chord, curve.CHORD_RATE, cos_max, (float(c), base, ifree),
-                                   y_out, t_out, J_out)
+            code, it, res = step_k(y, t, J, ds, tol, max_iter, chord, curve.CHORD_RATE, cos_max,
+                                   (float(c), base, ifree), y_out, t_out, J_out)
             return code, y_out, t_out, J_out, it, res
 
         def run(y, t, J, ds, ds_max, grow, easy_iter, k_max, tol, max_iter, chord, cos_max, box, pi, p_lo, p_hi,

@@ -9,7 +9,9 @@ are single compiled calls on the system's own kernels f, [f_x f_par] and d(f_x v
 derivatives are the system's exact ones where it has them (`system_from_expressions`), else the same
 central differences of the exact Jacobian as `common.dir_jacobians` and `lyapunov.Derivatives`; the linear
 systems are solved by the compiled Gaussian elimination of `compiled_system.linalg_kernels` (equal to
-LAPACK's to rounding), so the curves agree with the Python path to about 1e-12, not to the bit.
+LAPACK's to rounding), so G and G_y agree with the Python problems' to rounding and the curves to far
+below the Newton tolerance, not to the bit. Where the second derivatives are central differences, l1
+(from two differences, rounding ~eps / h^2) differs from the Python one at about 1e-8 relative.
 """
 
 from __future__ import annotations
