@@ -38,6 +38,8 @@ from f4bif.facts import CONTROL_NAMES, SAS_STATE_NAMES, STATE_NAMES
 from f4bif.continuation import curve
 
 from .tables import COEFFICIENTS, VARIABLE_INDEX, VARIABLES_2D
+from .tableaus import (D8_A, D8_B, D8_BETA, D8_C, D8_E3, D8_E5, D8_GROW, D8_SAFE, D8_SHRINK, DP_A, DP_B, DP_C,
+                       DP_E)
 
 H = 1e-30
 AVAILABLE = njit is not None
@@ -1243,21 +1245,14 @@ if AVAILABLE:
 
 
 # ----------------------------------------------------------------------------------------------------
-# Batches: every trajectory integrated on its own by Dormand-Prince 5(4) with its own step, as
-# `integrate_batch._BatchRun` steps each row (the same tableau, error norm, step-size rule, first stage
-# carried over, segment ends, range stops, clamping, feedback engagement after each step and samples
-# interpolated linearly inside a step), in one compiled loop over the trajectories.
+# ----------------------------------------------------------------------------------------------------
+# Batches: every trajectory integrated on its own with its own step, as `integrate_batch._BatchRun`
+# steps each row (the same tableau, error norm, step-size rule, first stage carried over, segment ends,
+# range stops, clamping, feedback engagement after each step and samples inside a step), in one
+# compiled loop over the trajectories. Two embedded pairs (`tableaus`): Dormand-Prince 5(4) ("dopri5") and
+# Dormand-Prince 8(5,3) ("dop853", the pair and step-size control of Hairer's DOP853).
 
-_DP_C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
-_DP_A = np.array([[0.0] * 6, [1 / 5] + [0.0] * 5, [3 / 40, 9 / 40] + [0.0] * 4,
-                  [44 / 45, -56 / 15, 32 / 9] + [0.0] * 3,
-                  [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0.0, 0.0],
-                  [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656, 0.0],
-                  [35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84]])
-_DP_B = np.array([35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84, 0.0])
-_DP_E = _DP_B - np.array([5179 / 57600, 0.0, 7571 / 16695, 393 / 640, -92097 / 339200, 187 / 2100, 1 / 40])
-
-# per-trajectory counters of `dopri5_batch`
+# per-trajectory counters of the batch kernels
 N_STEPS, N_RHS, N_CLAMPED = range(3)
 BATCH_ROWS = 64             # trajectories per compiled call (progress and Ctrl-C between calls)
 
@@ -1292,17 +1287,31 @@ if AVAILABLE:
         """`integrate_batch._tclip`: seg_last is the last float before the segment end."""
         return min(t + dt, seg_last)
 
+
     @njit(cache=True)
-    def dopri5_batch(Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
-                     ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi):
-        """Integrate rows rows_lo .. rows_hi - 1 of Y (N, n + n_act) in place from t_cur to the last of
-        `cuts` (the segment ends). Returns 0, or the row whose evaluation left the tables (-1 - row; the
-        caller then raises through the Python chain). `samples` (M, N, n) on the times `sample_t` (empty:
-        none); status 1 and stop_var (state index) where a row left [stop_lo, stop_hi]; counts (N, 3)."""
+    def _stage(st, t, hh, c, A, y, K, ys, e, ci, cf, iv, fv, u, ucmd, xc, work, seg_last, r, counts):
+        """K[st] = f at stage st (y + hh sum_j A[st, j] K[j], zero entries skipped); False if it left the
+        tables."""
+        ny = y.shape[0]
+        for k in range(ny):
+            acc = 0.0
+            for j in range(st):
+                if A[st, j] != 0.0:
+                    acc = acc + hh * A[st, j] * K[j, k]
+            ys[k] = y[k] + acc
+        code = closed_loop_rhs(_stage_time(t, c * hh, seg_last), ys, e, ci, cf, iv, fv, K[st], u, ucmd, xc, work)
+        counts[r, N_RHS] += 1
+        counts[r, N_CLAMPED] += code == RHS_CLAMPED
+        return code != RHS_GENERAL
+
+    @njit(cache=True)
+    def _rk_batch(high, Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
+                  ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi, beta):
+        """`dopri5_batch` (high False) or `dop853_batch` (high True; `beta` of its step-size control)."""
         N, ny = Y.shape
         n = stop_lo.shape[0]
         m = ci[C_M]
-        K = np.empty((7, ny))
+        K = np.empty((13 if high else 7, ny))
         y = np.empty(ny)
         ys = np.empty(ny)
         ynew = np.empty(ny)
@@ -1312,6 +1321,7 @@ if AVAILABLE:
         work = np.empty(N_WORK)
         e = np.empty(eng.shape[1], np.bool_)
         M = sample_t.shape[0]
+        expo = 0.125 - 0.2 * beta
         for r in range(rows_lo, rows_hi):
             if not active[r]:                        # stopped at the start: its samples are X0
                 for q in range(1, M):
@@ -1327,6 +1337,8 @@ if AVAILABLE:
             nxt = 1
             steps = 0
             stopped = False
+            err_old = 1e-4
+            refused = False
             for seg_end in cuts:
                 if stopped:
                     break
@@ -1342,38 +1354,62 @@ if AVAILABLE:
                         if code == RHS_GENERAL:
                             return -1 - r
                         counts[r, N_CLAMPED] += code == RHS_CLAMPED
-                    for s in range(1, 7):
+                        k1_valid = True
+                    if high:
+                        for s in range(1, 12):
+                            if not _stage(s, t, hh, D8_C[s], D8_A, y, K, ys, e, ci, cf, iv, fv, u, ucmd, xc, work,
+                                          seg_last, r, counts):
+                                return -1 - r
+                        sq5 = 0.0
+                        sq3 = 0.0
                         for k in range(ny):
                             acc = 0.0
-                            for j in range(s):
-                                acc = acc + hh * _DP_A[s, j] * K[j, k]
-                            ys[k] = y[k] + acc
-                        code = closed_loop_rhs(_stage_time(t, _DP_C[s] * hh, seg_last), ys, e, ci, cf, iv, fv, K[s],
-                                               u, ucmd, xc, work)
-                        counts[r, N_RHS] += 1
-                        if code == RHS_GENERAL:
-                            return -1 - r
-                        counts[r, N_CLAMPED] += code == RHS_CLAMPED
-                    k1_valid = True
-                    sq = 0.0
-                    for k in range(ny):
-                        acc = 0.0
-                        for s in range(6):
-                            acc = acc + _DP_B[s] * K[s, k]
-                        ynew[k] = y[k] + hh * acc
-                        er = 0.0
-                        for s in range(7):
-                            er = er + _DP_E[s] * K[s, k]
-                        er = hh * er
-                        sc = atol + rtol * max(abs(y[k]), abs(ynew[k]))
-                        sq += (er / sc) ** 2
-                    en = math.sqrt(sq / ny)
-                    fac = min(max(0.9 * (en if en > 0 else 1e-10) ** -0.2, 0.2), 5.0)
-                    h = min(hh * fac, h_max)
-                    if not en <= 1.0:
-                        continue                     # refused: the same first stage, a smaller step
-                    for k in range(ny):
-                        K[0, k] = K[6, k]
+                            er5 = 0.0
+                            er3 = 0.0
+                            for s in range(12):
+                                acc = acc + D8_B[s] * K[s, k]
+                                er5 = er5 + D8_E5[s] * K[s, k]
+                                er3 = er3 + D8_E3[s] * K[s, k]
+                            ynew[k] = y[k] + hh * acc
+                            sc = atol + rtol * max(abs(y[k]), abs(ynew[k]))
+                            sq5 += (hh * er5 / sc) ** 2
+                            sq3 += (hh * er3 / sc) ** 2
+                        den = sq5 + 0.01 * sq3
+                        en = sq5 / math.sqrt(den * ny) if den > 0 else 0.0
+                        f11 = en ** expo
+                        if not en <= 1.0:
+                            h = min(hh / min(1.0 / D8_SHRINK, f11 / D8_SAFE), h_max)
+                            refused = True
+                            continue                 # refused: the same first stage, a smaller step
+                        fac = max(1.0 / D8_GROW, min(1.0 / D8_SHRINK, f11 / err_old ** beta / D8_SAFE))
+                        h = hh / fac
+                        if refused:
+                            h = min(h, hh)
+                        h = min(h, h_max)
+                        err_old = max(en, 1e-4)
+                        refused = False
+                    else:
+                        for s in range(1, 7):
+                            if not _stage(s, t, hh, DP_C[s], DP_A, y, K, ys, e, ci, cf, iv, fv, u, ucmd, xc, work,
+                                          seg_last, r, counts):
+                                return -1 - r
+                        sq = 0.0
+                        for k in range(ny):
+                            acc = 0.0
+                            for s in range(6):
+                                acc = acc + DP_B[s] * K[s, k]
+                            ynew[k] = y[k] + hh * acc
+                            er = 0.0
+                            for s in range(7):
+                                er = er + DP_E[s] * K[s, k]
+                            er = hh * er
+                            sc = atol + rtol * max(abs(y[k]), abs(ynew[k]))
+                            sq += (er / sc) ** 2
+                        en = math.sqrt(sq / ny)
+                        fac = min(max(0.9 * (en if en > 0 else 1e-10) ** -0.2, 0.2), 5.0)
+                        h = min(hh * fac, h_max)
+                        if not en <= 1.0:
+                            continue                 # refused: the same first stage, a smaller step
                     out = -1
                     for k in range(n):
                         if not (stop_lo[k] <= ynew[k] <= stop_hi[k]):
@@ -1384,12 +1420,30 @@ if AVAILABLE:
                         stop_var[r] = out
                         stopped = True
                         break
+                    fl = 6
+                    if high:                         # f at the new state: the next step's first stage
+                        fl = 12
+                        code = closed_loop_rhs(_stage_time(t, hh, seg_last), ynew, e, ci, cf, iv, fv, K[12], u,
+                                               ucmd, xc, work)
+                        counts[r, N_RHS] += 1
+                        if code == RHS_GENERAL:
+                            return -1 - r
+                        counts[r, N_CLAMPED] += code == RHS_CLAMPED
                     t_new = t + hh
                     while nxt < M and sample_t[nxt] <= t_new + 1e-12:
                         w = (sample_t[nxt] - t) / max(t_new - t, 1e-300)
-                        for k in range(n):
-                            samples[nxt, r, k] = (1 - w) * y[k] + w * ynew[k]
+                        if high:                     # cubic Hermite on the states and slopes at both ends
+                            w1 = 1.0 - w
+                            a0, a1 = (1.0 + 2.0 * w) * w1 * w1, w * w * (3.0 - 2.0 * w)
+                            b0, b1 = hh * w * w1 * w1, -hh * w * w * w1
+                            for k in range(n):
+                                samples[nxt, r, k] = a0 * y[k] + b0 * K[0, k] + a1 * ynew[k] + b1 * K[12, k]
+                        else:
+                            for k in range(n):
+                                samples[nxt, r, k] = (1 - w) * y[k] + w * ynew[k]
                         nxt += 1
+                    for k in range(ny):
+                        K[0, k] = K[fl, k]
                     t = t_new
                     for k in range(ny):
                         y[k] = ynew[k]
@@ -1407,4 +1461,21 @@ if AVAILABLE:
                 nxt += 1
         return 0
 
+    @njit(cache=True)
+    def dopri5_batch(Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
+                     ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi):
+        """Integrate rows rows_lo .. rows_hi - 1 of Y (N, n + n_act) in place from t_cur to the last of
+        `cuts` (the segment ends) by Dormand-Prince 5(4). Returns 0, or the row whose evaluation left the
+        tables (-1 - row; the caller then raises through the Python chain). `samples` (M, N, n) on the times
+        `sample_t` (empty: none), linear inside a step; status 1 and stop_var (state index) where a row left
+        [stop_lo, stop_hi]; counts (N, 3)."""
+        return _rk_batch(False, Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
+                         ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi, 0.0)
 
+    @njit(cache=True)
+    def dop853_batch(Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
+                     ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi):
+        """`dopri5_batch` by Dormand-Prince 8(5,3) with DOP853's error norm and step-size control (beta
+        D8_BETA); samples by the cubic Hermite interpolant of the states and f at both ends of a step."""
+        return _rk_batch(True, Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
+                         ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi, D8_BETA)

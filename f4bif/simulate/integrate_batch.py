@@ -1,4 +1,5 @@
-"""Many initial conditions at once: fixed-step RK4 or per-trajectory adaptive Dormand-Prince over batched f(x, u)."""
+"""Many initial conditions at once: fixed-step RK4 or per-trajectory adaptive Dormand-Prince (5(4) or 8(5,3))
+over batched f(x, u)."""
 
 from __future__ import annotations
 
@@ -10,24 +11,20 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from f4bif.model.interp import make_interpolant
+from f4bif.model.tableaus import (D8_A, D8_B, D8_BETA, D8_C, D8_E3, D8_E5, D8_GROW, D8_SAFE, D8_SHRINK, DP_A,
+                                 DP_B, DP_C, DP_E)
 from f4bif.simulate.feedback import Actuator, ControlSystem, FeedbackLaw
 from f4bif.simulate.integrate import bound_arrays, compiled_loop, model_bounds, span_and_programs
 
-BATCH_METHODS = ("rk4", "dopri5")
-
-# Dormand-Prince 5(4) tableau
-_C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
-_A = [[], [1 / 5], [3 / 40, 9 / 40], [44 / 45, -56 / 15, 32 / 9],
-      [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729],
-      [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656],
-      [35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84]]
-_B = np.array([35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84, 0.0])
-_E = _B - np.array([5179 / 57600, 0.0, 7571 / 16695, 393 / 640, -92097 / 339200, 187 / 2100, 1 / 40])
-
+BATCH_METHODS = ("rk4", "dopri5", "dop853")
+# the largest step of each adaptive method when BatchOptions.h_max is None (s)
+H_MAX_DEFAULT = {"dopri5": 0.1, "dop853": 1.0}
 
 @dataclass(frozen=True)
 class BatchOptions:
-    """`dopri5` (default): each trajectory has its own step, controlled by rtol/atol. `rk4`: fixed step `dt` (s).
+    """`dopri5` (default): each trajectory has its own step, controlled by rtol/atol. `dop853`: the same with
+    the 8th-order pair (DOP853's error norm and step-size control): about half the evaluations of f at rtol
+    1e-6 on the F-4. `rk4`: fixed step `dt` (s). `h_max` (s): the largest step; None: `H_MAX_DEFAULT`.
 
     `sample_rate` (Hz) stores states on a grid (memory N x n x samples); None keeps only the final states.
     A trajectory stops (and is frozen) once a state comes within `range_margin` of its table limit.
@@ -38,7 +35,7 @@ class BatchOptions:
     rtol: float = 1e-6
     atol: float = 1e-8
     h0: float = 0.01
-    h_max: float = 0.1
+    h_max: float | None = None
     sample_rate: float | None = None
     range_margin: float = 0.5 * math.pi / 180.0
     max_steps: int = 1_000_000
@@ -47,10 +44,17 @@ class BatchOptions:
         if self.method not in BATCH_METHODS:
             raise ValueError(f"batch method {self.method!r} must be one of {list(BATCH_METHODS)}")
         for k in ("dt", "rtol", "atol", "h0", "h_max"):
+            if k == "h_max" and self.h_max is None:
+                continue
             if not getattr(self, k) > 0:
                 raise ValueError(f"{k} ({getattr(self, k)}) must be > 0")
         if self.sample_rate is not None and not self.sample_rate > 0:
             raise ValueError(f"sample_rate ({self.sample_rate}) must be > 0 Hz")
+
+    @property
+    def step_max(self) -> float:
+        """h_max, or the method's default."""
+        return H_MAX_DEFAULT.get(self.method, math.inf) if self.h_max is None else self.h_max
 
 
 @dataclass
@@ -147,8 +151,9 @@ class _Samples:
         self.x[0] = X0
         self.next = np.ones(X0.shape[0], dtype=int)
 
-    def record(self, i_rows, t_old, Y_old, t_new, Y_new):
-        """The grid points inside the step of rows `i_rows` (the step is small against the grid)."""
+    def record(self, i_rows, t_old, Y_old, t_new, Y_new, F_old=None, F_new=None):
+        """The grid points inside the step of rows `i_rows`: linear in the states, or, given the slopes F_old and
+        F_new at both ends (rows as Y), the cubic Hermite interpolant."""
         if not i_rows.size:
             return
         n, st = self.x.shape[2], self.t
@@ -163,7 +168,12 @@ class _Samples:
                 return
             r = i_rows[due]
             w = ((ts[due] - t_old[r]) / np.maximum(t_new[r] - t_old[r], 1e-300))[:, None]
-            self.x[k[due], r] = (1 - w) * Y_old[r, :n] + w * Y_new[r, :n]
+            if F_old is None:
+                self.x[k[due], r] = (1 - w) * Y_old[r, :n] + w * Y_new[r, :n]
+            else:
+                hh, w1 = (t_new[r] - t_old[r])[:, None], 1.0 - w
+                self.x[k[due], r] = ((1.0 + 2.0 * w) * w1 * w1 * Y_old[r, :n] + hh * w * w1 * w1 * F_old[r, :n]
+                                     + w * w * (3.0 - 2.0 * w) * Y_new[r, :n] - hh * w * w * w1 * F_new[r, :n])
             self.next[r] += 1
 
     def freeze(self, Y):
@@ -205,7 +215,13 @@ class _BatchRun:
         self.progress: Callable[[float, float], None] | None = None
         self.t_final = np.full(N, self.t0)
         self.samples = None if opts.sample_rate is None else _Samples(self.t0, self.t1, opts.sample_rate, X0)
-        self.h = np.full(N, min(opts.h0, opts.h_max))
+        self.h_max = opts.step_max
+        self.h = np.full(N, min(opts.h0, self.h_max))
+        # dop853: the error of the last accepted step, whether the last step was refused, and f at both ends
+        # of the last accepted step (the samples' slopes)
+        self.err_old = np.full(N, 1e-4)
+        self.refused = np.zeros(N, bool)
+        self.F_old = self.F_new = None
         # first-same-as-last: the last stage of an accepted Dormand-Prince step is the next step's first;
         # a rejected step keeps its first stage. Invalid after a segment end or a feedback switch.
         self.k1_cache = None
@@ -239,11 +255,12 @@ class _BatchRun:
     def integrate(self) -> None:
         """Segment by segment between program corners, one batched step of every active row at a time
         (Dormand-Prince on a compiled model and control chain: each row on its own in compiled code,
-        `compiled.dopri5_batch`)."""
+        `fast.dopri5_batch` or `fast.dop853_batch`)."""
         t0, t1 = self.t0, self.t1
         cuts = sorted({b for b in self.cs.breakpoints() if t0 < b < t1} | {t1})
-        if self.opts.method == "dopri5" and self._compiled(cuts):
+        if self.opts.method != "rk4" and self._compiled(cuts):
             return
+        step = {"rk4": self._rk4_step, "dopri5": self._dopri5_step, "dop853": self._dop853_step}[self.opts.method]
         for seg_end in cuts:
             self.k1_valid[:] = False
             while True:
@@ -255,7 +272,6 @@ class _BatchRun:
                     Ya, ta, ea = self.Y, self.t_cur, self.eng
                 else:
                     Ya, ta, ea = self.Y[act], self.t_cur[act], self.eng[act]
-                step = self._rk4_step if self.opts.method == "rk4" else self._dopri5_step
                 Ynew, hh, accept = step(act, Ya, ta, ea, seg_end)
                 self._accept(act[accept], Ynew[accept], ta[accept] + hh[accept])
                 if self.progress is not None:
@@ -268,18 +284,17 @@ class _BatchRun:
             self.samples.freeze(self.Y)
 
     def _compiled(self, cuts) -> bool:
-        """The whole run by `compiled.run_dopri5_batch`; False (nothing changed) where it does not apply."""
+        """The whole run by `compiled.run_batch`; False (nothing changed) where it does not apply."""
         loop = compiled_loop(self.model, ControlSystem(*self.chain), (self.lo, self.hi))
         if loop is None:
             return False
-        from f4bif.simulate.compiled import run_dopri5_batch  # deferred: numba
+        from f4bif.simulate.compiled import run_batch  # deferred: numba
 
         Y, eng, t_cur = self.Y.copy(), np.ascontiguousarray(self.eng, bool).copy(), self.t_cur.copy()
         s = self.samples
-        got = run_dopri5_batch(loop, Y, eng, self.active.copy(), t_cur, cuts, self.opts,
-                               np.ascontiguousarray(self.stop_lo[:self.n]), np.ascontiguousarray(self.stop_hi[:self.n]),
-                               None if s is None else s.t, None if s is None else s.x, self.progress,
-                               (self.t0, self.t1))
+        got = run_batch(loop, self.opts.method, Y, eng, self.active.copy(), t_cur, cuts, self.opts, self.h_max,
+                        np.ascontiguousarray(self.stop_lo[:self.n]), np.ascontiguousarray(self.stop_hi[:self.n]),
+                        None if s is None else s.t, None if s is None else s.x, self.progress, (self.t0, self.t1))
         if got is None:
             if s is not None:
                 s.x[1:] = 0.0
@@ -320,17 +335,57 @@ class _BatchRun:
             self.k1_cache[rows] = self.rhs(_tclip(ta[need], 0.0, seg_end), Ya[need], ea[need])
         K = [self.k1_cache[act]]
         for s in range(1, 7):
-            Ys = Ya + sum(hh[:, None] * _A[s][j] * K[j] for j in range(s))
-            K.append(self.rhs(_tclip(ta, _C[s] * hh, seg_end), Ys, ea))
+            Ys = Ya + sum(hh[:, None] * DP_A[s, j] * K[j] for j in range(s))
+            K.append(self.rhs(_tclip(ta, DP_C[s] * hh, seg_end), Ys, ea))
         self.k1_valid[act] = True
-        Ynew = Ya + hh[:, None] * sum(_B[s] * K[s] for s in range(6))
-        err = hh[:, None] * sum(_E[s] * K[s] for s in range(7))
+        Ynew = Ya + hh[:, None] * sum(DP_B[s] * K[s] for s in range(6))
+        err = hh[:, None] * sum(DP_E[s] * K[s] for s in range(7))
         scale = opts.atol + opts.rtol * np.maximum(np.abs(Ya), np.abs(Ynew))
         en = np.sqrt(np.mean((err / scale) ** 2, axis=1))
         accept = en <= 1.0
         fac = np.clip(0.9 * np.where(en > 0, en, 1e-10) ** -0.2, 0.2, 5.0)
-        self.h[act] = np.minimum(hh * fac, opts.h_max)
+        self.h[act] = np.minimum(hh * fac, self.h_max)
         self.k1_cache[act[accept]] = K[6][accept]
+        return Ynew, hh, accept
+
+    def _dop853_step(self, act, Ya, ta, ea, seg_end):
+        """A Dormand-Prince 8(5,3) attempt per row with its own step (`fast.dop853_batch`'s error norm and
+        step-size control): (new states, step sizes, accepted). f at the new state of an accepted row is
+        the first stage of its next step."""
+        opts = self.opts
+        hh = np.minimum(self.h[act], seg_end - ta)
+        if self.k1_cache is None:
+            self.k1_cache = np.empty((self.N, self.Y.shape[1]))
+            self.F_old, self.F_new = np.empty_like(self.k1_cache), np.empty_like(self.k1_cache)
+        need = ~self.k1_valid[act]
+        if need.any():
+            rows = act[need]
+            self.k1_cache[rows] = self.rhs(_tclip(ta[need], 0.0, seg_end), Ya[need], ea[need])
+        K = [self.k1_cache[act]]
+        H = hh[:, None]
+        for s in range(1, 12):
+            Ys = Ya + sum(H * D8_A[s, j] * K[j] for j in range(s) if D8_A[s, j] != 0.0)
+            K.append(self.rhs(_tclip(ta, D8_C[s] * hh, seg_end), Ys, ea))
+        self.k1_valid[act] = True
+        Ynew = Ya + H * sum(D8_B[s] * K[s] for s in range(12))
+        scale = opts.atol + opts.rtol * np.maximum(np.abs(Ya), np.abs(Ynew))
+        sq5 = np.sum((H * sum(D8_E5[s] * K[s] for s in range(12)) / scale) ** 2, axis=1)
+        sq3 = np.sum((H * sum(D8_E3[s] * K[s] for s in range(12)) / scale) ** 2, axis=1)
+        den = sq5 + 0.01 * sq3
+        en = np.where(den > 0, sq5 / np.sqrt(np.where(den > 0, den, 1.0) * Ya.shape[1]), 0.0)
+        f11 = en ** (0.125 - 0.2 * D8_BETA)
+        accept = en <= 1.0
+        h_acc = hh / np.clip(f11 / self.err_old[act] ** D8_BETA / D8_SAFE, 1.0 / D8_GROW, 1.0 / D8_SHRINK)
+        h_acc = np.where(self.refused[act], np.minimum(h_acc, hh), h_acc)
+        h_ref = hh / np.minimum(1.0 / D8_SHRINK, f11 / D8_SAFE)
+        self.h[act] = np.minimum(np.where(accept, h_acc, h_ref), self.h_max)
+        good = act[accept]
+        self.err_old[good] = np.maximum(en[accept], 1e-4)
+        self.refused[act] = ~accept
+        if good.size:
+            F = self.rhs(_tclip(ta[accept], hh[accept], seg_end), Ynew[accept], ea[accept])
+            self.F_old[good], self.F_new[good] = K[0][accept], F
+            self.k1_cache[good] = F
         return Ynew, hh, accept
 
     def _accept(self, good, Yg, t_new):
@@ -347,7 +402,7 @@ class _BatchRun:
             self.Y[keep] = Yg[~out]
             self.t_cur[keep] = t_new[~out]
         if self.samples is not None:
-            self.samples.record(keep, t_old, Y_old, self.t_cur, self.Y)
+            self.samples.record(keep, t_old, Y_old, self.t_cur, self.Y, self.F_old, self.F_new)
         if left.size:
             self.active[left] = False
             self.status[left] = 1
