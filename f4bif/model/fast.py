@@ -175,7 +175,8 @@ if AVAILABLE:
                 hi = mid
         return lo
 
-    @njit(cache=True)
+    # the range checks below are inlined where they are called (numba IR): they run before every evaluation
+    @njit(cache=True, inline="always")
     def _state_real(x, k, iv, fv):
         """The real part of rigid-body state k (X8_* index) at x: from x where free, the held value otherwise."""
         j = iv[I_IMAP + k]
@@ -183,11 +184,11 @@ if AVAILABLE:
             return x[j].real
         return fv[F_HELD + k]
 
-    @njit(cache=True)
+    @njit(cache=True, inline="always")
     def _outside_var(v, var, fv):
         return not (fv[F_VAR + 2 * var] <= v <= fv[F_VAR + 2 * var + 1])
 
-    @njit(cache=True)
+    @njit(cache=True, inline="always")
     def _extra_in_range(x, u, iv, fv):
         """True if delta_stab, phat and rhat at state x (n,), controls u are inside the grids of the 2-D tables
         in them (phat and rhat computed as `_point` does)."""
@@ -406,6 +407,9 @@ if AVAILABLE:
             out[X10_WASHOUT] = rw / fv[P_TAUW]
             dr_cmd = u[U_RUD] + fv[P_KR] * rw
             out[X10_RUDDER] = (dr_cmd - x[X10_RUDDER]) / fv[P_TAUA]
+
+    # `_point` inlined (numba IR) into the closed loop, which the batch kernels call at every stage
+    _point_inline = njit(inline="always")(_point.py_func)
 
     # One compiled signature per entry point: x, u, iv, fv read-only (a writeable array converts to a
     # read-only one at the call), C-contiguous, so that read-only input (a broadcast view, say) and
@@ -1124,12 +1128,12 @@ FB_I, FB_F = 6, 3             # ints and floats of one feedback law
 
 
 if AVAILABLE:
-    @njit(cache=True)
+    @njit(cache=True, inline="always")
     def _clip(v, lo, hi):
         """np.clip of one float: min(max(v, lo), hi)."""
         return min(max(v, lo), hi)
 
-    @njit(cache=True)
+    @njit(cache=True, inline="always")
     def _part_value(kind, t, a, b, c, d):
         """The value of one program part at t, with the operations of `programs.<kind>.value`."""
         if kind == K_CONSTANT:
@@ -1234,7 +1238,7 @@ if AVAILABLE:
             u[ci[ci[C_IDYN] + j]] = y[n + j]
         if not _inside(xc, u, iv, fv):
             return RHS_GENERAL
-        _point(xc, u, out[:n], work, iv, fv)
+        _point_inline(xc, u, out[:n], work, iv, fv)
         for j in range(ci[C_NDYN]):
             k = ci[ci[C_IDYN] + j]
             f0 = ci[C_FDYN] + 4 * j
@@ -1288,7 +1292,7 @@ if AVAILABLE:
         return min(t + dt, seg_last)
 
 
-    @njit(cache=True)
+    @njit(cache=True, inline="always")
     def _stage(st, t, hh, c, A, y, K, ys, e, ci, cf, iv, fv, u, ucmd, xc, work, seg_last, r, counts):
         """K[st] = f at stage st (y + hh sum_j A[st, j] K[j], zero entries skipped); False if it left the
         tables."""
