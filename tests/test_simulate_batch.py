@@ -158,3 +158,62 @@ def test_dopri5_with_feedback_agrees_with_single_run():
         s = simulate(m, X0[i], prog, (0.0, 6.0), feedback=[law], options=SimulationOptions(rtol=1e-11, atol=1e-13))
         # engagement decided after each step of at most 2 ms: error ~ gain * h * |v|
         assert np.max(np.abs(b.x_final[i] - s.x[-1])) < 2e-4
+
+
+def test_dop853_batch_against_the_closed_form_and_dopri5():
+    m = Oscillator(w=2.0, zeta=0.1)
+    X0 = _ics(50, seed=1) * np.linspace(0.01, 10, 50)[:, None]   # amplitudes over three decades
+    rtol, atol = 1e-8, 1e-10
+    res = simulate_batch(m, X0, [0.0], (0.0, 5.0), options=BatchOptions(method="dop853", rtol=rtol, atol=atol))
+    xe, ve = m.exact(5.0, X0[:, 0], X0[:, 1], 0.0)
+    err = np.abs(res.x_final[:, 0] - xe) / (atol + rtol * np.max(np.abs(X0), axis=1))
+    assert np.max(err) < 100
+    assert np.allclose(res.t_final, 5.0, atol=1e-12) and res.options["method"] == "dop853"
+    # twelve evaluations per accepted step (the 13th is the next step's first), eleven per refused one,
+    # one first stage: at most 12 per attempt
+    assert res.n_rhs <= 12 * res.n_steps + 1
+    d5 = simulate_batch(m, X0, [0.0], (0.0, 5.0), options=BatchOptions(method="dopri5", rtol=rtol, atol=atol))
+    # the 8th-order pair needs far fewer steps and evaluations at this tolerance
+    assert res.n_steps < d5.n_steps / 3 and res.n_rhs < d5.n_rhs / 1.5
+
+
+def test_dop853_samples_are_cubic_hermite_inside_a_step():
+    m = Oscillator(w=2.0, zeta=0.1)
+    X0 = _ics(20, seed=2)
+    err = {}
+    for method in ("dop853", "dopri5"):
+        res = simulate_batch(m, X0, [0.3], (0.0, 5.0),
+                             options=BatchOptions(method=method, rtol=1e-9, atol=1e-11, sample_rate=20.0))
+        xs, _ = m.exact(res.t[:, None], X0[None, :, 0], X0[None, :, 1], 0.3)
+        err[method] = np.max(np.abs(res.x[:, :, 0] - xs))
+        assert np.allclose(res.x[0], X0) and np.allclose(res.x[-1], res.x_final, atol=1e-12)
+        if method == "dop853":
+            # cubic Hermite: error <= h^4 / 384 max|x|, |x| <= w^4 |x - u| (amplitude below 2.5);
+            # h: 1.5 times the mean step (about 0.17 s: 6.6e-5 measured against a bound of 4e-4)
+            h = 1.5 * 5.0 / res.n_steps
+            assert err[method] < h ** 4 / 384 * 2.0 ** 4 * 2.5
+    # dopri5 interpolates linearly inside its (seven times shorter) steps: several times the error
+    assert err["dop853"] < err["dopri5"] / 3
+
+
+def test_largest_step_defaults_by_method():
+    assert BatchOptions().step_max == 0.1 and BatchOptions(method="dop853").step_max == 1.0
+    assert BatchOptions(method="dop853", h_max=0.25).step_max == 0.25
+    with pytest.raises(ValueError, match="h_max"):
+        BatchOptions(h_max=0.0)
+    with pytest.raises(ValueError, match="dop853"):
+        BatchOptions(method="dop54")
+
+
+def test_dop853_with_feedback_agrees_with_single_run():
+    m = Oscillator(w=2.0, zeta=0.1)
+    law = FeedbackLaw("u", "v", gain=-0.5, when=Condition("x", ">=", 0.4, latch=True))
+    X0 = np.array([[0.0, 0.0], [0.1, -0.2], [-0.3, 0.5]])
+    prog = ControlPrograms(("u",), (0.0,), {"u": Step(1.234, 0.0, 1.0)})
+    b = simulate_batch(m, X0, prog, (0.0, 6.0), feedback=[law],
+                       options=BatchOptions(method="dop853", rtol=1e-10, atol=1e-12, h_max=0.002))
+    for i in range(3):
+        s = simulate(m, X0[i], prog, (0.0, 6.0), feedback=[law], options=SimulationOptions(rtol=1e-11, atol=1e-13))
+        # engagement decided after each step of at most 2 ms: error ~ gain * h * |v|
+        assert np.max(np.abs(b.x_final[i] - s.x[-1])) < 2e-4
+    assert b.engaged_final[1:].all()

@@ -70,7 +70,8 @@ def test_simulation_same_bits(monkeypatch):
     assert np.array_equal(a.x, b.x) and np.array_equal(a.u, b.u) and np.array_equal(a.t, b.t)
 
 
-def test_batch_compiled_agrees_with_numpy_batch(monkeypatch):
+@pytest.mark.parametrize("method", ["dopri5", "dop853"])
+def test_batch_compiled_agrees_with_numpy_batch(monkeypatch, method):
     from f4bif.simulate import integrate_batch as IB
     ac, progs, sched, fb, acts = _parts()
     x0 = ac.trim(ac.controls({"delta_stab": -2 * DEG}))
@@ -79,7 +80,7 @@ def test_batch_compiled_agrees_with_numpy_batch(monkeypatch):
     X0[:, 0] += rng.uniform(-0.2, 0.2, 8)                # p
     X0[:, 3] += rng.uniform(-5, 25, 8) * DEG
     X0[0, 3] = 200 * DEG                                 # outside the tables from the start
-    opts = IB.BatchOptions(rtol=1e-8, atol=1e-10, sample_rate=4.0)
+    opts = IB.BatchOptions(method=method, rtol=1e-8, atol=1e-10, sample_rate=4.0)
     a = IB.simulate_batch(ac, X0, progs, (0.0, 8.0), schedules=sched, feedback=fb, actuators=acts, options=opts)
     monkeypatch.setattr(IB, "compiled_loop", lambda *args, **kw: None)
     b = IB.simulate_batch(ac, X0, progs, (0.0, 8.0), schedules=sched, feedback=fb, actuators=acts, options=opts)
@@ -94,3 +95,32 @@ def test_batch_compiled_agrees_with_numpy_batch(monkeypatch):
     # within rounding of 1) moves them by up to the interpolation error
     assert np.allclose(a.x, b.x, rtol=1e-6, atol=1e-3)
     assert np.array_equal(a.engaged_final, b.engaged_final)
+
+
+def test_batch_error_against_a_tight_reference():
+    """dop853 and dopri5 at rtol 1e-6 on F-4 flights (the initial conditions of benchmarks/bench_batch_sim.py)
+    against single runs by scipy's DOP853 at rtol 1e-12; the batch kernels' results converge as rtol drops."""
+    from f4bif.simulate import integrate_batch as IB
+    ac = Aircraft.from_config(order=8)
+    u = ac.controls({"delta_stab": -6 * DEG})
+    x_trim = ac.trim(u, ac.default_state(alpha=12 * DEG))
+    rng = np.random.default_rng(0)
+    X0 = np.tile(x_trim, (3, 1))
+    for name, lo, hi in (("p", -60, 60), ("q", -10, 10), ("r", -10, 10), ("alpha", -5, 10), ("beta", -8, 8)):
+        X0[:, ac.state_names.index(name)] += rng.uniform(lo, hi, 3) * DEG
+    t_end = 20.0
+    ref = np.array([I.simulate(ac, x, u, (0.0, t_end), options=I.SimulationOptions(rtol=1e-12, atol=1e-14,
+                                                                                     sample_rate=None)).x[-1]
+                    for x in X0])
+    err = {}
+    for method in ("dopri5", "dop853"):
+        for rtol in (1e-6, 1e-8):
+            b = IB.simulate_batch(ac, X0, u, (0.0, t_end), options=IB.BatchOptions(method=method, rtol=rtol,
+                                                                                    atol=rtol / 100))
+            assert np.all(b.status == 0)
+            err[method, rtol] = np.max(np.abs(b.x_final - ref))
+    # V (m/s, about 100) dominates: the local tolerance there is rtol * 100. Measured: rtol 1e-6: dopri5
+    # 4.8e-5, dop853 3.1e-5; rtol 1e-8: 2.6e-7 and 2.5e-6
+    for method in ("dopri5", "dop853"):
+        assert err[method, 1e-6] < 1e-4
+        assert err[method, 1e-8] < err[method, 1e-6] / 5

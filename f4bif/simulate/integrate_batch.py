@@ -377,7 +377,7 @@ class _BatchRun:
         accept = en <= 1.0
         h_acc = hh / np.clip(f11 / self.err_old[act] ** D8_BETA / D8_SAFE, 1.0 / D8_GROW, 1.0 / D8_SHRINK)
         h_acc = np.where(self.refused[act], np.minimum(h_acc, hh), h_acc)
-        h_ref = hh / np.minimum(1.0 / D8_SHRINK, f11 / D8_SAFE)
+        h_ref = hh / np.minimum(1.0 / D8_SHRINK, np.where(accept, 1.0, f11) / D8_SAFE)
         self.h[act] = np.minimum(np.where(accept, h_acc, h_ref), self.h_max)
         good = act[accept]
         self.err_old[good] = np.maximum(en[accept], 1e-4)
