@@ -10,7 +10,7 @@ from f4bif.facts import STATE_NAMES
 from f4bif.io.schema import List, Mapping, Path, Scalar
 from f4bif.io.sections import StateMapping
 
-BATCH_METHODS = ("dopri5", "rk4")
+BATCH_METHODS = ("dopri5", "dop853", "rk4")
 _NUM = lambda **kw: Scalar(float, **kw)  # noqa: E731
 _STATE_AXES = Mapping(values=List(_NUM(), min_len=2, max_len=3), keys=STATE_NAMES)
 
