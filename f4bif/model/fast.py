@@ -175,6 +175,14 @@ if AVAILABLE:
                 hi = mid
         return lo
 
+    @njit(cache=True, inline="always")
+    def _locate_near(a, off, m1, v, hint):
+        """`_locate`, trying the interval `hint` first: the same answer (the grid increases strictly, so one
+        interval holds v), without the search where the hint holds it."""
+        if 0 <= hint <= m1 - 2 and a[off + hint] <= v and (hint == m1 - 2 or v < a[off + hint + 1]):
+            return hint
+        return _locate(a, off, m1, v)
+
     # the range checks below are inlined where they are called (numba IR): they run before every evaluation
     @njit(cache=True, inline="always")
     def _state_real(x, k, iv, fv):
@@ -247,7 +255,7 @@ if AVAILABLE:
     @njit(cache=True, inline="always")
     def _tables_1d(alpha, work, iv, fv):
         """The 1-D tables at alpha into their places in work[W_TABLES:]: one interval search per alpha grid,
-        Horner per table."""
+        Horner per table. Returns the alpha interval of the first table's grid (the 2-D tables' hint)."""
         m1, kmax, n1 = iv[I_M1], iv[I_KMAX], iv[I_N1]
         obp, ocoef = iv[I_OBP], iv[I_OCOEF]
         otg = I_NBP + iv[I_NG]            # the alpha grid of each table
@@ -256,6 +264,7 @@ if AVAILABLE:
         ar = alpha.real
         last_g = -1
         i = 0
+        first = -1
         dt = alpha
         for t in range(n1):
             g = iv[otg + t]
@@ -263,20 +272,23 @@ if AVAILABLE:
                 i = _locate(fv, obp + g * m1, iv[I_NBP + g], ar)
                 dt = alpha - fv[obp + g * m1 + i]
                 last_g = g
+                if first < 0:
+                    first = i
             base = ocoef + (i * n1 + t) * kmax
             acc = fv[base] + 0.0 * dt
             for k in range(1, iv[okd + t]):
                 acc = acc * dt + fv[base + k]
             work[W_TABLES + iv[ocf + t]] = acc
+        return first
 
     @njit(cache=True, inline="always")
-    def _table_2d(alpha, beta, h, iv, fv):
+    def _table_2d(alpha, beta, h, iv, fv, hint):
         """The 2-D table of record iv[h:] at (alpha, beta), beta its second variable:
         sum c[k, i, l, j] da^(ks-1-k) db^(kt-1-l), Horner in alpha of each coefficient in the second
-        variable, then in that variable."""
+        variable, then in that variable. `hint`: an alpha interval to try first (`_locate_near`)."""
         oxs, oxt, occ = iv[h + D2_OXS], iv[h + D2_OXT], iv[h + D2_OCC]
         nxs, nxt, ks, kt = iv[h + D2_NXS], iv[h + D2_NXT], iv[h + D2_KS], iv[h + D2_KT]
-        i2 = _locate(fv, oxs, nxs, alpha.real)
+        i2 = _locate_near(fv, oxs, nxs, alpha.real, hint)
         j2 = _locate(fv, oxt, nxt, beta.real)
         das = alpha - fv[oxs + i2]
         dbt = beta - fv[oxt + j2]
@@ -293,9 +305,10 @@ if AVAILABLE:
         return clb
 
     @njit(cache=True, inline="always")
-    def _tables_2d(alpha, beta, d_stab, phat, rhat, work, iv, fv):
+    def _tables_2d(alpha, beta, d_stab, phat, rhat, work, iv, fv, hint):
         """Every 2-D table at (alpha, its second variable) into its slot in work[W_TABLES:]: a base table
-        stored, an increment table (after all base tables) added."""
+        stored, an increment table (after all base tables) added. `hint`: the alpha interval of the 1-D
+        tables' grid (the 2-D tables on the same alpha grid find theirs without a search)."""
         o2 = iv[I_O2D]
         for t in range(iv[I_N2]):
             h = o2 + t * D2_SIZE
@@ -308,7 +321,7 @@ if AVAILABLE:
                 s = phat
             else:
                 s = rhat
-            v = _table_2d(alpha, s, h, iv, fv)
+            v = _table_2d(alpha, s, h, iv, fv, hint)
             slot = W_TABLES + iv[h + D2_COEF]
             if iv[h + D2_ADD] != 0:
                 work[slot] = work[slot] + v
@@ -393,8 +406,8 @@ if AVAILABLE:
         qhat = q * cbar / two_v
         rhat = r * bspan / two_v
 
-        _tables_1d(alpha, work, iv, fv)
-        _tables_2d(alpha, beta, d_stab, phat, rhat, work, iv, fv)
+        hint = _tables_1d(alpha, work, iv, fv)
+        _tables_2d(alpha, beta, d_stab, phat, rhat, work, iv, fv, hint)
         CL, CD, CY, Cl, Cm_static, Cm_adot, Cn = _coefficients(work, beta, phat, qhat, rhat, d_stab, d_ail, d_rud)
         _rigid_body(work, fv, qbar_s, two_v, CL, CD, CY, Cl, Cm_static, Cm_adot, Cn, thrust, d_tv)
         for k in range(N_X8):
