@@ -1311,14 +1311,11 @@ if AVAILABLE:
         tables."""
         ny = y.shape[0]
         for k in range(ny):
-            ys[k] = 0.0
-        for j in range(st):                  # per state: 0 + (hh A[st, 0]) K[0] + ..., then y + that sum
-            if A[st, j] != 0.0:
-                c = hh * A[st, j]
-                for k in range(ny):
-                    ys[k] = ys[k] + c * K[j, k]
-        for k in range(ny):
-            ys[k] = y[k] + ys[k]
+            acc = 0.0
+            for j in range(st):
+                if A[st, j] != 0.0:
+                    acc = acc + hh * A[st, j] * K[j, k]
+            ys[k] = y[k] + acc
         code = closed_loop_rhs(_stage_time(t, c * hh, seg_last), ys, e, ci, cf, iv, fv, K[st], u, ucmd, xc, work)
         counts[r, N_RHS] += 1
         counts[r, N_CLAMPED] += code == RHS_CLAMPED
