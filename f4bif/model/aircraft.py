@@ -476,6 +476,24 @@ class AircraftSystem(ODESystem):
                     return out
         return super().dfdxp(x, par, cols)
 
+    def f_jac_batch(self, X, par, free: int):
+        """f (M, n), f_x (M, n, n) and f_par[:, free] (M, n) at the states X (M, n): one compiled call (f and
+        the complex-step columns together) where the compiled path applies, else `f` and `dfdxp`."""
+        X = np.asarray(X, dtype=float)
+        par = np.asarray(par, dtype=float)
+        tag = self._compiled_for
+        if tag is not None and tag[0] is self.f and X.ndim == 2:
+            ac, mult = tag[1], tag[2]
+            fm = ac.compiled()
+            if fm is not None:
+                out = fm.f_jac(X, par * mult, fm.cols_xp([free]), fm.scale_xp(mult, [free]))
+                if out is not None:
+                    F, J = out
+                    return F, np.ascontiguousarray(J[:, :, :self.n]), np.ascontiguousarray(J[:, :, self.n])
+        F = np.asarray(self.f(X, par), dtype=float)
+        J = np.asarray(self.dfdxp(X, par, [free]))
+        return F, np.ascontiguousarray(J[:, :, :self.n]), np.ascontiguousarray(J[:, :, self.n])
+
     def point_functions(self, par0, ifree: int):
         """(G, jac) of y = (x, par[ifree]) as single compiled calls (`fast.CompiledModel.point_functions`:
         None where alpha/beta leave the tables), or None when the compiled path does not apply."""

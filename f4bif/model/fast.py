@@ -674,6 +674,21 @@ class CompiledModel:
         step.newton = newton
         return step
 
+    def f_jac(self, x, u, cols, uscale=None):
+        """(f (k, n), columns (k, n, len(cols)) as `jac`) at the states x (k, n) in one compiled call (f in real
+        arithmetic, the same numbers as `f`); None as `jac`."""
+        rows = self._rows(x, u, real=True)
+        if rows is None or rows[0] == ():
+            return None
+        _, X, U = rows
+        cols = np.ascontiguousarray(cols, dtype=np.int64)
+        uscale = self._ones[:cols.size] if uscale is None else np.ascontiguousarray(uscale, float)
+        out = np.empty((X.shape[0], self.n, cols.size))
+        fout = np.empty((X.shape[0], self.n))
+        if jac_batch(X, U, cols, uscale, out, fout, self.iv, self.fv):
+            return None
+        return fout, out
+
     def cols_xp(self, cols) -> np.ndarray:
         """Column indices for [f_x, f_u[:, cols]] (cached per cols)."""
         key = tuple(cols)

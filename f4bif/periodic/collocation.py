@@ -242,15 +242,24 @@ class Collocation:
                                  -T * B.reshape(dcol.shape), g, arc, rc=rc)
         return r, lu
 
-    def compiled_newton(self):
-        """The compiled f_jac kernel of the system (`compiled_system`: fjac(X, par, free, F, A, B)) for
-        `kernels._newton`, or None where the system has none or numba is missing."""
-        from f4bif.periodic import kernels  # deferred: numba, imported when an orbit is first computed
-
-        if not kernels.AVAILABLE:
-            return None
+    def fused_kernel(self):
+        """The compiled f_jac kernel of the system (`compiled_system`: fjac(X, par, free, F, A, B)), or None."""
         ks = getattr(self.rhs.system, "kernels", None)
         return ks.get("f_jac_batch") if isinstance(ks, dict) else None
+
+    def compiled_newton(self):
+        """The system's compiled f_jac kernel (`fused_kernel`) for `kernels._newton`, or None where the system
+        has none or numba is missing."""
+        from f4bif.periodic import kernels  # deferred: numba, imported when an orbit is first computed
+
+        return self.fused_kernel() if kernels.AVAILABLE else None
+
+    def compiled_iterations(self) -> bool:
+        """Whether the Newton iterations run in compiled code (`kernels._newton_iteration`) around the
+        system's own f and Jacobians: numba is present."""
+        from f4bif.periodic import kernels  # deferred: numba, imported when an orbit is first computed
+
+        return kernels.AVAILABLE
 
     def sparse_jacobian(self, blk, col_T, col_p, g):
         """The (nU + 1) x (nU + 2) Jacobian as a CSR matrix (used as an oracle and for small systems)."""

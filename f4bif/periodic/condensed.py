@@ -204,19 +204,79 @@ class CompiledCondensedLU:
     @classmethod
     def newton(cls, fjac, y, y_prev, wt, ds, par, free, Uref, g, D, L, h, K, tol, rtol, max_iter):
         """`kernels._newton` on fresh work arrays -> (code, iterations, last step, the factorisation of the
-        last linearisation or None where the matrix was singular); y is updated in place."""
+        last linearisation or None where the matrix was singular); y is updated in place.
+
+        `fjac` is a compiled kernel fjac(X, par, free, F, A, B) (the whole loop is then one compiled call)
+        or a Python callable fjac(X, par) -> (F, A, B) (f, f_x, f_p[free] at the states X (M, n)): each
+        iteration is then that call and one compiled `kernels._newton_iteration`, the same arithmetic."""
         n = g.shape[1]
         E = h.shape[0]
         self = cls.__new__(cls)
         self._work(E, K, n)
-        out = np.zeros(3)
-        code, it = self._kn._newton(fjac, y, y_prev, wt, float(ds), par, int(free), Uref, g, D, L, h, int(K),
-                                    float(tol), float(rtol), int(max_iter), *self.factors(), out)
-        if code == self._kn.NEWTON_SINGULAR:
+        kn = self._kn
+        out = np.zeros(4)
+        if isinstance(fjac, kn.Dispatcher):
+            code, it = kn._newton(fjac, y, y_prev, wt, float(ds), par, int(free), Uref, g, D, L, h, int(K),
+                                  float(tol), float(rtol), int(max_iter), *self.factors(), out)
+        else:
+            code, it = self._python_loop(fjac, y, y_prev, wt, float(ds), par, int(free), Uref, g, D, L, h,
+                                         int(K), float(tol), float(rtol), int(max_iter), out)
+        if code == kn.NEWTON_SINGULAR:
             return code, it, float(out[0]), None
         # the residual of the last linearisation is X[..., n + 2]'s right-hand side: not kept (rc None)
         self._done(out[1], out[2], None)
         return code, it, float(out[0]), self
+
+    def _python_loop(self, fjac, y, y_prev, wt, ds, par, free, Uref, g, D, L, h, K, tol, rtol, max_iter, out):
+        """`kernels._newton`'s loop with the Jacobians from the Python callable fjac(X, par) -> (F, A, B)."""
+        kn = self._kn
+        E, n = self.E, self.n
+        nn = E * K + 1
+        nU = nn * n
+        ucol = np.empty((E, K, n))
+        dcol = np.empty((E, K, n))
+        pv = np.array(par, dtype=float)
+        U = y[:nU].reshape(nn, n)
+        out[3] = -1.0
+        fac = self.factors()
+        for it in range(1, max_iter + 1):
+            pv[free] = y[nU + 1]
+            kn._at_points(L, D, h, U, ucol, dcol)
+            Fc, Aj, Bj = fjac(ucol.reshape(E * K, n), pv)
+            code = kn._newton_iteration(np.ascontiguousarray(Fc, dtype=float), np.ascontiguousarray(Aj, dtype=float),
+                                        np.ascontiguousarray(Bj, dtype=float), dcol, y, y_prev, wt, ds, Uref, g,
+                                        D, L, h, K, tol, rtol, *fac, out)
+            if code != kn.NEWTON_CONTINUE:
+                return code, it
+        return kn.NEWTON_MAX_ITER, max_iter
+
+    def chord(self, f, y, y_prev, wt, ds, par, free, Uref, g, D, L, h, tol, max_iter):
+        """Chord iterations with these factors (of a nearby orbit's linearisation, same mesh), f(X, par) -> f
+        at the states X (M, n) evaluated afresh at each: y (updated in place) once a step is <= tol ->
+        (converged, iterations). Given up (False) when a step is not finite or not below half the one
+        before, or after max_iter."""
+        kn = self._kn
+        E, K, n = self.E, self.K, self.n
+        nU = self.nU
+        ucol = np.empty((E, K, n))
+        dcol = np.empty((E, K, n))
+        pv = np.array(par, dtype=float)
+        U = y[:nU].reshape(E * K + 1, n)
+        out = np.zeros(1)
+        prev = np.inf
+        for it in range(1, max_iter + 1):
+            pv[free] = y[nU + 1]
+            kn._at_points(L, D, h, U, ucol, dcol)
+            Fc = np.ascontiguousarray(f(ucol.reshape(E * K, n), pv), dtype=float)
+            kn._chord_iteration(Fc, dcol, y, y_prev, wt, ds, Uref, g, K, self.LUf, self.piv, self._X, self.Zint,
+                                self.W, self.pw, self.Ub, self.F, self.pf, out)
+            step = float(out[0])
+            if step <= tol:
+                return True, it
+            if not step < 0.5 * prev:
+                return False, it
+            prev = step
+        return False, max_iter
 
     @property
     def A(self):

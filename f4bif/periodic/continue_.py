@@ -52,6 +52,7 @@ class LongPeriodWarning(UserWarning):
     """The period of a family grows steadily past `PeriodicOptions.period_growth` times its first one."""
 
 
+CHORD_MAX_ITER = 12  # chord iterations of a corrector step before it turns to Newton's method
 GROWTH_STEPS = 5    # steps of steady period growth before `LongPeriodWarning`
 
 # What a corrector step on the collocation system raises when it fails: ValueError (the model asked
@@ -92,6 +93,7 @@ class _Engine:
 
     def set_mesh(self, mesh: Mesh) -> None:
         self.mesh = mesh
+        self._chord = None                # the factors of the last orbit computed on this mesh
         self.col = Collocation(self.rhs, mesh, self.free)
         n = self.rhs.n
         wT, wp = self.opts.weights
@@ -109,7 +111,57 @@ class _Engine:
         fjac = col.compiled_newton()
         if fjac is not None:              # a compiled system: the whole loop in one compiled call
             return self._correct_compiled(fjac, y, y_prev, wt, ds, Uref, g)
+        chord = 0
+        if self._chord is not None and col.fused_kernel() is None:
+            # chord iterations on the factors of the last orbit computed on this mesh; once converged, one
+            # Newton iteration linearises at the solution (multipliers, tangent); counted as one iteration
+            yc = y.copy()
+            try:
+                ok = self._chord_iterations(self._chord, yc, y_prev, wt, ds, Uref, g)
+            except STEP_ERRORS:           # the chord left the model's range: Newton's method from the start
+                ok = False
+            if ok:
+                y, chord = yc, 1
+        if col.compiled_iterations():     # the system's f and Jacobians, then one compiled call per iteration
+            free, rhs = self.free, self.rhs
+            y, lu, it = self._correct_compiled(lambda X, par: rhs.f_jac(X, par, free), y, y_prev, wt, ds, Uref, g,
+                                               count=False)
+        else:
+            y, lu, it = self._newton(y, y_prev, wt, ds, Uref, g)
+        self._chord = lu
+        return y, lu, it + chord
+
+    def _chord_iterations(self, lu, y, y_prev, wt, ds, Uref, g) -> bool:
+        """Chord iterations on the factorisation `lu` (same mesh) until a step is <= newton_tol (y updated in
+        place; True), given up (False) when a step is not finite or not below half the one before, or after
+        CHORD_MAX_ITER."""
+        col, opts = self.col, self.opts
+        if isinstance(lu, CompiledCondensedLU):
+            c = np.ascontiguousarray
+            ok, _ = lu.chord(self.rhs.f, y, c(y_prev, dtype=float), c(wt, dtype=float), float(ds), self.par0,
+                             self.free, c(Uref, dtype=float), g, col.D, col.L, col._h, opts.newton_tol,
+                             CHORD_MAX_ITER)
+            return ok
+        prev = np.inf
+        for _ in range(CHORD_MAX_ITER):
+            r = col.residual(y, self.par0, Uref)
+            dy = lu.solve(np.append(r, np.dot(wt, y - y_prev) - ds))
+            if not np.all(np.isfinite(dy)):
+                return False
+            y -= dy
+            step = float(np.max(np.abs(dy)))
+            if step <= opts.newton_tol:
+                return True
+            if not step < 0.5 * prev:
+                return False
+            prev = step
+        return False
+
+    def _newton(self, y, y_prev, wt, ds, Uref, g):
+        """Newton's method on the numpy path (`Collocation.condensed`) -> (y, lu, niter) or raises."""
+        col, opts = self.col, self.opts
         prev_step = None
+        step = np.inf
         for it in range(1, opts.newton_max_iter + 1):
             r, lu = col.condensed(y, self.par0, Uref, g, wt)
             r_arc = np.dot(wt, y - y_prev) - ds
@@ -131,8 +183,10 @@ class _Engine:
         raise RuntimeError(f"Newton did not converge in {opts.newton_max_iter} iterations "
                            f"(last step {step:.2e})")
 
-    def _correct_compiled(self, fjac, y, y_prev, wt, ds, Uref, g):
-        """`correct` as one compiled call (`kernels._newton`: the same arithmetic and tests)."""
+    def _correct_compiled(self, fjac, y, y_prev, wt, ds, Uref, g, count=True):
+        """`correct` in compiled code (`kernels._newton`, or its iterations `kernels._newton_iteration` where
+        fjac is a Python callable: the same arithmetic and tests); `count`: add the iterations to the
+        right-hand side's call count (a Python fjac counts its own calls)."""
         from f4bif.periodic import kernels  # deferred: numba, imported when an orbit is first computed
 
         col, opts = self.col, self.opts
@@ -141,7 +195,8 @@ class _Engine:
             fjac, y, c(y_prev, dtype=float), c(wt, dtype=float), ds, c(self.par0, dtype=float), self.free,
             c(Uref, dtype=float), c(g, dtype=float), col.D, col.L, col._h, col.mesh.ncol, opts.newton_tol,
             opts.residual_tol, opts.newton_max_iter)
-        self.rhs.n_calls += it
+        if count:
+            self.rhs.n_calls += it
         if code == kernels.NEWTON_CONVERGED:
             return y, lu, it
         if code == kernels.NEWTON_SINGULAR:
@@ -417,22 +472,48 @@ class OrbitTracer(Tracer):
             warnings.warn(self.growth_note, LongPeriodWarning, stacklevel=6)
 
 
+class _Guess:
+    """Starting points of the corrections at arclength s from `prev` on the way to `new` (a located orbit):
+    the straight line between the nearest orbits already corrected on either side of s (the same
+    arclength condition holds along it), or the tangent step from the nearest one where s lies beyond
+    them all."""
+
+    def __init__(self, prev: _Point, new: _Point, ds: float):
+        self.t = prev.t
+        self.known = [(0.0, prev.y), (float(ds), new.y)]
+
+    def add(self, s: float, y: np.ndarray) -> None:
+        self.known.append((float(s), y))
+
+    def __call__(self, s: float) -> np.ndarray:
+        lo = [(sk, yk) for sk, yk in self.known if sk < s]
+        hi = [(sk, yk) for sk, yk in self.known if sk > s]
+        if lo and hi:
+            (sa, ya), (sb, yb) = max(lo, key=lambda q: q[0]), min(hi, key=lambda q: q[0])
+            return ya + ((s - sa) / (sb - sa)) * (yb - ya)
+        sk, yk = min(self.known, key=lambda q: abs(q[0] - s))
+        return yk + (s - sk) * self.t
+
+
 def _end_at(eng, prev: _Point, new: _Point, ds, Uref, target: float, opts, k: int):
     """The orbit between prev and new whose unknown y[k] equals `target` (k = -2: the period, k = -1: the
     free parameter), or None if not found."""
+    guess = _Guess(prev, new, ds)
+
     def fun(s):
         try:
-            y, lu, it = eng.correct(prev.y + s * prev.t, prev.y, prev.t, s, Uref)
+            y, lu, it = eng.correct(guess(s), prev.y, prev.t, s, Uref)
             pt = eng.point(y, lu, prev.s + s, it)
         except STEP_ERRORS:
             return np.nan, None
+        guess.add(s, y)
         pt.psi = pt.tests(opts.detect)
         return pt.y[k] - target, pt
     f0, f1 = prev.y[k] - target, new.y[k] - target
     if not f0 * f1 < 0:
         return None
     s, pt, ok, _ = locate_root(fun, 0.0, ds, f0, f1, lambda q: q.y[k], opts.locate_tol, opts.locate_max_iter,
-                               pa=prev, pb=new)
+                               pa=prev, pb=new, ftol=1e-13 * (1.0 + abs(target)))
     return pt if ok and pt is not None and abs(pt.y[k] - target) <= 1e-6 * (1.0 + abs(target)) else None
 
 
@@ -473,12 +554,15 @@ def _detect(eng, prev: _Point, new: _Point, ds, Uref, index, system, opts) -> li
         if typ == PointType.BP:
             f1 = psi_bp(new.det, ref)
 
-        def fun(s, typ=typ, ref=ref):
+        start = _Guess(prev, new, ds)
+
+        def fun(s, typ=typ, ref=ref, guess=start):
             try:
-                y, lu, it = eng.correct(prev.y + s * prev.t, prev.y, prev.t, s, Uref)
+                y, lu, it = eng.correct(guess(s), prev.y, prev.t, s, Uref)
                 pt = eng.point(y, lu, prev.s + s, it)
             except STEP_ERRORS:
                 return np.nan, None
+            guess.add(s, y)
             return (psi_bp(pt.det, ref) if typ == PointType.BP else pt.tests({typ})[typ]), pt
 
         s, pt, ok, width = locate_root(fun, 0.0, ds, f0, f1, lambda q: q.y[-1], opts.locate_tol,

@@ -95,23 +95,35 @@ def test_functions(mu: np.ndarray, tangent_p: float, detect, det: tuple[float, f
 
 
 def locate_root(fun: Callable[[float], tuple[float, object]], a: float, b: float, fa: float, fb: float,
-                par_of: Callable[[object], float], tol: float, max_iter: int, pa=None, pb=None):
+                par_of: Callable[[object], float], tol: float, max_iter: int, pa=None, pb=None,
+                ftol: float = 0.0):
     """Root of fun(s) in (a, b) with fa * fb < 0 by the Illinois secant, bisecting when it stalls.
 
     `fun(s)` returns (value, point), or (nan, None) on failure; `pa`, `pb` are the points at a and b.
-    Stops when the bracket in s is narrower than `tol` (or the value is exactly 0). Returns
-    (s, point, converged, width) with width the difference of the free parameter across the bracket.
+    Stops when the bracket in s is narrower than `tol` (or the value is exactly 0); with `ftol` > 0, when
+    |value| <= ftol instead (or the bracket is narrower than 1e-6 tol). The Illinois rule (halving the
+    value kept at an end that did not move twice running) closes the bracket from both sides; a
+    bisection follows any three steps that neither halved the bracket nor cut the smallest |value|
+    tenfold, and a secant point that falls outside it. The point returned is that of the secant through
+    the final bracket's ends (their values unhalved), one more evaluation. Returns (s, point, converged,
+    width) with width the difference of the free parameter across the bracket.
     """
     side = 0
     best = None
     width = np.inf
+    w_ref = abs(b - a)                         # the bracket's width three steps ago
+    seen = {a: (fa,), b: (fb,)}                # the true (unhalved) values at the points met
+    f_small = min(abs(fa), abs(fb))            # the smallest |value| so far, and three steps ago
+    f_ref = f_small
     for it in range(max_iter):
-        if it % 3 == 2:                        # every third step a bisection: guaranteed progress
-            s = 0.5 * (a + b)
+        if it % 3 == 2 and abs(b - a) > 0.5 * w_ref and f_small > 0.1 * f_ref:
+            s = 0.5 * (a + b)                  # three steps that neither halved the bracket nor cut |value| tenfold
         else:
             s = b - fb * (b - a) / (fb - fa)
             if not (min(a, b) < s < max(a, b)):
                 s = 0.5 * (a + b)
+        if it % 3 == 2:
+            w_ref, f_ref = abs(b - a), f_small
         fs, pt = fun(s)
         if pt is None or not np.isfinite(fs):
             s = 0.5 * (a + b)
@@ -131,8 +143,24 @@ def locate_root(fun: Callable[[float], tuple[float, object]], a: float, b: float
             if side == 1:
                 fb *= 0.5
             side = 1
+        seen[s] = (fs,)
+        f_small = min(f_small, abs(fs))
         if pa is not None and pb is not None:
             width = abs(par_of(pa) - par_of(pb))
-        if abs(b - a) < tol:
+        if ftol > 0.0 and abs(fs) <= ftol:
+            return s, pt, True, width
+        if abs(b - a) < (tol if ftol <= 0.0 else 1e-6 * tol):
+            # the secant of the true values at the final bracket's ends
+            va, vb = seen.get(a), seen.get(b)
+            if va is not None and vb is not None and va[0] != vb[0]:
+                s2 = b - vb[0] * (b - a) / (vb[0] - va[0])
+                if min(a, b) < s2 < max(a, b):
+                    f2, p2 = fun(s2)
+                    if p2 is not None and np.isfinite(f2):
+                        return s2, p2, True, width
+            if s == a and vb is not None and abs(vb[0]) < abs(fs):
+                return b, pb, True, width
+            if s == b and va is not None and abs(va[0]) < abs(fs):
+                return a, pa, True, width
             return s, pt, True, width
     return s, best, False, width

@@ -10,8 +10,10 @@ import numpy as np
 
 try:
     from numba import njit
+    from numba.core.dispatcher import Dispatcher
 except ImportError:           # pragma: no cover - numba is a dependency; numpy does the same
     njit = None
+    Dispatcher = type(None)
 
 AVAILABLE = njit is not None
 
@@ -545,15 +547,142 @@ if AVAILABLE:
                     M[r, c] = T[r, c]
 
     NEWTON_CONVERGED, NEWTON_NONFINITE, NEWTON_DIVERGED, NEWTON_MAX_ITER, NEWTON_SINGULAR = 0, 1, 2, 3, 4
+    NEWTON_CONTINUE = 5
+
+    @njit(cache=True, error_model="numpy")
+    def _newton_iteration(Fc, Aj, Bj, dcol, y, y_prev, wt, ds, Uref, g, D, L, h, K, tol, rtol,
+                          LUf, piv, X, ld, Zint, W, pw, Ub, F, pf, ids, out):
+        """One iteration of `_newton` from f, f_x and f_p (Fc (M, n), Aj (M, n, n), Bj (M, n)) at the Gauss
+        points and the derivatives dcol (NTST, NCOL, n) there: residual, condensation, solution, y updated
+        in place. out[0] = the step, out[1] = log|det|, out[2] = sign of the condensed matrix, out[3] = the
+        previous iteration's step (negative before the first; updated). Returns a NEWTON_* code
+        (NEWTON_CONTINUE: not converged yet)."""
+        E = h.shape[0]
+        n = g.shape[1]
+        nn = E * K + 1
+        nU = nn * n
+        U = y[:nU].reshape(nn, n)
+        T = y[nU]
+        cT = np.empty((E, K * n))
+        cp = np.empty((E, K * n))
+        rc = np.empty((E, K * n))
+        rhs = np.empty(nU + 2)
+        dy = np.empty(nU + 2)
+        rmax = 0.0
+        for i in range(E):
+            for k in range(K):
+                for c in range(n):
+                    q = k * n + c
+                    m = i * K + k
+                    v = dcol[i, k, c] - T * Fc[m, c]
+                    rc[i, q] = v
+                    cT[i, q] = -Fc[m, c]
+                    cp[i, q] = -T * Bj[m, c]
+                    rhs[i * K * n + q] = v
+                    if np.isnan(v):
+                        rmax = np.inf
+                    elif abs(v) > rmax:
+                        rmax = abs(v)
+        nc = E * K * n
+        for c in range(n):
+            v = U[0, c] - U[nn - 1, c]
+            rhs[nc + c] = v
+            if abs(v) > rmax:
+                rmax = abs(v)
+        ph = 0.0
+        for j in range(nn):
+            for c in range(n):
+                ph += g[j, c] * (U[j, c] - Uref[j, c])
+        rhs[nc + n] = ph
+        if abs(ph) > rmax:
+            rmax = abs(ph)
+        ra = 0.0
+        for j in range(nU + 2):
+            ra += wt[j] * (y[j] - y_prev[j])
+        rhs[nc + n + 1] = ra - ds
+        logd, sgn = _condense_all(D, L, h, T, Aj.reshape(E, K, n, n), cT, cp, rc, g, wt, LUf, piv, X, ld,
+                                  Zint, W, pw, Ub, F, pf, ids)
+        out[1] = logd
+        out[2] = sgn
+        if sgn == 0.0:
+            return NEWTON_SINGULAR
+        Src = np.ascontiguousarray(X[:, :, n + 2])
+        _solve_all(LUf, piv, X, Zint, W, pw, Ub, F, pf, rhs, Src, True, dy)
+        step = 0.0
+        ymax = 0.0
+        for j in range(nU + 2):
+            d = dy[j]
+            if not np.isfinite(d):
+                out[0] = np.inf
+                return NEWTON_NONFINITE
+            y[j] -= d
+            if abs(d) > step:
+                step = abs(d)
+            if abs(y[j]) > ymax:
+                ymax = abs(y[j])
+        out[0] = step
+        prev_step = out[3]
+        out[3] = step
+        if step <= tol and rmax <= max(rtol, 1e3 * step):
+            return NEWTON_CONVERGED
+        if prev_step >= 0.0 and step <= 1e2 * tol and step < 1e-2 * prev_step \
+                and step ** 3 <= tol * prev_step ** 2:
+            return NEWTON_CONVERGED
+        if step > 1e6 * (1.0 + ymax):
+            return NEWTON_DIVERGED
+        return NEWTON_CONTINUE
+
+    @njit(cache=True, error_model="numpy")
+    def _chord_iteration(Fc, dcol, y, y_prev, wt, ds, Uref, g, K, LUf, piv, X, Zint, W, pw, Ub, F, pf, out):
+        """One chord iteration: the residual from f (Fc (M, n)) and the derivatives dcol (NTST, NCOL, n) at
+        the Gauss points, solved with the factors of an earlier linearisation (`_condense_all`'s, of a
+        nearby orbit), y updated in place. out[0] = the step (inf where it is not finite: y then
+        unchanged)."""
+        E = dcol.shape[0]
+        n = g.shape[1]
+        nn = E * K + 1
+        nU = nn * n
+        U = y[:nU].reshape(nn, n)
+        T = y[nU]
+        rhs = np.empty(nU + 2)
+        dy = np.empty(nU + 2)
+        for i in range(E):
+            for k in range(K):
+                for c in range(n):
+                    rhs[(i * K + k) * n + c] = dcol[i, k, c] - T * Fc[i * K + k, c]
+        nc = E * K * n
+        for c in range(n):
+            rhs[nc + c] = U[0, c] - U[nn - 1, c]
+        ph = 0.0
+        for j in range(nn):
+            for c in range(n):
+                ph += g[j, c] * (U[j, c] - Uref[j, c])
+        rhs[nc + n] = ph
+        ra = 0.0
+        for j in range(nU + 2):
+            ra += wt[j] * (y[j] - y_prev[j])
+        rhs[nc + n + 1] = ra - ds
+        Src = np.empty((E, K * n))
+        _solve_all(LUf, piv, X, Zint, W, pw, Ub, F, pf, rhs, Src, False, dy)
+        step = 0.0
+        for j in range(nU + 2):
+            if not np.isfinite(dy[j]):
+                out[0] = np.inf
+                return
+            if abs(dy[j]) > step:
+                step = abs(dy[j])
+        for j in range(nU + 2):
+            y[j] -= dy[j]
+        out[0] = step
 
     @njit(cache=True, error_model="numpy")
     def _newton(fjac, y, y_prev, wt, ds, par, free, Uref, g, D, L, h, K, tol, rtol, max_iter,
                 LUf, piv, X, ld, Zint, W, pw, Ub, F, pf, ids, out):
         """Newton on (collocation, periodicity, phase, arclength) for a compiled f_jac kernel
-        fjac(X, par, free, F, A, B) (`compiled_system`), the arithmetic and tests of `_Engine.correct` with
-        `Collocation.condensed` and `CompiledCondensedLU`: y is updated in place, the factors of the last
-        linearisation are left in the work arrays. out[0] = last step, out[1] = log|det|, out[2] = sign of
-        the condensed matrix. Returns (code, iterations)."""
+        fjac(X, par, free, F, A, B) (`compiled_system`), the arithmetic and tests of `_Engine._newton`
+        (`_newton_iteration` at each step): y is updated in place, the factors of the last linearisation
+        are left in the work arrays. out[0] = last step, out[1] = log|det|, out[2] = sign of the condensed
+        matrix (out (4,)). Returns (code, iterations)."""
         E = h.shape[0]
         n = g.shape[1]
         nn = E * K + 1
@@ -564,79 +693,15 @@ if AVAILABLE:
         Fc = np.empty((M, n))
         Aj = np.empty((M, n, n))
         Bj = np.empty((M, n))
-        cT = np.empty((E, K * n))
-        cp = np.empty((E, K * n))
-        rc = np.empty((E, K * n))
-        rhs = np.empty(nU + 2)
-        dy = np.empty(nU + 2)
         pv = par.copy()
-        prev_step = -1.0
-        step = 0.0
+        out[3] = -1.0
         for it in range(1, max_iter + 1):
             U = y[:nU].reshape(nn, n)
-            T = y[nU]
             pv[free] = y[nU + 1]
             _at_points(L, D, h, U, ucol, dcol)
             fjac(ucol.reshape(M, n), pv, free, Fc, Aj, Bj)
-            rmax = 0.0
-            for i in range(E):
-                for k in range(K):
-                    for c in range(n):
-                        q = k * n + c
-                        m = i * K + k
-                        v = dcol[i, k, c] - T * Fc[m, c]
-                        rc[i, q] = v
-                        cT[i, q] = -Fc[m, c]
-                        cp[i, q] = -T * Bj[m, c]
-                        rhs[i * K * n + q] = v
-                        if np.isnan(v):
-                            rmax = np.inf
-                        elif abs(v) > rmax:
-                            rmax = abs(v)
-            nc = E * K * n
-            for c in range(n):
-                v = U[0, c] - U[nn - 1, c]
-                rhs[nc + c] = v
-                if abs(v) > rmax:
-                    rmax = abs(v)
-            ph = 0.0
-            for j in range(nn):
-                for c in range(n):
-                    ph += g[j, c] * (U[j, c] - Uref[j, c])
-            rhs[nc + n] = ph
-            if abs(ph) > rmax:
-                rmax = abs(ph)
-            ra = 0.0
-            for j in range(nU + 2):
-                ra += wt[j] * (y[j] - y_prev[j])
-            rhs[nc + n + 1] = ra - ds
-            logd, sgn = _condense_all(D, L, h, T, Aj.reshape(E, K, n, n), cT, cp, rc, g, wt, LUf, piv, X, ld,
-                                      Zint, W, pw, Ub, F, pf, ids)
-            out[1] = logd
-            out[2] = sgn
-            if sgn == 0.0:
-                return NEWTON_SINGULAR, it
-            Src = np.ascontiguousarray(X[:, :, n + 2])
-            _solve_all(LUf, piv, X, Zint, W, pw, Ub, F, pf, rhs, Src, True, dy)
-            step = 0.0
-            ymax = 0.0
-            for j in range(nU + 2):
-                d = dy[j]
-                if not np.isfinite(d):
-                    out[0] = np.inf
-                    return NEWTON_NONFINITE, it
-                y[j] -= d
-                if abs(d) > step:
-                    step = abs(d)
-                if abs(y[j]) > ymax:
-                    ymax = abs(y[j])
-            out[0] = step
-            if step <= tol and rmax <= max(rtol, 1e3 * step):
-                return NEWTON_CONVERGED, it
-            if prev_step >= 0.0 and step <= 1e2 * tol and step < 1e-2 * prev_step \
-                    and step ** 3 <= tol * prev_step ** 2:
-                return NEWTON_CONVERGED, it
-            prev_step = step
-            if step > 1e6 * (1.0 + ymax):
-                return NEWTON_DIVERGED, it
+            code = _newton_iteration(Fc, Aj, Bj, dcol, y, y_prev, wt, ds, Uref, g, D, L, h, K, tol, rtol,
+                                     LUf, piv, X, ld, Zint, W, pw, Ub, F, pf, ids, out)
+            if code != NEWTON_CONTINUE:
+                return code, it
         return NEWTON_MAX_ITER, max_iter
