@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import Callable
 
 import numpy as np
@@ -36,8 +37,17 @@ def psi_ns(mu: np.ndarray) -> float:
     m = mu[1:]
     if m.size < 2:
         return 1.0
-    i, j = np.triu_indices(m.size, 1)
+    i, j = _pairs(m.size)
     return _bounded_product(m[i] * m[j] - 1.0)
+
+
+@lru_cache(maxsize=16)
+def _pairs(k: int) -> tuple[np.ndarray, np.ndarray]:
+    """The index pairs i < j of k multipliers (`np.triu_indices(k, 1)`), made once per k."""
+    i, j = np.triu_indices(k, 1)
+    i.setflags(write=False)
+    j.setflags(write=False)
+    return i, j
 
 
 def psi_bp(det: tuple[float, float] | None, ref: float | None = None) -> float:
