@@ -27,7 +27,8 @@ class PeriodicOptions(OptionsMixin):
     first step in the free parameter for an explicit orbit; sign of the amplitude from a Hopf point).
     p_min, p_max: range of the free parameter; period_max: stop when the period exceeds it.
     newton_tol: corrector tolerance on the max-norm of the Newton step; residual_tol: on the residual.
-    newton_max_iter: corrector iterations before a step is rejected and shrunk.
+    newton_max_iter: Newton iterations before a step is rejected and shrunk (the chord iterations on the last
+        orbit's factors that may come first are not counted: at most 12, see docs/api.md).
     adapt_mesh: re-distribute the mesh every k accepted steps (0: never).
     detect: special points to look for (LPC, PD, NS by default; BP, a branch point of cycles where the
     extended Jacobian of the collocation system is singular, only when named); locate_tol: arclength width to which they are
