@@ -6,6 +6,8 @@ STAMP   := $(VENV)/.installed
 SYSSTAMP := $(VENV)/.system-packages
 FIGS    := fig1 fig2 fig3 fig4 fig5 fig6 fig7 fig8 fig9 fig10 fig11 fig12
 PYTEST_ARGS ?=
+# worker processes of `make figures` (empty: one per CPU this machine lets the run use; 1: one at a time)
+JOBS    ?=
 
 .PHONY: all venv system-packages test figures f16 bench clean $(FIGS)
 
@@ -45,7 +47,7 @@ bench: $(STAMP) $(SYSSTAMP)
 	fi
 
 figures: $(STAMP)
-	OMP_NUM_THREADS=1 MPLBACKEND=Agg $(VPY) -m f4bif.figures
+	OMP_NUM_THREADS=1 MPLBACKEND=Agg $(VPY) -m f4bif.figures $(if $(JOBS),--jobs $(JOBS))
 
 # The F-16 low-fidelity bifurcation study: results/f16_*.h5, results/f16_*.png, results/F16_REPORT.md.
 f16: $(STAMP)

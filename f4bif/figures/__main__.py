@@ -1,9 +1,20 @@
-"""`python -m f4bif.figures [figN ...]`: run the figure modules, collect their rows, write REPORT.md."""
+"""`python -m f4bif.figures [figN ...] [--jobs N]`: run the figure modules, collect their rows, write REPORT.md.
+
+With `--jobs N` > 1 the modules run in N worker processes (forked from this one once the figure modules
+are imported), each module as soon as the modules it reads from (`NEEDS`) have finished, the longest
+remaining chain first. Each module's rows are kept in `<results>/.report/<module>.json` and REPORT.md is
+written from them in figure order, so it is the same as that of a serial run (`--jobs 1`) except for the
+run times.
+"""
 
 from __future__ import annotations
 
 import argparse
+import concurrent.futures as cf
 import importlib
+import json
+import multiprocessing
+import os
 import pathlib
 import pkgutil
 import re
@@ -16,6 +27,22 @@ from f4bif.io.hdf5 import git_commit
 from f4bif.report import ReportRow, load_figure_rows, save_figure_rows, write_report
 
 _NAME = re.compile(r"^fig(\d+)_\w+$")
+
+# The figure modules that read what another one writes into the results folder, and the modules they
+# read from (the module runs after them when both are chosen): fig4 and fig5 read branch A of
+# fig1_baseline.h5; fig8 and fig10 the schedule fig7 writes (fig7_tailor_schedule.csv), fig9 that
+# schedule, fig8_scheduled.h5 and fig1_baseline.h5; fig11 (cases/fig10_basins.yaml) the schedule and
+# fig10_scheduled_all.h5; fig12 the wing-rock family of fig2_wing_rock.h5.
+NEEDS: dict[str, tuple[str, ...]] = {
+    "fig4_eigenvalues": ("fig1_baseline",),
+    "fig5_eigenvector": ("fig1_baseline",),
+    "fig8_scheduled": ("fig7_tailor",),
+    "fig9_time_history": ("fig1_baseline", "fig7_tailor", "fig8_scheduled"),
+    "fig10_scheduled_all": ("fig7_tailor",),
+    "fig11_basins": ("fig7_tailor", "fig10_scheduled_all"),
+    "fig12_cycles2": ("fig2_wing_rock",),
+}
+DEFAULT_SECONDS = 5.0        # the expected run time of a module that has no earlier run in the results folder
 
 
 def discover() -> list[str]:
@@ -39,10 +66,22 @@ def select(names: list[str], wanted: list[str]) -> list[str]:
     return out
 
 
+def _import(name: str, quiet: bool = False):
+    """(module, None), or (None, 'Type: message') when importing the figure module raises."""
+    try:
+        return importlib.import_module(f"f4bif.figures.{name}"), None
+    except Exception as err:  # a figure that raises is reported and makes the run fail
+        if not quiet:
+            traceback.print_exc()
+        return None, f"{type(err).__name__}: {err}"
+
+
 def run_module(name: str, results_dir: pathlib.Path) -> tuple[list[ReportRow], float, str | None]:
     t0 = time.perf_counter()
+    mod, err = _import(name)
+    if err:
+        return [], time.perf_counter() - t0, err
     try:
-        mod = importlib.import_module(f"f4bif.figures.{name}")
         rows = list(mod.run(results_dir) or [])
         for r in rows:
             if not isinstance(r, ReportRow):
@@ -53,31 +92,146 @@ def run_module(name: str, results_dir: pathlib.Path) -> tuple[list[ReportRow], f
         return [], time.perf_counter() - t0, f"{type(err).__name__}: {err}"
 
 
+def _run_and_save(name: str, results_dir: pathlib.Path) -> tuple[int, int, int, float, str | None]:
+    """Run one module and keep its rows in the results folder -> (rows, passed, failed, seconds, error)."""
+    rows, dt, err = run_module(name, results_dir)
+    save_figure_rows(results_dir, name, rows, dt, err)
+    verdicts = [r.passed for r in rows]
+    return len(rows), verdicts.count(True), verdicts.count(False), dt, err
+
+
+def _summary(name: str, outcome: tuple[int, int, int, float, str | None], prefix: str = "") -> str:
+    n, n_pass, n_fail, dt, err = outcome
+    return (f"   {prefix}{name}: {n} row(s), {n_pass} passed, {n_fail} failed, {dt:.1f} s"
+            + (f"; RAISED {err}" if err else ""))
+
+
+def needs(chosen: list[str]) -> dict[str, set[str]]:
+    """For each chosen module, the chosen modules it must wait for (`NEEDS`, restricted to `chosen`)."""
+    return {n: {d for d in NEEDS.get(n, ()) if d in chosen} for n in chosen}
+
+
+def expected_seconds(results_dir: pathlib.Path, name: str) -> float:
+    """The module's run time in the results folder's last run of it (DEFAULT_SECONDS when there is none)."""
+    p = results_dir / ".report" / f"{name}.json"
+    try:
+        t = json.loads(p.read_text(encoding="utf-8")).get("runtime_s")
+    except (OSError, ValueError):
+        return DEFAULT_SECONDS
+    return float(t) if isinstance(t, (int, float)) and t >= 0 else DEFAULT_SECONDS
+
+
+def priorities(chosen: list[str], seconds: dict[str, float]) -> dict[str, float]:
+    """Each module's expected seconds plus the longest expected chain of modules that wait for it."""
+    wait = needs(chosen)
+    after = {n: [m for m in chosen if n in wait[m]] for n in chosen}
+    out: dict[str, float] = {}
+    for n in reversed(chosen):            # NEEDS point to earlier figures, so dependents come first here
+        out[n] = seconds[n] + max((out[m] for m in after[n] if m in out), default=0.0)
+    return out
+
+
+def _check_order(chosen: list[str]) -> None:
+    """Every module of NEEDS names real modules that come earlier in figure order (no cycle possible)."""
+    for n, ds in needs(chosen).items():
+        late = [d for d in ds if chosen.index(d) > chosen.index(n)]
+        if late:
+            raise RuntimeError(f"f4bif.figures.NEEDS: {n} needs {', '.join(late)}, which come(s) after it")
+
+
+def _workers(requested: int | None) -> int:
+    if requested is not None:
+        return max(1, requested)
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:             # no sched_getaffinity (macOS, Windows)
+        return max(1, os.cpu_count() or 1)
+
+
+def run_serial(chosen: list[str], results: pathlib.Path) -> list[str]:
+    failed = []
+    for name in chosen:
+        print(f"== {name}", file=sys.stderr, flush=True)
+        outcome = _run_and_save(name, results)
+        print(_summary(name, outcome), file=sys.stderr, flush=True)
+        if outcome[-1]:
+            failed.append(name)
+    return failed
+
+
+def _preload(chosen: list[str]) -> None:
+    """Import the figure modules and the packages every worker uses, so that the forked workers share them
+    (a module that fails to import is reported when its worker runs it)."""
+    for name in chosen:
+        _import(name, quiet=True)
+    import matplotlib.pyplot  # noqa: F401  # deferred: only a parallel run preloads it for its workers
+    import numba  # noqa: F401  # deferred: as matplotlib
+
+
+def run_parallel(chosen: list[str], results: pathlib.Path, jobs: int) -> list[str]:
+    """Run the chosen modules in `jobs` forked worker processes; returns the modules that raised."""
+    wait = needs(chosen)
+    prio = priorities(chosen, {n: expected_seconds(results, n) for n in chosen})
+    order = {n: i for i, n in enumerate(chosen)}
+    _preload(chosen)
+    pending, running, done, failed = list(chosen), {}, set(), []
+    ctx = multiprocessing.get_context("fork")
+    pool = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx)
+    try:
+        while pending or running:
+            ready = sorted((n for n in pending if wait[n] <= done), key=lambda n: (-prio[n], order[n]))
+            for name in ready[:max(0, jobs - len(running))]:
+                pending.remove(name)
+                print(f"== {name} (started; {len(done)}/{len(chosen)} done)", file=sys.stderr, flush=True)
+                running[pool.submit(_run_and_save, name, results)] = name
+            finished, _ = cf.wait(running, return_when=cf.FIRST_COMPLETED)
+            for fut in finished:
+                name = running.pop(fut)
+                try:
+                    outcome = fut.result()
+                except cf.process.BrokenProcessPool as err:     # the worker died (killed, crashed)
+                    outcome = (0, 0, 0, float("nan"), f"worker process died: {err}")
+                    save_figure_rows(results, name, [], outcome[3], outcome[4])
+                    pool.shutdown(wait=True, cancel_futures=True)
+                    for other_fut, other in list(running.items()):
+                        running.pop(other_fut)
+                        pending.append(other)          # lost with the broken pool: run again
+                    pool = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx)
+                done.add(name)
+                print(_summary(name, outcome, f"[{len(done)}/{len(chosen)}] "), file=sys.stderr, flush=True)
+                if outcome[-1]:
+                    failed.append(name)
+                break                                   # one at a time, so a broken pool is replaced once
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+    return sorted(failed, key=order.get)
+
+
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m f4bif.figures", description=__doc__)
+    ap = argparse.ArgumentParser(prog="python -m f4bif.figures", description=__doc__.splitlines()[0])
     ap.add_argument("figures", nargs="*", help="figN or module names (default: all)")
     ap.add_argument("--results", default="results", help="output directory (default: results)")
+    ap.add_argument("--jobs", "-j", type=int, default=None,
+                    help="worker processes (default: the CPUs this process may use; 1: run in this process)")
     ap.add_argument("--list", action="store_true", help="list the figure modules and exit")
     a = ap.parse_args(argv)
     names = discover()
     if a.list:
         print("\n".join(names))
         return 0
+    if a.jobs is not None and a.jobs < 1:
+        print(f"error: --jobs {a.jobs}: must be at least 1", file=sys.stderr)
+        return 2
     chosen = select(names, a.figures)
+    _check_order(chosen)
     results = pathlib.Path(a.results)
     results.mkdir(parents=True, exist_ok=True)
-    failed = []
-    for name in chosen:
-        print(f"== {name}", file=sys.stderr, flush=True)
-        rows, dt, err = run_module(name, results)
-        save_figure_rows(results, name, rows, dt, err)
-        verdicts = [r.passed for r in rows]
-        print(f"   {name}: {len(rows)} row(s), {verdicts.count(True)} passed, {verdicts.count(False)} failed, "
-              f"{dt:.1f} s" + (f"; RAISED {err}" if err else ""), file=sys.stderr, flush=True)
-        if err:
-            failed.append(name)
+    jobs = min(_workers(a.jobs), len(chosen))
+    t0 = time.perf_counter()
+    failed = run_parallel(chosen, results, jobs) if jobs > 1 else run_serial(chosen, results)
     path = write_report(results / "REPORT.md", load_figure_rows(results, names), commit=git_commit())
-    print(f"wrote {path}", file=sys.stderr)
+    print(f"wrote {path} ({len(chosen)} module(s), {jobs} worker(s), {time.perf_counter() - t0:.1f} s)",
+          file=sys.stderr)
     if failed:
         print(f"error: figure module(s) raised: {', '.join(failed)}", file=sys.stderr)
         return 1
