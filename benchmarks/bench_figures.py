@@ -1,10 +1,14 @@
 """`make figures` cold and warm: every figure module in a fresh interpreter, into a scratch results folder.
 
-Run: OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_figures.py [--warm 1] [--keep-cache]
+Run: OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_figures.py [--warm 1] [--keep-cache] [--jobs N]
+     [--pairs 0]
 Cold: numba's on-disk cache (*.nbi, *.nbc under f4bif/ and in NUMBA_CACHE_DIR) cleared first, so the
 kernels are compiled again; warm: the same run again with that cache filled (and the byte-code and file
-cache warm). Prints the wall time of each run, the seconds of each figure module (its own report line)
-and the load average before and after. Prints a Markdown section.
+cache warm). `--jobs` is passed to `python -m f4bif.figures` (default: its own, one worker per CPU).
+`--pairs K` adds K warm runs with one worker and K with `--jobs`, taken in turns, for their ratio on the
+same machine at the same load. Prints the wall time and the CPU time (user + system, all processes of the
+run) of each run, the seconds of each figure module (its own report line) and the load average before
+and after. Prints a Markdown section.
 """
 
 from __future__ import annotations
@@ -12,6 +16,7 @@ from __future__ import annotations
 import argparse
 import os
 import re
+import resource
 import statistics
 import subprocess
 import sys
@@ -21,7 +26,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 GOALS = {"cold": 40.0, "warm": 20.0}
-_LINE = re.compile(r"^\s+(fig\w+): .* ([0-9.]+) s$")
+_LINE = re.compile(r"^\s+(?:\[\d+/\d+\] )?(fig\w+): .* ([0-9.]+) s$")
 
 
 def clear_numba_cache() -> int:
@@ -36,13 +41,19 @@ def clear_numba_cache() -> int:
     return n
 
 
-def run_figures(results: str) -> tuple[float, dict[str, float]]:
+def _cpu_children() -> float:
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def run_figures(results: str, jobs: int | None = None) -> tuple[float, float, dict[str, float]]:
+    """(wall s, CPU s of the run's processes, module -> its seconds) of one `python -m f4bif.figures`."""
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""),
                OMP_NUM_THREADS="1", MPLBACKEND="Agg")
-    t0 = time.perf_counter()
-    proc = subprocess.run([sys.executable, "-m", "f4bif.figures", "--results", results], cwd=ROOT, env=env,
-                          capture_output=True, text=True)
-    dt = time.perf_counter() - t0
+    cmd = [sys.executable, "-m", "f4bif.figures", "--results", results] + ([] if jobs is None else ["--jobs", str(jobs)])
+    c0, t0 = _cpu_children(), time.perf_counter()
+    proc = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True)
+    dt, cpu = time.perf_counter() - t0, _cpu_children() - c0
     if proc.returncode != 0:
         raise SystemExit(f"f4bif.figures failed ({proc.returncode}): {proc.stderr[-2000:]}")
     per = {}
@@ -50,37 +61,50 @@ def run_figures(results: str) -> tuple[float, dict[str, float]]:
         m = _LINE.match(ln)
         if m:
             per[m.group(1)] = float(m.group(2))
-    return dt, per
+    return dt, cpu, per
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--warm", type=int, default=1, help="warm runs after the cold one")
     ap.add_argument("--keep-cache", action="store_true", help="do not clear numba's cache (no cold run)")
+    ap.add_argument("--jobs", type=int, default=None, help="worker processes (default: the driver's)")
+    ap.add_argument("--pairs", type=int, default=0, help="warm runs with 1 worker and with --jobs, in turns")
     a = ap.parse_args()
     load0 = ", ".join(f"{v:.2f}" for v in os.getloadavg())
+    jobs = "default" if a.jobs is None else str(a.jobs)
     rows = []
     with tempfile.TemporaryDirectory(prefix="f4bif-figures-") as tmp:
         if not a.keep_cache:
             cleared = clear_numba_cache()
-            rows.append(("cold", *run_figures(tmp), cleared))
+            rows.append(("cold", jobs, *run_figures(tmp, a.jobs), cleared))
         for _ in range(a.warm):
-            rows.append(("warm", *run_figures(tmp), 0))
+            rows.append(("warm", jobs, *run_figures(tmp, a.jobs), 0))
+        for _ in range(a.pairs):
+            rows.append(("warm", "1", *run_figures(tmp, 1), 0))
+            rows.append(("warm", jobs, *run_figures(tmp, a.jobs), 0))
     load1 = ", ".join(f"{v:.2f}" for v in os.getloadavg())
     print("## `make figures`, cold and warm (python -m f4bif.figures, fresh interpreter each)\n")
-    print(f"Load average before {load0}, after {load1}.\n")
-    print("| run | wall s | goal s | slowest modules (s) |")
-    print("|---|---:|---:|---|")
-    for kind, dt, per, cleared in rows:
+    print(f"Load average before {load0}, after {load1}; {os.cpu_count()} CPUs.\n")
+    print("| run | jobs | wall s | CPU s | goal s | slowest modules (s) |")
+    print("|---|---:|---:|---:|---:|---|")
+    for kind, j, dt, cpu, per, cleared in rows:
         top = ", ".join(f"{k} {v:.1f}" for k, v in sorted(per.items(), key=lambda kv: -kv[1])[:4])
         note = f" ({cleared} cache files cleared)" if kind == "cold" else ""
-        print(f"| {kind}{note} | {dt:.1f} | {GOALS[kind]:g} | {top} |")
-    warm = [dt for kind, dt, _, _ in rows if kind == "warm"]
-    if len(warm) > 1:
-        print(f"\nWarm runs: min {min(warm):.1f} s, median {statistics.median(warm):.1f} s.")
+        print(f"| {kind}{note} | {j} | {dt:.1f} | {cpu:.1f} | {GOALS[kind]:g} | {top} |")
+    for j in sorted({j for kind, j, *_ in rows if kind == "warm"}):
+        warm = [dt for kind, jj, dt, *_ in rows if kind == "warm" and jj == j]
+        if len(warm) > 1:
+            print(f"\nWarm runs, jobs {j}: min {min(warm):.1f} s, median {statistics.median(warm):.1f} s.")
+    if a.pairs:
+        serial = [dt for kind, j, dt, *_ in rows[-2 * a.pairs::2]]
+        par = [dt for kind, j, dt, *_ in rows[-2 * a.pairs + 1::2]]
+        ratios = [s_ / p for s_, p in zip(serial, par)]
+        print(f"\nWall ratio 1 worker / jobs {jobs} over {a.pairs} pair(s): min {min(ratios):.2f}, "
+              f"median {statistics.median(ratios):.2f}.")
     print()
     for kind in ("cold", "warm"):
-        ts = [dt for k, dt, _, _ in rows if k == kind]
+        ts = [dt for k, j, dt, *_ in rows if k == kind and j == jobs]
         if ts:
             best = min(ts)
             print(f"| goal: `make figures`, {kind} | {best:.1f} s | <= {GOALS[kind]:g} s | "

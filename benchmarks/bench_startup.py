@@ -2,8 +2,9 @@
 importing numpy, yaml and click, which every command needs).
 
 Run: OMP_NUM_THREADS=1 .venv/bin/python benchmarks/bench_startup.py [--repeat 9] [--case cases/fig1_baseline.yaml]
-Each measurement is a fresh interpreter (wall time of the whole process), run in turns with the others so
-that the machine's load falls on all of them alike; min and median of the repeats. Also lists the heavy
+Each measurement is a fresh interpreter (wall time of the whole process, and its CPU time, user + system,
+which other processes on a loaded machine inflate less), run in turns with the others so that the
+machine's load falls on all of them alike; min and median of the repeats. Also lists the heavy
 packages `f4bif check` loads (none of scipy, numba, h5py, matplotlib should be among them). Prints a
 Markdown section. Byte-code is cached (in a private folder under the temporary directory) as for any installed
 package, whatever PYTHONDONTWRITEBYTECODE says; one further row shows `check` with the cache off, where
@@ -14,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -45,13 +47,19 @@ def _env(bytecode: bool = True) -> dict:
     return env
 
 
-def wall(args: list[str], bytecode: bool = True) -> float:
-    t0 = time.perf_counter()
+def _cpu_children() -> float:
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def wall(args: list[str], bytecode: bool = True) -> tuple[float, float]:
+    """(wall s, CPU s) of one process."""
+    c0, t0 = _cpu_children(), time.perf_counter()
     proc = subprocess.run([sys.executable, *args], cwd=ROOT, env=_env(bytecode), capture_output=True, text=True)
-    dt = time.perf_counter() - t0
+    dt, cpu = time.perf_counter() - t0, _cpu_children() - c0
     if proc.returncode != 0:
         raise SystemExit(f"{' '.join(args)} failed ({proc.returncode}): {proc.stderr[-2000:]}")
-    return dt
+    return dt, cpu
 
 
 def heavy_modules(case: str) -> list[str]:
@@ -75,20 +83,26 @@ def main() -> None:
     }
     no_cache = f"f4bif check {a.case}, no byte-code cache (every module compiled from source)"
     times: dict[str, list[float]] = {k: [] for k in [*runs, no_cache]}
+    cpus: dict[str, list[float]] = {k: [] for k in [*runs, no_cache]}
     for k, args in runs.items():        # warm the file cache and the byte-code once
         wall(args)
     for _ in range(a.repeat):
         for k, args in runs.items():
-            times[k].append(wall(args))
-        times[no_cache].append(wall(runs[f"f4bif check {a.case}"], bytecode=False))
+            dt, cpu = wall(args)
+            times[k].append(dt)
+            cpus[k].append(cpu)
+        dt, cpu = wall(runs[f"f4bif check {a.case}"], bytecode=False)
+        times[no_cache].append(dt)
+        cpus[no_cache].append(cpu)
     load = ", ".join(f"{v:.2f}" for v in os.getloadavg())
     print("## Start-up (fresh interpreter per run)\n")
     print(f"{a.repeat} runs each, taken in turns; load average {load}.\n")
-    print("| command | min s | median s | goal s |")
-    print("|---|---:|---:|---:|")
+    print("| command | min s | median s | CPU min s | CPU median s | goal s |")
+    print("|---|---:|---:|---:|---:|---:|")
     for k, ts in times.items():
         goal = "" if k == no_cache else next((f"{g:g}" for key, g in GOALS.items() if key in k), "")
-        print(f"| `{k}` | {min(ts):.3f} | {statistics.median(ts):.3f} | {goal} |")
+        print(f"| `{k}` | {min(ts):.3f} | {statistics.median(ts):.3f} | {min(cpus[k]):.3f} | "
+              f"{statistics.median(cpus[k]):.3f} | {goal} |")
     print()
     for k, ts in times.items():
         goal = None if k == no_cache else next((g for key, g in GOALS.items() if key in k), None)

@@ -369,7 +369,18 @@ if AVAILABLE:
         work[W_XDOT8 + X8_PHI] = p + tth * (q * sphi + r * cphi)
         work[W_XDOT8 + X8_THETA] = q * cphi - r * sphi
 
-    @njit(cache=True)
+    # One compiled signature per entry point: x, u, iv, fv read-only (a writeable array converts to a
+    # read-only one at the call), C-contiguous, so that read-only input (a broadcast view, say) and
+    # writeable input share the compiled (and cached) code instead of each compiling its own.
+    def _arr(dtype, ndim, readonly):
+        return types.Array(dtype, ndim, "C", readonly=readonly)
+
+    _IV_T, _FV_T = _arr(types.int64, 1, True), _arr(types.float64, 1, True)
+    # `_point` once for float64 and once for complex128 (the complex-step Jacobians), whichever kernel calls it
+    POINT_SIGNATURES = [types.void(_arr(d, 1, True), _arr(d, 1, True), _arr(d, 1, False), _arr(d, 1, False),
+                                   _IV_T, _FV_T) for d in (types.float64, types.complex128)]
+
+    @njit(POINT_SIGNATURES, cache=True)
     def _point(x, u, out, work, iv, fv):
         """x-dot of one state x (n,) at controls u (N_U,) into out (n,); float64 or complex128.
 
@@ -405,13 +416,6 @@ if AVAILABLE:
             dr_cmd = u[U_RUD] + fv[P_KR] * rw
             out[X10_RUDDER] = (dr_cmd - x[X10_RUDDER]) / fv[P_TAUA]
 
-    # One compiled signature per entry point: x, u, iv, fv read-only (a writeable array converts to a
-    # read-only one at the call), C-contiguous, so that read-only input (a broadcast view, say) and
-    # writeable input share the compiled (and cached) code instead of each compiling its own.
-    def _arr(dtype, ndim, readonly):
-        return types.Array(dtype, ndim, "C", readonly=readonly)
-
-    _IV_T, _FV_T = _arr(types.int64, 1, True), _arr(types.float64, 1, True)
     F_BATCH_SIGNATURES = [types.int64(_arr(d, 2, True), _arr(d, 2, True), _arr(d, 2, False), _IV_T, _FV_T)
                           for d in (types.float64, types.complex128)]
     JAC_BATCH_SIGNATURE = types.int64(_arr(types.float64, 2, True), _arr(types.float64, 2, True),
@@ -802,6 +806,14 @@ if AVAILABLE:
         return True
 
     @njit(cache=True)
+    def _copy_2d(dst, src):
+        """dst[:, :] = src, element by element (slice assignment would compile numba's shape-mismatch
+        message formatting into every kernel that uses it)."""
+        for i in range(src.shape[0]):
+            for k in range(src.shape[1]):
+                dst[i, k] = src[i, k]
+
+    @njit(cache=True)
     def _maxabs(v):
         """max |v[k]| as numpy's np.abs(v).max() (NaN if any entry is NaN)."""
         s = 0.0
@@ -862,7 +874,7 @@ if AVAILABLE:
             for i in range(m):
                 for k in range(m1):
                     A[i, k] = Jprev[i, k]
-            LU[:, :] = A
+            _copy_2d(LU, A)
             ints[0] = m1
             ints[2] = 0
             _call6(la[LA_GETRF], (ints.ctypes.data, ints.ctypes.data, LU.ctypes.data, ints.ctypes.data,
@@ -912,7 +924,7 @@ if AVAILABLE:
             if not use_dy:
                 if not _y_jac(y, c, ub, ifree, mf, x, u, A, iv, fv):
                     return STEP_GENERAL, it, res
-                F[:, :] = A
+                _copy_2d(F, A)
                 for k in range(m1):
                     dy[k] = rhs[k]
                 if _gesv(F, dy, piv, ints, la) > 0:
@@ -1055,7 +1067,7 @@ if AVAILABLE:
             if not _inside(x, u, iv, fv):
                 return -1
             _fx(x, u, J, iv, fv)
-            F[:, :] = J
+            _copy_2d(F, J)
             for k in range(n):
                 dx[k] = r[k]
             if _gesv(F, dx, piv, ints, la) > 0:
