@@ -160,6 +160,15 @@ if AVAILABLE:
             return math.tan(z)
         return impl_real
 
+    # One compiled signature per entry point: x, u, iv, fv read-only (a writeable array converts to a
+    # read-only one at the call), C-contiguous, so that read-only input (a broadcast view, say) and
+    # writeable input share the compiled (and cached) code instead of each compiling its own.
+    def _arr(dtype, ndim, readonly):
+        return types.Array(dtype, ndim, "C", readonly=readonly)
+
+    _IV_T, _FV_T = _arr(types.int64, 1, True), _arr(types.float64, 1, True)
+    _DTYPES = (types.float64, types.complex128)
+
     @njit(cache=True)
     def _locate(a, off, m1, v):
         """Largest i with a[off + i] <= v, limited to m1 - 2 (v known to be inside [a[off], a[off + m1 - 1]])."""
@@ -173,7 +182,7 @@ if AVAILABLE:
                 hi = mid
         return lo
 
-    @njit(cache=True)
+    @njit([types.float64(_arr(d, 1, True), types.int64, _IV_T, _FV_T) for d in _DTYPES], cache=True)
     def _state_real(x, k, iv, fv):
         """The real part of rigid-body state k (X8_* index) at x: from x where free, the held value otherwise."""
         j = iv[I_IMAP + k]
@@ -181,11 +190,11 @@ if AVAILABLE:
             return x[j].real
         return fv[F_HELD + k]
 
-    @njit(cache=True)
+    @njit([types.boolean(types.float64, types.int64, _FV_T)], cache=True)
     def _outside_var(v, var, fv):
         return not (fv[F_VAR + 2 * var] <= v <= fv[F_VAR + 2 * var + 1])
 
-    @njit(cache=True)
+    @njit([types.boolean(_arr(d, 1, True), _arr(d, 1, True), _IV_T, _FV_T) for d in _DTYPES], cache=True)
     def _extra_in_range(x, u, iv, fv):
         """True if delta_stab, phat and rhat at state x (n,), controls u are inside the grids of the 2-D tables
         in them (phat and rhat computed as `_point` does)."""
@@ -369,16 +378,9 @@ if AVAILABLE:
         work[W_XDOT8 + X8_PHI] = p + tth * (q * sphi + r * cphi)
         work[W_XDOT8 + X8_THETA] = q * cphi - r * sphi
 
-    # One compiled signature per entry point: x, u, iv, fv read-only (a writeable array converts to a
-    # read-only one at the call), C-contiguous, so that read-only input (a broadcast view, say) and
-    # writeable input share the compiled (and cached) code instead of each compiling its own.
-    def _arr(dtype, ndim, readonly):
-        return types.Array(dtype, ndim, "C", readonly=readonly)
-
-    _IV_T, _FV_T = _arr(types.int64, 1, True), _arr(types.float64, 1, True)
     # `_point` once for float64 and once for complex128 (the complex-step Jacobians), whichever kernel calls it
     POINT_SIGNATURES = [types.void(_arr(d, 1, True), _arr(d, 1, True), _arr(d, 1, False), _arr(d, 1, False),
-                                   _IV_T, _FV_T) for d in (types.float64, types.complex128)]
+                                   _IV_T, _FV_T) for d in _DTYPES]
 
     @njit(POINT_SIGNATURES, cache=True)
     def _point(x, u, out, work, iv, fv):
