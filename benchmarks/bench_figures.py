@@ -50,7 +50,8 @@ def run_figures(results: str, jobs: int | None = None) -> tuple[float, float, di
     """(wall s, CPU s of the run's processes, module -> its seconds) of one `python -m f4bif.figures`."""
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""),
                OMP_NUM_THREADS="1", MPLBACKEND="Agg")
-    cmd = [sys.executable, "-m", "f4bif.figures", "--results", results] + ([] if jobs is None else ["--jobs", str(jobs)])
+    cmd = [sys.executable, "-m", "f4bif.figures", "--results", results]
+    cmd += [] if jobs is None else ["--jobs", str(jobs)]
     c0, t0 = _cpu_children(), time.perf_counter()
     proc = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True)
     dt, cpu = time.perf_counter() - t0, _cpu_children() - c0

@@ -207,3 +207,20 @@ def test_needs_names_every_result_file_a_module_reads():
                 todo += drv.NEEDS.get(d, ())
         read = {by_number[k] for k in _reads(n) if k in by_number and by_number[k] != n}
         assert read <= closure, f"{n} reads results of {sorted(read - closure)}, not in NEEDS"
+
+
+def test_compiled_cache_empty(monkeypatch, tmp_path):
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    assert drv.compiled_cache_empty()
+    (tmp_path / "model_0").mkdir()
+    (tmp_path / "model_0" / "fast._point-1.py311.nbi").write_bytes(b"")
+    assert not drv.compiled_cache_empty()
+
+
+def test_cold_cache_runs_the_first_module_alone(chain, monkeypatch, tmp_path, capsys):
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "empty-cache"))
+    (tmp_path / "empty-cache").mkdir()
+    assert drv.main(["--results", str(tmp_path / "r"), "--jobs", "3"]) == 0
+    lines = [ln.strip() for ln in capsys.readouterr().err.splitlines() if ln.strip().startswith(("==", "["))]
+    assert lines[0].startswith("== ") and lines[1].startswith("[1/4] ")     # nothing else started before it ended
+    assert sum(ln.startswith("== ") for ln in lines[2:5]) >= 2                 # then the others together

@@ -168,40 +168,72 @@ def _preload(chosen: list[str]) -> None:
     import numba  # noqa: F401  # deferred: as matplotlib
 
 
+def compiled_cache_empty() -> bool:
+    """True when numba's on-disk cache holds no compiled kernel yet (a first run, or the cache cleared):
+    no index file (*.nbi) in $NUMBA_CACHE_DIR, or, without it, in the `__pycache__` folders of f4bif."""
+    root = os.environ.get("NUMBA_CACHE_DIR")
+    place = pathlib.Path(root) if root else pathlib.Path(pkg.__file__).resolve().parents[1]
+    return next(place.rglob("*.nbi"), None) is None
+
+
 def run_parallel(chosen: list[str], results: pathlib.Path, jobs: int) -> list[str]:
-    """Run the chosen modules in `jobs` forked worker processes; returns the modules that raised."""
+    """Run the chosen modules in `jobs` forked worker processes; returns the modules that raised.
+
+    With numba's cache empty the first module runs alone: it compiles (and caches) the kernels that
+    every module uses, which the workers would otherwise each compile at the same time."""
     wait = needs(chosen)
     prio = priorities(chosen, {n: expected_seconds(results, n) for n in chosen})
     order = {n: i for i, n in enumerate(chosen)}
+    slots = 1 if compiled_cache_empty() else jobs
+    if slots < jobs:
+        print("numba's cache is empty: the first figure module compiles the shared kernels alone",
+              file=sys.stderr, flush=True)
     _preload(chosen)
     pending, running, done, failed = list(chosen), {}, set(), []
+    suspects: set[str] = set()       # were running when a worker died: each runs again, alone
     ctx = multiprocessing.get_context("fork")
     pool = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx)
+
+    def finish(name: str, outcome) -> None:
+        done.add(name)
+        print(_summary(name, outcome, f"[{len(done)}/{len(chosen)}] "), file=sys.stderr, flush=True)
+        if outcome[-1]:
+            failed.append(name)
+
     try:
         while pending or running:
-            ready = sorted((n for n in pending if wait[n] <= done), key=lambda n: (-prio[n], order[n]))
-            for name in ready[:max(0, jobs - len(running))]:
+            ready = sorted((n for n in pending if wait[n] <= done),
+                           key=lambda n: (n not in suspects, -prio[n], order[n]))
+            limit = 1 if suspects else (jobs if done else slots)
+            for name in ready[:max(0, limit - len(running))]:
                 pending.remove(name)
                 print(f"== {name} (started; {len(done)}/{len(chosen)} done)", file=sys.stderr, flush=True)
                 running[pool.submit(_run_and_save, name, results)] = name
             finished, _ = cf.wait(running, return_when=cf.FIRST_COMPLETED)
+            broken = False
             for fut in finished:
-                name = running.pop(fut)
                 try:
                     outcome = fut.result()
-                except cf.process.BrokenProcessPool as err:     # the worker died (killed, crashed)
-                    outcome = (0, 0, 0, float("nan"), f"worker process died: {err}")
-                    save_figure_rows(results, name, [], outcome[3], outcome[4])
-                    pool.shutdown(wait=True, cancel_futures=True)
-                    for other_fut, other in list(running.items()):
-                        running.pop(other_fut)
-                        pending.append(other)          # lost with the broken pool: run again
-                    pool = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx)
-                done.add(name)
-                print(_summary(name, outcome, f"[{len(done)}/{len(chosen)}] "), file=sys.stderr, flush=True)
-                if outcome[-1]:
-                    failed.append(name)
-                break                                   # one at a time, so a broken pool is replaced once
+                except cf.process.BrokenProcessPool:        # a worker died (killed, crashed)
+                    broken = True
+                    continue
+                except OSError as err:                      # the module's rows could not be kept
+                    outcome = (0, 0, 0, float("nan"), f"{type(err).__name__}: {err}")
+                finish(running.pop(fut), outcome)
+            if broken:
+                lost = list(running.values())
+                running.clear()
+                pool.shutdown(wait=True, cancel_futures=True)       # every worker gone (and reaped)
+                if len(lost) == 1:                                  # it ran alone: it is the one that died
+                    outcome = (0, 0, 0, float("nan"), "worker process died")
+                    save_figure_rows(results, lost[0], [], outcome[3], outcome[4])
+                    suspects.discard(lost[0])
+                    finish(lost[0], outcome)
+                else:
+                    suspects.update(lost)
+                    pending.extend(lost)
+                pool = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx)
+            suspects -= done
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
     return sorted(failed, key=order.get)
