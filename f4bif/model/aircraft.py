@@ -37,10 +37,6 @@ def _default_backend() -> str:
     return b
 
 
-# yaml.safe_load's loader, with libyaml's parser where PyYAML has it (the same data, ten times faster)
-_SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
-
-
 def _num(d: dict, key: str, file: str, path: str) -> float:
     if key not in d:
         raise DataError("missing value", file=file, key=f"{path}{key}")
@@ -54,7 +50,7 @@ def read_aircraft_yaml(path: Path) -> dict:
     """Mass, inertia, geometry, nozzle, condition and defaults from an aircraft.yaml (SI, display angles)."""
     file = str(path)
     try:
-        d = yaml.load(Path(path).read_text(encoding="utf-8"), Loader=_SAFE_LOADER)
+        d = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise DataError("aircraft data file not found", file=file) from None
     if not isinstance(d, dict):
