@@ -2,9 +2,9 @@
 
 With `--jobs N` > 1 (by default one per CPU that the load average leaves free) the modules run in N
 worker processes (forked from this one once the figure modules are imported), each module as soon as the
-modules it reads from (`NEEDS`) have finished, the longest remaining chain first. Each module's rows are kept in `<results>/.report/<module>.json` and REPORT.md is
-written from them in figure order, so it is the same as that of a serial run (`--jobs 1`) except for the
-run times.
+modules it reads from (`NEEDS`) have finished, the longest remaining chain first. Each module's rows are
+kept in `<results>/.report/<module>.json` and REPORT.md is written from them in figure order, so it is
+the same as that of a serial run (`--jobs 1`) except for the run times.
 """
 
 from __future__ import annotations
