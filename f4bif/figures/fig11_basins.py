@@ -9,14 +9,24 @@ import pathlib
 import time
 
 from f4bif.figures import case_path
-from f4bif.io.case import load_case
+from f4bif.io.case import load_case_text
 from f4bif.report import ReportRow
 from f4bif.runs.basins import run_basins
 
 
+def basins_case(results_dir: pathlib.Path):
+    """cases/fig10_basins.yaml with the schedule (fig7) and the branches (fig10) read from `results_dir`."""
+    p = case_path("fig10_basins")
+    rd = pathlib.Path(results_dir).resolve()
+    text = p.read_text()
+    for name in ("fig7_tailor_schedule.csv", "fig10_scheduled_all.h5"):
+        text = text.replace(f"../results/{name}", str(rd / name))
+    return load_case_text(text, file=str(p), base_dir=str(p.parent))
+
+
 def run(results_dir: pathlib.Path) -> list[ReportRow]:
     t0 = time.perf_counter()
-    case = load_case(case_path("fig10_basins"))
+    case = basins_case(results_dir)
     out = run_basins(case, output=str(pathlib.Path(results_dir) / "fig10_basins.h5"))
     dt = time.perf_counter() - t0
     fr = out.fractions
