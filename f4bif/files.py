@@ -153,7 +153,7 @@ def clean_stale_temporaries(path: str | os.PathLike) -> list[str]:
 
 
 @contextlib.contextmanager
-def _deferred_signals() -> Iterator[None]:
+def deferred_signals() -> Iterator[None]:
     """Hold SIGINT and SIGTERM back for the `with` body, then act on one that came (its previous handler
     is called, so Ctrl-C raises KeyboardInterrupt there). A writer such as h5py swallows a
     KeyboardInterrupt raised inside its C code ("Exception ignored ..."); with this the interrupt comes
@@ -204,7 +204,7 @@ def atomic_path(path: str | os.PathLike, suffix: str = ".tmp") -> Iterator[str]:
         finally:
             os.close(fd)
         try:
-            with _deferred_signals():
+            with deferred_signals():
                 yield tmp
                 with open(tmp, "rb+") as fh:
                     os.fsync(fh.fileno())

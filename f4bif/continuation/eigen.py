@@ -61,8 +61,8 @@ def _hungarian(cost: np.ndarray) -> np.ndarray:
     bipartite matching (LAPJVsp); scipy.optimize's `linear_sum_assignment` solves the same problem but its
     import costs about 0.5 s of every start-up. Every entry is an edge: 1 is added so that none is zero (a
     zero would read as a missing edge), which shifts every full matching's cost by n alike."""
-    from scipy.sparse import csr_array
-    from scipy.sparse.csgraph import min_weight_full_bipartite_matching
+    from scipy.sparse import csr_array  # deferred: only when the row minima are not a permutation
+    from scipy.sparse.csgraph import min_weight_full_bipartite_matching  # deferred: as above
 
     return np.asarray(min_weight_full_bipartite_matching(csr_array(np.asarray(cost, float) + 1.0))[1])
 

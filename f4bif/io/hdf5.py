@@ -14,7 +14,7 @@ import h5py
 import numpy as np
 
 from f4bif import __version__, units
-from f4bif.files import atomic_path
+from f4bif.files import atomic_path, deferred_signals
 from f4bif.results import CURVE_KINDS, Branch, CycleCurve, PeriodicBranch, PointStatus, PointType, SpecialPoint
 from f4bif.errors import CaseError, DataError
 from f4bif.io.jsonable import _from_jsonable, _to_jsonable, dumps
@@ -416,8 +416,11 @@ def atomic_write(path: str | os.PathLike, write: Any) -> None:
     write failure that leaves objects open until interpreter shutdown (where h5py can crash).
     """
     buf = io.BytesIO()
-    with h5py.File(buf, "w") as f:
-        write(f)
+    # h5py writes to the buffer through Python callbacks from its C code, where a KeyboardInterrupt would be
+    # swallowed ("Exception ignored"); held back, a Ctrl-C or SIGTERM acts after the build, before any file
+    with deferred_signals():
+        with h5py.File(buf, "w") as f:
+            write(f)
     try:
         with atomic_path(path, suffix=".h5.tmp") as tmp, open(tmp, "wb") as fh:
             fh.write(buf.getbuffer())
