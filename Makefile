@@ -6,7 +6,7 @@ STAMP   := $(VENV)/.installed
 SYSSTAMP := $(VENV)/.system-packages
 FIGS    := fig1 fig2 fig3 fig4 fig5 fig6 fig7 fig8 fig9 fig10 fig11 fig12
 PYTEST_ARGS ?=
-# worker processes of `make figures` (empty: one per CPU the load average leaves free; 1: one at a time)
+# worker processes of `make figures` (empty: one per CPU; 1: one at a time)
 JOBS    ?=
 
 .PHONY: all venv system-packages test figures f16 bench clean $(FIGS)

@@ -226,9 +226,11 @@ def test_cold_cache_runs_the_first_module_alone(chain, monkeypatch, tmp_path, ca
     assert sum(ln.startswith("== ") for ln in lines[2:5]) >= 2                 # then the others together
 
 
-def test_default_workers_leave_out_busy_cpus(monkeypatch):
+def test_default_workers_are_the_usable_cpus_whatever_the_load(monkeypatch):
     monkeypatch.setattr(drv.os, "sched_getaffinity", lambda pid: {0, 1, 2, 3}, raising=False)
-    for load, jobs in ((0.0, 4), (0.3, 4), (1.2, 3), (2.9, 2), (3.5, 1), (9.0, 1)):
-        monkeypatch.setattr(drv.os, "getloadavg", lambda load=load: (load, load, load))
-        assert drv._workers(None) == jobs, load
-    assert drv._workers(3) == 3 and drv._workers(1) == 1
+    for load in (0.0, 1.2, 9.0):
+        monkeypatch.setattr(drv.os, "getloadavg", lambda load=load: (load, load, load), raising=False)
+        assert drv._workers(None) == 4, load
+    monkeypatch.setattr(drv.os, "sched_getaffinity", lambda pid: {0}, raising=False)
+    assert drv._workers(None) == 1
+    assert drv._workers(3) == 3 and drv._workers(1) == 1 and drv._workers(0) == 1

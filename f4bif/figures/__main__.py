@@ -1,6 +1,6 @@
 """`python -m f4bif.figures [figN ...] [--jobs N]`: run the figure modules, collect their rows, write REPORT.md.
 
-With `--jobs N` > 1 (by default one per CPU that the load average leaves free) the modules run in N
+With `--jobs N` > 1 (by default one per CPU this process may use) the modules run in N
 worker processes (forked from this one once the figure modules are imported), each module as soon as the
 modules it reads from (`NEEDS`) have finished, the longest remaining chain first. Each module's rows are
 kept in `<results>/.report/<module>.json` and REPORT.md is written from them in figure order, so it is
@@ -13,7 +13,6 @@ import argparse
 import concurrent.futures as cf
 import importlib
 import json
-import math
 import multiprocessing
 import os
 import pathlib
@@ -141,20 +140,15 @@ def _check_order(chosen: list[str]) -> None:
 
 
 def _workers(requested: int | None) -> int:
-    """`requested`, or one worker per CPU this process may use that the load average does not already
-    fill (at least one): on a machine busy with other work a second worker adds no speed, only the CPU
-    time of a second process that imports, loads and compiles what the first one does."""
+    """`requested`, or one worker per CPU this process may use. (The number does not follow the load
+    average: that lags by a minute, so a run started just after other work would take fewer workers than
+    the free CPUs. On a machine already busy, `--jobs 1` saves the CPU time of the second process.)"""
     if requested is not None:
         return max(1, requested)
     try:
-        cpus = len(os.sched_getaffinity(0))
+        return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:             # no sched_getaffinity (macOS, Windows)
-        cpus = os.cpu_count() or 1
-    try:
-        busy = os.getloadavg()[0]
-    except (AttributeError, OSError):  # no load average (Windows)
-        busy = 0.0
-    return max(1, min(cpus, math.ceil(cpus - busy)))
+        return max(1, os.cpu_count() or 1)
 
 
 def run_serial(chosen: list[str], results: pathlib.Path) -> list[str]:
@@ -253,8 +247,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("figures", nargs="*", help="figN or module names (default: all)")
     ap.add_argument("--results", default="results", help="output directory (default: results)")
     ap.add_argument("--jobs", "-j", type=int, default=None,
-                    help="worker processes (default: the CPUs this process may use less the load average, "
-                         "at least 1; 1: run in this process)")
+                    help="worker processes (default: one per CPU this process may use; 1: run in this process)")
     ap.add_argument("--list", action="store_true", help="list the figure modules and exit")
     a = ap.parse_args(argv)
     names = discover()
