@@ -147,19 +147,6 @@ def test_dopri5_first_same_as_last_restarts_at_a_program_step():
     assert np.allclose(b.x_final, [[x_e, v_e]] * 2, atol=1e-7)
 
 
-def test_dopri5_with_feedback_agrees_with_single_run():
-    m = Oscillator(w=2.0, zeta=0.1)
-    law = FeedbackLaw("u", "v", gain=-0.5, when=Condition("x", ">=", 0.4, latch=True))
-    X0 = np.array([[0.0, 0.0], [0.1, -0.2], [-0.3, 0.5]])
-    prog = ControlPrograms(("u",), (0.0,), {"u": Step(1.234, 0.0, 1.0)})
-    b = simulate_batch(m, X0, prog, (0.0, 6.0), feedback=[law],
-                       options=BatchOptions(method="dopri5", rtol=1e-10, atol=1e-12, h_max=0.002))
-    for i in range(3):
-        s = simulate(m, X0[i], prog, (0.0, 6.0), feedback=[law], options=SimulationOptions(rtol=1e-11, atol=1e-13))
-        # engagement decided after each step of at most 2 ms: error ~ gain * h * |v|
-        assert np.max(np.abs(b.x_final[i] - s.x[-1])) < 2e-4
-
-
 def test_dop853_batch_against_the_closed_form_and_dopri5():
     m = Oscillator(w=2.0, zeta=0.1)
     X0 = _ics(50, seed=1) * np.linspace(0.01, 10, 50)[:, None]   # amplitudes over three decades
@@ -205,13 +192,14 @@ def test_largest_step_defaults_by_method():
         BatchOptions(method="dop54")
 
 
-def test_dop853_with_feedback_agrees_with_single_run():
+@pytest.mark.parametrize("method", ["dopri5", "dop853"])
+def test_batch_with_feedback_agrees_with_single_run(method):
     m = Oscillator(w=2.0, zeta=0.1)
     law = FeedbackLaw("u", "v", gain=-0.5, when=Condition("x", ">=", 0.4, latch=True))
     X0 = np.array([[0.0, 0.0], [0.1, -0.2], [-0.3, 0.5]])
     prog = ControlPrograms(("u",), (0.0,), {"u": Step(1.234, 0.0, 1.0)})
     b = simulate_batch(m, X0, prog, (0.0, 6.0), feedback=[law],
-                       options=BatchOptions(method="dop853", rtol=1e-10, atol=1e-12, h_max=0.002))
+                       options=BatchOptions(method=method, rtol=1e-10, atol=1e-12, h_max=0.002))
     for i in range(3):
         s = simulate(m, X0[i], prog, (0.0, 6.0), feedback=[law], options=SimulationOptions(rtol=1e-11, atol=1e-13))
         # engagement decided after each step of at most 2 ms: error ~ gain * h * |v|
