@@ -217,16 +217,16 @@ def _segment_ends(case: Case, attractors: list[Attractor]) -> tuple[Attractor, A
     return ends[0], ends[1]
 
 
-def samples(case: Case, names, x_ref, attractors: list[Attractor] = ()):
+def samples(case: Case, names, x_ref, ends: tuple[Attractor, Attractor] | None = None):
     """(X0, shape, coords): the initial conditions of the case's `basins` section; coords (N, k) are the
-    samples' (s, offset) for a segment, else None."""
+    samples' (s, offset) for a segment (between `ends`, from `_segment_ends`), else None."""
     sec = case.basins
     key = {"grid": "basins.grid", "sobol": "basins.sobol.box", "segment": "basins.segment"}[sec.mode]
     try:
         if sec.mode == "grid":
             return (*grid_samples(x_ref, names, sec.axes), None)
         if sec.mode == "segment":
-            a, b = _segment_ends(case, list(attractors))
+            a, b = ends
             offset = {k: v for k, v in sec.axes.items() if k != "s"}
             X0, shape, coords = segment_samples(a.state, b.state, names, sec.axes["s"], offset)
             if offset:
@@ -295,7 +295,8 @@ def run_basins(case: Case, *, output: str | None = None, plots: bool = True, sch
     g = _vector_field(ac, schedules, u0)
     attractors = attractors_of(case, ac, g)
     x_ref = reference_state(case, names, attractors)
-    X0, shape, coords = samples(case, names, x_ref, attractors)
+    ends = _segment_ends(case, attractors) if sec.mode == "segment" else None
+    X0, shape, coords = samples(case, names, x_ref, ends)
     try:
         settings = BasinSettings(t_span=(0.0, sec.t_end), scale=tuple(sec.scale.get(n, 1.0) for n in names),
                                  tail=sec.tail, sample_rate=sec.sample_rate, tol=sec.tol,
@@ -333,7 +334,7 @@ def run_basins(case: Case, *, output: str | None = None, plots: bool = True, sch
     runtime = time.perf_counter() - t_start
     out = BasinsResult(labels, measures, X0, shape, tuple(sec.axes), attractors, names, None, [], runtime,
                        len(done), cluster.describe(), coords, _coord_names(sec),
-                       np.array([a.state for a in _segment_ends(case, attractors)]) if coords is not None else None,
+                       None if ends is None else np.array([a.state for a in ends]),
                        np.asarray(settings.scale, float))
     if not write:
         ckpt.remove()
