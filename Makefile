@@ -9,7 +9,7 @@ PYTEST_ARGS ?=
 # worker processes of `make figures` (empty: one per CPU; 1: one at a time)
 JOBS    ?=
 
-.PHONY: all venv system-packages test figures f16 bench clean $(FIGS)
+.PHONY: all venv aot system-packages test figures f16 bench clean $(FIGS)
 
 all: test
 
@@ -20,6 +20,10 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 venv: $(STAMP)
+
+# The ahead-of-time compiled equilibrium kernels (f4bif/model/aot.py), rebuilt when their source changed.
+aot: $(STAMP)
+	@OMP_NUM_THREADS=1 $(VPY) -m f4bif.model.aot --if-missing
 
 # AUTO-07p (and gfortran, which it compiles models with) for the cross-checks in the test suite.
 $(SYSSTAMP):
@@ -34,11 +38,11 @@ $(SYSSTAMP):
 system-packages: $(SYSSTAMP)
 
 # pytest exit status 5 means no test was collected: a failure here, said plainly.
-test: $(STAMP) $(SYSSTAMP)
+test: $(STAMP) $(SYSSTAMP) aot
 	@OMP_NUM_THREADS=1 MPLBACKEND=Agg $(VPY) -m pytest -q $(PYTEST_ARGS); rc=$$?; \
 	  if [ $$rc -eq 5 ]; then echo "make test: pytest collected no tests" >&2; exit 1; fi; exit $$rc
 
-bench: $(STAMP) $(SYSSTAMP)
+bench: $(STAMP) $(SYSSTAMP) aot
 	@if [ -f benchmarks/run_all.py ]; then \
 	  OMP_NUM_THREADS=1 MPLBACKEND=Agg $(VPY) benchmarks/run_all.py; \
 	else \
@@ -46,19 +50,19 @@ bench: $(STAMP) $(SYSSTAMP)
 	    OMP_NUM_THREADS=1 MPLBACKEND=Agg $(VPY) "$$f" || exit 1; done; \
 	fi
 
-figures: $(STAMP)
+figures: $(STAMP) aot
 	OMP_NUM_THREADS=1 MPLBACKEND=Agg $(VPY) -m f4bif.figures $(if $(JOBS),--jobs $(JOBS))
 
 # The F-16 low-fidelity bifurcation study: results/f16_*.h5, results/f16_*.png, results/F16_REPORT.md.
-f16: $(STAMP)
+f16: $(STAMP) aot
 	OMP_NUM_THREADS=1 MPLBACKEND=Agg $(VPY) -m f4bif.figures.f16_study
 
 # One figure: `make fig3` runs f4bif/figures/fig3_*.py and updates results/REPORT.md.
-$(FIGS): $(STAMP)
+$(FIGS): $(STAMP) aot
 	OMP_NUM_THREADS=1 MPLBACKEND=Agg $(VPY) -m f4bif.figures $@
 
 clean:
-	rm -rf $(VENV) results/*.h5 results/*.png results/*.csv results/REPORT.md results/.report
+	rm -rf $(VENV) f4bif/model/_aot results/*.h5 results/*.png results/*.csv results/REPORT.md results/.report
 
 # Plots of every reconstructed aerodynamic coefficient (docs/reconstruction.md), and the tables themselves.
 .PHONY: reconstruction-plots reconstruction

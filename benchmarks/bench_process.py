@@ -6,8 +6,9 @@ f4bif: a fresh `f4bif continue CASE --no-plots -o FILE` process (start-up, case 
 both directions with LP/HB/BP located, HDF5 written), no discovery and no eigenvectors. AUTO-07p: what its user
 runs for the same branch: compile and link the exported C model, then its two runs (one per direction), with
 the same step sizes, step count, parameter range and detection (IPS 1, ISP 2). The export itself (writing the
-C file) is not counted for either code. Wall time, `repeat` side-by-side pairs (an AUTO-07p compile + runs,
-then an f4bif process); the ratio of each pair, min / median. Prints a Markdown section.
+C file) is not counted for either code. Wall time, `repeat` side-by-side rounds (an AUTO-07p compile + runs,
+then an f4bif process with the ahead-of-time kernels of `make aot`, then one with F4BIF_AOT=0, numba's cached
+kernels); the ratio of each pair, min / median. Prints a Markdown section.
 """
 
 from __future__ import annotations
@@ -59,14 +60,14 @@ def _children_cpu() -> float:
     return ru.ru_utime + ru.ru_stime
 
 
-def run_f4bif(case: Path, out: Path) -> tuple[float, float]:
-    """(wall, CPU) seconds of one `f4bif continue` process."""
+def run_f4bif(case: Path, out: Path, aot: bool = True) -> tuple[float, float]:
+    """(wall, CPU) seconds of one `f4bif continue` process; `aot` False: with F4BIF_AOT=0 (numba's kernels)."""
     out.unlink(missing_ok=True)
     c0 = _children_cpu()
     t0 = time.perf_counter()
     proc = subprocess.run([*_f4bif_cli(), "continue", str(case), "--no-plots", "-o", str(out)],
                           capture_output=True, text=True, cwd=case.parent,
-                          env=dict(os.environ, OMP_NUM_THREADS="1", MPLBACKEND="Agg"))
+                          env=dict(os.environ, OMP_NUM_THREADS="1", MPLBACKEND="Agg", F4BIF_AOT="1" if aot else "0"))
     wall = time.perf_counter() - t0
     if proc.returncode != 0 or not out.exists():
         raise RuntimeError(f"f4bif continue failed ({proc.returncode}): {proc.stderr[-2000:]}")
@@ -98,13 +99,15 @@ def main(argv=None) -> int:
         exp = run_export_auto(load_case(case_path), tmp / "auto")
         out = tmp / "bench_symmetric.h5"
         run_f4bif(case_path, out)                    # fills the byte-code and numba caches: a warm start
+        run_f4bif(case_path, out, aot=False)
         load0 = os.getloadavg()
         walls, cpus, n_auto = [], [], 0
         for _ in range(args.repeat):
             a_wall, a_cpu, n_auto = run_auto(exp)
             f_wall, f_cpu = run_f4bif(case_path, out)
-            walls.append((a_wall, f_wall))
-            cpus.append((a_cpu, f_cpu))
+            j_wall, j_cpu = run_f4bif(case_path, out, aot=False)
+            walls.append((a_wall, f_wall, j_wall))
+            cpus.append((a_cpu, f_cpu, j_cpu))
         load1 = os.getloadavg()
         from f4bif.io.hdf5 import read_results
         n_f4 = sum(br.n_points for br in read_results(out).branches)
@@ -113,19 +116,25 @@ def main(argv=None) -> int:
         v = sorted(v)
         return v[0], v[len(v) // 2]
 
-    print(f"{args.repeat} side-by-side pairs (AUTO-07p compile + 2 runs, then one `f4bif continue` process with "
-          f"warm caches); wall seconds, and CPU seconds of the child processes. Load average before "
+    print(f"{args.repeat} side-by-side rounds (AUTO-07p compile + 2 runs, then one `f4bif continue` process with "
+          f"the ahead-of-time kernels and one with numba's, warm caches); wall seconds, and CPU seconds of the child processes. Load average before "
           f"{', '.join(f'{v:.2f}' for v in load0)}, after {', '.join(f'{v:.2f}' for v in load1)} (2 shared "
           "cores).\n")
+    from f4bif.model import aot
+    kernels = "ahead-of-time kernels" if aot.load() is not None else "numba kernels: the ahead-of-time module is not built"
     print("| code | wall best / median s | CPU best / median s | points |")
     print("| --- | ---: | ---: | ---: |")
-    for k, label, n in ((0, "AUTO-07p (gcc + link + 2 runs)", n_auto), (1, "f4bif continue (whole process)", n_f4)):
+    for k, label, n in ((0, "AUTO-07p (gcc + link + 2 runs)", n_auto),
+                        (1, f"f4bif continue (whole process, {kernels})", n_f4),
+                        (2, "f4bif continue (whole process, F4BIF_AOT=0: numba's cached kernels)", n_f4)):
         w, c = minmed([p[k] for p in walls]), minmed([p[k] for p in cpus])
         print(f"| {label} | {w[0]:.3f} / {w[1]:.3f} | {c[0]:.3f} / {c[1]:.3f} | {n} |")
     print()
-    rw = minmed([f / a for a, f in walls])
-    rc = minmed([f / a for a, f in cpus])
-    print(f"Ratio f4bif / AUTO-07p per pair, CPU time: {rc[0]:.2f} / {rc[1]:.2f} (min / median).\n")
+    rw = minmed([f / a for a, f, _ in walls])
+    rc = minmed([f / a for a, f, _ in cpus])
+    rj = minmed([j / a for a, _, j in walls])
+    print(f"Ratio f4bif / AUTO-07p per pair, CPU time: {rc[0]:.2f} / {rc[1]:.2f} (min / median); wall with numba's "
+          f"kernels (F4BIF_AOT=0): {rj[0]:.2f} / {rj[1]:.2f}.\n")
     print(f"| goal: whole process, F-4 symmetric branch vs AUTO-07p compile + runs (wall) | {rw[0]:.2f} / "
           f"{rw[1]:.2f} (min / median, {args.repeat} pairs) | <= 1.0 | {'met' if rw[1] <= 1.0 else 'MISSED'} |")
     return 0

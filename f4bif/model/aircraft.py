@@ -129,7 +129,7 @@ class Aircraft:
         self.g = params.g
         self.aero = params.aero
         self.backend = _default_backend() if backend is None else backend
-        self._fast = None          # fast.CompiledModel, built on first use
+        self._fast = None          # compiled_model.CompiledModel, built on first use
         self._fast_key = None
 
     # ----------------------------------------------------------------- construction
@@ -196,16 +196,16 @@ class Aircraft:
         self._backend = value
 
     def compiled(self):
-        """The `fast.CompiledModel` of this aircraft (rebuilt when params, SAS or held states are replaced),
+        """The `compiled_model.CompiledModel` of this aircraft (rebuilt when params, SAS or held states are replaced),
         or None on the numpy backend or without numba."""
         if self._backend != "compiled":
             return None
         k = self._fast_key
         if k is None or k[0] is not self.params or k[1] is not self.sas or k[2] is not self._fixed_all:
-            from . import fast  # deferred: numba (imported by fast.py), only when the compiled backend is used
+            from . import compiled_model  # deferred: the kernels, only when the compiled backend is used
             # the kernels are equations.py itself: a subclass with its own right-hand side keeps numpy
             own = type(self)._f8 is Aircraft._f8 and type(self).f_reference is Aircraft.f_reference
-            self._fast = fast.CompiledModel(self) if fast.AVAILABLE and own else None
+            self._fast = compiled_model.CompiledModel(self) if own and compiled_model.available() else None
             self._fast_key = (self.params, self.sas, self._fixed_all)
         return self._fast
 
@@ -495,7 +495,7 @@ class AircraftSystem(ODESystem):
         return F, np.ascontiguousarray(J[:, :, :self.n]), np.ascontiguousarray(J[:, :, self.n])
 
     def point_functions(self, par0, ifree: int):
-        """(G, jac) of y = (x, par[ifree]) as single compiled calls (`fast.CompiledModel.point_functions`:
+        """(G, jac) of y = (x, par[ifree]) as single compiled calls (`compiled_model.CompiledModel.point_functions`:
         None where alpha/beta leave the tables), or None when the compiled path does not apply."""
         tag = self._compiled_for
         if tag is None or tag[0] is not self.f:

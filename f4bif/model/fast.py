@@ -11,13 +11,17 @@ target slot (the coefficient): a base table is stored into the slot, an incremen
 base table, is added to it.
 
 Out-of-range input (alpha, beta or the second variable of a 2-D table outside its grid) is only flagged
-by the kernels (nothing is computed then); `CompiledModel` hands such input to the numpy reference path,
+by the kernels (nothing is computed then); `compiled_model.CompiledModel` hands such input to the numpy reference path,
 which raises `OutOfTableRange` with the variable and the value exactly as that path does.
 
 Built on the same point evaluation: the corrector step of an equilibrium branch (`corrector_step`,
 `corrector_run`), the damped Newton of branch discovery (`damped_newton`), and the closed loop of a
 simulation with its batch integrator (`closed_loop_rhs`, `dopri5_batch`; packed by
 `f4bif.simulate.compiled`). They are all in this file so that numba's cache of them is renewed with it.
+
+The arrays they read are packed by `compiled_model.CompiledModel` (the layout: `layout.py`). The equilibrium
+kernels among them are also compiled ahead of time from this same source (`aot.py`); a process that finds
+that module current does not import this file, nor numba.
 """
 
 from __future__ import annotations
@@ -29,93 +33,34 @@ import numpy as np
 try:
     from llvmlite import ir
     from numba import njit, types
-    from numba.extending import get_cython_function_address, intrinsic, overload
+    from numba.extending import intrinsic, overload
 except ImportError:          # pragma: no cover - numba is a dependency; the numpy path still works
     njit = None
 
-from f4bif.facts import CONTROL_NAMES, SAS_STATE_NAMES, STATE_NAMES
 
 from f4bif.continuation import curve
 
-from .tables import COEFFICIENTS, VARIABLE_INDEX, VARIABLES_2D
+from .layout import (D2_ADD, D2_COEF, D2_KS, D2_KT, D2_NXS, D2_NXT, D2_OCC, D2_OXS, D2_OXT, D2_SIZE, D2_VAR,
+                     F_ALPHA_HI, F_ALPHA_LO, F_BETA_HI, F_BETA_LO, F_HELD, F_VAR, I_IA, I_IB, I_IMAP, I_KMAX,
+                     I_M1, I_N1, I_N2, I_NBP, I_NG, I_O2D, I_OBP, I_OCOEF, I_OMAP, I_XVARS, N_U, N_WORK, N_X8,
+                     P_B, P_C, P_G, P_IXX, P_IXZ, P_IYY, P_IZZ, P_KR, P_MASS, P_NX, P_NZ, P_RHO, P_S, P_SAS,
+                     P_TAUA, P_TAUW, U_AIL, U_RUD, U_STAB, U_THRUST, U_TV, V_BETA, V_PHAT, V_RHAT, V_STAB,
+                     W_CD_0, W_CL_0, W_TABLES, W_X8, W_XDOT8, X8_ALPHA, X8_BETA, X8_P, X8_PHI, X8_Q, X8_R,
+                     X8_THETA, X8_V, X10_RUDDER, X10_WASHOUT, H, W_CD_de, W_Cl_beta, W_Cl_da, W_CL_de, W_Cl_dr,
+                     W_Cl_p, W_CL_q, W_Cl_r, W_Cm_0, W_Cm_adot, W_Cm_de, W_Cm_q, W_Cn_beta, W_Cn_da, W_Cn_dr,
+                     W_Cn_p, W_Cn_r, W_CY_beta, W_CY_da, W_CY_dr, W_CY_p, W_CY_r)
+from .layout import digest as layout_digest
 from .tableaus import (D8_A, D8_B, D8_BETA, D8_C, D8_E3, D8_E5, D8_GROW, D8_SAFE, D8_SHRINK, DP_A, DP_B, DP_C,
                        DP_E)
 
-H = 1e-30
+# numba renews its cache of these kernels only when this file changes, and they hold the layout's values:
+# the layout's digest is written here, so that a change of layout.py must change this file too
+LAYOUT_DIGEST = "4c0da1e36f0c"
+if layout_digest() != LAYOUT_DIGEST:
+    raise ImportError(f"f4bif.model.fast: f4bif/model/layout.py changed (digest {layout_digest()}); write the new "
+                      "digest into fast.LAYOUT_DIGEST so that the compiled kernels are renewed")
+
 AVAILABLE = njit is not None
-
-N_X8 = len(STATE_NAMES)       # the 8 rigid-body states
-N_U = len(CONTROL_NAMES)      # the 5 controls
-N_COEF = len(COEFFICIENTS)    # the 24 tables
-N_VAR = len(VARIABLES_2D)     # the second variables a 2-D table may have
-# the index of each second variable (`tables.VARIABLE_INDEX`)
-V_BETA, V_STAB, V_PHAT, V_RHAT = (VARIABLE_INDEX[v] for v in ("beta", "delta_stab", "phat", "rhat"))
-
-# index of each rigid-body state in the 8 states [p, q, r, alpha, beta, V, phi, theta] (and of its derivative)
-X8_P, X8_Q, X8_R, X8_ALPHA, X8_BETA, X8_V, X8_PHI, X8_THETA = (
-    STATE_NAMES.index(s) for s in ("p", "q", "r", "alpha", "beta", "V", "phi", "theta"))
-# index of the SAS states in the order-10 state vector (after the 8 rigid-body states)
-X10_WASHOUT, X10_RUDDER = (N_X8 + SAS_STATE_NAMES.index(s) for s in ("r_washout", "delta_r_act"))
-# index of each control in u
-U_STAB, U_AIL, U_RUD, U_THRUST, U_TV = (
-    CONTROL_NAMES.index(c) for c in ("delta_stab", "delta_a", "delta_r", "thrust", "delta_tv"))
-
-# the parameter vector `prm` (mass, inertia, geometry, air, nozzle, SAS gains; P_SAS = 1.0 at order 10)
-(P_MASS, P_IXX, P_IYY, P_IZZ, P_IXZ, P_S, P_B, P_C, P_RHO, P_G, P_NX, P_NZ,
- P_KR, P_TAUW, P_TAUA, P_SAS) = range(16)
-N_PRM = P_SAS + 1
-
-# the float array `fv`: prm first (so the P_* are fv indices too), the held values of the 8 states (0 where
-# free), the alpha range of the tables, the range (lo, hi) of each second variable (V_* order; -inf, inf
-# where no table depends on it), then the tables from F_TABLES at the offsets stored in `iv`
-F_PRM = 0
-F_HELD = F_PRM + N_PRM
-F_RNG = F_HELD + N_X8
-F_ALPHA_LO, F_ALPHA_HI = F_RNG, F_RNG + 1
-F_VAR = F_RNG + 2                 # lo of variable v at F_VAR + 2 v, hi at F_VAR + 2 v + 1
-F_BETA_LO, F_BETA_HI = F_VAR + 2 * V_BETA, F_VAR + 2 * V_BETA + 1
-F_TABLES = F_VAR + 2 * N_VAR
-
-# the integer array `iv`
-I_IA, I_IB = 0, 1                 # index of alpha and of beta in x
-I_IMAP = 2                        # N_X8 entries: where each of the 8 states is in x (-1: held)
-I_OMAP = I_IMAP + N_X8            # N_X8 entries: where each derivative goes in x-dot (the same map)
-I_NG = I_OMAP + N_X8              # number of distinct alpha grids of the 1-D tables
-# padded alpha-grid size; most polynomial coefficients of a 1-D table; the numbers of 1-D and of 2-D tables;
-# 1 if a 2-D table depends on delta_stab, phat or rhat (their range is then checked), else 0
-I_M1, I_KMAX, I_N1, I_N2, I_XVARS = range(I_NG + 1, I_NG + 6)
-# offsets in fv of the 1-D breakpoints and the 1-D coefficients; offset in iv of the 2-D table records
-I_OBP, I_OCOEF, I_O2D = range(I_XVARS + 1, I_XVARS + 4)
-# from here: the size of each alpha grid (I_NG entries), the grid of each 1-D table (I_N1), the number of
-# polynomial coefficients of each 1-D table (I_N1), the coefficient index (COEFFICIENTS order) of each
-# 1-D table (I_N1); then at I_O2D one record of D2_SIZE ints per 2-D table
-I_NBP = I_O2D + 1
-# a 2-D table's record: its target slot (the coefficient index), the V_* index of its second variable, its
-# alpha and second grid sizes, its numbers of polynomial coefficients in alpha and in the second variable,
-# the offsets in fv of its alpha grid, its second grid and its cells, and 1 for an increment table (its
-# value added to the slot) or 0 for a base table (stored into it)
-D2_COEF, D2_VAR, D2_NXS, D2_NXT, D2_KS, D2_KT, D2_OXS, D2_OXT, D2_OCC, D2_ADD = range(10)
-D2_SIZE = 10
-
-# the scratch vector `work` of one point: the 8 states (held ones filled in), the 24 table values
-# (COEFFICIENTS order), the 8 state derivatives
-W_X8 = 0
-W_TABLES = W_X8 + N_X8
-W_XDOT8 = W_TABLES + N_COEF
-N_WORK = W_XDOT8 + N_X8
-
-
-def _w(name: str) -> int:
-    """Index in `work` of the value of table `name`."""
-    return W_TABLES + COEFFICIENTS.index(name)
-
-
-W_Cl_beta = _w("Cl_beta")
-W_CL_0, W_CL_de, W_CL_q, W_CD_0, W_CD_de = (_w(n) for n in ("CL_0", "CL_de", "CL_q", "CD_0", "CD_de"))
-W_CY_beta, W_CY_da, W_CY_dr, W_CY_p, W_CY_r = (_w(n) for n in ("CY_beta", "CY_da", "CY_dr", "CY_p", "CY_r"))
-W_Cl_da, W_Cl_dr, W_Cl_p, W_Cl_r = (_w(n) for n in ("Cl_da", "Cl_dr", "Cl_p", "Cl_r"))
-W_Cm_0, W_Cm_de, W_Cm_q, W_Cm_adot = (_w(n) for n in ("Cm_0", "Cm_de", "Cm_q", "Cm_adot"))
-W_Cn_beta, W_Cn_da, W_Cn_dr, W_Cn_p, W_Cn_r = (_w(n) for n in ("Cn_beta", "Cn_da", "Cn_dr", "Cn_p", "Cn_r"))
 
 if AVAILABLE:
     def sincos(z):
@@ -490,251 +435,6 @@ if AVAILABLE:
         return 0
 
 
-class CompiledModel:
-    """The compiled f and Jacobians of one `Aircraft` (its params, order, held states and SAS), frozen."""
-
-    def __init__(self, aircraft):
-        P = aircraft.params
-        aero = P.aero
-        prm = np.zeros(N_PRM)
-        prm[[P_MASS, P_IXX, P_IYY, P_IZZ, P_IXZ, P_S, P_B, P_C, P_RHO, P_G, P_NX, P_NZ]] = (
-            P.mass, P.Ixx, P.Iyy, P.Izz, P.Ixz, P.S, P.b, P.c, P.rho, P.g, P.nozzle_x, P.nozzle_z)
-        if aircraft.order == 10:
-            sas = aircraft.sas
-            prm[[P_KR, P_TAUW, P_TAUA, P_SAS]] = sas.yaw_rate_gain, sas.washout_tau, sas.actuator_tau, 1.0
-        names = aircraft.state_names
-        imap = [names.index(s) if s in names else -1 for s in STATE_NAMES]
-        held = [float(aircraft._fixed_all.get(s, 0.0)) if imap[k] < 0 else 0.0 for k, s in enumerate(STATE_NAMES)]
-        # 1-D tables: breakpoints per distinct alpha grid (padded), coefficients per table (padded)
-        one_d = [nm for nm in COEFFICIENTS if aero.variable(nm) is None]
-        # 2-D records: the base tables, then the increment tables (added to their coefficient's slot)
-        two_d = [nm for nm in COEFFICIENTS if aero.variable(nm) is not None] + list(aero.increments)
-        grids, tg, pieces = [], [], []
-        for name in one_d:
-            a, c = aero.piecewise(name)
-            a = np.asarray(a, float)
-            for gi, ga in enumerate(grids):
-                if ga.shape == a.shape and np.array_equal(ga, a):
-                    break
-            else:
-                grids.append(a)
-                gi = len(grids) - 1
-            tg.append(gi)
-            pieces.append(np.asarray(c, float))
-        n1 = len(one_d)
-        m1 = max((g.size for g in grids), default=2)
-        bp = np.zeros((len(grids), m1))
-        for gi, g in enumerate(grids):
-            bp[gi, :g.size] = g
-            bp[gi, g.size:] = g[-1]
-        kmax = max((c.shape[0] for c in pieces), default=1)
-        coef = np.zeros((m1 - 1, n1, kmax))            # [interval, table, power]: one cell contiguous
-        for t, c in enumerate(pieces):
-            coef[:c.shape[1], t, :c.shape[0]] = c.T
-        # 2-D tables: alpha grid, second grid and cells [i, j, l, k] of each, one after the other
-        pieces_2d = [tuple(np.asarray(v, float) for v in aero.piecewise(nm)) for nm in two_d]
-        var_rng = [[-np.inf, np.inf] for _ in range(N_VAR)]
-        for nm, (xs, xt, _cc) in zip(two_d, pieces_2d):
-            r = var_rng[VARIABLE_INDEX[aero.variable(nm)]]
-            r[0], r[1] = max(r[0], xt[0]), min(r[1], xt[-1])
-        alpha_lo = max([g[0] for g in grids] + [p2[0][0] for p2 in pieces_2d])
-        alpha_hi = min([g[-1] for g in grids] + [p2[0][-1] for p2 in pieces_2d])
-        head = np.concatenate([prm, held, [alpha_lo, alpha_hi], np.ravel(var_rng)])
-        assert head.size == F_TABLES
-        # at offsets I_OBP, I_OCOEF: breakpoints, 1-D coefficients; then each 2-D table's grids and cells
-        parts = [bp.ravel(), coef.ravel()]
-        for xs, xt, cc in pieces_2d:
-            parts += [xs, xt, np.transpose(cc, (1, 3, 2, 0)).ravel()]
-        offs = np.cumsum([F_TABLES] + [q.size for q in parts])
-        self.fv = np.ascontiguousarray(np.concatenate([head] + parts))
-        xvars = int(any(aero.variable(nm) != "beta" for nm in two_d))
-        iv = [names.index("alpha"), names.index("beta")] + imap + imap + [
-            len(grids), m1, kmax, n1, len(two_d), xvars, int(offs[0]), int(offs[1]), 0]
-        assert len(iv) == I_NBP
-        iv += [g.size for g in grids] + tg + [c.shape[0] for c in pieces] + [COEFFICIENTS.index(nm) for nm in one_d]
-        iv[I_O2D] = len(iv)
-        for t, (nm, (xs, xt, cc)) in enumerate(zip(two_d, pieces_2d)):
-            rec = [0] * D2_SIZE
-            inc = aero.increments.get(nm)
-            rec[D2_COEF] = COEFFICIENTS.index(nm if inc is None else inc[0])
-            rec[D2_VAR], rec[D2_ADD] = VARIABLE_INDEX[aero.variable(nm)], int(inc is not None)
-            rec[D2_NXS], rec[D2_NXT], rec[D2_KS], rec[D2_KT] = xs.size, xt.size, cc.shape[0], cc.shape[2]
-            rec[D2_OXS], rec[D2_OXT], rec[D2_OCC] = (int(o) for o in offs[2 + 3 * t:5 + 3 * t])
-            iv += rec
-        self.iv = np.array(iv, dtype=np.int64)
-        self.n = aircraft.n
-        self._cols_x = np.arange(self.n, dtype=np.int64)
-        self._cols_u = self.n + np.arange(N_U, dtype=np.int64)
-        self._ones = np.ones(self.n + N_U)
-        self._xp_cache = {}
-        self._nof = np.empty((0, self.n))
-
-    # ----------------------------------------------------------------- input handling
-    def _rows(self, x, u, real: bool = False):
-        """(shape, X (k, n), U (k, N_U)) C-contiguous float64 or complex128, broadcast over the leading
-        dimensions; None when the input is not for the kernels (wrong sizes or dtypes): the numpy path
-        then raises its own error."""
-        x = np.asarray(x)
-        u = np.asarray(u)
-        if x.ndim == 0 or u.ndim == 0 or x.shape[-1] != self.n or u.shape[-1] != N_U:
-            return None
-        kx, ku = x.dtype.kind, u.dtype.kind
-        if kx not in "fciub" or ku not in "fciub":
-            return None
-        if real:
-            if kx == "c" or ku == "c":
-                x, u = np.real(x), np.real(u)
-            dt = np.float64
-        else:
-            dt = np.complex128 if (kx == "c" or ku == "c") else np.float64
-        if x.ndim == 1 and u.ndim == 1:
-            return (), np.ascontiguousarray(x, dt).reshape(1, self.n), np.ascontiguousarray(u, dt).reshape(1, N_U)
-        shape = np.broadcast_shapes(x.shape[:-1], u.shape[:-1])
-        X = np.ascontiguousarray(np.broadcast_to(x, shape + (self.n,)), dt).reshape(-1, self.n)
-        U = np.ascontiguousarray(np.broadcast_to(u, shape + (N_U,)), dt).reshape(-1, N_U)
-        return shape, X, U
-
-    def f(self, x, u):
-        """f (..., n) (complex if x or u is); None when some alpha, beta or second variable of a 2-D table is
-        outside the tables or the input is not for the kernels."""
-        rows = self._rows(x, u)
-        if rows is None:
-            return None
-        shape, X, U = rows
-        out = np.empty(X.shape, X.dtype)
-        if f_batch(X, U, out, self.iv, self.fv):
-            return None
-        return out.reshape(shape + (self.n,)) if shape != () else out[0]
-
-    def jac(self, x, u, cols, uscale=None):
-        """Columns (..., n, len(cols)): d f/d x[j] for j = cols[c] < n, uscale[c] d f/d u[j - n] otherwise
-        (real parts of x and u used); None when out of range or the input is not for the kernels."""
-        rows = self._rows(x, u, real=True)
-        if rows is None:
-            return None
-        shape, X, U = rows
-        cols = np.ascontiguousarray(cols, dtype=np.int64)
-        uscale = self._ones[:cols.size] if uscale is None else np.ascontiguousarray(uscale, float)
-        out = np.empty((X.shape[0], self.n, cols.size))
-        if jac_batch(X, U, cols, uscale, out, self._nof, self.iv, self.fv):
-            return None
-        return out.reshape(shape + out.shape[1:]) if shape != () else out[0]
-
-    def point_functions(self, u0, ifree: int, mult):
-        """(G, jac, step) of y = (x, p) for one state: G(y) = f(x, u), jac(y) = [f_x, mult[ifree] d f/d u_ifree]
-        with u = par * mult, par = u0 except par[ifree] = p: one compiled call each, no broadcasting. G and
-        jac return None when alpha, beta or a 2-D table's second variable is outside the tables (the caller
-        then takes the general path, which raises). `step` is the whole corrector step of
-        `curve.CurveTracer` as one compiled call (see `curve.CompiledStep`)."""
-        n = self.n
-        mult = np.asarray(mult, float)
-        base = np.asarray(u0, float) * mult
-        mf = float(mult[ifree])
-        cols = self.cols_xp([ifree])
-        scale = self.scale_xp(mult, [ifree])
-        iv, fv, nof = self.iv, self.fv, self._nof
-
-        X = np.empty((1, n))                 # inputs only: copied in at each call, read by the kernel
-        U = base.reshape(1, N_U).copy()
-
-        def G(y):
-            X[0] = y[:n]
-            U[0, ifree] = y[n] * mf
-            out = np.empty((1, n))
-            return None if f_batch(X, U, out, iv, fv) else out[0]
-
-        def jac(y):
-            X[0] = y[:n]
-            U[0, ifree] = y[n] * mf
-            out = np.empty((1, n, n + 1))
-            return None if jac_batch(X, U, cols, scale, out, nof, iv, fv) else out[0]
-
-        return G, jac, self._corrector(base, ifree, mf)
-
-    def _corrector(self, base, ifree: int, mf: float):
-        """The compiled corrector step of `point_functions` (see `corrector_step`):
-        step(prev_y, prev_t, prev_J, ds, tol, max_iter, chord, cos_max, c) -> (code, y, t, J, it, res),
-        c the step scale of the parameter (y[n] = p / c); and `step.run(...)`, several such steps in one
-        call (`corrector_run`; `curve.CompiledStep`)."""
-        la = _LAPACK.get("addresses")
-        if la is None:
-            la = _LAPACK["addresses"] = _lapack_addresses()
-        iv, fv = self.iv, self.fv
-        ub = np.ascontiguousarray(base, dtype=float)
-        n = self.n
-
-        def step(y, t, J, ds, tol, max_iter, chord, cos_max, c):
-            y_out, t_out = np.empty(n + 1), np.empty(n + 1)
-            J_out = np.empty((n, n + 1))
-            code, it, res = corrector_step(y, t, J, ds, tol, max_iter, chord, curve.CHORD_RATE, cos_max, c, ub,
-                                           ifree, mf, iv, fv, la, y_out, t_out, J_out)
-            return code, y_out, t_out, J_out, it, res
-
-        inf = np.full(n + 1, np.inf)
-
-        def run(y, t, J, ds, ds_max, grow, easy_iter, k_max, tol, max_iter, chord, cos_max, box, pi, p_lo, p_hi,
-                y_start, t_start, n_before, c):
-            k_max = int(min(k_max, RUN_STEPS))
-            Y, T = np.empty((k_max, n + 1)), np.empty((k_max, n + 1))
-            JJ, NIT = np.empty((k_max, n, n + 1)), np.empty(k_max, np.int64)
-            lo, hi = (-inf, inf) if box is None else (np.ascontiguousarray(box[0], float),
-                                                      np.ascontiguousarray(box[1], float))
-            k = corrector_run(y, t, J, ds, ds_max, grow, easy_iter, k_max, tol, max_iter, chord, curve.CHORD_RATE,
-                              cos_max, c, ub, ifree, mf, iv, fv, la, lo, hi, pi, p_lo, p_hi, y_start, t_start,
-                              n_before, Y, T, JJ, NIT)
-            return k, Y, T, JJ, NIT
-
-        def newton(x0, tol, max_iter, lo, hi, p):
-            u = ub.copy()
-            u[ifree] = (p * 1.0) * mf
-            x_out = np.empty(n)
-            bounded = lo is not None
-            lo_a = np.ascontiguousarray(lo, float) if bounded else inf
-            hi_a = np.ascontiguousarray(hi, float) if bounded else inf
-            code = damped_newton(np.ascontiguousarray(x0, float), u, tol, max_iter, lo_a, hi_a, bounded, iv, fv, la,
-                                 x_out)
-            return code, x_out
-
-        step.run = run
-        step.newton = newton
-        return step
-
-    def f_jac(self, x, u, cols, uscale=None):
-        """(f (k, n), columns (k, n, len(cols)) as `jac`) at the states x (k, n) in one compiled call (f in real
-        arithmetic, the same numbers as `f`); None as `jac`."""
-        rows = self._rows(x, u, real=True)
-        if rows is None or rows[0] == ():
-            return None
-        _, X, U = rows
-        cols = np.ascontiguousarray(cols, dtype=np.int64)
-        uscale = self._ones[:cols.size] if uscale is None else np.ascontiguousarray(uscale, float)
-        out = np.empty((X.shape[0], self.n, cols.size))
-        fout = np.empty((X.shape[0], self.n))
-        if jac_batch(X, U, cols, uscale, out, fout, self.iv, self.fv):
-            return None
-        return fout, out
-
-    def cols_xp(self, cols) -> np.ndarray:
-        """Column indices for [f_x, f_u[:, cols]] (cached per cols)."""
-        key = tuple(cols)
-        c = self._xp_cache.get(key)
-        if c is None:
-            c = self._xp_cache[key] = np.concatenate([self._cols_x, self.n + np.asarray(key, dtype=np.int64)])
-        return c
-
-    def scale_xp(self, mult, cols) -> np.ndarray:
-        """Column scales for [f_x, mult[cols] * f_u[:, cols]]."""
-        s = np.ones(self.n + len(cols))
-        s[self.n:] = np.asarray(mult, float)[list(cols)]
-        return s
-
-    def jac_x(self, x, u):
-        return self.jac(x, u, self._cols_x)
-
-    def jac_u(self, x, u):
-        return self.jac(x, u, self._cols_u)
-
-
 # ----------------------------------------------------------------------------------------------------
 # The corrector step of an equilibrium branch in one compiled call: `curve.CurveTracer.correct` (Keller's
 # bordered Newton with chord iterations, the new tangent, the turn and jump tests) for y = (x, p / c),
@@ -752,18 +452,7 @@ if (STEP_ACCEPTED, STEP_NO_CONVERGENCE, STEP_SINGULAR, STEP_NONFINITE_TANGENT, S
         STEP_GENERAL) != (curve.STEP_ACCEPTED, curve.STEP_NO_CONVERGENCE, curve.STEP_SINGULAR,
                           curve.STEP_NONFINITE_TANGENT, curve.STEP_TURNED, curve.STEP_JUMPED, curve.STEP_GENERAL):
     raise ImportError("f4bif.model.fast: the STEP_* codes differ from f4bif.continuation.curve's")
-_LAPACK: dict = {}          # "addresses": `_lapack_addresses()`, found on first use
-RUN_STEPS = 500             # most steps of one `corrector_run` call (progress and Ctrl-C between calls)
-
-
-def _lapack_addresses() -> np.ndarray:
-    """The addresses of SciPy's LAPACK dgesv, dgetrf, dgetrs and BLAS ddot (`LA_*` order)."""
-    lapack = "scipy.linalg.cython_lapack"
-    return np.array([get_cython_function_address(lapack, "dgesv"), get_cython_function_address(lapack, "dgetrf"),
-                     get_cython_function_address(lapack, "dgetrs"),
-                     get_cython_function_address("scipy.linalg.cython_blas", "ddot")], dtype=np.int64)
-
-
+# the LAPACK/BLAS addresses the corrector kernels take (`compiled_model.lapack_addresses`), in this order
 LA_GESV, LA_GETRF, LA_GETRS, LA_DOT = range(4)
 
 if AVAILABLE:
