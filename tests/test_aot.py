@@ -145,3 +145,13 @@ def test_continue_process_imports_no_numba(tmp_path):
     assert res.returncode == 0, res.stderr[-2000:]
     assert "numba loaded: False" in res.stdout
     assert (tmp_path / "short.h5").exists()
+
+
+def test_info_says_where_the_kernels_come_from(monkeypatch):
+    from f4bif.cli.info import kernels_line
+    monkeypatch.setattr(aot, "_STATE", {})
+    line = kernels_line()
+    assert ("ahead of time" in line and aot.module_name() in line) if aot.load() is not None else "make aot" in line
+    monkeypatch.setenv("F4BIF_AOT", "0")
+    monkeypatch.setattr(aot, "_STATE", {})
+    assert kernels_line() == "equilibrium kernels: numba, compiled on first use (F4BIF_AOT=0)"

@@ -41,3 +41,14 @@ def info(order: str, interpolation: str, tables: str | None, aircraft: str | Non
     click.echo(text)
     if tables is None and "reconstruction" not in text:
         click.echo(RECONSTRUCTION)
+    click.echo(kernels_line())
+
+
+def kernels_line() -> str:
+    """Where the equilibrium kernels come from in this installation."""
+    from f4bif.model import aot  # deferred: reads the kernels' source for its fingerprint
+
+    if aot.load() is not None:
+        return f"equilibrium kernels: compiled ahead of time (f4bif/model/_aot/{aot.module_name()})"
+    why = "F4BIF_AOT=0" if aot.disabled() else "not built for this source: make aot"
+    return f"equilibrium kernels: numba, compiled on first use ({why})"
