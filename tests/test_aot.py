@@ -148,7 +148,7 @@ def test_continue_process_imports_no_numba(tmp_path):
 
 
 def test_info_says_where_the_kernels_come_from(monkeypatch):
-    from f4bif.cli.info import kernels_line
+    from f4bif.runs.check import kernels_line
     monkeypatch.setattr(aot, "_STATE", {})
     line = kernels_line()
     assert ("ahead of time" in line and aot.module_name() in line) if aot.load() is not None else "make aot" in line

@@ -9,7 +9,7 @@ import click
 from f4bif.cli._common import handle_errors
 from f4bif.errors import CaseError
 from f4bif.runs.aircraft_cmds import run_aircraft_info
-from f4bif.runs.check import run_info
+from f4bif.runs.check import kernels_line, run_info
 
 RECONSTRUCTION = ("The F-4J data shipped with f4bif are a documented reconstruction of an F-4J-class data "
                   "set, calibrated to reproduce the dynamics published by Lowenberg (1998); they are not the "
@@ -43,12 +43,3 @@ def info(order: str, interpolation: str, tables: str | None, aircraft: str | Non
         click.echo(RECONSTRUCTION)
     click.echo(kernels_line())
 
-
-def kernels_line() -> str:
-    """Where the equilibrium kernels come from in this installation."""
-    from f4bif.model import aot  # deferred: reads the kernels' source for its fingerprint
-
-    if aot.load() is not None:
-        return f"equilibrium kernels: compiled ahead of time (f4bif/model/_aot/{aot.module_name()})"
-    why = "F4BIF_AOT=0" if aot.disabled() else "not built for this source: make aot"
-    return f"equilibrium kernels: numba, compiled on first use ({why})"

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from f4bif.errors import CaseError, DataError
 from f4bif.io.case import Case
-from f4bif.model import Aircraft
+from f4bif.model import Aircraft, aot
 from f4bif.runs import build
 
 
@@ -24,3 +24,11 @@ def run_info(order: int = 8, interpolation: str = "cubic", tables: str | None = 
     except DataError as err:
         raise CaseError.wrap(err) from None
     return ac.summary()
+
+
+def kernels_line() -> str:
+    """Where the equilibrium kernels come from in this installation."""
+    if aot.load() is not None:
+        return f"equilibrium kernels: compiled ahead of time (f4bif/model/_aot/{aot.module_name()})"
+    why = "F4BIF_AOT=0" if aot.disabled() else "not built for this source: make aot"
+    return f"equilibrium kernels: numba, compiled on first use ({why})"
