@@ -21,7 +21,6 @@ import importlib
 import os
 import platform
 import sys
-from importlib import metadata
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
@@ -33,6 +32,8 @@ _STATE: dict = {}
 
 
 def _version(dist: str) -> str:
+    from importlib import metadata  # deferred: only for the fingerprint
+
     try:
         return metadata.version(dist)
     except metadata.PackageNotFoundError:
