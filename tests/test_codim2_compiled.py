@@ -86,16 +86,19 @@ def test_compiled_step_is_the_python_corrector_step(kind):
             assert np.max(np.abs(t1 - curve.null_tangent(prob.jac(y), t0))) <= 1e-10
 
 
-@pytest.mark.parametrize("kind", ["sympy", "njit"])
+O2 = ContinuationOptions(ds=0.01, ds_max=0.05, max_steps=400, p_min=0.0, p_max=0.2, newton_tol=1e-10,
+                         locate_tol=1e-10, par_scale={"D": 0.5, "beta": 2.0})
+
+
+@pytest.mark.parametrize("kind", ["sympy", "njit", "cd"])
 def test_compiled_curves_are_the_python_curves(kind):
     """Fold and Hopf curves of 'ab' in (D, beta), both directions, with a step scale on both parameters:
     the same points to 1e-11 and the same CP, BT and GH points to 1e-11 (measured: 2e-13 and 1e-14); to
-    1e-8 for the GH point of the
-    `compiled_system`, whose l1 takes third derivatives from two central differences of the Jacobian
-    (rounding ~eps / h^2 ~ 1e-8, differently rounded eigenvectors in the two paths; measured 3e-9)."""
+    1e-8 for the GH point of the `compiled_system` without exact second derivatives ('cd'), whose l1
+    takes third derivatives from two central differences of the Jacobian (rounding ~eps / h^2 ~ 1e-8,
+    differently rounded eigenvectors in the two paths; measured 3e-9)."""
     system = built(kind, "ab")
-    o2 = ContinuationOptions(ds=0.01, ds_max=0.05, max_steps=400, p_min=0.0, p_max=0.2, newton_tol=1e-10,
-                             locate_tol=1e-10, par_scale={"D": 0.5, "beta": 2.0})
+    o2 = O2
     for typ in ("LP", "HB"):
         br, sp = _ab_start(system, typ)
         fast = curve_from_point(system, AB.par0, br, sp, "beta", o2, p2_range=(0.0, 5.0))
@@ -109,8 +112,39 @@ def test_compiled_curves_are_the_python_curves(kind):
         want = [(q.type.value, q.parameter["D"], q.parameter["beta"]) for q in slow.special_points]
         assert [g[0] for g in got] == [w[0] for w in want] and len(got) >= 2, (got, want)
         for g, w in zip(got, want):
-            tol = 1e-8 if (g[0] == "GH" and kind == "njit") else 1e-11
+            tol = 1e-8 if (g[0] == "GH" and kind == "cd") else 1e-11
             assert abs(g[1] - w[1]) <= tol and abs(g[2] - w[2]) <= tol, (g, w)
+
+
+def _curves(system):
+    out = []
+    for typ in ("LP", "HB"):
+        br, sp = _ab_start(system, typ)
+        out.append(curve_from_point(system, AB.par0, br, sp, "beta", O2, p2_range=(0.0, 5.0)))
+    return out
+
+
+@pytest.mark.parametrize("kind", ["njit", "jac", "cd"])
+def test_curves_of_a_compiled_f_are_those_of_its_expressions(kind):
+    """The fold and Hopf curves of 'ab' (compiled path) of `compiled_system` against those of the SymPy
+    system of the same expressions: with the second derivatives from the trace of f ('njit') or from the
+    complex step of the hand-written jac ('jac') the points and the CP, BT and GH points agree to 1e-12
+    (measured 4e-14; 1e-10 for the GH point with jac, whose l1 takes third derivatives from one central
+    difference of the exact second ones: measured 1.3e-11); with central differences ('cd', `trace=False`)
+    to 1e-10 and 3e-8 for the GH point (measured 6e-12 and 9e-9)."""
+    ours, ref = _curves(built(kind, "ab")), _curves(built("sympy", "ab"))
+    assert built(kind, "ab").second_derivatives == ("central differences" if kind == "cd" else "exact")
+    tol = 1e-10 if kind == "cd" else 1e-12
+    for a, b in zip(ours, ref):
+        assert a.n_points == b.n_points > 50 and a.stop_reason == b.stop_reason, (a.n_points, b.n_points)
+        assert np.max(np.abs(a.states - b.states)) <= tol
+        assert np.max(np.abs(a.parameter - b.parameter)) <= tol
+        assert np.max(np.abs(a.extra["beta"] - b.extra["beta"])) <= tol
+        assert [q.type.value for q in a.special_points] == [q.type.value for q in b.special_points]
+        for q, r in zip(a.special_points, b.special_points):
+            t = {"njit": 1e-12, "jac": 1e-10, "cd": 3e-8}[kind] if q.type.value == "GH" else tol
+            assert abs(q.parameter["D"] - r.parameter["D"]) <= t, (kind, q.type.value)
+            assert abs(q.parameter["beta"] - r.parameter["beta"]) <= t, (kind, q.type.value)
 
 
 def test_compiled_tests_of_a_three_state_system():
@@ -139,9 +173,10 @@ def test_compiled_tests_of_a_three_state_system():
 @pytest.mark.auto07p
 @pytest.mark.skipif(not auto_available(),
                     reason="AUTO-07p not installed (auto-07p, gfortran; `make test` installs them)")
-def test_auto07p_codim2_cross_check_compiled(monkeypatch):
-    """The AUTO-07p cross-check of the 'ab' fold and Hopf curves on the compiled path of `compiled_system`
-    (the SymPy system's is in test_compiled_system.py)."""
+@pytest.mark.parametrize("kind", ["njit", "jac"])
+def test_auto07p_codim2_cross_check_compiled(kind, monkeypatch):
+    """The AUTO-07p cross-check of the 'ab' fold and Hopf curves on the compiled path of `compiled_system`,
+    f alone and with its jac (the SymPy system's is in test_compiled_system.py)."""
     import test_auto07p_codim2 as cross
-    monkeypatch.setattr(cross, "AB", Compiled(cross.AB, built("njit", "ab")))
+    monkeypatch.setattr(cross, "AB", Compiled(cross.AB, built(kind, "ab")))
     cross.test_codim2_points_match_auto()

@@ -3,6 +3,8 @@ Jacobians as the Python `ODESystem`, and the AUTO-07p cross-checks pass for them
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -11,7 +13,7 @@ from f4bif.continuation.equilibria import continue_equilibrium
 from f4bif.continuation.options import ContinuationOptions
 from f4bif.auto07p.runner import auto_available
 from support.auto_problems import AB, LORENZ, ROSSLER
-from support.compiled_problems import EXPRESSIONS, FUNCTIONS
+from support.compiled_problems import EXPRESSIONS, FUNCTIONS, JACOBIANS
 from support.compiled_problems import ab as _ab
 
 sympy = pytest.importorskip("sympy")
@@ -21,12 +23,15 @@ _BUILT: dict = {}
 
 
 def built(kind: str, name: str) -> CompiledSystem:
-    """The compiled ('njit') or SymPy ('sympy') system of a standard problem, built once per session."""
+    """The compiled or SymPy ('sympy') system of a standard problem, built once per session: 'njit' the
+    `compiled_system` of f (second derivatives from its SymPy trace), 'cd' the same with `trace=False`
+    (central differences), 'jac' with the hand-written Jacobian."""
     key = (kind, name)
     if key not in _BUILT:
-        if kind == "njit":
+        if kind in ("njit", "cd", "jac"):
             f, pb = FUNCTIONS[name]
-            _BUILT[key] = compiled_system(f, pb.n, len(pb.par0), state_names=pb.state_names, par_names=pb.par_names)
+            _BUILT[key] = compiled_system(f, pb.n, len(pb.par0), state_names=pb.state_names, par_names=pb.par_names,
+                                          jac=JACOBIANS[name] if kind == "jac" else None, trace=kind != "cd")
         else:
             exprs, pb = EXPRESSIONS[name]
             _BUILT[key] = system_from_expressions(exprs, pb.state_names, pb.par_names)
@@ -126,6 +131,131 @@ def test_exact_third_derivatives_of_expressions():
     e = par[0] * np.exp(x[1])
     row = [-e * v[1] * w[1], e * (-v[0] * w[1] - v[1] * w[0] + (1 - x[0]) * v[1] * w[1])]
     assert np.allclose(exact._d2j(v, w)[0], row, rtol=1e-14, atol=1e-15)
+
+
+def _ab_second(x, par, v, w):
+    """d(f_x v)/dx, d(f_x v)/dpar and d^2(f_x)/dx^2 [v, w] of 'ab' by hand: with e = D exp(u2),
+    (f_x v)_0 = e (-v0 + (1 - u1) v1) and (f_x v)_1 = B (f_x v)_0 - (1 + beta) v1."""
+    u1, u2 = x
+    D, B, _ = par
+    e = D * math.exp(u2)
+    r = np.array([-v[1], -v[0] + (1 - u1) * v[1]])
+    Dx = np.array([e * r, B * e * r])
+    g = math.exp(u2) * (-v[0] + (1 - u1) * v[1])           # d/dD of (f_x v)_0
+    Dp = np.array([[g, 0.0, 0.0], [B * g, D * g, -v[1]]])
+    row = e * np.array([-v[1] * w[1], -v[0] * w[1] - v[1] * w[0] + (1 - u1) * v[1] * w[1]])
+    return Dx, Dp, np.array([row, B * row])
+
+
+def _relerr(a, b) -> float:
+    return float(np.max(np.abs(a - b)) / np.max(np.abs(b)))
+
+
+@pytest.mark.parametrize("kind", ["njit", "jac"])
+def test_exact_second_derivatives_of_a_compiled_f(kind):
+    """A `compiled_system`'s second derivatives: from the SymPy trace of f (third derivatives exact too)
+    or from the complex step of a given jac (third derivatives one central difference of those), against
+    'ab' by hand, at 1e-12 relative (1e-9 for the jac's third derivatives)."""
+    c = built(kind, "ab")
+    assert c.second_derivatives == "exact"
+    assert ("traced" if kind == "njit" else "jac") in c.second_derivatives_note
+    rng = np.random.default_rng(11)
+    for _ in range(5):
+        x, par = rng.uniform(-1.0, 1.0, 2), np.array([0.1, 14.0, 2.0]) * rng.uniform(0.5, 1.5, 3)
+        v, w = rng.standard_normal(2), rng.standard_normal(2)
+        Dx, Dp, D2 = _ab_second(x, par, v, w)
+        mx, mp = c.dir_jacobians(x, par, v)
+        assert _relerr(mx, Dx) <= 1e-12 and _relerr(mp, Dp) <= 1e-12, (kind, _relerr(mx, Dx), _relerr(mp, Dp))
+        assert _relerr(c.dir2_jacobian(x, par, v, w), D2) <= (1e-12 if kind == "njit" else 1e-9)
+        # f and its Jacobians stay f's own: the compiled f, its complex step (or the jac) as before
+        py = AB.system()
+        assert np.array_equal(c.rhs(x, par), built("cd", "ab").rhs(x, par))
+        assert np.allclose(c.dfdxp(x, par, [0, 2]), py.dfdxp(x, par, [0, 2]), rtol=1e-14, atol=1e-14)
+
+
+def _no_sympy():
+    raise ImportError("no SymPy here")
+
+
+def test_second_derivatives_fall_back_to_central_differences_and_say_why(monkeypatch):
+    """Where f cannot be traced (a branch on a value, a function SymPy has no stand-in for, `trace=False`,
+    no SymPy), the system says 'central differences' and why, and the engines take central differences
+    of the exact Jacobian (`codim2.common.dir_jacobians`)."""
+    from f4bif.continuation import compiled_system as cs
+    from f4bif.continuation.codim2.common import dir_jacobians
+
+    def branch(x, p, out):
+        out[0] = p[0] * x[0] ** 3 if x[0] > 0 else 0.0
+        out[1] = -x[1]
+
+    def floor(x, p, out):
+        out[0] = p[0] * x[0] ** 3 + math.floor(p[0])
+        out[1] = -x[1]
+
+    def cube(x, p, out):
+        out[0] = p[0] * x[0] ** 3
+        out[1] = -x[1]
+    cases = [(branch, {}, "cannot be traced with SymPy (TypeError"), (floor, {}, "cannot be traced with SymPy"),
+             (cube, {"trace": False}, "trace=False")]
+    for f, kw, why in cases:
+        c = compiled_system(f, 2, 1, **kw)
+        assert c.second_derivatives == "central differences" and why in c.second_derivatives_note, \
+            c.second_derivatives_note
+        assert c.dir_jacobians(np.array([0.5, 0.1]), np.array([2.0]), np.array([1.0, 0.0])) is None
+        assert c.dir2_jacobian(np.array([0.5, 0.1]), np.array([2.0]), np.ones(2), np.ones(2)) is None
+    Dx, Dp = dir_jacobians(c, np.array([0.5, 0.1]), np.array([2.0]), np.array([1.0, 0.0]))
+    assert abs(Dx[0, 0] - 6 * 2.0 * 0.5) <= 1e-8 and abs(Dp[0, 0] - 3 * 0.25) <= 1e-8     # 6 p x v, 3 x^2 v
+    monkeypatch.setattr(cs, "_sympy", _no_sympy)
+    c = compiled_system(cube, 2, 1)
+    assert c.second_derivatives == "central differences" and "SymPy is not installed" in c.second_derivatives_note
+    monkeypatch.undo()
+    c = compiled_system(cube, 2, 1)
+    assert c.second_derivatives == "exact"
+    Dx, Dp = c.dir_jacobians(np.array([0.5, 0.1]), np.array([2.0]), np.array([1.0, 0.0]))
+    assert Dx[0, 0] == 6 * 2.0 * 0.5 and Dp[0, 0] == 3 * 0.25
+
+
+def test_bad_jac_says_why():
+    def wrong(x, p, Jx, Jp):                   # 'ab' with f_x[1, 0] off by 0.1 %
+        e = math.exp(x[1])
+        Jx[0, 0] = -1 - p[0] * e
+        Jx[0, 1] = p[0] * (1 - x[0]) * e
+        Jx[1, 0] = -1.001 * p[0] * p[1] * e
+        Jx[1, 1] = -1 + p[0] * p[1] * (1 - x[0]) * e - p[2]
+        Jp[0, 0] = (1 - x[0]) * e
+        Jp[1, 0] = p[1] * (1 - x[0]) * e
+        Jp[1, 1] = p[0] * (1 - x[0]) * e
+        Jp[1, 2] = -x[1]
+
+    def returns(x, p):
+        return np.zeros((2, 2))
+
+    def returns4(x, p, Jx, Jp):
+        return np.zeros((2, 2))
+
+    def outside(x, p, Jx, Jp):
+        Jx[0, 0] = -1.0
+        Jp[1, 3] = 0.0
+
+    def not_complex_safe(x, p, Jx, Jp):        # the right f_x of f0 = x0^3 / 3, but abs() loses the complex step
+        Jx[0, 0] = abs(x[0]) ** 2
+        Jx[1, 1] = -1.0
+
+    def cube(x, p, out):
+        out[0] = x[0] ** 3 / 3
+        out[1] = -x[1]
+    with pytest.raises(TypeError, match="jac must be a Python function or a numba-compiled one.*got ndarray"):
+        compiled_system(_ab, 2, 3, jac=np.eye(2))
+    with pytest.raises(TypeError, match=r"jac must take four arguments \(x, par, Jx, Jp\).*returns\(x, p\)"):
+        compiled_system(_ab, 2, 3, jac=returns)
+    with pytest.raises(TypeError, match=r"return nothing; it returned ndarray of shape \(2, 2\)"):
+        compiled_system(_ab, 2, 3, jac=returns4)
+    with pytest.raises(ValueError, match=r"jac writes outside Jx \(2, 2\) or Jp \(2, 3\)"):
+        compiled_system(_ab, 2, 3, jac=outside)
+    with pytest.raises(ValueError, match=r"jac disagrees with the complex-step Jacobian of f at .*: Jx\[1, 0\]"):
+        compiled_system(_ab, 2, 3, jac=wrong)
+    with pytest.raises(ValueError, match="jac is not complex-step safe"):
+        compiled_system(cube, 2, 1, jac=not_complex_safe)
 
 
 def test_bad_expressions_say_why():

@@ -20,6 +20,7 @@ Jacobians over a batch of states (`f_jac_batch`, used by the collocation of peri
 from __future__ import annotations
 
 import functools
+import inspect
 import math
 import types as _pytypes
 from dataclasses import dataclass, field
@@ -28,6 +29,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from . import curve
+from .lyapunov import H_B
 from .system import ODESystem
 
 H = 1e-30    # complex step
@@ -440,7 +442,11 @@ class CompiledSystem(ODESystem):
 
     kernels: dict = field(default_factory=dict, repr=False)
     dir_kernel: Callable | None = field(default=None, repr=False)    # exact d(f_x v)/d(x, par), if known
-    dir2_kernel: Callable | None = field(default=None, repr=False)   # exact d^2(f_x)/dx^2 [v, w], if known
+    dir2_kernel: Callable | None = field(default=None, repr=False)   # d^2(f_x)/dx^2 [v, w], if known
+    # builds (dir_kernel, dir2_kernel, kind, note) on first need (the SymPy trace of a user's f)
+    second_builder: Callable | None = field(default=None, repr=False)
+    second_kind: str = "central differences"
+    second_note: str = "d(f_x v)/d(x, par) by central differences of the exact Jacobian"
     # the whole corrector step of an equilibrium branch as one compiled call (`curve.CompiledStep`);
     # False: G and jac are compiled calls and the Python corrector does the steps
     compiled_steps: bool = True
@@ -449,6 +455,28 @@ class CompiledSystem(ODESystem):
         super().__post_init__()
         self.meta.setdefault("analytic_jacobian", True)
         self.meta.setdefault("compiled", True)
+
+    # ---- second derivatives -----------------------------------------------------------------------
+    def second_derivative_kernels(self) -> tuple:
+        """(dir_kernel, dir2_kernel): the compiled d(f_x v)/d(x, par) and d^2(f_x)/dx^2 [v, w] (None where
+        the system has none and the engines take central differences of the exact Jacobian)."""
+        if self.second_builder is not None:
+            build, self.second_builder = self.second_builder, None
+            self.dir_kernel, self.dir2_kernel, self.second_kind, self.second_note = build()
+        return self.dir_kernel, self.dir2_kernel
+
+    @property
+    def second_derivatives(self) -> str:
+        """How the second derivatives d(f_x v)/d(x, par) of the two-parameter curves are computed: 'exact'
+        (SymPy's, or the complex step of a given Jacobian) or 'central differences' (of the exact Jacobian);
+        `second_derivatives_note` says where they come from or why they are not exact."""
+        self.second_derivative_kernels()
+        return self.second_kind
+
+    @property
+    def second_derivatives_note(self) -> str:
+        self.second_derivative_kernels()
+        return self.second_note
 
     # ---- evaluations ------------------------------------------------------------------------------
     def rhs(self, x, par) -> np.ndarray:
@@ -532,7 +560,7 @@ class CompiledSystem(ODESystem):
 
     def dir_jacobians(self, x, par, v):
         """(d(f_x v)/dx, d(f_x v)/dpar) exactly, where the system knows its second derivatives; else None."""
-        if self.dir_kernel is None:
+        if self.second_derivative_kernels()[0] is None:
             return None
         Dx = np.empty((self.n, self.n))
         Dp = np.empty((self.n, self.npar))
@@ -541,9 +569,10 @@ class CompiledSystem(ODESystem):
         return Dx, Dp
 
     def dir2_jacobian(self, x, par, v, w):
-        """d^2(f_x)/dx^2 [v, w] (n, n) exactly (the matrix of u -> f_xxx[u, v, w]), where the system knows
-        its third derivatives; else None."""
-        if self.dir2_kernel is None:
+        """d^2(f_x)/dx^2 [v, w] (n, n) (the matrix of u -> f_xxx[u, v, w]) where the system has it: exact
+        for SymPy's (`system_from_expressions`, a traced f), one central difference of the exact
+        d(f_x v)/dx for a `compiled_system` with `jac`; else None."""
+        if self.second_derivative_kernels()[1] is None:
             return None
         D = np.empty((self.n, self.n))
         self.dir2_kernel(np.ascontiguousarray(x, dtype=float), np.ascontiguousarray(par, dtype=float),
@@ -609,21 +638,316 @@ def _names(names, count: int, what: str, default: str) -> tuple:
     return names
 
 
-def compiled_system(f: Callable, n: int, npar: int, *, state_names: Sequence[str] = (),
-                    par_names: Sequence[str] = (), **options) -> CompiledSystem:
+def compiled_system(f: Callable, n: int, npar: int, *, jac: Callable | None = None, trace: bool = True,
+                    state_names: Sequence[str] = (), par_names: Sequence[str] = (), **options) -> CompiledSystem:
     """A `CompiledSystem` from f(x, par, out) (x (n,), par (npar,), out (n,) written), a plain Python
-    function of scalar code or a numba-compiled one; Jacobians by the complex step in compiled code.
+    function of scalar code or a numba-compiled one.
+
+    First derivatives: by the complex step of f in compiled code, or, given `jac(x, par, Jx, Jp)` (scalar
+    code like f, writing f_x into Jx (n, n) and f_par into Jp (n, npar), both zeroed before each call),
+    from jac; jac is checked against the complex step of f once, at sample points (ValueError if they
+    disagree).
+    Second derivatives d(f_x v)/d(x, par) (the Jacobians of the fold and Hopf defining systems): with
+    `jac`, the complex step of jac along v (exact to rounding); else, with `trace` and SymPy installed, exact
+    from SymPy expressions that f is traced into (f called on symbols, its `math`/numpy functions replaced
+    by SymPy's; the expressions serve only the second and third derivatives, after they agree with f at
+    sample points); where the trace fails (a branch on a value, a function SymPy has no stand-in for),
+    central differences of the exact Jacobian. `system.second_derivatives` says which ('exact' or
+    'central differences'), `system.second_derivatives_note` how or why (the trace runs on first need).
 
     `options` are further `ODESystem` fields (symmetry, state_bounds, display, meta). The kernels are
     compiled on first use (about a second per kernel)."""
     from numba import njit  # deferred: numba
     n, npar = int(n), int(npar)
     fu = njit(_complex_safe(f))
-    ju = _complex_step_jac(fu, n, npar)
+    builder = None
+    if jac is not None:
+        jac_py = _check_jac_signature(jac, n, npar)
+        ju, dj, d2j = _user_jac_kernels(njit(jac_py), n, npar)
+        _validate_jac(fu, ju, dj, n, npar)
+        kind, note = "exact", "d(f_x v)/d(x, par) by the complex step of the given jac"
+        dir_kernel, dir2_kernel = dj, d2j
+    else:
+        ju = _complex_step_jac(fu, n, npar)
+        dir_kernel = dir2_kernel = None
+        kind, note = "central differences", "d(f_x v)/d(x, par) by central differences of the exact Jacobian " \
+                                            "(trace=False)"
+        if trace:
+            builder = functools.partial(_traced_second_derivatives, f, fu, n, npar)
     ks = _kernels(fu, ju, n, npar)
     sysm = CompiledSystem(f=None, n=n, npar=npar, state_names=_names(state_names, n, "state_names", "x"),
-                          par_names=_names(par_names, npar, "par_names", "p"), batched=True, kernels=ks, **options)
+                          par_names=_names(par_names, npar, "par_names", "p"), batched=True, kernels=ks,
+                          dir_kernel=dir_kernel, dir2_kernel=dir2_kernel, second_builder=builder, second_kind=kind,
+                          second_note=note, **options)
     return _finish(sysm)
+
+
+# ---- a given Jacobian ---------------------------------------------------------------------------------
+JAC_RTOL = 1e-9    # a given jac against the complex step of f: |difference| <= JAC_RTOL * (1 + max |entry|)
+
+
+def _check_jac_signature(jac, n: int, npar: int) -> Callable:
+    """The Python function of `jac` (its `math` numpy's), after checking it can be called as jac(x, p, Jx, Jp)."""
+    py = getattr(jac, "py_func", jac)
+    if not isinstance(py, _pytypes.FunctionType):
+        raise TypeError(f"jac must be a Python function or a numba-compiled one, jac(x, par, Jx, Jp), "
+                        f"got {type(jac).__name__}")
+    try:
+        inspect.signature(py).bind(None, None, None, None)
+    except TypeError:
+        raise TypeError(f"jac must take four arguments (x, par, Jx, Jp) and write f_x into Jx ({n}, {n}) and "
+                        f"f_par into Jp ({n}, {npar}); {py.__name__}{inspect.signature(py)} does not") from None
+    py = _complex_safe(jac)
+    x, p = np.full(n, 0.5), np.full(npar, 0.5)
+    Jx, Jp = np.zeros((n, n)), np.zeros((n, npar))
+    try:
+        with np.errstate(all="ignore"):
+            out = py(x, p, Jx, Jp)
+    except IndexError as exc:
+        raise ValueError(f"jac writes outside Jx ({n}, {n}) or Jp ({n}, {npar}): {exc}") from None
+    except _TRACE_ERRORS:
+        out = None                             # numba-only code: checked compiled, below
+    if out is not None:
+        raise TypeError(f"jac must write f_x into Jx ({n}, {n}) and f_par into Jp ({n}, {npar}) and return "
+                        f"nothing; it returned {type(out).__name__}"
+                        + (f" of shape {np.shape(out)}" if np.ndim(out) else ""))
+    return py
+
+
+def _user_jac_kernels(jc, n: int, npar: int):
+    """ju(x, par, Jx, Jp) from the compiled user jac jc (Jx, Jp zeroed first); dj(x, par, v, Dx, Dp):
+    d(f_x v)/d(x, par) as the complex step of jc along v (d/de f_x(x + e v) = d(f_x v)/dx and d/de
+    f_par(x + e v) = d(f_x v)/dpar by symmetry of second derivatives), exact to rounding; d2j(x, par, v, w,
+    D): d^2(f_x)/dx^2 [v, w] by one central difference of dj along w (step lyapunov.H_B over |w|)."""
+    from numba import njit  # deferred: numba
+
+    @njit
+    def ju(x, p, Jx, Jp):
+        Jx[:, :] = 0.0
+        Jp[:, :] = 0.0
+        jc(x, p, Jx, Jp)
+
+    @njit
+    def dj(x, p, v, Dx, Dp):
+        xc = np.empty(n, np.complex128)
+        pc = np.empty(npar, np.complex128)
+        for k in range(n):
+            xc[k] = x[k] + 1j * H * v[k]
+        for k in range(npar):
+            pc[k] = p[k]
+        Jx = np.zeros((n, n), np.complex128)
+        Jp = np.zeros((n, npar), np.complex128)
+        jc(xc, pc, Jx, Jp)
+        for i in range(n):
+            for k in range(n):
+                Dx[i, k] = Jx[i, k].imag / H
+            for k in range(npar):
+                Dp[i, k] = Jp[i, k].imag / H
+
+    @njit
+    def d2j(x, p, v, w, D):
+        nw = 0.0
+        for k in range(n):
+            nw += w[k] * w[k]
+        if nw == 0.0:
+            D[:, :] = 0.0
+            return
+        h = H_B / math.sqrt(nw)
+        Dxp, Dxm = np.empty((n, n)), np.empty((n, n))
+        Dp = np.empty((n, npar))
+        dj(x + h * w, p, v, Dxp, Dp)
+        dj(x - h * w, p, v, Dxm, Dp)
+        for i in range(n):
+            for k in range(n):
+                D[i, k] = (Dxp[i, k] - Dxm[i, k]) / (2 * h)
+    return ju, dj, d2j
+
+
+def _sample_points(n: int, npar: int):
+    """Fixed sample points (x, par) for checks of a user's function: entries in (0.1, 0.9), in (-0.9, 0.9)
+    and in (1, 10); a check uses those where everything it compares is finite."""
+    rng = np.random.default_rng(20260)
+    for lo, hi in ((0.1, 0.9), (-0.9, 0.9), (1.0, 10.0)):
+        for _ in range(2):
+            yield rng.uniform(lo, hi, n), rng.uniform(lo, hi, npar)
+
+
+def _validate_jac(fu, ju, dj, n: int, npar: int) -> None:
+    """The compiled jac against the complex step of the compiled f, and its own complex step (the second
+    derivatives) against central differences of it, at the sample points; ValueError where they disagree."""
+    checked = 0
+    for x, p in _sample_points(n, npar):
+        with np.errstate(all="ignore"):
+            f0 = np.empty(n)
+            fu(x, p, f0)
+            Jx, Jp = np.empty((n, n)), np.empty((n, npar))
+            ju(x, p, Jx, Jp)
+            Cx, Cp = np.empty((n, n)), np.empty((n, npar))
+            for j in range(n + npar):
+                xc, pc, fc = x.astype(complex), p.astype(complex), np.empty(n, complex)
+                (xc if j < n else pc)[j if j < n else j - n] += 1j * H
+                fu(xc, pc, fc)
+                (Cx[:, j] if j < n else Cp[:, j - n])[:] = fc.imag / H
+        if not all(np.all(np.isfinite(a)) for a in (f0, Jx, Jp, Cx, Cp)):
+            continue
+        checked += 1
+        scale = 1.0 + max(np.max(np.abs(Cx)), np.max(np.abs(Cp), initial=0.0))
+        for name, mine, ref in (("Jx", Jx, Cx), ("Jp", Jp, Cp)):
+            bad = np.abs(mine - ref) > JAC_RTOL * scale
+            if np.any(bad):
+                i, j = (int(k) for k in np.argwhere(bad)[0])
+                raise ValueError(f"jac disagrees with the complex-step Jacobian of f at x = {x.tolist()}, par = "
+                                 f"{p.tolist()}: {name}[{i}, {j}] = {mine[i, j]!r} from jac, {ref[i, j]!r} from f")
+        # the second derivatives: the complex step of jac along v against a central difference of jac
+        v = np.linspace(1.0, -0.5, n)
+        Dx, Dp = np.empty((n, n)), np.empty((n, npar))
+        dj(x, p, v, Dx, Dp)
+        h = 1e-6 * (1.0 + np.linalg.norm(x))
+        Ax, Ap, Bx, Bp = np.empty((n, n)), np.empty((n, npar)), np.empty((n, n)), np.empty((n, npar))
+        with np.errstate(all="ignore"):
+            ju(x + h * v, p, Ax, Ap)
+            ju(x - h * v, p, Bx, Bp)
+        Ex, Ep = (Ax - Bx) / (2 * h), (Ap - Bp) / (2 * h)
+        if not (np.all(np.isfinite(Ex)) and np.all(np.isfinite(Ep))):
+            continue
+        s2 = 1.0 + max(np.max(np.abs(Ex)), np.max(np.abs(Ep), initial=0.0))
+        if np.max(np.abs(Dx - Ex)) > 1e-5 * s2 or np.max(np.abs(Dp - Ep), initial=0.0) > 1e-5 * s2:
+            raise ValueError(f"jac is not complex-step safe (its complex step, the second derivatives, disagrees "
+                             f"with differences of jac at x = {x.tolist()}, par = {p.tolist()}): "
+                             + _CAUSES_SHORT)
+    if not checked:
+        raise ValueError("jac could not be checked against f: f or jac is not finite at any sample point "
+                         "(entries in (0.1, 0.9), (-0.9, 0.9), (1, 10))")
+
+
+_CAUSES_SHORT = ("use numpy's functions that take complex numbers (a `math` used by jac is replaced by numpy's), "
+                 "no abs(), no real-valued casts")
+
+
+# ---- f traced into SymPy expressions ------------------------------------------------------------------
+_TRACE_ERRORS = (TypeError, AttributeError, ValueError, NameError, IndexError, KeyError, ArithmeticError,
+                 RecursionError, NotImplementedError)
+TRACE_RTOL = 1e-10   # the traced expressions against f at the sample points, relative to 1 + |f|
+
+
+def _sympy_stand_ins(sp) -> tuple:
+    """(module for `math`, module for numpy, {math builtin: SymPy function}) used while f is traced."""
+    un = {"exp": sp.exp, "sqrt": sp.sqrt, "sin": sp.sin, "cos": sp.cos, "tan": sp.tan, "sinh": sp.sinh,
+          "cosh": sp.cosh, "tanh": sp.tanh, "asin": sp.asin, "acos": sp.acos, "atan": sp.atan, "asinh": sp.asinh,
+          "acosh": sp.acosh, "atanh": sp.atanh, "atan2": sp.atan2,
+          "log": lambda a, b=None: sp.log(a) if b is None else sp.log(a, b),
+          "log1p": lambda a: sp.log(1 + a), "expm1": lambda a: sp.exp(a) - 1,
+          "log10": lambda a: sp.log(a, 10), "log2": lambda a: sp.log(a, 2),
+          "hypot": lambda a, b: sp.sqrt(a ** 2 + b ** 2), "pow": lambda a, b: a ** b}
+    consts = {"pi": math.pi, "e": math.e, "tau": math.tau, "inf": math.inf, "nan": math.nan}
+    mmath = _pytypes.ModuleType("f4bif_sympy_math")
+    for k, v in {**un, **consts}.items():
+        setattr(mmath, k, v)
+    mnp = _pytypes.ModuleType("f4bif_sympy_numpy")
+    for k, v in {**un, **consts}.items():
+        setattr(mnp, _MATH_RENAMED.get(k, k), v)
+    mnp.square = lambda a: a ** 2
+    mnp.cbrt = lambda a: sp.cbrt(a)
+    mnp.float64, mnp.complex128, mnp.int64 = np.float64, np.complex128, np.int64
+
+    def filled(value):
+        def make(shape, dtype=None):
+            out = np.empty(shape, dtype=object)
+            out.fill(value)
+            return out
+        return make
+    mnp.zeros, mnp.ones, mnp.empty = filled(sp.S.Zero), filled(sp.S.One), filled(sp.S.Zero)
+    mnp.zeros_like = mnp.empty_like = lambda a, dtype=None: filled(sp.S.Zero)(np.shape(a))
+    mnp.ones_like = lambda a, dtype=None: filled(sp.S.One)(np.shape(a))
+    builtins = {getattr(math, k): v for k, v in un.items() if hasattr(math, k)}       # `from math import exp`
+    builtins.update({getattr(np, _MATH_RENAMED.get(k, k)): v for k, v in un.items()
+                     if isinstance(getattr(np, _MATH_RENAMED.get(k, k), None), np.ufunc)})  # `from numpy import exp`
+    return mmath, mnp, builtins
+
+
+def _code_names(code) -> set:
+    names = set(code.co_names)
+    for c in code.co_consts:
+        if isinstance(c, _pytypes.CodeType):
+            names |= _code_names(c)
+    return names
+
+
+def _on_sympy(fun, stand_ins, depth: int = 0):
+    """`fun` (a Python function or numba dispatcher) as a Python function whose `math`, numpy, math
+    functions and the user functions it calls are SymPy's stand-ins (those called retargeted in turn)."""
+    py = getattr(fun, "py_func", fun)
+    if not isinstance(py, _pytypes.FunctionType) or depth > 20:
+        raise TypeError(f"cannot trace {fun!r}")
+    mmath, mnp, builtins = stand_ins
+    glb = dict(py.__globals__)
+    for k in _code_names(py.__code__):
+        if k not in glb:
+            continue
+        v = glb[k]
+        if v is math:
+            glb[k] = mmath
+        elif v is np:
+            glb[k] = mnp
+        elif isinstance(v, (_pytypes.BuiltinFunctionType, np.ufunc)) and v in builtins:
+            glb[k] = builtins[v]
+        elif isinstance(getattr(v, "py_func", v), _pytypes.FunctionType):
+            glb[k] = _on_sympy(v, stand_ins, depth + 1)
+    return _pytypes.FunctionType(py.__code__, glb, py.__name__, py.__defaults__, py.__closure__)
+
+
+def _traced_second_derivatives(f, fu, n: int, npar: int) -> tuple:
+    """(dir_kernel, dir2_kernel, kind, note) of a user's f(x, par, out): SymPy's exact d(f_x v)/d(x, par) and
+    d^2(f_x)/dx^2 [v, w] of the expressions f is traced into, once they agree with the compiled f at the
+    sample points; else (None, None, 'central differences', why)."""
+    from numba import njit  # deferred: numba
+    fallback = "d(f_x v)/d(x, par) by central differences of the exact Jacobian: "
+    try:
+        sp = _sympy()
+    except ImportError:
+        return None, None, "central differences", fallback + "SymPy is not installed (pip install 'f4bif[sympy]')"
+    xs = [sp.Symbol(f"_x{i}") for i in range(n)]
+    ps = [sp.Symbol(f"_p{i}") for i in range(npar)]
+    try:
+        g = _on_sympy(f, _sympy_stand_ins(sp))
+        X, P = np.array(xs, dtype=object), np.array(ps, dtype=object)
+        out = np.empty(n, dtype=object)
+        out.fill(sp.S.Zero)
+        g(X, P, out)
+        F = [sp.sympify(e) for e in out]
+        extra = sorted(str(s) for e in F for s in e.free_symbols if s not in xs and s not in ps)
+        if extra:
+            raise ValueError(f"symbols other than x and par: {extra}")
+        Jx = [[sp.diff(F[i], xs[j]) for j in range(n)] for i in range(n)]
+        src = _source(sp, "f", "x, p, out", [f"out[{i}]" for i in range(n)], F, xs, ps)
+        src += _second_source(sp, F, Jx, xs, ps)
+        glb = _generated_globals()
+        exec(compile(src, "<f4bif traced system>", "exec"), glb)
+    except (*_TRACE_ERRORS, sp.SympifyError) as exc:
+        return None, None, "central differences", fallback + (f"f cannot be traced with SymPy "
+                                                              f"({type(exc).__name__}: {exc})")
+    checked = 0
+    for x, p in _sample_points(n, npar):
+        a, b = np.empty(n), np.empty(n)
+        with np.errstate(all="ignore"):
+            fu(x, p, a)
+            try:
+                glb["f"](x, p, b)
+            except _TRACE_ERRORS:
+                continue
+        if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+            continue
+        checked += 1
+        if np.any(np.abs(a - b) > TRACE_RTOL * (1.0 + np.abs(a))):
+            return None, None, "central differences", fallback + (
+                f"the SymPy trace of f differs from f at x = {x.tolist()}, par = {p.tolist()} "
+                f"(a branch on a value?)")
+    if not checked:
+        return None, None, "central differences", fallback + (
+            "the SymPy trace of f could not be checked (f not finite at any sample point)")
+    return (njit(glb["dj"]), njit(glb["d2j"]), "exact",
+            f"d(f_x v)/d(x, par) exact, from SymPy expressions f is traced into (agreeing with f to "
+            f"{TRACE_RTOL:g} at {checked} sample points)")
 
 
 def _sympy():
@@ -648,6 +972,39 @@ def _source(sp, name: str, args: str, targets: list, exprs: list, syms_x, syms_p
     if len(lines) == 1 + len(syms_x) + len(syms_p):
         lines.append("    pass")
     return "\n".join(lines) + "\n"
+
+
+def _second_source(sp, F: list, Jx: list, xs: list, ps: list) -> str:
+    """Python source of dj(x, p, v, Dx, Dp) (d(f_x v)/d(x, par)) and d2j(x, p, v, w, D) (d^2(f_x)/dx^2
+    [v, w]) of the expressions F with Jacobian Jx in the states xs and parameters ps."""
+    n, npar = len(xs), len(ps)
+    vs = [sp.Symbol(f"_v{k}") for k in range(n)]
+    Av = [sum(Jx[i][j] * vs[j] for j in range(n)) for i in range(n)]
+    Dx = [sp.diff(Av[i], xs[k]) for i in range(n) for k in range(n)]
+    Dp = [sp.diff(Av[i], ps[k]) for i in range(n) for k in range(npar)]
+    body = _source(sp, "dj", "x, p, v, Dx, Dp", [f"Dx[{i}, {k}]" for i in range(n) for k in range(n)]
+                   + [f"Dp[{i}, {k}]" for i in range(n) for k in range(npar)], Dx + Dp, xs, ps)
+    head, rest = body.split("\n", 1)
+    src = head + "\n" + "".join(f"    {v.name} = v[{k}]\n" for k, v in enumerate(vs)) + rest
+    ws = [sp.Symbol(f"_w{k}") for k in range(n)]
+    Avw = [sum(sp.diff(Av[i], xs[l]) * ws[l] for l in range(n)) for i in range(n)]
+    D2 = [sp.diff(Avw[i], xs[k]) for i in range(n) for k in range(n)]
+    body = _source(sp, "d2j", "x, p, v, w, D", [f"D[{i}, {k}]" for i in range(n) for k in range(n)], D2, xs, ps)
+    head, rest = body.split("\n", 1)
+    src += head + "\n" + "".join(f"    {v.name} = v[{k}]\n    {w.name} = w[{k}]\n"
+                                 for k, (v, w) in enumerate(zip(vs, ws))) + rest
+    return src
+
+
+def _generated_globals() -> dict:
+    """The names the generated source uses (numpy's functions, as SymPy's NumPy printer writes them)."""
+    glb = {"numpy": np, "np": np}
+    for name in ("exp", "log", "sin", "cos", "tan", "sqrt", "sinh", "cosh", "tanh", "arctan2", "arcsin", "arccos",
+                 "arctan", "arcsinh", "arccosh", "arctanh", "power", "log1p", "expm1", "pi", "e", "hypot",
+                 "abs", "sign", "heaviside", "cbrt"):
+        if hasattr(np, name):
+            glb[name] = getattr(np, name)
+    return glb
 
 
 def system_from_expressions(exprs: Sequence, states: Sequence[str], params: Sequence[str], *,
@@ -687,27 +1044,8 @@ def system_from_expressions(exprs: Sequence, states: Sequence[str], params: Sequ
                    [Jx[i][j] for i in range(n) for j in range(n)] + [Jp[i][j] for i in range(n) for j in range(npar)],
                    xs, ps)
     if second_derivatives:
-        vs = [sp.Symbol(f"_v{k}") for k in range(n)]
-        Av = [sum(Jx[i][j] * vs[j] for j in range(n)) for i in range(n)]
-        Dx = [sp.diff(Av[i], xs[k]) for i in range(n) for k in range(n)]
-        Dp = [sp.diff(Av[i], ps[k]) for i in range(n) for k in range(npar)]
-        body = _source(sp, "dj", "x, p, v, Dx, Dp", [f"Dx[{i}, {k}]" for i in range(n) for k in range(n)]
-                       + [f"Dp[{i}, {k}]" for i in range(n) for k in range(npar)], Dx + Dp, xs, ps)
-        head, rest = body.split("\n", 1)
-        src += head + "\n" + "".join(f"    {v.name} = v[{k}]\n" for k, v in enumerate(vs)) + rest
-        ws = [sp.Symbol(f"_w{k}") for k in range(n)]
-        Avw = [sum(sp.diff(Av[i], xs[l]) * ws[l] for l in range(n)) for i in range(n)]
-        D2 = [sp.diff(Avw[i], xs[k]) for i in range(n) for k in range(n)]
-        body = _source(sp, "d2j", "x, p, v, w, D", [f"D[{i}, {k}]" for i in range(n) for k in range(n)], D2, xs, ps)
-        head, rest = body.split("\n", 1)
-        src += head + "\n" + "".join(f"    {v.name} = v[{k}]\n    {w.name} = w[{k}]\n"
-                                       for k, (v, w) in enumerate(zip(vs, ws))) + rest
-    glb = {"numpy": np, "np": np}
-    for name in ("exp", "log", "sin", "cos", "tan", "sqrt", "sinh", "cosh", "tanh", "arctan2", "arcsin", "arccos",
-                 "arctan", "arcsinh", "arccosh", "arctanh", "power", "log1p", "expm1", "pi", "e", "hypot",
-                 "abs", "sign", "heaviside"):
-        if hasattr(np, name):
-            glb[name] = getattr(np, name)
+        src += _second_source(sp, F, Jx, xs, ps)
+    glb = _generated_globals()
     code = compile(src, "<f4bif generated system>", "exec")
     exec(code, glb)
     fu, ju = njit(glb["f"]), njit(glb["ju"])
@@ -717,5 +1055,8 @@ def system_from_expressions(exprs: Sequence, states: Sequence[str], params: Sequ
     sysm = CompiledSystem(f=None, n=n, npar=npar, state_names=tuple(states), par_names=tuple(params), batched=True,
                           kernels=ks, dir_kernel=njit(glb["dj"]) if second_derivatives else None,
                           dir2_kernel=njit(glb["d2j"]) if second_derivatives else None, meta=meta,
-                          **options)
+                          second_kind="exact" if second_derivatives else "central differences",
+                          second_note="d(f_x v)/d(x, par) exact, from the SymPy expressions" if second_derivatives
+                          else "d(f_x v)/d(x, par) by central differences of the exact Jacobian "
+                               "(second_derivatives=False)", **options)
     return _finish(sysm)

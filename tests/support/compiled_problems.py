@@ -1,5 +1,6 @@
 """The AUTO-07p demo problems of `support.auto_problems` as scalar right-hand sides `f(x, p, out)` for
-`compiled_system` and as expressions for `system_from_expressions` (shared by tests and benchmarks)."""
+`compiled_system` (with a hand-written Jacobian for 'ab') and as expressions for `system_from_expressions`
+(shared by tests and benchmarks)."""
 
 from __future__ import annotations
 
@@ -12,6 +13,19 @@ def ab(x, p, out):
     e = math.exp(x[1])                      # math: compiled for complex numbers with numpy's exp
     out[0] = -x[0] + p[0] * (1 - x[0]) * e
     out[1] = -x[1] + p[0] * p[1] * (1 - x[0]) * e - p[2] * x[1]
+
+
+def ab_jac(x, p, Jx, Jp):
+    """f_x and f_par of `ab` by hand (`compiled_system(..., jac=ab_jac)`; the entries left out are zero)."""
+    e = math.exp(x[1])
+    Jx[0, 0] = -1 - p[0] * e
+    Jx[0, 1] = p[0] * (1 - x[0]) * e
+    Jx[1, 0] = -p[0] * p[1] * e
+    Jx[1, 1] = -1 + p[0] * p[1] * (1 - x[0]) * e - p[2]
+    Jp[0, 0] = (1 - x[0]) * e
+    Jp[1, 0] = p[1] * (1 - x[0]) * e
+    Jp[1, 1] = p[0] * (1 - x[0]) * e
+    Jp[1, 2] = -x[1]
 
 
 def lorenz(x, p, out):
@@ -32,3 +46,4 @@ EXPRESSIONS = {
     "rossler": (["-y - z", "x + a*y", "b + z*(x - c)"], ROSSLER),
 }
 FUNCTIONS = {"ab": (ab, AB), "lorenz": (lorenz, LORENZ), "rossler": (rossler, ROSSLER)}
+JACOBIANS = {"ab": ab_jac}

@@ -6,12 +6,14 @@ the minimally augmented fold system and of the standard augmented Hopf system (`
 `compiled_system.newton_kernels`), the fold's bordered null vectors and the first Lyapunov coefficient
 are single compiled calls on the system's own kernels f, [f_x f_par] and d(f_x v)/d(x, par) (d^2(f_x)/dx^2
 [v, w] for the Lyapunov coefficient). The arithmetic is that of the Python problems: the second
-derivatives are the system's exact ones where it has them (`system_from_expressions`), else the same
-central differences of the exact Jacobian as `common.dir_jacobians` and `lyapunov.Derivatives`; the linear
-systems are solved by the compiled Gaussian elimination of `compiled_system.linalg_kernels` (equal to
-LAPACK's to rounding), so G and G_y agree with the Python problems' to rounding and the curves to far
-below the Newton tolerance, not to the bit. Where the second derivatives are central differences, l1
-(from two differences, rounding ~eps / h^2) differs from the Python one at about 1e-8 relative.
+derivatives are the system's own where it has them (`CompiledSystem.second_derivative_kernels`: exact for
+`system_from_expressions`, for a `compiled_system` whose f SymPy can trace and for one given its Jacobian
+`jac`; `system.second_derivatives` says which), else the same central differences of the exact Jacobian
+as `common.dir_jacobians` and `lyapunov.Derivatives`; the linear systems are solved by the compiled
+Gaussian elimination of `compiled_system.linalg_kernels` (equal to LAPACK's to rounding), so G and G_y
+agree with the Python problems' to rounding and the curves to far below the Newton tolerance, not to the
+bit. Where the second derivatives are central differences, l1 (from two differences, rounding ~eps / h^2)
+differs from the Python one at about 1e-8 relative.
 """
 
 from __future__ import annotations
@@ -37,8 +39,8 @@ def kernels(system) -> dict | None:
         return None
     ks = system.kernels.get("codim2")
     if ks is None:
-        ks = _build(system.kernels["f"], system.kernels["jac_full"], system.dir_kernel, system.dir2_kernel,
-                    system.n, system.npar)
+        dj, d2j = system.second_derivative_kernels()
+        ks = _build(system.kernels["f"], system.kernels["jac_full"], dj, d2j, system.n, system.npar)
         system.kernels["codim2"] = ks
     return ks
 
