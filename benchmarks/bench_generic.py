@@ -6,9 +6,11 @@ ranges and step limits; the ratio of each pair is f4bif's CPU time per point (pe
 (its executable's CPU time; its compile excluded). f4bif runs three systems: the Python `ODESystem` of
 tests/support/auto_problems.py (complex-step Jacobians in numpy), `compiled_system` (a numba-compiled
 f(x, par, out)) and `system_from_expressions` (SymPy expressions, exact Jacobians); the goals are judged on
-the compiled one, the fold and Hopf curves' on both compiled ones (the SymPy system with exact second
-derivatives, `compiled_system` with central differences of its exact Jacobian). Prints a Markdown section
-with `| goal: ... |` rows.
+the compiled one, the fold and Hopf curves' on both compiled ones (both with exact second derivatives:
+SymPy's, and for `compiled_system` those of the SymPy trace of f). The fold and Hopf curves also run
+`compiled_system` with the hand-written Jacobian of 'ab' (`jac=`, second derivatives by its complex step)
+and with `trace=False` (central differences of the exact Jacobian). `--only codim2` runs the fold and
+Hopf curves alone. Prints a Markdown section with `| goal: ... |` rows.
 """
 
 from __future__ import annotations
@@ -33,7 +35,7 @@ from f4bif.continuation.options import ContinuationOptions  # noqa: E402
 from f4bif.periodic.continue_ import continue_periodic  # noqa: E402
 from f4bif.periodic.options import PeriodicOptions  # noqa: E402
 from support.auto_problems import AB, LORENZ, fortran_source  # noqa: E402
-from support.compiled_problems import EXPRESSIONS, FUNCTIONS  # noqa: E402
+from support.compiled_problems import EXPRESSIONS, FUNCTIONS, JACOBIANS  # noqa: E402
 
 GOAL = 2.0
 
@@ -81,6 +83,14 @@ def bench_ab_equilibria(sess, syst, repeat):
     runs = {k: (lambda s=s: continue_equilibrium(s, x0, p0, AB.free, opts, directions=(+1,)).n_points)
             for k, s in syst.items()}
     return _pairs(_auto_run(sess, AB.auto_constants(**TIGHT), run_name="eq"), runs, repeat)
+
+
+def codim2_systems(syst: dict) -> dict:
+    """The 'ab' systems of the fold and Hopf curves: `syst`, `compiled_system` with the hand-written jac and
+    with `trace=False`."""
+    f, kw = FUNCTIONS["ab"][0], dict(state_names=AB.state_names, par_names=AB.par_names)
+    return {**syst, "compiled + jac": compiled_system(f, AB.n, len(AB.par0), jac=JACOBIANS["ab"], **kw),
+            "compiled, central differences": compiled_system(f, AB.n, len(AB.par0), trace=False, **kw)}
 
 
 def bench_ab_codim2(sess, syst, repeat):
@@ -159,7 +169,7 @@ def rows(name: str, d: dict, unit: str) -> list[str]:
     ca = min(c for c, _ in d["auto"])
     na = d["auto"][0][1]
     out = [f"| {name} | AUTO-07p | {na} | {1e3 * ca:.2f} | {1e6 * ca / na:.1f} | 1 |"]
-    for k in ("python", "compiled", "sympy"):
+    for k in d["ratio"]:
         c = min(c for c, _ in d[k])
         n = d[k][0][1]
         out.append(f"| | f4bif, {k} | {n} | {1e3 * c:.2f} | {1e6 * c / n:.1f} | {_minmed(d['ratio'][k])} |")
@@ -171,19 +181,41 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=5, help="side-by-side pairs of runs")
     ap.add_argument("--ntst", type=int, default=20)
     ap.add_argument("--orbits", type=int, default=40)
+    ap.add_argument("--only", choices=("all", "codim2"), default="all",
+                    help="codim2: the fold and Hopf curves of 'ab' alone")
     a = ap.parse_args(argv)
     if not auto_available():
         print("AUTO-07p not available: nothing to compare")
         return 0
     load0 = os.getloadavg()
     ab_sys = systems(AB, FUNCTIONS["ab"][0], EXPRESSIONS["ab"][0])
-    lor_sys = systems(LORENZ, FUNCTIONS["lorenz"][0], EXPRESSIONS["lorenz"][0])
     with AutoSession("ab", AB.source()) as s:
-        ab_eq = bench_ab_equilibria(s, ab_sys, a.repeat)
-        ab_c2 = bench_ab_codim2(s, ab_sys, a.repeat)
-    with AutoSession("lrz", lorenz_source()) as s:
-        lor_eq, lor_po = bench_lorenz(s, lor_sys, a.repeat, a.ntst, a.orbits)
+        ab_eq = bench_ab_equilibria(s, ab_sys, a.repeat) if a.only == "all" else None
+        ab_c2 = bench_ab_codim2(s, codim2_systems(ab_sys), a.repeat)
+    if a.only == "all":
+        lor_sys = systems(LORENZ, FUNCTIONS["lorenz"][0], EXPRESSIONS["lorenz"][0])
+        with AutoSession("lrz", lorenz_source()) as s:
+            lor_eq, lor_po = bench_lorenz(s, lor_sys, a.repeat, a.ntst, a.orbits)
     load1 = os.getloadavg()
+    table, goals = [], []
+    if a.only == "all":
+        table += rows("'ab', equilibria, D from 0 (LP, LP, HB)", ab_eq, "point")
+        goals.append(goal_line("generic systems, equilibria per point vs AUTO-07p ('ab', compiled f)",
+                               ab_eq["ratio"]["compiled"], GOAL))
+    table += rows("'ab', fold + Hopf curves in (D, beta), both directions", ab_c2, "point")
+    if a.only == "all":
+        table += rows("Lorenz, equilibria on C+, rho 10 -> 30 (HB 24.74)", lor_eq, "point")
+        table += rows(f"Lorenz, cycles from the Hopf point (NTST {a.ntst}, NCOL 4)", lor_po, "orbit")
+        goals += [goal_line("generic systems, equilibria per point vs AUTO-07p (Lorenz, compiled f)",
+                            lor_eq["ratio"]["compiled"], GOAL),
+                  goal_line(f"generic systems, cycles per orbit vs AUTO-07p (Lorenz, NTST {a.ntst}, compiled f)",
+                            lor_po["ratio"]["compiled"], GOAL)]
+    goals += [goal_line("generic systems, fold + Hopf curves per point vs AUTO-07p ('ab', SymPy)",
+                        ab_c2["ratio"]["sympy"], GOAL),
+              goal_line("generic systems, fold + Hopf curves per point vs AUTO-07p ('ab', compiled f)",
+                        ab_c2["ratio"]["compiled"], GOAL),
+              goal_line("generic systems, fold + Hopf curves per point vs AUTO-07p ('ab', compiled f + jac)",
+                        ab_c2["ratio"]["compiled + jac"], GOAL)]
     lines = [
         "## Generic systems vs AUTO-07p (`benchmarks/bench_generic.py`)",
         "",
@@ -194,21 +226,9 @@ def main(argv=None) -> int:
         "",
         "| problem | code | points | CPU ms | us per point | ratio per point |",
         "| --- | --- | ---: | ---: | ---: | ---: |",
-        *rows("'ab', equilibria, D from 0 (LP, LP, HB)", ab_eq, "point"),
-        *rows("'ab', fold + Hopf curves in (D, beta), both directions", ab_c2, "point"),
-        *rows("Lorenz, equilibria on C+, rho 10 -> 30 (HB 24.74)", lor_eq, "point"),
-        *rows(f"Lorenz, cycles from the Hopf point (NTST {a.ntst}, NCOL 4)", lor_po, "orbit"),
+        *table,
         "",
-        goal_line("generic systems, equilibria per point vs AUTO-07p ('ab', compiled f)", ab_eq["ratio"]["compiled"],
-                  GOAL),
-        goal_line("generic systems, equilibria per point vs AUTO-07p (Lorenz, compiled f)",
-                  lor_eq["ratio"]["compiled"], GOAL),
-        goal_line(f"generic systems, cycles per orbit vs AUTO-07p (Lorenz, NTST {a.ntst}, compiled f)",
-                  lor_po["ratio"]["compiled"], GOAL),
-        goal_line("generic systems, fold + Hopf curves per point vs AUTO-07p ('ab', SymPy)", ab_c2["ratio"]["sympy"],
-                  GOAL),
-        goal_line("generic systems, fold + Hopf curves per point vs AUTO-07p ('ab', compiled f)",
-                  ab_c2["ratio"]["compiled"], GOAL),
+        *goals,
     ]
     print("\n".join(lines))
     return 0

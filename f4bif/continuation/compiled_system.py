@@ -6,7 +6,10 @@ Two ways in (see docs/api.md):
   (numba-compilable: loops, `math`/numpy scalar functions). It is compiled for float64 and complex128;
   the Jacobians are the complex step inside the compiled code (exact to rounding). `math.exp` and the
   like do not take complex numbers, so a `math` used by f is replaced by numpy's functions of the same
-  name (`math.atan2` -> `np.arctan2`, `math.pow` -> `np.power`).
+  name (`math.atan2` -> `np.arctan2`, `math.pow` -> `np.power`). The second derivatives of the
+  two-parameter curves are exact: from a given Jacobian `jac` by its complex step, or from SymPy
+  expressions f is traced into (central differences of the exact Jacobian where f cannot be traced;
+  `CompiledSystem.second_derivatives` says which).
 - `system_from_expressions(exprs, states, params)`: strings or SymPy expressions of the states and
   parameters (SymPy, the optional extra `sympy`); f, the exact symbolic Jacobians and the exact second
   derivatives along a direction (`dir_jacobians`, used by the two-parameter curves) are generated as
