@@ -258,6 +258,30 @@ def test_bad_jac_says_why():
         compiled_system(cube, 2, 1, jac=not_complex_safe)
 
 
+def test_jac_of_an_f_finite_at_no_sample_point_is_checked_at_the_start_point():
+    """f = sqrt(x0 - 100) is NaN at every sample point: jac is checked at the first start point instead."""
+    def f(x, p, out):
+        out[0] = p[0] * math.sqrt(x[0] - 100.0)
+        out[1] = -x[1]
+
+    def good(x, p, Jx, Jp):
+        Jx[0, 0] = 0.5 * p[0] / math.sqrt(x[0] - 100.0)
+        Jx[1, 1] = -1.0
+        Jp[0, 0] = math.sqrt(x[0] - 100.0)
+
+    def bad(x, p, Jx, Jp):
+        Jx[0, 0] = p[0] / math.sqrt(x[0] - 100.0)
+        Jx[1, 1] = -1.0
+        Jp[0, 0] = math.sqrt(x[0] - 100.0)
+    x, par = np.array([104.0, 0.5]), np.array([2.0])
+    ok, wrong = compiled_system(f, 2, 1, jac=good), compiled_system(f, 2, 1, jac=bad)
+    assert ok.jac_pending is not None and wrong.jac_pending is not None
+    ok.check_jacobians(x, par)
+    assert ok.jac_pending is None
+    with pytest.raises(ValueError, match=r"jac disagrees with the complex-step Jacobian of f at x = \[104.0, 0.5\]"):
+        wrong.check_jacobians(x, par)
+
+
 def test_bad_expressions_say_why():
     with pytest.raises(ValueError, match=r"neither states nor parameters: \['k'\]"):
         system_from_expressions(["-x + k"], ["x"], ["a"])

@@ -450,6 +450,9 @@ class CompiledSystem(ODESystem):
     second_builder: Callable | None = field(default=None, repr=False)
     second_kind: str = "central differences"
     second_note: str = "d(f_x v)/d(x, par) by central differences of the exact Jacobian"
+    # a given jac not yet checked against the complex step of f (at no sample point were both finite):
+    # jac_pending([(x, par)]) checks it at the first start point (`check_jacobians`)
+    jac_pending: Callable | None = field(default=None, repr=False)
     # the whole corrector step of an equilibrium branch as one compiled call (`curve.CompiledStep`);
     # False: G and jac are compiled calls and the Python corrector does the steps
     compiled_steps: bool = True
@@ -458,6 +461,13 @@ class CompiledSystem(ODESystem):
         super().__post_init__()
         self.meta.setdefault("analytic_jacobian", True)
         self.meta.setdefault("compiled", True)
+
+    def check_jacobians(self, x, par, cols=None) -> None:
+        """`ODESystem.check_jacobians`; first, for a given jac not yet checked at a sample point, the check of
+        jac against the complex step of f at (x, par) (ValueError where they disagree)."""
+        if self.jac_pending is not None and self.jac_pending([(x, par)]):
+            self.jac_pending = None
+        super().check_jacobians(x, par, cols)
 
     # ---- second derivatives -----------------------------------------------------------------------
     def second_derivative_kernels(self) -> tuple:
@@ -649,7 +659,7 @@ def compiled_system(f: Callable, n: int, npar: int, *, jac: Callable | None = No
     First derivatives: by the complex step of f in compiled code, or, given `jac(x, par, Jx, Jp)` (scalar
     code like f, writing f_x into Jx (n, n) and f_par into Jp (n, npar), both zeroed before each call),
     from jac; jac is checked against the complex step of f once, at sample points (ValueError if they
-    disagree).
+    disagree; where f or jac is finite at none of them, at the first start point, `check_jacobians`).
     Second derivatives d(f_x v)/d(x, par) (the Jacobians of the fold and Hopf defining systems): with
     `jac`, the complex step of jac along v (exact to rounding); else, with `trace` and SymPy installed, exact
     from SymPy expressions that f is traced into (f called on symbols, its `math`/numpy functions replaced
@@ -663,11 +673,13 @@ def compiled_system(f: Callable, n: int, npar: int, *, jac: Callable | None = No
     from numba import njit  # deferred: numba
     n, npar = int(n), int(npar)
     fu = njit(_complex_safe(f))
-    builder = None
+    builder = pending = None
     if jac is not None:
         jac_py = _check_jac_signature(jac, n, npar)
         ju, dj, d2j = _user_jac_kernels(njit(jac_py), n, npar)
-        _validate_jac(fu, ju, dj, n, npar)
+        if not _validate_jac(fu, ju, dj, n, npar, _sample_points(n, npar)):
+            # f or jac not finite at any sample point: checked at the first start point instead
+            pending = functools.partial(_validate_jac, fu, ju, dj, n, npar)
         kind, note = "exact", "d(f_x v)/d(x, par) by the complex step of the given jac"
         dir_kernel, dir2_kernel = dj, d2j
     else:
@@ -681,7 +693,7 @@ def compiled_system(f: Callable, n: int, npar: int, *, jac: Callable | None = No
     sysm = CompiledSystem(f=None, n=n, npar=npar, state_names=_names(state_names, n, "state_names", "x"),
                           par_names=_names(par_names, npar, "par_names", "p"), batched=True, kernels=ks,
                           dir_kernel=dir_kernel, dir2_kernel=dir2_kernel, second_builder=builder, second_kind=kind,
-                          second_note=note, **options)
+                          second_note=note, jac_pending=pending, **options)
     return _finish(sysm)
 
 
@@ -775,11 +787,13 @@ def _sample_points(n: int, npar: int):
             yield rng.uniform(lo, hi, n), rng.uniform(lo, hi, npar)
 
 
-def _validate_jac(fu, ju, dj, n: int, npar: int) -> None:
+def _validate_jac(fu, ju, dj, n: int, npar: int, points) -> int:
     """The compiled jac against the complex step of the compiled f, and its own complex step (the second
-    derivatives) against central differences of it, at the sample points; ValueError where they disagree."""
+    derivatives) against central differences of it, at `points` ((x, par) pairs); ValueError where they
+    disagree. Returns the number of points where everything was finite (those checked)."""
     checked = 0
-    for x, p in _sample_points(n, npar):
+    for x, p in points:
+        x, p = np.asarray(x, dtype=float), np.asarray(p, dtype=float)
         with np.errstate(all="ignore"):
             f0 = np.empty(n)
             fu(x, p, f0)
@@ -818,9 +832,7 @@ def _validate_jac(fu, ju, dj, n: int, npar: int) -> None:
             raise ValueError(f"jac is not complex-step safe (its complex step, the second derivatives, disagrees "
                              f"with differences of jac at x = {x.tolist()}, par = {p.tolist()}): "
                              + _CAUSES_SHORT)
-    if not checked:
-        raise ValueError("jac could not be checked against f: f or jac is not finite at any sample point "
-                         "(entries in (0.1, 0.9), (-0.9, 0.9), (1, 10))")
+    return checked
 
 
 _CAUSES_SHORT = ("use numpy's functions that take complex numbers (a `math` used by jac is replaced by numpy's), "
@@ -852,6 +864,8 @@ def _sympy_stand_ins(sp) -> tuple:
     mnp.square = lambda a: a ** 2
     mnp.cbrt = lambda a: sp.cbrt(a)
     mnp.float64, mnp.complex128, mnp.int64 = np.float64, np.complex128, np.int64
+    mnp.dot = lambda a, b: np.dot(np.asarray(a, dtype=object), np.asarray(b, dtype=object))
+    mnp.sum = lambda a: sum(np.asarray(a, dtype=object).ravel())
 
     def filled(value):
         def make(shape, dtype=None):
