@@ -252,10 +252,36 @@ def test_bad_jac_says_why():
         compiled_system(_ab, 2, 3, jac=returns4)
     with pytest.raises(ValueError, match=r"jac writes outside Jx \(2, 2\) or Jp \(2, 3\)"):
         compiled_system(_ab, 2, 3, jac=outside)
-    with pytest.raises(ValueError, match=r"jac disagrees with the complex-step Jacobian of f at .*: Jx\[1, 0\]"):
+    with pytest.raises(ValueError, match=r"jac disagrees with the Jacobian of f \(complex step and central "
+                                         r"differences\) at .*: Jx\[1, 0\] = .* from jac, .* \(complex step\), "
+                                         r".* \(central differences\) from f"):
         compiled_system(_ab, 2, 3, jac=wrong)
-    with pytest.raises(ValueError, match="jac is not complex-step safe"):
-        compiled_system(cube, 2, 1, jac=not_complex_safe)
+    # a jac whose values are right but whose complex step is not: second derivatives by central differences
+    c = compiled_system(cube, 2, 1, jac=not_complex_safe)
+    assert c.second_derivatives == "central differences" and "jac is not complex-step safe" in \
+        c.second_derivatives_note and c.dir_jacobians(np.ones(2), np.ones(1), np.ones(2)) is None
+
+
+def test_jac_of_an_f_that_is_not_complex_step_safe():
+    """f with abs() of a parameter: its complex step is wrong in par, the jac right; jac is checked
+    against central differences of f there, and gives f_par and the second derivatives exactly."""
+    def f(x, p, out):
+        out[0] = x[0] ** 2 * abs(p[0])
+        out[1] = -x[1]
+
+    def jac(x, p, Jx, Jp):
+        Jx[0, 0] = 2 * x[0] * abs(p[0])
+        Jx[1, 1] = -1.0
+        Jp[0, 0] = x[0] ** 2 * p[0] / abs(p[0])
+    c = compiled_system(f, 2, 1, jac=jac)
+    x, par, v = np.array([0.5, 0.2]), np.array([-2.0]), np.array([0.3, 1.0])
+    assert c.dfdp(x, par)[0, 0] == -0.25
+    assert c.second_derivatives == "exact"
+    Dx, Dp = c.dir_jacobians(x, par, v)
+    assert Dx[0, 0] == 2 * 0.3 * 2.0 and Dp[0, 0] == -2 * 0.5 * 0.3
+    with pytest.raises(ValueError, match=r"jac disagrees with the Jacobian of f \(complex step and central "
+                                         r"differences\) at .*: Jx\[0, 0\] = 0.0 from jac"):
+        compiled_system(f, 2, 1, jac=lambda x, p, Jx, Jp: None)
 
 
 def test_jac_of_an_f_finite_at_no_sample_point_is_checked_at_the_start_point():
@@ -278,7 +304,8 @@ def test_jac_of_an_f_finite_at_no_sample_point_is_checked_at_the_start_point():
     assert ok.jac_pending is not None and wrong.jac_pending is not None
     ok.check_jacobians(x, par)
     assert ok.jac_pending is None
-    with pytest.raises(ValueError, match=r"jac disagrees with the complex-step Jacobian of f at x = \[104.0, 0.5\]"):
+    with pytest.raises(ValueError, match=r"jac disagrees with the Jacobian of f \(complex step and central "
+                                         r"differences\) at x = \[104.0, 0.5\]"):
         wrong.check_jacobians(x, par)
 
 

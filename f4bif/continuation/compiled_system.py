@@ -465,7 +465,7 @@ class CompiledSystem(ODESystem):
     def check_jacobians(self, x, par, cols=None) -> None:
         """`ODESystem.check_jacobians`; first, for a given jac not yet checked at a sample point, the check of
         jac against the complex step of f at (x, par) (ValueError where they disagree)."""
-        if self.jac_pending is not None and self.jac_pending([(x, par)]):
+        if self.jac_pending is not None and self.jac_pending([(x, par)])[0]:
             self.jac_pending = None
         super().check_jacobians(x, par, cols)
 
@@ -659,9 +659,11 @@ def compiled_system(f: Callable, n: int, npar: int, *, jac: Callable | None = No
     First derivatives: by the complex step of f in compiled code, or, given `jac(x, par, Jx, Jp)` (scalar
     code like f, writing f_x into Jx (n, n) and f_par into Jp (n, npar), both zeroed before each call),
     from jac; jac is checked against the complex step of f once, at sample points (ValueError if they
-    disagree; where f or jac is finite at none of them, at the first start point, `check_jacobians`).
+    disagree and jac disagrees with central differences of f too; where f or jac is finite at none of
+    them, at the first start point, `check_jacobians`).
     Second derivatives d(f_x v)/d(x, par) (the Jacobians of the fold and Hopf defining systems): with
-    `jac`, the complex step of jac along v (exact to rounding); else, with `trace` and SymPy installed, exact
+    `jac`, the complex step of jac along v (exact to rounding; central differences of jac where its
+    complex step is not right at the sample points or numba cannot compile jac for complex numbers); else, with `trace` and SymPy installed, exact
     from SymPy expressions that f is traced into (f called on symbols, its `math`/numpy functions replaced
     by SymPy's; the expressions serve only the second and third derivatives, after they agree with f at
     sample points); where the trace fails (a branch on a value, a function SymPy has no stand-in for),
@@ -677,11 +679,16 @@ def compiled_system(f: Callable, n: int, npar: int, *, jac: Callable | None = No
     if jac is not None:
         jac_py = _check_jac_signature(jac, n, npar)
         ju, dj, d2j = _user_jac_kernels(njit(jac_py), n, npar)
-        if not _validate_jac(fu, ju, dj, n, npar, _sample_points(n, npar)):
+        checked, why = _validate_jac(fu, ju, dj, n, npar, _sample_points(n, npar))
+        if not checked:
             # f or jac not finite at any sample point: checked at the first start point instead
             pending = functools.partial(_validate_jac, fu, ju, dj, n, npar)
-        kind, note = "exact", "d(f_x v)/d(x, par) by the complex step of the given jac"
-        dir_kernel, dir2_kernel = dj, d2j
+        if why is None:
+            kind, note = "exact", "d(f_x v)/d(x, par) by the complex step of the given jac"
+            dir_kernel, dir2_kernel = dj, d2j
+        else:
+            kind, note = "central differences", f"d(f_x v)/d(x, par) by central differences of the given jac: {why}"
+            dir_kernel = dir2_kernel = None
     else:
         ju = _complex_step_jac(fu, n, npar)
         dir_kernel = dir2_kernel = None
@@ -699,6 +706,7 @@ def compiled_system(f: Callable, n: int, npar: int, *, jac: Callable | None = No
 
 # ---- a given Jacobian ---------------------------------------------------------------------------------
 JAC_RTOL = 1e-9    # a given jac against the complex step of f: |difference| <= JAC_RTOL * (1 + max |entry|)
+JAC_FD_RTOL = 1e-6  # ... against central differences of f (where f's complex step disagrees)
 
 
 def _check_jac_signature(jac, n: int, npar: int) -> Callable:
@@ -787,11 +795,45 @@ def _sample_points(n: int, npar: int):
             yield rng.uniform(lo, hi, n), rng.uniform(lo, hi, npar)
 
 
-def _validate_jac(fu, ju, dj, n: int, npar: int, points) -> int:
-    """The compiled jac against the complex step of the compiled f, and its own complex step (the second
-    derivatives) against central differences of it, at `points` ((x, par) pairs); ValueError where they
-    disagree. Returns the number of points where everything was finite (those checked)."""
-    checked = 0
+def _numba_error():
+    from numba.core.errors import NumbaError  # deferred: numba
+    return NumbaError
+
+
+def _f_jacobian(fu, x, p, n: int, npar: int, how: str):
+    """(f_x, f_par) of the compiled f at (x, p) by the complex step ('complex step') or central differences;
+    None where f is not compiled for complex numbers."""
+    Jx, Jp = np.empty((n, n)), np.empty((n, npar))
+    for j in range(n + npar):
+        z, k = (0, j) if j < n else (1, j - n)
+        col = Jx[:, k] if z == 0 else Jp[:, k]
+        if how == "complex step":
+            xc, pc, fc = x.astype(complex), p.astype(complex), np.empty(n, complex)
+            (xc, pc)[z][k] += 1j * H
+            try:
+                fu(xc, pc, fc)
+            except _numba_error():
+                return None
+            col[:] = fc.imag / H
+        else:
+            h = 1e-6 * (1.0 + abs((x, p)[z][k]))
+            xp, pp, xm, pm, fp, fm = x.copy(), p.copy(), x.copy(), p.copy(), np.empty(n), np.empty(n)
+            (xp, pp)[z][k] += h
+            (xm, pm)[z][k] -= h
+            fu(xp, pp, fp)
+            fu(xm, pm, fm)
+            col[:] = (fp - fm) / (2 * h)
+    return Jx, Jp
+
+
+def _validate_jac(fu, ju, dj, n: int, npar: int, points) -> tuple:
+    """The compiled jac against the complex step of the compiled f (where f is not complex-step safe, e.g.
+    abs(), and jac agrees with central differences of f instead, jac is taken as right) at `points`
+    ((x, par) pairs): ValueError where they disagree. Then jac's own complex step (the second derivatives)
+    against central differences of jac. Returns (the number of points where everything was finite, None or
+    why jac's complex step cannot serve as the second derivatives)."""
+    checked, why = 0, None
+    hows = ["complex step", "central differences"]
     for x, p in points:
         x, p = np.asarray(x, dtype=float), np.asarray(p, dtype=float)
         with np.errstate(all="ignore"):
@@ -799,26 +841,45 @@ def _validate_jac(fu, ju, dj, n: int, npar: int, points) -> int:
             fu(x, p, f0)
             Jx, Jp = np.empty((n, n)), np.empty((n, npar))
             ju(x, p, Jx, Jp)
-            Cx, Cp = np.empty((n, n)), np.empty((n, npar))
-            for j in range(n + npar):
-                xc, pc, fc = x.astype(complex), p.astype(complex), np.empty(n, complex)
-                (xc if j < n else pc)[j if j < n else j - n] += 1j * H
-                fu(xc, pc, fc)
-                (Cx[:, j] if j < n else Cp[:, j - n])[:] = fc.imag / H
-        if not all(np.all(np.isfinite(a)) for a in (f0, Jx, Jp, Cx, Cp)):
+            refs = [(how, _f_jacobian(fu, x, p, n, npar, how)) for how in hows]
+        if refs[0][1] is None:
+            hows.remove("complex step")          # f is not compiled for complex numbers: not tried again
+        if not all(np.all(np.isfinite(a)) for a in (f0, Jx, Jp)):
+            continue
+        refs = [(how, r) for how, r in refs
+                if r is not None and np.all(np.isfinite(r[0])) and np.all(np.isfinite(r[1]))]
+        if not refs:
             continue
         checked += 1
-        scale = 1.0 + max(np.max(np.abs(Cx)), np.max(np.abs(Cp), initial=0.0))
-        for name, mine, ref in (("Jx", Jx, Cx), ("Jp", Jp, Cp)):
-            bad = np.abs(mine - ref) > JAC_RTOL * scale
-            if np.any(bad):
-                i, j = (int(k) for k in np.argwhere(bad)[0])
-                raise ValueError(f"jac disagrees with the complex-step Jacobian of f at x = {x.tolist()}, par = "
-                                 f"{p.tolist()}: {name}[{i}, {j}] = {mine[i, j]!r} from jac, {ref[i, j]!r} from f")
+        bad = None
+        for how, (Cx, Cp) in refs:
+            tol = (JAC_RTOL if how == "complex step" else JAC_FD_RTOL) * (
+                1.0 + max(np.max(np.abs(Cx)), np.max(np.abs(Cp), initial=0.0)))
+            worst = [(name, np.abs(mine - ref) > tol, mine, ref)
+                     for name, mine, ref in (("Jx", Jx, Cx), ("Jp", Jp, Cp))]
+            worst = [w for w in worst if np.any(w[1])]
+            if not worst:
+                bad = None
+                break
+            if bad is None:
+                name, mask, mine, _ = worst[0]
+                i, j = (int(k) for k in np.argwhere(mask)[0])
+                vals = ", ".join(f"{float(r[0 if name == 'Jx' else 1][i, j])!r} ({h})" for h, r in refs)
+                bad = (f"jac disagrees with the Jacobian of f ({' and '.join(h for h, _ in refs)}) at x = "
+                       f"{x.tolist()}, par = {p.tolist()}: {name}[{i}, {j}] = {float(mine[i, j])!r} from jac, "
+                       f"{vals} from f")
+        if bad is not None:
+            raise ValueError(bad)
+        if why is not None:
+            continue
         # the second derivatives: the complex step of jac along v against a central difference of jac
         v = np.linspace(1.0, -0.5, n)
         Dx, Dp = np.empty((n, n)), np.empty((n, npar))
-        dj(x, p, v, Dx, Dp)
+        try:
+            dj(x, p, v, Dx, Dp)
+        except _numba_error() as exc:
+            why = f"jac cannot be compiled for complex numbers ({str(exc).strip().splitlines()[-1]})"
+            continue
         h = 1e-6 * (1.0 + np.linalg.norm(x))
         Ax, Ap, Bx, Bp = np.empty((n, n)), np.empty((n, npar)), np.empty((n, n)), np.empty((n, npar))
         with np.errstate(all="ignore"):
@@ -829,14 +890,9 @@ def _validate_jac(fu, ju, dj, n: int, npar: int, points) -> int:
             continue
         s2 = 1.0 + max(np.max(np.abs(Ex)), np.max(np.abs(Ep), initial=0.0))
         if np.max(np.abs(Dx - Ex)) > 1e-5 * s2 or np.max(np.abs(Dp - Ep), initial=0.0) > 1e-5 * s2:
-            raise ValueError(f"jac is not complex-step safe (its complex step, the second derivatives, disagrees "
-                             f"with differences of jac at x = {x.tolist()}, par = {p.tolist()}): "
-                             + _CAUSES_SHORT)
-    return checked
-
-
-_CAUSES_SHORT = ("use numpy's functions that take complex numbers (a `math` used by jac is replaced by numpy's), "
-                 "no abs(), no real-valued casts")
+            why = (f"jac is not complex-step safe: its complex step disagrees with differences of jac at x = "
+                   f"{x.tolist()}, par = {p.tolist()} (abs(), real-valued casts?)")
+    return checked, why
 
 
 # ---- f traced into SymPy expressions ------------------------------------------------------------------
