@@ -283,6 +283,20 @@ def test_jac_of_an_f_that_is_not_complex_step_safe():
                                          r"differences\) at .*: Jx\[0, 0\] = 0.0 from jac"):
         compiled_system(f, 2, 1, jac=lambda x, p, Jx, Jp: None)
 
+    def g(x, p, out):                          # numba has no arctan2 of complex numbers: no complex step
+        out[0] = math.atan2(x[0], p[0])
+        out[1] = -x[1]
+
+    def g_jac(x, p, Jx, Jp):
+        r = x[0] ** 2 + p[0] ** 2
+        Jx[0, 0] = p[0] / r + 0.0 * math.atan2(x[0], 1.0)
+        Jx[1, 1] = -1.0
+        Jp[0, 0] = -x[0] / r
+    c = compiled_system(g, 2, 1, jac=g_jac)
+    assert c.dfdx(x, np.array([2.0]))[0, 0] == 2.0 / 4.25
+    assert c.second_derivatives == "central differences"
+    assert "jac cannot be compiled for complex numbers (No implementation of function" in c.second_derivatives_note
+
 
 def test_jac_of_an_f_finite_at_no_sample_point_is_checked_at_the_start_point():
     """f = sqrt(x0 - 100) is NaN at every sample point: jac is checked at the first start point instead."""

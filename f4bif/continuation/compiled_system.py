@@ -800,6 +800,17 @@ def _numba_error():
     return NumbaError
 
 
+def _numba_reason(exc) -> str:
+    """The line of a numba typing error that names what failed (e.g. 'No implementation of function ...
+    >>> arctan2(complex128, complex128)')."""
+    lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip()]
+    keep = [ln for ln in lines if not ln.startswith(("Failed in", "During:", "File ", "There are", "- Of which"))]
+    for k, ln in enumerate(keep):
+        if ln.startswith(">>>"):
+            return (keep[k - 1].rstrip(":") + " " if k else "") + ln
+    return keep[0] if keep else type(exc).__name__
+
+
 def _f_jacobian(fu, x, p, n: int, npar: int, how: str):
     """(f_x, f_par) of the compiled f at (x, p) by the complex step ('complex step') or central differences;
     None where f is not compiled for complex numbers."""
@@ -878,7 +889,7 @@ def _validate_jac(fu, ju, dj, n: int, npar: int, points) -> tuple:
         try:
             dj(x, p, v, Dx, Dp)
         except _numba_error() as exc:
-            why = f"jac cannot be compiled for complex numbers ({str(exc).strip().splitlines()[-1]})"
+            why = f"jac cannot be compiled for complex numbers ({_numba_reason(exc)})"
             continue
         h = 1e-6 * (1.0 + np.linalg.norm(x))
         Ax, Ap, Bx, Bp = np.empty((n, n)), np.empty((n, npar)), np.empty((n, n)), np.empty((n, npar))
