@@ -663,12 +663,13 @@ def compiled_system(f: Callable, n: int, npar: int, *, jac: Callable | None = No
     them, at the first start point, `check_jacobians`).
     Second derivatives d(f_x v)/d(x, par) (the Jacobians of the fold and Hopf defining systems): with
     `jac`, the complex step of jac along v (exact to rounding; central differences of jac where its
-    complex step is not right at the sample points or numba cannot compile jac for complex numbers); else, with `trace` and SymPy installed, exact
-    from SymPy expressions that f is traced into (f called on symbols, its `math`/numpy functions replaced
-    by SymPy's; the expressions serve only the second and third derivatives, after they agree with f at
-    sample points); where the trace fails (a branch on a value, a function SymPy has no stand-in for),
-    central differences of the exact Jacobian. `system.second_derivatives` says which ('exact' or
-    'central differences'), `system.second_derivatives_note` how or why (the trace runs on first need).
+    complex step is not right at the sample points or numba cannot compile jac for complex numbers);
+    else, with `trace` and SymPy installed, exact from SymPy expressions that f is traced into (f called
+    on symbols, its `math`/numpy functions replaced by SymPy's; the expressions serve only the second and
+    third derivatives, after they agree with f at sample points); where the trace fails (a branch on a
+    value, a function SymPy has no stand-in for), central differences of the exact Jacobian.
+    `system.second_derivatives` says which ('exact' or 'central differences'),
+    `system.second_derivatives_note` how or why (the trace runs on first need).
 
     `options` are further `ODESystem` fields (symmetry, state_bounds, display, meta). The kernels are
     compiled on first use (about a second per kernel)."""
@@ -1007,9 +1008,11 @@ def _traced_second_derivatives(f, fu, n: int, npar: int) -> tuple:
         src += _second_source(sp, F, Jx, xs, ps)
         glb = _generated_globals()
         exec(compile(src, "<f4bif traced system>", "exec"), glb)
-    except (*_TRACE_ERRORS, sp.SympifyError) as exc:
-        return None, None, "central differences", fallback + (f"f cannot be traced with SymPy "
-                                                              f"({type(exc).__name__}: {exc})")
+    except (*_TRACE_ERRORS, SyntaxError, sp.SympifyError) as exc:
+        msg = " ".join(str(exc).split())
+        msg = msg if len(msg) <= 200 else msg[:200] + " ..."
+        return None, None, "central differences", fallback + (
+            f"f cannot be traced with SymPy ({type(exc).__name__}: {msg})")
     checked = 0
     for x, p in _sample_points(n, npar):
         a, b = np.empty(n), np.empty(n)
@@ -1026,6 +1029,14 @@ def _traced_second_derivatives(f, fu, n: int, npar: int) -> tuple:
             return None, None, "central differences", fallback + (
                 f"the SymPy trace of f differs from f at x = {x.tolist()}, par = {p.tolist()} "
                 f"(a branch on a value?)")
+        if checked == 1:                       # the generated derivatives run (every name they use is known)
+            try:
+                with np.errstate(all="ignore"):
+                    glb["dj"](x, p, np.ones(n), np.empty((n, n)), np.empty((n, npar)))
+                    glb["d2j"](x, p, np.ones(n), np.ones(n), np.empty((n, n)))
+            except _TRACE_ERRORS as exc:
+                return None, None, "central differences", fallback + (
+                    f"the derivatives of the SymPy trace of f cannot be evaluated ({type(exc).__name__}: {exc})")
     if not checked:
         return None, None, "central differences", fallback + (
             "the SymPy trace of f could not be checked (f not finite at any sample point)")
