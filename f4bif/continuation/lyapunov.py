@@ -31,7 +31,8 @@ class Derivatives:
     C(u, v, w) = d^2/(de1 de2) J(x + e1 v + e2 w) u, by central differences (steps H_B, H_C along unit
     directions); complex arguments are handled by multilinearity over their real and imaginary parts.
     A system with `dir_jacobians(x, par, v)` / `dir2_jacobian(x, par, v, w)` (exact d(f_x v)/dx and
-    d^2(f_x)/dx^2 [v, w], e.g. `compiled_system.system_from_expressions`) gives them exactly instead.
+    d^2(f_x)/dx^2 [v, w], e.g. `compiled_system.system_from_expressions`) gives them exactly instead (a
+    `compiled_system` with a given `jac`: B exactly, C as one central difference of the exact B).
     """
 
     def __init__(self, system: ODESystem, x: np.ndarray, par: np.ndarray):
