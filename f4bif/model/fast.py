@@ -84,18 +84,30 @@ I_NG = I_OMAP + N_X8              # number of distinct alpha grids of the 1-D ta
 # padded alpha-grid size; most polynomial coefficients of a 1-D table; the numbers of 1-D and of 2-D tables;
 # 1 if a 2-D table depends on delta_stab, phat or rhat (their range is then checked), else 0
 I_M1, I_KMAX, I_N1, I_N2, I_XVARS = range(I_NG + 1, I_NG + 6)
-# offsets in fv of the 1-D breakpoints and the 1-D coefficients; offset in iv of the 2-D table records
-I_OBP, I_OCOEF, I_O2D = range(I_XVARS + 1, I_XVARS + 4)
+# offsets in fv of the 1-D breakpoints and the 1-D coefficients; offset in iv of the 2-D table records;
+# offset in iv of the locator records of the 1-D alpha grids (I_NG records); 1 if every 1-D table is on
+# grid 0 with I_KMAX coefficients (then at interval i the coefficients of table t, power k are at
+# I_OCOEF + (i * I_N1 + t) * I_KMAX + k, one cell after the other)
+I_OBP, I_OCOEF, I_O2D, I_OLOC, I_ONEGRID = range(I_XVARS + 1, I_XVARS + 6)
 # from here: the size of each alpha grid (I_NG entries), the grid of each 1-D table (I_N1), the number of
 # polynomial coefficients of each 1-D table (I_N1), the coefficient index (COEFFICIENTS order) of each
-# 1-D table (I_N1); then at I_O2D one record of D2_SIZE ints per 2-D table
-I_NBP = I_O2D + 1
+# 1-D table (I_N1); then at I_O2D one record of D2_SIZE ints per 2-D table; then the locator records
+# and their bucket tables
+I_NBP = I_ONEGRID + 1
 # a 2-D table's record: its target slot (the coefficient index), the V_* index of its second variable, its
 # alpha and second grid sizes, its numbers of polynomial coefficients in alpha and in the second variable,
-# the offsets in fv of its alpha grid, its second grid and its cells, and 1 for an increment table (its
-# value added to the slot) or 0 for a base table (stored into it)
-D2_COEF, D2_VAR, D2_NXS, D2_NXT, D2_KS, D2_KT, D2_OXS, D2_OXT, D2_OCC, D2_ADD = range(10)
-D2_SIZE = 10
+# the offsets in fv of its alpha grid, its second grid and its cells, 1 for an increment table (its
+# value added to the slot) or 0 for a base table (stored into it), and the offsets in iv of the locator
+# records of its alpha grid and of its second grid
+D2_COEF, D2_VAR, D2_NXS, D2_NXT, D2_KS, D2_KT, D2_OXS, D2_OXT, D2_OCC, D2_ADD, D2_LXS, D2_LXT = range(12)
+D2_SIZE = 12
+# a locator record (`_find`) of one strictly increasing grid a: the offset of a in fv, its size, the number
+# nb of equal buckets its range [a[0], a[-1]] is cut into, the offset in iv of the bucket table (nb ints:
+# for bucket k, an interval near the one holding a[0] + k (a[-1] - a[0]) / nb) and the offset in fv of
+# nb / (a[-1] - a[0])
+LOC_OFF, LOC_M, LOC_NB, LOC_OB, LOC_OW = range(5)
+LOC_SIZE = 5
+LOC_MAX_BUCKETS = 4096
 
 # the scratch vector `work` of one point: the 8 states (held ones filled in), the 24 table values
 # (COEFFICIENTS order), the 8 state derivatives
@@ -185,12 +197,35 @@ if AVAILABLE:
         return lo
 
     @njit(cache=True, inline="always")
-    def _locate_near(a, off, m1, v, hint):
+    def _find(iv, fv, loc, v):
+        """`_locate` on the grid of the locator record iv[loc:] (`LOC_*`): the same answer (the largest i
+        with a[i] <= v, limited to size - 2; 0 for NaN), from the bucket table's interval of v's bucket,
+        moved down while a[i] > v and up while a[i + 1] <= v (a step or none where the buckets are no
+        wider than the grid's intervals: a uniform grid's bucket is its interval)."""
+        off = iv[loc + LOC_OFF]
+        top = iv[loc + LOC_M] - 2
+        nb = iv[loc + LOC_NB]
+        q = (v - fv[off]) * fv[iv[loc + LOC_OW]]
+        k = 0
+        if q >= nb - 1:
+            k = nb - 1
+        elif q > 0.0:
+            k = int(q)
+        i = iv[iv[loc + LOC_OB] + k]
+        while i > 0 and fv[off + i] > v:
+            i -= 1
+        while i < top and fv[off + i + 1] <= v:
+            i += 1
+        return i
+
+    @njit(cache=True, inline="always")
+    def _locate_near(a, off, m1, v, hint, iv, loc):
         """`_locate`, trying the interval `hint` first: the same answer (the grid increases strictly, so one
-        interval holds v), without the search where the hint holds it."""
+        interval holds v), without the search where the hint holds it (`_find` where it does not;
+        iv[loc:] the grid's locator record)."""
         if 0 <= hint <= m1 - 2 and a[off + hint] <= v and (hint == m1 - 2 or v < a[off + hint + 1]):
             return hint
-        return _locate(a, off, m1, v)
+        return _find(iv, a, loc, v)
 
     # the range checks below are inlined where they are called (numba IR): they run before every evaluation
     @njit(cache=True, inline="always")
@@ -271,6 +306,20 @@ if AVAILABLE:
         okd = otg + n1                    # the number of polynomial coefficients of each table
         ocf = okd + n1                    # the coefficient index of each table
         ar = alpha.real
+        if n1 > 0 and iv[I_ONEGRID] != 0 and kmax == 4:
+            # every table cubic on one grid: the same operations as below, the Horner loop unrolled
+            i = _find(iv, fv, iv[I_OLOC], ar)
+            dt = alpha - fv[obp + i]
+            z = 0.0 * dt
+            base = ocoef + i * n1 * 4
+            for t in range(n1):
+                b = base + 4 * t
+                acc = fv[b] + z
+                acc = acc * dt + fv[b + 1]
+                acc = acc * dt + fv[b + 2]
+                acc = acc * dt + fv[b + 3]
+                work[W_TABLES + iv[ocf + t]] = acc
+            return i
         last_g = -1
         i = 0
         first = -1
@@ -278,7 +327,7 @@ if AVAILABLE:
         for t in range(n1):
             g = iv[otg + t]
             if g != last_g:
-                i = _locate(fv, obp + g * m1, iv[I_NBP + g], ar)
+                i = _find(iv, fv, iv[I_OLOC] + g * LOC_SIZE, ar)
                 dt = alpha - fv[obp + g * m1 + i]
                 last_g = g
                 if first < 0:
@@ -297,8 +346,8 @@ if AVAILABLE:
         variable, then in that variable. `hint`: an alpha interval to try first (`_locate_near`)."""
         oxs, oxt, occ = iv[h + D2_OXS], iv[h + D2_OXT], iv[h + D2_OCC]
         nxs, nxt, ks, kt = iv[h + D2_NXS], iv[h + D2_NXT], iv[h + D2_KS], iv[h + D2_KT]
-        i2 = _locate_near(fv, oxs, nxs, alpha.real, hint)
-        j2 = _locate(fv, oxt, nxt, beta.real)
+        i2 = _locate_near(fv, oxs, nxs, alpha.real, hint, iv, iv[h + D2_LXS])
+        j2 = _find(iv, fv, iv[h + D2_LXT], beta.real)
         das = alpha - fv[oxs + i2]
         dbt = beta - fv[oxt + j2]
         cbase = occ + (i2 * (nxt - 1) + j2) * kt * ks     # cell (i2, j2): ks * kt values, [l, k]
@@ -490,6 +539,20 @@ if AVAILABLE:
         return 0
 
 
+def _buckets(a: np.ndarray) -> tuple[float, np.ndarray]:
+    """(nb / (a[-1] - a[0]), bucket table) of a locator record (`LOC_*`) of the strictly increasing grid a:
+    nb equal buckets no wider than a's narrowest interval (at most LOC_MAX_BUCKETS), bucket k starting
+    from the interval that holds a[0] + k / (nb / (a[-1] - a[0]))."""
+    span = float(a[-1] - a[0])
+    if a.size < 2 or not span > 0:
+        return 0.0, np.zeros(1, np.int64)
+    nb = int(min(max(math.ceil(span / float(np.min(np.diff(a)))), 1), LOC_MAX_BUCKETS))
+    inv = nb / span
+    starts = a[0] + np.arange(nb) / inv
+    table = np.clip(np.searchsorted(a, starts, side="right") - 1, 0, a.size - 2)
+    return inv, table.astype(np.int64)
+
+
 class CompiledModel:
     """The compiled f and Jacobians of one `Aircraft` (its params, order, held states and SAS), frozen."""
 
@@ -546,10 +609,17 @@ class CompiledModel:
         for xs, xt, cc in pieces_2d:
             parts += [xs, xt, np.transpose(cc, (1, 3, 2, 0)).ravel()]
         offs = np.cumsum([F_TABLES] + [q.size for q in parts])
-        self.fv = np.ascontiguousarray(np.concatenate([head] + parts))
+        # the grids with a locator record: the 1-D grids, then each 2-D table's alpha and second grid
+        located = [(int(offs[0]) + gi * m1, g) for gi, g in enumerate(grids)]
+        for t, (xs, xt, _cc) in enumerate(pieces_2d):
+            located += [(int(offs[2 + 3 * t]), xs), (int(offs[3 + 3 * t]), xt)]
+        buckets = [_buckets(g) for _o, g in located]
+        o_inv = int(offs[-1])                # nb / (a[-1] - a[0]) of each located grid, after the tables
+        self.fv = np.ascontiguousarray(np.concatenate([head] + parts + [np.array([b[0] for b in buckets], float)]))
         xvars = int(any(aero.variable(nm) != "beta" for nm in two_d))
+        one_grid = int(all(g == 0 for g in tg) and all(c.shape[0] == kmax for c in pieces))
         iv = [names.index("alpha"), names.index("beta")] + imap + imap + [
-            len(grids), m1, kmax, n1, len(two_d), xvars, int(offs[0]), int(offs[1]), 0]
+            len(grids), m1, kmax, n1, len(two_d), xvars, int(offs[0]), int(offs[1]), 0, 0, one_grid]
         assert len(iv) == I_NBP
         iv += [g.size for g in grids] + tg + [c.shape[0] for c in pieces] + [COEFFICIENTS.index(nm) for nm in one_d]
         iv[I_O2D] = len(iv)
@@ -561,6 +631,19 @@ class CompiledModel:
             rec[D2_NXS], rec[D2_NXT], rec[D2_KS], rec[D2_KT] = xs.size, xt.size, cc.shape[0], cc.shape[2]
             rec[D2_OXS], rec[D2_OXT], rec[D2_OCC] = (int(o) for o in offs[2 + 3 * t:5 + 3 * t])
             iv += rec
+        # the locator records (1-D grids first, at I_OLOC), then their bucket tables
+        o_loc = len(iv)
+        iv[I_OLOC] = o_loc
+        for t in range(len(two_d)):
+            h = iv[I_O2D] + t * D2_SIZE
+            iv[h + D2_LXS] = o_loc + (len(grids) + 2 * t) * LOC_SIZE
+            iv[h + D2_LXT] = o_loc + (len(grids) + 2 * t + 1) * LOC_SIZE
+        o_bt = o_loc + len(located) * LOC_SIZE
+        for j, ((o, g), (_inv, table)) in enumerate(zip(located, buckets)):
+            iv += [o, g.size, table.size, o_bt, o_inv + j]
+            o_bt += table.size
+        for _inv, table in buckets:
+            iv += [int(v) for v in table]
         self.iv = np.array(iv, dtype=np.int64)
         self.n = aircraft.n
         self._cols_x = np.arange(self.n, dtype=np.int64)
@@ -1192,7 +1275,7 @@ if AVAILABLE:
         second = 1.0 if (t >= a + b) and (t < a + 2 * b) else 0.0
         return d + c * (first - second)
 
-    @njit(cache=True)
+    @njit(cache=True, inline="always")
     def _schedule_value(xi, uk, ci, cf, j):
         """`Schedule.control_value(xi, uk)` of schedule j (beyond='hold')."""
         hb = ci[C_ISCHED] + 6 * j
@@ -1224,11 +1307,13 @@ if AVAILABLE:
             return uk + w * (s - uk)
         return s
 
-    @njit(cache=True)
-    def closed_loop_rhs(t, y, eng, ci, cf, iv, fv, out, u, ucmd, xc, work):
-        """out = (f(x, u), actuator rates) at time t (already inside its segment) for y = (x, actuator
-        states) and engagement flags eng; u, ucmd (m,), xc (n,), work (N_WORK,) scratch. Returns
-        RHS_OK, RHS_CLAMPED or RHS_GENERAL (nothing done)."""
+    # `_inside` inlined (numba IR) into the closed loop
+    _inside_inline = njit(inline="always")(_inside.py_func)
+
+    @njit(cache=True, inline="always")
+    def _closed_loop(t, y, eng, ci, cf, iv, fv, out, u, ucmd, xc, work):
+        """`closed_loop_rhs`, inlined (numba IR) into the batch kernels: one function whose arrays need no
+        reference counting at each evaluation."""
         n, m = ci[C_N], ci[C_M]
         code = RHS_OK
         fcl = ci[C_FCLAMP]
@@ -1278,15 +1363,22 @@ if AVAILABLE:
             u[k] = _clip(u[k], cf[f0], cf[f0 + 1])
         for j in range(ci[C_NDYN]):
             u[ci[ci[C_IDYN] + j]] = y[n + j]
-        if not _inside(xc, u, iv, fv):
+        if not _inside_inline(xc, u, iv, fv):
             return RHS_GENERAL
-        _point_inline(xc, u, out[:n], work, iv, fv)
+        _point_inline(xc, u, out, work, iv, fv)      # it writes out[:n] only
         for j in range(ci[C_NDYN]):
             k = ci[ci[C_IDYN] + j]
             f0 = ci[C_FDYN] + 4 * j
             c = _clip(ucmd[k], cf[f0], cf[f0 + 1])
             out[n + j] = _clip((c - y[n + j]) / cf[f0 + 2], -cf[f0 + 3], cf[f0 + 3])
         return code
+
+    @njit(cache=True)
+    def closed_loop_rhs(t, y, eng, ci, cf, iv, fv, out, u, ucmd, xc, work):
+        """out = (f(x, u), actuator rates) at time t (already inside its segment) for y = (x, actuator
+        states) and engagement flags eng; u, ucmd (m,), xc (n,), work (N_WORK,) scratch. Returns
+        RHS_OK, RHS_CLAMPED or RHS_GENERAL (nothing done)."""
+        return _closed_loop(t, y, eng, ci, cf, iv, fv, out, u, ucmd, xc, work)
 
 
 
@@ -1313,7 +1405,7 @@ if AVAILABLE:
             return v <= threshold
         return v < threshold
 
-    @njit(cache=True)
+    @njit(cache=True, inline="always")
     def _update_engaged(y, eng, ci, cf):
         """`ControlSystem.update_engaged` of one trajectory in place; True if a flag changed."""
         changed = False
@@ -1335,7 +1427,15 @@ if AVAILABLE:
 
 
     @njit(cache=True, inline="always")
-    def _stage(st, t, hh, c, A, y, K, ys, e, ci, cf, iv, fv, u, ucmd, xc, work, seg_last, r, counts):
+    def _eval_into(K, st, t, y, e, ci, cf, iv, fv, kk, u, ucmd, xc, work):
+        """K[st] = the closed loop at (t, y) (through the scratch row kk: no array view); its RHS_* code."""
+        code = _closed_loop(t, y, e, ci, cf, iv, fv, kk, u, ucmd, xc, work)
+        for k in range(K.shape[1]):
+            K[st, k] = kk[k]
+        return code
+
+    @njit(cache=True, inline="always")
+    def _stage(st, t, hh, c, A, y, K, ys, e, ci, cf, iv, fv, kk, u, ucmd, xc, work, seg_last, r, counts):
         """K[st] = f at stage st (y + hh sum_j A[st, j] K[j], zero entries skipped); False if it left the
         tables."""
         ny = y.shape[0]
@@ -1345,27 +1445,22 @@ if AVAILABLE:
                 if A[st, j] != 0.0:
                     acc = acc + hh * A[st, j] * K[j, k]
             ys[k] = y[k] + acc
-        code = closed_loop_rhs(_stage_time(t, c * hh, seg_last), ys, e, ci, cf, iv, fv, K[st], u, ucmd, xc, work)
+        code = _eval_into(K, st, _stage_time(t, c * hh, seg_last), ys, e, ci, cf, iv, fv, kk, u, ucmd, xc, work)
         counts[r, N_RHS] += 1
         counts[r, N_CLAMPED] += code == RHS_CLAMPED
         return code != RHS_GENERAL
 
-    @njit(cache=True)
+    # The integrator runs without numba's reference counting (`_nrt=False`; every function it calls with
+    # arrays is inlined into it): counting the references of the arrays handed from function to function
+    # at every evaluation of f cost a quarter of the run. Its scratch arrays are made by its callers.
+    @njit(cache=True, _nrt=False)
     def _rk_batch(high, Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
-                  ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi, beta):
-        """`dopri5_batch` (high False) or `dop853_batch` (high True; `beta` of its step-size control)."""
+                  ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi, beta,
+                  K, y, ys, ynew, kk, u, ucmd, xc, work, e):
+        """`dopri5_batch` (high False) or `dop853_batch` (high True; `beta` of its step-size control);
+        scratch K (7 or 13, ny), y, ys, ynew, kk (ny,), u, ucmd (m,), xc (n,), work (N_WORK,), e (flags,)."""
         N, ny = Y.shape
         n = stop_lo.shape[0]
-        m = ci[C_M]
-        K = np.empty((13 if high else 7, ny))
-        y = np.empty(ny)
-        ys = np.empty(ny)
-        ynew = np.empty(ny)
-        u = np.empty(m)
-        ucmd = np.empty(m)
-        xc = np.empty(n)
-        work = np.empty(N_WORK)
-        e = np.empty(eng.shape[1], np.bool_)
         M = sample_t.shape[0]
         expo = 0.125 - 0.2 * beta
         for r in range(rows_lo, rows_hi):
@@ -1394,8 +1489,8 @@ if AVAILABLE:
                     steps += 1
                     hh = min(h, seg_end - t)
                     if not k1_valid:
-                        code = closed_loop_rhs(_stage_time(t, 0.0, seg_last), y, e, ci, cf, iv, fv, K[0], u, ucmd,
-                                               xc, work)
+                        code = _eval_into(K, 0, _stage_time(t, 0.0, seg_last), y, e, ci, cf, iv, fv, kk, u, ucmd, xc,
+                                          work)
                         counts[r, N_RHS] += 1
                         if code == RHS_GENERAL:
                             return -1 - r
@@ -1403,8 +1498,8 @@ if AVAILABLE:
                         k1_valid = True
                     if high:
                         for s in range(1, 12):
-                            if not _stage(s, t, hh, D8_C[s], D8_A, y, K, ys, e, ci, cf, iv, fv, u, ucmd, xc, work,
-                                          seg_last, r, counts):
+                            if not _stage(s, t, hh, D8_C[s], D8_A, y, K, ys, e, ci, cf, iv, fv, kk, u, ucmd, xc,
+                                          work, seg_last, r, counts):
                                 return -1 - r
                         sq5 = 0.0
                         sq3 = 0.0
@@ -1436,8 +1531,8 @@ if AVAILABLE:
                         refused = False
                     else:
                         for s in range(1, 7):
-                            if not _stage(s, t, hh, DP_C[s], DP_A, y, K, ys, e, ci, cf, iv, fv, u, ucmd, xc, work,
-                                          seg_last, r, counts):
+                            if not _stage(s, t, hh, DP_C[s], DP_A, y, K, ys, e, ci, cf, iv, fv, kk, u, ucmd, xc,
+                                          work, seg_last, r, counts):
                                 return -1 - r
                         sq = 0.0
                         for k in range(ny):
@@ -1469,8 +1564,8 @@ if AVAILABLE:
                     fl = 6
                     if high:                         # f at the new state: the next step's first stage
                         fl = 12
-                        code = closed_loop_rhs(_stage_time(t, hh, seg_last), ynew, e, ci, cf, iv, fv, K[12], u,
-                                               ucmd, xc, work)
+                        code = _eval_into(K, 12, _stage_time(t, hh, seg_last), ynew, e, ci, cf, iv, fv, kk, u, ucmd,
+                                          xc, work)
                         counts[r, N_RHS] += 1
                         if code == RHS_GENERAL:
                             return -1 - r
@@ -1515,13 +1610,19 @@ if AVAILABLE:
         tables (-1 - row; the caller then raises through the Python chain). `samples` (M, N, n) on the times
         `sample_t` (empty: none), linear inside a step; status 1 and stop_var (state index) where a row left
         [stop_lo, stop_hi]; counts (N, 3)."""
+        ny, n, m = Y.shape[1], stop_lo.shape[0], ci[C_M]
         return _rk_batch(False, Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
-                         ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi, 0.0)
+                         ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi, 0.0,
+                         np.empty((7, ny)), np.empty(ny), np.empty(ny), np.empty(ny), np.empty(ny), np.empty(m),
+                         np.empty(m), np.empty(n), np.empty(N_WORK), np.empty(eng.shape[1], np.bool_))
 
     @njit(cache=True)
     def dop853_batch(Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
                      ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi):
         """`dopri5_batch` by Dormand-Prince 8(5,3) with DOP853's error norm and step-size control (beta
         D8_BETA); samples by the cubic Hermite interpolant of the states and f at both ends of a step."""
+        ny, n, m = Y.shape[1], stop_lo.shape[0], ci[C_M]
         return _rk_batch(True, Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
-                         ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi, D8_BETA)
+                         ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi, D8_BETA,
+                         np.empty((13, ny)), np.empty(ny), np.empty(ny), np.empty(ny), np.empty(ny), np.empty(m),
+                         np.empty(m), np.empty(n), np.empty(N_WORK), np.empty(eng.shape[1], np.bool_))
