@@ -156,6 +156,8 @@ if AVAILABLE:
             return impl
 
         def impl_real(z):
+            if z == 0.0:                      # sin(+-0) = +-0, cos(+-0) = 1 exactly (a nozzle at rest)
+                return z, 1.0
             return math.sin(z), math.cos(z)
         return impl_real
 
@@ -1311,21 +1313,10 @@ if AVAILABLE:
     _inside_inline = njit(inline="always")(_inside.py_func)
 
     @njit(cache=True, inline="always")
-    def _closed_loop(t, y, eng, ci, cf, iv, fv, out, u, ucmd, xc, work):
-        """`closed_loop_rhs`, inlined (numba IR) into the batch kernels: one function whose arrays need no
-        reference counting at each evaluation."""
+    def _controls(t, y, xc, eng, ci, cf, u, ucmd):
+        """The applied controls u and the commands ucmd at time t, (clamped) states xc, actuator states
+        y[n:] and engagement flags eng."""
         n, m = ci[C_N], ci[C_M]
-        code = RHS_OK
-        fcl = ci[C_FCLAMP]
-        for k in range(n):
-            v = y[k]
-            c = _clip(v, cf[fcl + k], cf[fcl + n + k])
-            if c != v:
-                code = RHS_CLAMPED
-            xc[k] = c
-        if code == RHS_CLAMPED:              # `integrate._SingleRun.rhs`: x = clip(x) + (x - x)
-            for k in range(n):
-                xc[k] = xc[k] + 0.0
         # programs (`ControlPrograms.__call__`)
         fu = ci[C_FU0]
         for k in range(m):
@@ -1354,7 +1345,7 @@ if AVAILABLE:
                 ucmd[k] = ucmd[k] + cf[f0] * (xc[ci[h + 1]] - cf[f0 + 1])
             else:
                 ucmd[k] = ucmd[k] + 0.0
-        # limits (`ControlSystem.applied`) and the actuator rates (`ControlSystem.actuator_rhs`)
+        # limits (`ControlSystem.applied`)
         for k in range(m):
             u[k] = ucmd[k]
         for j in range(ci[C_NSTATIC]):
@@ -1363,9 +1354,41 @@ if AVAILABLE:
             u[k] = _clip(u[k], cf[f0], cf[f0 + 1])
         for j in range(ci[C_NDYN]):
             u[ci[ci[C_IDYN] + j]] = y[n + j]
+
+    @njit(cache=True, inline="always")
+    def _fixed_controls(ci):
+        """True if the controls are the same at every time and state: constant programs only, no schedule,
+        feedback law or actuator with dynamics."""
+        if ci[C_NSCHED] != 0 or ci[C_NFB] != 0 or ci[C_NDYN] != 0:
+            return False
+        for p in range(ci[C_NPART]):
+            if ci[ci[C_IPART] + 4 * p] != K_CONSTANT:
+                return False
+        return True
+
+    @njit(cache=True, inline="always")
+    def _closed_loop(t, y, eng, ci, cf, iv, fv, out, u, ucmd, xc, work, fixed):
+        """`closed_loop_rhs`, inlined (numba IR) into the batch kernels: one function whose arrays need no
+        reference counting at each evaluation. `fixed`: u already holds the controls (`_fixed_controls`),
+        so they are not computed again."""
+        n = ci[C_N]
+        code = RHS_OK
+        fcl = ci[C_FCLAMP]
+        for k in range(n):
+            v = y[k]
+            c = _clip(v, cf[fcl + k], cf[fcl + n + k])
+            if c != v:
+                code = RHS_CLAMPED
+            xc[k] = c
+        if code == RHS_CLAMPED:              # `integrate._SingleRun.rhs`: x = clip(x) + (x - x)
+            for k in range(n):
+                xc[k] = xc[k] + 0.0
+        if not fixed:
+            _controls(t, y, xc, eng, ci, cf, u, ucmd)
         if not _inside_inline(xc, u, iv, fv):
             return RHS_GENERAL
         _point_inline(xc, u, out, work, iv, fv)      # it writes out[:n] only
+        # the actuator rates (`ControlSystem.actuator_rhs`)
         for j in range(ci[C_NDYN]):
             k = ci[ci[C_IDYN] + j]
             f0 = ci[C_FDYN] + 4 * j
@@ -1378,7 +1401,7 @@ if AVAILABLE:
         """out = (f(x, u), actuator rates) at time t (already inside its segment) for y = (x, actuator
         states) and engagement flags eng; u, ucmd (m,), xc (n,), work (N_WORK,) scratch. Returns
         RHS_OK, RHS_CLAMPED or RHS_GENERAL (nothing done)."""
-        return _closed_loop(t, y, eng, ci, cf, iv, fv, out, u, ucmd, xc, work)
+        return _closed_loop(t, y, eng, ci, cf, iv, fv, out, u, ucmd, xc, work, False)
 
 
 
@@ -1427,25 +1450,29 @@ if AVAILABLE:
 
 
     @njit(cache=True, inline="always")
-    def _eval_into(K, st, t, y, e, ci, cf, iv, fv, kk, u, ucmd, xc, work):
+    def _eval_into(K, st, t, y, e, ci, cf, iv, fv, kk, u, ucmd, xc, work, fixed):
         """K[st] = the closed loop at (t, y) (through the scratch row kk: no array view); its RHS_* code."""
-        code = _closed_loop(t, y, e, ci, cf, iv, fv, kk, u, ucmd, xc, work)
+        code = _closed_loop(t, y, e, ci, cf, iv, fv, kk, u, ucmd, xc, work, fixed)
         for k in range(K.shape[1]):
             K[st, k] = kk[k]
         return code
 
     @njit(cache=True, inline="always")
-    def _stage(st, t, hh, c, A, y, K, ys, e, ci, cf, iv, fv, kk, u, ucmd, xc, work, seg_last, r, counts):
+    def _stage(st, t, hh, c, A, y, K, ys, e, ci, cf, iv, fv, kk, u, ucmd, xc, work, fixed, seg_last, r, counts):
         """K[st] = f at stage st (y + hh sum_j A[st, j] K[j], zero entries skipped); False if it left the
         tables."""
         ny = y.shape[0]
+        for k in range(ny):              # the sums in ys, term by term in the order of j (the same numbers)
+            ys[k] = 0.0
+        for j in range(st):
+            if A[st, j] != 0.0:
+                c = hh * A[st, j]
+                for k in range(ny):
+                    ys[k] = ys[k] + c * K[j, k]
         for k in range(ny):
-            acc = 0.0
-            for j in range(st):
-                if A[st, j] != 0.0:
-                    acc = acc + hh * A[st, j] * K[j, k]
-            ys[k] = y[k] + acc
-        code = _eval_into(K, st, _stage_time(t, c * hh, seg_last), ys, e, ci, cf, iv, fv, kk, u, ucmd, xc, work)
+            ys[k] = y[k] + ys[k]
+        code = _eval_into(K, st, _stage_time(t, c * hh, seg_last), ys, e, ci, cf, iv, fv, kk, u, ucmd, xc, work,
+                          fixed)
         counts[r, N_RHS] += 1
         counts[r, N_CLAMPED] += code == RHS_CLAMPED
         return code != RHS_GENERAL
@@ -1462,6 +1489,9 @@ if AVAILABLE:
         N, ny = Y.shape
         n = stop_lo.shape[0]
         M = sample_t.shape[0]
+        fixed = _fixed_controls(ci)
+        if fixed:                                    # the controls once: they depend on nothing
+            _controls(0.0, y, xc, e, ci, cf, u, ucmd)
         expo = 0.125 - 0.2 * beta
         for r in range(rows_lo, rows_hi):
             if not active[r]:                        # stopped at the start: its samples are X0
@@ -1490,7 +1520,7 @@ if AVAILABLE:
                     hh = min(h, seg_end - t)
                     if not k1_valid:
                         code = _eval_into(K, 0, _stage_time(t, 0.0, seg_last), y, e, ci, cf, iv, fv, kk, u, ucmd, xc,
-                                          work)
+                                          work, fixed)
                         counts[r, N_RHS] += 1
                         if code == RHS_GENERAL:
                             return -1 - r
@@ -1499,7 +1529,7 @@ if AVAILABLE:
                     if high:
                         for s in range(1, 12):
                             if not _stage(s, t, hh, D8_C[s], D8_A, y, K, ys, e, ci, cf, iv, fv, kk, u, ucmd, xc,
-                                          work, seg_last, r, counts):
+                                          work, fixed, seg_last, r, counts):
                                 return -1 - r
                         sq5 = 0.0
                         sq3 = 0.0
@@ -1532,7 +1562,7 @@ if AVAILABLE:
                     else:
                         for s in range(1, 7):
                             if not _stage(s, t, hh, DP_C[s], DP_A, y, K, ys, e, ci, cf, iv, fv, kk, u, ucmd, xc,
-                                          work, seg_last, r, counts):
+                                          work, fixed, seg_last, r, counts):
                                 return -1 - r
                         sq = 0.0
                         for k in range(ny):
@@ -1565,7 +1595,7 @@ if AVAILABLE:
                     if high:                         # f at the new state: the next step's first stage
                         fl = 12
                         code = _eval_into(K, 12, _stage_time(t, hh, seg_last), ynew, e, ci, cf, iv, fv, kk, u, ucmd,
-                                          xc, work)
+                                          xc, work, fixed)
                         counts[r, N_RHS] += 1
                         if code == RHS_GENERAL:
                             return -1 - r
