@@ -1466,9 +1466,9 @@ if AVAILABLE:
             ys[k] = 0.0
         for j in range(st):
             if A[st, j] != 0.0:
-                c = hh * A[st, j]
+                w = hh * A[st, j]
                 for k in range(ny):
-                    ys[k] = ys[k] + c * K[j, k]
+                    ys[k] = ys[k] + w * K[j, k]
         for k in range(ny):
             ys[k] = y[k] + ys[k]
         code = _eval_into(K, st, _stage_time(t, c * hh, seg_last), ys, e, ci, cf, iv, fv, kk, u, ucmd, xc, work,
