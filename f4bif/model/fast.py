@@ -314,12 +314,12 @@ if AVAILABLE:
             dt = alpha - fv[obp + i]
             z = 0.0 * dt
             base = ocoef + i * n1 * 4
+            cell = fv[base:base + 4 * n1]     # indexed from 0 up: no negative-index handling per load
             for t in range(n1):
-                b = base + 4 * t
-                acc = fv[b] + z
-                acc = acc * dt + fv[b + 1]
-                acc = acc * dt + fv[b + 2]
-                acc = acc * dt + fv[b + 3]
+                acc = cell[4 * t] + z
+                acc = acc * dt + cell[4 * t + 1]
+                acc = acc * dt + cell[4 * t + 2]
+                acc = acc * dt + cell[4 * t + 3]
                 work[W_TABLES + iv[ocf + t]] = acc
             return i
         last_g = -1
@@ -353,11 +353,12 @@ if AVAILABLE:
         das = alpha - fv[oxs + i2]
         dbt = beta - fv[oxt + j2]
         cbase = occ + (i2 * (nxt - 1) + j2) * kt * ks     # cell (i2, j2): ks * kt values, [l, k]
+        cell = fv[cbase:cbase + kt * ks]
         clb = dbt
         for l in range(kt):
-            acc = fv[cbase + l * ks] + 0.0 * das
+            acc = cell[l * ks] + 0.0 * das
             for k in range(1, ks):
-                acc = acc * das + fv[cbase + l * ks + k]
+                acc = acc * das + cell[l * ks + k]
             if l == 0:
                 clb = acc + 0.0 * dbt
             else:
