@@ -15,6 +15,7 @@ Both are compiled from the same source and give the same numbers to the last bit
 from __future__ import annotations
 
 import ctypes
+import math
 import importlib
 import importlib.util
 
@@ -25,6 +26,11 @@ from f4bif.facts import STATE_NAMES
 
 from . import aot
 from .layout import (
+    D2_LXS,
+    D2_LXT,
+    I_OLOC,
+    LOC_MAX_BUCKETS,
+    LOC_SIZE,
     D2_ADD,
     D2_COEF,
     D2_KS,
@@ -135,6 +141,20 @@ def available() -> bool:
     return v
 
 
+def _buckets(a: np.ndarray) -> tuple[float, np.ndarray]:
+    """(nb / (a[-1] - a[0]), bucket table) of a locator record (`LOC_*`) of the strictly increasing grid a:
+    nb equal buckets no wider than a's narrowest interval (at most LOC_MAX_BUCKETS), bucket k starting
+    from the interval that holds a[0] + k / (nb / (a[-1] - a[0]))."""
+    span = float(a[-1] - a[0])
+    if a.size < 2 or not span > 0:
+        return 0.0, np.zeros(1, np.int64)
+    nb = int(min(max(math.ceil(span / float(np.min(np.diff(a)))), 1), LOC_MAX_BUCKETS))
+    inv = nb / span
+    starts = a[0] + np.arange(nb) / inv
+    table = np.clip(np.searchsorted(a, starts, side="right") - 1, 0, a.size - 2)
+    return inv, table.astype(np.int64)
+
+
 class CompiledModel:
     """The compiled f and Jacobians of one `Aircraft` (its params, order, held states and SAS), frozen."""
 
@@ -191,10 +211,17 @@ class CompiledModel:
         for xs, xt, cc in pieces_2d:
             parts += [xs, xt, np.transpose(cc, (1, 3, 2, 0)).ravel()]
         offs = np.cumsum([F_TABLES] + [q.size for q in parts])
-        self.fv = np.ascontiguousarray(np.concatenate([head] + parts))
+        # the grids with a locator record: the 1-D grids, then each 2-D table's alpha and second grid
+        located = [(int(offs[0]) + gi * m1, g) for gi, g in enumerate(grids)]
+        for t, (xs, xt, _cc) in enumerate(pieces_2d):
+            located += [(int(offs[2 + 3 * t]), xs), (int(offs[3 + 3 * t]), xt)]
+        buckets = [_buckets(g) for _o, g in located]
+        o_inv = int(offs[-1])                # nb / (a[-1] - a[0]) of each located grid, after the tables
+        self.fv = np.ascontiguousarray(np.concatenate([head] + parts + [np.array([b[0] for b in buckets], float)]))
         xvars = int(any(aero.variable(nm) != "beta" for nm in two_d))
+        one_grid = int(all(g == 0 for g in tg) and all(c.shape[0] == kmax for c in pieces))
         iv = [names.index("alpha"), names.index("beta")] + imap + imap + [
-            len(grids), m1, kmax, n1, len(two_d), xvars, int(offs[0]), int(offs[1]), 0]
+            len(grids), m1, kmax, n1, len(two_d), xvars, int(offs[0]), int(offs[1]), 0, 0, one_grid]
         assert len(iv) == I_NBP
         iv += [g.size for g in grids] + tg + [c.shape[0] for c in pieces] + [COEFFICIENTS.index(nm) for nm in one_d]
         iv[I_O2D] = len(iv)
@@ -206,6 +233,19 @@ class CompiledModel:
             rec[D2_NXS], rec[D2_NXT], rec[D2_KS], rec[D2_KT] = xs.size, xt.size, cc.shape[0], cc.shape[2]
             rec[D2_OXS], rec[D2_OXT], rec[D2_OCC] = (int(o) for o in offs[2 + 3 * t:5 + 3 * t])
             iv += rec
+        # the locator records (1-D grids first, at I_OLOC), then their bucket tables
+        o_loc = len(iv)
+        iv[I_OLOC] = o_loc
+        for t in range(len(two_d)):
+            h = iv[I_O2D] + t * D2_SIZE
+            iv[h + D2_LXS] = o_loc + (len(grids) + 2 * t) * LOC_SIZE
+            iv[h + D2_LXT] = o_loc + (len(grids) + 2 * t + 1) * LOC_SIZE
+        o_bt = o_loc + len(located) * LOC_SIZE
+        for j, ((o, g), (_inv, table)) in enumerate(zip(located, buckets)):
+            iv += [o, g.size, table.size, o_bt, o_inv + j]
+            o_bt += table.size
+        for _inv, table in buckets:
+            iv += [int(v) for v in table]
         self.iv = np.array(iv, dtype=np.int64)
         self.n = aircraft.n
         self._cols_x = np.arange(self.n, dtype=np.int64)

@@ -40,6 +40,7 @@ except ImportError:          # pragma: no cover - numba is a dependency; the num
 
 from f4bif.continuation import curve
 
+from .layout import (D2_LXS, D2_LXT, I_OLOC, I_ONEGRID, LOC_M, LOC_NB, LOC_OB, LOC_OFF, LOC_OW, LOC_SIZE)
 from .layout import (D2_ADD, D2_COEF, D2_KS, D2_KT, D2_NXS, D2_NXT, D2_OCC, D2_OXS, D2_OXT, D2_SIZE, D2_VAR,
                      F_ALPHA_HI, F_ALPHA_LO, F_BETA_HI, F_BETA_LO, F_HELD, F_VAR, I_IA, I_IB, I_IMAP, I_KMAX,
                      I_M1, I_N1, I_N2, I_NBP, I_NG, I_O2D, I_OBP, I_OCOEF, I_OMAP, I_XVARS, N_U, N_WORK, N_X8,
@@ -55,7 +56,7 @@ from .tableaus import (D8_A, D8_B, D8_BETA, D8_C, D8_E3, D8_E5, D8_GROW, D8_SAFE
 
 # numba renews its cache of these kernels only when this file changes, and they hold the layout's values:
 # the layout's digest is written here, so that a change of layout.py must change this file too
-LAYOUT_DIGEST = "4c0da1e36f0c"
+LAYOUT_DIGEST = "e3bccfcaa503"
 if layout_digest() != LAYOUT_DIGEST:
     raise ImportError(f"f4bif.model.fast: f4bif/model/layout.py changed (digest {layout_digest()}); write the new "
                       "digest into fast.LAYOUT_DIGEST so that the compiled kernels are renewed")
@@ -89,6 +90,8 @@ if AVAILABLE:
             return impl
 
         def impl_real(z):
+            if z == 0.0:                      # sin(+-0) = +-0, cos(+-0) = 1 exactly (a nozzle at rest)
+                return z, 1.0
             return math.sin(z), math.cos(z)
         return impl_real
 
@@ -130,12 +133,35 @@ if AVAILABLE:
         return lo
 
     @njit(cache=True, inline="always")
-    def _locate_near(a, off, m1, v, hint):
+    def _find(iv, fv, loc, v):
+        """`_locate` on the grid of the locator record iv[loc:] (`LOC_*`): the same answer (the largest i
+        with a[i] <= v, limited to size - 2; 0 for NaN), from the bucket table's interval of v's bucket,
+        moved down while a[i] > v and up while a[i + 1] <= v (a step or none where the buckets are no
+        wider than the grid's intervals: a uniform grid's bucket is its interval)."""
+        off = iv[loc + LOC_OFF]
+        top = iv[loc + LOC_M] - 2
+        nb = iv[loc + LOC_NB]
+        q = (v - fv[off]) * fv[iv[loc + LOC_OW]]
+        k = 0
+        if q >= nb - 1:
+            k = nb - 1
+        elif q > 0.0:
+            k = int(q)
+        i = iv[iv[loc + LOC_OB] + k]
+        while i > 0 and fv[off + i] > v:
+            i -= 1
+        while i < top and fv[off + i + 1] <= v:
+            i += 1
+        return i
+
+    @njit(cache=True, inline="always")
+    def _locate_near(a, off, m1, v, hint, iv, loc):
         """`_locate`, trying the interval `hint` first: the same answer (the grid increases strictly, so one
-        interval holds v), without the search where the hint holds it."""
+        interval holds v), without the search where the hint holds it (`_find` where it does not;
+        iv[loc:] the grid's locator record)."""
         if 0 <= hint <= m1 - 2 and a[off + hint] <= v and (hint == m1 - 2 or v < a[off + hint + 1]):
             return hint
-        return _locate(a, off, m1, v)
+        return _find(iv, a, loc, v)
 
     # the range checks below are inlined where they are called (numba IR): they run before every evaluation
     @njit(cache=True, inline="always")
@@ -216,6 +242,20 @@ if AVAILABLE:
         okd = otg + n1                    # the number of polynomial coefficients of each table
         ocf = okd + n1                    # the coefficient index of each table
         ar = alpha.real
+        if n1 > 0 and iv[I_ONEGRID] != 0 and kmax == 4:
+            # every table cubic on one grid: the same operations as below, the Horner loop unrolled
+            i = _find(iv, fv, iv[I_OLOC], ar)
+            dt = alpha - fv[obp + i]
+            z = 0.0 * dt
+            base = ocoef + i * n1 * 4
+            cell = fv[base:base + 4 * n1]     # indexed from 0 up: no negative-index handling per load
+            for t in range(n1):
+                acc = cell[4 * t] + z
+                acc = acc * dt + cell[4 * t + 1]
+                acc = acc * dt + cell[4 * t + 2]
+                acc = acc * dt + cell[4 * t + 3]
+                work[W_TABLES + iv[ocf + t]] = acc
+            return i
         last_g = -1
         i = 0
         first = -1
@@ -223,7 +263,7 @@ if AVAILABLE:
         for t in range(n1):
             g = iv[otg + t]
             if g != last_g:
-                i = _locate(fv, obp + g * m1, iv[I_NBP + g], ar)
+                i = _find(iv, fv, iv[I_OLOC] + g * LOC_SIZE, ar)
                 dt = alpha - fv[obp + g * m1 + i]
                 last_g = g
                 if first < 0:
@@ -242,16 +282,17 @@ if AVAILABLE:
         variable, then in that variable. `hint`: an alpha interval to try first (`_locate_near`)."""
         oxs, oxt, occ = iv[h + D2_OXS], iv[h + D2_OXT], iv[h + D2_OCC]
         nxs, nxt, ks, kt = iv[h + D2_NXS], iv[h + D2_NXT], iv[h + D2_KS], iv[h + D2_KT]
-        i2 = _locate_near(fv, oxs, nxs, alpha.real, hint)
-        j2 = _locate(fv, oxt, nxt, beta.real)
+        i2 = _locate_near(fv, oxs, nxs, alpha.real, hint, iv, iv[h + D2_LXS])
+        j2 = _find(iv, fv, iv[h + D2_LXT], beta.real)
         das = alpha - fv[oxs + i2]
         dbt = beta - fv[oxt + j2]
         cbase = occ + (i2 * (nxt - 1) + j2) * kt * ks     # cell (i2, j2): ks * kt values, [l, k]
+        cell = fv[cbase:cbase + kt * ks]
         clb = dbt
         for l in range(kt):
-            acc = fv[cbase + l * ks] + 0.0 * das
+            acc = cell[l * ks] + 0.0 * das
             for k in range(1, ks):
-                acc = acc * das + fv[cbase + l * ks + k]
+                acc = acc * das + cell[l * ks + k]
             if l == 0:
                 clb = acc + 0.0 * dbt
             else:
@@ -881,7 +922,7 @@ if AVAILABLE:
         second = 1.0 if (t >= a + b) and (t < a + 2 * b) else 0.0
         return d + c * (first - second)
 
-    @njit(cache=True)
+    @njit(cache=True, inline="always")
     def _schedule_value(xi, uk, ci, cf, j):
         """`Schedule.control_value(xi, uk)` of schedule j (beyond='hold')."""
         hb = ci[C_ISCHED] + 6 * j
@@ -913,23 +954,14 @@ if AVAILABLE:
             return uk + w * (s - uk)
         return s
 
-    @njit(cache=True)
-    def closed_loop_rhs(t, y, eng, ci, cf, iv, fv, out, u, ucmd, xc, work):
-        """out = (f(x, u), actuator rates) at time t (already inside its segment) for y = (x, actuator
-        states) and engagement flags eng; u, ucmd (m,), xc (n,), work (N_WORK,) scratch. Returns
-        RHS_OK, RHS_CLAMPED or RHS_GENERAL (nothing done)."""
+    # `_inside` inlined (numba IR) into the closed loop
+    _inside_inline = njit(inline="always")(_inside.py_func)
+
+    @njit(cache=True, inline="always")
+    def _controls(t, y, xc, eng, ci, cf, u, ucmd):
+        """The applied controls u and the commands ucmd at time t, (clamped) states xc, actuator states
+        y[n:] and engagement flags eng."""
         n, m = ci[C_N], ci[C_M]
-        code = RHS_OK
-        fcl = ci[C_FCLAMP]
-        for k in range(n):
-            v = y[k]
-            c = _clip(v, cf[fcl + k], cf[fcl + n + k])
-            if c != v:
-                code = RHS_CLAMPED
-            xc[k] = c
-        if code == RHS_CLAMPED:              # `integrate._SingleRun.rhs`: x = clip(x) + (x - x)
-            for k in range(n):
-                xc[k] = xc[k] + 0.0
         # programs (`ControlPrograms.__call__`)
         fu = ci[C_FU0]
         for k in range(m):
@@ -958,7 +990,7 @@ if AVAILABLE:
                 ucmd[k] = ucmd[k] + cf[f0] * (xc[ci[h + 1]] - cf[f0 + 1])
             else:
                 ucmd[k] = ucmd[k] + 0.0
-        # limits (`ControlSystem.applied`) and the actuator rates (`ControlSystem.actuator_rhs`)
+        # limits (`ControlSystem.applied`)
         for k in range(m):
             u[k] = ucmd[k]
         for j in range(ci[C_NSTATIC]):
@@ -967,15 +999,54 @@ if AVAILABLE:
             u[k] = _clip(u[k], cf[f0], cf[f0 + 1])
         for j in range(ci[C_NDYN]):
             u[ci[ci[C_IDYN] + j]] = y[n + j]
-        if not _inside(xc, u, iv, fv):
+
+    @njit(cache=True, inline="always")
+    def _fixed_controls(ci):
+        """True if the controls are the same at every time and state: constant programs only, no schedule,
+        feedback law or actuator with dynamics."""
+        if ci[C_NSCHED] != 0 or ci[C_NFB] != 0 or ci[C_NDYN] != 0:
+            return False
+        for p in range(ci[C_NPART]):
+            if ci[ci[C_IPART] + 4 * p] != K_CONSTANT:
+                return False
+        return True
+
+    @njit(cache=True, inline="always")
+    def _closed_loop(t, y, eng, ci, cf, iv, fv, out, u, ucmd, xc, work, fixed):
+        """`closed_loop_rhs`, inlined (numba IR) into the batch kernels: one function whose arrays need no
+        reference counting at each evaluation. `fixed`: u already holds the controls (`_fixed_controls`),
+        so they are not computed again."""
+        n = ci[C_N]
+        code = RHS_OK
+        fcl = ci[C_FCLAMP]
+        for k in range(n):
+            v = y[k]
+            c = _clip(v, cf[fcl + k], cf[fcl + n + k])
+            if c != v:
+                code = RHS_CLAMPED
+            xc[k] = c
+        if code == RHS_CLAMPED:              # `integrate._SingleRun.rhs`: x = clip(x) + (x - x)
+            for k in range(n):
+                xc[k] = xc[k] + 0.0
+        if not fixed:
+            _controls(t, y, xc, eng, ci, cf, u, ucmd)
+        if not _inside_inline(xc, u, iv, fv):
             return RHS_GENERAL
-        _point_inline(xc, u, out[:n], work, iv, fv)
+        _point_inline(xc, u, out, work, iv, fv)      # it writes out[:n] only
+        # the actuator rates (`ControlSystem.actuator_rhs`)
         for j in range(ci[C_NDYN]):
             k = ci[ci[C_IDYN] + j]
             f0 = ci[C_FDYN] + 4 * j
             c = _clip(ucmd[k], cf[f0], cf[f0 + 1])
             out[n + j] = _clip((c - y[n + j]) / cf[f0 + 2], -cf[f0 + 3], cf[f0 + 3])
         return code
+
+    @njit(cache=True)
+    def closed_loop_rhs(t, y, eng, ci, cf, iv, fv, out, u, ucmd, xc, work):
+        """out = (f(x, u), actuator rates) at time t (already inside its segment) for y = (x, actuator
+        states) and engagement flags eng; u, ucmd (m,), xc (n,), work (N_WORK,) scratch. Returns
+        RHS_OK, RHS_CLAMPED or RHS_GENERAL (nothing done)."""
+        return _closed_loop(t, y, eng, ci, cf, iv, fv, out, u, ucmd, xc, work, False)
 
 
 
@@ -1002,7 +1073,7 @@ if AVAILABLE:
             return v <= threshold
         return v < threshold
 
-    @njit(cache=True)
+    @njit(cache=True, inline="always")
     def _update_engaged(y, eng, ci, cf):
         """`ControlSystem.update_engaged` of one trajectory in place; True if a flag changed."""
         changed = False
@@ -1024,38 +1095,48 @@ if AVAILABLE:
 
 
     @njit(cache=True, inline="always")
-    def _stage(st, t, hh, c, A, y, K, ys, e, ci, cf, iv, fv, u, ucmd, xc, work, seg_last, r, counts):
+    def _eval_into(K, st, t, y, e, ci, cf, iv, fv, kk, u, ucmd, xc, work, fixed):
+        """K[st] = the closed loop at (t, y) (through the scratch row kk: no array view); its RHS_* code."""
+        code = _closed_loop(t, y, e, ci, cf, iv, fv, kk, u, ucmd, xc, work, fixed)
+        for k in range(K.shape[1]):
+            K[st, k] = kk[k]
+        return code
+
+    @njit(cache=True, inline="always")
+    def _stage(st, t, hh, c, A, y, K, ys, e, ci, cf, iv, fv, kk, u, ucmd, xc, work, fixed, seg_last, r, counts):
         """K[st] = f at stage st (y + hh sum_j A[st, j] K[j], zero entries skipped); False if it left the
         tables."""
         ny = y.shape[0]
+        for k in range(ny):              # the sums in ys, term by term in the order of j (the same numbers)
+            ys[k] = 0.0
+        for j in range(st):
+            if A[st, j] != 0.0:
+                w = hh * A[st, j]
+                for k in range(ny):
+                    ys[k] = ys[k] + w * K[j, k]
         for k in range(ny):
-            acc = 0.0
-            for j in range(st):
-                if A[st, j] != 0.0:
-                    acc = acc + hh * A[st, j] * K[j, k]
-            ys[k] = y[k] + acc
-        code = closed_loop_rhs(_stage_time(t, c * hh, seg_last), ys, e, ci, cf, iv, fv, K[st], u, ucmd, xc, work)
+            ys[k] = y[k] + ys[k]
+        code = _eval_into(K, st, _stage_time(t, c * hh, seg_last), ys, e, ci, cf, iv, fv, kk, u, ucmd, xc, work,
+                          fixed)
         counts[r, N_RHS] += 1
         counts[r, N_CLAMPED] += code == RHS_CLAMPED
         return code != RHS_GENERAL
 
-    @njit(cache=True)
+    # The integrator runs without numba's reference counting (`_nrt=False`; every function it calls with
+    # arrays is inlined into it): counting the references of the arrays handed from function to function
+    # at every evaluation of f cost a quarter of the run. Its scratch arrays are made by its callers.
+    @njit(cache=True, _nrt=False)
     def _rk_batch(high, Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
-                  ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi, beta):
-        """`dopri5_batch` (high False) or `dop853_batch` (high True; `beta` of its step-size control)."""
+                  ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi, beta,
+                  K, y, ys, ynew, kk, u, ucmd, xc, work, e):
+        """`dopri5_batch` (high False) or `dop853_batch` (high True; `beta` of its step-size control);
+        scratch K (7 or 13, ny), y, ys, ynew, kk (ny,), u, ucmd (m,), xc (n,), work (N_WORK,), e (flags,)."""
         N, ny = Y.shape
         n = stop_lo.shape[0]
-        m = ci[C_M]
-        K = np.empty((13 if high else 7, ny))
-        y = np.empty(ny)
-        ys = np.empty(ny)
-        ynew = np.empty(ny)
-        u = np.empty(m)
-        ucmd = np.empty(m)
-        xc = np.empty(n)
-        work = np.empty(N_WORK)
-        e = np.empty(eng.shape[1], np.bool_)
         M = sample_t.shape[0]
+        fixed = _fixed_controls(ci)
+        if fixed:                                    # the controls once: they depend on nothing
+            _controls(0.0, y, xc, e, ci, cf, u, ucmd)
         expo = 0.125 - 0.2 * beta
         for r in range(rows_lo, rows_hi):
             if not active[r]:                        # stopped at the start: its samples are X0
@@ -1083,8 +1164,8 @@ if AVAILABLE:
                     steps += 1
                     hh = min(h, seg_end - t)
                     if not k1_valid:
-                        code = closed_loop_rhs(_stage_time(t, 0.0, seg_last), y, e, ci, cf, iv, fv, K[0], u, ucmd,
-                                               xc, work)
+                        code = _eval_into(K, 0, _stage_time(t, 0.0, seg_last), y, e, ci, cf, iv, fv, kk, u, ucmd, xc,
+                                          work, fixed)
                         counts[r, N_RHS] += 1
                         if code == RHS_GENERAL:
                             return -1 - r
@@ -1092,8 +1173,8 @@ if AVAILABLE:
                         k1_valid = True
                     if high:
                         for s in range(1, 12):
-                            if not _stage(s, t, hh, D8_C[s], D8_A, y, K, ys, e, ci, cf, iv, fv, u, ucmd, xc, work,
-                                          seg_last, r, counts):
+                            if not _stage(s, t, hh, D8_C[s], D8_A, y, K, ys, e, ci, cf, iv, fv, kk, u, ucmd, xc,
+                                          work, fixed, seg_last, r, counts):
                                 return -1 - r
                         sq5 = 0.0
                         sq3 = 0.0
@@ -1125,8 +1206,8 @@ if AVAILABLE:
                         refused = False
                     else:
                         for s in range(1, 7):
-                            if not _stage(s, t, hh, DP_C[s], DP_A, y, K, ys, e, ci, cf, iv, fv, u, ucmd, xc, work,
-                                          seg_last, r, counts):
+                            if not _stage(s, t, hh, DP_C[s], DP_A, y, K, ys, e, ci, cf, iv, fv, kk, u, ucmd, xc,
+                                          work, fixed, seg_last, r, counts):
                                 return -1 - r
                         sq = 0.0
                         for k in range(ny):
@@ -1158,8 +1239,8 @@ if AVAILABLE:
                     fl = 6
                     if high:                         # f at the new state: the next step's first stage
                         fl = 12
-                        code = closed_loop_rhs(_stage_time(t, hh, seg_last), ynew, e, ci, cf, iv, fv, K[12], u,
-                                               ucmd, xc, work)
+                        code = _eval_into(K, 12, _stage_time(t, hh, seg_last), ynew, e, ci, cf, iv, fv, kk, u, ucmd,
+                                          xc, work, fixed)
                         counts[r, N_RHS] += 1
                         if code == RHS_GENERAL:
                             return -1 - r
@@ -1204,13 +1285,19 @@ if AVAILABLE:
         tables (-1 - row; the caller then raises through the Python chain). `samples` (M, N, n) on the times
         `sample_t` (empty: none), linear inside a step; status 1 and stop_var (state index) where a row left
         [stop_lo, stop_hi]; counts (N, 3)."""
+        ny, n, m = Y.shape[1], stop_lo.shape[0], ci[C_M]
         return _rk_batch(False, Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
-                         ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi, 0.0)
+                         ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi, 0.0,
+                         np.empty((7, ny)), np.empty(ny), np.empty(ny), np.empty(ny), np.empty(ny), np.empty(m),
+                         np.empty(m), np.empty(n), np.empty(N_WORK), np.empty(eng.shape[1], np.bool_))
 
     @njit(cache=True)
     def dop853_batch(Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
                      ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi):
         """`dopri5_batch` by Dormand-Prince 8(5,3) with DOP853's error norm and step-size control (beta
         D8_BETA); samples by the cubic Hermite interpolant of the states and f at both ends of a step."""
+        ny, n, m = Y.shape[1], stop_lo.shape[0], ci[C_M]
         return _rk_batch(True, Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
-                         ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi, D8_BETA)
+                         ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi, D8_BETA,
+                         np.empty((13, ny)), np.empty(ny), np.empty(ny), np.empty(ny), np.empty(ny), np.empty(m),
+                         np.empty(m), np.empty(n), np.empty(N_WORK), np.empty(eng.shape[1], np.bool_))

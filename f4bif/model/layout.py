@@ -54,18 +54,30 @@ I_NG = I_OMAP + N_X8              # number of distinct alpha grids of the 1-D ta
 # padded alpha-grid size; most polynomial coefficients of a 1-D table; the numbers of 1-D and of 2-D tables;
 # 1 if a 2-D table depends on delta_stab, phat or rhat (their range is then checked), else 0
 I_M1, I_KMAX, I_N1, I_N2, I_XVARS = range(I_NG + 1, I_NG + 6)
-# offsets in fv of the 1-D breakpoints and the 1-D coefficients; offset in iv of the 2-D table records
-I_OBP, I_OCOEF, I_O2D = range(I_XVARS + 1, I_XVARS + 4)
+# offsets in fv of the 1-D breakpoints and the 1-D coefficients; offset in iv of the 2-D table records;
+# offset in iv of the locator records of the 1-D alpha grids (I_NG records); 1 if every 1-D table is on
+# grid 0 with I_KMAX coefficients (then at interval i the coefficients of table t, power k are at
+# I_OCOEF + (i * I_N1 + t) * I_KMAX + k, one cell after the other)
+I_OBP, I_OCOEF, I_O2D, I_OLOC, I_ONEGRID = range(I_XVARS + 1, I_XVARS + 6)
 # from here: the size of each alpha grid (I_NG entries), the grid of each 1-D table (I_N1), the number of
 # polynomial coefficients of each 1-D table (I_N1), the coefficient index (COEFFICIENTS order) of each
-# 1-D table (I_N1); then at I_O2D one record of D2_SIZE ints per 2-D table
-I_NBP = I_O2D + 1
+# 1-D table (I_N1); then at I_O2D one record of D2_SIZE ints per 2-D table; then the locator records
+# and their bucket tables
+I_NBP = I_ONEGRID + 1
 # a 2-D table's record: its target slot (the coefficient index), the V_* index of its second variable, its
 # alpha and second grid sizes, its numbers of polynomial coefficients in alpha and in the second variable,
-# the offsets in fv of its alpha grid, its second grid and its cells, and 1 for an increment table (its
-# value added to the slot) or 0 for a base table (stored into it)
-D2_COEF, D2_VAR, D2_NXS, D2_NXT, D2_KS, D2_KT, D2_OXS, D2_OXT, D2_OCC, D2_ADD = range(10)
-D2_SIZE = 10
+# the offsets in fv of its alpha grid, its second grid and its cells, 1 for an increment table (its
+# value added to the slot) or 0 for a base table (stored into it), and the offsets in iv of the locator
+# records of its alpha grid and of its second grid
+D2_COEF, D2_VAR, D2_NXS, D2_NXT, D2_KS, D2_KT, D2_OXS, D2_OXT, D2_OCC, D2_ADD, D2_LXS, D2_LXT = range(12)
+D2_SIZE = 12
+# a locator record (`_find`) of one strictly increasing grid a: the offset of a in fv, its size, the number
+# nb of equal buckets its range [a[0], a[-1]] is cut into, the offset in iv of the bucket table (nb ints:
+# for bucket k, an interval near the one holding a[0] + k (a[-1] - a[0]) / nb) and the offset in fv of
+# nb / (a[-1] - a[0])
+LOC_OFF, LOC_M, LOC_NB, LOC_OB, LOC_OW = range(5)
+LOC_SIZE = 5
+LOC_MAX_BUCKETS = 4096
 
 # the scratch vector `work` of one point: the 8 states (held ones filled in), the 24 table values
 # (COEFFICIENTS order), the 8 state derivatives
