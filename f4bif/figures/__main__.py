@@ -5,12 +5,19 @@ worker processes (forked from this one once the figure modules are imported), ea
 modules it reads from (`NEEDS`) have finished, the longest remaining chain first. Each module's rows are
 kept in `<results>/.report/<module>.json` and REPORT.md is written from them in figure order, so it is
 the same as that of a serial run (`--jobs 1`) except for the run times.
+
+With numba's on-disk cache empty (a first run, or the cache cleared), a parallel run compiles the kernel
+groups of `f4bif.runs.compile_pass` that the chosen modules use (`KERNELS`) in workers of their own while
+the first module runs alone (it compiles the model's kernels, which every other module uses), and a
+module waits for the groups it uses; so the kernels are compiled once each, on all workers at the same
+time. Processes of the run that write numba's cache take a lock on its folder first (`lock_numba_cache`).
 """
 
 from __future__ import annotations
 
 import argparse
 import concurrent.futures as cf
+import functools
 import importlib
 import json
 import multiprocessing
@@ -25,6 +32,7 @@ import traceback
 import f4bif.figures as pkg
 from f4bif.io.hdf5 import git_commit
 from f4bif.report import ReportRow, load_figure_rows, save_figure_rows, write_report
+from f4bif.runs import compile_pass
 
 _NAME = re.compile(r"^fig(\d+)_\w+$")
 
@@ -42,6 +50,14 @@ NEEDS: dict[str, tuple[str, ...]] = {
     "fig11_basins": ("fig7_tailor", "fig10_scheduled_all"),
     "fig12_cycles2": ("fig2_wing_rock",),
 }
+# The kernel groups of `f4bif.runs.compile_pass` a module uses beyond the model's kernels (which every
+# module but fig4 and fig5 compiles or loads). With numba's cache empty, a parallel run compiles each
+# group chosen modules use first, in a worker of its own, and the modules wait for it.
+KERNELS: dict[str, tuple[str, ...]] = {
+    "fig2_wing_rock": ("periodic",),
+    "fig12_cycles2": ("periodic",),
+}
+GROUP = "kernels:"           # the prefix of a kernel group's task name in a parallel run
 DEFAULT_SECONDS = 5.0        # the expected run time of a module that has no earlier run in the results folder
 
 
@@ -179,39 +195,123 @@ def compiled_cache_empty() -> bool:
     return next(place.rglob("*.nbi"), None) is None
 
 
+LOCK_NAME = "f4bif-numba.lock"
+
+
+def lock_numba_cache() -> bool:
+    """Make numba's on-disk cache safe for processes that compile the same function at the same time.
+
+    numba keeps one index file per function (signature -> data file) and, to add an entry, reads the
+    index, picks the first free data-file number and writes both back (each file atomically): two
+    processes adding different signatures of one function at once can give both the same number, and
+    the index then names a data file that holds the other signature's code. From this call on, this
+    process and those forked from it write an entry holding an exclusive `flock` on LOCK_NAME in the
+    index's folder, and read one holding a shared lock, so an entry is always read and written whole.
+    Returns False (and changes nothing) where numba's cache has not the expected form."""
+    import fcntl  # deferred: POSIX only, as the forked workers are
+    from numba.core import caching  # deferred: numba, only for a parallel run
+
+    cls = getattr(caching, "IndexDataCacheFile", None)
+    if cls is None or not all(callable(getattr(cls, a, None)) for a in ("save", "load")):
+        return False
+    if getattr(cls.save, "f4bif_locked", False):
+        return True
+
+    def locked(fn, mode, make):
+        @functools.wraps(fn)
+        def wrapper(self, *args, **kwargs):
+            folder = getattr(self, "_cache_path", None)
+            if not isinstance(folder, str) or not (make or os.path.isdir(folder)):
+                return fn(self, *args, **kwargs)
+            os.makedirs(folder, exist_ok=True)
+            with open(os.path.join(folder, LOCK_NAME), "ab") as fh:
+                fcntl.flock(fh.fileno(), mode)          # released when the file is closed
+                return fn(self, *args, **kwargs)
+        wrapper.f4bif_locked = True
+        return wrapper
+
+    cls.save = locked(cls.save, fcntl.LOCK_EX, True)
+    cls.load = locked(cls.load, fcntl.LOCK_SH, False)
+    return True
+
+
+def _compile_and_time(group: str) -> tuple[int, int, int, float, str | None]:
+    """Compile one kernel group (`compile_pass.compile_group`) -> (0, 0, 0, seconds, error)."""
+    t0 = time.perf_counter()
+    try:
+        return 0, 0, 0, compile_pass.compile_group(group), None
+    except Exception as err:  # reported; the modules that use the group then compile its kernels themselves
+        traceback.print_exc()
+        return 0, 0, 0, time.perf_counter() - t0, f"{type(err).__name__}: {err}"
+
+
+def groups_for(chosen: list[str]) -> list[str]:
+    """The kernel groups (`KERNELS`) the chosen modules use, in the order first used."""
+    return list(dict.fromkeys(g for n in chosen for g in KERNELS.get(n, ())))
+
+
 def run_parallel(chosen: list[str], results: pathlib.Path, jobs: int) -> list[str]:
     """Run the chosen modules in `jobs` forked worker processes; returns the modules that raised.
 
     With numba's cache empty the first module runs alone: it compiles (and caches) the kernels that
-    every module uses, which the workers would otherwise each compile at the same time."""
+    every module uses, which the workers would otherwise each compile at the same time; beside it the
+    other workers compile the kernel groups the chosen modules use (`KERNELS`), each module waiting for
+    its groups."""
     wait = needs(chosen)
     prio = priorities(chosen, {n: expected_seconds(results, n) for n in chosen})
     order = {n: i for i, n in enumerate(chosen)}
-    slots = 1 if compiled_cache_empty() else jobs
-    if slots < jobs:
-        print("numba's cache is empty: the first figure module compiles the shared kernels alone",
+    cold = compiled_cache_empty()
+    groups = [GROUP + g for g in groups_for(chosen)] if cold else []
+    for n in chosen:
+        wait[n] |= {GROUP + g for g in KERNELS.get(n, ()) if GROUP + g in groups}
+    for i, g in enumerate(groups):                # before every module, in the order they are first used
+        wait[g], prio[g], order[g] = set(), float("inf"), i - len(groups)
+    if cold:
+        print("numba's cache is empty: the first figure module compiles the shared kernels alone"
+              + (f", beside it the kernel group(s) {', '.join(g[len(GROUP):] for g in groups)}" if groups else ""),
               file=sys.stderr, flush=True)
+    lock_numba_cache()
     _preload(chosen)
-    pending, running, done, failed = list(chosen), {}, set(), []
+    pending, running, done, failed = list(groups) + list(chosen), {}, set(), []
     suspects: set[str] = set()       # were running when a worker died: each runs again, alone
     ctx = multiprocessing.get_context("fork")
     pool = cf.ProcessPoolExecutor(max_workers=jobs, mp_context=ctx)
+    modules = set(chosen)
 
     def finish(name: str, outcome) -> None:
         done.add(name)
-        print(_summary(name, outcome, f"[{len(done)}/{len(chosen)}] "), file=sys.stderr, flush=True)
-        if outcome[-1]:
-            failed.append(name)
+        if name in modules:
+            print(_summary(name, outcome, f"[{len(done & modules)}/{len(chosen)}] "), file=sys.stderr, flush=True)
+            if outcome[-1]:
+                failed.append(name)
+        else:
+            print(f"   kernels {name[len(GROUP):]}: {outcome[3]:.1f} s"
+                  + (f"; RAISED {outcome[-1]} (its modules compile them)" if outcome[-1] else ""),
+                  file=sys.stderr, flush=True)
+
+    def startable(name: str) -> bool:
+        """With the cache empty, a module starts only when no other module runs or one has finished."""
+        return not cold or name not in modules or bool(done & modules) or not any(
+            r in modules for r in running.values())
 
     try:
         while pending or running:
             ready = sorted((n for n in pending if wait[n] <= done),
                            key=lambda n: (n not in suspects, -prio[n], order[n]))
-            limit = 1 if suspects else (jobs if done else slots)
-            for name in ready[:max(0, limit - len(running))]:
+            limit = 1 if suspects else jobs
+            for name in ready:
+                if len(running) >= limit:
+                    break
+                if not startable(name):
+                    continue
                 pending.remove(name)
-                print(f"== {name} (started; {len(done)}/{len(chosen)} done)", file=sys.stderr, flush=True)
-                running[pool.submit(_run_and_save, name, results)] = name
+                if name in modules:
+                    print(f"== {name} (started; {len(done & modules)}/{len(chosen)} done)", file=sys.stderr,
+                          flush=True)
+                    running[pool.submit(_run_and_save, name, results)] = name
+                else:
+                    print(f"== kernels {name[len(GROUP):]} (compiling)", file=sys.stderr, flush=True)
+                    running[pool.submit(_compile_and_time, name[len(GROUP):])] = name
             finished, _ = cf.wait(running, return_when=cf.FIRST_COMPLETED)
             broken = False
             for fut in finished:
@@ -229,7 +329,8 @@ def run_parallel(chosen: list[str], results: pathlib.Path, jobs: int) -> list[st
                 pool.shutdown(wait=True, cancel_futures=True)       # every worker gone (and reaped)
                 if len(lost) == 1:                                  # it ran alone: it is the one that died
                     outcome = (0, 0, 0, float("nan"), "worker process died")
-                    save_figure_rows(results, lost[0], [], outcome[3], outcome[4])
+                    if lost[0] in modules:
+                        save_figure_rows(results, lost[0], [], outcome[3], outcome[4])
                     suspects.discard(lost[0])
                     finish(lost[0], outcome)
                 else:

@@ -255,7 +255,7 @@ class Collocation:
         return self.fused_kernel() if kernels.AVAILABLE else None
 
     def compiled_iterations(self) -> bool:
-        """Whether the Newton iterations run in compiled code (`kernels._newton_iteration`) around the
+        """Whether the Newton iterations run in compiled code (`kernels.newton_iteration`) around the
         system's own f and Jacobians: numba is present."""
         from f4bif.periodic import kernels  # deferred: numba, imported when an orbit is first computed
 

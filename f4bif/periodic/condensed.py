@@ -208,7 +208,8 @@ class CompiledCondensedLU:
 
         `fjac` is a compiled kernel fjac(X, par, free, F, A, B) (the whole loop is then one compiled call)
         or a Python callable fjac(X, par) -> (F, A, B) (f, f_x, f_p[free] at the states X (M, n)): each
-        iteration is then that call and one compiled `kernels._newton_iteration`, the same arithmetic."""
+        iteration is then that call and `kernels.newton_iteration` (the calls of `kernels._newton_iteration`'s
+        compiled parts from Python), the same arithmetic."""
         n = g.shape[1]
         E = h.shape[0]
         self = cls.__new__(cls)
@@ -243,9 +244,9 @@ class CompiledCondensedLU:
             pv[free] = y[nU + 1]
             kn._at_points(L, D, h, U, ucol, dcol)
             Fc, Aj, Bj = fjac(ucol.reshape(E * K, n), pv)
-            code = kn._newton_iteration(np.ascontiguousarray(Fc, dtype=float), np.ascontiguousarray(Aj, dtype=float),
-                                        np.ascontiguousarray(Bj, dtype=float), dcol, y, y_prev, wt, ds, Uref, g,
-                                        D, L, h, K, tol, rtol, *fac, out)
+            code = kn.newton_iteration(np.ascontiguousarray(Fc, dtype=float), np.ascontiguousarray(Aj, dtype=float),
+                                       np.ascontiguousarray(Bj, dtype=float), dcol, y, y_prev, wt, ds, Uref, g,
+                                       D, L, h, K, tol, rtol, *fac, out)
             if code != kn.NEWTON_CONTINUE:
                 return code, it
         return kn.NEWTON_MAX_ITER, max_iter
@@ -268,8 +269,8 @@ class CompiledCondensedLU:
             pv[free] = y[nU + 1]
             kn._at_points(L, D, h, U, ucol, dcol)
             Fc = np.ascontiguousarray(f(ucol.reshape(E * K, n), pv), dtype=float)
-            kn._chord_iteration(Fc, dcol, y, y_prev, wt, ds, Uref, g, K, self.LUf, self.piv, self._X, self.Zint,
-                                self.W, self.pw, self.Ub, self.F, self.pf, out)
+            kn.chord_iteration(Fc, dcol, y, y_prev, wt, ds, Uref, g, K, self.LUf, self.piv, self._X, self.Zint,
+                               self.W, self.pw, self.Ub, self.F, self.pf, out)
             step = float(out[0])
             if step <= tol:
                 return True, it

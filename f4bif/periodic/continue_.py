@@ -184,7 +184,7 @@ class _Engine:
                            f"(last step {step:.2e})")
 
     def _correct_compiled(self, fjac, y, y_prev, wt, ds, Uref, g, count=True):
-        """`correct` in compiled code (`kernels._newton`, or its iterations `kernels._newton_iteration` where
+        """`correct` in compiled code (`kernels._newton`, or its iterations `kernels.newton_iteration` where
         fjac is a Python callable: the same arithmetic and tests); `count`: add the iterations to the
         right-hand side's call count (a Python fjac counts its own calls)."""
         from f4bif.periodic import kernels  # deferred: numba, imported when an orbit is first computed

@@ -550,24 +550,17 @@ if AVAILABLE:
     NEWTON_CONTINUE = 5
 
     @njit(cache=True, error_model="numpy")
-    def _newton_iteration(Fc, Aj, Bj, dcol, y, y_prev, wt, ds, Uref, g, D, L, h, K, tol, rtol,
-                          LUf, piv, X, ld, Zint, W, pw, Ub, F, pf, ids, out):
-        """One iteration of `_newton` from f, f_x and f_p (Fc (M, n), Aj (M, n, n), Bj (M, n)) at the Gauss
-        points and the derivatives dcol (NTST, NCOL, n) there: residual, condensation, solution, y updated
-        in place. out[0] = the step, out[1] = log|det|, out[2] = sign of the condensed matrix, out[3] = the
-        previous iteration's step (negative before the first; updated). Returns a NEWTON_* code
-        (NEWTON_CONTINUE: not converged yet)."""
-        E = h.shape[0]
+    def _newton_residual(Fc, Bj, dcol, y, y_prev, wt, ds, Uref, g, K, cT, cp, rc, rhs):
+        """The residual of a Newton iteration from f and f_p (Fc (M, n), Bj (M, n)) at the Gauss points and
+        the derivatives dcol (NTST, NCOL, n) there: rhs (nU + 2) and the interval columns cT, cp, rc
+        (NTST, NCOL n) for `_condense_all`. Returns the max-norm of the collocation, periodicity and phase
+        rows (inf where a collocation row is nan)."""
+        E = dcol.shape[0]
         n = g.shape[1]
         nn = E * K + 1
         nU = nn * n
         U = y[:nU].reshape(nn, n)
         T = y[nU]
-        cT = np.empty((E, K * n))
-        cp = np.empty((E, K * n))
-        rc = np.empty((E, K * n))
-        rhs = np.empty(nU + 2)
-        dy = np.empty(nU + 2)
         rmax = 0.0
         for i in range(E):
             for k in range(K):
@@ -600,17 +593,16 @@ if AVAILABLE:
         for j in range(nU + 2):
             ra += wt[j] * (y[j] - y_prev[j])
         rhs[nc + n + 1] = ra - ds
-        logd, sgn = _condense_all(D, L, h, T, Aj.reshape(E, K, n, n), cT, cp, rc, g, wt, LUf, piv, X, ld,
-                                  Zint, W, pw, Ub, F, pf, ids)
-        out[1] = logd
-        out[2] = sgn
-        if sgn == 0.0:
-            return NEWTON_SINGULAR
-        Src = np.ascontiguousarray(X[:, :, n + 2])
-        _solve_all(LUf, piv, X, Zint, W, pw, Ub, F, pf, rhs, Src, True, dy)
+        return rmax
+
+    @njit(cache=True, error_model="numpy")
+    def _newton_update(y, dy, tol, rtol, rmax, out):
+        """y -= dy (nU + 2) and the convergence tests of a Newton iteration (residual max-norm rmax):
+        out[0] = the step, out[3] = the previous iteration's step (negative before the first; updated).
+        Returns a NEWTON_* code (NEWTON_CONTINUE: not converged yet)."""
         step = 0.0
         ymax = 0.0
-        for j in range(nU + 2):
+        for j in range(dy.shape[0]):
             d = dy[j]
             if not np.isfinite(d):
                 out[0] = np.inf
@@ -633,19 +625,43 @@ if AVAILABLE:
         return NEWTON_CONTINUE
 
     @njit(cache=True, error_model="numpy")
-    def _chord_iteration(Fc, dcol, y, y_prev, wt, ds, Uref, g, K, LUf, piv, X, Zint, W, pw, Ub, F, pf, out):
-        """One chord iteration: the residual from f (Fc (M, n)) and the derivatives dcol (NTST, NCOL, n) at
-        the Gauss points, solved with the factors of an earlier linearisation (`_condense_all`'s, of a
-        nearby orbit), y updated in place. out[0] = the step (inf where it is not finite: y then
-        unchanged)."""
+    def _newton_iteration(Fc, Aj, Bj, dcol, y, y_prev, wt, ds, Uref, g, D, L, h, K, tol, rtol,
+                          LUf, piv, X, ld, Zint, W, pw, Ub, F, pf, ids, out):
+        """One iteration of `_newton` from f, f_x and f_p (Fc (M, n), Aj (M, n, n), Bj (M, n)) at the Gauss
+        points and the derivatives dcol (NTST, NCOL, n) there: residual, condensation, solution, y updated
+        in place. out[0] = the step, out[1] = log|det|, out[2] = sign of the condensed matrix, out[3] = the
+        previous iteration's step (negative before the first; updated). Returns a NEWTON_* code
+        (NEWTON_CONTINUE: not converged yet). `newton_iteration` makes the same calls from Python."""
+        E = h.shape[0]
+        n = g.shape[1]
+        nU = (E * K + 1) * n
+        T = y[nU]
+        cT = np.empty((E, K * n))
+        cp = np.empty((E, K * n))
+        rc = np.empty((E, K * n))
+        rhs = np.empty(nU + 2)
+        dy = np.empty(nU + 2)
+        rmax = _newton_residual(Fc, Bj, dcol, y, y_prev, wt, ds, Uref, g, K, cT, cp, rc, rhs)
+        logd, sgn = _condense_all(D, L, h, T, Aj.reshape(E, K, n, n), cT, cp, rc, g, wt, LUf, piv, X, ld,
+                                  Zint, W, pw, Ub, F, pf, ids)
+        out[1] = logd
+        out[2] = sgn
+        if sgn == 0.0:
+            return NEWTON_SINGULAR
+        Src = np.ascontiguousarray(X[:, :, n + 2])
+        _solve_all(LUf, piv, X, Zint, W, pw, Ub, F, pf, rhs, Src, True, dy)
+        return _newton_update(y, dy, tol, rtol, rmax, out)
+
+    @njit(cache=True, error_model="numpy")
+    def _chord_residual(Fc, dcol, y, y_prev, wt, ds, Uref, g, K, rhs):
+        """The residual rhs (nU + 2) of a chord iteration from f (Fc (M, n)) and the derivatives dcol
+        (NTST, NCOL, n) at the Gauss points."""
         E = dcol.shape[0]
         n = g.shape[1]
         nn = E * K + 1
         nU = nn * n
         U = y[:nU].reshape(nn, n)
         T = y[nU]
-        rhs = np.empty(nU + 2)
-        dy = np.empty(nU + 2)
         for i in range(E):
             for k in range(K):
                 for c in range(n):
@@ -662,16 +678,18 @@ if AVAILABLE:
         for j in range(nU + 2):
             ra += wt[j] * (y[j] - y_prev[j])
         rhs[nc + n + 1] = ra - ds
-        Src = np.empty((E, K * n))
-        _solve_all(LUf, piv, X, Zint, W, pw, Ub, F, pf, rhs, Src, False, dy)
+
+    @njit(cache=True, error_model="numpy")
+    def _chord_update(y, dy, out):
+        """y -= dy and out[0] = the step (inf where it is not finite: y then unchanged)."""
         step = 0.0
-        for j in range(nU + 2):
+        for j in range(dy.shape[0]):
             if not np.isfinite(dy[j]):
                 out[0] = np.inf
                 return
             if abs(dy[j]) > step:
                 step = abs(dy[j])
-        for j in range(nU + 2):
+        for j in range(dy.shape[0]):
             y[j] -= dy[j]
         out[0] = step
 
@@ -705,3 +723,45 @@ if AVAILABLE:
             if code != NEWTON_CONTINUE:
                 return code, it
         return NEWTON_MAX_ITER, max_iter
+
+
+# The iterations called from Python (the F-4's f and Jacobians are Python calls) are these calls of the
+# compiled parts, not one compiled kernel each: a kernel that calls others is optimised again with their
+# code inlined, so that `_newton_iteration` alone would take about as long to compile as its parts together.
+
+def newton_iteration(Fc, Aj, Bj, dcol, y, y_prev, wt, ds, Uref, g, D, L, h, K, tol, rtol,
+                     LUf, piv, X, ld, Zint, W, pw, Ub, F, pf, ids, out) -> int:
+    """`_newton_iteration` (same arguments, same arithmetic) as calls of its compiled parts."""
+    E, n = h.shape[0], g.shape[1]
+    nU = (E * K + 1) * n
+    T = y[nU]
+    cT = np.empty((E, K * n))
+    cp = np.empty((E, K * n))
+    rc = np.empty((E, K * n))
+    rhs = np.empty(nU + 2)
+    dy = np.empty(nU + 2)
+    rmax = _newton_residual(Fc, Bj, dcol, y, y_prev, wt, ds, Uref, g, K, cT, cp, rc, rhs)
+    logd, sgn = _condense_all(D, L, h, T, Aj.reshape(E, K, n, n), cT, cp, rc, g, wt, LUf, piv, X, ld,
+                              Zint, W, pw, Ub, F, pf, ids)
+    out[1] = logd
+    out[2] = sgn
+    if sgn == 0.0:
+        return NEWTON_SINGULAR
+    Src = np.ascontiguousarray(X[:, :, n + 2])
+    _solve_all(LUf, piv, X, Zint, W, pw, Ub, F, pf, rhs, Src, True, dy)
+    return _newton_update(y, dy, tol, rtol, rmax, out)
+
+
+def chord_iteration(Fc, dcol, y, y_prev, wt, ds, Uref, g, K, LUf, piv, X, Zint, W, pw, Ub, F, pf, out) -> None:
+    """One chord iteration: the residual from f (Fc (M, n)) and the derivatives dcol (NTST, NCOL, n) at
+    the Gauss points, solved with the factors of an earlier linearisation (`_condense_all`'s, of a
+    nearby orbit), y updated in place. out[0] = the step (inf where it is not finite: y then
+    unchanged)."""
+    E, n = dcol.shape[0], g.shape[1]
+    nU = (E * K + 1) * n
+    rhs = np.empty(nU + 2)
+    dy = np.empty(nU + 2)
+    _chord_residual(Fc, dcol, y, y_prev, wt, ds, Uref, g, K, rhs)
+    Src = np.empty((E, K * n))
+    _solve_all(LUf, piv, X, Zint, W, pw, Ub, F, pf, rhs, Src, False, dy)
+    _chord_update(y, dy, out)
