@@ -234,3 +234,37 @@ def test_default_workers_are_the_usable_cpus_whatever_the_load(monkeypatch):
     monkeypatch.setattr(drv.os, "sched_getaffinity", lambda pid: {0}, raising=False)
     assert drv._workers(None) == 1
     assert drv._workers(3) == 3 and drv._workers(1) == 1 and drv._workers(0) == 1
+
+
+def test_cold_cache_compiles_the_kernel_groups_beside_the_first_module(chain, monkeypatch, tmp_path, capsys):
+    """With the cache empty, a kernel group the chosen modules use compiles in a worker of its own while
+    the first module runs alone; the module that uses it starts only after it."""
+    mark = tmp_path / "compiled"
+
+    def group():
+        time.sleep(0.5)
+        mark.write_text("yes")
+
+    def user(results_dir):
+        ok = mark.exists()
+        return [ReportRow("U", "uses the group", "yes", "yes" if ok else "no", "", ok)]
+
+    _fake(monkeypatch, "fig5_u", user)
+    monkeypatch.setattr(drv, "discover", lambda: chain + ["fig5_u"])
+    monkeypatch.setattr(drv, "KERNELS", {"fig5_u": ("g",)})
+    monkeypatch.setattr(drv.compile_pass, "GROUPS", {"g": group})
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "empty-cache"))
+    (tmp_path / "empty-cache").mkdir()
+    assert drv.main(["--results", str(tmp_path / "r"), "--jobs", "3"]) == 0
+    lines = [ln.strip() for ln in capsys.readouterr().err.splitlines() if ln.strip().startswith(("==", "[", "kernels"))]
+    assert lines[0] == "== kernels g (compiling)" and lines[1].startswith("== fig1_w")   # together, first
+    assert lines[2].startswith("[1/5] fig1_w")              # no other module started before the first ended
+    started = next(i for i, ln in enumerate(lines) if ln.startswith("== fig5_u"))
+    assert started > next(i for i, ln in enumerate(lines) if ln.startswith("kernels g: "))
+    assert "| U | uses the group | yes | yes |  | pass |" in (tmp_path / "r" / "REPORT.md").read_text()
+    # with the cache filled there is no compile pass: the module runs without the group's work
+    (tmp_path / "empty-cache" / "x.nbi").write_bytes(b"")
+    mark.unlink()
+    assert drv.main(["--results", str(tmp_path / "r"), "--jobs", "3"]) == 0
+    assert "kernels g" not in capsys.readouterr().err
+    assert "| U | uses the group | yes | no |  | **FAIL** |" in (tmp_path / "r" / "REPORT.md").read_text()
