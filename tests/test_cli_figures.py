@@ -238,7 +238,7 @@ def test_default_workers_are_the_usable_cpus_whatever_the_load(monkeypatch):
 
 def test_cold_cache_compiles_the_kernel_groups_beside_the_first_module(chain, monkeypatch, tmp_path, capsys):
     """With the cache empty, a kernel group the chosen modules use compiles in a worker of its own while
-    the first module runs alone; the module that uses it starts only after it."""
+    the first module runs alone (one of AFTER_FIRST after it); the module that uses it starts only after it."""
     mark = tmp_path / "compiled"
 
     def group():
@@ -251,14 +251,17 @@ def test_cold_cache_compiles_the_kernel_groups_beside_the_first_module(chain, mo
 
     _fake(monkeypatch, "fig5_u", user)
     monkeypatch.setattr(drv, "discover", lambda: chain + ["fig5_u"])
-    monkeypatch.setattr(drv, "KERNELS", {"fig5_u": ("g",)})
-    monkeypatch.setattr(drv.compile_pass, "GROUPS", {"g": group})
+    monkeypatch.setattr(drv, "KERNELS", {"fig5_u": ("g",), "fig4_o": ("h",)})
+    monkeypatch.setattr(drv, "AFTER_FIRST", frozenset({"h"}))
+    monkeypatch.setattr(drv.compile_pass, "GROUPS", {"g": group, "h": lambda: None})
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "empty-cache"))
     (tmp_path / "empty-cache").mkdir()
     assert drv.main(["--results", str(tmp_path / "r"), "--jobs", "3"]) == 0
     lines = [ln.strip() for ln in capsys.readouterr().err.splitlines() if ln.strip().startswith(("==", "[", "kernels"))]
     assert lines[0] == "== kernels g (compiling)" and lines[1].startswith("== fig1_w")   # together, first
     assert lines[2].startswith("[1/5] fig1_w")              # no other module started before the first ended
+    assert lines.index("== kernels h (compiling)") > 2                     # a group of AFTER_FIRST: after it
+    assert next(i for i, ln in enumerate(lines) if ln.startswith("== fig4_o")) > lines.index("kernels h: 0.0 s")
     started = next(i for i, ln in enumerate(lines) if ln.startswith("== fig5_u"))
     assert started > next(i for i, ln in enumerate(lines) if ln.startswith("kernels g: "))
     assert "| U | uses the group | yes | yes |  | pass |" in (tmp_path / "r" / "REPORT.md").read_text()
@@ -266,5 +269,5 @@ def test_cold_cache_compiles_the_kernel_groups_beside_the_first_module(chain, mo
     (tmp_path / "empty-cache" / "x.nbi").write_bytes(b"")
     mark.unlink()
     assert drv.main(["--results", str(tmp_path / "r"), "--jobs", "3"]) == 0
-    assert "kernels g" not in capsys.readouterr().err
+    assert "== kernels" not in capsys.readouterr().err
     assert "| U | uses the group | yes | no |  | **FAIL** |" in (tmp_path / "r" / "REPORT.md").read_text()

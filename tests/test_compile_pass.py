@@ -100,3 +100,20 @@ def test_locked_cache_keeps_every_entry_of_processes_writing_at_once(tmp_path):
     wrong = [k for ks in keys for k in ks if f.load(k) != f"data of {k}"]
     assert not wrong, f"{len(wrong)} of 160 entries lost or wrong"
     assert os.path.exists(os.path.join(cache, drv.LOCK_NAME))
+
+
+_SIMULATE_GROUP = r"""
+import json
+from f4bif.model import fast
+from f4bif.runs.compile_pass import compile_group
+compile_group("simulate")
+print(json.dumps({k: len(getattr(fast, k).overloads) for k in ("closed_loop_rhs", "dopri5_batch")}))
+"""
+
+
+def test_simulate_group_compiles_the_closed_loop_and_the_batch_kernel():
+    env = dict(os.environ, OMP_NUM_THREADS="1", MPLBACKEND="Agg")
+    proc = subprocess.run([sys.executable, "-c", _SIMULATE_GROUP], capture_output=True, text=True, env=env,
+                          timeout=900)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert json.loads(proc.stdout.strip().splitlines()[-1]) == {"closed_loop_rhs": 1, "dopri5_batch": 1}

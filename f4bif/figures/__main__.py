@@ -8,8 +8,8 @@ the same as that of a serial run (`--jobs 1`) except for the run times.
 
 With numba's on-disk cache empty (a first run, or the cache cleared), a parallel run compiles the kernel
 groups of `f4bif.runs.compile_pass` that the chosen modules use (`KERNELS`) in workers of their own while
-the first module runs alone (it compiles the model's kernels, which every other module uses), and a
-module waits for the groups it uses; so the kernels are compiled once each, on all workers at the same
+the first module runs alone (it compiles the model's kernels, which every other module uses; a group
+that evaluates the model, `AFTER_FIRST`, starts after it), and a module waits for the groups it uses; so the kernels are compiled once each, on all workers at the same
 time. Processes of the run that write numba's cache take a lock on its folder first (`lock_numba_cache`).
 """
 
@@ -55,8 +55,13 @@ NEEDS: dict[str, tuple[str, ...]] = {
 # group chosen modules use first, in a worker of its own, and the modules wait for it.
 KERNELS: dict[str, tuple[str, ...]] = {
     "fig2_wing_rock": ("periodic",),
+    "fig9_time_history": ("simulate",),
+    "fig11_basins": ("simulate",),
     "fig12_cycles2": ("periodic",),
 }
+# The groups that evaluate the model itself on the way (and so load its kernels): they start once the
+# first module, which compiles those kernels, has finished.
+AFTER_FIRST: frozenset[str] = frozenset({"simulate"})
 GROUP = "kernels:"           # the prefix of a kernel group's task name in a parallel run
 DEFAULT_SECONDS = 5.0        # the expected run time of a module that has no earlier run in the results folder
 
@@ -255,8 +260,8 @@ def run_parallel(chosen: list[str], results: pathlib.Path, jobs: int) -> list[st
 
     With numba's cache empty the first module runs alone: it compiles (and caches) the kernels that
     every module uses, which the workers would otherwise each compile at the same time; beside it the
-    other workers compile the kernel groups the chosen modules use (`KERNELS`), each module waiting for
-    its groups."""
+    other workers compile the kernel groups the chosen modules use (`KERNELS`; those of AFTER_FIRST once
+    it has finished), each module waiting for its groups."""
     wait = needs(chosen)
     prio = priorities(chosen, {n: expected_seconds(results, n) for n in chosen})
     order = {n: i for i, n in enumerate(chosen)}
@@ -290,9 +295,13 @@ def run_parallel(chosen: list[str], results: pathlib.Path, jobs: int) -> list[st
                   file=sys.stderr, flush=True)
 
     def startable(name: str) -> bool:
-        """With the cache empty, a module starts only when no other module runs or one has finished."""
-        return not cold or name not in modules or bool(done & modules) or not any(
-            r in modules for r in running.values())
+        """With the cache empty, a module starts only when no other module runs or one has finished, and a
+        group of AFTER_FIRST only when a module has finished."""
+        if not cold or done & modules:
+            return True
+        if name not in modules:
+            return name[len(GROUP):] not in AFTER_FIRST
+        return not any(r in modules for r in running.values())
 
     try:
         while pending or running:

@@ -8,6 +8,10 @@ code, and returns the seconds it took. Its kernels are then in the cache for eve
                condensation, Floquet multipliers, mesh adaptation): a few orbits of the Hopf normal form
                x' = mu x - y - x r^2, y' = x + mu y - y r^2 from its Hopf point mu = 0, so that no kernel
                of an aircraft model is compiled with them.
+    simulate   the F-4's compiled closed loop (`f4bif.simulate.compiled`) and the batch integrator's
+               DOPRI5 kernel over it: a twentieth of a second of flight from a wings-level state, alone
+               (`simulate`) and as a batch of two (`simulate_batch`); neither trims nor evaluates the model
+               outside the closed loop, so that the model's own kernels are not compiled with them.
 """
 
 from __future__ import annotations
@@ -18,7 +22,11 @@ from typing import Callable
 import numpy as np
 
 from f4bif.continuation.system import ODESystem
+from f4bif.model import Aircraft
 from f4bif.periodic import HopfStart, PeriodicOptions, continue_periodic
+from f4bif.simulate.integrate import control_names, simulate
+from f4bif.simulate.integrate_batch import BatchOptions, simulate_batch
+from f4bif.units import DEG
 
 
 def _hopf_normal_form() -> ODESystem:
@@ -40,7 +48,18 @@ def compile_periodic() -> None:
                       opts)
 
 
-GROUPS: dict[str, Callable[[], None]] = {"periodic": compile_periodic}
+def compile_simulate() -> None:
+    """A twentieth of a second of the F-4 (order 8, constant controls) from wings-level flight at alpha
+    15 deg, alone and as a batch of two (DOPRI5)."""
+    ac = Aircraft.from_config(order=8)
+    level = {"delta_stab": -5 * DEG, "thrust": 60e3}
+    controls = np.array([level.get(name, 0.0) for name in control_names(ac)])
+    x0 = ac.default_state(alpha=15 * DEG)
+    simulate(ac, x0, controls, (0.0, 0.05))
+    simulate_batch(ac, np.stack([x0, x0]), controls, (0.0, 0.05), options=BatchOptions(method="dopri5"))
+
+
+GROUPS: dict[str, Callable[[], None]] = {"periodic": compile_periodic, "simulate": compile_simulate}
 
 
 def compile_group(name: str) -> float:
