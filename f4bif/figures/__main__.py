@@ -228,8 +228,12 @@ def lock_numba_cache() -> bool:
             folder = getattr(self, "_cache_path", None)
             if not isinstance(folder, str) or not (make or os.path.isdir(folder)):
                 return fn(self, *args, **kwargs)
-            os.makedirs(folder, exist_ok=True)
-            with open(os.path.join(folder, LOCK_NAME), "ab") as fh:
+            try:
+                os.makedirs(folder, exist_ok=True)
+                fh = open(os.path.join(folder, LOCK_NAME), "ab")
+            except OSError:                             # a folder numba may read but not write: no lock
+                return fn(self, *args, **kwargs)
+            with fh:
                 fcntl.flock(fh.fileno(), mode)          # released when the file is closed
                 return fn(self, *args, **kwargs)
         wrapper.f4bif_locked = True
