@@ -10,8 +10,9 @@ code, and returns the seconds it took. Its kernels are then in the cache for eve
                of an aircraft model is compiled with them.
     simulate   the F-4's compiled closed loop (`f4bif.simulate.compiled`) and the batch integrator's
                DOPRI5 kernel over it: a twentieth of a second of flight from a wings-level state, alone
-               (`simulate`) and as a batch of two (`simulate_batch`); neither trims nor evaluates the model
-               outside the closed loop, so that the model's own kernels are not compiled with them.
+               (`simulate`) and as a batch of two (`simulate_batch`). These runs evaluate the model's own
+               kernels (point and batch f, Jacobian) too, so they compile or load those as well: the
+               figure driver starts this group once its first module, which compiles them, has finished.
 """
 
 from __future__ import annotations
