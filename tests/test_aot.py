@@ -155,3 +155,17 @@ def test_info_says_where_the_kernels_come_from(monkeypatch):
     monkeypatch.setenv("F4BIF_AOT", "0")
     monkeypatch.setattr(aot, "_STATE", {})
     assert kernels_line() == "equilibrium kernels: numba, compiled on first use (F4BIF_AOT=0)"
+
+
+def test_compiled_model_pickles_without_its_kernels():
+    """A model sent to another process (Dask basins) takes no compiled function with it."""
+    import pickle
+    ac = Aircraft.from_config(order=8)
+    cm = ac.compiled()
+    *_, step = cm.point_functions(ac.controls({}), 0, np.ones(5))
+    cm2 = pickle.loads(pickle.dumps(cm))
+    x, u = ac.default_state(alpha=10 * DEG), ac.controls({})
+    assert cm2._k is compiled_model.kernels() and np.array_equal(cm2.f(x, u), cm.f(x, u))
+    pickle.loads(pickle.dumps(ac))
+    import cloudpickle
+    cloudpickle.loads(cloudpickle.dumps(step))         # a closure over the kernels

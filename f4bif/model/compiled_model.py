@@ -112,6 +112,10 @@ class _Kernels:
         for name in KERNEL_NAMES[1:]:
             setattr(self, name, getattr(mod, name))
 
+    def __reduce__(self):
+        # compiled functions do not pickle: another process (a Dask worker) finds its own kernels
+        return kernels, ()
+
 
 def kernels():
     """The kernels `CompiledModel` calls: the ahead-of-time module's when it is built and current (and
@@ -256,6 +260,15 @@ class CompiledModel:
         self._k = kernels()
 
     # ----------------------------------------------------------------- input handling
+    def __getstate__(self):
+        state = dict(self.__dict__)
+        state.pop("_k", None)                # the kernels: found again where the model is unpickled
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._k = kernels()
+
     def _rows(self, x, u, real: bool = False):
         """(shape, X (k, n), U (k, N_U)) C-contiguous float64 or complex128, broadcast over the leading
         dimensions; None when the input is not for the kernels (wrong sizes or dtypes): the numpy path
