@@ -922,7 +922,7 @@ if AVAILABLE:
         second = 1.0 if (t >= a + b) and (t < a + 2 * b) else 0.0
         return d + c * (first - second)
 
-    @njit(cache=True, inline="always")
+    @njit(cache=True)
     def _schedule_value(xi, uk, ci, cf, j):
         """`Schedule.control_value(xi, uk)` of schedule j (beyond='hold')."""
         hb = ci[C_ISCHED] + 6 * j
@@ -954,14 +954,23 @@ if AVAILABLE:
             return uk + w * (s - uk)
         return s
 
-    # `_inside` inlined (numba IR) into the closed loop
-    _inside_inline = njit(inline="always")(_inside.py_func)
-
-    @njit(cache=True, inline="always")
-    def _controls(t, y, xc, eng, ci, cf, u, ucmd):
-        """The applied controls u and the commands ucmd at time t, (clamped) states xc, actuator states
-        y[n:] and engagement flags eng."""
+    @njit(cache=True)
+    def closed_loop_rhs(t, y, eng, ci, cf, iv, fv, out, u, ucmd, xc, work):
+        """out = (f(x, u), actuator rates) at time t (already inside its segment) for y = (x, actuator
+        states) and engagement flags eng; u, ucmd (m,), xc (n,), work (N_WORK,) scratch. Returns
+        RHS_OK, RHS_CLAMPED or RHS_GENERAL (nothing done)."""
         n, m = ci[C_N], ci[C_M]
+        code = RHS_OK
+        fcl = ci[C_FCLAMP]
+        for k in range(n):
+            v = y[k]
+            c = _clip(v, cf[fcl + k], cf[fcl + n + k])
+            if c != v:
+                code = RHS_CLAMPED
+            xc[k] = c
+        if code == RHS_CLAMPED:              # `integrate._SingleRun.rhs`: x = clip(x) + (x - x)
+            for k in range(n):
+                xc[k] = xc[k] + 0.0
         # programs (`ControlPrograms.__call__`)
         fu = ci[C_FU0]
         for k in range(m):
@@ -990,7 +999,7 @@ if AVAILABLE:
                 ucmd[k] = ucmd[k] + cf[f0] * (xc[ci[h + 1]] - cf[f0 + 1])
             else:
                 ucmd[k] = ucmd[k] + 0.0
-        # limits (`ControlSystem.applied`)
+        # limits (`ControlSystem.applied`) and the actuator rates (`ControlSystem.actuator_rhs`)
         for k in range(m):
             u[k] = ucmd[k]
         for j in range(ci[C_NSTATIC]):
@@ -999,54 +1008,15 @@ if AVAILABLE:
             u[k] = _clip(u[k], cf[f0], cf[f0 + 1])
         for j in range(ci[C_NDYN]):
             u[ci[ci[C_IDYN] + j]] = y[n + j]
-
-    @njit(cache=True, inline="always")
-    def _fixed_controls(ci):
-        """True if the controls are the same at every time and state: constant programs only, no schedule,
-        feedback law or actuator with dynamics."""
-        if ci[C_NSCHED] != 0 or ci[C_NFB] != 0 or ci[C_NDYN] != 0:
-            return False
-        for p in range(ci[C_NPART]):
-            if ci[ci[C_IPART] + 4 * p] != K_CONSTANT:
-                return False
-        return True
-
-    @njit(cache=True, inline="always")
-    def _closed_loop(t, y, eng, ci, cf, iv, fv, out, u, ucmd, xc, work, fixed):
-        """`closed_loop_rhs`, inlined (numba IR) into the batch kernels: one function whose arrays need no
-        reference counting at each evaluation. `fixed`: u already holds the controls (`_fixed_controls`),
-        so they are not computed again."""
-        n = ci[C_N]
-        code = RHS_OK
-        fcl = ci[C_FCLAMP]
-        for k in range(n):
-            v = y[k]
-            c = _clip(v, cf[fcl + k], cf[fcl + n + k])
-            if c != v:
-                code = RHS_CLAMPED
-            xc[k] = c
-        if code == RHS_CLAMPED:              # `integrate._SingleRun.rhs`: x = clip(x) + (x - x)
-            for k in range(n):
-                xc[k] = xc[k] + 0.0
-        if not fixed:
-            _controls(t, y, xc, eng, ci, cf, u, ucmd)
-        if not _inside_inline(xc, u, iv, fv):
+        if not _inside(xc, u, iv, fv):
             return RHS_GENERAL
-        _point_inline(xc, u, out, work, iv, fv)      # it writes out[:n] only
-        # the actuator rates (`ControlSystem.actuator_rhs`)
+        _point_inline(xc, u, out[:n], work, iv, fv)
         for j in range(ci[C_NDYN]):
             k = ci[ci[C_IDYN] + j]
             f0 = ci[C_FDYN] + 4 * j
             c = _clip(ucmd[k], cf[f0], cf[f0 + 1])
             out[n + j] = _clip((c - y[n + j]) / cf[f0 + 2], -cf[f0 + 3], cf[f0 + 3])
         return code
-
-    @njit(cache=True)
-    def closed_loop_rhs(t, y, eng, ci, cf, iv, fv, out, u, ucmd, xc, work):
-        """out = (f(x, u), actuator rates) at time t (already inside its segment) for y = (x, actuator
-        states) and engagement flags eng; u, ucmd (m,), xc (n,), work (N_WORK,) scratch. Returns
-        RHS_OK, RHS_CLAMPED or RHS_GENERAL (nothing done)."""
-        return _closed_loop(t, y, eng, ci, cf, iv, fv, out, u, ucmd, xc, work, False)
 
 
 
@@ -1073,7 +1043,7 @@ if AVAILABLE:
             return v <= threshold
         return v < threshold
 
-    @njit(cache=True, inline="always")
+    @njit(cache=True)
     def _update_engaged(y, eng, ci, cf):
         """`ControlSystem.update_engaged` of one trajectory in place; True if a flag changed."""
         changed = False
@@ -1095,48 +1065,38 @@ if AVAILABLE:
 
 
     @njit(cache=True, inline="always")
-    def _eval_into(K, st, t, y, e, ci, cf, iv, fv, kk, u, ucmd, xc, work, fixed):
-        """K[st] = the closed loop at (t, y) (through the scratch row kk: no array view); its RHS_* code."""
-        code = _closed_loop(t, y, e, ci, cf, iv, fv, kk, u, ucmd, xc, work, fixed)
-        for k in range(K.shape[1]):
-            K[st, k] = kk[k]
-        return code
-
-    @njit(cache=True, inline="always")
-    def _stage(st, t, hh, c, A, y, K, ys, e, ci, cf, iv, fv, kk, u, ucmd, xc, work, fixed, seg_last, r, counts):
+    def _stage(st, t, hh, c, A, y, K, ys, e, ci, cf, iv, fv, u, ucmd, xc, work, seg_last, r, counts):
         """K[st] = f at stage st (y + hh sum_j A[st, j] K[j], zero entries skipped); False if it left the
         tables."""
         ny = y.shape[0]
-        for k in range(ny):              # the sums in ys, term by term in the order of j (the same numbers)
-            ys[k] = 0.0
-        for j in range(st):
-            if A[st, j] != 0.0:
-                w = hh * A[st, j]
-                for k in range(ny):
-                    ys[k] = ys[k] + w * K[j, k]
         for k in range(ny):
-            ys[k] = y[k] + ys[k]
-        code = _eval_into(K, st, _stage_time(t, c * hh, seg_last), ys, e, ci, cf, iv, fv, kk, u, ucmd, xc, work,
-                          fixed)
+            acc = 0.0
+            for j in range(st):
+                if A[st, j] != 0.0:
+                    acc = acc + hh * A[st, j] * K[j, k]
+            ys[k] = y[k] + acc
+        code = closed_loop_rhs(_stage_time(t, c * hh, seg_last), ys, e, ci, cf, iv, fv, K[st], u, ucmd, xc, work)
         counts[r, N_RHS] += 1
         counts[r, N_CLAMPED] += code == RHS_CLAMPED
         return code != RHS_GENERAL
 
-    # The integrator runs without numba's reference counting (`_nrt=False`; every function it calls with
-    # arrays is inlined into it): counting the references of the arrays handed from function to function
-    # at every evaluation of f cost a quarter of the run. Its scratch arrays are made by its callers.
-    @njit(cache=True, _nrt=False)
+    @njit(cache=True)
     def _rk_batch(high, Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
-                  ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi, beta,
-                  K, y, ys, ynew, kk, u, ucmd, xc, work, e):
-        """`dopri5_batch` (high False) or `dop853_batch` (high True; `beta` of its step-size control);
-        scratch K (7 or 13, ny), y, ys, ynew, kk (ny,), u, ucmd (m,), xc (n,), work (N_WORK,), e (flags,)."""
+                  ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi, beta):
+        """`dopri5_batch` (high False) or `dop853_batch` (high True; `beta` of its step-size control)."""
         N, ny = Y.shape
         n = stop_lo.shape[0]
+        m = ci[C_M]
+        K = np.empty((13 if high else 7, ny))
+        y = np.empty(ny)
+        ys = np.empty(ny)
+        ynew = np.empty(ny)
+        u = np.empty(m)
+        ucmd = np.empty(m)
+        xc = np.empty(n)
+        work = np.empty(N_WORK)
+        e = np.empty(eng.shape[1], np.bool_)
         M = sample_t.shape[0]
-        fixed = _fixed_controls(ci)
-        if fixed:                                    # the controls once: they depend on nothing
-            _controls(0.0, y, xc, e, ci, cf, u, ucmd)
         expo = 0.125 - 0.2 * beta
         for r in range(rows_lo, rows_hi):
             if not active[r]:                        # stopped at the start: its samples are X0
@@ -1164,8 +1124,8 @@ if AVAILABLE:
                     steps += 1
                     hh = min(h, seg_end - t)
                     if not k1_valid:
-                        code = _eval_into(K, 0, _stage_time(t, 0.0, seg_last), y, e, ci, cf, iv, fv, kk, u, ucmd, xc,
-                                          work, fixed)
+                        code = closed_loop_rhs(_stage_time(t, 0.0, seg_last), y, e, ci, cf, iv, fv, K[0], u, ucmd,
+                                               xc, work)
                         counts[r, N_RHS] += 1
                         if code == RHS_GENERAL:
                             return -1 - r
@@ -1173,8 +1133,8 @@ if AVAILABLE:
                         k1_valid = True
                     if high:
                         for s in range(1, 12):
-                            if not _stage(s, t, hh, D8_C[s], D8_A, y, K, ys, e, ci, cf, iv, fv, kk, u, ucmd, xc,
-                                          work, fixed, seg_last, r, counts):
+                            if not _stage(s, t, hh, D8_C[s], D8_A, y, K, ys, e, ci, cf, iv, fv, u, ucmd, xc, work,
+                                          seg_last, r, counts):
                                 return -1 - r
                         sq5 = 0.0
                         sq3 = 0.0
@@ -1206,8 +1166,8 @@ if AVAILABLE:
                         refused = False
                     else:
                         for s in range(1, 7):
-                            if not _stage(s, t, hh, DP_C[s], DP_A, y, K, ys, e, ci, cf, iv, fv, kk, u, ucmd, xc,
-                                          work, fixed, seg_last, r, counts):
+                            if not _stage(s, t, hh, DP_C[s], DP_A, y, K, ys, e, ci, cf, iv, fv, u, ucmd, xc, work,
+                                          seg_last, r, counts):
                                 return -1 - r
                         sq = 0.0
                         for k in range(ny):
@@ -1239,8 +1199,8 @@ if AVAILABLE:
                     fl = 6
                     if high:                         # f at the new state: the next step's first stage
                         fl = 12
-                        code = _eval_into(K, 12, _stage_time(t, hh, seg_last), ynew, e, ci, cf, iv, fv, kk, u, ucmd,
-                                          xc, work, fixed)
+                        code = closed_loop_rhs(_stage_time(t, hh, seg_last), ynew, e, ci, cf, iv, fv, K[12], u,
+                                               ucmd, xc, work)
                         counts[r, N_RHS] += 1
                         if code == RHS_GENERAL:
                             return -1 - r
@@ -1285,19 +1245,13 @@ if AVAILABLE:
         tables (-1 - row; the caller then raises through the Python chain). `samples` (M, N, n) on the times
         `sample_t` (empty: none), linear inside a step; status 1 and stop_var (state index) where a row left
         [stop_lo, stop_hi]; counts (N, 3)."""
-        ny, n, m = Y.shape[1], stop_lo.shape[0], ci[C_M]
         return _rk_batch(False, Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
-                         ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi, 0.0,
-                         np.empty((7, ny)), np.empty(ny), np.empty(ny), np.empty(ny), np.empty(ny), np.empty(m),
-                         np.empty(m), np.empty(n), np.empty(N_WORK), np.empty(eng.shape[1], np.bool_))
+                         ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi, 0.0)
 
     @njit(cache=True)
     def dop853_batch(Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
                      ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi):
         """`dopri5_batch` by Dormand-Prince 8(5,3) with DOP853's error norm and step-size control (beta
         D8_BETA); samples by the cubic Hermite interpolant of the states and f at both ends of a step."""
-        ny, n, m = Y.shape[1], stop_lo.shape[0], ci[C_M]
         return _rk_batch(True, Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
-                         ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi, D8_BETA,
-                         np.empty((13, ny)), np.empty(ny), np.empty(ny), np.empty(ny), np.empty(ny), np.empty(m),
-                         np.empty(m), np.empty(n), np.empty(N_WORK), np.empty(eng.shape[1], np.bool_))
+                         ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi, D8_BETA)
