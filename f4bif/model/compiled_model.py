@@ -366,7 +366,7 @@ class CompiledModel:
             y_out, t_out = np.empty(n + 1), np.empty(n + 1)
             J_out = np.empty((n, n + 1))
             code, it, res = K.corrector_step(y, t, J, ds, tol, max_iter, chord, curve.CHORD_RATE, cos_max, c, ub,
-                                           ifree, mf, iv, fv, la, y_out, t_out, J_out)
+                                             ifree, mf, iv, fv, la, y_out, t_out, J_out)
             return code, y_out, t_out, J_out, it, res
 
         inf = np.full(n + 1, np.inf)
@@ -379,8 +379,8 @@ class CompiledModel:
             lo, hi = (-inf, inf) if box is None else (np.ascontiguousarray(box[0], float),
                                                       np.ascontiguousarray(box[1], float))
             k = K.corrector_run(y, t, J, ds, ds_max, grow, easy_iter, k_max, tol, max_iter, chord, curve.CHORD_RATE,
-                              cos_max, c, ub, ifree, mf, iv, fv, la, lo, hi, pi, p_lo, p_hi, y_start, t_start,
-                              n_before, Y, T, JJ, NIT)
+                                cos_max, c, ub, ifree, mf, iv, fv, la, lo, hi, pi, p_lo, p_hi, y_start, t_start,
+                                n_before, Y, T, JJ, NIT)
             return k, Y, T, JJ, NIT
 
         def newton(x0, tol, max_iter, lo, hi, p):
