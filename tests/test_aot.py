@@ -169,3 +169,24 @@ def test_compiled_model_pickles_without_its_kernels():
     pickle.loads(pickle.dumps(ac))
     import cloudpickle
     cloudpickle.loads(cloudpickle.dumps(step))         # a closure over the kernels
+
+
+
+def test_bucket_location_is_the_binary_search():
+    """`fast._find` on every located grid of the F-4 (the 1-D alpha grids, then each 2-D table's two grids)
+    gives the interval numpy's search gives, at random points, at the breakpoints and just beside them."""
+    from f4bif.model.layout import I_N2, I_NG, I_OLOC, LOC_M, LOC_OFF, LOC_SIZE
+    cm = compiled_model.CompiledModel(Aircraft.from_config(order=8))
+    iv, fv = cm.iv, cm.fv
+    n_loc = int(iv[I_NG]) + 2 * int(iv[I_N2])
+    assert n_loc >= 3
+    rng = np.random.default_rng(5)
+    for k in range(n_loc):
+        loc = int(iv[I_OLOC]) + k * LOC_SIZE
+        off, m = int(iv[loc + LOC_OFF]), int(iv[loc + LOC_M])
+        a = fv[off:off + m]
+        vs = np.concatenate([rng.uniform(a[0], a[-1], 200), a, np.nextafter(a[1:], -np.inf),
+                             np.nextafter(a[:-1], np.inf)])
+        want = np.clip(np.searchsorted(a, vs, side="right") - 1, 0, m - 2)
+        got = np.array([fast._find(iv, fv, loc, float(v)) for v in vs])
+        assert np.array_equal(got, want), k

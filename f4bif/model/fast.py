@@ -119,23 +119,10 @@ if AVAILABLE:
     _IV_T, _FV_T = _arr(types.int64, 1, True), _arr(types.float64, 1, True)
     _DTYPES = (types.float64, types.complex128)
 
-    @njit(cache=True)
-    def _locate(a, off, m1, v):
-        """Largest i with a[off + i] <= v, limited to m1 - 2 (v known to be inside [a[off], a[off + m1 - 1]])."""
-        lo = 0
-        hi = m1 - 1
-        while hi - lo > 1:
-            mid = (lo + hi) >> 1
-            if a[off + mid] <= v:
-                lo = mid
-            else:
-                hi = mid
-        return lo
-
     @njit(cache=True, inline="always")
     def _find(iv, fv, loc, v):
-        """`_locate` on the grid of the locator record iv[loc:] (`LOC_*`): the same answer (the largest i
-        with a[i] <= v, limited to size - 2; 0 for NaN), from the bucket table's interval of v's bucket,
+        """The interval of v on the grid of the locator record iv[loc:] (`LOC_*`): the largest i
+        with a[i] <= v, limited to size - 2 (0 for NaN), as a binary search finds it, from the bucket table's interval of v's bucket,
         moved down while a[i] > v and up while a[i + 1] <= v (a step or none where the buckets are no
         wider than the grid's intervals: a uniform grid's bucket is its interval)."""
         off = iv[loc + LOC_OFF]
@@ -156,7 +143,7 @@ if AVAILABLE:
 
     @njit(cache=True, inline="always")
     def _locate_near(a, off, m1, v, hint, iv, loc):
-        """`_locate`, trying the interval `hint` first: the same answer (the grid increases strictly, so one
+        """`_find`, trying the interval `hint` first: the same answer (the grid increases strictly, so one
         interval holds v), without the search where the hint holds it (`_find` where it does not;
         iv[loc:] the grid's locator record)."""
         if 0 <= hint <= m1 - 2 and a[off + hint] <= v and (hint == m1 - 2 or v < a[off + hint + 1]):
