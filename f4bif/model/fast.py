@@ -16,7 +16,7 @@ which raises `OutOfTableRange` with the variable and the value exactly as that p
 
 Built on the same point evaluation: the corrector step of an equilibrium branch (`corrector_step`,
 `corrector_run`), the damped Newton of branch discovery (`damped_newton`), and the closed loop of a
-simulation with its batch integrator (`closed_loop_rhs`, `dopri5_batch`; packed by
+simulation with its batch integrator (`closed_loop_rhs`, `rk_batch`; packed by
 `f4bif.simulate.compiled`). They are all in this file so that numba's cache of them is renewed with it.
 
 The arrays they read are packed by `compiled_model.CompiledModel` (the layout: `layout.py`). The equilibrium
@@ -909,7 +909,7 @@ if AVAILABLE:
         second = 1.0 if (t >= a + b) and (t < a + 2 * b) else 0.0
         return d + c * (first - second)
 
-    @njit(cache=True)
+    @njit(cache=True, inline="always")
     def _schedule_value(xi, uk, ci, cf, j):
         """`Schedule.control_value(xi, uk)` of schedule j (beyond='hold')."""
         hb = ci[C_ISCHED] + 6 * j
@@ -941,23 +941,14 @@ if AVAILABLE:
             return uk + w * (s - uk)
         return s
 
-    @njit(cache=True)
-    def closed_loop_rhs(t, y, eng, ci, cf, iv, fv, out, u, ucmd, xc, work):
-        """out = (f(x, u), actuator rates) at time t (already inside its segment) for y = (x, actuator
-        states) and engagement flags eng; u, ucmd (m,), xc (n,), work (N_WORK,) scratch. Returns
-        RHS_OK, RHS_CLAMPED or RHS_GENERAL (nothing done)."""
+    # `_inside` inlined (numba IR) into the closed loop
+    _inside_inline = njit(inline="always")(_inside.py_func)
+
+    @njit(cache=True, inline="always")
+    def _controls(t, y, xc, eng, ci, cf, u, ucmd):
+        """The applied controls u and the commands ucmd at time t, (clamped) states xc, actuator states
+        y[n:] and engagement flags eng."""
         n, m = ci[C_N], ci[C_M]
-        code = RHS_OK
-        fcl = ci[C_FCLAMP]
-        for k in range(n):
-            v = y[k]
-            c = _clip(v, cf[fcl + k], cf[fcl + n + k])
-            if c != v:
-                code = RHS_CLAMPED
-            xc[k] = c
-        if code == RHS_CLAMPED:              # `integrate._SingleRun.rhs`: x = clip(x) + (x - x)
-            for k in range(n):
-                xc[k] = xc[k] + 0.0
         # programs (`ControlPrograms.__call__`)
         fu = ci[C_FU0]
         for k in range(m):
@@ -986,7 +977,7 @@ if AVAILABLE:
                 ucmd[k] = ucmd[k] + cf[f0] * (xc[ci[h + 1]] - cf[f0 + 1])
             else:
                 ucmd[k] = ucmd[k] + 0.0
-        # limits (`ControlSystem.applied`) and the actuator rates (`ControlSystem.actuator_rhs`)
+        # limits (`ControlSystem.applied`)
         for k in range(m):
             u[k] = ucmd[k]
         for j in range(ci[C_NSTATIC]):
@@ -995,15 +986,53 @@ if AVAILABLE:
             u[k] = _clip(u[k], cf[f0], cf[f0 + 1])
         for j in range(ci[C_NDYN]):
             u[ci[ci[C_IDYN] + j]] = y[n + j]
-        if not _inside(xc, u, iv, fv):
+
+    @njit(cache=True, inline="always")
+    def _fixed_controls(ci):
+        """True if the controls are the same at every time and state: constant programs only, no schedule,
+        feedback law or actuator with dynamics."""
+        if ci[C_NSCHED] != 0 or ci[C_NFB] != 0 or ci[C_NDYN] != 0:
+            return False
+        for p in range(ci[C_NPART]):
+            if ci[ci[C_IPART] + 4 * p] != K_CONSTANT:
+                return False
+        return True
+
+    @njit(cache=True, inline="always")
+    def _closed_loop(t, y, eng, ci, cf, iv, fv, out, u, ucmd, xc, work, fixed):
+        """The body of `closed_loop_rhs`, inlined (numba IR) into its callers. `fixed`: u already holds the
+        controls (`_fixed_controls`), which are then not computed again."""
+        n = ci[C_N]
+        code = RHS_OK
+        fcl = ci[C_FCLAMP]
+        for k in range(n):
+            v = y[k]
+            c = _clip(v, cf[fcl + k], cf[fcl + n + k])
+            if c != v:
+                code = RHS_CLAMPED
+            xc[k] = c
+        if code == RHS_CLAMPED:              # `integrate._SingleRun.rhs`: x = clip(x) + (x - x)
+            for k in range(n):
+                xc[k] = xc[k] + 0.0
+        if not fixed:
+            _controls(t, y, xc, eng, ci, cf, u, ucmd)
+        if not _inside_inline(xc, u, iv, fv):
             return RHS_GENERAL
-        _point_inline(xc, u, out[:n], work, iv, fv)
+        _point_inline(xc, u, out, work, iv, fv)      # it writes out[:n] only
+        # the actuator rates (`ControlSystem.actuator_rhs`)
         for j in range(ci[C_NDYN]):
             k = ci[ci[C_IDYN] + j]
             f0 = ci[C_FDYN] + 4 * j
             c = _clip(ucmd[k], cf[f0], cf[f0 + 1])
             out[n + j] = _clip((c - y[n + j]) / cf[f0 + 2], -cf[f0 + 3], cf[f0 + 3])
         return code
+
+    @njit(cache=True)
+    def closed_loop_rhs(t, y, eng, ci, cf, iv, fv, out, u, ucmd, xc, work):
+        """out = (f(x, u), actuator rates) at time t (already inside its segment) for y = (x, actuator
+        states) and engagement flags eng; u, ucmd (m,), xc (n,), work (N_WORK,) scratch. Returns
+        RHS_OK, RHS_CLAMPED or RHS_GENERAL (nothing done)."""
+        return _closed_loop(t, y, eng, ci, cf, iv, fv, out, u, ucmd, xc, work, False)
 
 
 
@@ -1030,7 +1059,7 @@ if AVAILABLE:
             return v <= threshold
         return v < threshold
 
-    @njit(cache=True)
+    @njit(cache=True, inline="always")
     def _update_engaged(y, eng, ci, cf):
         """`ControlSystem.update_engaged` of one trajectory in place; True if a flag changed."""
         changed = False
@@ -1050,40 +1079,27 @@ if AVAILABLE:
         """`integrate_batch._tclip`: seg_last is the last float before the segment end."""
         return min(t + dt, seg_last)
 
-
-    @njit(cache=True, inline="always")
-    def _stage(st, t, hh, c, A, y, K, ys, e, ci, cf, iv, fv, u, ucmd, xc, work, seg_last, r, counts):
-        """K[st] = f at stage st (y + hh sum_j A[st, j] K[j], zero entries skipped); False if it left the
-        tables."""
-        ny = y.shape[0]
-        for k in range(ny):
-            acc = 0.0
-            for j in range(st):
-                if A[st, j] != 0.0:
-                    acc = acc + hh * A[st, j] * K[j, k]
-            ys[k] = y[k] + acc
-        code = closed_loop_rhs(_stage_time(t, c * hh, seg_last), ys, e, ci, cf, iv, fv, K[st], u, ucmd, xc, work)
-        counts[r, N_RHS] += 1
-        counts[r, N_CLAMPED] += code == RHS_CLAMPED
-        return code != RHS_GENERAL
-
-    @njit(cache=True)
+    # The integrator runs without numba's reference counting (`_nrt=False`), which otherwise counts the
+    # references of every array handed from function to function at each evaluation of f: every function it
+    # calls with arrays is inlined into it, and its scratch arrays are made by its callers. The closed loop
+    # (the whole model) is inlined at one place only: every evaluation of a step (its first stage unless
+    # carried over, the stages, then dop853's f at the new state) goes through that place, so that the model
+    # is compiled once into it, and one compiled function serves both pairs. The stage sums run over the
+    # stages outside and the states inside (each state's sum term by term in the order of the stages, as
+    # before). Both changes together took 60 s F-4 flights from about 600 to about 1000 trajectories/s.
+    @njit(cache=True, _nrt=False)
     def _rk_batch(high, Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
-                  ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi, beta):
-        """`dopri5_batch` (high False) or `dop853_batch` (high True; `beta` of its step-size control)."""
+                  ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi, beta,
+                  K, y, ys, ynew, kk, u, ucmd, xc, work, e):
+        """`rk_batch` by dopri5 (high False) or dop853 (high True; `beta` of its step-size control);
+        scratch K (7 or 13, ny), y, ys, ynew, kk (ny,), u, ucmd (m,), xc (n,), work (N_WORK,), e (flags,)."""
         N, ny = Y.shape
         n = stop_lo.shape[0]
-        m = ci[C_M]
-        K = np.empty((13 if high else 7, ny))
-        y = np.empty(ny)
-        ys = np.empty(ny)
-        ynew = np.empty(ny)
-        u = np.empty(m)
-        ucmd = np.empty(m)
-        xc = np.empty(n)
-        work = np.empty(N_WORK)
-        e = np.empty(eng.shape[1], np.bool_)
         M = sample_t.shape[0]
+        n_stages = 12 if high else 7
+        fixed = _fixed_controls(ci)
+        if fixed:                                    # the controls once: they depend on nothing
+            _controls(0.0, y, xc, e, ci, cf, u, ucmd)
         expo = 0.125 - 0.2 * beta
         for r in range(rows_lo, rows_hi):
             if not active[r]:                        # stopped at the start: its samples are X0
@@ -1110,88 +1126,108 @@ if AVAILABLE:
                 while t < seg_end - 1e-12 and steps < max_steps:
                     steps += 1
                     hh = min(h, seg_end - t)
-                    if not k1_valid:
-                        code = closed_loop_rhs(_stage_time(t, 0.0, seg_last), y, e, ci, cf, iv, fv, K[0], u, ucmd,
-                                               xc, work)
+                    # the evaluations of this step: s = 0 (unless carried over), the stages up to
+                    # n_stages - 1, the error estimate, then (dop853, accepted inside the range) s = 12
+                    s = 1 if k1_valid else 0
+                    outcome = 0                      # 1 refused, 2 left the range, 3 accepted
+                    accepted = False
+                    while outcome == 0:
+                        if s == 0:
+                            for k in range(ny):
+                                ys[k] = y[k]
+                            ts = _stage_time(t, 0.0, seg_last)
+                        elif s == 12:
+                            for k in range(ny):
+                                ys[k] = ynew[k]
+                            ts = _stage_time(t, hh, seg_last)
+                        else:                        # y + hh sum_j A[s, j] K[j], zero entries skipped,
+                            for k in range(ny):      # term by term in the order of j
+                                ys[k] = 0.0
+                            for j in range(s):
+                                a = D8_A[s, j] if high else DP_A[s, j]
+                                if a != 0.0:
+                                    w = hh * a
+                                    for k in range(ny):
+                                        ys[k] = ys[k] + w * K[j, k]
+                            for k in range(ny):
+                                ys[k] = y[k] + ys[k]
+                            ts = _stage_time(t, (D8_C[s] if high else DP_C[s]) * hh, seg_last)
+                        code = _closed_loop(ts, ys, e, ci, cf, iv, fv, kk, u, ucmd, xc, work, fixed)
                         counts[r, N_RHS] += 1
                         if code == RHS_GENERAL:
                             return -1 - r
                         counts[r, N_CLAMPED] += code == RHS_CLAMPED
+                        for k in range(ny):
+                            K[s, k] = kk[k]
                         k1_valid = True
-                    if high:
-                        for s in range(1, 12):
-                            if not _stage(s, t, hh, D8_C[s], D8_A, y, K, ys, e, ci, cf, iv, fv, u, ucmd, xc, work,
-                                          seg_last, r, counts):
-                                return -1 - r
-                        sq5 = 0.0
-                        sq3 = 0.0
-                        for k in range(ny):
-                            acc = 0.0
-                            er5 = 0.0
-                            er3 = 0.0
-                            for s in range(12):
-                                acc = acc + D8_B[s] * K[s, k]
-                                er5 = er5 + D8_E5[s] * K[s, k]
-                                er3 = er3 + D8_E3[s] * K[s, k]
-                            ynew[k] = y[k] + hh * acc
-                            sc = atol + rtol * max(abs(y[k]), abs(ynew[k]))
-                            sq5 += (hh * er5 / sc) ** 2
-                            sq3 += (hh * er3 / sc) ** 2
-                        den = sq5 + 0.01 * sq3
-                        en = sq5 / math.sqrt(den * ny) if den > 0 else 0.0
-                        f11 = en ** expo
-                        if not en <= 1.0:
-                            h = min(hh / min(1.0 / D8_SHRINK, f11 / D8_SAFE), h_max)
-                            refused = True
-                            continue                 # refused: the same first stage, a smaller step
-                        fac = max(1.0 / D8_GROW, min(1.0 / D8_SHRINK, f11 / err_old ** beta / D8_SAFE))
-                        h = hh / fac
-                        if refused:
-                            h = min(h, hh)
-                        h = min(h, h_max)
-                        err_old = max(en, 1e-4)
-                        refused = False
-                    else:
-                        for s in range(1, 7):
-                            if not _stage(s, t, hh, DP_C[s], DP_A, y, K, ys, e, ci, cf, iv, fv, u, ucmd, xc, work,
-                                          seg_last, r, counts):
-                                return -1 - r
-                        sq = 0.0
-                        for k in range(ny):
-                            acc = 0.0
-                            for s in range(6):
-                                acc = acc + DP_B[s] * K[s, k]
-                            ynew[k] = y[k] + hh * acc
-                            er = 0.0
-                            for s in range(7):
-                                er = er + DP_E[s] * K[s, k]
-                            er = hh * er
-                            sc = atol + rtol * max(abs(y[k]), abs(ynew[k]))
-                            sq += (er / sc) ** 2
-                        en = math.sqrt(sq / ny)
-                        fac = min(max(0.9 * (en if en > 0 else 1e-10) ** -0.2, 0.2), 5.0)
-                        h = min(hh * fac, h_max)
-                        if not en <= 1.0:
-                            continue                 # refused: the same first stage, a smaller step
-                    out = -1
-                    for k in range(n):
-                        if not (stop_lo[k] <= ynew[k] <= stop_hi[k]):
-                            out = k
-                            break
-                    if out >= 0:                     # stops at its last state inside the range
-                        status[r] = 1
-                        stop_var[r] = out
+                        if s == 12:
+                            outcome = 3
+                        elif s < n_stages - 1:
+                            s += 1
+                        elif high:
+                            sq5 = 0.0
+                            sq3 = 0.0
+                            for k in range(ny):
+                                acc = 0.0
+                                er5 = 0.0
+                                er3 = 0.0
+                                for q in range(12):
+                                    acc = acc + D8_B[q] * K[q, k]
+                                    er5 = er5 + D8_E5[q] * K[q, k]
+                                    er3 = er3 + D8_E3[q] * K[q, k]
+                                ynew[k] = y[k] + hh * acc
+                                sc = atol + rtol * max(abs(y[k]), abs(ynew[k]))
+                                sq5 += (hh * er5 / sc) ** 2
+                                sq3 += (hh * er3 / sc) ** 2
+                            den = sq5 + 0.01 * sq3
+                            en = sq5 / math.sqrt(den * ny) if den > 0 else 0.0
+                            f11 = en ** expo
+                            if not en <= 1.0:
+                                h = min(hh / min(1.0 / D8_SHRINK, f11 / D8_SAFE), h_max)
+                                refused = True
+                                outcome = 1          # refused: the same first stage, a smaller step
+                            else:
+                                fac = max(1.0 / D8_GROW, min(1.0 / D8_SHRINK, f11 / err_old ** beta / D8_SAFE))
+                                h = hh / fac
+                                if refused:
+                                    h = min(h, hh)
+                                h = min(h, h_max)
+                                err_old = max(en, 1e-4)
+                                refused = False
+                                s = 12
+                                accepted = True
+                        else:
+                            sq = 0.0
+                            for k in range(ny):
+                                acc = 0.0
+                                for q in range(6):
+                                    acc = acc + DP_B[q] * K[q, k]
+                                ynew[k] = y[k] + hh * acc
+                                er = 0.0
+                                for q in range(7):
+                                    er = er + DP_E[q] * K[q, k]
+                                er = hh * er
+                                sc = atol + rtol * max(abs(y[k]), abs(ynew[k]))
+                                sq += (er / sc) ** 2
+                            en = math.sqrt(sq / ny)
+                            fac = min(max(0.9 * (en if en > 0 else 1e-10) ** -0.2, 0.2), 5.0)
+                            h = min(hh * fac, h_max)
+                            outcome = 3 if en <= 1.0 else 1
+                            accepted = outcome == 3
+                        if accepted:
+                            for k in range(n):       # a step that leaves the range stops before its f
+                                if not (stop_lo[k] <= ynew[k] <= stop_hi[k]):
+                                    status[r] = 1
+                                    stop_var[r] = k
+                                    outcome = 2
+                                    break
+                            accepted = False
+                    if outcome == 1:
+                        continue                     # refused: the same first stage, a smaller step
+                    if outcome == 2:                 # stops at its last state inside the range
                         stopped = True
                         break
-                    fl = 6
-                    if high:                         # f at the new state: the next step's first stage
-                        fl = 12
-                        code = closed_loop_rhs(_stage_time(t, hh, seg_last), ynew, e, ci, cf, iv, fv, K[12], u,
-                                               ucmd, xc, work)
-                        counts[r, N_RHS] += 1
-                        if code == RHS_GENERAL:
-                            return -1 - r
-                        counts[r, N_CLAMPED] += code == RHS_CLAMPED
+                    fl = 12 if high else 6           # the next step's first stage
                     t_new = t + hh
                     while nxt < M and sample_t[nxt] <= t_new + 1e-12:
                         w = (sample_t[nxt] - t) / max(t_new - t, 1e-300)
@@ -1225,20 +1261,19 @@ if AVAILABLE:
         return 0
 
     @njit(cache=True)
-    def dopri5_batch(Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
-                     ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi):
+    def rk_batch(high, Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
+                 ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi):
         """Integrate rows rows_lo .. rows_hi - 1 of Y (N, n + n_act) in place from t_cur to the last of
-        `cuts` (the segment ends) by Dormand-Prince 5(4). Returns 0, or the row whose evaluation left the
-        tables (-1 - row; the caller then raises through the Python chain). `samples` (M, N, n) on the times
-        `sample_t` (empty: none), linear inside a step; status 1 and stop_var (state index) where a row left
-        [stop_lo, stop_hi]; counts (N, 3)."""
-        return _rk_batch(False, Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
-                         ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi, 0.0)
-
-    @njit(cache=True)
-    def dop853_batch(Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
-                     ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi):
-        """`dopri5_batch` by Dormand-Prince 8(5,3) with DOP853's error norm and step-size control (beta
-        D8_BETA); samples by the cubic Hermite interpolant of the states and f at both ends of a step."""
-        return _rk_batch(True, Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
-                         ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi, D8_BETA)
+        `cuts` (the segment ends), by Dormand-Prince 5(4) (high False) or by Dormand-Prince 8(5,3) with DOP853's
+        error norm and step-size control (high True). Returns 0, or the row whose evaluation left the tables
+        (-1 - row; the caller then raises through the Python chain). `samples` (M, N, n) on the times
+        `sample_t` (empty: none), inside a step linear (dopri5) or the cubic Hermite interpolant of the states
+        and f at both ends (dop853); status 1 and stop_var (state index) where a row left [stop_lo, stop_hi];
+        counts (N, 3). One compiled function for both pairs (high is a value, not a constant)."""
+        ny, n, m = Y.shape[1], stop_lo.shape[0], ci[C_M]
+        beta = D8_BETA if high else 0.0
+        return _rk_batch(high, Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
+                         ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi,
+                         beta, np.empty((13, ny)), np.empty(ny), np.empty(ny), np.empty(ny),
+                         np.empty(ny), np.empty(m), np.empty(m), np.empty(n), np.empty(N_WORK),
+                         np.empty(eng.shape[1], np.bool_))

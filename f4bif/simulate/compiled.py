@@ -153,12 +153,12 @@ def closed_loop(model, cs: ControlSystem, clamp=None) -> ClosedLoop | None:
     return ClosedLoop(packed[0], packed[1], fm)
 
 
-BATCH_KERNELS = {"dopri5": "dopri5_batch", "dop853": "dop853_batch"}
+BATCH_KERNELS = {"dopri5": False, "dop853": True}       # `fast.rk_batch`: its flag `high`
 
 
 def run_batch(loop: ClosedLoop, method: str, Y, eng, active, t_cur, cuts, opts, h_max, stop_lo, stop_hi, samples_t,
               samples, progress=None, span=(0.0, 1.0)):
-    """The kernel of `method` (`BATCH_KERNELS`: `fast.dopri5_batch` or `fast.dop853_batch`) over all rows,
+    """`fast.rk_batch` by `method` (`BATCH_KERNELS`: its flag `high`) over all rows,
     BATCH_ROWS at a time, with the largest step h_max; `progress(done, total)` after each call
     (done: the span times the fraction of the trajectories finished). Returns (status, stop_var
     (state index, -1 where none), steps, evaluations of f (both: the most any trajectory took), stage
@@ -172,12 +172,12 @@ def run_batch(loop: ClosedLoop, method: str, Y, eng, active, t_cur, cuts, opts, 
     sx = np.zeros((0, N, stop_lo.size)) if samples is None else samples
     cuts = np.ascontiguousarray(cuts, float)
     total = span[1] - span[0]
-    kernel = getattr(fast, BATCH_KERNELS[method])
+    high = BATCH_KERNELS[method]
     for lo in range(0, N, BATCH_ROWS):
         hi = min(N, lo + BATCH_ROWS)
-        code = kernel(Y, eng, active, t_cur, cuts, float(opts.rtol), float(opts.atol), float(opts.h0), float(h_max),
-                      int(opts.max_steps), stop_lo, stop_hi, loop.ci, loop.cf, loop.iv, loop.fv, st, sx, status,
-                      stop_var, counts, lo, hi)
+        code = fast.rk_batch(high, Y, eng, active, t_cur, cuts, float(opts.rtol), float(opts.atol), float(opts.h0),
+                             float(h_max), int(opts.max_steps), stop_lo, stop_hi, loop.ci, loop.cf, loop.iv, loop.fv,
+                             st, sx, status, stop_var, counts, lo, hi)
         if code != 0:
             return None
         if progress is not None:
