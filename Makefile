@@ -21,7 +21,8 @@ $(STAMP): pyproject.toml
 
 venv: $(STAMP)
 
-# The ahead-of-time compiled equilibrium kernels (f4bif/model/aot.py), rebuilt when their source changed.
+# The ahead-of-time compiled equilibrium and simulation kernels (f4bif/model/aot.py), rebuilt when their source
+# (or the processor) changed.
 aot: $(STAMP)
 	@OMP_NUM_THREADS=1 $(VPY) -m f4bif.model.aot --if-missing
 

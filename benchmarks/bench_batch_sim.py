@@ -4,7 +4,7 @@ Run: OMP_NUM_THREADS=1 NUMBA_NUM_THREADS=1 .venv/bin/python benchmarks/bench_bat
      [--method dop853|dopri5|rk4] [--baseline dopri5|dop853|rk4|none] [--pairs 5] [--rtol 1e-6] [--check 20]
 Initial conditions scatter around the trim at delta_stab = -6 deg (p, q, r, alpha, beta perturbed); the
 controls are held. On the compiled aircraft each trajectory runs on its own in compiled code
-(`f4bif.model.fast.rk_batch`). Both methods are first run on a few trajectories
+(`f4bif.model.fast.dop853_batch` / `dopri5_batch`). Both methods are first run on a few trajectories
 (compiling or loading numba's cache, not timed), then timed side by side on the same initial conditions in
 `--pairs` pairs (the order alternating); the speed-up is the peer's wall time over the method's (min /
 median of the pairs). The first `--check` trajectories are re-run one by one with scipy's DOP853 (rtol 1e-9,

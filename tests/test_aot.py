@@ -1,6 +1,7 @@
-"""The ahead-of-time compiled equilibrium kernels (`f4bif.model.aot`) against numba's just-in-time kernels of
-the same source: the same numbers to the last bit, the signatures the model passes, the fingerprint that keeps a
-stale build from loading, and a `f4bif continue` process that imports no numba."""
+"""The ahead-of-time compiled kernels (`f4bif.model.aot`) against numba's just-in-time kernels of the same
+source: the same numbers to the last bit (branches, f, Jacobians, simulations), the signatures the model and the
+simulations pass, the fingerprint that keeps a stale build from loading, and `f4bif continue` and simulation
+processes that import no numba."""
 
 import os
 import shutil
@@ -76,9 +77,53 @@ def test_aot_f_jac_newton_identical_to_jit(monkeypatch):
     assert any(step_a.newton(x[k], 1e-10, 30, None, None, -4.0 * DEG)[0] == 1 for k in range(4))
 
 
+def _simulations(ac):
+    """A single run and batches by both pairs under a chain with programs, a schedule, feedback (one law
+    latched on a condition) and actuators, with samples; their results."""
+    from f4bif.simulate import integrate as I
+    from f4bif.simulate import programs as P
+    from f4bif.simulate.feedback import Actuator, Condition, FeedbackLaw
+    from f4bif.simulate.integrate_batch import BatchOptions, simulate_batch
+    from f4bif.tailoring.schedule import Schedule
+
+    u0 = ac.controls({"delta_stab": -2 * DEG, "thrust": 60000.0})
+    progs = P.ControlPrograms(tuple(ac.control_names), tuple(u0), {
+        "delta_stab": P.Ramp(1.0, 6.0, -2 * DEG, -12 * DEG), "delta_a": P.Pulse(1.0, 1.0, 2 * DEG)})
+    sched = Schedule("delta_tv", "alpha", np.linspace(15, 60, 10) * DEG, np.linspace(0, 10, 10) ** 0.5 * DEG,
+                     kind="cubic", start=18 * DEG, blend=2 * DEG, state_names=tuple(ac.state_names),
+                     control_names=tuple(ac.control_names))
+    fb = (FeedbackLaw("delta_tv", "q", -16.0, when=Condition("alpha", ">=", 19 * DEG, latch=True)),
+          FeedbackLaw("delta_a", "p", 0.1))
+    acts = (Actuator("delta_tv", -22 * DEG, 22 * DEG, rate=60 * DEG, tau=0.05),)
+    x0 = ac.trim(ac.controls({"delta_stab": -2 * DEG}))
+    chain = dict(schedules=[sched], feedback=fb, actuators=acts)
+    out = [I.simulate(ac, x0, progs, (0.0, 8.0), options=I.SimulationOptions(sample_rate=10.0), **chain)]
+    X0 = np.tile(x0, (6, 1))
+    X0[:, 3] += np.linspace(-3, 20, 6) * DEG
+    for method in ("dopri5", "dop853"):
+        out.append(simulate_batch(ac, X0, progs, (0.0, 8.0), options=BatchOptions(method=method, sample_rate=4.0),
+                                  **chain))
+    return out
+
+
+@built
+def test_aot_simulations_identical_to_jit(monkeypatch):
+    ac = Aircraft.from_config(order=8)
+    a = _simulations(ac)
+    monkeypatch.setitem(compiled_model._CACHE, "kernels", fast)
+    j = _simulations(Aircraft.from_config(order=8))
+    assert np.array_equal(a[0].x, j[0].x) and np.array_equal(a[0].u, j[0].u) and a[0].nfev == j[0].nfev
+    for ra, rj in zip(a[1:], j[1:]):
+        for name in ("x", "x_final", "t_final", "status", "actuators_final", "engaged_final"):
+            assert np.array_equal(getattr(ra, name), getattr(rj, name)), name
+        assert (ra.n_steps, ra.n_rhs, ra.n_clamped) == (rj.n_steps, rj.n_rhs, rj.n_clamped)
+    assert a[2].engaged_final[:, 0].any()                 # the latched law engaged somewhere
+
+
 def test_signatures_are_those_the_model_passes(jit):
-    """Every signature the just-in-time kernels were called with on a branch (with and without state bounds)
-    and by the damped Newton is one the ahead-of-time module exports."""
+    """Every signature the just-in-time kernels were called with on a branch (with and without state bounds),
+    by the damped Newton and by simulations (alone and in batches by both pairs) is one the ahead-of-time module
+    exports."""
     import f4bif.continuation.discovery as discovery
     ac, br = _branch(8, max_steps=60)
     system = ac.as_system(free="delta_stab", controls={"delta_stab": -2.0 * DEG})
@@ -87,6 +132,7 @@ def test_signatures_are_those_the_model_passes(jit):
     discovery.damped_newton(system, x, par, 1e-10, 20)
     discovery.damped_newton(system, x, par, 1e-10, 20, x - 1, x + 1)
     ac.compiled().f(x + 0j, ac.controls({}))
+    _simulations(ac)
     exported = {}
     for name, (kernel, sig) in aot.signatures().items():
         exported.setdefault(kernel, set()).add(tuple(sig.args))
@@ -147,6 +193,28 @@ def test_continue_process_imports_no_numba(tmp_path):
     assert (tmp_path / "short.h5").exists()
 
 
+@built
+def test_simulation_process_imports_no_numba(tmp_path):
+    code = textwrap.dedent("""\
+        import sys
+        import numpy as np
+        from f4bif.model import Aircraft
+        from f4bif.simulate.integrate import simulate
+        from f4bif.simulate.integrate_batch import BatchOptions, simulate_batch
+        ac = Aircraft.from_config(order=8)
+        u = ac.controls({"delta_stab": -4 * 0.0174533})
+        x0 = ac.trim(u, ac.default_state(alpha=0.2))
+        r = simulate(ac, x0, u, (0.0, 2.0))
+        b = simulate_batch(ac, np.stack([x0, x0]), u, (0.0, 2.0), options=BatchOptions(method="dop853"))
+        print("compiled loop:", r.nfev > 0 and b.n_rhs > 0, "numba loaded:", "numba" in sys.modules)
+        """)
+    env = {k: v for k, v in os.environ.items() if k != "F4BIF_AOT"}
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, env=env,
+                         timeout=300)
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert "compiled loop: True numba loaded: False" in res.stdout
+
+
 def test_info_says_where_the_kernels_come_from(monkeypatch):
     from f4bif.runs.check import kernels_line
     monkeypatch.setattr(aot, "_STATE", {})
@@ -154,7 +222,7 @@ def test_info_says_where_the_kernels_come_from(monkeypatch):
     assert ("ahead of time" in line and aot.module_name() in line) if aot.load() is not None else "make aot" in line
     monkeypatch.setenv("F4BIF_AOT", "0")
     monkeypatch.setattr(aot, "_STATE", {})
-    assert kernels_line() == "equilibrium kernels: numba, compiled on first use (F4BIF_AOT=0)"
+    assert kernels_line() == "equilibrium and simulation kernels: numba, compiled on first use (F4BIF_AOT=0)"
 
 
 def test_compiled_model_pickles_without_its_kernels():

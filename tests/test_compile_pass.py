@@ -107,13 +107,14 @@ import json
 from f4bif.model import fast
 from f4bif.runs.compile_pass import compile_group
 compile_group("simulate")
-print(json.dumps({k: len(getattr(fast, k).overloads) for k in ("closed_loop_rhs", "rk_batch")}))
+print(json.dumps({k: len(getattr(fast, k).overloads) for k in ("closed_loop_rhs", "dopri5_batch")}))
 """
 
 
 def test_simulate_group_compiles_the_closed_loop_and_the_batch_kernel():
-    env = dict(os.environ, OMP_NUM_THREADS="1", MPLBACKEND="Agg")
+    # without the ahead-of-time module (which holds these kernels too)
+    env = dict(os.environ, OMP_NUM_THREADS="1", MPLBACKEND="Agg", F4BIF_AOT="0")
     proc = subprocess.run([sys.executable, "-c", _SIMULATE_GROUP], capture_output=True, text=True, env=env,
                           timeout=900)
     assert proc.returncode == 0, proc.stderr[-3000:]
-    assert json.loads(proc.stdout.strip().splitlines()[-1]) == {"closed_loop_rhs": 1, "rk_batch": 1}
+    assert json.loads(proc.stdout.strip().splitlines()[-1]) == {"closed_loop_rhs": 1, "dopri5_batch": 1}

@@ -1,15 +1,18 @@
-"""Ahead-of-time compiled equilibrium kernels of the aircraft model.
+"""Ahead-of-time compiled kernels of the aircraft model.
 
-`python -m f4bif.model.aot` compiles the kernels an equilibrium branch of the built-in aircraft calls
-(`compiled_model.KERNEL_NAMES`: f and its complex-step Jacobian over a batch of states, the whole corrector step
-and a run of them, the damped Newton) from the same source as numba's just-in-time kernels of `f4bif.model.fast`
+`python -m f4bif.model.aot` compiles the kernels an equilibrium branch and a simulation of the built-in aircraft
+call (`compiled_model.KERNEL_NAMES`: f and its complex-step Jacobian over a batch of states, the whole corrector
+step and a run of them, the damped Newton; the closed loop of a simulation and the batch integrator over it)
+from the same source as numba's just-in-time kernels of `f4bif.model.fast`
 into one extension module, `f4bif/model/_aot/_k_<fingerprint>.*.so` (`make venv` does it). A process that loads
 it imports no numba: numba's own start-up (its import, its code generator and the cached kernels) is most of the
 wall time of a short `f4bif continue`.
 
-The fingerprint is a hash of the kernels' source files (`SOURCES`), of the numba and numpy versions that built
-it and of the interpreter; a module is only ever loaded under the fingerprint of the source in front of it, so a
-changed kernel is never run from a stale build (the just-in-time kernels are used until it is rebuilt).
+The module is compiled for the instructions of the processor that builds it (a batch of flights runs 5-7 % faster
+than with the generic x86-64 instructions). The fingerprint is a hash of the kernels' source files (`SOURCES`), of
+the numba and numpy versions that built it, of the interpreter and of the processor; a module is only ever loaded
+under the fingerprint of the source in front of it, so a changed kernel is never run from a stale build, nor a
+build on another processor (the just-in-time kernels are used until it is rebuilt).
 F4BIF_AOT=0 in the environment turns the module off. The build uses `numba.pycc`, which numba has marked for
 removal in a future release; without it the just-in-time kernels remain, with the same results.
 """
@@ -40,13 +43,30 @@ def _version(dist: str) -> str:
         return "none"
 
 
+def _cpu() -> str:
+    """The processor's model and instruction-set flags (the module is compiled for this processor's
+    instructions): /proc/cpuinfo's first 'model name' and 'flags' lines where there is one."""
+    try:
+        text = Path("/proc/cpuinfo").read_text(errors="replace")
+    except OSError:
+        return platform.processor()
+    keep = {}
+    for line in text.splitlines():
+        key, _, value = line.partition(":")
+        key = key.strip()
+        if key in ("model name", "flags", "Features", "CPU part") and key not in keep:
+            keep[key] = value.strip()
+    return repr(sorted(keep.items())) or platform.processor()
+
+
 def fingerprint() -> str:
-    """16 hex digits: the kernels' source files, the numba and numpy versions and the interpreter."""
+    """16 hex digits: the kernels' source files, the numba and numpy versions, the interpreter and the
+    processor."""
     h = hashlib.sha256()
     for name in SOURCES:
         h.update(name.encode())
         h.update((HERE / name).read_bytes())
-    for part in (_version("numba"), _version("numpy"), sys.version, platform.machine()):
+    for part in (_version("numba"), _version("numpy"), sys.version, platform.machine(), _cpu()):
         h.update(part.encode())
     return h.hexdigest()[:16]
 
@@ -91,9 +111,16 @@ def signatures() -> dict:
     run = i8(v_f8, v_f8, m_f8, f8, f8, f8, i8, i8, f8, i8, b1, f8, f8, f8, v_f8, i8, f8, v_i8, v_f8, v_i8,
              arr(f8, 1, True), arr(f8, 1, True), i8, f8, f8, v_f8, v_f8, i8, m_f8, m_f8, t_f8, v_i8)
     newton = i8(v_f8, v_f8, f8, i8, v_f8, v_f8, b1, v_i8, v_f8, v_i8, v_f8)
+    # the simulation kernels: what they only read is read-only (writeable arrays are passed as well)
+    r_f8, r_i8, r_b1, v_b1 = arr(f8, 1, True), arr(i8, 1, True), arr(b1, 1, True), arr(b1, 1)
+    closed = i8(f8, r_f8, r_b1, r_i8, r_f8, r_i8, r_f8, v_f8, v_f8, v_f8, v_f8, v_f8)
+    batch = i8(m_f8, arr(b1, 2), r_b1, v_f8, r_f8, f8, f8, f8, f8, i8, r_f8, r_f8, r_i8, r_f8, r_i8, r_f8,
+               r_f8, t_f8, v_i8, v_i8, arr(i8, 2), i8, i8)
     return {"f_batch_f8": ("f_batch", f_real), "f_batch_c16": ("f_batch", f_complex),
             "jac_batch": ("jac_batch", fast.JAC_BATCH_SIGNATURE), "corrector_step": ("corrector_step", step),
-            "corrector_run": ("corrector_run", run), "damped_newton": ("damped_newton", newton)}
+            "corrector_run": ("corrector_run", run), "damped_newton": ("damped_newton", newton),
+            "closed_loop_rhs": ("closed_loop_rhs", closed), "dopri5_batch": ("dopri5_batch", batch),
+            "dop853_batch": ("dop853_batch", batch)}
 
 
 def build(out_dir: Path = OUT_DIR, verbose: bool = False) -> Path:
@@ -110,6 +137,7 @@ def build(out_dir: Path = OUT_DIR, verbose: bool = False) -> Path:
     cc = CC(name)
     cc.output_dir = str(out_dir)
     cc.verbose = verbose
+    cc.target_cpu = "host"     # this machine's instructions (the fingerprint holds its CPU): 5-7 % faster batches
     for export, (kernel, sig) in signatures().items():
         cc.export(export, sig)(getattr(fast, kernel).py_func)
     cc.compile()

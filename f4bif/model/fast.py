@@ -16,7 +16,7 @@ which raises `OutOfTableRange` with the variable and the value exactly as that p
 
 Built on the same point evaluation: the corrector step of an equilibrium branch (`corrector_step`,
 `corrector_run`), the damped Newton of branch discovery (`damped_newton`), and the closed loop of a
-simulation with its batch integrator (`closed_loop_rhs`, `rk_batch`; packed by
+simulation with its batch integrator (`closed_loop_rhs`, `dopri5_batch`, `dop853_batch`; packed by
 `f4bif.simulate.compiled`). They are all in this file so that numba's cache of them is renewed with it.
 
 The arrays they read are packed by `compiled_model.CompiledModel` (the layout: `layout.py`). The equilibrium
@@ -50,13 +50,17 @@ from .layout import (D2_ADD, D2_COEF, D2_KS, D2_KT, D2_NXS, D2_NXT, D2_OCC, D2_O
                      X8_THETA, X8_V, X10_RUDDER, X10_WASHOUT, H, W_CD_de, W_Cl_beta, W_Cl_da, W_CL_de, W_Cl_dr,
                      W_Cl_p, W_CL_q, W_Cl_r, W_Cm_0, W_Cm_adot, W_Cm_de, W_Cm_q, W_Cn_beta, W_Cn_da, W_Cn_dr,
                      W_Cn_p, W_Cn_r, W_CY_beta, W_CY_da, W_CY_dr, W_CY_p, W_CY_r)
+from .layout import (BATCH_ROWS, C_FCLAMP, C_FDYN, C_FFB, C_FPART, C_FSCHED, C_FSTATIC, C_FU0, C_HEAD, C_IDYN,
+                     C_IFB, C_IPART, C_ISCHED, C_ISTATIC, C_M, C_N, C_NDYN, C_NFB, C_NPART, C_NSCHED, C_NSTATIC,
+                     FB_F, FB_I, K_CONSTANT, K_DOUBLET, K_PULSE, K_RAMP, K_STEP, N_CLAMPED, N_RHS, N_STEPS,
+                     RHS_CLAMPED, RHS_GENERAL, RHS_OK)
 from .layout import digest as layout_digest
 from .tableaus import (D8_A, D8_B, D8_BETA, D8_C, D8_E3, D8_E5, D8_GROW, D8_SAFE, D8_SHRINK, DP_A, DP_B, DP_C,
                        DP_E)
 
 # numba renews its cache of these kernels only when this file changes, and they hold the layout's values:
 # the layout's digest is written here, so that a change of layout.py must change this file too
-LAYOUT_DIGEST = "e3bccfcaa503"
+LAYOUT_DIGEST = "177025e5652c"
 if layout_digest() != LAYOUT_DIGEST:
     raise ImportError(f"f4bif.model.fast: f4bif/model/layout.py changed (digest {layout_digest()}); write the new "
                       "digest into fast.LAYOUT_DIGEST so that the compiled kernels are renewed")
@@ -872,17 +876,7 @@ if AVAILABLE:
 # integrator over it. They live here, beside `_point`, so that numba's cache of them is renewed whenever
 # this file (and so the model) changes.
 
-RHS_OK, RHS_CLAMPED, RHS_GENERAL = 0, 1, -1
-
-# program part kinds (the 4 parameters of each part in `cf`)
-K_CONSTANT, K_STEP, K_RAMP, K_PULSE, K_DOUBLET = range(5)
-
-# the header of the integer array `ci`: counts, then offsets of each block in ci and in cf
-(C_N, C_M, C_NPART, C_NSCHED, C_NFB, C_NSTATIC, C_NDYN,
- C_IPART, C_ISCHED, C_IFB, C_ISTATIC, C_IDYN,
- C_FU0, C_FPART, C_FSCHED, C_FFB, C_FSTATIC, C_FDYN, C_FCLAMP) = range(19)
-C_HEAD = 19
-FB_I, FB_F = 6, 3             # ints and floats of one feedback law
+# (their layout constants, RHS_*, K_*, C_*, FB_*: `layout.py`)
 
 
 
@@ -1044,9 +1038,7 @@ if AVAILABLE:
 # compiled loop over the trajectories. Two embedded pairs (`tableaus`): Dormand-Prince 5(4) ("dopri5") and
 # Dormand-Prince 8(5,3) ("dop853", the pair and step-size control of Hairer's DOP853).
 
-# per-trajectory counters of the batch kernels
-N_STEPS, N_RHS, N_CLAMPED = range(3)
-BATCH_ROWS = 64             # trajectories per compiled call (progress and Ctrl-C between calls)
+# (the per-trajectory counters N_* and BATCH_ROWS: `layout.py`)
 
 if AVAILABLE:
     @njit(cache=True)
@@ -1084,14 +1076,14 @@ if AVAILABLE:
     # calls with arrays is inlined into it, and its scratch arrays are made by its callers. The closed loop
     # (the whole model) is inlined at one place only: every evaluation of a step (its first stage unless
     # carried over, the stages, then dop853's f at the new state) goes through that place, so that the model
-    # is compiled once into it, and one compiled function serves both pairs. The stage sums run over the
+    # is compiled once into it. The stage sums run over the
     # stages outside and the states inside (each state's sum term by term in the order of the stages, as
     # before). Both changes together took 60 s F-4 flights from about 600 to about 1000 trajectories/s.
     @njit(cache=True, _nrt=False)
     def _rk_batch(high, Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
                   ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi, beta,
                   K, y, ys, ynew, kk, u, ucmd, xc, work, e):
-        """`rk_batch` by dopri5 (high False) or dop853 (high True; `beta` of its step-size control);
+        """`dopri5_batch` (high False) or `dop853_batch` (high True; `beta` of its step-size control);
         scratch K (7 or 13, ny), y, ys, ynew, kk (ny,), u, ucmd (m,), xc (n,), work (N_WORK,), e (flags,)."""
         N, ny = Y.shape
         n = stop_lo.shape[0]
@@ -1260,20 +1252,28 @@ if AVAILABLE:
                 nxt += 1
         return 0
 
+    # one kernel per pair, each compiled for its own pair (the flag `high` a constant in each)
     @njit(cache=True)
-    def rk_batch(high, Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
-                 ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi):
+    def dopri5_batch(Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
+                     ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi):
         """Integrate rows rows_lo .. rows_hi - 1 of Y (N, n + n_act) in place from t_cur to the last of
-        `cuts` (the segment ends), by Dormand-Prince 5(4) (high False) or by Dormand-Prince 8(5,3) with DOP853's
-        error norm and step-size control (high True). Returns 0, or the row whose evaluation left the tables
-        (-1 - row; the caller then raises through the Python chain). `samples` (M, N, n) on the times
-        `sample_t` (empty: none), inside a step linear (dopri5) or the cubic Hermite interpolant of the states
-        and f at both ends (dop853); status 1 and stop_var (state index) where a row left [stop_lo, stop_hi];
-        counts (N, 3). One compiled function for both pairs (high is a value, not a constant)."""
+        `cuts` (the segment ends) by Dormand-Prince 5(4). Returns 0, or the row whose evaluation left the
+        tables (-1 - row; the caller then raises through the Python chain). `samples` (M, N, n) on the times
+        `sample_t` (empty: none), linear inside a step; status 1 and stop_var (state index) where a row left
+        [stop_lo, stop_hi]; counts (N, 3)."""
         ny, n, m = Y.shape[1], stop_lo.shape[0], ci[C_M]
-        beta = D8_BETA if high else 0.0
-        return _rk_batch(high, Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
-                         ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi,
-                         beta, np.empty((13, ny)), np.empty(ny), np.empty(ny), np.empty(ny),
-                         np.empty(ny), np.empty(m), np.empty(m), np.empty(n), np.empty(N_WORK),
-                         np.empty(eng.shape[1], np.bool_))
+        return _rk_batch(False, Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
+                         ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi, 0.0,
+                         np.empty((13, ny)), np.empty(ny), np.empty(ny), np.empty(ny), np.empty(ny), np.empty(m),
+                         np.empty(m), np.empty(n), np.empty(N_WORK), np.empty(eng.shape[1], np.bool_))
+
+    @njit(cache=True)
+    def dop853_batch(Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
+                     ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi):
+        """`dopri5_batch` by Dormand-Prince 8(5,3) with DOP853's error norm and step-size control (beta
+        D8_BETA); samples by the cubic Hermite interpolant of the states and f at both ends of a step."""
+        ny, n, m = Y.shape[1], stop_lo.shape[0], ci[C_M]
+        return _rk_batch(True, Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
+                         ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi, D8_BETA,
+                         np.empty((13, ny)), np.empty(ny), np.empty(ny), np.empty(ny), np.empty(ny), np.empty(m),
+                         np.empty(m), np.empty(n), np.empty(N_WORK), np.empty(eng.shape[1], np.bool_))

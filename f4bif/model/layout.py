@@ -100,6 +100,27 @@ W_Cm_0, W_Cm_de, W_Cm_q, W_Cm_adot = (_w(n) for n in ("Cm_0", "Cm_de", "Cm_q", "
 W_Cn_beta, W_Cn_da, W_Cn_dr, W_Cn_p, W_Cn_r = (_w(n) for n in ("Cn_beta", "Cn_da", "Cn_dr", "Cn_p", "Cn_r"))
 
 
+# ----------------------------------------------------------------------------------------------------
+# The closed loop of a simulation (`fast.closed_loop_rhs` and the batch kernels; packed by
+# `f4bif.simulate.compiled`)
+
+RHS_OK, RHS_CLAMPED, RHS_GENERAL = 0, 1, -1
+
+# program part kinds (the 4 parameters of each part in `cf`)
+K_CONSTANT, K_STEP, K_RAMP, K_PULSE, K_DOUBLET = range(5)
+
+# the header of the integer array `ci`: counts, then offsets of each block in ci and in cf
+(C_N, C_M, C_NPART, C_NSCHED, C_NFB, C_NSTATIC, C_NDYN,
+ C_IPART, C_ISCHED, C_IFB, C_ISTATIC, C_IDYN,
+ C_FU0, C_FPART, C_FSCHED, C_FFB, C_FSTATIC, C_FDYN, C_FCLAMP) = range(19)
+C_HEAD = 19
+FB_I, FB_F = 6, 3             # ints and floats of one feedback law
+
+# per-trajectory counters of the batch kernels
+N_STEPS, N_RHS, N_CLAMPED = range(3)
+BATCH_ROWS = 64             # trajectories per compiled call (progress and Ctrl-C between calls)
+
+
 def digest() -> str:
     """12 hex digits of every constant above, names and values. numba's cache of `fast.py`'s kernels is
     renewed only when fast.py itself changes, so fast.py holds this digest (`fast.LAYOUT_DIGEST`) and

@@ -1,4 +1,4 @@
-"""Butcher tableaus of the batch integrators (`fast.rk_batch` and the numpy steps of
+"""Butcher tableaus of the batch integrators (`fast.dopri5_batch`, `fast.dop853_batch` and the numpy steps of
 `f4bif.simulate.integrate_batch`): one copy for both. Plain numpy, no numba, so that the numpy path does not
 load the compiled kernels. (numba's cache keys a kernel by its own file: these constants stay fixed.)"""
 

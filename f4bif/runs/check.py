@@ -27,8 +27,8 @@ def run_info(order: int = 8, interpolation: str = "cubic", tables: str | None = 
 
 
 def kernels_line() -> str:
-    """Where the equilibrium kernels come from in this installation."""
+    """Where the equilibrium and simulation kernels come from in this installation."""
     if aot.load() is not None:
-        return f"equilibrium kernels: compiled ahead of time (f4bif/model/_aot/{aot.module_name()})"
+        return f"equilibrium and simulation kernels: compiled ahead of time (f4bif/model/_aot/{aot.module_name()})"
     why = "F4BIF_AOT=0" if aot.disabled() else "not built for this source: make aot"
-    return f"equilibrium kernels: numba, compiled on first use ({why})"
+    return f"equilibrium and simulation kernels: numba, compiled on first use ({why})"

@@ -13,6 +13,8 @@ code, and returns the seconds it took. Its kernels are then in the cache for eve
                (`simulate`) and as a batch of two (`simulate_batch`). These runs evaluate the model's own
                kernels (point and batch f, Jacobian) too, so they compile or load those as well: the
                figure driver starts this group once its first module, which compiles them, has finished.
+               Where the ahead-of-time module of `f4bif.model.aot` is built, these kernels come from it,
+               and the group only loads that module.
 """
 
 from __future__ import annotations

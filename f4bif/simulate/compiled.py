@@ -15,9 +15,10 @@ import math
 
 import numpy as np
 
-from f4bif.model import fast
+from f4bif.model import compiled_model
 from f4bif.model.aircraft import Aircraft
-from f4bif.model.fast import (
+from f4bif.model.layout import N_U, N_WORK
+from f4bif.model.layout import (
     BATCH_ROWS, C_FCLAMP, C_FDYN, C_FFB, C_FPART, C_FSCHED, C_FSTATIC, C_FU0, C_HEAD, C_IDYN, C_IFB, C_IPART,
     C_ISCHED, C_ISTATIC, C_M, C_N, C_NDYN, C_NFB, C_NPART, C_NSCHED, C_NSTATIC, K_CONSTANT, K_DOUBLET, K_PULSE,
     K_RAMP, K_STEP, N_CLAMPED, N_RHS, N_STEPS, RHS_CLAMPED, RHS_GENERAL, RHS_OK)
@@ -127,25 +128,34 @@ class ClosedLoop:
 
     OK, CLAMPED, GENERAL = RHS_OK, RHS_CLAMPED, RHS_GENERAL
 
-    def __init__(self, ci: np.ndarray, cf: np.ndarray, compiled_model):
+    def __init__(self, ci: np.ndarray, cf: np.ndarray, fm):
         self.ci, self.cf = ci, cf
-        self.iv, self.fv = compiled_model.iv, compiled_model.fv
+        self.iv, self.fv = fm.iv, fm.fv
         n, m = int(ci[C_N]), int(ci[C_M])
         self.n, self.m = n, m
         self._u, self._ucmd, self._xc = np.empty(m), np.empty(m), np.empty(n)
-        self._work = np.empty(fast.N_WORK)
+        self._work = np.empty(N_WORK)
+        self._rhs = compiled_model.kernels().closed_loop_rhs
+
+    def __getstate__(self):
+        # a compiled function does not pickle: another process (a Dask worker) finds its own
+        return {k: v for k, v in self.__dict__.items() if k != "_rhs"}
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._rhs = compiled_model.kernels().closed_loop_rhs
 
     def rhs(self, t: float, y: np.ndarray, engaged: np.ndarray, out: np.ndarray) -> int:
-        return fast.closed_loop_rhs(t, y, engaged, self.ci, self.cf, self.iv, self.fv, out, self._u, self._ucmd,
-                               self._xc, self._work)
+        return self._rhs(t, y, engaged, self.ci, self.cf, self.iv, self.fv, out, self._u, self._ucmd, self._xc,
+                         self._work)
 
 
 def closed_loop(model, cs: ControlSystem, clamp=None) -> ClosedLoop | None:
     """The compiled closed loop of `model` (an `Aircraft` on its compiled backend) under `cs`, or None."""
-    if not isinstance(model, Aircraft) or type(model).f is not Aircraft.f or not fast.AVAILABLE:
+    if not isinstance(model, Aircraft) or type(model).f is not Aircraft.f or not compiled_model.available():
         return None
     fm = model.compiled()
-    if fm is None or len(cs.programs.names) != fast.N_U or fm.n != len(cs.state_names):
+    if fm is None or len(cs.programs.names) != N_U or fm.n != len(cs.state_names):
         return None
     packed = pack(cs, fm.n, clamp)
     if packed is None:
@@ -153,12 +163,12 @@ def closed_loop(model, cs: ControlSystem, clamp=None) -> ClosedLoop | None:
     return ClosedLoop(packed[0], packed[1], fm)
 
 
-BATCH_KERNELS = {"dopri5": False, "dop853": True}       # `fast.rk_batch`: its flag `high`
+BATCH_KERNELS = {"dopri5": "dopri5_batch", "dop853": "dop853_batch"}
 
 
 def run_batch(loop: ClosedLoop, method: str, Y, eng, active, t_cur, cuts, opts, h_max, stop_lo, stop_hi, samples_t,
               samples, progress=None, span=(0.0, 1.0)):
-    """`fast.rk_batch` by `method` (`BATCH_KERNELS`: its flag `high`) over all rows,
+    """The kernel of `method` (`BATCH_KERNELS`: `fast.dopri5_batch` or `fast.dop853_batch`) over all rows,
     BATCH_ROWS at a time, with the largest step h_max; `progress(done, total)` after each call
     (done: the span times the fraction of the trajectories finished). Returns (status, stop_var
     (state index, -1 where none), steps, evaluations of f (both: the most any trajectory took), stage
@@ -172,12 +182,12 @@ def run_batch(loop: ClosedLoop, method: str, Y, eng, active, t_cur, cuts, opts, 
     sx = np.zeros((0, N, stop_lo.size)) if samples is None else samples
     cuts = np.ascontiguousarray(cuts, float)
     total = span[1] - span[0]
-    high = BATCH_KERNELS[method]
+    kernel = getattr(compiled_model.kernels(), BATCH_KERNELS[method])
     for lo in range(0, N, BATCH_ROWS):
         hi = min(N, lo + BATCH_ROWS)
-        code = fast.rk_batch(high, Y, eng, active, t_cur, cuts, float(opts.rtol), float(opts.atol), float(opts.h0),
-                             float(h_max), int(opts.max_steps), stop_lo, stop_hi, loop.ci, loop.cf, loop.iv, loop.fv,
-                             st, sx, status, stop_var, counts, lo, hi)
+        code = kernel(Y, eng, active, t_cur, cuts, float(opts.rtol), float(opts.atol), float(opts.h0), float(h_max),
+                      int(opts.max_steps), stop_lo, stop_hi, loop.ci, loop.cf, loop.iv, loop.fv, st, sx, status,
+                      stop_var, counts, lo, hi)
         if code != 0:
             return None
         if progress is not None:

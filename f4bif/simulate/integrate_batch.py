@@ -255,7 +255,7 @@ class _BatchRun:
     def integrate(self) -> None:
         """Segment by segment between program corners, one batched step of every active row at a time
         (Dormand-Prince on a compiled model and control chain: each row on its own in compiled code,
-        `fast.rk_batch`)."""
+        `fast.dopri5_batch` or `fast.dop853_batch`)."""
         t0, t1 = self.t0, self.t1
         cuts = sorted({b for b in self.cs.breakpoints() if t0 < b < t1} | {t1})
         if self.opts.method != "rk4" and self._compiled(cuts):
@@ -349,7 +349,7 @@ class _BatchRun:
         return Ynew, hh, accept
 
     def _dop853_step(self, act, Ya, ta, ea, seg_end):
-        """A Dormand-Prince 8(5,3) attempt per row with its own step (`fast.rk_batch`'s error norm and
+        """A Dormand-Prince 8(5,3) attempt per row with its own step (`fast.dop853_batch`'s error norm and
         step-size control): (new states, step sizes, accepted). f at the new state of an accepted row is
         the first stage of its next step."""
         opts = self.opts
