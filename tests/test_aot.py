@@ -88,7 +88,8 @@ def _simulations(ac):
 
     u0 = ac.controls({"delta_stab": -2 * DEG, "thrust": 60000.0})
     progs = P.ControlPrograms(tuple(ac.control_names), tuple(u0), {
-        "delta_stab": P.Ramp(1.0, 6.0, -2 * DEG, -12 * DEG), "delta_a": P.Pulse(1.0, 1.0, 2 * DEG)})
+        "delta_stab": P.Ramp(1.0, 6.0, -2 * DEG, -12 * DEG), "delta_a": P.Pulse(1.0, 1.0, 2 * DEG),
+        "thrust": P.Table((0.0, 3.0, 6.0), (60000.0, 64000.0, 58000.0))})
     sched = Schedule("delta_tv", "alpha", np.linspace(15, 60, 10) * DEG, np.linspace(0, 10, 10) ** 0.5 * DEG,
                      kind="cubic", start=18 * DEG, blend=2 * DEG, state_names=tuple(ac.state_names),
                      control_names=tuple(ac.control_names))

@@ -22,8 +22,8 @@ def _parts():
     progs = P.ControlPrograms(tuple(ac.control_names), tuple(u0), {
         "delta_stab": P.Ramp(1.0, 21.0, -2 * DEG, -18 * DEG),
         "delta_a": P.Sum((P.Pulse(3.0, 1.0, 2 * DEG), P.Doublet(6.0, 0.5, 1 * DEG))),
-        "delta_r": P.Step(2.0, 0.0, 1 * DEG),
-        "thrust": P.Constant(60000.0)})
+        "delta_r": P.Sum((P.Step(2.0, 0.0, 1 * DEG), P.Table((0.0, 4.0, 9.0, 15.0), (0.0, 0.5 * DEG, -0.5 * DEG, 0.0)))),
+        "thrust": P.Table((0.0, 10.0, 20.0), (60000.0, 62000.0, 58000.0))})
     sched = Schedule("delta_tv", "alpha", np.linspace(15, 60, 10) * DEG, np.linspace(0, 10, 10) ** 0.5 * DEG,
                      kind="cubic", start=18 * DEG, blend=2 * DEG, state_names=tuple(ac.state_names),
                      control_names=tuple(ac.control_names))
@@ -31,6 +31,33 @@ def _parts():
           FeedbackLaw("delta_a", "p", 0.1))
     acts = (Actuator("delta_tv", -22 * DEG, 22 * DEG, rate=60 * DEG, tau=0.05), Actuator("delta_stab", -21 * DEG, 9 * DEG))
     return ac, progs, [sched], fb, acts
+
+
+def test_table_value_is_np_interp():
+    from numba import njit
+
+    @njit
+    def value(t, cf, off, nb):
+        return fast._table_value(t, cf, off, nb)
+
+    rng = np.random.default_rng(5)
+    for nb in (1, 2, 3, 7):
+        times = np.cumsum(rng.uniform(0.1, 2.0, nb)) - 1.0
+        values = rng.normal(0, 3, nb)
+        values[nb // 2] = values[0]                   # a flat stretch
+        cf = np.concatenate([rng.normal(size=3), times, values])
+        ts = np.concatenate([times, np.nextafter(times, -np.inf), np.nextafter(times, np.inf),
+                             rng.uniform(times[0] - 1, times[-1] + 1, 200), [-np.inf, np.inf, np.nan]])
+        got = np.array([value(t, cf, 3, nb) for t in ts])
+        assert np.array_equal(got, np.interp(ts, times, values), equal_nan=True), nb
+
+
+def test_table_programs_run_compiled():
+    from f4bif.simulate.compiled import closed_loop
+    from f4bif.simulate.feedback import ControlSystem
+    ac, progs, sched, fb, acts = _parts()
+    cs = ControlSystem(progs, tuple(ac.state_names), sched, fb, acts)
+    assert closed_loop(ac, cs) is not None
 
 
 def test_rhs_same_bits():

@@ -52,7 +52,7 @@ from .layout import (D2_ADD, D2_COEF, D2_KS, D2_KT, D2_NXS, D2_NXT, D2_OCC, D2_O
                      W_Cn_p, W_Cn_r, W_CY_beta, W_CY_da, W_CY_dr, W_CY_p, W_CY_r)
 from .layout import (BATCH_ROWS, C_FCLAMP, C_FDYN, C_FFB, C_FPART, C_FSCHED, C_FSTATIC, C_FU0, C_HEAD, C_IDYN,
                      C_IFB, C_IPART, C_ISCHED, C_ISTATIC, C_M, C_N, C_NDYN, C_NFB, C_NPART, C_NSCHED, C_NSTATIC,
-                     FB_F, FB_I, K_CONSTANT, K_DOUBLET, K_PULSE, K_RAMP, K_STEP, N_CLAMPED, N_RHS, N_STEPS,
+                     FB_F, FB_I, K_CONSTANT, K_DOUBLET, K_PULSE, K_RAMP, K_STEP, K_TABLE, N_CLAMPED, N_RHS, N_STEPS,
                      RHS_CLAMPED, RHS_GENERAL, RHS_OK)
 from .layout import digest as layout_digest
 from .tableaus import (D8_A, D8_B, D8_BETA, D8_C, D8_E3, D8_E5, D8_GROW, D8_SAFE, D8_SHRINK, DP_A, DP_B, DP_C,
@@ -60,7 +60,7 @@ from .tableaus import (D8_A, D8_B, D8_BETA, D8_C, D8_E3, D8_E5, D8_GROW, D8_SAFE
 
 # numba renews its cache of these kernels only when this file changes, and they hold the layout's values:
 # the layout's digest is written here, so that a change of layout.py must change this file too
-LAYOUT_DIGEST = "177025e5652c"
+LAYOUT_DIGEST = "2b6cc399bbdf"
 if layout_digest() != LAYOUT_DIGEST:
     raise ImportError(f"f4bif.model.fast: f4bif/model/layout.py changed (digest {layout_digest()}); write the new "
                       "digest into fast.LAYOUT_DIGEST so that the compiled kernels are renewed")
@@ -887,8 +887,41 @@ if AVAILABLE:
         return min(max(v, lo), hi)
 
     @njit(cache=True, inline="always")
-    def _part_value(kind, t, a, b, c, d):
-        """The value of one program part at t, with the operations of `programs.<kind>.value`."""
+    def _table_value(t, cf, off, nb):
+        """`np.interp(t, times, values)` of the table with nb times at cf[off:] and its values after them, with
+        its operations."""
+        if nb == 1:
+            return cf[off + 1]
+        if t != t:
+            return t
+        if t < cf[off]:
+            return cf[off + nb]
+        if t >= cf[off + nb - 1]:
+            return cf[off + 2 * nb - 1]
+        lo, hi = 0, nb - 1                    # the largest j with times[j] <= t (times[0] <= t < times[-1])
+        while hi - lo > 1:
+            mid = (lo + hi) >> 1
+            if cf[off + mid] <= t:
+                lo = mid
+            else:
+                hi = mid
+        j = lo
+        xj, yj = cf[off + j], cf[off + nb + j]
+        if xj == t:
+            return yj
+        x1, y1 = cf[off + j + 1], cf[off + nb + j + 1]
+        slope = (y1 - yj) / (x1 - xj)
+        v = slope * (t - xj) + yj
+        if v != v:
+            v = slope * (t - x1) + y1
+            if v != v and yj == y1:
+                v = yj
+        return v
+
+    @njit(cache=True, inline="always")
+    def _part_value(kind, t, a, b, c, d, cf):
+        """The value of one program part at t, with the operations of `programs.<kind>.value` (a table's data
+        in cf)."""
         if kind == K_CONSTANT:
             return 0.0 + a
         if kind == K_STEP:
@@ -899,6 +932,8 @@ if AVAILABLE:
         if kind == K_PULSE:
             on = (t >= a) and (t < a + b)
             return d + c if on else d
+        if kind == K_TABLE:
+            return _table_value(t, cf, int(a), int(b))
         first = 1.0 if (t >= a) and (t < a + b) else 0.0
         second = 1.0 if (t >= a + b) and (t < a + 2 * b) else 0.0
         return d + c * (first - second)
@@ -950,7 +985,7 @@ if AVAILABLE:
         for p in range(ci[C_NPART]):
             h = ci[C_IPART] + 4 * p
             f0 = ci[C_FPART] + 4 * p
-            v = _part_value(ci[h], t, cf[f0], cf[f0 + 1], cf[f0 + 2], cf[f0 + 3])
+            v = _part_value(ci[h], t, cf[f0], cf[f0 + 1], cf[f0 + 2], cf[f0 + 3], cf)
             k = ci[h + 1]
             if ci[h + 3] == 0:
                 ucmd[k] = v

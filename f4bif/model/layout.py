@@ -106,8 +106,9 @@ W_Cn_beta, W_Cn_da, W_Cn_dr, W_Cn_p, W_Cn_r = (_w(n) for n in ("Cn_beta", "Cn_da
 
 RHS_OK, RHS_CLAMPED, RHS_GENERAL = 0, 1, -1
 
-# program part kinds (the 4 parameters of each part in `cf`)
-K_CONSTANT, K_STEP, K_RAMP, K_PULSE, K_DOUBLET = range(5)
+# program part kinds (the 4 parameters of each part in `cf`; a table's are the offset of its times in cf and
+# their number, its values following its times)
+K_CONSTANT, K_STEP, K_RAMP, K_PULSE, K_DOUBLET, K_TABLE = range(6)
 
 # the header of the integer array `ci`: counts, then offsets of each block in ci and in cf
 (C_N, C_M, C_NPART, C_NSCHED, C_NFB, C_NSTATIC, C_NDYN,

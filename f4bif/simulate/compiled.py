@@ -2,8 +2,9 @@
 actuators and the aircraft model, with the operations of `ControlSystem` and `Aircraft.f` in the same order.
 
 `closed_loop(model, control_system, clamp)` packs a `ControlSystem` into two arrays and returns a
-`ClosedLoop` (or None where something in it has no compiled form: a piecewise-linear `Table` program, a
-schedule other than `Schedule` with beyond='hold', a model without compiled kernels). Its `rhs(t, y,
+`ClosedLoop` (or None where something in it has no compiled form: a program of a kind other than those of
+`programs` (constant, step, ramp, pulse, doublet, piecewise-linear table and sums of them), a schedule other
+than `Schedule` with beyond='hold', a model without compiled kernels). Its `rhs(t, y,
 engaged, out)` fills out with (f(x, u), actuator rates) of the state y = (x, actuator states) and
 returns RHS_OK, RHS_CLAMPED (a state was outside its clamp range and evaluated on it) or RHS_GENERAL (the
 tables were left: the Python chain does that evaluation and raises as it does).
@@ -21,7 +22,7 @@ from f4bif.model.layout import N_U, N_WORK
 from f4bif.model.layout import (
     BATCH_ROWS, C_FCLAMP, C_FDYN, C_FFB, C_FPART, C_FSCHED, C_FSTATIC, C_FU0, C_HEAD, C_IDYN, C_IFB, C_IPART,
     C_ISCHED, C_ISTATIC, C_M, C_N, C_NDYN, C_NFB, C_NPART, C_NSCHED, C_NSTATIC, K_CONSTANT, K_DOUBLET, K_PULSE,
-    K_RAMP, K_STEP, N_CLAMPED, N_RHS, N_STEPS, RHS_CLAMPED, RHS_GENERAL, RHS_OK)
+    K_RAMP, K_STEP, K_TABLE, N_CLAMPED, N_RHS, N_STEPS, RHS_CLAMPED, RHS_GENERAL, RHS_OK)
 from f4bif.simulate import programs as P
 from f4bif.simulate.feedback import CONDITION_OPS, ControlSystem
 
@@ -45,6 +46,8 @@ def _parts(program):
             out.append((K_PULSE, (p.t0, p.duration, p.amplitude, p.base)))
         elif type(p) is P.Doublet:
             out.append((K_DOUBLET, (p.t0, p.half_width, p.amplitude, p.base)))
+        elif type(p) is P.Table:
+            out.append((K_TABLE, (p.times, p.values)))      # the data go after the fixed blocks (`pack`)
         else:
             return None
     return out
@@ -64,6 +67,7 @@ def pack(cs: ControlSystem, n: int, clamp=None):
     # programs: one entry per part, (kind, control index, 1 if it starts its control's sum, 1 if a sum)
     ci[C_IPART], ci[C_FPART] = len(ci), len(cf)
     count = 0
+    tables = []                 # (index in cf of the part's first parameter, times, values)
     for name, prog in progs.programs.items():
         parts = _parts(prog)
         if parts is None:
@@ -71,6 +75,9 @@ def pack(cs: ControlSystem, n: int, clamp=None):
         k = progs.names.index(name)
         for j, (kind, vals) in enumerate(parts):
             ci += [kind, k, int(j == 0), int(isinstance(prog, P.Sum))]
+            if kind == K_TABLE:
+                tables.append((len(cf), vals[0], vals[1]))
+                vals = (0.0, float(len(vals[0])), 0.0, 0.0)
             cf += [float(v) for v in vals]
             count += 1
     ci[C_NPART] = count
@@ -120,6 +127,9 @@ def pack(cs: ControlSystem, n: int, clamp=None):
     ci[C_FCLAMP] = len(cf)
     lo, hi = (np.full(n, -math.inf), np.full(n, math.inf)) if clamp is None else clamp
     cf += [float(v) for v in lo] + [float(v) for v in hi]
+    for at, times, values in tables:           # each table's times, then its values
+        cf[at] = float(len(cf))
+        cf += [float(v) for v in times] + [float(v) for v in values]
     return np.array(ci, dtype=np.int64), np.array(cf, dtype=float)
 
 
