@@ -887,6 +887,18 @@ if AVAILABLE:
         return min(max(v, lo), hi)
 
     @njit(cache=True, inline="always")
+    def _count_at_most(a, off, n, v):
+        """How many of the increasing a[off:off + n] are <= v (`np.searchsorted(..., side='right')`)."""
+        lo, hi = 0, n
+        while lo < hi:
+            mid = (lo + hi) >> 1
+            if a[off + mid] <= v:
+                lo = mid + 1
+            else:
+                hi = mid
+        return lo
+
+    @njit(cache=True, inline="always")
     def _table_value(t, cf, off, nb):
         """`np.interp(t, times, values)` of the table with nb times at cf[off:] and its values after them, with
         its operations."""
@@ -898,14 +910,7 @@ if AVAILABLE:
             return cf[off + nb]
         if t >= cf[off + nb - 1]:
             return cf[off + 2 * nb - 1]
-        lo, hi = 0, nb - 1                    # the largest j with times[j] <= t (times[0] <= t < times[-1])
-        while hi - lo > 1:
-            mid = (lo + hi) >> 1
-            if cf[off + mid] <= t:
-                lo = mid
-            else:
-                hi = mid
-        j = lo
+        j = _count_at_most(cf, off, nb, t) - 1  # the largest j with times[j] <= t (times[0] <= t < times[-1])
         xj, yj = cf[off + j], cf[off + nb + j]
         if xj == t:
             return yj
@@ -951,14 +956,7 @@ if AVAILABLE:
             s = last + 0.0 * xi
         else:
             # `interp.locate` (searchsorted right, minus one, at most the last interval) and `horner`
-            lo, hi = 0, nbp
-            while lo < hi:
-                mid = (lo + hi) >> 1
-                if cf[obp + mid] <= xi:
-                    lo = mid + 1
-                else:
-                    hi = mid
-            i = min(lo - 1, nbp - 2)
+            i = min(_count_at_most(cf, obp, nbp, xi) - 1, nbp - 2)
             dt = xi - cf[obp + i]
             base = oc + i * K
             s = cf[base] * 1.0
