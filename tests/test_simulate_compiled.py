@@ -22,7 +22,8 @@ def _parts():
     progs = P.ControlPrograms(tuple(ac.control_names), tuple(u0), {
         "delta_stab": P.Ramp(1.0, 21.0, -2 * DEG, -18 * DEG),
         "delta_a": P.Sum((P.Pulse(3.0, 1.0, 2 * DEG), P.Doublet(6.0, 0.5, 1 * DEG))),
-        "delta_r": P.Sum((P.Step(2.0, 0.0, 1 * DEG), P.Table((0.0, 4.0, 9.0, 15.0), (0.0, 0.5 * DEG, -0.5 * DEG, 0.0)))),
+        "delta_r": P.Sum((P.Step(2.0, 0.0, 1 * DEG),
+                          P.Table((0.0, 4.0, 9.0, 15.0), (0.0, 0.5 * DEG, -0.5 * DEG, 0.0)))),
         "thrust": P.Table((0.0, 10.0, 20.0), (60000.0, 62000.0, 58000.0))})
     sched = Schedule("delta_tv", "alpha", np.linspace(15, 60, 10) * DEG, np.linspace(0, 10, 10) ** 0.5 * DEG,
                      kind="cubic", start=18 * DEG, blend=2 * DEG, state_names=tuple(ac.state_names),
@@ -57,7 +58,14 @@ def test_table_programs_run_compiled():
     from f4bif.simulate.feedback import ControlSystem
     ac, progs, sched, fb, acts = _parts()
     cs = ControlSystem(progs, tuple(ac.state_names), sched, fb, acts)
-    assert closed_loop(ac, cs) is not None
+    loop = closed_loop(ac, cs)
+    assert loop is not None
+    import pickle                                       # a loop sent to another process finds its kernels there
+    again = pickle.loads(pickle.dumps(loop))
+    y = np.append(ac.trim(ac.controls({"delta_stab": -2 * DEG})), 0.0)
+    a, b = np.empty(y.size), np.empty(y.size)
+    eng = np.zeros(2, bool)
+    assert loop.rhs(3.5, y, eng, a) == again.rhs(3.5, y, eng, b) and np.array_equal(a, b)
 
 
 def test_rhs_same_bits():

@@ -56,7 +56,7 @@ def _cpu() -> str:
         key = key.strip()
         if key in ("model name", "flags", "Features", "CPU part") and key not in keep:
             keep[key] = value.strip()
-    return repr(sorted(keep.items())) or platform.processor()
+    return repr(sorted(keep.items())) if keep else platform.processor()
 
 
 def fingerprint() -> str:

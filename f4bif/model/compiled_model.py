@@ -4,10 +4,10 @@ kernels read and calls them.
 The kernels come from one of two places (`kernels()`):
 
 - the ahead-of-time compiled module of `f4bif.model.aot` (the equilibrium kernels `f_batch`, `jac_batch`,
-  `corrector_step`, `corrector_run`, `damped_newton` and the simulation kernels `closed_loop_rhs`, `dopri5_batch`, `dop853_batch`,
-  built by `python -m f4bif.model.aot`, found only while its fingerprint matches the kernels' source): no numba
-  is imported then, which is most of the start-up of a process that continues an equilibrium branch, and
-  nothing is compiled before a first simulation;
+  `corrector_step`, `corrector_run`, `damped_newton` and the simulation kernels `closed_loop_rhs`,
+  `dopri5_batch`, `dop853_batch`, built by `python -m f4bif.model.aot`, found only while its fingerprint
+  matches the kernels' source and the processor): no numba is imported then, which is most of the start-up of
+  a process that continues an equilibrium branch, and nothing is compiled before a first simulation;
 - else numba's just-in-time kernels of `f4bif.model.fast` (compiled on first use, cached on disk).
 
 Both are compiled from the same source and give the same numbers to the last bit (tests/test_aot.py).
