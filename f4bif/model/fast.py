@@ -1109,9 +1109,10 @@ if AVAILABLE:
     # calls with arrays is inlined into it, and its scratch arrays are made by its callers. The closed loop
     # (the whole model) is inlined at one place only: every evaluation of a step (its first stage unless
     # carried over, the stages, then dop853's f at the new state) goes through that place, so that the model
-    # is compiled once into it. The stage sums run over the
-    # stages outside and the states inside (each state's sum term by term in the order of the stages, as
-    # before). Both changes together took 60 s F-4 flights from about 600 to about 1000 trajectories/s.
+    # is compiled once into it. The stage sums run over the stages outside and the states inside (each state's
+    # sum term by term in the order of the stages, so the numbers are those of a sum per state). With `high` a
+    # constant in each pair's kernel, these took 60 s F-4 flights from about 600 to about 1000 trajectories/s
+    # (`benchmarks/bench_batch_sim.py`), with the same results to the last bit.
     @njit(cache=True, _nrt=False)
     def _rk_batch(high, Y, eng, active, t_cur, cuts, rtol, atol, h0, h_max, max_steps, stop_lo, stop_hi,
                   ci, cf, iv, fv, sample_t, samples, status, stop_var, counts, rows_lo, rows_hi, beta,
