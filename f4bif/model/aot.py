@@ -34,13 +34,22 @@ OUT_DIR = HERE / "_aot"
 _STATE: dict = {}
 
 
-def _version(dist: str) -> str:
-    from importlib import metadata  # deferred: only for the fingerprint
+def _versions() -> str:
+    """numba's version file (found, not imported: importing numba is what the module saves) and numpy's
+    version. Read directly: `importlib.metadata` alone takes longer to import than the rest of the fingerprint."""
+    import importlib.util  # deferred: only for the fingerprint
+
+    import numpy  # deferred: loaded anyway by whoever asks for the kernels
 
     try:
-        return metadata.version(dist)
-    except metadata.PackageNotFoundError:
-        return "none"
+        spec = importlib.util.find_spec("numba")
+    except (ImportError, ValueError):
+        spec = None
+    numba_version = "none"
+    if spec is not None and spec.origin:
+        path = Path(spec.origin).with_name("_version.py")
+        numba_version = path.read_text(errors="replace") if path.exists() else spec.origin
+    return numba_version + "\n" + numpy.__version__
 
 
 def _cpu() -> str:
@@ -66,7 +75,7 @@ def fingerprint() -> str:
     for name in SOURCES:
         h.update(name.encode())
         h.update((HERE / name).read_bytes())
-    for part in (_version("numba"), _version("numpy"), sys.version, platform.machine(), _cpu()):
+    for part in (_versions(), sys.version, platform.machine(), _cpu()):
         h.update(part.encode())
     return h.hexdigest()[:16]
 
