@@ -433,7 +433,6 @@ def newton_kernels(G_into, J_into, m: int, codes: tuple):
 
 
 
-RUN_STEPS = 500        # most steps of one compiled run (progress and Ctrl-C between calls)
 
 
 @dataclass
@@ -613,7 +612,6 @@ class CompiledSystem(ODESystem):
         if not self.compiled_steps:
             return G, jac
         step_k, run_k = k["step"], k["run"]
-        inf = np.full(n + 1, np.inf)
 
         def step(y, t, J, ds, tol, max_iter, chord, cos_max, c):
             y_out, t_out, J_out = np.empty(n + 1), np.empty(n + 1), np.empty((n, n + 1))
@@ -623,11 +621,7 @@ class CompiledSystem(ODESystem):
 
         def run(y, t, J, ds, ds_max, grow, easy_iter, k_max, tol, max_iter, chord, cos_max, box, pi, p_lo, p_hi,
                 y_start, t_start, n_before, c):
-            k_max = int(min(k_max, RUN_STEPS))
-            Y, T = np.empty((k_max, n + 1)), np.empty((k_max, n + 1))
-            JJ, NIT = np.empty((k_max, n, n + 1)), np.empty(k_max, np.int64)
-            lo, hi = (-inf, inf) if box is None else (np.ascontiguousarray(box[0], float),
-                                                      np.ascontiguousarray(box[1], float))
+            k_max, Y, T, JJ, NIT, lo, hi = curve.run_arrays(n, k_max, box)
             k = run_k(y, t, J, ds, ds_max, grow, easy_iter, k_max, tol, max_iter, chord, curve.CHORD_RATE, cos_max,
                       (float(c), base, ifree), lo, hi, pi, p_lo, p_hi, y_start, t_start, n_before, Y, T, JJ, NIT)
             return k, Y, T, JJ, NIT

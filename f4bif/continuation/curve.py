@@ -117,6 +117,22 @@ STEP_GENERAL = -1      # the step cannot be done by the compiled code (e.g. outs
 # p_max] or after which the curve closes on itself (`_closes`): the steps `CurveTracer.ahead` hands on.
 CompiledStep = Callable[..., tuple]
 
+RUN_STEPS = 500     # most steps of one compiled `run` call (progress and Ctrl-C between calls)
+
+
+def run_arrays(n: int, k_max: int, box):
+    """The arrays a compiled `run` of a system with n states fills, for at most min(k_max, RUN_STEPS) steps:
+    (k_max, Y, T (k_max, n + 1), J (k_max, n, n + 1), iterations (k_max,), lo, hi (the box, +-inf without
+    one))."""
+    k_max = int(min(k_max, RUN_STEPS))
+    Y, T = np.empty((k_max, n + 1)), np.empty((k_max, n + 1))
+    JJ, NIT = np.empty((k_max, n, n + 1)), np.empty(k_max, np.int64)
+    if box is None:
+        lo, hi = np.full(n + 1, -np.inf), np.full(n + 1, np.inf)
+    else:
+        lo, hi = np.ascontiguousarray(box[0], float), np.ascontiguousarray(box[1], float)
+    return k_max, Y, T, JJ, NIT, lo, hi
+
 
 def _correct(G, jac, y_pred, normal, tol, max_iter, chord=None):
     y = np.array(y_pred, dtype=float)

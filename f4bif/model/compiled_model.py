@@ -68,7 +68,6 @@ from .layout import (
 )
 from .tables import COEFFICIENTS, VARIABLE_INDEX
 
-RUN_STEPS = 500             # most steps of one `corrector_run` call (progress and Ctrl-C between calls)
 _CACHE: dict = {}           # "kernels", "lapack": found on first use
 
 # the kernels a `CompiledModel` calls, then those of a simulation (`f4bif.simulate.compiled`)
@@ -375,11 +374,7 @@ class CompiledModel:
 
         def run(y, t, J, ds, ds_max, grow, easy_iter, k_max, tol, max_iter, chord, cos_max, box, pi, p_lo, p_hi,
                 y_start, t_start, n_before, c):
-            k_max = int(min(k_max, RUN_STEPS))
-            Y, T = np.empty((k_max, n + 1)), np.empty((k_max, n + 1))
-            JJ, NIT = np.empty((k_max, n, n + 1)), np.empty(k_max, np.int64)
-            lo, hi = (-inf, inf) if box is None else (np.ascontiguousarray(box[0], float),
-                                                      np.ascontiguousarray(box[1], float))
+            k_max, Y, T, JJ, NIT, lo, hi = curve.run_arrays(n, k_max, box)
             k = K.corrector_run(y, t, J, ds, ds_max, grow, easy_iter, k_max, tol, max_iter, chord, curve.CHORD_RATE,
                                 cos_max, c, ub, ifree, mf, iv, fv, la, lo, hi, pi, p_lo, p_hi, y_start, t_start,
                                 n_before, Y, T, JJ, NIT)
