@@ -110,9 +110,11 @@ def _simulations(ac):
 @built
 def test_aot_simulations_identical_to_jit(monkeypatch):
     ac = Aircraft.from_config(order=8)
+    assert isinstance(compiled_model.kernels(), compiled_model._Kernels)
     a = _simulations(ac)
     monkeypatch.setitem(compiled_model._CACHE, "kernels", fast)
     j = _simulations(Aircraft.from_config(order=8))
+    assert compiled_model.kernels() is fast
     assert np.array_equal(a[0].x, j[0].x) and np.array_equal(a[0].u, j[0].u) and a[0].nfev == j[0].nfev
     for ra, rj in zip(a[1:], j[1:]):
         for name in ("x", "x_final", "t_final", "status", "actuators_final", "engaged_final"):
